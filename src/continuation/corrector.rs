@@ -1,0 +1,128 @@
+//! Newton's method on the bordered system G(x) = 0, borderᵀ (y − anchor) = target, in scaled
+//! coordinates y = x / scale. The Jacobian at the converged point is returned for the tangent.
+
+use nalgebra::{SMatrix, SVector};
+
+use super::error::CorrectorFailure;
+use super::linalg::solve_bordered;
+use super::problem::{ChartId, Problem};
+use super::settings::Settings;
+
+/// Work counters of a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Stats {
+    pub accepted_steps: usize,
+    pub rejected_steps: usize,
+    pub residual_evaluations: usize,
+    pub jacobian_evaluations: usize,
+    pub newton_iterations: usize,
+    /// Corrections made while locating folds and events.
+    pub event_corrections: usize,
+}
+
+impl std::ops::AddAssign for Stats {
+    fn add_assign(&mut self, o: Self) {
+        self.accepted_steps += o.accepted_steps;
+        self.rejected_steps += o.rejected_steps;
+        self.residual_evaluations += o.residual_evaluations;
+        self.jacobian_evaluations += o.jacobian_evaluations;
+        self.newton_iterations += o.newton_iterations;
+        self.event_corrections += o.event_corrections;
+    }
+}
+
+/// A problem seen on one chart in scaled coordinates, counting its evaluations.
+pub(crate) struct ScaledChart<'a, P, const M: usize, const N: usize> {
+    pub problem: &'a P,
+    pub chart: ChartId,
+    pub scale: SVector<f64, N>,
+}
+
+impl<P: Problem<M, N>, const M: usize, const N: usize> ScaledChart<'_, P, M, N> {
+    pub fn unscale(&self, y: &SVector<f64, N>) -> SVector<f64, N> {
+        y.component_mul(&self.scale)
+    }
+
+    /// G and dG/dy at y.
+    fn evaluate(
+        &self,
+        y: &SVector<f64, N>,
+        stats: &mut Stats,
+    ) -> (SVector<f64, M>, SMatrix<f64, M, N>) {
+        let x = self.unscale(y);
+        stats.residual_evaluations += 1;
+        stats.jacobian_evaluations += 1;
+        let g = self.problem.residual(self.chart, &x);
+        let mut j = self.problem.jacobian(self.chart, &x);
+        for c in 0..N {
+            let s = self.scale[c];
+            j.column_mut(c).scale_mut(s);
+        }
+        (g, j)
+    }
+}
+
+/// A converged correction.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Corrected<const M: usize, const N: usize> {
+    pub y: SVector<f64, N>,
+    /// dG/dy at `y`.
+    pub jac: SMatrix<f64, M, N>,
+    pub iterations: usize,
+}
+
+/// Newton from `y0` onto G = 0 ∩ {borderᵀ (y − anchor) = target}.
+pub(crate) fn correct<P: Problem<M, N>, const M: usize, const N: usize>(
+    chart: &ScaledChart<'_, P, M, N>,
+    settings: &Settings,
+    stats: &mut Stats,
+    y0: SVector<f64, N>,
+    anchor: &SVector<f64, N>,
+    border: &SVector<f64, N>,
+    target: f64,
+) -> Result<Corrected<M, N>, CorrectorFailure> {
+    let mut y = y0;
+    let mut last_update = 0.0;
+    let mut first_residual = f64::NAN;
+    let mut iteration = 0;
+    loop {
+        let (g, jac) = chart.evaluate(&y, stats);
+        let norm = g.amax();
+        if !norm.is_finite() || jac.iter().any(|v| !v.is_finite()) {
+            return Err(CorrectorFailure::NonFinite { iteration });
+        }
+        if norm <= settings.newton_tolerance && last_update <= settings.newton_step_tolerance {
+            return Ok(Corrected {
+                y,
+                jac,
+                iterations: iteration,
+            });
+        }
+        if iteration == 0 {
+            first_residual = norm.max(settings.newton_tolerance);
+        } else if norm > 1e4 * first_residual && norm > 1e-6 {
+            return Err(CorrectorFailure::Diverged {
+                iteration,
+                from: first_residual,
+                to: norm,
+            });
+        }
+        if iteration == settings.max_newton_iterations {
+            return Err(CorrectorFailure::MaxIterations {
+                iterations: iteration,
+                residual: norm,
+            });
+        }
+        let mut rhs = SVector::<f64, N>::zeros();
+        for i in 0..M {
+            rhs[i] = -g[i];
+        }
+        rhs[M] = target - border.dot(&(y - anchor));
+        let delta = solve_bordered(&jac, border, &rhs)
+            .ok_or(CorrectorFailure::SingularSystem { iteration })?;
+        stats.newton_iterations += 1;
+        last_update = delta.amax();
+        y += delta;
+        iteration += 1;
+    }
+}

@@ -1,0 +1,158 @@
+//! Small fixed-size linear algebra of the engine: the bordered system [J; bᵀ] and null vectors.
+
+use nalgebra::{SMatrix, SVector};
+
+/// The (M+1)×N matrix [J; borderᵀ] (square because N = M + 1).
+pub(crate) fn bordered<const M: usize, const N: usize>(
+    jac: &SMatrix<f64, M, N>,
+    border: &SVector<f64, N>,
+) -> SMatrix<f64, N, N> {
+    const { assert!(N == M + 1, "a curve needs N = M + 1 unknowns") };
+    let mut b = SMatrix::<f64, N, N>::zeros();
+    for j in 0..N {
+        for i in 0..M {
+            b[(i, j)] = jac[(i, j)];
+        }
+        b[(M, j)] = border[j];
+    }
+    b
+}
+
+/// Solves [J; borderᵀ] z = rhs; `None` when the matrix is singular or the answer is not finite.
+pub(crate) fn solve_bordered<const M: usize, const N: usize>(
+    jac: &SMatrix<f64, M, N>,
+    border: &SVector<f64, N>,
+    rhs: &SVector<f64, N>,
+) -> Option<SVector<f64, N>> {
+    let z = lu_solve(bordered(jac, border), *rhs)?;
+    z.iter().all(|v| v.is_finite()).then_some(z)
+}
+
+/// Gaussian elimination with partial pivoting on a small square system, in place and without
+/// allocation. `None` on a zero pivot (the caller checks finiteness: near a singularity the
+/// answer is huge rather than absent, and Newton's residual test rejects it).
+pub(crate) fn lu_solve<const N: usize>(
+    mut a: SMatrix<f64, N, N>,
+    mut b: SVector<f64, N>,
+) -> Option<SVector<f64, N>> {
+    for k in 0..N {
+        let p = (k..N).max_by(|&i, &j| a[(i, k)].abs().total_cmp(&a[(j, k)].abs()))?;
+        if a[(p, k)] == 0.0 || !a[(p, k)].is_finite() {
+            return None;
+        }
+        if p != k {
+            a.swap_rows(p, k);
+            b.swap_rows(p, k);
+        }
+        let pivot = a[(k, k)];
+        for i in k + 1..N {
+            let f = a[(i, k)] / pivot;
+            if f != 0.0 {
+                for j in k + 1..N {
+                    a[(i, j)] -= f * a[(k, j)];
+                }
+                b[i] -= f * b[k];
+            }
+        }
+    }
+    for k in (0..N).rev() {
+        let mut v = b[k];
+        for j in k + 1..N {
+            v -= a[(k, j)] * b[j];
+        }
+        b[k] = v / a[(k, k)];
+    }
+    Some(b)
+}
+
+/// Determinant by the same elimination.
+pub(crate) fn determinant<const N: usize>(mut a: SMatrix<f64, N, N>) -> f64 {
+    let mut det = 1.0;
+    for k in 0..N {
+        let Some(p) = (k..N).max_by(|&i, &j| a[(i, k)].abs().total_cmp(&a[(j, k)].abs())) else {
+            return 0.0;
+        };
+        if a[(p, k)] == 0.0 {
+            return 0.0;
+        }
+        if p != k {
+            a.swap_rows(p, k);
+            det = -det;
+        }
+        let pivot = a[(k, k)];
+        det *= pivot;
+        for i in k + 1..N {
+            let f = a[(i, k)] / pivot;
+            for j in k + 1..N {
+                a[(i, j)] -= f * a[(k, j)];
+            }
+        }
+    }
+    det
+}
+
+/// Unit tangent: the null vector of J normalised and oriented so that borderᵀ τ > 0.
+pub(crate) fn tangent<const M: usize, const N: usize>(
+    jac: &SMatrix<f64, M, N>,
+    border: &SVector<f64, N>,
+) -> Option<SVector<f64, N>> {
+    let mut e = SVector::<f64, N>::zeros();
+    e[N - 1] = 1.0;
+    let z = solve_bordered(jac, border, &e)?;
+    let norm = z.norm();
+    (norm > 0.0 && norm.is_finite()).then(|| z / norm)
+}
+
+/// Null vector of J by signed maximal minors (the generalised cross product), normalised; `None`
+/// when J is rank-deficient to working precision. Needs no border, so it starts a chart.
+pub(crate) fn null_vector<const M: usize, const N: usize>(
+    jac: &SMatrix<f64, M, N>,
+) -> Option<SVector<f64, N>> {
+    const { assert!(N == M + 1, "a curve needs N = M + 1 unknowns") };
+    let mut z = SVector::<f64, N>::zeros();
+    for skip in 0..N {
+        let mut minor = SMatrix::<f64, M, M>::zeros();
+        for (jj, j) in (0..N).filter(|&j| j != skip).enumerate() {
+            for i in 0..M {
+                minor[(i, jj)] = jac[(i, j)];
+            }
+        }
+        let sign = if skip % 2 == 0 { 1.0 } else { -1.0 };
+        z[skip] = sign * determinant(minor);
+    }
+    let norm = z.norm();
+    let size = jac.amax().powi(M as i32);
+    (norm.is_finite() && norm > 1e-13 * size).then(|| z / norm)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{matrix, vector};
+
+    #[test]
+    fn null_vector_is_in_the_kernel() {
+        let j = matrix![1.0, 2.0, 3.0; -1.0, 0.5, 4.0];
+        let z = null_vector(&j).unwrap();
+        assert!((j * z).amax() < 1e-15);
+        assert!((z.norm() - 1.0).abs() < 1e-15);
+        assert!(null_vector(&matrix![1.0, 2.0, 3.0; 2.0, 4.0, 6.0]).is_none());
+    }
+
+    #[test]
+    fn small_solves_match_nalgebra() {
+        let a = matrix![0.0, 2.0, 1.0; 1.0, -1.0, 3.0; 4.0, 0.5, -2.0];
+        let b = vector![1.0, 2.0, 3.0];
+        let x = lu_solve(a, b).unwrap();
+        assert!((a * x - b).amax() < 1e-14);
+        assert!((determinant(a) - a.determinant()).abs() < 1e-13);
+        assert!(lu_solve(matrix![1.0, 2.0; 2.0, 4.0], vector![1.0, 1.0]).is_none());
+    }
+
+    #[test]
+    fn tangent_follows_the_border() {
+        let j = matrix![0.0, 1.0];
+        let t = tangent(&j, &vector![-0.2, 0.1]).unwrap();
+        assert_eq!(t, vector![-1.0, 0.0]);
+    }
+}

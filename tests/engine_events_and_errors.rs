@@ -1,0 +1,208 @@
+//! User events, chart switches, and the engine's typed failures.
+
+use nalgebra::{matrix, vector, SMatrix, SVector};
+use pulloff::continuation::{
+    continuation, ContinuationError, Event, EventAction, Heading, Problem, Settings, Start,
+    Termination,
+};
+use pulloff::demo::SCurve;
+
+#[test]
+fn crossings_are_located_and_can_end_the_branch() {
+    let curve = SCurve {
+        events: vec![
+            Event::crossing("x = 0.2", 0, 0.2, EventAction::Report),
+            Event::crossing("x = 1", 0, 1.0, EventAction::Terminate),
+        ],
+    };
+    let start = Start {
+        chart: 0,
+        point: vector![-1.5, -1.875],
+        fixed: 1,
+        heading: Heading::increasing(0),
+    };
+    let b = continuation(&curve, &start, &Settings::default()).unwrap();
+    assert_eq!(b.termination, Termination::Event("x = 1"));
+    let e: Vec<_> = b.events.iter().collect();
+    assert_eq!(e.len(), 2);
+    assert!((e[0].x[0] - 0.2).abs() < 1e-12);
+    assert!((e[0].x[1] - (0.008 - 0.2)).abs() < 1e-12);
+    assert!((e[1].x[0] - 1.0).abs() < 1e-12 && e[1].x[1].abs() < 1e-12);
+    assert_eq!(b.points.last().unwrap().x, e[1].x);
+}
+
+/// Chart 0: the line λ = x up to x = 1; chart 1: the circle (x−1)² + (λ−2)² = 1 from its bottom,
+/// oriented to go on the way the line went, up to its top (a fold of λ).
+struct LineThenCircle {
+    events: [Vec<Event>; 2],
+}
+
+impl Problem<1, 2> for LineThenCircle {
+    fn coordinate_names(&self) -> [&'static str; 2] {
+        ["x", "lambda"]
+    }
+    fn chart_names(&self) -> &[&'static str] {
+        &["line", "circle"]
+    }
+    fn residual(&self, chart: usize, v: &SVector<f64, 2>) -> SVector<f64, 1> {
+        match chart {
+            0 => vector![v[1] - v[0]],
+            _ => vector![(v[0] - 1.0).powi(2) + (v[1] - 2.0).powi(2) - 1.0],
+        }
+    }
+    fn jacobian(&self, chart: usize, v: &SVector<f64, 2>) -> SMatrix<f64, 1, 2> {
+        match chart {
+            0 => matrix![-1.0, 1.0],
+            _ => matrix![2.0 * (v[0] - 1.0), 2.0 * (v[1] - 2.0)],
+        }
+    }
+    fn events(&self, chart: usize) -> &[Event] {
+        &self.events[chart]
+    }
+}
+
+#[test]
+fn a_chart_switch_continues_from_the_located_point() {
+    let p = LineThenCircle {
+        events: [
+            vec![Event::crossing(
+                "corner",
+                0,
+                1.0,
+                EventAction::SwitchChart(1),
+            )],
+            vec![Event::fold("top", 1, EventAction::Terminate)],
+        ],
+    };
+    let start = Start {
+        chart: 0,
+        point: vector![0.0, 0.0],
+        fixed: 0,
+        heading: Heading::increasing(0),
+    };
+    let b = continuation(&p, &start, &Settings::default()).unwrap();
+    assert_eq!(b.termination, Termination::Event("top"));
+    let corner = b.events_named("corner").next().unwrap();
+    assert!((corner.x - vector![1.0, 1.0]).amax() < 1e-12);
+    let top = b.events_named("top").next().unwrap();
+    assert_eq!(top.chart, 1);
+    assert!((top.x - vector![1.0, 3.0]).amax() < 1e-12, "{}", top.x);
+    // The circle was entered going to +x (the line's direction), so it passed x = 2 on its way.
+    assert!(b.points.iter().any(|p| p.chart == 1 && p.x[0] > 1.99));
+}
+
+/// λ = √x ends at x = 0 and is NaN beyond: the steps collapse there and the error says where.
+struct SquareRoot;
+
+impl Problem<1, 2> for SquareRoot {
+    fn coordinate_names(&self) -> [&'static str; 2] {
+        ["x", "lambda"]
+    }
+    fn residual(&self, _: usize, v: &SVector<f64, 2>) -> SVector<f64, 1> {
+        vector![v[1] - v[0].sqrt()]
+    }
+    fn jacobian(&self, _: usize, v: &SVector<f64, 2>) -> SMatrix<f64, 1, 2> {
+        matrix![-0.5 / v[0].sqrt(), 1.0]
+    }
+}
+
+#[test]
+fn step_collapse_reports_where_and_why() {
+    let start = Start {
+        chart: 0,
+        point: vector![1.0, 1.0],
+        fixed: 0,
+        heading: Heading::decreasing(0),
+    };
+    let err = match continuation(&SquareRoot, &start, &Settings::default()) {
+        Ok(b) => panic!(
+            "expected a failure, got {:?} after {:?}, last {:?}",
+            b.termination,
+            b.stats,
+            b.points.last()
+        ),
+        Err(e) => e,
+    };
+    match &err {
+        ContinuationError::StepCollapsed {
+            halvings, location, ..
+        } => {
+            assert!(*halvings >= 1, "{err}");
+            assert!(location.point[0].1.abs() < 1e-3, "{err}");
+            assert!(location.arclength > 1.0, "{err}");
+        }
+        other => panic!("expected a step collapse, got {other}"),
+    }
+    let msg = err.to_string();
+    assert!(
+        msg.contains("ds_min") && msg.contains("x = ") && msg.contains("lambda = "),
+        "{msg}"
+    );
+}
+
+struct NoSolution;
+
+impl Problem<1, 2> for NoSolution {
+    fn coordinate_names(&self) -> [&'static str; 2] {
+        ["x", "lambda"]
+    }
+    fn residual(&self, _: usize, v: &SVector<f64, 2>) -> SVector<f64, 1> {
+        vector![v[0] * v[0] + v[1] * v[1] + 1.0]
+    }
+}
+
+#[test]
+fn a_start_off_every_curve_fails_cleanly() {
+    let start = Start {
+        chart: 0,
+        point: vector![0.5, 0.5],
+        fixed: 1,
+        heading: Heading::increasing(0),
+    };
+    let err = continuation(&NoSolution, &start, &Settings::default()).unwrap_err();
+    assert!(
+        matches!(err, ContinuationError::StartFailed { .. }),
+        "{err}"
+    );
+}
+
+struct Cross;
+
+impl Problem<1, 2> for Cross {
+    fn coordinate_names(&self) -> [&'static str; 2] {
+        ["x", "lambda"]
+    }
+    fn residual(&self, _: usize, v: &SVector<f64, 2>) -> SVector<f64, 1> {
+        vector![v[0] * v[1]]
+    }
+}
+
+#[test]
+fn a_branch_point_has_no_tangent() {
+    let start = Start {
+        chart: 0,
+        point: vector![0.0, 0.0],
+        fixed: 1,
+        heading: Heading::increasing(0),
+    };
+    let err = continuation(&Cross, &start, &Settings::default()).unwrap_err();
+    assert!(matches!(err, ContinuationError::NoTangent { .. }), "{err}");
+}
+
+#[test]
+fn invalid_settings_are_refused() {
+    let start = Start {
+        chart: 0,
+        point: vector![0.0, 0.0],
+        fixed: 1,
+        heading: Heading::increasing(0),
+    };
+    let settings = Settings {
+        ds: 1.0,
+        ds_max: 0.5,
+        ..Settings::default()
+    };
+    let err = continuation(&SCurve::default(), &start, &settings).unwrap_err();
+    let msg = err.to_string();
+    assert!(msg.contains("ds = 1") && msg.contains("ds_max"), "{msg}");
+}
