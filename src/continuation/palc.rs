@@ -55,6 +55,8 @@ pub enum Termination {
 /// A traced branch.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Branch<const N: usize> {
+    /// The start point, corrected onto the curve (kept even when points are not).
+    pub start: PathPoint<N>,
     /// Accepted points and located events in arclength order (empty unless `store_points`).
     pub points: Vec<PathPoint<N>>,
     pub events: Vec<LocatedEvent<N>>,
@@ -220,6 +222,11 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
             s: 0.0,
         };
         let mut branch = Branch {
+            start: PathPoint {
+                arclength: 0.0,
+                chart,
+                x: head.y.component_mul(&self.scale),
+            },
             points: Vec::new(),
             events: Vec::new(),
             termination: Termination::MaxSteps,
@@ -257,10 +264,20 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
                 self.reject(&mut ds, &mut halvings, chart, &head, failure)?;
                 continue;
             }
+            let outcome =
+                match self.events_on_step(chart, &head, &next, at_chart_start, &mut branch) {
+                    Ok(outcome) => outcome,
+                    // An event the step cannot resolve (a correction inside it failed): a
+                    // shorter step will bracket it more tightly.
+                    Err(ContinuationError::EventLocation { event, failure, .. }) => {
+                        let why = format!("locating event '{event}' failed: {failure}");
+                        self.reject(&mut ds, &mut halvings, chart, &head, why)?;
+                        continue;
+                    }
+                    Err(e) => return Err(e),
+                };
             halvings = 0;
             self.stats.accepted_steps += 1;
-            let outcome =
-                self.events_on_step(chart, &head, &next, step, at_chart_start, &mut branch)?;
             at_chart_start = false;
             match outcome {
                 StepOutcome::Finished(t) => break t,
@@ -361,49 +378,60 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         ))
     }
 
-    /// Value whose sign change marks `event` (scaled units).
-    fn indicator(&self, event: &Event, y: &SVector<f64, N>, tau: &SVector<f64, N>) -> f64 {
-        match event.kind {
-            EventKind::Fold { coordinate } => tau[coordinate],
-            EventKind::Crossing { coordinate, value } => {
-                y[coordinate] - value / self.scale[coordinate]
-            }
-        }
+    /// Value whose sign change marks `event`.
+    fn indicator(&self, chart: ChartId, event: &Event, h: &Head<N>) -> f64 {
+        indicator(self.problem, chart, &self.scale, event, h)
     }
 
     /// Detects the events of `chart` between `a` and `b`, locates them, records them in order and
     /// carries out the first terminal or switching one.
-    #[allow(clippy::too_many_arguments)]
     fn events_on_step(
         &mut self,
         chart: ChartId,
         a: &Head<N>,
         b: &Head<N>,
-        step: f64,
         at_chart_start: bool,
         branch: &mut Branch<N>,
     ) -> Result<StepOutcome<N>, ContinuationError> {
         let events = self.problem.events(chart);
-        let mut found: Vec<(f64, usize, Head<N>)> = Vec::new();
         let on_event = if at_chart_start {
             1e3 * self.settings.event_tolerance
         } else {
             0.0
         };
+        let changes =
+            |g0: f64, g1: f64| !(g0.abs() <= on_event || (g1 != 0.0 && (g0 > 0.0) == (g1 > 0.0)));
+        // First where the chart ends in this step (its earliest terminal or switching event):
+        // events beyond it are not on this chart.
+        let mut end: Option<(usize, Head<N>)> = None;
         for (index, event) in events.iter().enumerate() {
-            let g0 = self.indicator(event, &a.y, &a.tau);
-            let g1 = self.indicator(event, &b.y, &b.tau);
-            if g0.abs() <= on_event || (g1 != 0.0 && (g0 > 0.0) == (g1 > 0.0)) {
+            if event.action == EventAction::Report {
                 continue;
             }
-            let at = self.locate(chart, event, a, b, step, g0, g1)?;
-            found.push((at.s, index, at));
+            let limit = end.map_or(*b, |(_, h)| h);
+            let g0 = self.indicator(chart, event, a);
+            let g1 = self.indicator(chart, event, &limit);
+            if changes(g0, g1) {
+                let at = self.locate(chart, event, a, &limit, limit.s - a.s, g0, g1)?;
+                end = Some((index, at));
+            }
         }
-        if found.is_empty() {
-            return Ok(StepOutcome::Continue);
+        let limit = end.map_or(*b, |(_, h)| h);
+        let mut found: Vec<(usize, Head<N>)> = Vec::new();
+        for (index, event) in events.iter().enumerate() {
+            if event.action != EventAction::Report {
+                continue;
+            }
+            let g0 = self.indicator(chart, event, a);
+            let g1 = self.indicator(chart, event, &limit);
+            if changes(g0, g1) {
+                let at = self.locate(chart, event, a, &limit, limit.s - a.s, g0, g1)?;
+                found.push((index, at));
+            }
         }
-        found.sort_by(|p, q| p.0.total_cmp(&q.0));
-        for (_, index, at) in found {
+        found.sort_by(|p, q| p.1.s.total_cmp(&q.1.s));
+        found.extend(end);
+        for (index, at) in found {
             let event = events[index];
             branch.events.push(LocatedEvent {
                 name: event.name,
@@ -443,6 +471,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         g1: f64,
     ) -> Result<Head<N>, ContinuationError> {
         let sc = self.chart(chart);
+        let problem = self.problem;
         let settings = self.settings;
         let scale = self.scale;
         let mut stats = self.stats;
@@ -459,17 +488,11 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
                 s: a.s + t,
             })
         };
-        let indicator = |h: &Head<N>| match event.kind {
-            EventKind::Fold { coordinate } => h.tau[coordinate],
-            EventKind::Crossing { coordinate, value } => {
-                h.y[coordinate] - value / scale[coordinate]
-            }
-        };
         let root = brent_root(
             |t| {
                 let h = evaluate(t, &mut stats)?;
                 last = Some((t, h));
-                Ok(indicator(&h))
+                Ok(indicator(problem, chart, &scale, event, &h))
             },
             0.0,
             step,
@@ -529,6 +552,26 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
             tau,
             s: at.s,
         })
+    }
+}
+
+/// Value whose sign change marks `event` at `h` (folds and crossings in scaled units).
+fn indicator<P: Problem<M, N>, const M: usize, const N: usize>(
+    problem: &P,
+    chart: ChartId,
+    scale: &SVector<f64, N>,
+    event: &Event,
+    h: &Head<N>,
+) -> f64 {
+    match event.kind {
+        EventKind::Fold { coordinate } => h.tau[coordinate],
+        EventKind::Crossing { coordinate, value } => h.y[coordinate] - value / scale[coordinate],
+        EventKind::Indicator { id } => problem.indicator(
+            chart,
+            id,
+            &h.y.component_mul(scale),
+            &h.tau.component_mul(scale),
+        ),
     }
 }
 

@@ -13,6 +13,10 @@ pub enum EventKind {
     Fold { coordinate: usize },
     /// A coordinate crosses a value.
     Crossing { coordinate: usize, value: f64 },
+    /// A function of the point and its tangent, [`Problem::indicator`] number `id`, changes
+    /// sign: for turning points that need more than one tangent component (for example "F turns
+    /// where a > 0", which must not count the turn every path of a sphere has at a = 0).
+    Indicator { id: usize },
 }
 
 /// What the engine does once an event is located.
@@ -39,6 +43,14 @@ impl Event {
         Self {
             name,
             kind: EventKind::Fold { coordinate },
+            action,
+        }
+    }
+
+    pub const fn indicator(name: &'static str, id: usize, action: EventAction) -> Self {
+        Self {
+            name,
+            kind: EventKind::Indicator { id },
             action,
         }
     }
@@ -116,6 +128,18 @@ pub trait Problem<const M: usize, const N: usize> {
     /// Events watched on `chart`.
     fn events(&self, _chart: ChartId) -> &[Event] {
         &[]
+    }
+
+    /// Indicator function `id` of `chart` at `x` with unit tangent direction `tangent` (problem
+    /// units: scale ∘ τ); its sign changes mark an [`EventKind::Indicator`] event.
+    fn indicator(
+        &self,
+        _chart: ChartId,
+        _id: usize,
+        _x: &SVector<f64, N>,
+        _tangent: &SVector<f64, N>,
+    ) -> f64 {
+        0.0
     }
 
     /// Maps a located switching event on chart `from` to the start point on chart `to`.

@@ -1,0 +1,583 @@
+//! The paper's meniscus model (PHYSICS.md, (1)–(10)) in Maugis units.
+//!
+//! Coordinates x = (P, A, Δ, u): force, contact radius, approach and u = √(A₁² − A²), the width
+//! of the meniscus annulus in the stable form of `gap`. Two charts:
+//! - contact (A > 0):  λ·f(A, u) = 2,  P = A³ − (πλ/2) u²,  Δ = A²;
+//! - bridge (A = 0):   u²/2 − Δ = z̄* = 2/(πλ),  P = −(πλ/2) u²   (u = A₁ there).
+//!
+//! C is the fold of P on the contact chart at A > 0, located as the zero of the slope dP/dΔ
+//! along the branch (implicit u(A)); F also turns in A at the point contact A = 0, but dP/dΔ
+//! stays −πλ/2 there, so only C counts. D, the crossing A = 0, switches to the bridge; H is the
+//! fold of Δ on the bridge (u → 0), where the bridge ruptures.
+//!
+//! With a molecular film in "exclude" mode a fifth coordinate u_m marks the dry inner edge of the
+//! meniscus (z = h_m), and the bridge has a dry core until Δ = −h̄_m.
+
+use std::f64::consts::PI;
+
+use nalgebra::{matrix, vector, SMatrix, SVector};
+
+use crate::continuation::{
+    brent_root, ChartEntry, ChartId, Event, EventAction, Heading, Problem, Start,
+};
+
+use super::gap::Shape;
+use super::{stable_root, Derived, LandmarkSpec, Model, ModelError, ModelKind, Roles, State};
+
+const P: usize = 0;
+const A: usize = 1;
+const D: usize = 2;
+const U: usize = 3;
+const UM: usize = 4;
+
+/// Undeformed shape outside the contact.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Geometry {
+    /// r²/2R: exact Hertz.
+    #[default]
+    Paraboloid,
+    /// R − √(R² − r²) in the undeformed part of the gap.
+    Sphere,
+}
+
+/// What a molecular water film of thickness h_m does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FilmMode {
+    /// Only flag z* < h_m (no meniscus can form there: the paper's dashed curve).
+    Validity,
+    /// The Laplace pressure acts only where h_m ≤ z ≤ z*.
+    Exclude,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MolecularFilm {
+    /// h_m (m).
+    pub thickness: f64,
+    pub mode: FilmMode,
+}
+
+/// Options of the meniscus model; the defaults cost nothing.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct MeniscusOptions {
+    pub geometry: Geometry,
+    pub film: Option<MolecularFilm>,
+}
+
+/// The parameters every chart needs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Params {
+    pub lambda: f64,
+    /// z̄* = 2/(πλ).
+    pub zbar: f64,
+    pub shape: Shape,
+}
+
+impl Params {
+    pub fn new(derived: &Derived, geometry: Geometry) -> Self {
+        Self {
+            lambda: derived.lambda,
+            zbar: 2.0 / (PI * derived.lambda),
+            shape: Shape {
+                sphere_slenderness: match geometry {
+                    Geometry::Paraboloid => None,
+                    Geometry::Sphere => Some(derived.units.slenderness),
+                },
+            },
+        }
+    }
+
+    /// u solving λ·gap(A, u) = level·2 (level = h/z* for the film edge, 1 for the meniscus).
+    fn edge(&self, a: f64, level: f64) -> Option<f64> {
+        let target = 2.0 * level;
+        let g = |u: f64| self.lambda * self.shape.contact_gap(a, u).value - target;
+        // f ≥ (π/2)(u² − A²), so u² ≤ A² + 2·target/(πλ) brackets the root.
+        let hi = (a * a + 2.0 * target / (PI * self.lambda)).sqrt() * 1.000_001 + 1e-300;
+        let (f_lo, f_hi) = (-target, g(hi));
+        if !(f_hi >= 0.0) {
+            return None;
+        }
+        let (u, _) = brent_root::<()>(|u| Ok(g(u)), 0.0, hi, f_lo, f_hi, 0.0, 200).ok()?;
+        Some(u)
+    }
+
+    /// The water bridge of (10) on (P, A, Δ, u): A = 0, height(u²) − Δ = z̄*, P = −(πλ/2)u².
+    /// Bradley's model shares it.
+    pub fn bridge_residual(&self, x: &SVector<f64, 4>) -> SVector<f64, 3> {
+        let (h, _) = self.shape.height(x[U] * x[U]);
+        vector![
+            x[A],
+            h - x[D] - self.zbar,
+            x[P] + 0.5 * PI * self.lambda * x[U] * x[U]
+        ]
+    }
+
+    pub fn bridge_jacobian(&self, x: &SVector<f64, 4>) -> SMatrix<f64, 3, 4> {
+        let u = x[U];
+        let (_, dh) = self.shape.height(u * u);
+        matrix![
+            0.0, 1.0, 0.0, 0.0;
+            0.0, 0.0, -1.0, 2.0 * u * dh;
+            1.0, 0.0, 0.0, PI * self.lambda * u
+        ]
+    }
+
+    /// dP/dΔ along the contact branch, P = A³ − (πλ/2) Σ sign·u², each u on its own edge
+    /// λ·gap(A, u) = const: 3A²/(2A) + (πλ/2) Σ sign·u (∂_A gap / A) / ∂_u gap. Finite at A = 0.
+    pub fn slope(&self, a: f64, edges: &[(f64, f64)]) -> f64 {
+        let mut s = 1.5 * a;
+        for &(u, sign) in edges {
+            let g = self.shape.contact_gap(a, u);
+            s += sign * 0.5 * PI * self.lambda * u * g.d_a_over_a / g.d_u;
+        }
+        s
+    }
+
+    /// Bridge from the apex height: u such that height(u²) − Δ = level·z̄*.
+    pub fn bridge_width(&self, delta: f64, level: f64) -> f64 {
+        // Paraboloid: u² = 2(Δ + level z̄*); the sphere adds a small excess, solved by Newton.
+        let target = delta + level * self.zbar;
+        let mut rho2 = 2.0 * target;
+        for _ in 0..4 {
+            let (h, dh) = self.shape.height(rho2);
+            rho2 -= (h - target) / dh;
+        }
+        rho2.max(0.0).sqrt()
+    }
+}
+
+/// Contact-chart rows shared by both variants: the meniscus edge and the approach.
+fn contact_edge_rows(p: &Params, a: f64, u: f64) -> (f64, [f64; 2]) {
+    let g = p.shape.contact_gap(a, u);
+    (
+        p.lambda * g.value - 2.0,
+        [p.lambda * g.d_a, p.lambda * g.d_u],
+    )
+}
+
+/// The meniscus model without film exclusion: coordinates (P, A, Δ, u).
+#[derive(Clone, Debug)]
+pub struct Meniscus {
+    p: Params,
+    options: MeniscusOptions,
+    derived: Derived,
+    scales: SVector<f64, 4>,
+    events: [Vec<Event>; 2],
+}
+
+const LANDMARKS: [LandmarkSpec; 3] = [
+    LandmarkSpec {
+        event: "C",
+        label: "C",
+        roles: Roles::FIXED_LOAD,
+        description: "fixed-load pull-off: fold dF/da = 0 on the contact branch",
+    },
+    LandmarkSpec {
+        event: "D",
+        label: "D",
+        roles: Roles::FIXED_LOAD,
+        description: "point contact a = 0, delta = 0: the meniscus becomes a bridge (the \
+                      fixed-load pull-off where the force has no fold C before it)",
+    },
+    LandmarkSpec {
+        event: "H",
+        label: "H",
+        roles: Roles::FIXED_GRIPS,
+        description: "fixed-grips pull-off: the bridge ruptures, a1 = 0, delta = -z*",
+    },
+];
+
+impl Meniscus {
+    /// The model for `derived`; `options.film` in exclude mode needs [`MeniscusWithFilm`].
+    pub fn new(derived: &Derived, options: MeniscusOptions) -> Result<Self, ModelError> {
+        if matches!(options.film, Some(f) if f.mode == FilmMode::Exclude) {
+            return Err(ModelError::Unsupported(
+                "film exclusion needs MeniscusWithFilm".into(),
+            ));
+        }
+        let p = Params::new(derived, options.geometry);
+        let (a0, u0) = zero_load_contact(&p).ok_or_else(|| ModelError::Start {
+            force: 0.0,
+            reason: "no contact state at zero load".into(),
+        })?;
+        let u_d = (2.0 * p.zbar).sqrt();
+        let scales = vector![2.0, a0, (a0 * a0).max(p.zbar), u0.max(u_d)];
+        Ok(Self {
+            p,
+            options,
+            derived: *derived,
+            scales,
+            events: [
+                vec![
+                    Event::indicator("C", 0, EventAction::Report),
+                    Event::crossing("D", A, 0.0, EventAction::SwitchChart(1)),
+                ],
+                vec![Event::fold("H", D, EventAction::Terminate)],
+            ],
+        })
+    }
+
+    pub fn lambda(&self) -> f64 {
+        self.p.lambda
+    }
+
+    /// The contact state at contact radius A: (P, u), or `None` if it has no meniscus edge.
+    pub fn contact_state(&self, a: f64) -> Option<(f64, f64)> {
+        let u = self.p.edge(a, 1.0)?;
+        Some((a * a * a - 0.5 * PI * self.p.lambda * u * u, u))
+    }
+
+    /// dP/dA along the contact branch at A: 3A² + πλ u f_A / f_u (implicit u(A)).
+    pub fn force_slope(&self, a: f64) -> Option<f64> {
+        let u = self.p.edge(a, 1.0)?;
+        let g = self.p.shape.contact_gap(a, u);
+        Some(3.0 * a * a + PI * self.p.lambda * u * g.d_a / g.d_u)
+    }
+
+    /// The Grobelny et al. variant (PHYSICS.md): the capillary force at zero applied load, taken
+    /// alone as the pull-off force (F_H dropped from (5)); returned at the zero-load state.
+    pub fn grobelny_pulloff(&self) -> Option<State> {
+        let (a0, u0) = zero_load_contact(&self.p)?;
+        Some(State {
+            force: -0.5 * PI * self.p.lambda * u0 * u0,
+            contact_radius: a0,
+            approach: a0 * a0,
+            meniscus_radius: Some(a0.hypot(u0)),
+        })
+    }
+}
+
+/// The contact radius and meniscus width at zero load (point A).
+fn zero_load_contact(p: &Params) -> Option<(f64, f64)> {
+    let force = |a: f64| {
+        p.edge(a, 1.0)
+            .map(|u| a * a * a - 0.5 * PI * p.lambda * u * u)
+    };
+    let a0 = stable_root(0.0, force, 1.0).ok()?;
+    Some((a0, p.edge(a0, 1.0)?))
+}
+
+impl Problem<3, 4> for Meniscus {
+    fn coordinate_names(&self) -> [&'static str; 4] {
+        ["force", "contact_radius", "approach", "meniscus_width"]
+    }
+    fn chart_names(&self) -> &[&'static str] {
+        &["contact", "bridge"]
+    }
+    fn scales(&self) -> SVector<f64, 4> {
+        self.scales
+    }
+    fn events(&self, chart: ChartId) -> &[Event] {
+        &self.events[chart.min(1)]
+    }
+
+    fn residual(&self, chart: ChartId, x: &SVector<f64, 4>) -> SVector<f64, 3> {
+        let (pf, a, d, u) = (x[P], x[A], x[D], x[U]);
+        let l = self.p.lambda;
+        if chart == 0 {
+            let (edge, _) = contact_edge_rows(&self.p, a, u);
+            vector![edge, pf - a * a * a + 0.5 * PI * l * u * u, d - a * a]
+        } else {
+            self.p.bridge_residual(x)
+        }
+    }
+
+    fn jacobian(&self, chart: ChartId, x: &SVector<f64, 4>) -> SMatrix<f64, 3, 4> {
+        let (a, u) = (x[A], x[U]);
+        let l = self.p.lambda;
+        if chart == 0 {
+            let (_, [ea, eu]) = contact_edge_rows(&self.p, a, u);
+            matrix![
+                0.0, ea, 0.0, eu;
+                1.0, -3.0 * a * a, 0.0, PI * l * u;
+                0.0, -2.0 * a, 1.0, 0.0
+            ]
+        } else {
+            self.p.bridge_jacobian(x)
+        }
+    }
+
+    fn indicator(&self, _: ChartId, _: usize, x: &SVector<f64, 4>, _: &SVector<f64, 4>) -> f64 {
+        self.p.slope(x[A], &[(x[U], 1.0)])
+    }
+
+    fn enter_chart(&self, _from: ChartId, _to: ChartId, x: &SVector<f64, 4>) -> ChartEntry<4> {
+        // At D, u = A₁ on both charts; A = 0 and Δ = 0 exactly.
+        let mut point = *x;
+        point[A] = 0.0;
+        point[D] = 0.0;
+        ChartEntry {
+            point,
+            heading: Some(Heading::decreasing(D)),
+        }
+    }
+}
+
+impl Model<3, 4> for Meniscus {
+    fn kind(&self) -> ModelKind {
+        ModelKind::Meniscus
+    }
+
+    fn start(&self, force: f64) -> Result<Start<4>, ModelError> {
+        let a = stable_root(
+            force,
+            |a| self.contact_state(a).map(|s| s.0),
+            self.scales[A],
+        )
+        .map_err(|reason| ModelError::Start { force, reason })?;
+        let (pf, u) = self.contact_state(a).ok_or_else(|| ModelError::Start {
+            force,
+            reason: format!("no meniscus edge at A = {a}"),
+        })?;
+        Ok(Start {
+            chart: 0,
+            point: vector![pf, a, a * a, u],
+            fixed: A,
+            heading: Heading::decreasing(A),
+        })
+    }
+
+    fn state(&self, chart: ChartId, x: &SVector<f64, 4>) -> State {
+        let a = if chart == 0 { x[A] } else { 0.0 };
+        State {
+            force: x[P],
+            contact_radius: a,
+            approach: x[D],
+            meniscus_radius: Some(a.hypot(x[U])),
+        }
+    }
+
+    fn landmarks(&self) -> &[LandmarkSpec] {
+        &LANDMARKS
+    }
+
+    fn warnings(&self) -> Vec<String> {
+        film_validity_warnings(&self.derived, self.options.film)
+    }
+}
+
+fn film_validity_warnings(derived: &Derived, film: Option<MolecularFilm>) -> Vec<String> {
+    match film {
+        Some(f) if derived.meniscus_height < f.thickness => vec![format!(
+            "z* = {:.4e} m is below the molecular film thickness h_m = {:.4e} m: no meniscus can \
+             form at this humidity, the model is outside its validity",
+            derived.meniscus_height, f.thickness
+        )],
+        _ => Vec::new(),
+    }
+}
+
+/// The meniscus model with the Laplace pressure excluded where z < h_m: (P, A, Δ, u, u_m).
+/// Charts: contact; bridge with a dry core (r² < 2R(h_m + δ)); bridge.
+#[derive(Clone, Debug)]
+pub struct MeniscusWithFilm {
+    p: Params,
+    /// h_m / z* < 1.
+    film_level: f64,
+    derived: Derived,
+    film: MolecularFilm,
+    scales: SVector<f64, 5>,
+    events: [Vec<Event>; 3],
+}
+
+impl MeniscusWithFilm {
+    /// `None` when z* ≤ h_m: no meniscus, no adhesion (the caller reports that).
+    pub fn new(
+        derived: &Derived,
+        geometry: Geometry,
+        film: MolecularFilm,
+    ) -> Result<Option<Self>, ModelError> {
+        let level = film.thickness / derived.meniscus_height;
+        if !(level < 1.0) {
+            return Ok(None);
+        }
+        let p = Params::new(derived, geometry);
+        let model = |a0: f64, u0: f64| {
+            let u_d = (2.0 * p.zbar).sqrt();
+            Self {
+                p,
+                film_level: level,
+                derived: *derived,
+                film,
+                scales: vector![2.0, a0, (a0 * a0).max(p.zbar), u0.max(u_d), u0.max(u_d)],
+                events: [
+                    vec![
+                        Event::indicator("C", 0, EventAction::Report),
+                        Event::crossing("D", A, 0.0, EventAction::SwitchChart(1)),
+                    ],
+                    vec![Event::fold("core closes", D, EventAction::SwitchChart(2))],
+                    vec![Event::fold("H", D, EventAction::Terminate)],
+                ],
+            }
+        };
+        let probe = model(1.0, 1.0);
+        let a0 = stable_root(0.0, |a| probe.contact_state(a).map(|s| s.0), 1.0)
+            .map_err(|reason| ModelError::Start { force: 0.0, reason })?;
+        let (_, u0, _) = probe.contact_state(a0).ok_or_else(|| ModelError::Start {
+            force: 0.0,
+            reason: "no contact state at zero load".into(),
+        })?;
+        Ok(Some(model(a0, u0)))
+    }
+
+    /// (P, u, u_m) at contact radius A.
+    pub fn contact_state(&self, a: f64) -> Option<(f64, f64, f64)> {
+        let u = self.p.edge(a, 1.0)?;
+        let um = self.p.edge(a, self.film_level)?;
+        Some((
+            a * a * a - 0.5 * PI * self.p.lambda * (u * u - um * um),
+            u,
+            um,
+        ))
+    }
+}
+
+impl Problem<4, 5> for MeniscusWithFilm {
+    fn coordinate_names(&self) -> [&'static str; 5] {
+        [
+            "force",
+            "contact_radius",
+            "approach",
+            "meniscus_width",
+            "film_edge_width",
+        ]
+    }
+    fn chart_names(&self) -> &[&'static str] {
+        &["contact", "bridge with dry core", "bridge"]
+    }
+    fn scales(&self) -> SVector<f64, 5> {
+        self.scales
+    }
+    fn events(&self, chart: ChartId) -> &[Event] {
+        &self.events[chart.min(2)]
+    }
+
+    fn residual(&self, chart: ChartId, x: &SVector<f64, 5>) -> SVector<f64, 4> {
+        let (pf, a, d, u, um) = (x[P], x[A], x[D], x[U], x[UM]);
+        let half = 0.5 * PI * self.p.lambda;
+        match chart {
+            0 => {
+                let (edge, _) = contact_edge_rows(&self.p, a, u);
+                let inner =
+                    self.p.lambda * self.p.shape.contact_gap(a, um).value - 2.0 * self.film_level;
+                vector![
+                    edge,
+                    pf - a * a * a + half * (u * u - um * um),
+                    d - a * a,
+                    inner
+                ]
+            }
+            1 => {
+                let (h, _) = self.p.shape.height(u * u);
+                let (hm, _) = self.p.shape.height(um * um);
+                vector![
+                    a,
+                    h - d - self.p.zbar,
+                    pf + half * (u * u - um * um),
+                    hm - d - self.film_level * self.p.zbar
+                ]
+            }
+            _ => {
+                let (h, _) = self.p.shape.height(u * u);
+                vector![a, h - d - self.p.zbar, pf + half * u * u, um]
+            }
+        }
+    }
+
+    fn jacobian(&self, chart: ChartId, x: &SVector<f64, 5>) -> SMatrix<f64, 4, 5> {
+        let (a, u, um) = (x[A], x[U], x[UM]);
+        let pl = PI * self.p.lambda;
+        match chart {
+            0 => {
+                let (_, [ea, eu]) = contact_edge_rows(&self.p, a, u);
+                let g = self.p.shape.contact_gap(a, um);
+                let l = self.p.lambda;
+                matrix![
+                    0.0, ea, 0.0, eu, 0.0;
+                    1.0, -3.0 * a * a, 0.0, pl * u, -pl * um;
+                    0.0, -2.0 * a, 1.0, 0.0, 0.0;
+                    0.0, l * g.d_a, 0.0, 0.0, l * g.d_u
+                ]
+            }
+            1 => {
+                let (_, dh) = self.p.shape.height(u * u);
+                let (_, dhm) = self.p.shape.height(um * um);
+                matrix![
+                    0.0, 1.0, 0.0, 0.0, 0.0;
+                    0.0, 0.0, -1.0, 2.0 * u * dh, 0.0;
+                    1.0, 0.0, 0.0, pl * u, -pl * um;
+                    0.0, 0.0, -1.0, 0.0, 2.0 * um * dhm
+                ]
+            }
+            _ => {
+                let (_, dh) = self.p.shape.height(u * u);
+                matrix![
+                    0.0, 1.0, 0.0, 0.0, 0.0;
+                    0.0, 0.0, -1.0, 2.0 * u * dh, 0.0;
+                    1.0, 0.0, 0.0, pl * u, 0.0;
+                    0.0, 0.0, 0.0, 0.0, 1.0
+                ]
+            }
+        }
+    }
+
+    fn indicator(&self, _: ChartId, _: usize, x: &SVector<f64, 5>, _: &SVector<f64, 5>) -> f64 {
+        self.p.slope(x[A], &[(x[U], 1.0), (x[UM], -1.0)])
+    }
+
+    fn enter_chart(&self, _from: ChartId, to: ChartId, x: &SVector<f64, 5>) -> ChartEntry<5> {
+        let mut point = *x;
+        point[A] = 0.0;
+        if to == 1 {
+            point[D] = 0.0;
+        } else {
+            point[UM] = 0.0;
+        }
+        ChartEntry {
+            point,
+            heading: Some(Heading::decreasing(D)),
+        }
+    }
+}
+
+impl Model<4, 5> for MeniscusWithFilm {
+    fn kind(&self) -> ModelKind {
+        ModelKind::Meniscus
+    }
+
+    fn start(&self, force: f64) -> Result<Start<5>, ModelError> {
+        let a = stable_root(
+            force,
+            |a| self.contact_state(a).map(|s| s.0),
+            self.scales[A],
+        )
+        .map_err(|reason| ModelError::Start { force, reason })?;
+        let (pf, u, um) = self.contact_state(a).ok_or_else(|| ModelError::Start {
+            force,
+            reason: format!("no meniscus edge at A = {a}"),
+        })?;
+        Ok(Start {
+            chart: 0,
+            point: vector![pf, a, a * a, u, um],
+            fixed: A,
+            heading: Heading::decreasing(A),
+        })
+    }
+
+    fn state(&self, chart: ChartId, x: &SVector<f64, 5>) -> State {
+        let a = if chart == 0 { x[A] } else { 0.0 };
+        State {
+            force: x[P],
+            contact_radius: a,
+            approach: x[D],
+            meniscus_radius: Some(a.hypot(x[U])),
+        }
+    }
+
+    fn landmarks(&self) -> &[LandmarkSpec] {
+        &LANDMARKS
+    }
+
+    fn warnings(&self) -> Vec<String> {
+        film_validity_warnings(&self.derived, Some(self.film))
+    }
+}

@@ -1,0 +1,61 @@
+//! Independent references for the continuation's landmarks: plain one-dimensional solves with
+//! argmin's Brent root finder, a code path that shares the physics functions but none of the
+//! engine (no tangents, no arclength, no bordered systems).
+
+use argmin::core::{CostFunction, Error as ArgminError, Executor};
+use argmin::solver::brent::BrentRoot;
+
+use super::meniscus::Meniscus;
+
+struct Scalar<F: Fn(f64) -> Option<f64>>(F);
+
+impl<F: Fn(f64) -> Option<f64>> CostFunction for Scalar<F> {
+    type Param = f64;
+    type Output = f64;
+    fn cost(&self, x: &f64) -> Result<f64, ArgminError> {
+        (self.0)(*x).ok_or_else(|| ArgminError::msg(format!("no value at {x}")))
+    }
+}
+
+/// Root of `f` on [lo, hi] by argmin's Brent (relative tolerance `tol`).
+pub fn argmin_root(
+    f: impl Fn(f64) -> Option<f64>,
+    lo: f64,
+    hi: f64,
+    tol: f64,
+) -> Result<f64, String> {
+    let result = Executor::new(Scalar(f), BrentRoot::new(lo, hi, tol))
+        .configure(|s| s.max_iters(500))
+        .run()
+        .map_err(|e| e.to_string())?;
+    result
+        .state
+        .best_param
+        .or(result.state.param)
+        .ok_or_else(|| "argmin returned no root".to_string())
+}
+
+/// The meniscus fold C by Brent on dP/dA = 0 (analytic slope, u(A) solved per A).
+/// Brackets the root by scanning A downward from the zero-load radius.
+pub fn meniscus_fold(model: &Meniscus, a_start: f64) -> Result<(f64, f64), String> {
+    let slope = |a: f64| model.force_slope(a);
+    let mut hi = a_start;
+    let s_hi = slope(hi).ok_or("no slope at the start")?;
+    if !(s_hi > 0.0) {
+        return Err(format!("dP/dA = {s_hi} at the start is not positive"));
+    }
+    let mut lo = hi;
+    loop {
+        lo *= 0.8;
+        if lo < 1e-300 {
+            return Err("dP/dA never changes sign".into());
+        }
+        if slope(lo).ok_or("no slope")? <= 0.0 {
+            break;
+        }
+        hi = lo;
+    }
+    let a = argmin_root(slope, lo, hi, 1e-15)?;
+    let (p, _) = model.contact_state(a).ok_or("no state at the fold")?;
+    Ok((a, p))
+}
