@@ -136,7 +136,12 @@ fn folds_do_not_depend_on_ds_max_and_orientation_is_kept() {
         let b = continuation(&SCurve::default(), &start, &settings).unwrap();
         let f = folds(&b, "fold of lambda");
         assert_eq!(f.len(), 2, "ds_max {ds_max}: {f:?}");
-        assert!((f[0][0] + xc).abs() < 1e-12 && (f[1][0] - xc).abs() < 1e-12);
+        assert!(
+            (f[0][0] + xc).abs() < 1e-12 && (f[1][0] - xc).abs() < 1e-12,
+            "ds_max {ds_max}: {:e} {:e}",
+            f[0][0] + xc,
+            f[1][0] - xc
+        );
         for w in b.points.windows(2) {
             assert!(w[1].x[0] >= w[0].x[0], "x went back at ds_max {ds_max}");
         }

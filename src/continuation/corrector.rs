@@ -91,7 +91,14 @@ pub(crate) fn correct<P: Problem<M, N>, const M: usize, const N: usize>(
         if !norm.is_finite() || jac.iter().any(|v| !v.is_finite()) {
             return Err(CorrectorFailure::NonFinite { iteration });
         }
-        if norm <= settings.newton_tolerance && last_update <= settings.newton_step_tolerance {
+        // The constraint row is linear, so any Newton update satisfies it; a guess accepted
+        // without one (iteration 0) must be checked against it too.
+        let on_constraint = iteration > 0
+            || (target - border.dot(&(y - anchor))).abs() <= settings.newton_tolerance;
+        if norm <= settings.newton_tolerance
+            && last_update <= settings.newton_step_tolerance
+            && on_constraint
+        {
             return Ok(Corrected {
                 y,
                 jac,
@@ -125,4 +132,49 @@ pub(crate) fn correct<P: Problem<M, N>, const M: usize, const N: usize>(
         y += delta;
         iteration += 1;
     }
+}
+
+/// Up to two Newton iterations past the tolerance on the same bordered system, while the residual
+/// keeps falling: a located event then carries every coordinate to rounding level, small ones
+/// included (|G| ≤ tol alone leaves a coordinate of size 1e-6 with only six digits).
+pub(crate) fn polish<P: Problem<M, N>, const M: usize, const N: usize>(
+    chart: &ScaledChart<'_, P, M, N>,
+    stats: &mut Stats,
+    y: SVector<f64, N>,
+    anchor: &SVector<f64, N>,
+    border: &SVector<f64, N>,
+    target: f64,
+) -> Corrected<M, N> {
+    let (mut g, jac) = chart.evaluate(&y, stats);
+    let mut best = Corrected {
+        y,
+        jac,
+        iterations: 0,
+    };
+    for _ in 0..2 {
+        let mut rhs = SVector::<f64, N>::zeros();
+        for i in 0..M {
+            rhs[i] = -g[i];
+        }
+        rhs[M] = target - border.dot(&(best.y - anchor));
+        let Some(delta) = solve_bordered(&best.jac, border, &rhs) else {
+            break;
+        };
+        if delta.amax() == 0.0 {
+            break;
+        }
+        let y = best.y + delta;
+        let (g_new, jac) = chart.evaluate(&y, stats);
+        stats.newton_iterations += 1;
+        if !(g_new.amax() <= g.amax()) || jac.iter().any(|v| !v.is_finite()) {
+            break;
+        }
+        best = Corrected {
+            y,
+            jac,
+            iterations: best.iterations + 1,
+        };
+        g = g_new;
+    }
+    best
 }

@@ -13,7 +13,9 @@ mod settings;
 pub use brent::brent_root;
 pub use corrector::Stats;
 pub use error::{ContinuationError, CorrectorFailure, Location};
-pub use palc::{continuation, Branch, LocatedEvent, PathPoint, Start, Termination};
+pub use palc::{
+    continuation, continuation_partial, Branch, LocatedEvent, PathPoint, Start, Termination,
+};
 pub use problem::{
     finite_difference_jacobian, ChartEntry, ChartId, Event, EventAction, EventKind, Heading,
     Problem,

@@ -4,7 +4,7 @@
 use nalgebra::SVector;
 
 use super::brent::brent_root;
-use super::corrector::{correct, Corrected, ScaledChart, Stats};
+use super::corrector::{correct, polish, Corrected, ScaledChart, Stats};
 use super::error::{ContinuationError, CorrectorFailure, Location};
 use super::linalg::{null_vector, tangent};
 use super::problem::{ChartId, Event, EventAction, EventKind, Heading, Problem};
@@ -50,6 +50,8 @@ pub enum Termination {
     MaxSteps,
     /// `max_arclength` was reached.
     MaxArclength,
+    /// The run failed after the last stored point (see [`continuation_partial`]).
+    Failed,
 }
 
 /// A traced branch.
@@ -96,18 +98,45 @@ pub fn continuation<P: Problem<M, N>, const M: usize, const N: usize>(
     start: &Start<N>,
     settings: &Settings,
 ) -> Result<Branch<N>, ContinuationError> {
-    settings.validate()?;
+    match continuation_partial(problem, start, settings) {
+        (branch, None) => Ok(branch),
+        (_, Some(error)) => Err(error),
+    }
+}
+
+/// As [`continuation`], but a failure keeps what was traced before it: the branch up to the last
+/// good point (its termination [`Termination::Failed`]) and the error.
+pub fn continuation_partial<P: Problem<M, N>, const M: usize, const N: usize>(
+    problem: &P,
+    start: &Start<N>,
+    settings: &Settings,
+) -> (Branch<N>, Option<ContinuationError>) {
+    let mut branch = Branch {
+        start: PathPoint {
+            arclength: 0.0,
+            chart: start.chart,
+            x: start.point,
+        },
+        points: Vec::new(),
+        events: Vec::new(),
+        termination: Termination::Failed,
+        stats: Stats::default(),
+    };
+    if let Err(e) = settings.validate() {
+        return (branch, Some(e));
+    }
     let scale = problem.scales();
     if let Some((i, v)) = scale
         .iter()
         .enumerate()
         .find(|(_, v)| !(v.is_finite() && **v > 0.0))
     {
-        return Err(ContinuationError::InvalidSetting {
+        let e = ContinuationError::InvalidSetting {
             field: problem.coordinate_names()[i],
             value: format!("scale {v}"),
             allowed: "finite, > 0".into(),
-        });
+        };
+        return (branch, Some(e));
     }
     let mut tracer = Tracer {
         problem,
@@ -115,7 +144,15 @@ pub fn continuation<P: Problem<M, N>, const M: usize, const N: usize>(
         scale,
         stats: Stats::default(),
     };
-    tracer.run(start)
+    let outcome = tracer.run(start, &mut branch);
+    branch.stats = tracer.stats;
+    match outcome {
+        Ok(termination) => {
+            branch.termination = termination;
+            (branch, None)
+        }
+        Err(e) => (branch, Some(e)),
+    }
 }
 
 enum StepOutcome<const N: usize> {
@@ -198,7 +235,11 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         Ok(tau * sign)
     }
 
-    fn run(&mut self, start: &Start<N>) -> Result<Branch<N>, ContinuationError> {
+    fn run(
+        &mut self,
+        start: &Start<N>,
+        branch: &mut Branch<N>,
+    ) -> Result<Termination, ContinuationError> {
         let mut chart = start.chart;
         let y0 = start.point.component_div(&self.scale);
         let c = correct(
@@ -221,18 +262,12 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
             tau,
             s: 0.0,
         };
-        let mut branch = Branch {
-            start: PathPoint {
-                arclength: 0.0,
-                chart,
-                x: head.y.component_mul(&self.scale),
-            },
-            points: Vec::new(),
-            events: Vec::new(),
-            termination: Termination::MaxSteps,
-            stats: Stats::default(),
+        branch.start = PathPoint {
+            arclength: 0.0,
+            chart,
+            x: head.y.component_mul(&self.scale),
         };
-        self.store(&mut branch, chart, &head);
+        self.store(branch, chart, &head);
         let mut ds = self.settings.ds;
         let mut halvings = 0usize;
         // The first step of a chart may start exactly on one of its events (a chart entered at
@@ -264,18 +299,17 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
                 self.reject(&mut ds, &mut halvings, chart, &head, failure)?;
                 continue;
             }
-            let outcome =
-                match self.events_on_step(chart, &head, &next, at_chart_start, &mut branch) {
-                    Ok(outcome) => outcome,
-                    // An event the step cannot resolve (a correction inside it failed): a
-                    // shorter step will bracket it more tightly.
-                    Err(ContinuationError::EventLocation { event, failure, .. }) => {
-                        let why = format!("locating event '{event}' failed: {failure}");
-                        self.reject(&mut ds, &mut halvings, chart, &head, why)?;
-                        continue;
-                    }
-                    Err(e) => return Err(e),
-                };
+            let outcome = match self.events_on_step(chart, &head, &next, at_chart_start, branch) {
+                Ok(outcome) => outcome,
+                // An event the step cannot resolve (a correction inside it failed): a
+                // shorter step will bracket it more tightly.
+                Err(ContinuationError::EventLocation { event, failure, .. }) => {
+                    let why = format!("locating event '{event}' failed: {failure}");
+                    self.reject(&mut ds, &mut halvings, chart, &head, why)?;
+                    continue;
+                }
+                Err(e) => return Err(e),
+            };
             halvings = 0;
             self.stats.accepted_steps += 1;
             at_chart_start = false;
@@ -285,18 +319,16 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
                     chart = to;
                     head = h;
                     at_chart_start = true;
-                    self.store(&mut branch, chart, &head);
+                    self.store(branch, chart, &head);
                     continue;
                 }
                 StepOutcome::Continue => {}
             }
             head = next;
-            self.store(&mut branch, chart, &head);
+            self.store(branch, chart, &head);
             ds = self.adapt(step, iterations, angle);
         };
-        branch.termination = termination;
-        branch.stats = self.stats;
-        Ok(branch)
+        Ok(termination)
     }
 
     fn store(&self, branch: &mut Branch<N>, chart: ChartId, head: &Head<N>) {
@@ -508,7 +540,18 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
                 _ => evaluate(t, &mut stats),
             },
             Err(f) => Err(f),
-        };
+        }
+        .map(|h| {
+            let p = polish(&sc, &mut stats, h.y, &a.y, &a.tau, h.s - a.s);
+            match tangent(&p.jac, &a.tau) {
+                Some(tau) => Head {
+                    y: p.y,
+                    tau,
+                    s: h.s,
+                },
+                None => h,
+            }
+        });
         self.stats = stats;
         result.map_err(|failure| ContinuationError::EventLocation {
             event: event.name,

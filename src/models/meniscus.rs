@@ -158,8 +158,8 @@ fn contact_edge_rows(p: &Params, a: f64, u: f64) -> (f64, [f64; 2]) {
 #[derive(Clone, Debug)]
 pub struct Meniscus {
     p: Params,
-    options: MeniscusOptions,
-    derived: Derived,
+    /// Run-wide warnings (the film's validity check).
+    validity: Vec<String>,
     scales: SVector<f64, 4>,
     events: [Vec<Event>; 2],
 }
@@ -194,7 +194,29 @@ impl Meniscus {
                 "film exclusion needs MeniscusWithFilm".into(),
             ));
         }
-        let p = Params::new(derived, options.geometry);
+        Self::from_params(
+            Params::new(derived, options.geometry),
+            film_validity_warnings(derived, options.film),
+        )
+    }
+
+    /// The paraboloid model by its one parameter λ (PHYSICS.md: "one parameter, λ, sets the
+    /// whole path").
+    pub fn with_lambda(lambda: f64) -> Result<Self, ModelError> {
+        if !(lambda.is_finite() && lambda > 0.0) {
+            return Err(ModelError::Unsupported(format!(
+                "the meniscus model needs a finite lambda > 0, got {lambda}"
+            )));
+        }
+        let p = Params {
+            lambda,
+            zbar: 2.0 / (PI * lambda),
+            shape: Shape::PARABOLOID,
+        };
+        Self::from_params(p, Vec::new())
+    }
+
+    fn from_params(p: Params, validity: Vec<String>) -> Result<Self, ModelError> {
         let (a0, u0) = zero_load_contact(&p).ok_or_else(|| ModelError::Start {
             force: 0.0,
             reason: "no contact state at zero load".into(),
@@ -203,8 +225,7 @@ impl Meniscus {
         let scales = vector![2.0, a0, (a0 * a0).max(p.zbar), u0.max(u_d)];
         Ok(Self {
             p,
-            options,
-            derived: *derived,
+            validity,
             scales,
             events: [
                 vec![
@@ -351,7 +372,7 @@ impl Model<3, 4> for Meniscus {
     }
 
     fn warnings(&self) -> Vec<String> {
-        film_validity_warnings(&self.derived, self.options.film)
+        self.validity.clone()
     }
 }
 

@@ -1,6 +1,6 @@
 //! Tracing a model's detachment path with the engine and reading its landmarks off the events.
 
-use crate::continuation::{brent_root, continuation, Settings, Stats, Termination};
+use crate::continuation::{brent_root, continuation_partial, Settings, Stats, Termination};
 
 use super::{Model, ModelError, Roles, State};
 
@@ -40,14 +40,16 @@ impl Trace {
     }
 }
 
-/// Traces `model` from force `start_force` (Maugis units) to the end of its path.
+/// Traces `model` from force `start_force` (Maugis units) to the end of its path. A failure
+/// after both pull-offs were located (in the unstable tail beyond them) ends the path there with
+/// a warning; any other failure is an error.
 pub fn trace<Mo: Model<M, N>, const M: usize, const N: usize>(
     model: &Mo,
     settings: &Settings,
     start_force: f64,
 ) -> Result<Trace, ModelError> {
     let start = model.start(start_force)?;
-    let branch = continuation(model, &start, settings)?;
+    let (branch, failure) = continuation_partial(model, &start, settings);
     let charts = model.chart_names();
     let chart_name = |c: usize| charts.get(c).copied().unwrap_or("?");
     let points = branch
@@ -98,6 +100,15 @@ pub fn trace<Mo: Model<M, N>, const M: usize, const N: usize>(
             "the path ended at max_arclength = {}, before its last landmark",
             settings.max_arclength
         )),
+        Termination::Failed => {}
+    }
+    if let Some(error) = failure {
+        if fixed_load.is_none() || fixed_grips.is_none() {
+            return Err(error.into());
+        }
+        warnings.push(format!(
+            "the path was followed past both pull-offs but not to its end: {error}"
+        ));
     }
     if fixed_load.is_none() {
         warnings.push(model.missing_pulloff(false));
