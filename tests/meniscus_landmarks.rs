@@ -261,8 +261,7 @@ fn force_is_continuous_at_d_with_the_two_one_sided_slopes() {
         let before = t
             .points
             .iter()
-            .filter(|p| p.chart == "contact" && p.state.approach > 1e-6)
-            .last()
+            .rfind(|p| p.chart == "contact" && p.state.approach > 1e-6)
             .unwrap();
         let secant = (u.force_si(before.state.force) - f_d) / u.approach_si(before.state.approach);
         assert!(secant < 0.0 && secant > 2.0 * expected_contact, "{secant}");
