@@ -267,3 +267,123 @@ fn force_is_continuous_at_d_with_the_two_one_sided_slopes() {
         assert!(secant < 0.0 && secant > 2.0 * expected_contact, "{secant}");
     }
 }
+
+mod options {
+    use super::*;
+    use pulloff::models::meniscus::{FilmMode, Geometry, MeniscusOptions, MolecularFilm};
+
+    fn spec(options: MeniscusOptions) -> ModelSpec {
+        ModelSpec {
+            kind: ModelKind::Meniscus,
+            meniscus: options,
+        }
+    }
+
+    #[test]
+    fn exact_sphere_lowers_the_point_contact_force() {
+        // PHYSICS.md: at D, F = −4πRγ(1 − z*/2R) cos θ for the sphere.
+        for (r, theta, rh) in [(50e-9, 0.0, 0.9), (20e-9, 30.0, 0.9)] {
+            let c = conditions(r, 1e9, theta, rh);
+            let options = MeniscusOptions {
+                geometry: Geometry::Sphere,
+                film: None,
+            };
+            let out = run(&spec(options), &c, &Settings::default(), 0.0).unwrap();
+            let d = &out.derived;
+            let dd = out.landmarks.iter().find(|l| l.label == "D").unwrap().state;
+            let exact = -4.0 * PI * r * d.effective_tension * (1.0 - d.meniscus_height / (2.0 * r));
+            assert!(rel(dd.force, exact) < 1e-10, "{} vs {exact}", dd.force);
+            let h = out.fixed_grips.unwrap();
+            assert!(rel(h.approach, -d.meniscus_height) < 1e-10);
+            // The sphere's bridge: a₁² = 2R(δ + z*) − (δ + z*)².
+            for p in out.points.iter().filter(|p| p.chart == "bridge") {
+                let g = p.state.approach + d.meniscus_height;
+                let a1 = p.state.meniscus_radius.unwrap();
+                assert!(
+                    (a1 * a1 - (2.0 * r * g - g * g)).abs() < 1e-10 * 2.0 * r * d.meniscus_height
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn exact_sphere_refuses_a_meniscus_taller_than_the_sphere() {
+        let c = conditions(20e-9, 1e9, 0.0, 0.97);
+        let options = MeniscusOptions {
+            geometry: Geometry::Sphere,
+            film: None,
+        };
+        let err = run(&spec(options), &c, &Settings::default(), 0.0).unwrap_err();
+        assert!(err.to_string().contains("z* ="), "{err}");
+    }
+
+    #[test]
+    fn excluded_film_leaves_a_dry_core_on_the_bridge() {
+        let h_m = 8.4e-10;
+        let c = conditions(50e-9, 1e9, 0.0, 0.6);
+        let options = MeniscusOptions {
+            geometry: Geometry::Paraboloid,
+            film: Some(MolecularFilm {
+                thickness: h_m,
+                mode: FilmMode::Exclude,
+            }),
+        };
+        let out = run(&spec(options), &c, &Settings::default(), 0.0).unwrap();
+        let d = &out.derived;
+        assert!(d.meniscus_height > h_m);
+        // With the core (−h_m < δ < 0): F = −p* π 2R (z* − h_m) = −4πRγ (1 − h_m/z*).
+        let plateau = -4.0 * PI * 50e-9 * 0.072 * (1.0 - h_m / d.meniscus_height);
+        let core: Vec<_> = out
+            .points
+            .iter()
+            .filter(|p| p.chart == "bridge with dry core")
+            .collect();
+        assert!(core.len() >= 2);
+        for p in core {
+            assert!(
+                rel(p.state.force, plateau) < 1e-10,
+                "{} vs {plateau}",
+                p.state.force
+            );
+        }
+        // Without it, (10) again, down to H at −z*.
+        let f_ad = 4.0 * PI * 50e-9 * 0.072;
+        for p in out.points.iter().filter(|p| p.chart == "bridge") {
+            assert!(p.state.approach <= -h_m * (1.0 - 1e-9));
+            let exact = -f_ad * (1.0 + p.state.approach / d.meniscus_height);
+            assert!((p.state.force - exact).abs() < 1e-10 * f_ad);
+        }
+        assert!(rel(out.fixed_grips.unwrap().approach, -d.meniscus_height) < 1e-10);
+        assert!(out.fixed_load.unwrap().force <= plateau * (1.0 - 1e-12));
+    }
+
+    #[test]
+    fn no_meniscus_below_the_film_thickness() {
+        let c = conditions(50e-9, 1e9, 0.0, 0.2);
+        let film = MolecularFilm {
+            thickness: 8.4e-10,
+            mode: FilmMode::Exclude,
+        };
+        let options = MeniscusOptions {
+            geometry: Geometry::Paraboloid,
+            film: Some(film),
+        };
+        let out = run(&spec(options), &c, &Settings::default(), 0.0).unwrap();
+        assert!(out.fixed_load.is_none() && out.fixed_grips.is_none());
+        assert!(out.warnings.iter().any(|w| w.contains("no meniscus forms")));
+        // In validity mode the run goes on, flagged.
+        let options = MeniscusOptions {
+            geometry: Geometry::Paraboloid,
+            film: Some(MolecularFilm {
+                mode: FilmMode::Validity,
+                ..film
+            }),
+        };
+        let out = run(&spec(options), &c, &Settings::default(), 0.0).unwrap();
+        assert!(out.fixed_load.is_some());
+        assert!(out
+            .warnings
+            .iter()
+            .any(|w| w.contains("below the molecular film thickness")));
+    }
+}

@@ -90,8 +90,16 @@ impl Params {
     fn edge(&self, a: f64, level: f64) -> Option<f64> {
         let target = 2.0 * level;
         let g = |u: f64| self.lambda * self.shape.contact_gap(a, u).value - target;
-        // f ≥ (π/2)(u² − A²), so u² ≤ A² + 2·target/(πλ) brackets the root.
-        let hi = (a * a + 2.0 * target / (PI * self.lambda)).sqrt() * 1.000_001 + 1e-300;
+        // f ≥ (π/2)(u² − A²), so u² ≤ A² + 2·target/(πλ) brackets the root; the exact
+        // sphere also ends at its equator, ρ = R.
+        let mut hi = (a * a + 2.0 * target / (PI * self.lambda)).sqrt() * 1.000_001 + 1e-300;
+        if let Some(eps) = self.shape.sphere_slenderness {
+            let room = 1.0 / (eps * eps) - a * a;
+            if !(room > 0.0) {
+                return None;
+            }
+            hi = hi.min(room.sqrt() * (1.0 - 1e-12));
+        }
         let (f_lo, f_hi) = (-target, g(hi));
         if !(f_hi >= 0.0) {
             return None;
@@ -193,6 +201,13 @@ impl Meniscus {
             return Err(ModelError::Unsupported(
                 "film exclusion needs MeniscusWithFilm".into(),
             ));
+        }
+        if options.geometry == Geometry::Sphere && !(derived.meniscus_height < derived.radius) {
+            return Err(ModelError::Unsupported(format!(
+                "the exact-sphere geometry needs the meniscus height below the radius: z* = \
+                 {:.4e} m >= R = {:.4e} m (the bridge would reach past the equator)",
+                derived.meniscus_height, derived.radius
+            )));
         }
         Self::from_params(
             Params::new(derived, options.geometry),
@@ -410,6 +425,13 @@ impl MeniscusWithFilm {
         let level = film.thickness / derived.meniscus_height;
         if !(level < 1.0) {
             return Ok(None);
+        }
+        if geometry == Geometry::Sphere && !(derived.meniscus_height < derived.radius) {
+            return Err(ModelError::Unsupported(format!(
+                "the exact-sphere geometry needs the meniscus height below the radius: z* = \
+                 {:.4e} m >= R = {:.4e} m",
+                derived.meniscus_height, derived.radius
+            )));
         }
         let p = Params::new(derived, geometry);
         let model = |a0: f64, u0: f64| {

@@ -137,14 +137,24 @@ pub fn stable_root(
 ) -> Result<f64, String> {
     let p = |a: f64| force_at(a).ok_or_else(|| format!("no contact state at A = {a:.6e}"));
     let rising = |a: f64| -> Result<bool, String> { Ok(p(a * (1.0 + 1e-7))? > p(a)?) };
-    // Up until the force exceeds the target on a rising part of the branch.
+    // Up until the force exceeds the target on a rising part of the branch; where the branch
+    // has no state (beyond the sphere's equator, say) grow more cautiously.
     let mut hi = guess.max(f64::MIN_POSITIVE);
+    let mut growth = 2.0;
     let mut up = 0;
-    while !(p(hi)? > force && rising(hi)?) {
-        hi *= 2.0;
+    loop {
         up += 1;
-        if up > 400 {
+        if up > 400 || growth < 1.0 + 1e-9 {
             return Err(format!("the force never exceeds P = {force}"));
+        }
+        match (force_at(hi), force_at(hi * (1.0 + 1e-7))) {
+            (Some(p_hi), Some(p_next)) if p_hi > force && p_next > p_hi => break,
+            (Some(_), Some(_)) => hi *= growth,
+            _ => {
+                hi /= growth;
+                growth = 1.0 + 0.5 * (growth - 1.0);
+                hi *= growth;
+            }
         }
     }
     // Down until the force falls to the target, or the branch turns (its minimum lies between).
