@@ -7,3 +7,5 @@
 pub mod continuation;
 pub mod demo;
 pub mod models;
+pub mod report;
+pub mod scene;

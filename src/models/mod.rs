@@ -5,11 +5,13 @@
 pub mod bradley;
 pub mod conditions;
 pub mod dmt;
+pub mod elliptic;
 pub mod gap;
 pub mod jkr;
 pub mod maugis_dugdale;
 pub mod meniscus;
 mod path;
+pub mod profile;
 pub mod reference;
 mod run;
 

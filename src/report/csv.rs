@@ -1,0 +1,63 @@
+//! CSV tables: a header and rows of numbers, each finite (checked by the caller).
+
+use std::fmt::Write;
+
+/// A CSV table of named columns.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Table {
+    pub columns: Vec<&'static str>,
+    /// A text column first (e.g. the chart), then the numbers.
+    pub label: Option<&'static str>,
+    pub rows: Vec<(String, Vec<f64>)>,
+}
+
+impl Table {
+    pub fn is_finite(&self) -> bool {
+        self.rows
+            .iter()
+            .all(|(_, r)| r.iter().all(|v| v.is_finite()))
+    }
+
+    pub fn render(&self) -> String {
+        let mut out = String::new();
+        let mut header: Vec<&str> = self.label.into_iter().collect();
+        header.extend(self.columns.iter());
+        out.push_str(&header.join(","));
+        out.push('\n');
+        for (label, row) in &self.rows {
+            let mut first = true;
+            if self.label.is_some() {
+                out.push_str(label);
+                first = false;
+            }
+            for v in row {
+                if !first {
+                    out.push(',');
+                }
+                first = false;
+                let _ = write!(out, "{v:e}");
+            }
+            out.push('\n');
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn renders_header_and_rows() {
+        let t = Table {
+            columns: vec!["force_N", "approach_m"],
+            label: Some("chart"),
+            rows: vec![("contact".into(), vec![-1.5e-8, 2e-10])],
+        };
+        assert_eq!(
+            t.render(),
+            "chart,force_N,approach_m\ncontact,-1.5e-8,2e-10\n"
+        );
+        assert!(t.is_finite());
+    }
+}

@@ -1,0 +1,413 @@
+//! Line charts as SVG (plotters): panels stacked vertically, each with labelled axes, a legend,
+//! solid or dashed series, and labelled markers. Log axes are drawn by plotting log10 of the
+//! data with ticks labelled in the data's own values.
+
+use plotters::prelude::*;
+use plotters::series::DashedLineSeries;
+use thiserror::Error;
+
+#[derive(Clone, Debug, Error, PartialEq)]
+#[error("plot {file}: {message}")]
+pub struct PlotError {
+    pub file: String,
+    pub message: String,
+}
+
+/// A polyline.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Series {
+    /// Legend text; `None` keeps it out of the legend (e.g. the second of a family).
+    pub label: Option<String>,
+    pub points: Vec<(f64, f64)>,
+    pub color: RGBColor,
+    pub dashed: bool,
+    pub width: u32,
+}
+
+/// A point drawn as a dot (or a ring) with a text label beside it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Marker {
+    pub x: f64,
+    pub y: f64,
+    pub label: String,
+    pub color: RGBColor,
+    pub ring: bool,
+}
+
+/// One chart area.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Panel {
+    pub x_label: String,
+    pub y_label: String,
+    pub series: Vec<Series>,
+    pub markers: Vec<Marker>,
+    pub x_range: Option<(f64, f64)>,
+    pub y_range: Option<(f64, f64)>,
+    pub log_x: bool,
+    pub log_y: bool,
+}
+
+/// A figure: a title and panels top to bottom.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Figure {
+    pub file: String,
+    pub title: String,
+    pub panels: Vec<Panel>,
+    pub width: u32,
+    pub panel_height: u32,
+}
+
+/// A sequence of distinguishable dark-to-light colours for a family of curves.
+pub fn family_color(i: usize, n: usize) -> RGBColor {
+    let f = if n <= 1 {
+        0.0
+    } else {
+        i as f64 / (n - 1) as f64
+    };
+    // From near-black through dark blue-grey to a light grey-blue.
+    let lerp = |a: f64, b: f64| (a + f * (b - a)).round() as u8;
+    RGBColor(lerp(20.0, 150.0), lerp(20.0, 160.0), lerp(30.0, 185.0))
+}
+
+pub const LOCUS_GREY: RGBColor = RGBColor(150, 150, 150);
+pub const JKR_BLUE: RGBColor = RGBColor(30, 90, 220);
+pub const DMT_RED: RGBColor = RGBColor(210, 40, 40);
+pub const BRADLEY_GREEN: RGBColor = RGBColor(20, 140, 60);
+pub const MD_PURPLE: RGBColor = RGBColor(130, 50, 170);
+pub const GROBELNY_ORANGE: RGBColor = RGBColor(230, 130, 20);
+
+fn tick(v: f64, log: bool) -> String {
+    let x = if log { 10f64.powf(v) } else { v };
+    if x == 0.0 {
+        return "0".into();
+    }
+    let a = x.abs();
+    if (1e-3..1e5).contains(&a) {
+        let s = format!("{x:.4}");
+        let s = s.trim_end_matches('0').trim_end_matches('.');
+        s.to_string()
+    } else {
+        format!("{x:.1e}")
+    }
+}
+
+fn transform(p: (f64, f64), log_x: bool, log_y: bool) -> Option<(f64, f64)> {
+    let f = |v: f64, log: bool| {
+        if log {
+            (v > 0.0).then(|| v.log10())
+        } else {
+            Some(v)
+        }
+    };
+    let (x, y) = (f(p.0, log_x)?, f(p.1, log_y)?);
+    (x.is_finite() && y.is_finite()).then_some((x, y))
+}
+
+fn span(values: impl Iterator<Item = f64>, fixed: Option<(f64, f64)>, log: bool) -> (f64, f64) {
+    if let Some((lo, hi)) = fixed {
+        return if log {
+            (
+                lo.max(f64::MIN_POSITIVE).log10(),
+                hi.max(f64::MIN_POSITIVE).log10(),
+            )
+        } else {
+            (lo, hi)
+        };
+    }
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    if hi - lo <= 1e-12 * (hi.abs() + lo.abs()).max(1e-300) {
+        let pad = if lo == 0.0 { 1.0 } else { 0.05 * lo.abs() };
+        return (lo - pad, hi + pad);
+    }
+    let pad = 0.04 * (hi - lo);
+    (lo - pad, hi + pad)
+}
+
+/// The texts of an SVG's `<text>` elements, trimmed (for checks of what a plot shows).
+pub fn svg_texts(svg: &str) -> Vec<String> {
+    svg.split("<text")
+        .skip(1)
+        .filter_map(|t| {
+            let body = &t[t.find('>')? + 1..];
+            Some(body[..body.find("</text>")?].trim().to_string())
+        })
+        .collect()
+}
+
+/// Renders `figure` to an SVG string.
+pub fn render_svg(figure: &Figure) -> Result<String, PlotError> {
+    let err = |e: &dyn std::fmt::Display| PlotError {
+        file: figure.file.clone(),
+        message: e.to_string(),
+    };
+    let n = figure.panels.len().max(1);
+    let height = figure.panel_height * n as u32 + if figure.title.is_empty() { 0 } else { 40 };
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (figure.width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        let root = if figure.title.is_empty() {
+            root
+        } else {
+            root.titled(&figure.title, ("sans-serif", 22))
+                .map_err(|e| err(&e))?
+        };
+        let areas = root.split_evenly((n, 1));
+        for (area, panel) in areas.iter().zip(&figure.panels) {
+            draw_panel(area, panel).map_err(|e| err(&e))?;
+        }
+        root.present().map_err(|e| err(&e))?;
+    }
+    Ok(svg)
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    panel: &Panel,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let (lx, ly) = (panel.log_x, panel.log_y);
+    let series: Vec<(&Series, Vec<(f64, f64)>)> = panel
+        .series
+        .iter()
+        .map(|s| {
+            let pts = s
+                .points
+                .iter()
+                .filter_map(|&p| transform(p, lx, ly))
+                .collect();
+            (s, pts)
+        })
+        .collect();
+    let markers: Vec<(&Marker, (f64, f64))> = panel
+        .markers
+        .iter()
+        .filter_map(|m| transform((m.x, m.y), lx, ly).map(|p| (m, p)))
+        .collect();
+    let all = || {
+        series
+            .iter()
+            .flat_map(|(_, p)| p.iter().copied())
+            .chain(markers.iter().map(|(_, p)| *p))
+    };
+    let (x0, x1) = span(all().map(|p| p.0), panel.x_range, lx);
+    let (y0, y1) = span(all().map(|p| p.1), panel.y_range, ly);
+    let mut chart = ChartBuilder::on(area)
+        .margin(12)
+        .x_label_area_size(48)
+        .y_label_area_size(78)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    let fx = move |v: &f64| tick(*v, lx);
+    let fy = move |v: &f64| tick(*v, ly);
+    // On a log axis one label a decade (the transformed range is in decades).
+    let labels = |log: bool, lo: f64, hi: f64, linear: usize| {
+        if log {
+            ((hi.floor() - lo.ceil()) as usize + 1).clamp(2, 12)
+        } else {
+            linear
+        }
+    };
+    chart
+        .configure_mesh()
+        .x_desc(panel.x_label.as_str())
+        .y_desc(panel.y_label.as_str())
+        .x_labels(labels(lx, x0, x1, 8))
+        .y_labels(labels(ly, y0, y1, 7))
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
+        .label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 16))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()?;
+    let inside = |p: &(f64, f64)| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1;
+    let mut labelled = false;
+    for (s, pts) in &series {
+        let style = ShapeStyle {
+            color: s.color.to_rgba(),
+            filled: false,
+            stroke_width: s.width,
+        };
+        // Clip to the visible window so that fixed ranges cut curves cleanly.
+        let pts = clip(pts, x0, x1, y0, y1);
+        let annotation = if s.dashed {
+            chart.draw_series(DashedLineSeries::new(pts, 7, 5, style))?
+        } else {
+            chart.draw_series(LineSeries::new(pts, style))?
+        };
+        if let Some(label) = &s.label {
+            labelled = true;
+            let dashed = s.dashed;
+            annotation.label(label.as_str()).legend(move |(x, y)| {
+                let w = if dashed { 9 } else { 22 };
+                PathElement::new(vec![(x, y), (x + w, y)], style)
+            });
+        }
+    }
+    for (m, p) in markers.iter().filter(|(_, p)| inside(p)) {
+        let style = ShapeStyle {
+            color: m.color.to_rgba(),
+            filled: !m.ring,
+            stroke_width: 2,
+        };
+        chart.draw_series(std::iter::once(
+            EmptyElement::at(*p)
+                + Circle::new((0, 0), if m.ring { 6 } else { 4 }, style)
+                + Text::new(m.label.clone(), (7, -16), ("sans-serif", 14)),
+        ))?;
+    }
+    if labelled {
+        let corner = emptiest_corner(all(), (x0, x1), (y0, y1));
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(120, 120, 120))
+            .label_font(("sans-serif", 13))
+            .position(corner)
+            .draw()?;
+    }
+    Ok(())
+}
+
+/// The corner of the window (a box of 45 % × 40 %) that the fewest data points fall in: where
+/// the legend hides the least.
+fn emptiest_corner(
+    points: impl Iterator<Item = (f64, f64)>,
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+) -> SeriesLabelPosition {
+    let mut counts = [0usize; 4];
+    for (x, y) in points {
+        let fx = (x - x0) / (x1 - x0);
+        let fy = (y - y0) / (y1 - y0);
+        let right = fx > 0.55;
+        let left = fx < 0.45;
+        let top = fy > 0.6;
+        let bottom = fy < 0.4;
+        counts[0] += usize::from(right && top);
+        counts[1] += usize::from(left && top);
+        counts[2] += usize::from(right && bottom);
+        counts[3] += usize::from(left && bottom);
+    }
+    let positions = [
+        SeriesLabelPosition::UpperRight,
+        SeriesLabelPosition::UpperLeft,
+        SeriesLabelPosition::LowerRight,
+        SeriesLabelPosition::LowerLeft,
+    ];
+    let best = (0..4).min_by_key(|&i| counts[i]).unwrap_or(0);
+    positions[best].clone()
+}
+
+/// The parts of a polyline inside [x0, x1] × [y0, y1], joined where they leave and re-enter
+/// by their crossing points of the window (good enough for the monotone paths drawn here).
+fn clip(pts: &[(f64, f64)], x0: f64, x1: f64, y0: f64, y1: f64) -> Vec<(f64, f64)> {
+    let inside = |p: &(f64, f64)| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1;
+    let mut out = Vec::with_capacity(pts.len());
+    for w in pts.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        match (inside(&a), inside(&b)) {
+            (true, _) if out.last() != Some(&a) => out.push(a),
+            _ => {}
+        }
+        if inside(&a) != inside(&b) {
+            // Bisect for the window edge.
+            let (mut i, mut o) = if inside(&a) { (a, b) } else { (b, a) };
+            for _ in 0..40 {
+                let m = (0.5 * (i.0 + o.0), 0.5 * (i.1 + o.1));
+                if inside(&m) {
+                    i = m;
+                } else {
+                    o = m;
+                }
+            }
+            out.push(i);
+        }
+    }
+    if let Some(last) = pts.last() {
+        if inside(last) {
+            out.push(*last);
+        }
+    }
+    if pts.len() == 1 && inside(&pts[0]) {
+        out.push(pts[0]);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn figure(log: bool) -> Figure {
+        Figure {
+            file: "t.svg".into(),
+            title: "Test".into(),
+            panels: vec![Panel {
+                x_label: "x (nm)".into(),
+                y_label: "y (nN)".into(),
+                series: vec![
+                    Series {
+                        label: Some("solid one".into()),
+                        points: (1..50).map(|i| (i as f64, (i * i) as f64)).collect(),
+                        color: BLACK,
+                        dashed: false,
+                        width: 2,
+                    },
+                    Series {
+                        label: Some("dashed one".into()),
+                        points: (1..50).map(|i| (i as f64, i as f64)).collect(),
+                        color: JKR_BLUE,
+                        dashed: true,
+                        width: 2,
+                    },
+                ],
+                markers: vec![Marker {
+                    x: 10.0,
+                    y: 100.0,
+                    label: "C".into(),
+                    color: BLACK,
+                    ring: false,
+                }],
+                log_y: log,
+                ..Panel::default()
+            }],
+            width: 800,
+            panel_height: 500,
+        }
+    }
+
+    #[test]
+    fn renders_series_legend_and_markers() {
+        for log in [false, true] {
+            let svg = render_svg(&figure(log)).unwrap();
+            assert!(svg.starts_with("<svg"), "{}", &svg[..50]);
+            let texts = svg_texts(&svg);
+            for text in ["solid one", "dashed one", "x (nm)", "y (nN)", "C", "Test"] {
+                assert!(texts.iter().any(|t| t == text), "missing {text}: {texts:?}");
+            }
+            assert!(svg.matches("<polyline").count() >= 2);
+        }
+    }
+
+    #[test]
+    fn ticks_read_well() {
+        assert_eq!(tick(2.5, false), "2.5");
+        assert_eq!(tick(2.0, true), "100");
+        assert_eq!(tick(-9.0, false), "-9");
+        assert_eq!(tick(1.0e-6, false), "1.0e-6");
+    }
+
+    #[test]
+    fn clipping_keeps_the_inside() {
+        let pts = vec![(0.0, 0.0), (1.0, 1.0), (2.0, 2.0), (3.0, 3.0)];
+        let c = clip(&pts, 0.5, 2.5, 0.0, 10.0);
+        assert!((c[0].0 - 0.5).abs() < 1e-9 && (c.last().unwrap().0 - 2.5).abs() < 1e-9);
+        assert_eq!(c.len(), 4);
+    }
+}

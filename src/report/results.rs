@@ -1,0 +1,205 @@
+//! The records of results.json (SI units). Pull-offs that do not exist are `null`, with a warning
+//! saying why; no number in a record is ever NaN or infinite (the runner checks).
+
+use serde::Serialize;
+
+use crate::continuation::Stats;
+use crate::models::{Derived, SiLandmark, SiState};
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StateJson {
+    pub force: f64,
+    pub contact_radius: f64,
+    pub approach: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub meniscus_radius: Option<f64>,
+}
+
+impl From<&SiState> for StateJson {
+    fn from(s: &SiState) -> Self {
+        Self {
+            force: s.force,
+            contact_radius: s.contact_radius,
+            approach: s.approach,
+            meniscus_radius: s.meniscus_radius,
+        }
+    }
+}
+
+impl StateJson {
+    pub fn is_finite(&self) -> bool {
+        [self.force, self.contact_radius, self.approach]
+            .iter()
+            .chain(self.meniscus_radius.iter())
+            .all(|v| v.is_finite())
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PulloffJson {
+    pub fixed_load: Option<StateJson>,
+    pub fixed_grips: Option<StateJson>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LandmarkJson {
+    pub name: String,
+    pub description: String,
+    #[serde(flatten)]
+    pub state: StateJson,
+}
+
+impl From<&SiLandmark> for LandmarkJson {
+    fn from(l: &SiLandmark) -> Self {
+        Self {
+            name: l.label.to_string(),
+            description: l.description.to_string(),
+            state: (&l.state).into(),
+        }
+    }
+}
+
+/// The quantities derived from the inputs at this humidity.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DerivedJson {
+    pub lambda: f64,
+    pub kelvin_radius: f64,
+    pub laplace_pressure: f64,
+    pub meniscus_height: f64,
+    pub work_of_adhesion: f64,
+    pub reduced_modulus: f64,
+    /// ℓ = (π w R² / K)^(1/3), the Maugis length unit.
+    pub maugis_length: f64,
+    /// 4πRγ cos θ.
+    pub point_contact_force: f64,
+}
+
+impl From<&Derived> for DerivedJson {
+    fn from(d: &Derived) -> Self {
+        Self {
+            lambda: d.lambda,
+            kelvin_radius: d.kelvin_radius,
+            laplace_pressure: d.laplace_pressure,
+            meniscus_height: d.meniscus_height,
+            work_of_adhesion: d.work_of_adhesion,
+            reduced_modulus: d.reduced_modulus,
+            maugis_length: d.units.length,
+            point_contact_force: d.point_contact_force(),
+        }
+    }
+}
+
+impl DerivedJson {
+    pub fn is_finite(&self) -> bool {
+        [
+            self.lambda,
+            self.kelvin_radius,
+            self.laplace_pressure,
+            self.meniscus_height,
+            self.work_of_adhesion,
+            self.reduced_modulus,
+            self.maugis_length,
+            self.point_contact_force,
+        ]
+        .iter()
+        .all(|v| v.is_finite())
+    }
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct StatsJson {
+    /// Accepted continuation steps.
+    pub steps: usize,
+    pub rejected_steps: usize,
+    pub residual_evaluations: usize,
+    pub jacobian_evaluations: usize,
+    pub newton_iterations: usize,
+    /// Wall time of the run.
+    pub seconds: f64,
+}
+
+impl StatsJson {
+    pub fn new(s: &Stats, seconds: f64) -> Self {
+        Self {
+            steps: s.accepted_steps,
+            rejected_steps: s.rejected_steps,
+            residual_evaluations: s.residual_evaluations,
+            jacobian_evaluations: s.jacobian_evaluations,
+            newton_iterations: s.newton_iterations,
+            seconds,
+        }
+    }
+}
+
+/// A gap profile's summary (the points are in its CSV).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ProfileJson {
+    pub force: f64,
+    pub contact_radius: f64,
+    /// Outer edge of the meniscus or Dugdale zone, where the model has one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zone_radius: Option<f64>,
+    pub points: usize,
+}
+
+/// One run: one study, one model, one humidity.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunJson {
+    pub study: &'static str,
+    pub model: &'static str,
+    pub relative_humidity: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pulloff: Option<PulloffJson>,
+    pub landmarks: Vec<LandmarkJson>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub profile: Option<ProfileJson>,
+    /// The CSV file of this run's points, where it has one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub csv: Option<String>,
+    pub warnings: Vec<String>,
+    /// Set when the run failed: which run, where on the path and why.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub derived: Option<DerivedJson>,
+    pub stats: StatsJson,
+}
+
+impl RunJson {
+    /// Every number finite?
+    pub fn is_finite(&self) -> bool {
+        let pulloff = self.pulloff.iter().all(|p| {
+            p.fixed_load
+                .iter()
+                .chain(p.fixed_grips.iter())
+                .all(StateJson::is_finite)
+        });
+        let profile = self.profile.iter().all(|p| {
+            [p.force, p.contact_radius]
+                .iter()
+                .chain(p.zone_radius.iter())
+                .all(|v| v.is_finite())
+        });
+        self.relative_humidity.is_finite()
+            && pulloff
+            && profile
+            && self.landmarks.iter().all(|l| l.state.is_finite())
+            && self.derived.iter().all(DerivedJson::is_finite)
+            && self.stats.seconds.is_finite()
+    }
+}
+
+/// results.json.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ResultsJson {
+    pub scene: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    pub notes: Vec<String>,
+    pub units: &'static str,
+    pub runs: Vec<RunJson>,
+    /// The SVG plots written.
+    pub plots: Vec<String>,
+    /// Runs that failed.
+    pub failures: usize,
+}

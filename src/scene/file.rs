@@ -1,0 +1,273 @@
+//! The JSON scene format, as read (serde) and documented (`pulloff schema`, schemars). Every
+//! struct denies unknown fields; ranges are checked in `validate`.
+
+use schemars::JsonSchema;
+use serde::Deserialize;
+
+/// A pulloff scene: one sphere, a set of humidities, a model (plus models to compare with), the
+/// studies to run and the plots to draw. SI units throughout.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// Name of the scene; the default output folder is `output/<name>/`. Letters, digits, `-`,
+    /// `_` and `.`.
+    pub name: String,
+    /// Free text, echoed into results.json.
+    #[serde(default)]
+    pub description: Option<String>,
+    /// Assumptions worth stating with the results (echoed into results.json).
+    #[serde(default)]
+    pub notes: Vec<String>,
+    pub sphere: SphereFile,
+    /// The condensing liquid; water by default.
+    #[serde(default)]
+    pub liquid: LiquidFile,
+    /// Temperature (K); 300 by default.
+    #[serde(default)]
+    pub temperature: Option<f64>,
+    /// Relative humidity, 0 < RH < 1: a number, a list, or {"from", "to", "points", "spacing"}.
+    #[schemars(with = "HumidityFile")]
+    pub relative_humidity: serde_json::Value,
+    /// The model the studies are about.
+    pub model: ModelFile,
+    /// Models to run beside it, for comparison (each gets the same studies).
+    #[serde(default)]
+    pub compare: Vec<ModelFile>,
+    pub studies: Vec<StudyFile>,
+    #[serde(default)]
+    pub plots: Vec<PlotFile>,
+    /// Overrides of the continuation engine's settings.
+    #[serde(default)]
+    pub continuation: Option<ContinuationFile>,
+}
+
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SphereFile {
+    /// R (m), > 0.
+    pub radius: f64,
+    /// E (Pa), > 0.
+    pub youngs_modulus: f64,
+    /// ν, −1 < ν ≤ 0.5.
+    pub poisson_ratio: f64,
+}
+
+#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LiquidFile {
+    /// γ (N/m); 0.072 by default.
+    #[serde(default)]
+    pub surface_tension: Option<f64>,
+    /// v_m (m³); 3.0e-29 by default.
+    #[serde(default)]
+    pub molecular_volume: Option<f64>,
+    /// θ (degrees), 0 ≤ θ < 90; 0 by default.
+    #[serde(default)]
+    pub contact_angle_deg: Option<f64>,
+}
+
+/// How relative humidities may be given (documentation of the `relative_humidity` field).
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(untagged)]
+#[allow(dead_code)]
+pub enum HumidityFile {
+    One(f64),
+    List(Vec<f64>),
+    Range(HumidityRange),
+}
+
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+#[allow(dead_code)]
+pub struct HumidityRange {
+    pub from: f64,
+    pub to: f64,
+    /// Number of values, ≥ 1 (from and to included when ≥ 2).
+    pub points: u64,
+    /// "linear" (default) or "log".
+    #[serde(default)]
+    pub spacing: Option<Spacing>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Spacing {
+    Linear,
+    Log,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelKindFile {
+    Meniscus,
+    Jkr,
+    Dmt,
+    Bradley,
+    MaugisDugdale,
+    Grobelny,
+}
+
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ModelFile {
+    pub kind: ModelKindFile,
+    /// Meniscus model only: a molecular water film of thickness h_m.
+    #[serde(default)]
+    pub molecular_film: Option<FilmFile>,
+    /// Meniscus and Bradley models: the undeformed shape; "paraboloid" by default.
+    #[serde(default)]
+    pub geometry: Option<GeometryFile>,
+}
+
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FilmFile {
+    /// h_m (m), > 0 (the paper: 8.4e-10, two hydrogen-bonded water molecules).
+    pub thickness: f64,
+    /// "validity": flag z* < h_m only; "exclude": no Laplace pressure where z < h_m.
+    pub mode: FilmModeFile,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum FilmModeFile {
+    Validity,
+    Exclude,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum GeometryFile {
+    Paraboloid,
+    Sphere,
+}
+
+/// What to compute for each model and humidity.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum StudyFile {
+    /// Trace the whole detachment path and keep its points (one CSV per path).
+    Path {
+        /// Load at the start of the path (N); 0 (the paper's point A) by default.
+        #[serde(default)]
+        start_force: Option<f64>,
+    },
+    /// Landmarks and pull-off values only: no points are kept and no CSV is written.
+    Pulloff {
+        #[serde(default)]
+        start_force: Option<f64>,
+    },
+    /// The deformed gap z(r) at a given load (the paper's Fig. 4).
+    Profile {
+        /// Load (N); 0 by default.
+        #[serde(default)]
+        force: Option<f64>,
+        /// Largest radius (m); by default 2.5 × the largest zone or contact radius.
+        #[serde(default)]
+        r_max: Option<f64>,
+        /// Points along r, ≥ 2; 400 by default.
+        #[serde(default)]
+        points: Option<u64>,
+    },
+}
+
+/// A physical quantity of a state along a path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum QuantityFile {
+    Force,
+    ContactRadius,
+    Approach,
+    MeniscusRadius,
+}
+
+/// A panel of a pull-off plot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum PanelFile {
+    /// −F of the fixed-load pull-off (tension, N).
+    Force,
+    /// a† (m).
+    ContactRadius,
+    /// δ† (fixed load) and δ†† (fixed grips) (m).
+    Approach,
+    /// δ† alone (m).
+    FixedLoadApproach,
+    /// −δ†† (m), on a log axis where it spans decades.
+    RuptureDistance,
+}
+
+/// A pull-off locus drawn over a path plot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum LocusFile {
+    FixedLoad,
+    FixedGrips,
+}
+
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum PlotFile {
+    /// Paths of the `path` study: y against x, landmarks labelled.
+    Path {
+        x: QuantityFile,
+        y: QuantityFile,
+        /// Output file name (.svg); by default from the axes.
+        #[serde(default)]
+        file: Option<String>,
+        #[serde(default)]
+        title: Option<String>,
+        /// Pull-off loci of the main model across the scene's humidity range.
+        #[serde(default)]
+        loci: Vec<LocusFile>,
+        /// Humidities on each locus, ≥ 2; 60 by default.
+        #[serde(default)]
+        locus_points: Option<u64>,
+        /// Visible x range [min, max] (SI).
+        #[serde(default)]
+        x_range: Option<[f64; 2]>,
+        #[serde(default)]
+        y_range: Option<[f64; 2]>,
+    },
+    /// Pull-off values of the `pulloff` study against relative humidity, one panel each.
+    Pulloff {
+        #[serde(default)]
+        file: Option<String>,
+        #[serde(default)]
+        title: Option<String>,
+        /// Panels, top to bottom; ["force"] by default.
+        #[serde(default)]
+        panels: Vec<PanelFile>,
+        /// Draw the main model dashed where z* is below this film thickness (m).
+        #[serde(default)]
+        film_threshold: Option<f64>,
+    },
+    /// Gap profiles of the `profile` study.
+    Profile {
+        #[serde(default)]
+        file: Option<String>,
+        #[serde(default)]
+        title: Option<String>,
+        /// A horizontal line at this gap (m), e.g. the 8.4e-10 water film.
+        #[serde(default)]
+        film_line: Option<f64>,
+        #[serde(default)]
+        y_range: Option<[f64; 2]>,
+    },
+}
+
+/// Engine settings, named as in BifurcationKit (all optional).
+#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ContinuationFile {
+    pub ds: Option<f64>,
+    pub ds_min: Option<f64>,
+    pub ds_max: Option<f64>,
+    pub max_steps: Option<u64>,
+    pub newton_tolerance: Option<f64>,
+    pub newton_step_tolerance: Option<f64>,
+    pub max_newton_iterations: Option<u64>,
+    pub max_angle: Option<f64>,
+    pub event_tolerance: Option<f64>,
+    pub max_arclength: Option<f64>,
+}

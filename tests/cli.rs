@@ -1,0 +1,241 @@
+//! The `pulloff` binary on scenes: outputs, closed forms in results.json, and bad input.
+
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn pulloff(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_pulloff"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap()
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("pulloff-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+fn num(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+#[test]
+fn results_json_holds_the_closed_forms() {
+    let out = scratch("closed");
+    let o = pulloff(&[
+        "run",
+        "tests/scenes/closed_forms.json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let results: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    assert_eq!(results["scene"], "closed_forms");
+    let runs = results["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 2 * 4 * 2, "one run per (study, model, RH)");
+    let (r, gamma, theta) = (2e-7, 0.072, 20f64.to_radians());
+    let gc = gamma * theta.cos();
+    let (e_star, w) = (5e9 / (1.0 - 0.25 * 0.25), 2.0 * gc);
+    for run in runs {
+        let model = run["model"].as_str().unwrap();
+        let load = &run["pulloff"]["fixed_load"];
+        let grips = &run["pulloff"]["fixed_grips"];
+        let z_star = num(&run["derived"]["meniscus_height"]);
+        // The Kelvin radius at 295 K.
+        let rh = num(&run["relative_humidity"]);
+        let r_k = gamma * 3.0e-29 / (1.380649e-23 * 295.0 * (1.0 / rh).ln());
+        assert!(rel(z_star, 2.0 * r_k * theta.cos()) < 1e-12);
+        match model {
+            "jkr" => {
+                assert!(rel(num(&load["force"]), -3.0 * PI * r * gc) < 1e-10);
+                let a = (9.0 * PI * w * r * r / (8.0 * e_star)).cbrt();
+                assert!(rel(num(&load["contact_radius"]), a) < 1e-10);
+                assert!(rel(num(&grips["force"]), -5.0 / 3.0 * PI * r * gc) < 1e-10);
+            }
+            "dmt" => {
+                assert!(rel(num(&load["force"]), -4.0 * PI * r * gc) < 1e-10);
+            }
+            "meniscus" | "bradley" => {
+                assert!(num(&load["force"]) <= -4.0 * PI * r * gc * (1.0 - 1e-12));
+                assert!(rel(num(&grips["approach"]), -z_star) < 1e-10);
+                assert!(num(&grips["force"]).abs() < 1e-10 * 4.0 * PI * r * gc);
+                let d = run["landmarks"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .find(|l| l["name"] == "D")
+                    .unwrap();
+                assert!(rel(num(&d["force"]), -4.0 * PI * r * gc) < 1e-10);
+            }
+            other => panic!("unexpected model {other}"),
+        }
+        assert!(run["stats"]["steps"].as_u64().unwrap() > 0);
+        assert!(run["stats"]["seconds"].as_f64().unwrap() >= 0.0);
+        match run["study"].as_str().unwrap() {
+            "path" => {
+                let csv = out.join(run["csv"].as_str().unwrap());
+                let text = std::fs::read_to_string(csv).unwrap();
+                assert!(text
+                    .starts_with("chart,force_N,contact_radius_m,approach_m,meniscus_radius_m\n"));
+                assert!(text.lines().count() > 10);
+                assert!(!text.contains("NaN") && !text.contains("inf"));
+            }
+            "pulloff" => assert!(run.get("csv").is_none(), "a pull-off study writes no CSV"),
+            other => panic!("unexpected study {other}"),
+        }
+    }
+    let text = std::fs::read_to_string(out.join("results.json")).unwrap();
+    assert!(!text.contains("NaN") && !text.contains("Infinity"));
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn every_shipped_scene_runs_and_writes_its_figure() {
+    let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs");
+    let mut names: Vec<_> = std::fs::read_dir(&configs)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 6, "{names:?}");
+    for path in names {
+        let stem = path.file_stem().unwrap().to_str().unwrap().to_string();
+        let out = scratch(&format!("config-{stem}"));
+        let o = pulloff(&[
+            "run",
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            o.status.success(),
+            "{stem}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(out.join("results.json").exists(), "{stem}");
+        let svgs = std::fs::read_dir(&out)
+            .unwrap()
+            .filter(|e| {
+                e.as_ref()
+                    .unwrap()
+                    .path()
+                    .extension()
+                    .is_some_and(|x| x == "svg")
+            })
+            .count();
+        assert!(svgs >= 1, "{stem} writes a plot");
+        if stem.starts_with("fig") {
+            assert!(out.join(format!("{stem}.svg")).exists(), "{stem}.svg");
+        }
+        let check = pulloff(&["check", path.to_str().unwrap()]);
+        assert!(check.status.success());
+        std::fs::remove_dir_all(&out).unwrap();
+    }
+}
+
+const GOOD: &str = r#"{
+  "name": "bad",
+  "sphere": {"radius": 5e-8, "youngs_modulus": 1e9, "poisson_ratio": 0.3},
+  "relative_humidity": [0.05, 0.35],
+  "model": {"kind": "meniscus"},
+  "studies": [{"kind": "path"}]
+}"#;
+
+fn refused(name: &str, scene: &str, expected: &[&str]) {
+    let dir = scratch(&format!("bad-{name}"));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("scene.json");
+    std::fs::write(&file, scene).unwrap();
+    let out = dir.join("out");
+    let o = pulloff(&[
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{name}: {stderr}");
+    for e in expected {
+        assert!(stderr.contains(e), "{name}: {stderr:?} should name {e:?}");
+    }
+    assert!(!out.exists(), "{name}: no output for an invalid scene");
+    let o = pulloff(&["check", file.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_scenes_exit_2_naming_the_field_and_write_nothing() {
+    refused(
+        "unknown",
+        &GOOD.replace(
+            "\"poisson_ratio\": 0.3",
+            "\"poisson_ratio\": 0.3, \"colour\": 1",
+        ),
+        &["sphere", "unknown field `colour`"],
+    );
+    refused(
+        "rh",
+        &GOOD.replace("[0.05, 0.35]", "[0.05, 1.2]"),
+        &["relative_humidity[1]", "1.2", "0 < relative_humidity < 1"],
+    );
+    refused(
+        "modulus",
+        &GOOD.replace("1e9", "-1"),
+        &["sphere.youngs_modulus", "-1", "> 0"],
+    );
+    refused("nan", &GOOD.replace("5e-8", "NaN"), &["sphere.radius"]);
+    refused(
+        "empty",
+        &GOOD.replace("[0.05, 0.35]", "[]"),
+        &["relative_humidity", "non-empty"],
+    );
+    refused(
+        "kind",
+        &GOOD.replace("\"path\"", "\"everything\""),
+        &["studies[0]"],
+    );
+}
+
+#[test]
+fn a_missing_file_exits_2() {
+    let o = pulloff(&[
+        "run",
+        "no/such/scene.json",
+        "--out",
+        "/tmp/never-written-by-pulloff",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("no/such/scene.json"), "{stderr}");
+    assert!(!Path::new("/tmp/never-written-by-pulloff").exists());
+}
+
+#[test]
+fn schema_describes_the_scene() {
+    let o = pulloff(&["schema"]);
+    assert!(o.status.success());
+    let schema: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let props = &schema["properties"];
+    for field in [
+        "name",
+        "sphere",
+        "relative_humidity",
+        "model",
+        "studies",
+        "plots",
+    ] {
+        assert!(props.get(field).is_some(), "schema lacks {field}");
+    }
+}

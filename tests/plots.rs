@@ -1,0 +1,94 @@
+//! Every plot of every shipped scene, rendered in memory: non-empty, with the series it asks for.
+
+use std::path::Path;
+
+use pulloff::report::{self, plot::svg_texts};
+use pulloff::scene::{self, Plot};
+
+#[test]
+fn every_plot_shows_its_series() {
+    let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs");
+    let mut checked = 0;
+    for entry in std::fs::read_dir(&configs).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "json") {
+            continue;
+        }
+        let s = scene::load(&path).unwrap();
+        let outcome = scene::execute(&s, &mut || {});
+        assert_eq!(outcome.failures, 0, "{}", s.name);
+        let plots = report::render_plots(&s, &outcome).unwrap();
+        assert_eq!(plots.len(), s.plots.len());
+        for (plot, (file, svg)) in s.plots.iter().zip(&plots) {
+            assert_eq!(plot.file(), file);
+            assert!(
+                svg.len() > 5_000 && svg.contains("<polyline"),
+                "{file} is empty"
+            );
+            let texts = svg_texts(svg);
+            let mut expected: Vec<String> = Vec::new();
+            let main = s.models[0].kind;
+            match plot {
+                Plot::Path {
+                    fixed_load_locus,
+                    fixed_grips_locus,
+                    ..
+                } => {
+                    for rh in &s.humidities {
+                        expected.push(format!(
+                            "{}, RH = {}",
+                            report::model_label(main),
+                            report::percent(*rh)
+                        ));
+                    }
+                    for m in &s.models[1..] {
+                        expected.push(report::model_label(m.kind).to_string());
+                    }
+                    if *fixed_load_locus {
+                        expected.push("fixed-load pull-off locus (C)".into());
+                        expected.push("C".into());
+                    }
+                    if *fixed_grips_locus {
+                        expected.push("fixed-grips pull-off locus (H)".into());
+                        expected.push("H".into());
+                    }
+                }
+                Plot::Pulloff { panels, .. } => {
+                    assert!(!panels.is_empty());
+                    for m in &s.models {
+                        let label = report::model_label(m.kind);
+                        assert!(
+                            texts.iter().any(|t| t.starts_with(label)),
+                            "{file}: no series of {label}: {texts:?}"
+                        );
+                    }
+                    expected.push("relative humidity RH (%)".into());
+                }
+                Plot::Profile { film_line, .. } => {
+                    for rh in &s.humidities {
+                        expected.push(format!(
+                            "{}, RH = {}",
+                            report::model_label(main),
+                            report::percent(*rh)
+                        ));
+                    }
+                    for m in &s.models[1..] {
+                        expected.push(format!("{} limit", report::model_label(m.kind)));
+                    }
+                    if film_line.is_some() {
+                        assert!(texts.iter().any(|t| t.starts_with("water film h_m")));
+                    }
+                    expected.push("radius r (nm)".into());
+                }
+            }
+            for e in &expected {
+                assert!(
+                    texts.iter().any(|t| t == e),
+                    "{file}: missing {e:?} in {texts:?}"
+                );
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked >= 7, "{checked} plots checked");
+}
