@@ -206,3 +206,34 @@ fn invalid_settings_are_refused() {
     let msg = err.to_string();
     assert!(msg.contains("ds = 1") && msg.contains("ds_max"), "{msg}");
 }
+
+#[test]
+fn a_coordinate_bound_ends_the_branch_where_it_is_crossed() {
+    use pulloff::continuation::CoordinateBound;
+    let start = Start {
+        chart: 0,
+        point: vector![0.0, 0.0],
+        fixed: 0,
+        heading: Heading::increasing(0),
+    };
+    let settings = Settings {
+        bounds: vec![CoordinateBound {
+            coordinate: 1,
+            min: -0.3,
+            max: 0.3,
+        }],
+        ..Settings::default()
+    };
+    let b = continuation(&SCurve::default(), &start, &settings).unwrap();
+    assert_eq!(b.termination, Termination::Event("lower bound"));
+    let end = b.points.last().unwrap().x;
+    assert!((end[1] + 0.3).abs() < 1e-12, "{end}");
+    assert!((end[0].powi(3) - end[0] - end[1]).abs() < 1e-12);
+    // A start outside the bounds is refused.
+    let outside = Start {
+        point: vector![1.5, 1.875],
+        ..start
+    };
+    let err = continuation(&SCurve::default(), &outside, &settings).unwrap_err();
+    assert!(err.to_string().contains("bounds"), "{err}");
+}

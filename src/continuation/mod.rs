@@ -20,4 +20,4 @@ pub use problem::{
     finite_difference_jacobian, ChartEntry, ChartId, Event, EventAction, EventKind, Heading,
     Problem,
 };
-pub use settings::Settings;
+pub use settings::{CoordinateBound, Settings};

@@ -125,6 +125,20 @@ pub fn continuation_partial<P: Problem<M, N>, const M: usize, const N: usize>(
     if let Err(e) = settings.validate() {
         return (branch, Some(e));
     }
+    for b in &settings.bounds {
+        let inside = start
+            .point
+            .get(b.coordinate)
+            .is_some_and(|v| *v >= b.min && *v <= b.max);
+        if !inside {
+            let e = ContinuationError::InvalidSetting {
+                field: "bounds",
+                value: format!("[{}, {}] on coordinate {}", b.min, b.max, b.coordinate),
+                allowed: format!("a coordinate index below {N} whose bounds contain the start"),
+            };
+            return (branch, Some(e));
+        }
+    }
     let scale = problem.scales();
     if let Some((i, v)) = scale
         .iter()
@@ -425,7 +439,14 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         at_chart_start: bool,
         branch: &mut Branch<N>,
     ) -> Result<StepOutcome<N>, ContinuationError> {
-        let events = self.problem.events(chart);
+        let problem = self.problem;
+        let bounds = self.settings.bounds.iter().flat_map(|b| {
+            [
+                Event::crossing("lower bound", b.coordinate, b.min, EventAction::Terminate),
+                Event::crossing("upper bound", b.coordinate, b.max, EventAction::Terminate),
+            ]
+        });
+        let events = || problem.events(chart).iter().copied().chain(bounds.clone());
         let on_event = if at_chart_start {
             1e3 * self.settings.event_tolerance
         } else {
@@ -435,36 +456,29 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
             |g0: f64, g1: f64| !(g0.abs() <= on_event || (g1 != 0.0 && (g0 > 0.0) == (g1 > 0.0)));
         // First where the chart ends in this step (its earliest terminal or switching event):
         // events beyond it are not on this chart.
-        let mut end: Option<(usize, Head<N>)> = None;
-        for (index, event) in events.iter().enumerate() {
-            if event.action == EventAction::Report {
-                continue;
-            }
+        let mut end: Option<(Event, Head<N>)> = None;
+        for event in events().filter(|e| e.action != EventAction::Report) {
             let limit = end.map_or(*b, |(_, h)| h);
-            let g0 = self.indicator(chart, event, a);
-            let g1 = self.indicator(chart, event, &limit);
+            let g0 = self.indicator(chart, &event, a);
+            let g1 = self.indicator(chart, &event, &limit);
             if changes(g0, g1) {
-                let at = self.locate(chart, event, a, &limit, limit.s - a.s, g0, g1)?;
-                end = Some((index, at));
+                let at = self.locate(chart, &event, a, &limit, limit.s - a.s, g0, g1)?;
+                end = Some((event, at));
             }
         }
         let limit = end.map_or(*b, |(_, h)| h);
-        let mut found: Vec<(usize, Head<N>)> = Vec::new();
-        for (index, event) in events.iter().enumerate() {
-            if event.action != EventAction::Report {
-                continue;
-            }
-            let g0 = self.indicator(chart, event, a);
-            let g1 = self.indicator(chart, event, &limit);
+        let mut found: Vec<(Event, Head<N>)> = Vec::new();
+        for event in events().filter(|e| e.action == EventAction::Report) {
+            let g0 = self.indicator(chart, &event, a);
+            let g1 = self.indicator(chart, &event, &limit);
             if changes(g0, g1) {
-                let at = self.locate(chart, event, a, &limit, limit.s - a.s, g0, g1)?;
-                found.push((index, at));
+                let at = self.locate(chart, &event, a, &limit, limit.s - a.s, g0, g1)?;
+                found.push((event, at));
             }
         }
         found.sort_by(|p, q| p.1.s.total_cmp(&q.1.s));
         found.extend(end);
-        for (index, at) in found {
-            let event = events[index];
+        for (event, at) in found {
             branch.events.push(LocatedEvent {
                 name: event.name,
                 kind: event.kind,

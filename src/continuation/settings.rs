@@ -3,6 +3,15 @@
 
 use super::error::ContinuationError;
 
+/// A box constraint on one coordinate (problem units): the branch ends, located, where it
+/// leaves [min, max] (BifurcationKit's `p_min`/`p_max`, for any coordinate).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CoordinateBound {
+    pub coordinate: usize,
+    pub min: f64,
+    pub max: f64,
+}
+
 /// Settings of one continuation run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings {
@@ -28,6 +37,8 @@ pub struct Settings {
     pub max_arclength: f64,
     /// Keep every accepted point (a path), or only the located events (pull-off values).
     pub store_points: bool,
+    /// Coordinates the branch must stay within.
+    pub bounds: Vec<CoordinateBound>,
 }
 
 impl Default for Settings {
@@ -44,6 +55,7 @@ impl Default for Settings {
             event_tolerance: 1e-13,
             max_arclength: f64::INFINITY,
             store_points: true,
+            bounds: Vec::new(),
         }
     }
 }
@@ -112,6 +124,15 @@ impl Settings {
             self.max_arclength > 0.0,
             "> 0 (may be infinite)",
         )?;
+        for b in &self.bounds {
+            if !(b.min < b.max) {
+                return Err(ContinuationError::InvalidSetting {
+                    field: "bounds",
+                    value: format!("[{}, {}] on coordinate {}", b.min, b.max, b.coordinate),
+                    allowed: "min < max".into(),
+                });
+            }
+        }
         if self.max_newton_iterations < 1 {
             return Err(ContinuationError::InvalidSetting {
                 field: "max_newton_iterations",
