@@ -239,3 +239,82 @@ fn schema_describes_the_scene() {
         assert!(props.get(field).is_some(), "schema lacks {field}");
     }
 }
+
+#[test]
+fn pulloff_locus_runs_match_pulloff_runs_at_the_scene_humidities() {
+    let out = scratch("locus");
+    let o = pulloff(&[
+        "run",
+        "tests/scenes/locus.json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let results: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let runs = results["runs"].as_array().unwrap();
+    let loci: Vec<_> = runs
+        .iter()
+        .filter(|r| r["study"] == "pulloff_locus")
+        .collect();
+    assert_eq!(loci.len(), 4, "one locus run per model");
+    for locus in loci {
+        let model = locus["model"].as_str().unwrap();
+        assert_eq!(locus["parameter"], "relative_humidity");
+        let entries = locus["locus"].as_array().unwrap();
+        let requested: Vec<_> = entries
+            .iter()
+            .filter(|e| e["source"] == "requested")
+            .collect();
+        assert_eq!(requested.len(), 7, "{model}: every scene humidity");
+        if model != "dmt" {
+            assert!(
+                entries.iter().any(|e| e["source"] == "continuation"),
+                "{model}: where the continuation landed"
+            );
+        }
+        for e in requested {
+            let rh = num(&e["relative_humidity"]);
+            let direct = runs
+                .iter()
+                .find(|r| {
+                    r["study"] == "pulloff"
+                        && r["model"] == model
+                        && num(&r["relative_humidity"]) == rh
+                })
+                .unwrap();
+            for which in ["fixed_load", "fixed_grips"] {
+                let (a, b) = (&e[which], &direct["pulloff"][which]);
+                assert_eq!(a.is_null(), b.is_null(), "{model} {which} at RH {rh}");
+                if a.is_null() {
+                    continue;
+                }
+                for q in ["force", "contact_radius", "approach"] {
+                    let (x, y) = (num(&a[q]), num(&b[q]));
+                    let scale = y.abs().max(1e-12 * num(&b["force"]).abs().max(1e-30));
+                    assert!(
+                        (x - y).abs() <= 1e-9 * scale.max(1e-15),
+                        "{model} {which} {q} at RH {rh}: locus {x} vs run {y}"
+                    );
+                }
+            }
+        }
+        let csv = std::fs::read_to_string(out.join(locus["csv"].as_str().unwrap())).unwrap();
+        assert!(csv.starts_with("source,relative_humidity,fixed_load_force_N"));
+        assert_eq!(csv.lines().count(), entries.len() + 1);
+    }
+    // Maugis-Dugdale's fixed-grips fold ends inside this humidity range, and says where.
+    let md = runs
+        .iter()
+        .find(|r| r["study"] == "pulloff_locus" && r["model"] == "maugis_dugdale")
+        .unwrap();
+    let end = md["locus_events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["name"] == "fold reaches a = 0")
+        .unwrap();
+    assert!((num(&end["lambda"]) - 0.937947).abs() < 1e-5);
+    assert!(out.join("locus.svg").exists());
+    std::fs::remove_dir_all(&out).unwrap();
+}

@@ -5,6 +5,7 @@
 mod brent;
 mod corrector;
 mod error;
+mod fold;
 mod linalg;
 mod palc;
 mod problem;
@@ -13,6 +14,7 @@ mod settings;
 pub use brent::brent_root;
 pub use corrector::Stats;
 pub use error::{ContinuationError, CorrectorFailure, Location};
+pub use fold::{solve_at, FoldCondition, FoldCurve, Parametric};
 pub use palc::{
     continuation, continuation_partial, Branch, LocatedEvent, PathPoint, Start, Termination,
 };

@@ -11,6 +11,7 @@ use super::{LandmarkSpec, Model, ModelError, ModelKind, Roles, State};
 #[derive(Clone, Debug)]
 pub struct Dmt {
     events: [Vec<Event>; 2],
+    scales: SVector<f64, 3>,
 }
 
 impl Dmt {
@@ -18,6 +19,8 @@ impl Dmt {
     /// its range is infinite, so this only bounds the plotted path.
     pub fn new(bridge_extent: f64) -> Self {
         Self {
+            // The bridge is drawn over Δ ∈ [−extent, 0]: weigh it as one unit of arclength.
+            scales: vector![2.0, 1.0, bridge_extent.abs().max(1.0)],
             events: [
                 vec![Event::crossing("D", 1, 0.0, EventAction::SwitchChart(1))],
                 vec![Event::crossing(
@@ -63,7 +66,7 @@ impl Problem<2, 3> for Dmt {
         }
     }
     fn scales(&self) -> SVector<f64, 3> {
-        vector![2.0, 1.0, 1.0]
+        self.scales
     }
     fn events(&self, chart: ChartId) -> &[Event] {
         &self.events[chart.min(1)]

@@ -5,7 +5,7 @@
 
 use nalgebra::{matrix, vector, SMatrix, SVector};
 
-use crate::continuation::{ChartId, Event, EventAction, Heading, Problem, Start};
+use crate::continuation::{ChartId, Event, EventAction, Heading, Parametric, Problem, Start};
 
 use super::{stable_root, LandmarkSpec, Model, ModelError, ModelKind, Roles, State};
 
@@ -86,6 +86,20 @@ impl Problem<2, 3> for Jkr {
     }
     fn events(&self, _: ChartId) -> &[Event] {
         &self.events
+    }
+}
+
+/// JKR in Maugis units has no parameter: a fold curve of it in any parameter is a line, and its
+/// SI locus (against E, R or w) comes from the units alone.
+impl Parametric<2, 3> for Jkr {
+    fn parameter_name(&self) -> &'static str {
+        "ln_lambda"
+    }
+    fn residual_at(&self, c: ChartId, x: &SVector<f64, 3>, _: f64) -> SVector<f64, 2> {
+        self.residual(c, x)
+    }
+    fn jacobian_at(&self, c: ChartId, x: &SVector<f64, 3>, _: f64) -> SMatrix<f64, 2, 3> {
+        self.jacobian(c, x)
     }
 }
 

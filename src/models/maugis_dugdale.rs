@@ -10,7 +10,9 @@ use std::f64::consts::{FRAC_PI_2, PI};
 
 use nalgebra::{matrix, vector, SMatrix, SVector};
 
-use crate::continuation::{brent_root, ChartId, Event, EventAction, Heading, Problem, Start};
+use crate::continuation::{
+    brent_root, ChartId, Event, EventAction, Heading, Parametric, Problem, Start,
+};
 
 use super::gap::{dugdale_g, dugdale_k, hertz_gap};
 use super::{stable_root, LandmarkSpec, Model, ModelError, ModelKind, Roles, State};
@@ -76,15 +78,7 @@ impl MaugisDugdale {
     }
 
     fn zone_equation(&self, a: f64, u: f64) -> (f64, f64, f64) {
-        let l = self.lambda;
-        let f = hertz_gap(a, u);
-        let g = dugdale_g(a, u);
-        let c = 4.0 * l * l / 3.0;
-        (
-            0.5 * l * f.value + c * g.value - 1.0,
-            0.5 * l * f.d_a + c * g.d_a,
-            0.5 * l * f.d_u + c * g.d_u,
-        )
+        zone_equation(self.lambda, a, u)
     }
 
     /// u of the Dugdale zone at contact radius A.
@@ -127,24 +121,10 @@ impl Problem<3, 4> for MaugisDugdale {
         ["force", "contact_radius", "approach", "zone_width"]
     }
     fn residual(&self, _: ChartId, x: &SVector<f64, 4>) -> SVector<f64, 3> {
-        let (a, u) = (x[1], x[3]);
-        let l = self.lambda;
-        vector![
-            self.zone_equation(a, u).0,
-            x[0] - a * a * a + l * dugdale_k(a, u).value,
-            x[2] - a * a + 4.0 / 3.0 * l * u
-        ]
+        residual(self.lambda, x)
     }
     fn jacobian(&self, _: ChartId, x: &SVector<f64, 4>) -> SMatrix<f64, 3, 4> {
-        let (a, u) = (x[1], x[3]);
-        let l = self.lambda;
-        let (_, za, zu) = self.zone_equation(a, u);
-        let k = dugdale_k(a, u);
-        matrix![
-            0.0, za, 0.0, zu;
-            1.0, -3.0 * a * a + l * k.d_a, 0.0, l * k.d_u;
-            0.0, -2.0 * a, 1.0, 4.0 / 3.0 * l
-        ]
+        jacobian(self.lambda, x)
     }
     fn scales(&self) -> SVector<f64, 4> {
         self.scales
@@ -153,20 +133,71 @@ impl Problem<3, 4> for MaugisDugdale {
         &self.events
     }
     fn indicator(&self, _: ChartId, id: usize, x: &SVector<f64, 4>, _: &SVector<f64, 4>) -> f64 {
-        let (a, u) = (x[1], x[3]);
-        let l = self.lambda;
-        let f = hertz_gap(a, u);
-        let g = dugdale_g(a, u);
-        let c = 4.0 * l * l / 3.0;
-        // u_A / A from the zone equation, finite at A = 0.
-        let u_a_over_a =
-            -(0.5 * l * f.d_a_over_a + c * g.d_a_over_a) / (0.5 * l * f.d_u + c * g.d_u);
-        if id == 0 {
-            let k = dugdale_k(a, u);
-            3.0 * a - l * (k.d_a_over_a + k.d_u * u_a_over_a)
-        } else {
-            2.0 - 4.0 / 3.0 * l * u_a_over_a
-        }
+        slope(self.lambda, id, x)
+    }
+}
+
+impl Parametric<3, 4> for MaugisDugdale {
+    /// ln λ: a sweep of humidity spans decades of λ, and equal steps in ln λ weigh them alike.
+    fn parameter_name(&self) -> &'static str {
+        "ln_lambda"
+    }
+    fn residual_at(&self, _: ChartId, x: &SVector<f64, 4>, ln_lambda: f64) -> SVector<f64, 3> {
+        residual(ln_lambda.exp(), x)
+    }
+    fn jacobian_at(&self, _: ChartId, x: &SVector<f64, 4>, ln_lambda: f64) -> SMatrix<f64, 3, 4> {
+        jacobian(ln_lambda.exp(), x)
+    }
+    fn indicator_at(&self, _: ChartId, id: usize, x: &SVector<f64, 4>, ln_lambda: f64) -> f64 {
+        slope(ln_lambda.exp(), id, x)
+    }
+}
+
+/// The zone equation (λ/2) f + (4λ²/3) g − 1 and its partials in A and u.
+fn zone_equation(l: f64, a: f64, u: f64) -> (f64, f64, f64) {
+    let f = hertz_gap(a, u);
+    let g = dugdale_g(a, u);
+    let c = 4.0 * l * l / 3.0;
+    (
+        0.5 * l * f.value + c * g.value - 1.0,
+        0.5 * l * f.d_a + c * g.d_a,
+        0.5 * l * f.d_u + c * g.d_u,
+    )
+}
+
+fn residual(l: f64, x: &SVector<f64, 4>) -> SVector<f64, 3> {
+    let (a, u) = (x[1], x[3]);
+    vector![
+        zone_equation(l, a, u).0,
+        x[0] - a * a * a + l * dugdale_k(a, u).value,
+        x[2] - a * a + 4.0 / 3.0 * l * u
+    ]
+}
+
+fn jacobian(l: f64, x: &SVector<f64, 4>) -> SMatrix<f64, 3, 4> {
+    let (a, u) = (x[1], x[3]);
+    let (_, za, zu) = zone_equation(l, a, u);
+    let k = dugdale_k(a, u);
+    matrix![
+        0.0, za, 0.0, zu;
+        1.0, -3.0 * a * a + l * k.d_a, 0.0, l * k.d_u;
+        0.0, -2.0 * a, 1.0, 4.0 / 3.0 * l
+    ]
+}
+
+/// (dP/dA)/A (id 0) or (dΔ/dA)/A (id 1) along the branch: finite at A = 0.
+fn slope(l: f64, id: usize, x: &SVector<f64, 4>) -> f64 {
+    let (a, u) = (x[1], x[3]);
+    let f = hertz_gap(a, u);
+    let g = dugdale_g(a, u);
+    let c = 4.0 * l * l / 3.0;
+    // u_A / A from the zone equation.
+    let u_a_over_a = -(0.5 * l * f.d_a_over_a + c * g.d_a_over_a) / (0.5 * l * f.d_u + c * g.d_u);
+    if id == 0 {
+        let k = dugdale_k(a, u);
+        3.0 * a - l * (k.d_a_over_a + k.d_u * u_a_over_a)
+    } else {
+        2.0 - 4.0 / 3.0 * l * u_a_over_a
     }
 }
 

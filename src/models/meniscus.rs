@@ -18,7 +18,7 @@ use std::f64::consts::PI;
 use nalgebra::{matrix, vector, SMatrix, SVector};
 
 use crate::continuation::{
-    brent_root, ChartEntry, ChartId, Event, EventAction, Heading, Problem, Start,
+    brent_root, ChartEntry, ChartId, Event, EventAction, Heading, Parametric, Problem, Start,
 };
 
 use super::gap::Shape;
@@ -106,6 +106,42 @@ impl Params {
         }
         let (u, _) = brent_root::<()>(|u| Ok(g(u)), 0.0, hi, f_lo, f_hi, 0.0, 200).ok()?;
         Some(u)
+    }
+
+    /// The same model at another λ (the meniscus height z̄* = 2/(πλ) follows).
+    pub fn with_lambda(&self, lambda: f64) -> Self {
+        Self {
+            lambda,
+            zbar: 2.0 / (PI * lambda),
+            shape: self.shape,
+        }
+    }
+
+    /// G on (P, A, Δ, u): chart 0 the contact branch, chart 1 the bridge.
+    pub fn residual(&self, chart: ChartId, x: &SVector<f64, 4>) -> SVector<f64, 3> {
+        if chart != 0 {
+            return self.bridge_residual(x);
+        }
+        let (pf, a, d, u) = (x[P], x[A], x[D], x[U]);
+        let (edge, _) = contact_edge_rows(self, a, u);
+        vector![
+            edge,
+            pf - a * a * a + 0.5 * PI * self.lambda * u * u,
+            d - a * a
+        ]
+    }
+
+    pub fn jacobian(&self, chart: ChartId, x: &SVector<f64, 4>) -> SMatrix<f64, 3, 4> {
+        if chart != 0 {
+            return self.bridge_jacobian(x);
+        }
+        let (a, u) = (x[A], x[U]);
+        let (_, [ea, eu]) = contact_edge_rows(self, a, u);
+        matrix![
+            0.0, ea, 0.0, eu;
+            1.0, -3.0 * a * a, 0.0, PI * self.lambda * u;
+            0.0, -2.0 * a, 1.0, 0.0
+        ]
     }
 
     /// The water bridge of (10) on (P, A, Δ, u): A = 0, height(u²) − Δ = z̄*, P = −(πλ/2)u².
@@ -307,29 +343,11 @@ impl Problem<3, 4> for Meniscus {
     }
 
     fn residual(&self, chart: ChartId, x: &SVector<f64, 4>) -> SVector<f64, 3> {
-        let (pf, a, d, u) = (x[P], x[A], x[D], x[U]);
-        let l = self.p.lambda;
-        if chart == 0 {
-            let (edge, _) = contact_edge_rows(&self.p, a, u);
-            vector![edge, pf - a * a * a + 0.5 * PI * l * u * u, d - a * a]
-        } else {
-            self.p.bridge_residual(x)
-        }
+        self.p.residual(chart, x)
     }
 
     fn jacobian(&self, chart: ChartId, x: &SVector<f64, 4>) -> SMatrix<f64, 3, 4> {
-        let (a, u) = (x[A], x[U]);
-        let l = self.p.lambda;
-        if chart == 0 {
-            let (_, [ea, eu]) = contact_edge_rows(&self.p, a, u);
-            matrix![
-                0.0, ea, 0.0, eu;
-                1.0, -3.0 * a * a, 0.0, PI * l * u;
-                0.0, -2.0 * a, 1.0, 0.0
-            ]
-        } else {
-            self.p.bridge_jacobian(x)
-        }
+        self.p.jacobian(chart, x)
     }
 
     fn indicator(&self, _: ChartId, _: usize, x: &SVector<f64, 4>, _: &SVector<f64, 4>) -> f64 {
@@ -345,6 +363,29 @@ impl Problem<3, 4> for Meniscus {
             point,
             heading: Some(Heading::decreasing(D)),
         }
+    }
+}
+
+impl Parametric<3, 4> for Meniscus {
+    /// ln λ: a sweep of humidity spans decades of λ, and equal steps in ln λ weigh them alike.
+    fn parameter_name(&self) -> &'static str {
+        "ln_lambda"
+    }
+    fn residual_at(&self, chart: ChartId, x: &SVector<f64, 4>, ln_lambda: f64) -> SVector<f64, 3> {
+        self.p.with_lambda(ln_lambda.exp()).residual(chart, x)
+    }
+    fn jacobian_at(
+        &self,
+        chart: ChartId,
+        x: &SVector<f64, 4>,
+        ln_lambda: f64,
+    ) -> SMatrix<f64, 3, 4> {
+        self.p.with_lambda(ln_lambda.exp()).jacobian(chart, x)
+    }
+    fn indicator_at(&self, _: ChartId, _: usize, x: &SVector<f64, 4>, ln_lambda: f64) -> f64 {
+        self.p
+            .with_lambda(ln_lambda.exp())
+            .slope(x[A], &[(x[U], 1.0)])
     }
 }
 

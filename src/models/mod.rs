@@ -8,6 +8,7 @@ pub mod dmt;
 pub mod elliptic;
 pub mod gap;
 pub mod jkr;
+pub mod locus;
 pub mod maugis_dugdale;
 pub mod meniscus;
 mod path;

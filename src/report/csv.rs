@@ -1,4 +1,5 @@
-//! CSV tables: a header and rows of numbers, each finite (checked by the caller).
+//! CSV tables: a header and rows of numbers, each finite (checked by the caller); a value that
+//! does not exist (a pull-off beyond its fold's end) is an empty cell, never NaN.
 
 use std::fmt::Write;
 
@@ -8,14 +9,14 @@ pub struct Table {
     pub columns: Vec<&'static str>,
     /// A text column first (e.g. the chart), then the numbers.
     pub label: Option<&'static str>,
-    pub rows: Vec<(String, Vec<f64>)>,
+    pub rows: Vec<(String, Vec<Option<f64>>)>,
 }
 
 impl Table {
     pub fn is_finite(&self) -> bool {
         self.rows
             .iter()
-            .all(|(_, r)| r.iter().all(|v| v.is_finite()))
+            .all(|(_, r)| r.iter().flatten().all(|v| v.is_finite()))
     }
 
     pub fn render(&self) -> String {
@@ -35,7 +36,9 @@ impl Table {
                     out.push(',');
                 }
                 first = false;
-                let _ = write!(out, "{v:e}");
+                if let Some(v) = v {
+                    let _ = write!(out, "{v:e}");
+                }
             }
             out.push('\n');
         }
@@ -52,11 +55,14 @@ mod tests {
         let t = Table {
             columns: vec!["force_N", "approach_m"],
             label: Some("chart"),
-            rows: vec![("contact".into(), vec![-1.5e-8, 2e-10])],
+            rows: vec![
+                ("contact".into(), vec![Some(-1.5e-8), Some(2e-10)]),
+                ("bridge".into(), vec![None, Some(-1e-9)]),
+            ],
         };
         assert_eq!(
             t.render(),
-            "chart,force_N,approach_m\ncontact,-1.5e-8,2e-10\n"
+            "chart,force_N,approach_m\ncontact,-1.5e-8,2e-10\nbridge,,-1e-9\n"
         );
         assert!(t.is_finite());
     }

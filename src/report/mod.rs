@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 
 use plotters::style::RGBColor;
 
+use crate::models::locus::Sweep;
 use crate::models::{ModelKind, SiState};
 use crate::scene::file::PanelFile;
 use crate::scene::{Outcome, Plot, PulloffRecord, Quantity, Scene};
@@ -194,10 +195,23 @@ pub fn pulloff_figure(scene: &Scene, plot: &Plot, outcome: &Outcome) -> Option<F
         return None;
     };
     let main = scene.models[0].kind;
+    // One parameter per plot: that of the first record (a locus study's, else the humidity).
+    let sweep = outcome
+        .pulloffs
+        .iter()
+        .find(|r| r.from_locus)
+        .or(outcome.pulloffs.first())
+        .map_or(Sweep::RelativeHumidity, |r| r.sweep);
+    let (x_label, x_of): (&str, fn(f64) -> f64) = match sweep {
+        Sweep::RelativeHumidity => ("relative humidity RH (%)", |v| v * 100.0),
+        Sweep::YoungsModulus => ("Young's modulus E (GPa)", |v| v * 1e-9),
+        Sweep::Radius => ("sphere radius R (nm)", |v| v * NANO),
+        Sweep::ContactAngle => ("contact angle θ (°)", |v| v),
+    };
     let mut figure_panels = Vec::new();
     for panel_kind in panels {
         let mut panel = Panel {
-            x_label: "relative humidity RH (%)".into(),
+            x_label: x_label.into(),
             ..Panel::default()
         };
         panel.y_label = match panel_kind {
@@ -209,12 +223,19 @@ pub fn pulloff_figure(scene: &Scene, plot: &Plot, outcome: &Outcome) -> Option<F
         }
         .into();
         for spec in &scene.models {
+            let of_model = |r: &&PulloffRecord| r.model == spec.kind && r.sweep == sweep;
+            let has_locus = outcome
+                .pulloffs
+                .iter()
+                .filter(of_model)
+                .any(|r| r.from_locus);
             let mut rows: Vec<&PulloffRecord> = outcome
                 .pulloffs
                 .iter()
-                .filter(|r| r.model == spec.kind)
+                .filter(of_model)
+                .filter(|r| r.from_locus == has_locus)
                 .collect();
-            rows.sort_by(|a, b| a.relative_humidity.total_cmp(&b.relative_humidity));
+            rows.sort_by(|a, b| a.value.total_cmp(&b.value));
             let color = if spec.kind == main {
                 plot::family_color(0, 1)
             } else {
@@ -247,7 +268,7 @@ pub fn pulloff_figure(scene: &Scene, plot: &Plot, outcome: &Outcome) -> Option<F
                     .iter()
                     .filter_map(|r| {
                         let valid = film_threshold.is_none_or(|h| r.meniscus_height >= h);
-                        Some((r.relative_humidity * 100.0, value(r)?, valid))
+                        Some((x_of(r.value), value(r)?, valid))
                     })
                     .collect();
                 if pts.is_empty() {
@@ -292,6 +313,15 @@ pub fn pulloff_figure(scene: &Scene, plot: &Plot, outcome: &Outcome) -> Option<F
                 }
             }
         }
+        let xs: Vec<f64> = panel
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| p.0))
+            .collect();
+        let (x_lo, x_hi) = xs.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| {
+            (lo.min(x), hi.max(x))
+        });
+        panel.log_x = sweep != Sweep::RelativeHumidity && x_lo > 0.0 && x_hi / x_lo > 100.0;
         if *panel_kind == PanelFile::RuptureDistance {
             let ys: Vec<f64> = panel
                 .series

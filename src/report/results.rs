@@ -142,12 +142,42 @@ pub struct ProfileJson {
     pub points: usize,
 }
 
-/// One run: one study, one model, one humidity.
+/// A point of a pull-off locus: the parameter's value (keyed by its name), both pull-offs, and
+/// whether the continuation landed there or the scene asked for it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LocusEntryJson {
+    #[serde(flatten)]
+    pub parameter: std::collections::BTreeMap<&'static str, f64>,
+    pub fixed_load: Option<StateJson>,
+    pub fixed_grips: Option<StateJson>,
+    /// "requested" (a value of the scene) or "continuation" (where the fold curve landed).
+    pub source: &'static str,
+}
+
+/// An event on a fold curve (a cusp, or the fold leaving the model's domain).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LocusEventJson {
+    pub name: &'static str,
+    pub pulloff: &'static str,
+    #[serde(flatten)]
+    pub parameter: std::collections::BTreeMap<&'static str, f64>,
+    pub state: StateJson,
+}
+
+/// One run: one study, one model, one humidity (or one locus over a parameter).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct RunJson {
     pub study: &'static str,
     pub model: &'static str,
-    pub relative_humidity: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub relative_humidity: Option<f64>,
+    /// The parameter a `pulloff_locus` run goes over.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub parameter: Option<&'static str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub locus: Option<Vec<LocusEntryJson>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub locus_events: Option<Vec<LocusEventJson>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub pulloff: Option<PulloffJson>,
     pub landmarks: Vec<LandmarkJson>,
@@ -180,7 +210,21 @@ impl RunJson {
                 .chain(p.zone_radius.iter())
                 .all(|v| v.is_finite())
         });
-        self.relative_humidity.is_finite()
+        let locus = self.locus.iter().flatten().all(|e| {
+            e.parameter.values().all(|v| v.is_finite())
+                && e.fixed_load
+                    .iter()
+                    .chain(e.fixed_grips.iter())
+                    .all(StateJson::is_finite)
+        });
+        let events = self
+            .locus_events
+            .iter()
+            .flatten()
+            .all(|e| e.parameter.values().all(|v| v.is_finite()) && e.state.is_finite());
+        self.relative_humidity.is_none_or(f64::is_finite)
+            && locus
+            && events
             && pulloff
             && profile
             && self.landmarks.iter().all(|l| l.state.is_finite())

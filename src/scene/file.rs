@@ -157,6 +157,23 @@ pub enum StudyFile {
         #[serde(default)]
         start_force: Option<f64>,
     },
+    /// Pull-off values as a function of one parameter, by continuing the folds themselves in
+    /// that parameter (one run per model); over the scene's humidities by default.
+    PulloffLocus {
+        /// "relative_humidity" (over the scene's humidities), or "youngs_modulus", "radius",
+        /// "contact_angle_deg" over from..to at the scene's first humidity.
+        #[serde(default)]
+        parameter: Option<SweepFile>,
+        #[serde(default)]
+        from: Option<f64>,
+        #[serde(default)]
+        to: Option<f64>,
+        /// Values reported, ≥ 2 (besides the points where the continuation landed).
+        #[serde(default)]
+        points: Option<u64>,
+        #[serde(default)]
+        spacing: Option<Spacing>,
+    },
     /// The deformed gap z(r) at a given load (the paper's Fig. 4).
     Profile {
         /// Load (N); 0 by default.
@@ -169,6 +186,16 @@ pub enum StudyFile {
         #[serde(default)]
         points: Option<u64>,
     },
+}
+
+/// A parameter a pull-off locus runs over.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum SweepFile {
+    RelativeHumidity,
+    YoungsModulus,
+    Radius,
+    ContactAngleDeg,
 }
 
 /// A physical quantity of a state along a path.

@@ -2,6 +2,7 @@
 //! value and what is allowed, before anything runs or is written.
 
 pub mod file;
+mod locus;
 mod run;
 
 pub use run::{execute, run_count, Outcome, PathTrace, ProfileTrace, PulloffRecord};
@@ -12,6 +13,7 @@ use thiserror::Error;
 
 use crate::continuation::Settings;
 use crate::models::conditions::ROOM_TEMPERATURE;
+use crate::models::locus::Sweep;
 use crate::models::meniscus::{FilmMode, Geometry, MeniscusOptions, MolecularFilm};
 use crate::models::{Conditions, Liquid, ModelKind, ModelSpec, Sphere};
 use file::*;
@@ -44,7 +46,7 @@ fn invalid(
 }
 
 /// What a study computes.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Study {
     Path {
         start_force: f64,
@@ -57,6 +59,10 @@ pub enum Study {
         r_max: Option<f64>,
         points: usize,
     },
+    PulloffLocus {
+        sweep: Sweep,
+        values: Vec<f64>,
+    },
 }
 
 impl Study {
@@ -65,6 +71,7 @@ impl Study {
             Study::Path { .. } => "path",
             Study::Pulloff { .. } => "pulloff",
             Study::Profile { .. } => "profile",
+            Study::PulloffLocus { .. } => "pulloff_locus",
         }
     }
 }
@@ -417,6 +424,88 @@ fn settings(c: &Option<ContinuationFile>) -> Result<Settings, SceneError> {
     Ok(s)
 }
 
+type Range = (Option<f64>, Option<f64>, Option<u64>, Option<Spacing>);
+
+fn locus_study(
+    i: usize,
+    conditions: &Conditions,
+    humidities: &[f64],
+    parameter: Option<SweepFile>,
+    (from, to, points, spacing): Range,
+) -> Result<Study, SceneError> {
+    let p = |k: &str| format!("studies[{i}].{k}");
+    let sweep = match parameter.unwrap_or(SweepFile::RelativeHumidity) {
+        SweepFile::RelativeHumidity => Sweep::RelativeHumidity,
+        SweepFile::YoungsModulus => Sweep::YoungsModulus,
+        SweepFile::Radius => Sweep::Radius,
+        SweepFile::ContactAngleDeg => Sweep::ContactAngle,
+    };
+    if sweep == Sweep::RelativeHumidity {
+        if let Some((k, v)) = [("from", from), ("to", to)]
+            .iter()
+            .find_map(|(k, v)| v.map(|v| (*k, v)))
+        {
+            return Err(invalid(
+                p(k),
+                v,
+                "absent: a humidity locus runs over the scene's relative_humidity",
+            ));
+        }
+        if humidities.len() < 2 {
+            return Err(invalid(
+                "relative_humidity",
+                humidities.len(),
+                "at least two humidities for a pulloff_locus study",
+            ));
+        }
+        return Ok(Study::PulloffLocus {
+            sweep,
+            values: humidities.to_vec(),
+        });
+    }
+    let need = |k: &str, v: Option<f64>| v.ok_or_else(|| invalid(p(k), "(missing)", "a number"));
+    let (from, to) = (need("from", from)?, need("to", to)?);
+    if !(from.is_finite() && to.is_finite() && from < to) {
+        return Err(invalid(
+            p("from"),
+            from,
+            format!("finite, from < to = {to}"),
+        ));
+    }
+    let points = match points {
+        Some(n) if (2..=1_000_000).contains(&n) => n as usize,
+        Some(n) => {
+            return Err(invalid(
+                p("points"),
+                n,
+                "an integer, 2 <= points <= 1000000",
+            ))
+        }
+        None => return Err(invalid(p("points"), "(missing)", "an integer >= 2")),
+    };
+    let log = spacing == Some(Spacing::Log);
+    if log && !(from > 0.0) {
+        return Err(invalid(p("from"), from, "> 0 for log spacing"));
+    }
+    let values: Vec<f64> = (0..points)
+        .map(|k| {
+            let f = k as f64 / (points - 1) as f64;
+            if log {
+                (from.ln() + f * (to.ln() - from.ln())).exp()
+            } else {
+                from + f * (to - from)
+            }
+            .clamp(from, to)
+        })
+        .collect();
+    for v in [from, to] {
+        sweep
+            .derive(conditions, v)
+            .map_err(|e| invalid(p(if v == from { "from" } else { "to" }), v, e.allowed))?;
+    }
+    Ok(Study::PulloffLocus { sweep, values })
+}
+
 fn path_settings(c: &Option<ContinuationFile>) -> Result<Settings, SceneError> {
     let mut s = settings(c)?;
     if c.as_ref().and_then(|c| c.ds_max).is_none() {
@@ -530,6 +619,19 @@ fn validate(f: SceneFile) -> Result<Scene, SceneError> {
             StudyFile::Pulloff { start_force } => Study::Pulloff {
                 start_force: finite(&p("start_force"), start_force.unwrap_or(0.0))?,
             },
+            StudyFile::PulloffLocus {
+                parameter,
+                from,
+                to,
+                points,
+                spacing,
+            } => locus_study(
+                i,
+                &conditions,
+                &humidities,
+                *parameter,
+                (*from, *to, *points, *spacing),
+            )?,
             StudyFile::Profile {
                 force,
                 r_max,
@@ -551,7 +653,11 @@ fn validate(f: SceneFile) -> Result<Scene, SceneError> {
             },
         });
     }
-    let has = |name: &str| studies.iter().any(|s| s.name() == name);
+    let has = |name: &str| {
+        studies
+            .iter()
+            .any(|s| s.name() == name || (name == "pulloff" && s.name() == "pulloff_locus"))
+    };
     let mut plots = Vec::new();
     for (i, plot) in f.plots.iter().enumerate() {
         let p = |k: &str| format!("plots[{i}].{k}");

@@ -3,6 +3,7 @@
 use std::time::Instant;
 
 use crate::continuation::Settings;
+use crate::models::locus::Sweep;
 use crate::models::profile::equilibrium;
 use crate::models::{run, ModelKind, ModelSpec, Run, SiLandmark, SiPoint, SiState};
 use crate::report::csv::Table;
@@ -34,17 +35,20 @@ pub struct ProfileTrace {
     pub csv: String,
 }
 
-/// The pull-off values of one model at one humidity.
+/// The pull-off values of one model at one value of a parameter (by default the humidity).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PulloffRecord {
     pub model: ModelKind,
-    pub relative_humidity: f64,
+    pub sweep: Sweep,
+    pub value: f64,
     pub fixed_load: Option<SiState>,
     pub fixed_grips: Option<SiState>,
     /// z* at this humidity (m).
     pub meniscus_height: f64,
     /// 4πRγ cos θ (N).
     pub point_contact_force: f64,
+    /// From a `pulloff_locus` study (else from `pulloff` runs).
+    pub from_locus: bool,
 }
 
 /// What a scene produced.
@@ -62,7 +66,7 @@ pub struct Outcome {
     pub failures: usize,
 }
 
-fn model_settings(base: &Settings, keep_points: bool) -> Settings {
+pub(crate) fn model_settings(base: &Settings, keep_points: bool) -> Settings {
     Settings {
         store_points: keep_points,
         ..base.clone()
@@ -76,7 +80,15 @@ fn rh_tag(rh: f64) -> String {
 /// How many runs `execute` makes (for a progress bar).
 pub fn run_count(scene: &Scene) -> usize {
     let per = scene.models.len() * scene.humidities.len();
-    scene.studies.len() * per + locus_points(scene)
+    let runs: usize = scene
+        .studies
+        .iter()
+        .map(|s| match s {
+            Study::PulloffLocus { .. } => scene.models.len(),
+            _ => per,
+        })
+        .sum();
+    runs + locus_points(scene)
 }
 
 fn locus_points(scene: &Scene) -> usize {
@@ -100,7 +112,7 @@ fn locus_points(scene: &Scene) -> usize {
 pub fn execute(scene: &Scene, tick: &mut dyn FnMut()) -> Outcome {
     let mut out = Outcome::default();
     for study in &scene.studies {
-        match *study {
+        match study.clone() {
             Study::Path { start_force } | Study::Pulloff { start_force } => {
                 let keep = matches!(study, Study::Path { .. });
                 for spec in &scene.models {
@@ -115,6 +127,12 @@ pub fn execute(scene: &Scene, tick: &mut dyn FnMut()) -> Outcome {
                 r_max,
                 points,
             } => profile_runs(scene, force, r_max, points, &mut out, tick),
+            Study::PulloffLocus { sweep, ref values } => {
+                for spec in &scene.models {
+                    super::locus::locus_run(scene, spec, sweep, values, &mut out);
+                    tick();
+                }
+            }
         }
     }
     let n = locus_points(scene);
@@ -133,7 +151,8 @@ pub fn execute(scene: &Scene, tick: &mut dyn FnMut()) -> Outcome {
                 lo
             };
             if let Ok(r) = run(&scene.models[0], &scene.at(rh), &settings, 0.0) {
-                out.loci.push(pulloff_record(&r, rh));
+                out.loci
+                    .push(pulloff_record(&r, Sweep::RelativeHumidity, rh));
             }
             tick();
         }
@@ -141,22 +160,27 @@ pub fn execute(scene: &Scene, tick: &mut dyn FnMut()) -> Outcome {
     out
 }
 
-fn pulloff_record(r: &Run, rh: f64) -> PulloffRecord {
+pub(crate) fn pulloff_record(r: &Run, sweep: Sweep, value: f64) -> PulloffRecord {
     PulloffRecord {
         model: r.kind,
-        relative_humidity: rh,
+        sweep,
+        value,
         fixed_load: r.fixed_load,
         fixed_grips: r.fixed_grips,
         meniscus_height: r.derived.meniscus_height,
         point_contact_force: r.derived.point_contact_force(),
+        from_locus: false,
     }
 }
 
-fn failed(study: &'static str, spec: &ModelSpec, rh: f64, error: String) -> RunJson {
+pub(crate) fn failed(study: &'static str, spec: &ModelSpec, rh: f64, error: String) -> RunJson {
     RunJson {
         study,
         model: spec.kind.name(),
-        relative_humidity: rh,
+        relative_humidity: Some(rh),
+        parameter: None,
+        locus: None,
+        locus_events: None,
         pulloff: None,
         landmarks: Vec::new(),
         profile: None,
@@ -204,7 +228,10 @@ fn trace_run(
     let mut record = RunJson {
         study,
         model: spec.kind.name(),
-        relative_humidity: rh,
+        relative_humidity: Some(rh),
+        parameter: None,
+        locus: None,
+        locus_events: None,
         pulloff: Some(PulloffJson {
             fixed_load: r.fixed_load.as_ref().map(StateJson::from),
             fixed_grips: r.fixed_grips.as_ref().map(StateJson::from),
@@ -247,7 +274,8 @@ fn trace_run(
         });
     }
     if !keep {
-        out.pulloffs.push(pulloff_record(&r, rh));
+        out.pulloffs
+            .push(pulloff_record(&r, Sweep::RelativeHumidity, rh));
     }
     out.runs.push(record);
 }
@@ -268,11 +296,11 @@ fn path_table(points: &[SiPoint]) -> Table {
                 (
                     p.chart.to_string(),
                     vec![
-                        s.force,
-                        s.contact_radius,
-                        s.approach,
-                        // A model without a meniscus writes 0 there, never NaN.
-                        s.meniscus_radius.unwrap_or(0.0),
+                        Some(s.force),
+                        Some(s.contact_radius),
+                        Some(s.approach),
+                        // A model without a meniscus leaves the cell empty.
+                        s.meniscus_radius,
                     ],
                 )
             })
@@ -332,7 +360,7 @@ fn profile_runs(
             label: None,
             rows: pts
                 .iter()
-                .map(|&(r, z)| (String::new(), vec![r, z]))
+                .map(|&(r, z)| (String::new(), vec![Some(r), Some(z)]))
                 .collect(),
         };
         let contact_radius = u.length_si(e.contact_radius);
@@ -340,7 +368,10 @@ fn profile_runs(
         let record = RunJson {
             study: "profile",
             model: spec.kind.name(),
-            relative_humidity: rh,
+            relative_humidity: Some(rh),
+            parameter: None,
+            locus: None,
+            locus_events: None,
             pulloff: None,
             landmarks: Vec::new(),
             profile: Some(ProfileJson {
