@@ -33,6 +33,15 @@ enum Command {
     Check { scene: PathBuf },
     /// Print the JSON Schema of scenes.
     Schema,
+    /// Measure speed against error: writes bench.md, bench.csv and work_precision.svg.
+    Bench {
+        /// A shorter ladder and fewer repetitions (under a minute).
+        #[arg(long)]
+        quick: bool,
+        /// Output folder (default: output/bench/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -69,7 +78,46 @@ fn main() -> ExitCode {
             }
         },
         Command::Run { scene, out } => run(&scene, out),
+        Command::Bench { quick, out } => bench(quick, out),
     }
+}
+
+fn bench(quick: bool, out: Option<PathBuf>) -> ExitCode {
+    let dir = out.unwrap_or_else(|| PathBuf::from("output").join("bench"));
+    let started = std::time::Instant::now();
+    let report = pulloff::bench::run(quick, |what| eprintln!("bench: {what}"));
+    let header = format!(
+        "Measured {} on {} ({} cores available), {}, `pulloff bench{}`, {:.0} s in all.",
+        pulloff::bench::today(),
+        pulloff::bench::machine(),
+        std::thread::available_parallelism().map_or(1, |n| n.get()),
+        std::env::consts::ARCH,
+        if quick { " --quick" } else { "" },
+        started.elapsed().as_secs_f64()
+    );
+    let md = pulloff::bench::markdown(&report, &header);
+    let svg = match pulloff::report::plot::render_svg(&pulloff::bench::figure(&report)) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    let write = || -> std::io::Result<()> {
+        std::fs::create_dir_all(&dir)?;
+        pulloff::report::write_atomic(&dir, "bench.md", md.as_bytes())?;
+        let csv = pulloff::bench::table(&report).render();
+        pulloff::report::write_atomic(&dir, "bench.csv", csv.as_bytes())?;
+        pulloff::report::write_atomic(&dir, "work_precision.svg", svg.as_bytes())?;
+        Ok(())
+    };
+    if let Err(e) = write() {
+        eprintln!("error: writing {}: {e}", dir.display());
+        return ExitCode::from(1);
+    }
+    println!("{md}");
+    println!("written to {}", dir.display());
+    ExitCode::SUCCESS
 }
 
 fn run(path: &std::path::Path, out: Option<PathBuf>) -> ExitCode {

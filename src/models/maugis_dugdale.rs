@@ -101,6 +101,13 @@ impl MaugisDugdale {
         Some((a * a * a - self.lambda * dugdale_k(a, u).value, u))
     }
 
+    /// (dP/dA)/A (`id` 0) or (dΔ/dA)/A (`id` 1) along the contact branch at A.
+    pub fn slope_at(&self, a: f64, id: usize) -> Option<f64> {
+        let (p, u) = self.contact_state(a)?;
+        let x = vector![p, a, a * a - 4.0 / 3.0 * self.lambda * u, u];
+        Some(slope(self.lambda, id, &x))
+    }
+
     /// (P, Δ, m = c/A) at contact radius A.
     pub fn point(&self, a: f64) -> Option<(f64, f64, f64)> {
         let (p, u) = self.contact_state(a)?;

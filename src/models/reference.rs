@@ -5,6 +5,7 @@
 use argmin::core::{CostFunction, Error as ArgminError, Executor};
 use argmin::solver::brent::BrentRoot;
 
+use super::maugis_dugdale::MaugisDugdale;
 use super::meniscus::Meniscus;
 
 struct Scalar<F: Fn(f64) -> Option<f64>>(F);
@@ -58,4 +59,33 @@ pub fn meniscus_fold(model: &Meniscus, a_start: f64) -> Result<(f64, f64), Strin
     let a = argmin_root(slope, lo, hi, 1e-15)?;
     let (p, _) = model.contact_state(a).ok_or("no state at the fold")?;
     Ok((a, p))
+}
+
+/// A Maugis–Dugdale fold by Brent on its branch slope: `id` 0 the fixed-load fold (dP/dA = 0),
+/// 1 the fixed-grips one (dΔ/dA = 0), scanning A downward from `a_start` for the sign change.
+/// Returns (A, P, Δ), or `None` if the slope keeps its sign down to A = 1e-9·a_start.
+pub fn maugis_dugdale_fold(
+    model: &MaugisDugdale,
+    a_start: f64,
+    id: usize,
+) -> Result<Option<(f64, f64, f64)>, String> {
+    let slope = |a: f64| model.slope_at(a, id);
+    let mut hi = a_start;
+    if !(slope(hi).ok_or("no slope at the start")? > 0.0) {
+        return Err("the slope at the start is not positive".into());
+    }
+    let mut lo = hi;
+    loop {
+        lo *= 0.9;
+        if lo < 1e-9 * a_start {
+            return Ok(None);
+        }
+        if slope(lo).ok_or("no slope")? <= 0.0 {
+            break;
+        }
+        hi = lo;
+    }
+    let a = argmin_root(slope, lo, hi, 1e-15)?;
+    let (p, d, _) = model.point(a).ok_or("no state at the fold")?;
+    Ok(Some((a, p, d)))
 }

@@ -1,0 +1,562 @@
+//! `pulloff bench`: speed against error. For each model case and each tolerance of a ladder it
+//! measures, side by side in one run, the median time of a full path with its landmarks, of a
+//! pull-off-only run, and of a pull-off locus of 1,000 humidities, with the error of each against
+//! an independent reference; and the baseline a user would write (a grid over the contact
+//! radius, a solve per point, the extreme refined by a parabola).
+
+use std::time::Instant;
+
+use crate::continuation::{FoldCondition, Settings};
+use crate::models::jkr::Jkr;
+use crate::models::locus::{fold_locus, FoldSpec, Sweep};
+use crate::models::maugis_dugdale::MaugisDugdale;
+use crate::models::meniscus::Meniscus;
+use crate::models::{reference, trace, Conditions, Liquid, Sphere, State, Trace};
+use crate::report::csv::Table;
+use crate::report::plot::{self, Figure, Panel, Series};
+
+/// Median seconds per call of `f`, timed in batches long enough for the clock.
+pub fn median_seconds(mut f: impl FnMut(), batches: usize) -> f64 {
+    let mut per_batch = 1usize;
+    loop {
+        let t = Instant::now();
+        for _ in 0..per_batch {
+            f();
+        }
+        if t.elapsed().as_secs_f64() > 2e-4 || per_batch >= 1 << 20 {
+            break;
+        }
+        per_batch *= 2;
+    }
+    let mut times: Vec<f64> = (0..batches.max(1))
+        .map(|_| {
+            let t = Instant::now();
+            for _ in 0..per_batch {
+                f();
+            }
+            t.elapsed().as_secs_f64() / per_batch as f64
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
+
+/// One measurement.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    pub model: &'static str,
+    pub case: String,
+    pub task: &'static str,
+    pub tolerance: f64,
+    pub seconds: f64,
+    /// Largest relative error of the task's landmarks against the reference.
+    pub error: f64,
+}
+
+/// Settings for tolerance τ: Newton to τ, events to τ/10 of arclength.
+pub fn settings_for(tolerance: f64, store_points: bool) -> Settings {
+    Settings {
+        newton_tolerance: tolerance,
+        event_tolerance: 0.1 * tolerance,
+        store_points,
+        ..Settings::default()
+    }
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    if b == 0.0 {
+        a.abs()
+    } else {
+        (a - b).abs() / b.abs()
+    }
+}
+
+/// Errors of C, D and H of a meniscus trace against the Brent reference and the closed forms.
+fn meniscus_error(t: &Trace, lambda: f64, c_ref: (f64, f64)) -> f64 {
+    let (a_ref, p_ref) = c_ref;
+    let get = |l: &str| t.landmark(l).map(|l| l.state);
+    let (Some(c), Some(d), Some(h)) = (get("C"), get("D"), get("H")) else {
+        return f64::INFINITY;
+    };
+    let zbar = 2.0 / (std::f64::consts::PI * lambda);
+    [
+        rel(c.force, p_ref),
+        rel(c.contact_radius, a_ref),
+        rel(c.approach, a_ref * a_ref),
+        rel(d.force, -2.0),
+        d.contact_radius.abs() / a_ref,
+        rel(h.approach, -zbar),
+        h.force.abs() / 2.0,
+    ]
+    .into_iter()
+    .fold(0.0, f64::max)
+}
+
+fn pulloff_error(load: Option<State>, grips: Option<State>, want: (State, Option<State>)) -> f64 {
+    let one = |got: Option<State>, want: State| match got {
+        None => f64::INFINITY,
+        Some(g) => rel(g.force, want.force)
+            .max(rel(g.contact_radius, want.contact_radius))
+            .max(rel(g.approach, want.approach)),
+    };
+    let e = one(load, want.0);
+    match want.1 {
+        Some(w) => e.max(one(grips, w)),
+        None => e,
+    }
+}
+
+/// The grid baseline on the meniscus: n contact radii on (0, A₀], u solved at each, the smallest
+/// P refined by the parabola through it and its neighbours. Returns (A_c, P_c).
+pub fn grid_baseline(model: &Meniscus, a0: f64, n: usize) -> Option<(f64, f64)> {
+    let h = a0 / n as f64;
+    let mut best = (f64::INFINITY, 0usize);
+    let mut values = Vec::with_capacity(n);
+    for i in 1..=n {
+        let (p, _) = model.contact_state(i as f64 * h)?;
+        values.push(p);
+        if p < best.0 {
+            best = (p, i - 1);
+        }
+    }
+    let k = best.1.clamp(1, n - 2);
+    let (y0, y1, y2) = (values[k - 1], values[k], values[k + 1]);
+    let denom = y0 - 2.0 * y1 + y2;
+    let shift = if denom != 0.0 {
+        0.5 * (y0 - y2) / denom
+    } else {
+        0.0
+    };
+    let a = (k as f64 + 1.0 + shift) * h;
+    let p = y1 - 0.25 * (y0 - y2) * shift;
+    Some((a, p))
+}
+
+/// All measurements of one bench run.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Report {
+    pub rows: Vec<Row>,
+    /// (case, grid points, seconds, error of A_c and P_c)
+    pub baseline: Vec<(String, usize, f64, f64)>,
+    /// Per case: the locus of 1,000 humidities against 1,000 pull-off runs, same tolerance.
+    pub locus_vs_sweep: Vec<(String, f64, f64, f64, f64)>,
+}
+
+fn conditions(rh: f64) -> Conditions {
+    Conditions {
+        sphere: Sphere {
+            radius: 50e-9,
+            youngs_modulus: 1e9,
+            poisson_ratio: 0.3,
+        },
+        liquid: Liquid::water(),
+        temperature: 300.0,
+        relative_humidity: rh,
+    }
+}
+
+/// Runs the bench; `quick` keeps it under a minute.
+pub fn run(quick: bool, mut progress: impl FnMut(&str)) -> Report {
+    let batches = if quick { 7 } else { 31 };
+    let tolerances: &[f64] = if quick {
+        &[1e-4, 1e-8, 1e-12]
+    } else {
+        &[1e-4, 1e-6, 1e-8, 1e-10, 1e-12]
+    };
+    let mut report = Report::default();
+    // The meniscus at several humidities (R = 50 nm, E = 1 GPa, water, 300 K).
+    for rh in [0.05, 0.5, 0.95] {
+        let lambda = match conditions(rh).derive() {
+            Ok(d) => d.lambda,
+            Err(_) => continue,
+        };
+        let case = format!("RH = {:.0} % (lambda = {lambda:.4})", rh * 100.0);
+        progress(&format!("meniscus {case}"));
+        let Ok(m) = Meniscus::with_lambda(lambda) else {
+            continue;
+        };
+        let Ok(t) = trace(&m, &settings_for(1e-13, false), 0.0) else {
+            continue;
+        };
+        let a0 = t.landmarks[0].state.contact_radius;
+        let Ok(c_ref) = reference::meniscus_fold(&m, a0) else {
+            continue;
+        };
+        for &tol in tolerances {
+            for (task, store) in [("path", true), ("pulloff", false)] {
+                let s = settings_for(tol, store);
+                let err = match Meniscus::with_lambda(lambda)
+                    .ok()
+                    .and_then(|m| trace(&m, &s, 0.0).ok())
+                {
+                    Some(t) => meniscus_error(&t, lambda, c_ref),
+                    None => f64::INFINITY,
+                };
+                let seconds = median_seconds(
+                    || {
+                        if let Ok(m) = Meniscus::with_lambda(lambda) {
+                            let _ = std::hint::black_box(trace(&m, &s, 0.0));
+                        }
+                    },
+                    batches,
+                );
+                report.rows.push(Row {
+                    model: "meniscus",
+                    case: case.clone(),
+                    task,
+                    tolerance: tol,
+                    seconds,
+                    error: err,
+                });
+            }
+        }
+        let mut n = 100;
+        while n <= 100_000 {
+            let e = grid_baseline(&m, a0, n)
+                .map(|(a, p)| rel(a, c_ref.0).max(rel(p, c_ref.1)))
+                .unwrap_or(f64::INFINITY);
+            let seconds = median_seconds(
+                || {
+                    std::hint::black_box(grid_baseline(&m, a0, n));
+                },
+                if n > 10_000 { 3 } else { batches.min(11) },
+            );
+            report.baseline.push((case.clone(), n, seconds, e));
+            n *= if quick { 100 } else { 10 };
+        }
+    }
+    // JKR: closed forms.
+    progress("jkr");
+    let jkr_load = State {
+        force: -1.5,
+        contact_radius: 1.5f64.cbrt(),
+        approach: -(1.5f64.cbrt()).powi(2) / 3.0,
+        meniscus_radius: None,
+    };
+    let a_g = 6f64.powf(-1.0 / 3.0);
+    let jkr_grips = State {
+        force: -5.0 / 6.0,
+        contact_radius: a_g,
+        approach: -3.0 * a_g * a_g,
+        meniscus_radius: None,
+    };
+    for &tol in tolerances {
+        for (task, store) in [("path", true), ("pulloff", false)] {
+            let s = settings_for(tol, store);
+            let err = trace(&Jkr::default(), &s, 0.0)
+                .map(|t| pulloff_error(t.fixed_load, t.fixed_grips, (jkr_load, Some(jkr_grips))))
+                .unwrap_or(f64::INFINITY);
+            let seconds = median_seconds(
+                || {
+                    let _ = std::hint::black_box(trace(&Jkr::default(), &s, 0.0));
+                },
+                batches,
+            );
+            report.rows.push(Row {
+                model: "jkr",
+                case: "closed form".into(),
+                task,
+                tolerance: tol,
+                seconds,
+                error: err,
+            });
+        }
+    }
+    // Maugis–Dugdale at several λ, against Brent on its branch slopes.
+    for lambda in [0.1, 1.0, 10.0] {
+        progress(&format!("maugis_dugdale lambda = {lambda}"));
+        let Ok(m) = MaugisDugdale::new(lambda) else {
+            continue;
+        };
+        let Ok(t) = trace(&m, &settings_for(1e-13, false), 0.0) else {
+            continue;
+        };
+        let a0 = t.landmarks[0].state.contact_radius;
+        let state = |r: Option<(f64, f64, f64)>| {
+            r.map(|(a, p, d)| State {
+                force: p,
+                contact_radius: a,
+                approach: d,
+                meniscus_radius: None,
+            })
+        };
+        let Ok(Some(load)) = reference::maugis_dugdale_fold(&m, a0, 0).map(state) else {
+            continue;
+        };
+        let grips = reference::maugis_dugdale_fold(&m, a0, 1)
+            .ok()
+            .and_then(state);
+        for &tol in tolerances {
+            for (task, store) in [("path", true), ("pulloff", false)] {
+                let s = settings_for(tol, store);
+                let err = MaugisDugdale::new(lambda)
+                    .ok()
+                    .and_then(|m| trace(&m, &s, 0.0).ok())
+                    .map(|t| pulloff_error(t.fixed_load, t.fixed_grips, (load, grips)))
+                    .unwrap_or(f64::INFINITY);
+                let seconds = median_seconds(
+                    || {
+                        if let Ok(m) = MaugisDugdale::new(lambda) {
+                            let _ = std::hint::black_box(trace(&m, &s, 0.0));
+                        }
+                    },
+                    batches,
+                );
+                report.rows.push(Row {
+                    model: "maugis_dugdale",
+                    case: format!("lambda = {lambda}"),
+                    task,
+                    tolerance: tol,
+                    seconds,
+                    error: err,
+                });
+            }
+        }
+    }
+    // The meniscus locus over 1,000 humidities against 1,000 one-parameter pull-off runs.
+    progress("meniscus locus, 1000 humidities");
+    let base = conditions(0.5);
+    let rhs: Vec<f64> = (0..1000).map(|i| 0.01 + 0.98 * i as f64 / 999.0).collect();
+    let lambdas: Vec<f64> = rhs
+        .iter()
+        .filter_map(|&rh| Sweep::RelativeHumidity.derive(&base, rh).ok())
+        .map(|d| d.lambda)
+        .collect();
+    let check: Vec<usize> = (0..lambdas.len()).step_by(50).collect();
+    let refs: Vec<Option<(f64, f64)>> = check
+        .iter()
+        .map(|&i| {
+            let m = Meniscus::with_lambda(lambdas[i]).ok()?;
+            let a0 = trace(&m, &settings_for(1e-13, false), 0.0).ok()?.landmarks[0]
+                .state
+                .contact_radius;
+            reference::meniscus_fold(&m, a0).ok()
+        })
+        .collect();
+    let (lo, hi) = (lambdas[lambdas.len() - 1], lambdas[0]);
+    let spec = FoldSpec {
+        landmark: "C",
+        condition: FoldCondition::Indicator { id: 0 },
+        ends: vec![],
+    };
+    let locus_at = |tol: f64| {
+        let m = Meniscus::with_lambda(hi).ok()?;
+        fold_locus::<_, 3, 4, 4, 5>(&m, hi, &spec, (lo, hi), &lambdas, &settings_for(tol, false))
+            .ok()
+    };
+    let locus_batches = if quick { 3 } else { 11 };
+    for &tol in tolerances {
+        let err = match locus_at(tol) {
+            Some(l) => check
+                .iter()
+                .zip(&refs)
+                .map(|(&i, r)| match (l.sampled[i], r) {
+                    (Some(p), Some((a, pf))) => rel(p.state.contact_radius, *a)
+                        .max(rel(p.state.force, *pf))
+                        .max(rel(p.state.approach, a * a)),
+                    _ => f64::INFINITY,
+                })
+                .fold(0.0, f64::max),
+            None => f64::INFINITY,
+        };
+        let seconds = median_seconds(
+            || {
+                std::hint::black_box(locus_at(tol));
+            },
+            locus_batches,
+        );
+        report.rows.push(Row {
+            model: "meniscus",
+            case: "locus, 1000 RH from 1 % to 99 %".into(),
+            task: "locus",
+            tolerance: tol,
+            seconds,
+            error: err,
+        });
+        // The same 1,000 points as one-parameter pull-off runs.
+        let s = settings_for(tol, false);
+        let sweep_err = check
+            .iter()
+            .zip(&refs)
+            .map(|(&i, r)| {
+                let t = Meniscus::with_lambda(lambdas[i])
+                    .ok()
+                    .and_then(|m| trace(&m, &s, 0.0).ok());
+                match (t.and_then(|t| t.fixed_load), r) {
+                    (Some(c), Some((a, pf))) => rel(c.contact_radius, *a).max(rel(c.force, *pf)),
+                    _ => f64::INFINITY,
+                }
+            })
+            .fold(0.0, f64::max);
+        let sweep_seconds = median_seconds(
+            || {
+                for &l in &lambdas {
+                    if let Ok(m) = Meniscus::with_lambda(l) {
+                        let _ = std::hint::black_box(trace(&m, &s, 0.0));
+                    }
+                }
+            },
+            locus_batches,
+        );
+        report.locus_vs_sweep.push((
+            format!("tolerance {tol:.0e}"),
+            seconds,
+            err,
+            sweep_seconds,
+            sweep_err,
+        ));
+    }
+    report
+}
+
+fn us(s: f64) -> String {
+    format!("{:.2}", s * 1e6)
+}
+
+/// The report as Markdown.
+pub fn markdown(report: &Report, header: &str) -> String {
+    let mut md = format!("{header}\n\n");
+    md.push_str("| model | case | task | tolerance | median (µs) | max rel. error |\n|---|---|---|---|---|---|\n");
+    for r in &report.rows {
+        md.push_str(&format!(
+            "| {} | {} | {} | {:.0e} | {} | {:.1e} |\n",
+            r.model,
+            r.case,
+            r.task,
+            r.tolerance,
+            us(r.seconds),
+            r.error
+        ));
+    }
+    md.push_str("\nGrid baseline (meniscus fold C: n contact radii, a solve each, parabola at the minimum):\n\n| case | grid points | median (µs) | max rel. error |\n|---|---|---|---|\n");
+    for (case, n, s, e) in &report.baseline {
+        md.push_str(&format!("| {case} | {n} | {} | {e:.1e} |\n", us(*s)));
+    }
+    md.push_str("\nLocus of 1,000 humidities by fold continuation against 1,000 one-parameter pull-off runs:\n\n| | locus (ms) | locus error | runs (ms) | runs error | runs / locus |\n|---|---|---|---|---|---|\n");
+    for (case, ls, le, ss, se) in &report.locus_vs_sweep {
+        md.push_str(&format!(
+            "| {case} | {:.3} | {le:.1e} | {:.3} | {se:.1e} | {:.1} |\n",
+            ls * 1e3,
+            ss * 1e3,
+            ss / ls
+        ));
+    }
+    md
+}
+
+/// The report as a CSV table.
+pub fn table(report: &Report) -> Table {
+    Table {
+        columns: vec!["tolerance", "median_seconds", "max_relative_error"],
+        label: Some("model/case/task"),
+        rows: report
+            .rows
+            .iter()
+            .map(|r| {
+                (
+                    format!("{}/{}/{}", r.model, r.case.replace(',', ";"), r.task),
+                    vec![
+                        Some(r.tolerance),
+                        Some(r.seconds),
+                        r.error.is_finite().then_some(r.error),
+                    ],
+                )
+            })
+            .chain(report.baseline.iter().map(|(case, n, s, e)| {
+                (
+                    format!("meniscus/{case}/grid {n}"),
+                    vec![None, Some(*s), e.is_finite().then_some(*e)],
+                )
+            }))
+            .collect(),
+    }
+}
+
+/// The work-precision plot: log error against log time, one series per (model, case, task).
+pub fn figure(report: &Report) -> Figure {
+    let mut panel = Panel {
+        x_label: "median time (µs)".into(),
+        y_label: "max relative error".into(),
+        log_x: true,
+        log_y: true,
+        ..Panel::default()
+    };
+    let mut keys: Vec<(&str, &str, &str)> = Vec::new();
+    for r in &report.rows {
+        let k = (r.model, r.case.as_str(), r.task);
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    let n = keys.len() + 1;
+    for (i, (model, case, task)) in keys.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = report
+            .rows
+            .iter()
+            .filter(|r| (r.model, r.case.as_str(), r.task) == (*model, *case, *task))
+            .filter(|r| r.error.is_finite())
+            .map(|r| (r.seconds * 1e6, r.error.max(1e-17)))
+            .collect();
+        panel.series.push(Series {
+            label: Some(format!("{model} {case} {task}")),
+            points: pts,
+            color: plot::family_color(i, n),
+            dashed: *task == "pulloff",
+            width: 2,
+        });
+    }
+    let mut cases: Vec<&str> = report.baseline.iter().map(|b| b.0.as_str()).collect();
+    cases.dedup();
+    for case in cases {
+        panel.series.push(Series {
+            label: Some(format!("grid baseline, meniscus {case}")),
+            points: report
+                .baseline
+                .iter()
+                .filter(|b| b.0 == case && b.3.is_finite())
+                .map(|b| (b.2 * 1e6, b.3.max(1e-17)))
+                .collect(),
+            color: plot::DMT_RED,
+            dashed: true,
+            width: 2,
+        });
+    }
+    Figure {
+        file: "work_precision.svg".into(),
+        title: "pulloff: work against precision".into(),
+        panels: vec![panel],
+        width: 1100,
+        panel_height: 800,
+    }
+}
+
+/// Today's date (UTC) as YYYY-MM-DD.
+pub fn today() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs()) as i64;
+    // Civil date from days since 1970-01-01 (H. Hinnant's algorithm).
+    let z = secs.div_euclid(86_400) + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}-{m:02}-{d:02}")
+}
+
+/// The CPU model, from /proc/cpuinfo where there is one.
+pub fn machine() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "an unknown CPU".into())
+}
