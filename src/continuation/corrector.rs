@@ -8,6 +8,18 @@ use super::linalg::solve_bordered;
 use super::problem::{ChartId, Problem};
 use super::settings::Settings;
 
+/// Largest absolute value (NaN if any is NaN), without nalgebra's generic SIMD reductions.
+fn max_abs(v: &[f64]) -> f64 {
+    let mut m = 0.0f64;
+    for &x in v {
+        let a = x.abs();
+        if !(a <= m) {
+            m = a;
+        }
+    }
+    m
+}
+
 /// Work counters of a run.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Stats {
@@ -52,11 +64,12 @@ impl<P: Problem<M, N>, const M: usize, const N: usize> ScaledChart<'_, P, M, N> 
         let x = self.unscale(y);
         stats.residual_evaluations += 1;
         stats.jacobian_evaluations += 1;
-        let g = self.problem.residual(self.chart, &x);
-        let mut j = self.problem.jacobian(self.chart, &x);
+        let (g, mut j) = self.problem.evaluate(self.chart, &x);
         for c in 0..N {
             let s = self.scale[c];
-            j.column_mut(c).scale_mut(s);
+            for i in 0..M {
+                j[(i, c)] *= s;
+            }
         }
         (g, j)
     }
@@ -87,8 +100,8 @@ pub(crate) fn correct<P: Problem<M, N>, const M: usize, const N: usize>(
     let mut iteration = 0;
     loop {
         let (g, jac) = chart.evaluate(&y, stats);
-        let norm = g.amax();
-        if !norm.is_finite() || jac.iter().any(|v| !v.is_finite()) {
+        let norm = max_abs(g.as_slice());
+        if !norm.is_finite() || !max_abs(jac.as_slice()).is_finite() {
             return Err(CorrectorFailure::NonFinite { iteration });
         }
         // The constraint row is linear, so any Newton update satisfies it; a guess accepted
@@ -128,7 +141,7 @@ pub(crate) fn correct<P: Problem<M, N>, const M: usize, const N: usize>(
         let delta = solve_bordered(&jac, border, &rhs)
             .ok_or(CorrectorFailure::SingularSystem { iteration })?;
         stats.newton_iterations += 1;
-        last_update = delta.amax();
+        last_update = max_abs(delta.as_slice());
         y += delta;
         iteration += 1;
     }

@@ -2,67 +2,80 @@
 
 use nalgebra::{SMatrix, SVector};
 
-/// The (M+1)×N matrix [J; borderᵀ] (square because N = M + 1).
-pub(crate) fn bordered<const M: usize, const N: usize>(
-    jac: &SMatrix<f64, M, N>,
-    border: &SVector<f64, N>,
-) -> SMatrix<f64, N, N> {
-    const { assert!(N == M + 1, "a curve needs N = M + 1 unknowns") };
-    let mut b = SMatrix::<f64, N, N>::zeros();
-    for j in 0..N {
-        for i in 0..M {
-            b[(i, j)] = jac[(i, j)];
-        }
-        b[(M, j)] = border[j];
-    }
-    b
-}
-
 /// Solves [J; borderᵀ] z = rhs; `None` when the matrix is singular or the answer is not finite.
 pub(crate) fn solve_bordered<const M: usize, const N: usize>(
     jac: &SMatrix<f64, M, N>,
     border: &SVector<f64, N>,
     rhs: &SVector<f64, N>,
 ) -> Option<SVector<f64, N>> {
-    let z = lu_solve(bordered(jac, border), *rhs)?;
-    z.iter().all(|v| v.is_finite()).then_some(z)
+    const { assert!(N == M + 1, "a curve needs N = M + 1 unknowns") };
+    // Straight into plain column-major arrays: this runs a few hundred times per path.
+    let j: &[[f64; M]; N] = &jac.data.0;
+    let mut a = [[0.0; N]; N];
+    for (col, (dst, src)) in a.iter_mut().zip(j.iter()).enumerate() {
+        dst[..M].copy_from_slice(src);
+        dst[M] = border[col];
+    }
+    let z = lu_solve_arrays(a, rhs.data.0[0])?;
+    z.iter().all(|v| v.is_finite()).then(|| SVector::from(z))
 }
 
 /// Gaussian elimination with partial pivoting on a small square system, in place and without
 /// allocation. `None` on a zero pivot (the caller checks finiteness: near a singularity the
 /// answer is huge rather than absent, and Newton's residual test rejects it).
+#[cfg(test)]
 pub(crate) fn lu_solve<const N: usize>(
-    mut a: SMatrix<f64, N, N>,
-    mut b: SVector<f64, N>,
+    a: SMatrix<f64, N, N>,
+    b: SVector<f64, N>,
 ) -> Option<SVector<f64, N>> {
+    lu_solve_arrays(a.data.0, b.data.0[0]).map(SVector::from)
+}
+
+/// The elimination itself on a column-major array m[column][row]. Every loop runs over the
+/// full 0..N so that, N being a constant, the compiler unrolls them and folds the `i > k` tests.
+fn lu_solve_arrays<const N: usize>(mut m: [[f64; N]; N], mut r: [f64; N]) -> Option<[f64; N]> {
     for k in 0..N {
-        let p = (k..N).max_by(|&i, &j| a[(i, k)].abs().total_cmp(&a[(j, k)].abs()))?;
-        if a[(p, k)] == 0.0 || !a[(p, k)].is_finite() {
+        let mut p = k;
+        let mut best = m[k][k].abs();
+        for i in 0..N {
+            if i > k && m[k][i].abs() > best {
+                best = m[k][i].abs();
+                p = i;
+            }
+        }
+        if !(best > 0.0 && best.is_finite()) {
             return None;
         }
         if p != k {
-            a.swap_rows(p, k);
-            b.swap_rows(p, k);
+            for col in m.iter_mut() {
+                col.swap(k, p);
+            }
+            r.swap(k, p);
         }
-        let pivot = a[(k, k)];
-        for i in k + 1..N {
-            let f = a[(i, k)] / pivot;
-            if f != 0.0 {
-                for j in k + 1..N {
-                    a[(i, j)] -= f * a[(k, j)];
+        let inv = 1.0 / m[k][k];
+        for i in 0..N {
+            if i > k {
+                let f = m[k][i] * inv;
+                for j in 0..N {
+                    if j > k {
+                        m[j][i] -= f * m[j][k];
+                    }
                 }
-                b[i] -= f * b[k];
+                r[i] -= f * r[k];
             }
         }
     }
-    for k in (0..N).rev() {
-        let mut v = b[k];
-        for j in k + 1..N {
-            v -= a[(k, j)] * b[j];
+    for kk in 0..N {
+        let k = N - 1 - kk;
+        let mut v = r[k];
+        for j in 0..N {
+            if j > k {
+                v -= m[j][k] * r[j];
+            }
         }
-        b[k] = v / a[(k, k)];
+        r[k] = v / m[k][k];
     }
-    Some(b)
+    Some(r)
 }
 
 /// Determinant by the same elimination.

@@ -287,6 +287,8 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         // The first step of a chart may start exactly on one of its events (a chart entered at
         // a turning point); that one is not reported again.
         let mut at_chart_start = true;
+        // dτ/ds over the last accepted step of this chart, for the predictor.
+        let mut curvature: Option<SVector<f64, N>> = None;
         let termination = loop {
             if self.stats.accepted_steps >= self.settings.max_steps {
                 break Termination::MaxSteps;
@@ -296,7 +298,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
                 break Termination::MaxArclength;
             }
             let step = ds.min(remaining);
-            let attempt = self.step(chart, &head, step);
+            let attempt = self.step(chart, &head, curvature.as_ref(), step);
             let (next, iterations) = match attempt {
                 Ok(ok) => ok,
                 Err(failure) => {
@@ -333,11 +335,13 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
                     chart = to;
                     head = h;
                     at_chart_start = true;
+                    curvature = None;
                     self.store(branch, chart, &head);
                     continue;
                 }
                 StepOutcome::Continue => {}
             }
+            curvature = Some((next.tau - head.tau) / step);
             head = next;
             self.store(branch, chart, &head);
             ds = self.adapt(step, iterations, angle);
@@ -394,19 +398,25 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
             .clamp(self.settings.ds_min, self.settings.ds_max)
     }
 
-    /// Predictor–corrector step of scaled length `step` from `head`.
+    /// Predictor–corrector step of scaled length `step` from `head`: the tangent predictor, with
+    /// the second-order term ½ step² κ where the curvature κ of the last step is known.
     fn step(
         &mut self,
         chart: ChartId,
         head: &Head<N>,
+        curvature: Option<&SVector<f64, N>>,
         step: f64,
     ) -> Result<(Head<N>, usize), String> {
         let sc = self.chart(chart);
+        let mut predictor = head.y + head.tau * step;
+        if let Some(k) = curvature {
+            predictor += k * (0.5 * step * step);
+        }
         let c = correct(
             &sc,
             self.settings,
             &mut self.stats,
-            head.y + head.tau * step,
+            predictor,
             &head.y,
             &head.tau,
             step,

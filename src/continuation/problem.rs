@@ -120,6 +120,16 @@ pub trait Problem<const M: usize, const N: usize> {
         finite_difference_jacobian(|y| self.residual(chart, y), x, &self.scales())
     }
 
+    /// G and dG/dx together: models that share work between them (a gap function with its
+    /// partials) override this; the engine calls only this one.
+    fn evaluate(
+        &self,
+        chart: ChartId,
+        x: &SVector<f64, N>,
+    ) -> (SVector<f64, M>, SMatrix<f64, M, N>) {
+        (self.residual(chart, x), self.jacobian(chart, x))
+    }
+
     /// Natural size of each coordinate: the engine works in x / scale.
     fn scales(&self) -> SVector<f64, N> {
         SVector::repeat(1.0)

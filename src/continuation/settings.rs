@@ -51,7 +51,7 @@ impl Default for Settings {
             newton_tolerance: 1e-12,
             newton_step_tolerance: 1e-4,
             max_newton_iterations: 8,
-            max_angle: 0.3,
+            max_angle: 0.5,
             event_tolerance: 1e-13,
             max_arclength: f64::INFINITY,
             store_points: true,

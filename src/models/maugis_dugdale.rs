@@ -133,6 +133,9 @@ impl Problem<3, 4> for MaugisDugdale {
     fn jacobian(&self, _: ChartId, x: &SVector<f64, 4>) -> SMatrix<f64, 3, 4> {
         jacobian(self.lambda, x)
     }
+    fn evaluate(&self, _: ChartId, x: &SVector<f64, 4>) -> (SVector<f64, 3>, SMatrix<f64, 3, 4>) {
+        evaluate(self.lambda, x)
+    }
     fn scales(&self) -> SVector<f64, 4> {
         self.scales
     }
@@ -179,6 +182,25 @@ fn residual(l: f64, x: &SVector<f64, 4>) -> SVector<f64, 3> {
         x[0] - a * a * a + l * dugdale_k(a, u).value,
         x[2] - a * a + 4.0 / 3.0 * l * u
     ]
+}
+
+/// G and dG/dx with one evaluation of each gap integral.
+fn evaluate(l: f64, x: &SVector<f64, 4>) -> (SVector<f64, 3>, SMatrix<f64, 3, 4>) {
+    let (a, u) = (x[1], x[3]);
+    let (z, za, zu) = zone_equation(l, a, u);
+    let k = dugdale_k(a, u);
+    (
+        vector![
+            z,
+            x[0] - a * a * a + l * k.value,
+            x[2] - a * a + 4.0 / 3.0 * l * u
+        ],
+        matrix![
+            0.0, za, 0.0, zu;
+            1.0, -3.0 * a * a + l * k.d_a, 0.0, l * k.d_u;
+            0.0, -2.0 * a, 1.0, 4.0 / 3.0 * l
+        ],
+    )
 }
 
 fn jacobian(l: f64, x: &SVector<f64, 4>) -> SMatrix<f64, 3, 4> {

@@ -13,12 +13,12 @@
 //! With a molecular film in "exclude" mode a fifth coordinate u_m marks the dry inner edge of the
 //! meniscus (z = h_m), and the bridge has a dry core until Δ = −h̄_m.
 
-use std::f64::consts::PI;
+use std::f64::consts::{FRAC_PI_2, PI};
 
 use nalgebra::{matrix, vector, SMatrix, SVector};
 
 use crate::continuation::{
-    brent_root, ChartEntry, ChartId, Event, EventAction, Heading, Parametric, Problem, Start,
+    ChartEntry, ChartId, Event, EventAction, Heading, Parametric, Problem, Start,
 };
 
 use super::gap::Shape;
@@ -89,9 +89,8 @@ impl Params {
     /// u solving λ·gap(A, u) = level·2 (level = h/z* for the film edge, 1 for the meniscus).
     fn edge(&self, a: f64, level: f64) -> Option<f64> {
         let target = 2.0 * level;
-        let g = |u: f64| self.lambda * self.shape.contact_gap(a, u).value - target;
-        // f ≥ (π/2)(u² − A²), so u² ≤ A² + 2·target/(πλ) brackets the root; the exact
-        // sphere also ends at its equator, ρ = R.
+        // f ≥ (π/2)(u² − A²), so u² ≤ A² + 2·target/(πλ) bounds the root; the exact sphere
+        // also ends at its equator, ρ = R.
         let mut hi = (a * a + 2.0 * target / (PI * self.lambda)).sqrt() * 1.000_001 + 1e-300;
         if let Some(eps) = self.shape.sphere_slenderness {
             let room = 1.0 / (eps * eps) - a * a;
@@ -100,12 +99,82 @@ impl Params {
             }
             hi = hi.min(room.sqrt() * (1.0 - 1e-12));
         }
-        let (f_lo, f_hi) = (-target, g(hi));
-        if !(f_hi >= 0.0) {
+        // The gap grows and is convex in u: Newton from the upper bound descends onto the root
+        // without overshoot; bisection guards the bracket all the same.
+        let g = |u: f64| {
+            let p = self.shape.contact_gap(a, u);
+            (self.lambda * p.value - target, self.lambda * p.d_u)
+        };
+        let (mut lo, mut u) = (0.0, hi);
+        let (mut value, mut slope) = g(u);
+        if !(value >= 0.0) {
             return None;
         }
-        let (u, _) = brent_root::<()>(|u| Ok(g(u)), 0.0, hi, f_lo, f_hi, 0.0, 200).ok()?;
-        Some(u)
+        for _ in 0..200 {
+            if value == 0.0 {
+                return Some(u);
+            }
+            if value > 0.0 {
+                hi = u;
+            } else {
+                lo = u;
+            }
+            let mut next = u - value / slope;
+            if !(next > lo && next < hi) {
+                next = 0.5 * (lo + hi);
+            }
+            if (next - u).abs() <= 4.0 * f64::EPSILON * u.abs() {
+                return Some(next);
+            }
+            u = next;
+            (value, slope) = g(u);
+        }
+        None
+    }
+
+    /// The contact radius on the stable branch where P = `force`: Newton on P(A) with the
+    /// analytic slope, from the right of the root (P grows like A³ there), falling back to the
+    /// bracketing search if Newton strays off the stable side.
+    pub fn stable_contact(&self, force: f64, guess: f64) -> Result<f64, String> {
+        let at = |a: f64| -> Option<(f64, f64)> {
+            let u = self.edge(a, 1.0)?;
+            let g = self.shape.contact_gap(a, u);
+            let pf = a * a * a - 0.5 * PI * self.lambda * u * u;
+            Some((
+                pf - force,
+                3.0 * a * a + PI * self.lambda * u * g.d_a / g.d_u,
+            ))
+        };
+        let newton = || -> Option<f64> {
+            let mut a = guess;
+            let (mut value, mut slope) = at(a)?;
+            for _ in 0..40 {
+                if value > 0.0 && slope > 0.0 {
+                    break;
+                }
+                a *= 1.5;
+                (value, slope) = at(a)?;
+            }
+            for _ in 0..60 {
+                if !(slope > 0.0) {
+                    return None;
+                }
+                let next = a - value / slope;
+                if !(next > 0.0) {
+                    return None;
+                }
+                if (next - a).abs() <= 4.0 * f64::EPSILON * a {
+                    return Some(next);
+                }
+                a = next;
+                (value, slope) = at(a)?;
+            }
+            None
+        };
+        match newton() {
+            Some(a) => Ok(a),
+            None => stable_root(force, |a| at(a).map(|v| v.0 + force), guess),
+        }
     }
 
     /// The same model at another λ (the meniscus height z̄* = 2/(πλ) follows).
@@ -129,6 +198,28 @@ impl Params {
             pf - a * a * a + 0.5 * PI * self.lambda * u * u,
             d - a * a
         ]
+    }
+
+    /// G and dG/dx with one evaluation of the gap.
+    pub fn evaluate(
+        &self,
+        chart: ChartId,
+        x: &SVector<f64, 4>,
+    ) -> (SVector<f64, 3>, SMatrix<f64, 3, 4>) {
+        if chart != 0 {
+            return (self.bridge_residual(x), self.bridge_jacobian(x));
+        }
+        let (pf, a, d, u) = (x[P], x[A], x[D], x[U]);
+        let (edge, [ea, eu]) = contact_edge_rows(self, a, u);
+        let pl = PI * self.lambda;
+        (
+            vector![edge, pf - a * a * a + 0.5 * pl * u * u, d - a * a],
+            matrix![
+                0.0, ea, 0.0, eu;
+                1.0, -3.0 * a * a, 0.0, pl * u;
+                0.0, -2.0 * a, 1.0, 0.0
+            ],
+        )
     }
 
     pub fn jacobian(&self, chart: ChartId, x: &SVector<f64, 4>) -> SMatrix<f64, 3, 4> {
@@ -204,6 +295,8 @@ pub struct Meniscus {
     p: Params,
     /// Run-wide warnings (the film's validity check).
     validity: Vec<String>,
+    /// The contact radius and meniscus width at zero load (point A).
+    zero_load: (f64, f64),
     scales: SVector<f64, 4>,
     events: [Vec<Event>; 2],
 }
@@ -277,6 +370,7 @@ impl Meniscus {
         Ok(Self {
             p,
             validity,
+            zero_load: (a0, u0),
             scales,
             events: [
                 vec![
@@ -308,7 +402,7 @@ impl Meniscus {
     /// The Grobelny et al. variant (PHYSICS.md): the capillary force at zero applied load, taken
     /// alone as the pull-off force (F_H dropped from (5)); returned at the zero-load state.
     pub fn grobelny_pulloff(&self) -> Option<State> {
-        let (a0, u0) = zero_load_contact(&self.p)?;
+        let (a0, u0) = self.zero_load;
         Some(State {
             force: -0.5 * PI * self.p.lambda * u0 * u0,
             contact_radius: a0,
@@ -320,12 +414,16 @@ impl Meniscus {
 
 /// The contact radius and meniscus width at zero load (point A).
 fn zero_load_contact(p: &Params) -> Option<(f64, f64)> {
-    let force = |a: f64| {
-        p.edge(a, 1.0)
-            .map(|u| a * a * a - 0.5 * PI * p.lambda * u * u)
-    };
-    let a0 = stable_root(0.0, force, 1.0).ok()?;
+    let a0 = p.stable_contact(0.0, zero_load_guess(p.lambda)).ok()?;
     Some((a0, p.edge(a0, 1.0)?))
+}
+
+/// A first guess of the zero-load contact radius from the two asymptotes of the model: dry
+/// (thin annulus, (4/3)u³/A = 2/λ, so A^(7/3) = (π/2)(3/2)^(2/3) λ^(1/3)) and humid (DMT,
+/// A³ ≈ 2), whichever is larger.
+fn zero_load_guess(lambda: f64) -> f64 {
+    let dry = (FRAC_PI_2 * 1.5f64.powf(2.0 / 3.0) * lambda.cbrt()).powf(3.0 / 7.0);
+    dry.max(2f64.cbrt())
 }
 
 impl Problem<3, 4> for Meniscus {
@@ -348,6 +446,14 @@ impl Problem<3, 4> for Meniscus {
 
     fn jacobian(&self, chart: ChartId, x: &SVector<f64, 4>) -> SMatrix<f64, 3, 4> {
         self.p.jacobian(chart, x)
+    }
+
+    fn evaluate(
+        &self,
+        chart: ChartId,
+        x: &SVector<f64, 4>,
+    ) -> (SVector<f64, 3>, SMatrix<f64, 3, 4>) {
+        self.p.evaluate(chart, x)
     }
 
     fn indicator(&self, _: ChartId, _: usize, x: &SVector<f64, 4>, _: &SVector<f64, 4>) -> f64 {
@@ -395,16 +501,20 @@ impl Model<3, 4> for Meniscus {
     }
 
     fn start(&self, force: f64) -> Result<Start<4>, ModelError> {
-        let a = stable_root(
-            force,
-            |a| self.contact_state(a).map(|s| s.0),
-            self.scales[A],
-        )
-        .map_err(|reason| ModelError::Start { force, reason })?;
-        let (pf, u) = self.contact_state(a).ok_or_else(|| ModelError::Start {
-            force,
-            reason: format!("no meniscus edge at A = {a}"),
-        })?;
+        let (a, u) = if force == 0.0 {
+            self.zero_load
+        } else {
+            let a = self
+                .p
+                .stable_contact(force, self.zero_load.0)
+                .map_err(|reason| ModelError::Start { force, reason })?;
+            let u = self.p.edge(a, 1.0).ok_or_else(|| ModelError::Start {
+                force,
+                reason: format!("no meniscus edge at A = {a}"),
+            })?;
+            (a, u)
+        };
+        let pf = a * a * a - 0.5 * PI * self.p.lambda * u * u;
         Ok(Start {
             chart: 0,
             point: vector![pf, a, a * a, u],
