@@ -32,7 +32,9 @@ pub(crate) fn lu_solve<const N: usize>(
 }
 
 /// The elimination itself on a column-major array m[column][row]. Every loop runs over the
-/// full 0..N so that, N being a constant, the compiler unrolls them and folds the `i > k` tests.
+/// full 0..N so that, N being a constant, the compiler unrolls them and folds the `i > k` tests
+/// (iterator forms with `k + 1..` bounds stay rolled and cost a third more instructions).
+#[allow(clippy::needless_range_loop)]
 fn lu_solve_arrays<const N: usize>(mut m: [[f64; N]; N], mut r: [f64; N]) -> Option<[f64; N]> {
     for k in 0..N {
         let mut p = k;
