@@ -79,7 +79,11 @@ fn results_json_holds_the_closed_forms() {
             }
             other => panic!("unexpected model {other}"),
         }
-        assert!(run["stats"]["steps"].as_u64().unwrap() > 0);
+        // A path takes continuation steps; a pull-off run may find its landmarks directly.
+        if run["study"] == "path" {
+            assert!(run["stats"]["steps"].as_u64().unwrap() > 0);
+        }
+        assert!(run["stats"]["residual_evaluations"].as_u64().unwrap() > 0);
         assert!(run["stats"]["seconds"].as_f64().unwrap() >= 0.0);
         match run["study"].as_str().unwrap() {
             "path" => {

@@ -12,8 +12,8 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::corrector::{correct, polish, ScaledChart, Stats};
-use super::error::{ContinuationError, Location};
-use super::linalg::determinant;
+use super::error::{ContinuationError, CorrectorFailure, Location};
+use super::linalg::{determinant, lu_solve_arrays};
 use super::problem::{finite_difference_jacobian, ChartId, Event, EventAction, Problem};
 use super::settings::Settings;
 
@@ -28,6 +28,16 @@ pub trait Parametric<const M: usize, const N: usize>: Problem<M, N> {
     /// dG/dx at parameter p; central differences by default.
     fn jacobian_at(&self, chart: ChartId, x: &SVector<f64, N>, p: f64) -> SMatrix<f64, M, N> {
         finite_difference_jacobian(|y| self.residual_at(chart, y, p), x, &self.scales())
+    }
+
+    /// G and dG/dx at parameter p together (models sharing work between them override it).
+    fn evaluate_at(
+        &self,
+        chart: ChartId,
+        x: &SVector<f64, N>,
+        p: f64,
+    ) -> (SVector<f64, M>, SMatrix<f64, M, N>) {
+        (self.residual_at(chart, x, p), self.jacobian_at(chart, x, p))
     }
 
     /// The problem's indicator `id` at parameter p (see [`Problem::indicator`]; the tangent is
@@ -120,6 +130,106 @@ impl<'a, P: Parametric<M, N>, const M: usize, const N: usize, const M1: usize, c
                 determinant(minor) / rows
             }
         }
+    }
+}
+
+impl<P: Parametric<M, N>, const M: usize, const N: usize, const M1: usize, const N1: usize>
+    FoldCurve<'_, P, M, N, M1, N1>
+{
+    /// The fold at the fixed parameter `p`, by Newton on the N×N system [G(x, p); φ(x, p)] = 0
+    /// (the minimally augmented fold system) from `guess`, with φ's gradient by central
+    /// differences. Converges when |G|, |φ| ≤ `newton_tolerance` and the update has reached
+    /// rounding level; fails after `max_newton_iterations` + 4 iterations.
+    pub fn solve_fixed(
+        &self,
+        guess: &SVector<f64, N>,
+        p: f64,
+        settings: &Settings,
+        stats: &mut Stats,
+    ) -> Result<SVector<f64, N>, ContinuationError> {
+        const {
+            assert!(
+                N1 == N + 1 && M1 == M + 1,
+                "a fold curve has one more equation and unknown"
+            )
+        };
+        let scales = self.problem.scales();
+        let sqrt_eps = f64::EPSILON.sqrt();
+        let mut x = *guess;
+        let fail =
+            |failure: CorrectorFailure, x: &SVector<f64, N>| ContinuationError::StartFailed {
+                failure,
+                location: Location {
+                    chart: "fold",
+                    arclength: 0.0,
+                    point: self
+                        .names
+                        .iter()
+                        .copied()
+                        .zip(x.iter().copied().chain(std::iter::once(p)))
+                        .collect(),
+                },
+            };
+        let mut last_update = f64::INFINITY;
+        let max = settings.max_newton_iterations + 4;
+        for iteration in 0..=max {
+            let (g, gx) = self.problem.evaluate_at(self.chart, &x, p);
+            let phi = self.condition_value(&x, p);
+            stats.residual_evaluations += 1;
+            stats.jacobian_evaluations += 1;
+            let norm = g.amax().max(phi.abs());
+            if !norm.is_finite() {
+                return Err(fail(CorrectorFailure::NonFinite { iteration }, &x));
+            }
+            let update_small = last_update <= 64.0 * f64::EPSILON;
+            if norm <= settings.newton_tolerance
+                && (update_small || last_update <= settings.newton_tolerance)
+            {
+                return Ok(x);
+            }
+            if iteration == max {
+                return Err(fail(
+                    CorrectorFailure::MaxIterations {
+                        iterations: iteration,
+                        residual: norm,
+                    },
+                    &x,
+                ));
+            }
+            let mut a = [[0.0; N]; N];
+            let mut rhs = [0.0; N];
+            // φ's gradient by forward differences: its O(√ε) error only slows the last Newton
+            // step a little, and the answer is set by the residuals, not by the Jacobian.
+            for j in 0..N {
+                for i in 0..M {
+                    a[j][i] = gx[(i, j)];
+                }
+                let h = sqrt_eps * x[j].abs().max(scales[j]);
+                let mut up = x;
+                up[j] += h;
+                a[j][M] = (self.condition_value(&up, p) - phi) / (up[j] - x[j]);
+            }
+            for i in 0..M {
+                rhs[i] = -g[i];
+            }
+            rhs[M] = -phi;
+            let delta = lu_solve_arrays(a, rhs)
+                .ok_or_else(|| fail(CorrectorFailure::SingularSystem { iteration }, &x))?;
+            stats.newton_iterations += 1;
+            last_update = (0..N)
+                .map(|j| (delta[j] / scales[j]).abs())
+                .fold(0.0, f64::max);
+            for j in 0..N {
+                x[j] += delta[j];
+            }
+        }
+        Err(fail(
+            CorrectorFailure::MaxIterations {
+                iterations: max,
+                residual: f64::NAN,
+            },
+            &x,
+        ))
     }
 }
 

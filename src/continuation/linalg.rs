@@ -35,7 +35,10 @@ pub(crate) fn lu_solve<const N: usize>(
 /// full 0..N so that, N being a constant, the compiler unrolls them and folds the `i > k` tests
 /// (iterator forms with `k + 1..` bounds stay rolled and cost a third more instructions).
 #[allow(clippy::needless_range_loop)]
-fn lu_solve_arrays<const N: usize>(mut m: [[f64; N]; N], mut r: [f64; N]) -> Option<[f64; N]> {
+pub(crate) fn lu_solve_arrays<const N: usize>(
+    mut m: [[f64; N]; N],
+    mut r: [f64; N],
+) -> Option<[f64; N]> {
     for k in 0..N {
         let mut p = k;
         let mut best = m[k][k].abs();

@@ -6,8 +6,8 @@
 use nalgebra::SVector;
 
 use crate::continuation::{
-    continuation, continuation_partial, solve_at, CoordinateBound, Event, EventAction,
-    FoldCondition, FoldCurve, Heading, Parametric, Settings, Start, Stats, Termination,
+    continuation, continuation_partial, CoordinateBound, Event, EventAction, FoldCondition,
+    FoldCurve, Heading, Parametric, Settings, Start, Stats, Termination,
 };
 
 use super::{Conditions, Derived, InputError, Model, ModelError, State};
@@ -213,8 +213,11 @@ pub fn fold_locus<
                 };
                 a + (b - a) * f
             };
-            let y = solve_at(&curve, 0, &guess, N, p, settings, &mut stats)?;
-            Ok(Some(point(&y)))
+            // Newton on the fold system at this λ (the curve's own tangent direction is not
+            // needed once λ is fixed).
+            let x0 = SVector::<f64, N>::from_fn(|i, _| guess[i]);
+            let x = curve.solve_fixed(&x0, p, settings, &mut stats)?;
+            Ok(Some(point(&FoldCurve::<'_, Mo, M, N, M1, N1>::join(&x, p))))
         })
         .collect::<Result<Vec<_>, ModelError>>()?;
     Ok(FoldLocus {

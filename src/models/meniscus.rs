@@ -17,12 +17,18 @@ use std::f64::consts::{FRAC_PI_2, PI};
 
 use nalgebra::{matrix, vector, SMatrix, SVector};
 
+use std::sync::OnceLock;
+
 use crate::continuation::{
-    ChartEntry, ChartId, Event, EventAction, Heading, Parametric, Problem, Start,
+    continuation, solve_at, ChartEntry, ChartId, CoordinateBound, Event, EventAction,
+    FoldCondition, FoldCurve, Heading, Parametric, Problem, Settings, Start, Stats,
 };
 
 use super::gap::Shape;
-use super::{stable_root, Derived, LandmarkSpec, Model, ModelError, ModelKind, Roles, State};
+use super::{
+    direct_trace, stable_root, Derived, LandmarkSpec, Model, ModelError, ModelKind, Roles, State,
+    Trace,
+};
 
 const P: usize = 0;
 const A: usize = 1;
@@ -88,6 +94,13 @@ impl Params {
 
     /// u solving λ·gap(A, u) = level·2 (level = h/z* for the film edge, 1 for the meniscus).
     fn edge(&self, a: f64, level: f64) -> Option<f64> {
+        self.edge_from(a, level, None)
+    }
+
+    /// As [`Params::edge`], starting Newton from `guess` where one is known (the u of a nearby
+    /// A), else from the better of the thin-annulus estimate (3A·level/(2λ))^(1/3) and the
+    /// upper bound.
+    fn edge_from(&self, a: f64, level: f64, guess: Option<f64>) -> Option<f64> {
         let target = 2.0 * level;
         // f ≥ (π/2)(u² − A²), so u² ≤ A² + 2·target/(πλ) bounds the root; the exact sphere
         // also ends at its equator, ρ = R.
@@ -99,25 +112,44 @@ impl Params {
             }
             hi = hi.min(room.sqrt() * (1.0 - 1e-12));
         }
-        // The gap grows and is convex in u: Newton from the upper bound descends onto the root
-        // without overshoot; bisection guards the bracket all the same.
+        // The gap grows and is convex in u: Newton converges monotonically from above the root
+        // (one step from below lands above it); bisection guards the bracket all the same.
         let g = |u: f64| {
             let p = self.shape.contact_gap(a, u);
             (self.lambda * p.value - target, self.lambda * p.d_u)
         };
-        let (mut lo, mut u) = (0.0, hi);
-        let (mut value, mut slope) = g(u);
+        let mut lo = 0.0;
+        let (mut value, mut slope) = g(hi);
         if !(value >= 0.0) {
             return None;
+        }
+        let thin = if a > 0.0 {
+            (1.5 * a * level / self.lambda).cbrt()
+        } else {
+            hi
+        };
+        let mut u = hi;
+        for candidate in guess.into_iter().chain(std::iter::once(thin)) {
+            if candidate > lo && candidate < hi {
+                let (v, d) = g(candidate);
+                if v.abs() < value.abs() {
+                    if v > 0.0 {
+                        hi = u;
+                    }
+                    (u, value, slope) = (candidate, v, d);
+                } else if v < 0.0 {
+                    lo = candidate;
+                }
+            }
         }
         for _ in 0..200 {
             if value == 0.0 {
                 return Some(u);
             }
             if value > 0.0 {
-                hi = u;
+                hi = hi.min(u);
             } else {
-                lo = u;
+                lo = lo.max(u);
             }
             let mut next = u - value / slope;
             if !(next > lo && next < hi) {
@@ -132,12 +164,54 @@ impl Params {
         None
     }
 
+    /// (A, u) on the stable branch where P = `force`, by Newton on the two equations together
+    /// (λ·gap(A, u) = 2, A³ − (πλ/2)u² = P) from A = `guess` and its meniscus edge: a few
+    /// gap evaluations instead of an edge solve per step. `None` if it does not land on the
+    /// stable side (dP/dA > 0), for the caller to fall back on [`Params::stable_contact`].
+    pub fn contact_newton(&self, force: f64, guess: f64) -> Option<(f64, f64)> {
+        let (mut a, mut u) = (guess, self.edge(guess, 1.0)?);
+        let pl = PI * self.lambda;
+        for _ in 0..30 {
+            let g = self.shape.contact_gap(a, u);
+            let e1 = self.lambda * g.value - 2.0;
+            let e2 = a * a * a - 0.5 * pl * u * u - force;
+            // [λ g_A, λ g_u; 3A², −πλu] (da, du) = −(e1, e2).
+            let (j11, j12, j21, j22) = (
+                self.lambda * g.d_a,
+                self.lambda * g.d_u,
+                3.0 * a * a,
+                -pl * u,
+            );
+            let det = j11 * j22 - j12 * j21;
+            if !(det.abs() > 0.0) {
+                return None;
+            }
+            let da = (-e1 * j22 + e2 * j12) / det;
+            let du = (-j11 * e2 + j21 * e1) / det;
+            // Damped where a full step would leave A > 0, u > 0.
+            let mut f = 1.0;
+            while !(a + f * da > 0.0 && u + f * du > 0.0) && f > 1e-3 {
+                f *= 0.5;
+            }
+            a += f * da;
+            u += f * du;
+            if da.abs() <= 8.0 * f64::EPSILON * a && du.abs() <= 8.0 * f64::EPSILON * u {
+                let g = self.shape.contact_gap(a, u);
+                let stable = 3.0 * a * a + pl * u * g.d_a / g.d_u > 0.0;
+                return stable.then_some((a, u));
+            }
+        }
+        None
+    }
+
     /// The contact radius on the stable branch where P = `force`: Newton on P(A) with the
     /// analytic slope, from the right of the root (P grows like A³ there), falling back to the
     /// bracketing search if Newton strays off the stable side.
     pub fn stable_contact(&self, force: f64, guess: f64) -> Result<f64, String> {
+        let last_u = std::cell::Cell::new(None);
         let at = |a: f64| -> Option<(f64, f64)> {
-            let u = self.edge(a, 1.0)?;
+            let u = self.edge_from(a, 1.0, last_u.get())?;
+            last_u.set(Some(u));
             let g = self.shape.contact_gap(a, u);
             let pf = a * a * a - 0.5 * PI * self.lambda * u * u;
             Some((
@@ -414,8 +488,11 @@ impl Meniscus {
 
 /// The contact radius and meniscus width at zero load (point A).
 fn zero_load_contact(p: &Params) -> Option<(f64, f64)> {
-    let a0 = p.stable_contact(0.0, zero_load_guess(p.lambda)).ok()?;
-    Some((a0, p.edge(a0, 1.0)?))
+    p.contact_newton(0.0, zero_load_guess(p.lambda))
+        .or_else(|| {
+            let a0 = p.stable_contact(0.0, zero_load_guess(p.lambda)).ok()?;
+            Some((a0, p.edge(a0, 1.0)?))
+        })
 }
 
 /// A first guess of the zero-load contact radius from the two asymptotes of the model: dry
@@ -473,6 +550,14 @@ impl Problem<3, 4> for Meniscus {
 }
 
 impl Parametric<3, 4> for Meniscus {
+    fn evaluate_at(
+        &self,
+        chart: ChartId,
+        x: &SVector<f64, 4>,
+        ln_lambda: f64,
+    ) -> (SVector<f64, 3>, SMatrix<f64, 3, 4>) {
+        self.p.with_lambda(ln_lambda.exp()).evaluate(chart, x)
+    }
     /// ln λ: a sweep of humidity spans decades of λ, and equal steps in ln λ weigh them alike.
     fn parameter_name(&self) -> &'static str {
         "ln_lambda"
@@ -495,6 +580,119 @@ impl Parametric<3, 4> for Meniscus {
     }
 }
 
+/// The meniscus fold C over λ ∈ [1e-7, 1e7], traced once (per process) by fold continuation,
+/// decade by decade from a model built in that decade: (ln λ, P, A, Δ, u) in increasing ln λ.
+/// Only a first guess for [`Meniscus::direct`], whose Newton solve makes the answer exact.
+fn fold_table() -> Option<&'static [[f64; 5]]> {
+    static TABLE: OnceLock<Option<Vec<[f64; 5]>>> = OnceLock::new();
+    TABLE
+        .get_or_init(|| {
+            let settings = Settings {
+                store_points: true,
+                ds: 0.01,
+                ds_max: 0.02,
+                ..Settings::default()
+            };
+            let mut rows: Vec<[f64; 5]> = Vec::new();
+            for k in -7..7 {
+                let (lo, hi) = (10f64.powi(k).ln(), 10f64.powi(k + 1).ln());
+                let Ok(m) = Meniscus::with_lambda(lo.exp()) else {
+                    continue;
+                };
+                let quiet = Settings {
+                    store_points: false,
+                    ..settings.clone()
+                };
+                let Some(c) = m.start(0.0).ok().and_then(|st| {
+                    let b = continuation(&m, &st, &quiet).ok()?;
+                    let x = b.events_named("C").next().map(|e| e.x);
+                    x
+                }) else {
+                    continue;
+                };
+                let curve: FoldCurve<'_, Meniscus, 3, 4, 4, 5> =
+                    FoldCurve::new(&m, 0, FoldCondition::Indicator { id: 0 }, 1.0, vec![]);
+                let run = Settings {
+                    bounds: vec![CoordinateBound {
+                        coordinate: 4,
+                        min: lo - 1e-9,
+                        max: hi,
+                    }],
+                    ..settings.clone()
+                };
+                let start = Start {
+                    chart: 0,
+                    point: FoldCurve::<'_, Meniscus, 3, 4, 4, 5>::join(&c, lo),
+                    fixed: 4,
+                    heading: Heading::increasing(4),
+                };
+                if let Ok(b) = continuation(&curve, &start, &run) {
+                    rows.extend(
+                        b.points
+                            .iter()
+                            .map(|p| [p.x[4], p.x[0], p.x[1], p.x[2], p.x[3]]),
+                    );
+                }
+            }
+            rows.sort_by(|a, b| a[0].total_cmp(&b[0]));
+            rows.dedup_by(|a, b| (a[0] - b[0]).abs() < 1e-12);
+            (rows.len() > 1).then_some(rows)
+        })
+        .as_deref()
+}
+
+impl Meniscus {
+    /// C, D and H without the path: C by Newton on the fold system [G; dP/dΔ] = 0 at this λ from
+    /// the fold table's guess, D by Newton at A = 0 on the contact chart, H by Newton on the
+    /// bridge's fold system (whose solution, a₁ = 0 and δ = −z*, it reaches at once).
+    fn direct_landmarks(&self, settings: &Settings, start_force: f64) -> Option<Trace> {
+        let table = fold_table()?;
+        let ln_lambda = self.p.lambda.ln();
+        let k = table.partition_point(|r| r[0] < ln_lambda);
+        if k == 0 || k >= table.len() {
+            return None;
+        }
+        let (r0, r1) = (&table[k - 1], &table[k]);
+        let f = (ln_lambda - r0[0]) / (r1[0] - r0[0]);
+        let guess = SVector::<f64, 4>::from_fn(|i, _| r0[i + 1] + f * (r1[i + 1] - r0[i + 1]));
+        let mut stats = Stats::default();
+        let load: FoldCurve<'_, Meniscus, 3, 4, 4, 5> =
+            FoldCurve::new(self, 0, FoldCondition::Indicator { id: 0 }, 1.0, vec![]);
+        let c = load
+            .solve_fixed(&guess, ln_lambda, settings, &mut stats)
+            .ok()?;
+        // The fold of the stable branch: between the point contact and the zero-load state.
+        if !(c[A] > 0.0 && c[A] < self.zero_load.0 && c[U] > 0.0) {
+            return None;
+        }
+        let u_d = self.p.bridge_width(0.0, 1.0);
+        let d_guess = vector![-0.5 * PI * self.p.lambda * u_d * u_d, 0.0, 0.0, u_d];
+        let d = solve_at(self, 0, &d_guess, A, 0.0, settings, &mut stats).ok()?;
+        let grips: FoldCurve<'_, Meniscus, 3, 4, 4, 5> = FoldCurve::new(
+            self,
+            1,
+            FoldCondition::Tangent { coordinate: D },
+            1.0,
+            vec![],
+        );
+        let h_guess = vector![0.0, 0.0, -self.p.zbar, 0.0];
+        let h = grips
+            .solve_fixed(&h_guess, ln_lambda, settings, &mut stats)
+            .ok()?;
+        let start = self.start(start_force).ok()?.point;
+        Some(direct_trace(
+            self,
+            self.state(0, &start),
+            &[
+                ("C", self.state(0, &c)),
+                ("D", self.state(0, &d)),
+                ("H", self.state(1, &h)),
+            ],
+            stats,
+        ))
+    }
+}
+
 impl Model<3, 4> for Meniscus {
     fn kind(&self) -> ModelKind {
         ModelKind::Meniscus
@@ -503,6 +701,8 @@ impl Model<3, 4> for Meniscus {
     fn start(&self, force: f64) -> Result<Start<4>, ModelError> {
         let (a, u) = if force == 0.0 {
             self.zero_load
+        } else if let Some(state) = self.p.contact_newton(force, self.zero_load.0) {
+            state
         } else {
             let a = self
                 .p
@@ -539,6 +739,10 @@ impl Model<3, 4> for Meniscus {
 
     fn warnings(&self) -> Vec<String> {
         self.validity.clone()
+    }
+
+    fn direct(&self, settings: &Settings, start_force: f64) -> Option<Result<Trace, ModelError>> {
+        self.direct_landmarks(settings, start_force).map(Ok)
     }
 }
 

@@ -17,13 +17,13 @@ pub mod reference;
 mod run;
 
 pub use conditions::{Conditions, Derived, InputError, Liquid, MaugisUnits, Sphere};
-pub use path::{stable_root, trace, Landmark, Trace, TracePoint};
+pub use path::{direct_trace, stable_root, trace, Landmark, Trace, TracePoint};
 pub use run::{run, ModelSpec, Run, SiLandmark, SiPoint};
 
 use nalgebra::SVector;
 use thiserror::Error;
 
-use crate::continuation::{ChartId, ContinuationError, Problem, Start};
+use crate::continuation::{ChartId, ContinuationError, Problem, Settings, Start};
 
 /// The models pulloff knows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -170,5 +170,11 @@ pub trait Model<const M: usize, const N: usize>: Problem<M, N> {
     /// Warnings that hold for the whole run (outside the model's validity, and so on).
     fn warnings(&self) -> Vec<String> {
         Vec::new()
+    }
+
+    /// The landmarks without the path, where the model can find them directly (a pull-off-only
+    /// run: "model only what a scene needs"); `None` traces the path instead.
+    fn direct(&self, _settings: &Settings, _start_force: f64) -> Option<Result<Trace, ModelError>> {
+        None
     }
 }

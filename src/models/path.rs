@@ -48,6 +48,11 @@ pub fn trace<Mo: Model<M, N>, const M: usize, const N: usize>(
     settings: &Settings,
     start_force: f64,
 ) -> Result<Trace, ModelError> {
+    if !settings.store_points {
+        if let Some(direct) = model.direct(settings, start_force) {
+            return direct;
+        }
+    }
     let start = model.start(start_force)?;
     let (branch, failure) = continuation_partial(model, &start, settings);
     let charts = model.chart_names();
@@ -125,6 +130,59 @@ pub fn trace<Mo: Model<M, N>, const M: usize, const N: usize>(
         stats: branch.stats,
         termination: branch.termination,
     })
+}
+
+/// Assembles the trace of a run that found its landmarks without tracing the path: the start
+/// point A, then the model's landmarks (`located`: event name and state) in its own order.
+pub fn direct_trace<Mo: Model<M, N>, const M: usize, const N: usize>(
+    model: &Mo,
+    start: State,
+    located: &[(&'static str, State)],
+    stats: Stats,
+) -> Trace {
+    let specs = model.landmarks();
+    let mut landmarks = vec![Landmark {
+        label: "A",
+        description: "start of the detachment path",
+        roles: Roles::NONE,
+        arclength: 0.0,
+        state: start,
+    }];
+    for (event, state) in located {
+        if let Some(spec) = specs.iter().find(|s| s.event == *event) {
+            landmarks.push(Landmark {
+                label: spec.label,
+                description: spec.description,
+                roles: spec.roles,
+                arclength: 0.0,
+                state: *state,
+            });
+        }
+    }
+    let pick = |role: fn(&Roles) -> bool| {
+        specs
+            .iter()
+            .filter(|s| role(&s.roles))
+            .find_map(|s| landmarks.iter().find(|l| l.label == s.label))
+            .map(|l| l.state)
+    };
+    let (fixed_load, fixed_grips) = (pick(|r| r.fixed_load), pick(|r| r.fixed_grips));
+    let mut warnings = model.warnings();
+    if fixed_load.is_none() {
+        warnings.push(model.missing_pulloff(false));
+    }
+    if fixed_grips.is_none() {
+        warnings.push(model.missing_pulloff(true));
+    }
+    Trace {
+        points: Vec::new(),
+        landmarks,
+        fixed_load,
+        fixed_grips,
+        warnings,
+        stats,
+        termination: Termination::Event(located.last().map_or("", |l| l.0)),
+    }
 }
 
 /// The contact radius A on the stable branch (dP/dA > 0) where the graph P(A) equals `force`.
