@@ -387,3 +387,58 @@ mod options {
             .any(|w| w.contains("below the molecular film thickness")));
     }
 }
+
+/// A pull-off-only run finds C, D and H without tracing (Newton on the fold system from the
+/// traced fold table); it must give the traced path's landmarks.
+#[test]
+fn pulloff_only_runs_agree_with_traced_paths() {
+    let mut direct_used = 0;
+    for k in 0..=24 {
+        let lambda = 10f64.powf(-6.0 + 0.5 * k as f64);
+        let m = Meniscus::with_lambda(lambda).unwrap();
+        let path = trace(&m, &Settings::default(), 0.0).unwrap();
+        let quick = trace(
+            &m,
+            &Settings {
+                store_points: false,
+                ..Settings::default()
+            },
+            0.0,
+        )
+        .unwrap();
+        if quick.stats.accepted_steps == 0 {
+            direct_used += 1;
+        } else {
+            eprintln!("lambda {lambda:e}: traced");
+        }
+        for label in ["A", "C", "D", "H"] {
+            let (p, q) = (
+                path.landmark(label).unwrap().state,
+                quick.landmark(label).unwrap().state,
+            );
+            let scale = |v: f64, s: f64| v.abs().max(s);
+            assert!(
+                (p.force - q.force).abs() <= 1e-10 * scale(p.force, 1.0),
+                "lambda {lambda} {label} force {} vs {}",
+                p.force,
+                q.force
+            );
+            let a_scale = path.landmark("C").unwrap().state.contact_radius;
+            assert!(
+                (p.contact_radius - q.contact_radius).abs()
+                    <= 1e-10 * scale(p.contact_radius, a_scale),
+                "lambda {lambda} {label} a"
+            );
+            assert!(
+                (p.approach - q.approach).abs() <= 1e-10 * scale(p.approach, a_scale * a_scale),
+                "lambda {lambda} {label} delta"
+            );
+        }
+        assert_eq!(path.fixed_load, path.landmark("C").map(|l| l.state));
+        assert_eq!(quick.fixed_load, quick.landmark("C").map(|l| l.state));
+    }
+    assert!(
+        direct_used >= 20,
+        "the direct solve served {direct_used} of 25"
+    );
+}

@@ -4,7 +4,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::error::CorrectorFailure;
-use super::linalg::solve_bordered;
+use super::linalg::{lu_solve_arrays, solve_bordered};
 use super::problem::{ChartId, Problem};
 use super::settings::Settings;
 
@@ -190,4 +190,74 @@ pub(crate) fn polish<P: Problem<M, N>, const M: usize, const N: usize>(
         g = g_new;
     }
     best
+}
+
+/// Newton on the square system [G(y); φ(y)] = 0 from `y0`, φ's gradient by forward differences
+/// (exact for a coordinate): the located event to rounding level, whatever the arclength scale
+/// of the step that bracketed it. `None` if it does not converge in a few iterations.
+pub(crate) fn refine<P: Problem<M, N>, const M: usize, const N: usize>(
+    chart: &ScaledChart<'_, P, M, N>,
+    stats: &mut Stats,
+    y0: SVector<f64, N>,
+    phi: &dyn Fn(&SVector<f64, N>, &SMatrix<f64, M, N>) -> f64,
+    coordinate: Option<usize>,
+    needs_jacobian: bool,
+) -> Option<Corrected<M, N>> {
+    let sqrt_eps = f64::EPSILON.sqrt();
+    let mut y = y0;
+    let mut best: Option<(f64, Corrected<M, N>)> = None;
+    for iteration in 0..8 {
+        let (g, jac) = chart.evaluate(&y, stats);
+        let value = phi(&y, &jac);
+        let norm = max_abs(g.as_slice()).max(value.abs());
+        if !norm.is_finite() {
+            return best.map(|b| b.1);
+        }
+        if best.as_ref().is_some_and(|b| norm >= b.0) && iteration > 1 {
+            // No longer improving: rounding level reached.
+            return best.map(|b| b.1);
+        }
+        best = Some((
+            norm,
+            Corrected {
+                y,
+                jac,
+                iterations: iteration,
+            },
+        ));
+        if norm == 0.0 {
+            break;
+        }
+        let mut a = [[0.0; N]; N];
+        let mut rhs = [0.0; N];
+        for j in 0..N {
+            for i in 0..M {
+                a[j][i] = jac[(i, j)];
+            }
+            a[j][M] = match coordinate {
+                Some(k) => f64::from(u8::from(j == k)),
+                None => {
+                    let h = sqrt_eps * y[j].abs().max(1.0);
+                    let mut up = y;
+                    up[j] += h;
+                    let jac_up = if needs_jacobian {
+                        chart.evaluate(&up, stats).1
+                    } else {
+                        jac
+                    };
+                    (phi(&up, &jac_up) - value) / (up[j] - y[j])
+                }
+            };
+        }
+        for i in 0..M {
+            rhs[i] = -g[i];
+        }
+        rhs[M] = -value;
+        let delta = lu_solve_arrays(a, rhs)?;
+        stats.newton_iterations += 1;
+        for j in 0..N {
+            y[j] += delta[j];
+        }
+    }
+    best.map(|b| b.1)
 }

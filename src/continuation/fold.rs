@@ -13,7 +13,7 @@ use nalgebra::{SMatrix, SVector};
 
 use super::corrector::{correct, polish, ScaledChart, Stats};
 use super::error::{ContinuationError, CorrectorFailure, Location};
-use super::linalg::{determinant, lu_solve_arrays};
+use super::linalg::{fold_condition, lu_solve_arrays};
 use super::problem::{finite_difference_jacobian, ChartId, Event, EventAction, Problem};
 use super::settings::Settings;
 
@@ -118,16 +118,7 @@ impl<'a, P: Parametric<M, N>, const M: usize, const N: usize, const M1: usize, c
         match self.condition {
             FoldCondition::Indicator { id } => self.problem.indicator_at(self.chart, id, x, p),
             FoldCondition::Tangent { coordinate } => {
-                let j = self.problem.jacobian_at(self.chart, x, p);
-                let mut minor = SMatrix::<f64, M, M>::zeros();
-                for (jj, col) in (0..N).filter(|&c| c != coordinate).enumerate() {
-                    for i in 0..M {
-                        minor[(i, jj)] = j[(i, col)];
-                    }
-                }
-                // Normalised by the rows of the whole Jacobian, which never vanish.
-                let rows: f64 = (0..M).map(|i| j.row(i).norm()).product();
-                determinant(minor) / rows
+                fold_condition(&self.problem.jacobian_at(self.chart, x, p), coordinate)
             }
         }
     }

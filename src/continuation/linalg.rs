@@ -109,6 +109,22 @@ pub(crate) fn determinant<const N: usize>(mut a: SMatrix<f64, N, N>) -> f64 {
     det
 }
 
+/// The fold condition of coordinate k on J: det(J without column k), normalised by the product
+/// of J's row norms (which never vanish). Zero exactly where the tangent's k-component is.
+pub(crate) fn fold_condition<const M: usize, const N: usize>(
+    jac: &SMatrix<f64, M, N>,
+    coordinate: usize,
+) -> f64 {
+    let mut minor = SMatrix::<f64, M, M>::zeros();
+    for (jj, col) in (0..N).filter(|&c| c != coordinate).enumerate() {
+        for i in 0..M {
+            minor[(i, jj)] = jac[(i, col)];
+        }
+    }
+    let rows: f64 = (0..M).map(|i| jac.row(i).norm()).product();
+    determinant(minor) / rows
+}
+
 /// Unit tangent: the null vector of J normalised and oriented so that borderᵀ τ > 0.
 pub(crate) fn tangent<const M: usize, const N: usize>(
     jac: &SMatrix<f64, M, N>,
@@ -127,6 +143,17 @@ pub(crate) fn null_vector<const M: usize, const N: usize>(
     jac: &SMatrix<f64, M, N>,
 ) -> Option<SVector<f64, N>> {
     const { assert!(N == M + 1, "a curve needs N = M + 1 unknowns") };
+    // Rows scaled to unit size first: the kernel is the same, and the rank test below is then
+    // relative to each equation's own size, not to the largest entry of J.
+    let mut jac = *jac;
+    for i in 0..M {
+        let size = (0..N).map(|j| jac[(i, j)].abs()).fold(0.0, f64::max);
+        if size > 0.0 && size.is_finite() {
+            for j in 0..N {
+                jac[(i, j)] /= size;
+            }
+        }
+    }
     let mut z = SVector::<f64, N>::zeros();
     for skip in 0..N {
         let mut minor = SMatrix::<f64, M, M>::zeros();
@@ -139,8 +166,7 @@ pub(crate) fn null_vector<const M: usize, const N: usize>(
         z[skip] = sign * determinant(minor);
     }
     let norm = z.norm();
-    let size = jac.amax().powi(M as i32);
-    (norm.is_finite() && norm > 1e-13 * size).then(|| z / norm)
+    (norm.is_finite() && norm > 1e-13).then(|| z / norm)
 }
 
 #[cfg(test)]

@@ -4,9 +4,9 @@
 use nalgebra::SVector;
 
 use super::brent::brent_root;
-use super::corrector::{correct, polish, Corrected, ScaledChart, Stats};
+use super::corrector::{correct, polish, refine, Corrected, ScaledChart, Stats};
 use super::error::{ContinuationError, CorrectorFailure, Location};
-use super::linalg::{null_vector, tangent};
+use super::linalg::{fold_condition, null_vector, tangent};
 use super::problem::{ChartId, Event, EventAction, EventKind, Heading, Problem};
 use super::settings::Settings;
 
@@ -544,38 +544,99 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
                 s: a.s + t,
             })
         };
-        let root = brent_root(
-            |t| {
-                let h = evaluate(t, &mut stats)?;
-                last = Some((t, h));
-                Ok(indicator(problem, chart, &scale, event, &h))
-            },
-            0.0,
-            step,
-            g0,
-            g1,
-            settings.event_tolerance,
-            100,
-        );
-        let result = match root {
-            Ok((t, _)) if t == step => Ok(*b),
-            Ok((t, _)) => match last {
-                Some((tl, h)) if tl == t => Ok(h),
-                _ => evaluate(t, &mut stats),
-            },
-            Err(f) => Err(f),
-        }
-        .map(|h| {
-            let p = polish(&sc, &mut stats, h.y, &a.y, &a.tau, h.s - a.s);
-            match tangent(&p.jac, &a.tau) {
-                Some(tau) => Head {
-                    y: p.y,
-                    tau,
-                    s: h.s,
+        // Brent to a loose tolerance first: the Newton refinement below takes the point from
+        // there to rounding level in a couple of iterations. If that fails, Brent to the full
+        // `event_tolerance` and the refinement again; failing that, Brent's point polished.
+        let loose = settings.event_tolerance.max(1e-3 * step);
+        let mut result = Err(CorrectorFailure::SingularSystem { iteration: 0 });
+        for (xtol, last_try) in [(loose, false), (settings.event_tolerance, true)] {
+            let root = brent_root(
+                |t| {
+                    let h = evaluate(t, &mut stats)?;
+                    last = Some((t, h));
+                    Ok(indicator(problem, chart, &scale, event, &h))
                 },
-                None => h,
+                0.0,
+                step,
+                g0,
+                g1,
+                xtol,
+                100,
+            );
+            let bracketed = match root {
+                Ok((t, _)) if t == step => Ok(*b),
+                Ok((t, _)) => match last {
+                    Some((tl, h)) if tl == t => Ok(h),
+                    _ => evaluate(t, &mut stats),
+                },
+                Err(f) => Err(f),
+            };
+            let h = match bracketed {
+                Ok(h) => h,
+                Err(f) => {
+                    result = Err(f);
+                    break;
+                }
+            };
+            // Newton on [G; φ] sets the event to rounding level in every coordinate (Brent's
+            // tolerance is absolute in scaled arclength: a fold at A ≈ 1e-6 would keep only
+            // seven digits).
+            let refined = match event.kind {
+                EventKind::Crossing { coordinate, value } => {
+                    let v = value / scale[coordinate];
+                    refine(
+                        &sc,
+                        &mut stats,
+                        h.y,
+                        &|y, _| y[coordinate] - v,
+                        Some(coordinate),
+                        false,
+                    )
+                }
+                EventKind::Fold { coordinate } => refine(
+                    &sc,
+                    &mut stats,
+                    h.y,
+                    &|_, j| fold_condition(j, coordinate),
+                    None,
+                    true,
+                ),
+                EventKind::Indicator { id } => refine(
+                    &sc,
+                    &mut stats,
+                    h.y,
+                    &|y, _| problem.indicator(chart, id, &y.component_mul(&scale)),
+                    None,
+                    false,
+                ),
+            };
+            let within = |c: &Corrected<M, N>| {
+                let t = a.tau.dot(&(c.y - a.y));
+                let slack = 1e-6 * step + settings.event_tolerance;
+                t >= -slack && t <= step + slack
+            };
+            if let Some(c) = refined.filter(within) {
+                if let Some(tau) = tangent(&c.jac, &a.tau) {
+                    result = Ok(Head {
+                        y: c.y,
+                        tau,
+                        s: a.s + a.tau.dot(&(c.y - a.y)),
+                    });
+                    break;
+                }
             }
-        });
+            if last_try {
+                let c = polish(&sc, &mut stats, h.y, &a.y, &a.tau, h.s - a.s);
+                result = Ok(match tangent(&c.jac, &a.tau) {
+                    Some(tau) => Head {
+                        y: c.y,
+                        tau,
+                        s: h.s,
+                    },
+                    None => h,
+                });
+            }
+        }
         self.stats = stats;
         result.map_err(|failure| ContinuationError::EventLocation {
             event: event.name,
@@ -633,12 +694,7 @@ fn indicator<P: Problem<M, N>, const M: usize, const N: usize>(
     match event.kind {
         EventKind::Fold { coordinate } => h.tau[coordinate],
         EventKind::Crossing { coordinate, value } => h.y[coordinate] - value / scale[coordinate],
-        EventKind::Indicator { id } => problem.indicator(
-            chart,
-            id,
-            &h.y.component_mul(scale),
-            &h.tau.component_mul(scale),
-        ),
+        EventKind::Indicator { id } => problem.indicator(chart, id, &h.y.component_mul(scale)),
     }
 }
 

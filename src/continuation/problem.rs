@@ -13,9 +13,10 @@ pub enum EventKind {
     Fold { coordinate: usize },
     /// A coordinate crosses a value.
     Crossing { coordinate: usize, value: f64 },
-    /// A function of the point and its tangent, [`Problem::indicator`] number `id`, changes
-    /// sign: for turning points that need more than one tangent component (for example "F turns
-    /// where a > 0", which must not count the turn every path of a sphere has at a = 0).
+    /// A function of the point, [`Problem::indicator`] number `id`, changes sign: for turning
+    /// points that a single tangent component does not describe (for example "F turns where
+    /// a > 0", which must not count the turn every path of a sphere has at a = 0: a model can
+    /// write dF/dδ along its branch as a function of the point).
     Indicator { id: usize },
 }
 
@@ -140,15 +141,10 @@ pub trait Problem<const M: usize, const N: usize> {
         &[]
     }
 
-    /// Indicator function `id` of `chart` at `x` with unit tangent direction `tangent` (problem
-    /// units: scale ∘ τ); its sign changes mark an [`EventKind::Indicator`] event.
-    fn indicator(
-        &self,
-        _chart: ChartId,
-        _id: usize,
-        _x: &SVector<f64, N>,
-        _tangent: &SVector<f64, N>,
-    ) -> f64 {
+    /// Indicator function `id` of `chart` at `x`; its sign changes mark an
+    /// [`EventKind::Indicator`] event. Located events are refined by Newton on [G; indicator],
+    /// so it should be smooth and of natural size 1 near its zero.
+    fn indicator(&self, _chart: ChartId, _id: usize, _x: &SVector<f64, N>) -> f64 {
         0.0
     }
 

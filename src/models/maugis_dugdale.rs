@@ -142,7 +142,7 @@ impl Problem<3, 4> for MaugisDugdale {
     fn events(&self, _: ChartId) -> &[Event] {
         &self.events
     }
-    fn indicator(&self, _: ChartId, id: usize, x: &SVector<f64, 4>, _: &SVector<f64, 4>) -> f64 {
+    fn indicator(&self, _: ChartId, id: usize, x: &SVector<f64, 4>) -> f64 {
         slope(self.lambda, id, x)
     }
 }
@@ -214,7 +214,7 @@ fn jacobian(l: f64, x: &SVector<f64, 4>) -> SMatrix<f64, 3, 4> {
     ]
 }
 
-/// (dP/dA)/A (id 0) or (dΔ/dA)/A (id 1) along the branch: finite at A = 0.
+/// (dP/dA)/A (id 0, normalised) or (dΔ/dA)/A (id 1) along the branch: finite at A = 0.
 fn slope(l: f64, id: usize, x: &SVector<f64, 4>) -> f64 {
     let (a, u) = (x[1], x[3]);
     let f = hertz_gap(a, u);
@@ -223,8 +223,9 @@ fn slope(l: f64, id: usize, x: &SVector<f64, 4>) -> f64 {
     // u_A / A from the zone equation.
     let u_a_over_a = -(0.5 * l * f.d_a_over_a + c * g.d_a_over_a) / (0.5 * l * f.d_u + c * g.d_u);
     if id == 0 {
+        // Normalised by its natural size √(9A² + (πλ)²): both terms are O(λ) at small λ.
         let k = dugdale_k(a, u);
-        3.0 * a - l * (k.d_a_over_a + k.d_u * u_a_over_a)
+        (3.0 * a - l * (k.d_a_over_a + k.d_u * u_a_over_a)) / (3.0 * a).hypot(PI * l)
     } else {
         2.0 - 4.0 / 3.0 * l * u_a_over_a
     }

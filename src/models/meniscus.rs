@@ -313,9 +313,10 @@ impl Params {
     /// Bradley's model shares it.
     pub fn bridge_residual(&self, x: &SVector<f64, 4>) -> SVector<f64, 3> {
         let (h, _) = self.shape.height(x[U] * x[U]);
+        let w = self.bridge_row_scale();
         vector![
             x[A],
-            h - x[D] - self.zbar,
+            (h - x[D] - self.zbar) / w,
             x[P] + 0.5 * PI * self.lambda * x[U] * x[U]
         ]
     }
@@ -323,11 +324,18 @@ impl Params {
     pub fn bridge_jacobian(&self, x: &SVector<f64, 4>) -> SMatrix<f64, 3, 4> {
         let u = x[U];
         let (_, dh) = self.shape.height(u * u);
+        let w = self.bridge_row_scale();
         matrix![
             0.0, 1.0, 0.0, 0.0;
-            0.0, 0.0, -1.0, 2.0 * u * dh;
+            0.0, 0.0, -1.0 / w, 2.0 * u * dh / w;
             1.0, 0.0, 0.0, PI * self.lambda * u
         ]
+    }
+
+    /// The bridge's height row has terms of size z̄* = 2/(πλ) (6e5 at λ = 1e-6): divided by
+    /// it, the Newton tolerance stays a relative one there.
+    pub fn bridge_row_scale(&self) -> f64 {
+        self.zbar.max(1.0)
     }
 
     /// dP/dΔ along the contact branch, P = A³ − (πλ/2) Σ sign·u², each u on its own edge
@@ -339,6 +347,13 @@ impl Params {
             s += sign * 0.5 * PI * self.lambda * u * g.d_a_over_a / g.d_u;
         }
         s
+    }
+
+    /// The fold indicator: dP/dΔ divided by its natural size 1.5·√(A² + (πλ/3)²), both of
+    /// whose terms are O(λ) near the small-λ fold (A ≈ πλ/3), so that a Newton tolerance on
+    /// it is a relative one for every λ. Same sign and zeros as the slope.
+    pub fn fold_indicator(&self, a: f64, edges: &[(f64, f64)]) -> f64 {
+        self.slope(a, edges) / (1.5 * a.hypot(PI * self.lambda / 3.0))
     }
 
     /// Bridge from the apex height: u such that height(u²) − Δ = level·z̄*.
@@ -533,8 +548,8 @@ impl Problem<3, 4> for Meniscus {
         self.p.evaluate(chart, x)
     }
 
-    fn indicator(&self, _: ChartId, _: usize, x: &SVector<f64, 4>, _: &SVector<f64, 4>) -> f64 {
-        self.p.slope(x[A], &[(x[U], 1.0)])
+    fn indicator(&self, _: ChartId, _: usize, x: &SVector<f64, 4>) -> f64 {
+        self.p.fold_indicator(x[A], &[(x[U], 1.0)])
     }
 
     fn enter_chart(&self, _from: ChartId, _to: ChartId, x: &SVector<f64, 4>) -> ChartEntry<4> {
@@ -867,16 +882,18 @@ impl Problem<4, 5> for MeniscusWithFilm {
             1 => {
                 let (h, _) = self.p.shape.height(u * u);
                 let (hm, _) = self.p.shape.height(um * um);
+                let w = self.p.bridge_row_scale();
                 vector![
                     a,
-                    h - d - self.p.zbar,
+                    (h - d - self.p.zbar) / w,
                     pf + half * (u * u - um * um),
-                    hm - d - self.film_level * self.p.zbar
+                    (hm - d - self.film_level * self.p.zbar) / w
                 ]
             }
             _ => {
                 let (h, _) = self.p.shape.height(u * u);
-                vector![a, h - d - self.p.zbar, pf + half * u * u, um]
+                let w = self.p.bridge_row_scale();
+                vector![a, (h - d - self.p.zbar) / w, pf + half * u * u, um]
             }
         }
     }
@@ -899,18 +916,20 @@ impl Problem<4, 5> for MeniscusWithFilm {
             1 => {
                 let (_, dh) = self.p.shape.height(u * u);
                 let (_, dhm) = self.p.shape.height(um * um);
+                let w = self.p.bridge_row_scale();
                 matrix![
                     0.0, 1.0, 0.0, 0.0, 0.0;
-                    0.0, 0.0, -1.0, 2.0 * u * dh, 0.0;
+                    0.0, 0.0, -1.0 / w, 2.0 * u * dh / w, 0.0;
                     1.0, 0.0, 0.0, pl * u, -pl * um;
-                    0.0, 0.0, -1.0, 0.0, 2.0 * um * dhm
+                    0.0, 0.0, -1.0 / w, 0.0, 2.0 * um * dhm / w
                 ]
             }
             _ => {
                 let (_, dh) = self.p.shape.height(u * u);
+                let w = self.p.bridge_row_scale();
                 matrix![
                     0.0, 1.0, 0.0, 0.0, 0.0;
-                    0.0, 0.0, -1.0, 2.0 * u * dh, 0.0;
+                    0.0, 0.0, -1.0 / w, 2.0 * u * dh / w, 0.0;
                     1.0, 0.0, 0.0, pl * u, 0.0;
                     0.0, 0.0, 0.0, 0.0, 1.0
                 ]
@@ -918,8 +937,8 @@ impl Problem<4, 5> for MeniscusWithFilm {
         }
     }
 
-    fn indicator(&self, _: ChartId, _: usize, x: &SVector<f64, 5>, _: &SVector<f64, 5>) -> f64 {
-        self.p.slope(x[A], &[(x[U], 1.0), (x[UM], -1.0)])
+    fn indicator(&self, _: ChartId, _: usize, x: &SVector<f64, 5>) -> f64 {
+        self.p.fold_indicator(x[A], &[(x[U], 1.0), (x[UM], -1.0)])
     }
 
     fn enter_chart(&self, _from: ChartId, to: ChartId, x: &SVector<f64, 5>) -> ChartEntry<5> {
