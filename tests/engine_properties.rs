@@ -78,7 +78,7 @@ fn family() -> impl Strategy<Value = Family> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    #![proptest_config(ProptestConfig::with_cases(256))]
     #[test]
     fn every_point_is_on_the_curve_and_every_fold_is_found_once(p in family()) {
         let x_start = p.x0 - p.r - 1.0;

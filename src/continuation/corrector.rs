@@ -194,7 +194,8 @@ pub(crate) fn polish<P: Problem<M, N>, const M: usize, const N: usize>(
 
 /// Newton on the square system [G(y); φ(y)] = 0 from `y0`, φ's gradient by forward differences
 /// (exact for a coordinate): the located event to rounding level, whatever the arclength scale
-/// of the step that bracketed it. `None` if it does not converge in a few iterations.
+/// of the step that bracketed it. Returns the best point and its residual max-norm (of G and
+/// φ together); `None` if no point could be evaluated.
 pub(crate) fn refine<P: Problem<M, N>, const M: usize, const N: usize>(
     chart: &ScaledChart<'_, P, M, N>,
     stats: &mut Stats,
@@ -202,7 +203,7 @@ pub(crate) fn refine<P: Problem<M, N>, const M: usize, const N: usize>(
     phi: &dyn Fn(&SVector<f64, N>, &SMatrix<f64, M, N>) -> f64,
     coordinate: Option<usize>,
     needs_jacobian: bool,
-) -> Option<Corrected<M, N>> {
+) -> Option<(Corrected<M, N>, f64)> {
     let sqrt_eps = f64::EPSILON.sqrt();
     let mut y = y0;
     let mut best: Option<(f64, Corrected<M, N>)> = None;
@@ -211,11 +212,11 @@ pub(crate) fn refine<P: Problem<M, N>, const M: usize, const N: usize>(
         let value = phi(&y, &jac);
         let norm = max_abs(g.as_slice()).max(value.abs());
         if !norm.is_finite() {
-            return best.map(|b| b.1);
+            return best.map(|b| (b.1, b.0));
         }
         if best.as_ref().is_some_and(|b| norm >= b.0) && iteration > 1 {
             // No longer improving: rounding level reached.
-            return best.map(|b| b.1);
+            return best.map(|b| (b.1, b.0));
         }
         best = Some((
             norm,
@@ -253,11 +254,13 @@ pub(crate) fn refine<P: Problem<M, N>, const M: usize, const N: usize>(
             rhs[i] = -g[i];
         }
         rhs[M] = -value;
-        let delta = lu_solve_arrays(a, rhs)?;
+        let Some(delta) = lu_solve_arrays(a, rhs) else {
+            break;
+        };
         stats.newton_iterations += 1;
         for j in 0..N {
             y[j] += delta[j];
         }
     }
-    best.map(|b| b.1)
+    best.map(|b| (b.1, b.0))
 }

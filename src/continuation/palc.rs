@@ -610,12 +610,13 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
                     false,
                 ),
             };
-            let within = |c: &Corrected<M, N>| {
+            // Accepted if it stays on the step and on the curve to the Newton tolerance.
+            let within = |(c, residual): &(Corrected<M, N>, f64)| {
                 let t = a.tau.dot(&(c.y - a.y));
                 let slack = 1e-6 * step + settings.event_tolerance;
-                t >= -slack && t <= step + slack
+                t >= -slack && t <= step + slack && *residual <= settings.newton_tolerance
             };
-            if let Some(c) = refined.filter(within) {
+            if let Some((c, _)) = refined.filter(within) {
                 if let Some(tau) = tangent(&c.jac, &a.tau) {
                     result = Ok(Head {
                         y: c.y,
