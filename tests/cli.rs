@@ -322,3 +322,66 @@ fn pulloff_locus_runs_match_pulloff_runs_at_the_scene_humidities() {
     assert!(out.join("locus.svg").exists());
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+#[test]
+fn a_failing_run_is_reported_and_the_others_are_written() {
+    let out = scratch("one-fails");
+    let o = pulloff(&[
+        "run",
+        "tests/scenes/one_run_fails.json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "a numerical failure exits 1");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("RH = 0.999") && stderr.contains("z* ="),
+        "{stderr}"
+    );
+    let results: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let runs = results["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 2);
+    assert_eq!(results["failures"], 1);
+    let ok = runs.iter().find(|r| r["relative_humidity"] == 0.3).unwrap();
+    assert!(ok.get("error").is_none());
+    assert!(out.join(ok["csv"].as_str().unwrap()).exists());
+    let bad = runs
+        .iter()
+        .find(|r| r["relative_humidity"] == 0.999)
+        .unwrap();
+    assert!(bad["error"]
+        .as_str()
+        .unwrap()
+        .contains("path / meniscus / RH = 0.999"));
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn an_engine_failure_says_where_on_the_path() {
+    let out = scratch("collapse");
+    let o = pulloff(&[
+        "run",
+        "tests/scenes/step_collapse.json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let results: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let err = results["runs"][0]["error"].as_str().unwrap();
+    for needle in [
+        "step size collapsed",
+        "arclength",
+        "force =",
+        "contact_radius =",
+        "last good point",
+    ] {
+        assert!(err.contains(needle), "{err}");
+    }
+    // The failed run is still written, with no numbers where it has none.
+    assert!(results["runs"][0]["pulloff"].is_null() || results["runs"][0].get("pulloff").is_none());
+    let text = std::fs::read_to_string(out.join("results.json")).unwrap();
+    assert!(!text.contains("NaN") && !text.contains("null,\n      \"contact_radius\""));
+    std::fs::remove_dir_all(&out).unwrap();
+}

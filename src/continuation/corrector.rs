@@ -238,7 +238,8 @@ pub(crate) fn refine<P: Problem<M, N>, const M: usize, const N: usize>(
             a[j][M] = match coordinate {
                 Some(k) => f64::from(u8::from(j == k)),
                 None => {
-                    let h = sqrt_eps * y[j].abs().max(1.0);
+                    // Relative to the coordinate itself: a fold can sit at A ~ 1e-8 of its scale.
+                    let h = sqrt_eps * y[j].abs().max(1e-12);
                     let mut up = y;
                     up[j] += h;
                     let jac_up = if needs_jacobian {

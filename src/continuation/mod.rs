@@ -19,7 +19,7 @@ pub use palc::{
     continuation, continuation_partial, Branch, LocatedEvent, PathPoint, Start, Termination,
 };
 pub use problem::{
-    finite_difference_jacobian, ChartEntry, ChartId, Event, EventAction, EventKind, Heading,
-    Problem,
+    finite_difference_jacobian, ChartEntry, ChartId, Direction, Event, EventAction, EventKind,
+    Heading, Problem,
 };
 pub use settings::{CoordinateBound, Settings};

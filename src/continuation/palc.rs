@@ -7,7 +7,7 @@ use super::brent::brent_root;
 use super::corrector::{correct, polish, refine, Corrected, ScaledChart, Stats};
 use super::error::{ContinuationError, CorrectorFailure, Location};
 use super::linalg::{fold_condition, null_vector, tangent};
-use super::problem::{ChartId, Event, EventAction, EventKind, Heading, Problem};
+use super::problem::{ChartId, Direction, Event, EventAction, EventKind, Heading, Problem};
 use super::settings::Settings;
 
 /// Where a branch starts: an approximate point, the coordinate held fixed while it is corrected
@@ -462,8 +462,15 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         } else {
             0.0
         };
-        let changes =
-            |g0: f64, g1: f64| !(g0.abs() <= on_event || (g1 != 0.0 && (g0 > 0.0) == (g1 > 0.0)));
+        let changes = |event: &Event, g0: f64, g1: f64| {
+            let crossed = !(g0.abs() <= on_event || (g1 != 0.0 && (g0 > 0.0) == (g1 > 0.0)));
+            crossed
+                && match event.direction {
+                    Direction::Either => true,
+                    Direction::Falling => g0 > 0.0,
+                    Direction::Rising => g0 < 0.0,
+                }
+        };
         // First where the chart ends in this step (its earliest terminal or switching event):
         // events beyond it are not on this chart.
         let mut end: Option<(Event, Head<N>)> = None;
@@ -471,7 +478,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
             let limit = end.map_or(*b, |(_, h)| h);
             let g0 = self.indicator(chart, &event, a);
             let g1 = self.indicator(chart, &event, &limit);
-            if changes(g0, g1) {
+            if changes(&event, g0, g1) {
                 let at = self.locate(chart, &event, a, &limit, limit.s - a.s, g0, g1)?;
                 end = Some((event, at));
             }
@@ -481,7 +488,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         for event in events().filter(|e| e.action == EventAction::Report) {
             let g0 = self.indicator(chart, &event, a);
             let g1 = self.indicator(chart, &event, &limit);
-            if changes(g0, g1) {
+            if changes(&event, g0, g1) {
                 let at = self.locate(chart, &event, a, &limit, limit.s - a.s, g0, g1)?;
                 found.push((event, at));
             }

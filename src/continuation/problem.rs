@@ -37,6 +37,18 @@ pub struct Event {
     pub name: &'static str,
     pub kind: EventKind,
     pub action: EventAction,
+    /// Which sign changes count (as in ODE solvers' event directions).
+    pub direction: Direction,
+}
+
+/// Which way the watched value must cross zero for an event to count.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Direction {
+    Either,
+    /// From positive to negative.
+    Falling,
+    /// From negative to positive.
+    Rising,
 }
 
 impl Event {
@@ -45,6 +57,7 @@ impl Event {
             name,
             kind: EventKind::Fold { coordinate },
             action,
+            direction: Direction::Either,
         }
     }
 
@@ -53,7 +66,13 @@ impl Event {
             name,
             kind: EventKind::Indicator { id },
             action,
+            direction: Direction::Either,
         }
+    }
+
+    /// The same event, counted only when its value crosses zero in `direction`.
+    pub const fn crossing_only(self, direction: Direction) -> Self {
+        Self { direction, ..self }
     }
 
     pub const fn crossing(
@@ -66,6 +85,7 @@ impl Event {
             name,
             kind: EventKind::Crossing { coordinate, value },
             action,
+            direction: Direction::Either,
         }
     }
 }

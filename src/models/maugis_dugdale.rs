@@ -11,7 +11,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use nalgebra::{matrix, vector, SMatrix, SVector};
 
 use crate::continuation::{
-    brent_root, ChartId, Event, EventAction, Heading, Parametric, Problem, Start,
+    brent_root, ChartId, Direction, Event, EventAction, Heading, Parametric, Problem, Start,
 };
 
 use super::gap::{dugdale_g, dugdale_k, hertz_gap};
@@ -56,8 +56,9 @@ impl MaugisDugdale {
             lambda,
             scales: vector![2.0, 1.0, 1.0, 1.0],
             events: vec![
-                Event::indicator("C", 0, EventAction::Report),
-                Event::indicator("G", 1, EventAction::Report),
+                // Both slopes turn from positive (stable) to negative at their folds.
+                Event::indicator("C", 0, EventAction::Report).crossing_only(Direction::Falling),
+                Event::indicator("G", 1, EventAction::Report).crossing_only(Direction::Falling),
                 Event::crossing("end", 1, 0.0, EventAction::Terminate),
             ],
         };

@@ -20,7 +20,7 @@ use nalgebra::{matrix, vector, SMatrix, SVector};
 use std::sync::OnceLock;
 
 use crate::continuation::{
-    continuation, solve_at, ChartEntry, ChartId, CoordinateBound, Event, EventAction,
+    continuation, solve_at, ChartEntry, ChartId, CoordinateBound, Direction, Event, EventAction,
     FoldCondition, FoldCurve, Heading, Parametric, Problem, Settings, Start, Stats,
 };
 
@@ -463,7 +463,8 @@ impl Meniscus {
             scales,
             events: [
                 vec![
-                    Event::indicator("C", 0, EventAction::Report),
+                    // dP/dΔ turns from positive (stable) to negative at the fold.
+                    Event::indicator("C", 0, EventAction::Report).crossing_only(Direction::Falling),
                     Event::crossing("D", A, 0.0, EventAction::SwitchChart(1)),
                 ],
                 vec![Event::fold("H", D, EventAction::Terminate)],
@@ -814,7 +815,12 @@ impl MeniscusWithFilm {
                 scales: vector![2.0, a0, (a0 * a0).max(p.zbar), u0.max(u_d), u0.max(u_d)],
                 events: [
                     vec![
-                        Event::indicator("C", 0, EventAction::Report),
+                        // With the dry core the force can turn twice before D: a minimum (C,
+                        // the fixed-load pull-off) and then a maximum (C').
+                        Event::indicator("C", 0, EventAction::Report)
+                            .crossing_only(Direction::Falling),
+                        Event::indicator("C'", 0, EventAction::Report)
+                            .crossing_only(Direction::Rising),
                         Event::crossing("D", A, 0.0, EventAction::SwitchChart(1)),
                     ],
                     vec![Event::fold("core closes", D, EventAction::SwitchChart(2))],
@@ -956,6 +962,18 @@ impl Problem<4, 5> for MeniscusWithFilm {
     }
 }
 
+const FILM_LANDMARKS: [LandmarkSpec; 4] = [
+    LANDMARKS[0],
+    LandmarkSpec {
+        event: "C'",
+        label: "C'",
+        roles: Roles::NONE,
+        description: "a maximum of the force between C and D, from the dry core of the film",
+    },
+    LANDMARKS[1],
+    LANDMARKS[2],
+];
+
 impl Model<4, 5> for MeniscusWithFilm {
     fn kind(&self) -> ModelKind {
         ModelKind::Meniscus
@@ -991,7 +1009,7 @@ impl Model<4, 5> for MeniscusWithFilm {
     }
 
     fn landmarks(&self) -> &[LandmarkSpec] {
-        &LANDMARKS
+        &FILM_LANDMARKS
     }
 
     fn warnings(&self) -> Vec<String> {

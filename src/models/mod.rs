@@ -5,6 +5,7 @@
 pub mod bradley;
 pub mod conditions;
 pub mod dmt;
+pub mod double_double;
 pub mod elliptic;
 pub mod gap;
 pub mod jkr;

@@ -221,7 +221,19 @@ fn trace_run(
         Ok(r) => r,
         Err(e) => {
             out.failures += 1;
-            out.runs.push(failed(study, spec, rh, e.to_string()));
+            // The engine reports points in the model's Maugis units: say what they are here.
+            let units = scene.at(rh).derive().map_or(String::new(), |d| {
+                format!(
+                    " [coordinates in Maugis units: radii in l = {:.4e} m, approach in \
+                     l^2/R = {:.4e} m, force in pi w R = {:.4e} N]",
+                    d.units.length, d.units.approach, d.units.force
+                )
+            });
+            let why = match e {
+                crate::models::ModelError::Continuation(_) => format!("{e}{units}"),
+                _ => e.to_string(),
+            };
+            out.runs.push(failed(study, spec, rh, why));
             return;
         }
     };
