@@ -413,9 +413,90 @@ fn us(s: f64) -> String {
     format!("{:.2}", s * 1e6)
 }
 
+/// The targets against the measurements: for each task the fastest tolerance of the
+/// ladder whose landmarks are within 1e-9, and the grid baseline's time to reach that accuracy
+/// as a multiple of the pull-off run's.
+pub fn targets(report: &Report) -> String {
+    let at = |model: &str, case: &str, task: &str| {
+        report
+            .rows
+            .iter()
+            .filter(|r| r.model == model && r.case == case && r.task == task && r.error <= 1e-9)
+            .min_by(|a, b| a.seconds.total_cmp(&b.seconds))
+    };
+    let verdict = |ok: bool| if ok { "met" } else { "missed" };
+    let mut md = String::from(
+        "| target | case | median (fastest tolerance within 1e-9) | error | verdict |\n|---|---|---|---|---|\n",
+    );
+    let mut cases: Vec<&str> = report
+        .rows
+        .iter()
+        .filter(|r| r.model == "meniscus" && r.task == "path")
+        .map(|r| r.case.as_str())
+        .collect();
+    cases.dedup();
+    for case in &cases {
+        if let Some(r) = at("meniscus", case, "path") {
+            let ok = r.seconds <= 20e-6 && r.error <= 1e-9;
+            md.push_str(&format!(
+                "| full path A-C-D-H, C/D/H to 1e-9: <= 20 us | {case} | {} us | {:.1e} | {} ({:.2}x the target) |\n",
+                us(r.seconds),
+                r.error,
+                verdict(ok),
+                r.seconds / 20e-6
+            ));
+        }
+        if let Some(r) = at("meniscus", case, "pulloff") {
+            let ok = r.seconds <= 3e-6 && r.error <= 1e-9;
+            md.push_str(&format!(
+                "| pull-off only (C and H) to 1e-9: <= 3 us | {case} | {} us | {:.1e} | {} |\n",
+                us(r.seconds),
+                r.error,
+                verdict(ok)
+            ));
+            let grid = report
+                .baseline
+                .iter()
+                .filter(|b| b.0 == *case && b.3 <= 1e-9)
+                .min_by_key(|b| b.1);
+            match grid {
+                Some((_, n, t, e)) => md.push_str(&format!(
+                    "| grid baseline >= 1000x pulloff to reach 1e-9 | {case} | {n} points, {} us | {e:.1e} | {} ({:.0}x) |\n",
+                    us(*t),
+                    verdict(*t >= 1000.0 * r.seconds),
+                    t / r.seconds
+                )),
+                None => md.push_str(&format!(
+                    "| grid baseline >= 1000x pulloff to reach 1e-9 | {case} | does not reach 1e-9 with {} points | {:.1e} | met (unreachable) |\n",
+                    report.baseline.iter().filter(|b| b.0 == *case).map(|b| b.1).max().unwrap_or(0),
+                    report.baseline.iter().filter(|b| b.0 == *case).map(|b| b.3).fold(f64::INFINITY, f64::min)
+                )),
+            }
+        }
+    }
+    if let Some(r) = report
+        .rows
+        .iter()
+        .filter(|r| r.task == "locus" && r.error <= 1e-9)
+        .min_by(|a, b| a.seconds.total_cmp(&b.seconds))
+    {
+        md.push_str(&format!(
+            "| locus of 1,000 RH to 1e-9: <= 5 ms | {} | {:.3} ms | {:.1e} | {} |\n",
+            r.case,
+            r.seconds * 1e3,
+            r.error,
+            verdict(r.seconds <= 5e-3 && r.error <= 1e-9)
+        ));
+    }
+    md
+}
+
 /// The report as Markdown.
 pub fn markdown(report: &Report, header: &str) -> String {
-    let mut md = format!("{header}\n\n");
+    let mut md = format!(
+        "{header}\n\n## Targets\n\n{}\n## All measurements\n\n",
+        targets(report)
+    );
     md.push_str("| model | case | task | tolerance | median (µs) | max rel. error |\n|---|---|---|---|---|---|\n");
     for r in &report.rows {
         md.push_str(&format!(
@@ -488,8 +569,16 @@ pub fn figure(report: &Report) -> Figure {
             keys.push(k);
         }
     }
-    let n = keys.len() + 1;
-    for (i, (model, case, task)) in keys.iter().enumerate() {
+    // One hue per (model, case); the pull-off-only run dashed beside its path.
+    let mut cases_seen: Vec<(&str, &str)> = Vec::new();
+    for (model, case, task) in keys.iter() {
+        if !cases_seen.contains(&(*model, *case)) {
+            cases_seen.push((*model, *case));
+        }
+        let i = cases_seen
+            .iter()
+            .position(|c| *c == (*model, *case))
+            .unwrap_or(0);
         let pts: Vec<(f64, f64)> = report
             .rows
             .iter()
@@ -500,7 +589,7 @@ pub fn figure(report: &Report) -> Figure {
         panel.series.push(Series {
             label: Some(format!("{model} {case} {task}")),
             points: pts,
-            color: plot::family_color(i, n),
+            color: plot::distinct_color(i),
             dashed: *task == "pulloff",
             width: 2,
         });
@@ -508,6 +597,10 @@ pub fn figure(report: &Report) -> Figure {
     let mut cases: Vec<&str> = report.baseline.iter().map(|b| b.0.as_str()).collect();
     cases.dedup();
     for case in cases {
+        let i = cases_seen
+            .iter()
+            .position(|c| *c == ("meniscus", case))
+            .unwrap_or(0);
         panel.series.push(Series {
             label: Some(format!("grid baseline, meniscus {case}")),
             points: report
@@ -516,9 +609,9 @@ pub fn figure(report: &Report) -> Figure {
                 .filter(|b| b.0 == case && b.3.is_finite())
                 .map(|b| (b.2 * 1e6, b.3.max(1e-17)))
                 .collect(),
-            color: plot::DMT_RED,
+            color: plot::distinct_color(i),
             dashed: true,
-            width: 2,
+            width: 1,
         });
     }
     Figure {

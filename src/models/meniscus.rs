@@ -596,62 +596,59 @@ impl Parametric<3, 4> for Meniscus {
     }
 }
 
-/// The meniscus fold C over λ ∈ [1e-7, 1e7], traced once (per process) by fold continuation,
-/// decade by decade from a model built in that decade: (ln λ, P, A, Δ, u) in increasing ln λ.
-/// Only a first guess for [`Meniscus::direct`], whose Newton solve makes the answer exact.
-fn fold_table() -> Option<&'static [[f64; 5]]> {
-    static TABLE: OnceLock<Option<Vec<[f64; 5]>>> = OnceLock::new();
-    TABLE
+/// Decades of λ the fold table covers: [10^FIRST_DECADE, 10^(FIRST_DECADE + DECADES)].
+const FIRST_DECADE: i32 = -7;
+const DECADES: usize = 14;
+
+/// The meniscus fold C over one decade of λ, [10^k, 10^(k+1)], traced by fold continuation from
+/// a model built at its lower end, the first time a run needs it (once per process): rows
+/// (ln λ, P, A, Δ, u) in increasing ln λ. Only a first guess for [`Meniscus::direct`], whose
+/// Newton solve makes the answer exact.
+fn fold_table(decade: i32) -> Option<&'static [[f64; 5]]> {
+    static TABLES: [OnceLock<Option<Vec<[f64; 5]>>>; DECADES] =
+        [const { OnceLock::new() }; DECADES];
+    let slot = usize::try_from(decade - FIRST_DECADE)
+        .ok()
+        .filter(|&i| i < DECADES)?;
+    TABLES[slot]
         .get_or_init(|| {
             let settings = Settings {
                 store_points: true,
-                ds: 0.01,
-                ds_max: 0.02,
+                ds: 0.02,
+                ds_max: 0.05,
                 ..Settings::default()
             };
-            let mut rows: Vec<[f64; 5]> = Vec::new();
-            for k in -7..7 {
-                let (lo, hi) = (10f64.powi(k).ln(), 10f64.powi(k + 1).ln());
-                let Ok(m) = Meniscus::with_lambda(lo.exp()) else {
-                    continue;
-                };
-                let quiet = Settings {
-                    store_points: false,
-                    ..settings.clone()
-                };
-                let Some(c) = m.start(0.0).ok().and_then(|st| {
-                    let b = continuation(&m, &st, &quiet).ok()?;
-                    let x = b.events_named("C").next().map(|e| e.x);
-                    x
-                }) else {
-                    continue;
-                };
-                let curve: FoldCurve<'_, Meniscus, 3, 4, 4, 5> =
-                    FoldCurve::new(&m, 0, FoldCondition::Indicator { id: 0 }, 1.0, vec![]);
-                let run = Settings {
-                    bounds: vec![CoordinateBound {
-                        coordinate: 4,
-                        min: lo - 1e-9,
-                        max: hi,
-                    }],
-                    ..settings.clone()
-                };
-                let start = Start {
-                    chart: 0,
-                    point: FoldCurve::<'_, Meniscus, 3, 4, 4, 5>::join(&c, lo),
-                    fixed: 4,
-                    heading: Heading::increasing(4),
-                };
-                if let Ok(b) = continuation(&curve, &start, &run) {
-                    rows.extend(
-                        b.points
-                            .iter()
-                            .map(|p| [p.x[4], p.x[0], p.x[1], p.x[2], p.x[3]]),
-                    );
-                }
-            }
-            rows.sort_by(|a, b| a[0].total_cmp(&b[0]));
-            rows.dedup_by(|a, b| (a[0] - b[0]).abs() < 1e-12);
+            let (lo, hi) = (10f64.powi(decade).ln(), 10f64.powi(decade + 1).ln());
+            let m = Meniscus::with_lambda(lo.exp()).ok()?;
+            let quiet = Settings {
+                store_points: false,
+                ..settings.clone()
+            };
+            let st = m.start(0.0).ok()?;
+            let path = continuation(&m, &st, &quiet).ok()?;
+            let c = path.events_named("C").next()?.x;
+            let curve: FoldCurve<'_, Meniscus, 3, 4, 4, 5> =
+                FoldCurve::new(&m, 0, FoldCondition::Indicator { id: 0 }, 1.0, vec![]);
+            let run = Settings {
+                bounds: vec![CoordinateBound {
+                    coordinate: 4,
+                    min: lo - 1e-9,
+                    max: hi,
+                }],
+                ..settings.clone()
+            };
+            let start = Start {
+                chart: 0,
+                point: FoldCurve::<'_, Meniscus, 3, 4, 4, 5>::join(&c, lo),
+                fixed: 4,
+                heading: Heading::increasing(4),
+            };
+            let b = continuation(&curve, &start, &run).ok()?;
+            let rows: Vec<[f64; 5]> = b
+                .points
+                .iter()
+                .map(|p| [p.x[4], p.x[0], p.x[1], p.x[2], p.x[3]])
+                .collect();
             (rows.len() > 1).then_some(rows)
         })
         .as_deref()
@@ -662,12 +659,16 @@ impl Meniscus {
     /// the fold table's guess, D by Newton at A = 0 on the contact chart, H by Newton on the
     /// bridge's fold system (whose solution, a₁ = 0 and δ = −z*, it reaches at once).
     fn direct_landmarks(&self, settings: &Settings, start_force: f64) -> Option<Trace> {
-        let table = fold_table()?;
         let ln_lambda = self.p.lambda.ln();
-        let k = table.partition_point(|r| r[0] < ln_lambda);
-        if k == 0 || k >= table.len() {
+        let table = fold_table(self.p.lambda.log10().floor() as i32)?;
+        // λ at the very ends of its decade (10^k itself) interpolates from the end rows.
+        let (first, last) = (table[0][0], table[table.len() - 1][0]);
+        if !(ln_lambda >= first - 1e-6 && ln_lambda <= last + 1e-6) {
             return None;
         }
+        let k = table
+            .partition_point(|r| r[0] < ln_lambda)
+            .clamp(1, table.len() - 1);
         let (r0, r1) = (&table[k - 1], &table[k]);
         let f = (ln_lambda - r0[0]) / (r1[0] - r0[0]);
         let guess = SVector::<f64, 4>::from_fn(|i, _| r0[i + 1] + f * (r1[i + 1] - r0[i + 1]));

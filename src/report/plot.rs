@@ -69,6 +69,24 @@ pub fn family_color(i: usize, n: usize) -> RGBColor {
     RGBColor(lerp(20.0, 150.0), lerp(20.0, 160.0), lerp(30.0, 185.0))
 }
 
+/// Ten well-separated hues (matplotlib's tab10) for unrelated series.
+pub fn distinct_color(i: usize) -> RGBColor {
+    const TAB10: [(u8, u8, u8); 10] = [
+        (31, 119, 180),
+        (255, 127, 14),
+        (44, 160, 44),
+        (214, 39, 40),
+        (148, 103, 189),
+        (140, 86, 75),
+        (227, 119, 194),
+        (127, 127, 127),
+        (188, 189, 34),
+        (23, 190, 207),
+    ];
+    let (r, g, b) = TAB10[i % 10];
+    RGBColor(r, g, b)
+}
+
 pub const LOCUS_GREY: RGBColor = RGBColor(150, 150, 150);
 pub const JKR_BLUE: RGBColor = RGBColor(30, 90, 220);
 pub const DMT_RED: RGBColor = RGBColor(210, 40, 40);
