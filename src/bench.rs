@@ -11,7 +11,7 @@ use crate::models::jkr::Jkr;
 use crate::models::locus::{fold_locus, FoldSpec, Sweep};
 use crate::models::maugis_dugdale::MaugisDugdale;
 use crate::models::meniscus::Meniscus;
-use crate::models::{reference, trace, Conditions, Liquid, Sphere, State, Trace};
+use crate::models::{reference, trace, Conditions, State, Trace};
 use crate::report::csv::Table;
 use crate::report::plot::{self, Figure, Panel, Series};
 
@@ -143,16 +143,7 @@ pub struct Report {
 }
 
 fn conditions(rh: f64) -> Conditions {
-    Conditions {
-        sphere: Sphere {
-            radius: 50e-9,
-            youngs_modulus: 1e9,
-            poisson_ratio: 0.3,
-        },
-        liquid: Liquid::water(),
-        temperature: 300.0,
-        relative_humidity: rh,
-    }
+    Conditions::paper_sphere(rh)
 }
 
 /// Runs the bench; `quick` keeps it under a minute.

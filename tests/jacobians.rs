@@ -9,7 +9,7 @@ use pulloff::models::maugis_dugdale::MaugisDugdale;
 use pulloff::models::meniscus::{
     FilmMode, Geometry, Meniscus, MeniscusOptions, MeniscusWithFilm, MolecularFilm,
 };
-use pulloff::models::{Conditions, Liquid, Model, Sphere};
+use pulloff::models::{Conditions, Model};
 
 fn check<Mo: Model<M, N>, const M: usize, const N: usize>(name: &str, model: &Mo) {
     let start = model.start(0.0).unwrap();
@@ -45,16 +45,7 @@ fn check<Mo: Model<M, N>, const M: usize, const N: usize>(name: &str, model: &Mo
 
 #[test]
 fn analytic_jacobians_match_finite_differences() {
-    let c = Conditions {
-        sphere: Sphere {
-            radius: 50e-9,
-            youngs_modulus: 1e9,
-            poisson_ratio: 0.3,
-        },
-        liquid: Liquid::water(),
-        temperature: 300.0,
-        relative_humidity: 0.6,
-    };
+    let c = Conditions::paper_sphere(0.6);
     let d = c.derive().unwrap();
     for geometry in [Geometry::Paraboloid, Geometry::Sphere] {
         let options = MeniscusOptions {

@@ -7,23 +7,14 @@ use pulloff::models::jkr::Jkr;
 use pulloff::models::locus::{fold_locus, fold_reaches_point_contact, FoldSpec, Sweep};
 use pulloff::models::maugis_dugdale::MaugisDugdale;
 use pulloff::models::meniscus::Meniscus;
-use pulloff::models::{reference, trace, Conditions, Liquid, Sphere};
+use pulloff::models::{reference, trace, Conditions};
 
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
 }
 
 fn base() -> Conditions {
-    Conditions {
-        sphere: Sphere {
-            radius: 50e-9,
-            youngs_modulus: 1e9,
-            poisson_ratio: 0.3,
-        },
-        liquid: Liquid::water(),
-        temperature: 300.0,
-        relative_humidity: 0.5,
-    }
+    Conditions::paper_sphere(0.5)
 }
 
 #[test]

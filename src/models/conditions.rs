@@ -134,6 +134,21 @@ fn positive(field: &str, v: f64) -> Result<(), InputError> {
 }
 
 impl Conditions {
+    /// The sphere pulloff draws the paper's figures for (R = 50 nm, E = 1 GPa, ν = 0.3: the paper
+    /// states no R or ν), in water at 300 K, at humidity `rh`.
+    pub fn paper_sphere(rh: f64) -> Self {
+        Self {
+            sphere: Sphere {
+                radius: 50e-9,
+                youngs_modulus: 1e9,
+                poisson_ratio: 0.3,
+            },
+            liquid: Liquid::water(),
+            temperature: ROOM_TEMPERATURE,
+            relative_humidity: rh,
+        }
+    }
+
     /// Checks every input and derives r_k, p*, z*, w, λ and the units.
     pub fn derive(&self) -> Result<Derived, InputError> {
         let s = &self.sphere;
@@ -222,16 +237,7 @@ mod tests {
     use super::*;
 
     fn conditions(rh: f64) -> Conditions {
-        Conditions {
-            sphere: Sphere {
-                radius: 50e-9,
-                youngs_modulus: 1e9,
-                poisson_ratio: 0.3,
-            },
-            liquid: Liquid::water(),
-            temperature: ROOM_TEMPERATURE,
-            relative_humidity: rh,
-        }
+        Conditions::paper_sphere(rh)
     }
 
     #[test]

@@ -741,13 +741,7 @@ impl Model<3, 4> for Meniscus {
     }
 
     fn state(&self, chart: ChartId, x: &SVector<f64, 4>) -> State {
-        let a = if chart == 0 { x[A] } else { 0.0 };
-        State {
-            force: x[P],
-            contact_radius: a,
-            approach: x[D],
-            meniscus_radius: Some(a.hypot(x[U])),
-        }
+        meniscus_state(chart, x[P], x[A], x[D], x[U])
     }
 
     fn landmarks(&self) -> &[LandmarkSpec] {
@@ -760,6 +754,18 @@ impl Model<3, 4> for Meniscus {
 
     fn direct(&self, settings: &Settings, start_force: f64) -> Option<Result<Trace, ModelError>> {
         self.direct_landmarks(settings, start_force).map(Ok)
+    }
+}
+
+/// The state of a point of either meniscus model: a₁ = √(A² + u²) in contact, u on a bridge
+/// (chart > 0), where A is exactly 0.
+fn meniscus_state(chart: ChartId, force: f64, a: f64, approach: f64, u: f64) -> State {
+    let a = if chart == 0 { a } else { 0.0 };
+    State {
+        force,
+        contact_radius: a,
+        approach,
+        meniscus_radius: Some(a.hypot(u)),
     }
 }
 
@@ -1000,13 +1006,7 @@ impl Model<4, 5> for MeniscusWithFilm {
     }
 
     fn state(&self, chart: ChartId, x: &SVector<f64, 5>) -> State {
-        let a = if chart == 0 { x[A] } else { 0.0 };
-        State {
-            force: x[P],
-            contact_radius: a,
-            approach: x[D],
-            meniscus_radius: Some(a.hypot(x[U])),
-        }
+        meniscus_state(chart, x[P], x[A], x[D], x[U])
     }
 
     fn landmarks(&self) -> &[LandmarkSpec] {

@@ -66,34 +66,12 @@ pub fn trace<Mo: Model<M, N>, const M: usize, const N: usize>(
             state: model.state(p.chart, &p.x),
         })
         .collect();
-    let specs = model.landmarks();
-    let mut landmarks = vec![Landmark {
-        label: "A",
-        description: "start of the detachment path",
-        roles: Roles::NONE,
-        arclength: 0.0,
-        state: model.state(branch.start.chart, &branch.start.x),
-    }];
-    for e in &branch.events {
-        if let Some(spec) = specs.iter().find(|s| s.event == e.name) {
-            landmarks.push(Landmark {
-                label: spec.label,
-                description: spec.description,
-                roles: spec.roles,
-                arclength: e.arclength,
-                state: model.state(e.chart, &e.x),
-            });
-        }
-    }
-    let first_located = |role: fn(&Roles) -> bool| {
-        specs
-            .iter()
-            .filter(|s| role(&s.roles))
-            .find_map(|s| landmarks.iter().find(|l| l.label == s.label))
-            .map(|l| l.state)
-    };
-    let fixed_load = first_located(|r| r.fixed_load);
-    let fixed_grips = first_located(|r| r.fixed_grips);
+    let located = branch
+        .events
+        .iter()
+        .map(|e| (e.name, e.arclength, model.state(e.chart, &e.x)));
+    let start_state = model.state(branch.start.chart, &branch.start.x);
+    let (landmarks, fixed_load, fixed_grips) = landmarks_of(model, start_state, located);
     let mut warnings = model.warnings();
     match branch.termination {
         Termination::Event(_) => {}
@@ -140,33 +118,8 @@ pub fn direct_trace<Mo: Model<M, N>, const M: usize, const N: usize>(
     located: &[(&'static str, State)],
     stats: Stats,
 ) -> Trace {
-    let specs = model.landmarks();
-    let mut landmarks = vec![Landmark {
-        label: "A",
-        description: "start of the detachment path",
-        roles: Roles::NONE,
-        arclength: 0.0,
-        state: start,
-    }];
-    for (event, state) in located {
-        if let Some(spec) = specs.iter().find(|s| s.event == *event) {
-            landmarks.push(Landmark {
-                label: spec.label,
-                description: spec.description,
-                roles: spec.roles,
-                arclength: 0.0,
-                state: *state,
-            });
-        }
-    }
-    let pick = |role: fn(&Roles) -> bool| {
-        specs
-            .iter()
-            .filter(|s| role(&s.roles))
-            .find_map(|s| landmarks.iter().find(|l| l.label == s.label))
-            .map(|l| l.state)
-    };
-    let (fixed_load, fixed_grips) = (pick(|r| r.fixed_load), pick(|r| r.fixed_grips));
+    let (landmarks, fixed_load, fixed_grips) =
+        landmarks_of(model, start, located.iter().map(|(n, s)| (*n, 0.0, *s)));
     let mut warnings = model.warnings();
     if fixed_load.is_none() {
         warnings.push(model.missing_pulloff(false));
@@ -183,6 +136,44 @@ pub fn direct_trace<Mo: Model<M, N>, const M: usize, const N: usize>(
         stats,
         termination: Termination::Event(located.last().map_or("", |l| l.0)),
     }
+}
+
+/// The landmarks of a run, the start point A first, then the located events the model names in
+/// its landmark list; and its two pull-offs: for each, the first of the model's candidate
+/// landmarks (in the model's order) that was located.
+fn landmarks_of<'a, Mo: Model<M, N>, const M: usize, const N: usize>(
+    model: &Mo,
+    start: State,
+    located: impl Iterator<Item = (&'a str, f64, State)>,
+) -> (Vec<Landmark>, Option<State>, Option<State>) {
+    let specs = model.landmarks();
+    let mut landmarks = vec![Landmark {
+        label: "A",
+        description: "start of the detachment path",
+        roles: Roles::NONE,
+        arclength: 0.0,
+        state: start,
+    }];
+    for (event, arclength, state) in located {
+        if let Some(spec) = specs.iter().find(|s| s.event == event) {
+            landmarks.push(Landmark {
+                label: spec.label,
+                description: spec.description,
+                roles: spec.roles,
+                arclength,
+                state,
+            });
+        }
+    }
+    let pick = |role: fn(&Roles) -> bool| {
+        specs
+            .iter()
+            .filter(|s| role(&s.roles))
+            .find_map(|s| landmarks.iter().find(|l| l.label == s.label))
+            .map(|l| l.state)
+    };
+    let (fixed_load, fixed_grips) = (pick(|r| r.fixed_load), pick(|r| r.fixed_grips));
+    (landmarks, fixed_load, fixed_grips)
 }
 
 /// The contact radius A on the stable branch (dP/dA > 0) where the graph P(A) equals `force`.

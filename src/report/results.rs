@@ -196,6 +196,26 @@ pub struct RunJson {
 }
 
 impl RunJson {
+    /// A run with nothing in it yet: the other fields are filled by struct update.
+    pub fn new(study: &'static str, model: &'static str, relative_humidity: Option<f64>) -> Self {
+        Self {
+            study,
+            model,
+            relative_humidity,
+            parameter: None,
+            locus: None,
+            locus_events: None,
+            pulloff: None,
+            landmarks: Vec::new(),
+            profile: None,
+            csv: None,
+            warnings: Vec::new(),
+            error: None,
+            derived: None,
+            stats: StatsJson::default(),
+        }
+    }
+
     /// Every number finite?
     pub fn is_finite(&self) -> bool {
         let pulloff = self.pulloff.iter().all(|p| {

@@ -14,7 +14,7 @@ use crate::models::{run, Derived, Model, ModelError, ModelKind, ModelSpec, SiSta
 use crate::report::csv::Table;
 use crate::report::results::{LocusEntryJson, LocusEventJson, RunJson, StateJson, StatsJson};
 
-use super::run::{failed, model_settings, Outcome, PulloffRecord};
+use super::run::{model_settings, Outcome, PulloffRecord};
 use super::Scene;
 
 /// One point of a locus in SI: the parameter's value, its two pull-offs, and its origin.
@@ -364,9 +364,6 @@ pub(crate) fn locus_run(
             .collect(),
     };
     let record = RunJson {
-        study: "pulloff_locus",
-        model: spec.kind.name(),
-        relative_humidity: None,
         parameter: Some(sweep.name()),
         locus: Some(
             entries
@@ -380,14 +377,10 @@ pub(crate) fn locus_run(
                 .collect(),
         ),
         locus_events: Some(events_json),
-        pulloff: None,
-        landmarks: Vec::new(),
-        profile: None,
         csv: Some(name.clone()),
         warnings,
-        error: None,
-        derived: None,
         stats: StatsJson::new(&stats, clock.elapsed().as_secs_f64()),
+        ..RunJson::new("pulloff_locus", spec.kind.name(), None)
     };
     if !(record.is_finite() && table.is_finite()) {
         out.failures += 1;
@@ -411,11 +404,13 @@ fn source(requested: bool) -> &'static str {
 }
 
 fn locus_failed(spec: &ModelSpec, sweep: Sweep, error: String) -> RunJson {
-    let mut r = failed("pulloff_locus", spec, f64::NAN, error);
-    r.relative_humidity = None;
-    r.parameter = Some(sweep.name());
-    if let Some(e) = &mut r.error {
-        *e = e.replace(" / RH = NaN", &format!(" over {}", sweep.name()));
+    RunJson {
+        parameter: Some(sweep.name()),
+        error: Some(format!(
+            "run pulloff_locus / {} over {}: {error}",
+            spec.kind.name(),
+            sweep.name()
+        )),
+        ..RunJson::new("pulloff_locus", spec.kind.name(), None)
     }
-    r
 }

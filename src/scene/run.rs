@@ -175,23 +175,11 @@ pub(crate) fn pulloff_record(r: &Run, sweep: Sweep, value: f64) -> PulloffRecord
 
 pub(crate) fn failed(study: &'static str, spec: &ModelSpec, rh: f64, error: String) -> RunJson {
     RunJson {
-        study,
-        model: spec.kind.name(),
-        relative_humidity: Some(rh),
-        parameter: None,
-        locus: None,
-        locus_events: None,
-        pulloff: None,
-        landmarks: Vec::new(),
-        profile: None,
-        csv: None,
-        warnings: Vec::new(),
         error: Some(format!(
             "run {study} / {} / RH = {rh}: {error}",
             spec.kind.name()
         )),
-        derived: None,
-        stats: StatsJson::default(),
+        ..RunJson::new(study, spec.kind.name(), Some(rh))
     }
 }
 
@@ -238,23 +226,15 @@ fn trace_run(
         }
     };
     let mut record = RunJson {
-        study,
-        model: spec.kind.name(),
-        relative_humidity: Some(rh),
-        parameter: None,
-        locus: None,
-        locus_events: None,
         pulloff: Some(PulloffJson {
             fixed_load: r.fixed_load.as_ref().map(StateJson::from),
             fixed_grips: r.fixed_grips.as_ref().map(StateJson::from),
         }),
         landmarks: r.landmarks.iter().map(LandmarkJson::from).collect(),
-        profile: None,
-        csv: None,
         warnings: r.warnings.clone(),
-        error: None,
         derived: Some((&r.derived).into()),
         stats: StatsJson::new(&r.stats, seconds),
+        ..RunJson::new(study, spec.kind.name(), Some(rh))
     };
     if !record.is_finite() {
         out.failures += 1;
@@ -378,14 +358,6 @@ fn profile_runs(
         let contact_radius = u.length_si(e.contact_radius);
         let zone_radius = e.zone_radius.map(|z| u.length_si(z));
         let record = RunJson {
-            study: "profile",
-            model: spec.kind.name(),
-            relative_humidity: Some(rh),
-            parameter: None,
-            locus: None,
-            locus_events: None,
-            pulloff: None,
-            landmarks: Vec::new(),
             profile: Some(ProfileJson {
                 force: u.force_si(e.force),
                 contact_radius,
@@ -393,13 +365,12 @@ fn profile_runs(
                 points,
             }),
             csv: Some(name.clone()),
-            warnings: Vec::new(),
-            error: None,
             derived: Some((&d).into()),
             stats: StatsJson {
                 seconds,
                 ..StatsJson::default()
             },
+            ..RunJson::new("profile", spec.kind.name(), Some(rh))
         };
         if !(record.is_finite() && table.is_finite()) {
             out.failures += 1;
