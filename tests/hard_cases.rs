@@ -373,3 +373,39 @@ fn jkr_path_ends_vertically_at_a_zero() {
     assert!(o.contact_radius.abs() < 1e-20 && o.force.abs() < 1e-10 && o.approach.abs() < 1e-8);
     let _ = SVector::<f64, 1>::zeros();
 }
+
+/// Found by the property test: a dry, soft case (λ = 29) whose corrector, one step before D,
+/// jumped back onto the stable branch far up the path (the same hyperplane cuts the curve
+/// there too) and retraced it to max_steps. The engine now rejects a corrector that lands far
+/// from its predictor.
+#[test]
+fn no_jump_back_onto_the_stable_branch_before_d() {
+    let c = Conditions {
+        sphere: Sphere {
+            radius: 5.61927676504741e-5,
+            youngs_modulus: 8666074639.784977,
+            poisson_ratio: 0.042574851649775154,
+        },
+        liquid: Liquid {
+            surface_tension: 0.07417118708758244,
+            molecular_volume: 3e-29,
+            contact_angle_deg: 32.22688309504828,
+        },
+        temperature: 380.30999007250944,
+        relative_humidity: 0.0002709276720591682,
+    };
+    let d = c.derive().unwrap();
+    let t = trace(
+        &Meniscus::new(&d, MeniscusOptions::default()).unwrap(),
+        &Settings::default(),
+        0.0,
+    )
+    .unwrap();
+    let labels: Vec<_> = t.landmarks.iter().map(|l| l.label).collect();
+    assert_eq!(labels, ["A", "C", "D", "H"]);
+    assert!(t.stats.accepted_steps < 200, "{:?}", t.stats);
+    // Along the path the contact radius only shrinks.
+    for w in t.points.windows(2) {
+        assert!(w[1].state.contact_radius <= w[0].state.contact_radius + 1e-12);
+    }
+}

@@ -37,7 +37,7 @@ fn conditions() -> impl Strategy<Value = Conditions> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(256))]
+    #![proptest_config(ProptestConfig::with_cases(1024))]
     #[test]
     fn landmarks_are_ordered_and_bounded(c in conditions()) {
         let d = c.derive().unwrap();

@@ -422,6 +422,16 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
             step,
         )
         .map_err(|f| f.to_string())?;
+        // A corrector that lands far from its predictor has jumped to another part of the
+        // curve that crosses the same hyperplane (seen near the point contact of dry, soft
+        // spheres, where the stable branch comes back): a shorter step stays on this one.
+        let moved = (c.y - predictor).norm();
+        if moved > 0.6 * step {
+            return Err(format!(
+                "the corrector moved {moved:.3e} from the predictor, more than 0.6 x the step \
+                 {step:.3e} (a jump to another part of the curve)"
+            ));
+        }
         let tau = tangent(&c.jac, &head.tau)
             .ok_or_else(|| "singular bordered system for the tangent".to_string())?;
         Ok((
