@@ -50,9 +50,21 @@ const H_SERIES: [f64; TERMS] = series(0);
 const H_PRIME_SERIES: [f64; TERMS] = series(1);
 const H_DA_SERIES: [f64; TERMS] = series(2);
 
-/// Σ c_j (−s)^(j−1) by Horner.
+/// Σ c_j (−s)^(j−1) by Horner, with only as many terms as s needs: the first one left out,
+/// about s^n, stays below 2e-17 of the sum.
 fn alternating(c: &[f64; TERMS], s: f64) -> f64 {
-    c.iter().rev().fold(0.0, |acc, &cj| cj - s * acc)
+    let n = if s < 1e-4 {
+        5
+    } else if s < 1e-2 {
+        9
+    } else if s < 0.04 {
+        12
+    } else if s < 0.09 {
+        16
+    } else {
+        TERMS
+    };
+    c[..n].iter().rev().fold(0.0, |acc, &cj| cj - s * acc)
 }
 
 /// H(t) = t − (1 − t²) arctan t for t ≥ 0, to full relative precision.
@@ -202,6 +214,20 @@ mod tests {
             let closed_p = 2.0 * t * t.atan() + 2.0 * t * t / (1.0 + t * t);
             let series_p = t * t * alternating(&H_PRIME_SERIES, t * t);
             assert!((closed_p - series_p).abs() < 1e-15 * series_p, "t = {t}");
+        }
+    }
+
+    #[test]
+    fn truncated_series_keep_full_precision() {
+        let full = |c: &[f64; TERMS], s: f64| c.iter().rev().fold(0.0, |acc, &cj| cj - s * acc);
+        let mut t = 1e-4;
+        while t < SERIES_BELOW {
+            let s = t * t;
+            for c in [&H_SERIES, &H_PRIME_SERIES, &H_DA_SERIES] {
+                let (a, b) = (alternating(c, s), full(c, s));
+                assert!((a - b).abs() <= 4.0 * f64::EPSILON * b.abs(), "t = {t}");
+            }
+            t *= 1.07;
         }
     }
 
