@@ -50,6 +50,9 @@ fn meniscus_locus_matches_per_humidity_fold_solves() {
             .max(rel(p.state.force, p_ref))
             .max(rel(p.state.approach, a_ref * a_ref));
     }
+    eprintln!(
+        "meniscus locus against per-humidity Brent folds at 20 RH: worst relative error {worst:e}"
+    );
     assert!(worst <= 1e-9, "worst relative error {worst:e}");
     // And every accepted point is a fold too (spot checks).
     for p in locus.accepted.iter().step_by(3) {
