@@ -270,7 +270,9 @@ fn force_is_continuous_at_d_with_the_two_one_sided_slopes() {
 
 mod options {
     use super::*;
-    use pulloff::models::meniscus::{FilmMode, Geometry, MeniscusOptions, MolecularFilm};
+    use pulloff::models::meniscus::{
+        FilmMode, Geometry, MeniscusOptions, MeniscusWithFilm, MolecularFilm,
+    };
 
     fn spec(options: MeniscusOptions) -> ModelSpec {
         ModelSpec {
@@ -355,6 +357,38 @@ mod options {
         }
         assert!(rel(out.fixed_grips.unwrap().approach, -d.meniscus_height) < 1e-10);
         assert!(out.fixed_load.unwrap().force <= plateau * (1.0 - 1e-12));
+        // F grows with a all along the contact branch here: no fold, the pull-off is D itself
+        // (dP/dΔ only touches zero at the point contact, which is no fold).
+        assert!(
+            out.landmarks.iter().all(|l| l.label != "C"),
+            "{:?}",
+            out.landmarks
+        );
+        let dd = out.landmarks.iter().find(|l| l.label == "D").unwrap().state;
+        assert_eq!(out.fixed_load.unwrap(), dd);
+    }
+
+    #[test]
+    fn excluded_film_profiles_use_their_own_equilibrium() {
+        use pulloff::models::profile::equilibrium;
+        let c = conditions(50e-9, 1e9, 0.0, 0.5);
+        let d = c.derive().unwrap();
+        let film = MolecularFilm {
+            thickness: 8.4e-10,
+            mode: FilmMode::Exclude,
+        };
+        let with = spec(MeniscusOptions {
+            geometry: Geometry::Paraboloid,
+            film: Some(film),
+        });
+        let e = equilibrium(&with, &d, 0.0).unwrap();
+        let m = MeniscusWithFilm::new(&d, Geometry::Paraboloid, film)
+            .unwrap()
+            .unwrap();
+        let (p, _, _) = m.contact_state(e.contact_radius).unwrap();
+        assert!(p.abs() < 1e-12, "zero load: {p}");
+        let without = equilibrium(&spec(MeniscusOptions::default()), &d, 0.0).unwrap();
+        assert!(e.contact_radius < 0.8 * without.contact_radius);
     }
 
     #[test]

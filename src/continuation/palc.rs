@@ -500,7 +500,12 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
             let g1 = self.indicator(chart, &event, &limit);
             if changes(&event, g0, g1) {
                 let at = self.locate(chart, &event, a, &limit, limit.s - a.s, g0, g1)?;
-                found.push((event, at));
+                // A value that vanishes exactly where the chart ends (the film model's dP/dΔ
+                // at the point contact) only touches zero there: that is the end, not an event.
+                let at_end = end.is_some_and(|(_, h)| (at.y - h.y).amax() <= 1e-12);
+                if !at_end {
+                    found.push((event, at));
+                }
             }
         }
         found.sort_by(|p, q| p.1.s.total_cmp(&q.1.s));

@@ -7,7 +7,7 @@ use super::elliptic::{ellip_e, ellip_e_inc, ellip_f, ellip_k};
 use super::gap::{hertz_gap, Shape};
 use super::jkr::Jkr;
 use super::maugis_dugdale::MaugisDugdale;
-use super::meniscus::{Geometry, Meniscus, MeniscusOptions};
+use super::meniscus::{FilmMode, Geometry, Meniscus, MeniscusOptions, MeniscusWithFilm};
 use super::run::ModelSpec;
 use super::{Derived, Model, ModelError, ModelKind};
 
@@ -89,19 +89,52 @@ pub fn equilibrium(
     let kind = spec.kind;
     match kind {
         ModelKind::Meniscus => {
-            let options = MeniscusOptions {
-                film: None,
-                ..spec.meniscus
+            let shape = shape(spec.meniscus.geometry);
+            // The deformed gap is Hertz's either way; the film, when excluded, changes the
+            // equilibrium (less pull, a smaller contact) and so the profile.
+            let (a, u) = match spec.meniscus.film {
+                Some(film) if film.mode == FilmMode::Exclude => {
+                    match MeniscusWithFilm::new(derived, spec.meniscus.geometry, film)? {
+                        Some(m) => {
+                            let x = m.start(force)?.point;
+                            (x[1], x[3])
+                        }
+                        None => {
+                            // No meniscus, no adhesion: a Hertz contact, which carries no
+                            // tension.
+                            if !(force >= 0.0) {
+                                return Err(ModelError::Start {
+                                    force,
+                                    reason: "with the film excluded there is no meniscus at \
+                                             this humidity, so no adhesion to hold a tension"
+                                        .into(),
+                                });
+                            }
+                            return Ok(Equilibrium {
+                                kind,
+                                force,
+                                contact_radius: force.cbrt(),
+                                zone_radius: None,
+                                form: GapForm::Hertz { shape },
+                            });
+                        }
+                    }
+                }
+                _ => {
+                    let options = MeniscusOptions {
+                        film: None,
+                        ..spec.meniscus
+                    };
+                    let x = Meniscus::new(derived, options)?.start(force)?.point;
+                    (x[1], x[3])
+                }
             };
-            let x = Meniscus::new(derived, options)?.start(force)?.point;
             Ok(Equilibrium {
                 kind,
-                force: x[0],
-                contact_radius: x[1],
-                zone_radius: Some(x[1].hypot(x[3])),
-                form: GapForm::Hertz {
-                    shape: shape(spec.meniscus.geometry),
-                },
+                force,
+                contact_radius: a,
+                zone_radius: Some(a.hypot(u)),
+                form: GapForm::Hertz { shape },
             })
         }
         ModelKind::Dmt => {
