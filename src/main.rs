@@ -9,6 +9,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use pulloff::{report, scene};
 
+mod cli;
+
 #[derive(Parser)]
 #[command(
     name = "pulloff",
@@ -85,18 +87,18 @@ fn main() -> ExitCode {
 fn bench(quick: bool, out: Option<PathBuf>) -> ExitCode {
     let dir = out.unwrap_or_else(|| PathBuf::from("output").join("bench"));
     let started = std::time::Instant::now();
-    let report = pulloff::bench::run(quick, |what| eprintln!("bench: {what}"));
+    let report = cli::bench::run(quick, |what| eprintln!("bench: {what}"));
     let header = format!(
         "Measured {} on {} ({} cores available), {}, `pulloff bench{}`, {:.0} s in all.",
-        pulloff::bench::today(),
-        pulloff::bench::machine(),
+        cli::bench::today(),
+        cli::bench::machine(),
         std::thread::available_parallelism().map_or(1, |n| n.get()),
         std::env::consts::ARCH,
         if quick { " --quick" } else { "" },
         started.elapsed().as_secs_f64()
     );
-    let md = pulloff::bench::markdown(&report, &header);
-    let svg = match pulloff::report::plot::render_svg(&pulloff::bench::figure(&report)) {
+    let md = cli::bench::markdown(&report, &header);
+    let svg = match pulloff::report::plot::render_svg(&cli::bench::figure(&report)) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");
@@ -106,7 +108,7 @@ fn bench(quick: bool, out: Option<PathBuf>) -> ExitCode {
     let write = || -> std::io::Result<()> {
         std::fs::create_dir_all(&dir)?;
         pulloff::report::write_atomic(&dir, "bench.md", md.as_bytes())?;
-        let csv = pulloff::bench::table(&report).render();
+        let csv = cli::bench::table(&report).render();
         pulloff::report::write_atomic(&dir, "bench.csv", csv.as_bytes())?;
         pulloff::report::write_atomic(&dir, "work_precision.svg", svg.as_bytes())?;
         Ok(())
@@ -141,14 +143,15 @@ fn run(path: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
     } else {
         ProgressBar::hidden()
     };
-    let outcome = scene::execute(&scene, &mut || bar.inc(1));
+    let records = report::collect(&scene, &mut || bar.inc(1));
     bar.finish_and_clear();
-    match report::write_outputs(&dir, &scene, &outcome) {
+    let runs = records.iter().filter(|r| r.study.is_some()).count();
+    match report::write_outputs(&dir, &scene, &records) {
         Ok(files) => {
             println!(
                 "{}: {} runs, {} files in {}",
                 scene.name,
-                outcome.runs.len(),
+                runs,
                 files.len(),
                 dir.display()
             );
@@ -158,14 +161,18 @@ fn run(path: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
             return ExitCode::from(1);
         }
     }
-    if outcome.failures > 0 {
-        for r in outcome.runs.iter().filter_map(|r| r.error.as_ref()) {
-            eprintln!("error: {r}");
+    let failures: Vec<&String> = records
+        .iter()
+        .filter_map(|r| r.result.as_ref().err())
+        .collect();
+    if !failures.is_empty() {
+        for e in &failures {
+            eprintln!("error: {e}");
         }
         eprintln!(
             "{} of {} runs failed (the others are written)",
-            outcome.failures,
-            outcome.runs.len()
+            failures.len(),
+            runs
         );
         return ExitCode::from(1);
     }

@@ -5,7 +5,7 @@ use nalgebra::{SMatrix, SVector};
 
 use super::error::CorrectorFailure;
 use super::linalg::{lu_solve_arrays, solve_bordered};
-use super::problem::{ChartId, Problem};
+use super::problem::Problem;
 use super::settings::Settings;
 
 /// Largest absolute value (NaN if any is NaN), without nalgebra's generic SIMD reductions.
@@ -23,10 +23,15 @@ fn max_abs(v: &[f64]) -> f64 {
 /// Work counters of a run.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Stats {
+    /// Accepted steps.
     pub accepted_steps: usize,
+    /// Rejected (halved) steps.
     pub rejected_steps: usize,
+    /// Evaluations of G.
     pub residual_evaluations: usize,
+    /// Evaluations of dG/dx.
     pub jacobian_evaluations: usize,
+    /// Newton updates.
     pub newton_iterations: usize,
     /// Corrections made while locating folds and events.
     pub event_corrections: usize,
@@ -44,9 +49,9 @@ impl std::ops::AddAssign for Stats {
 }
 
 /// A problem seen on one chart in scaled coordinates, counting its evaluations.
-pub(crate) struct ScaledChart<'a, P, const M: usize, const N: usize> {
+pub(crate) struct ScaledChart<'a, P: Problem<M, N>, const M: usize, const N: usize> {
     pub problem: &'a P,
-    pub chart: ChartId,
+    pub chart: P::Chart,
     pub scale: SVector<f64, N>,
 }
 
@@ -56,7 +61,7 @@ impl<P: Problem<M, N>, const M: usize, const N: usize> ScaledChart<'_, P, M, N> 
     }
 
     /// G and dG/dy at y.
-    fn evaluate(
+    pub(crate) fn evaluate(
         &self,
         y: &SVector<f64, N>,
         stats: &mut Stats,
@@ -120,7 +125,7 @@ pub(crate) fn correct<P: Problem<M, N>, const M: usize, const N: usize>(
         }
         if iteration == 0 {
             first_residual = norm.max(settings.newton_tolerance);
-        } else if norm > 1e4 * first_residual && norm > 1e-6 {
+        } else if norm > settings.divergence_factor * first_residual && norm > 1e-6 {
             return Err(CorrectorFailure::Diverged {
                 iteration,
                 from: first_residual,
@@ -198,6 +203,7 @@ pub(crate) fn polish<P: Problem<M, N>, const M: usize, const N: usize>(
 /// φ together); `None` if no point could be evaluated.
 pub(crate) fn refine<P: Problem<M, N>, const M: usize, const N: usize>(
     chart: &ScaledChart<'_, P, M, N>,
+    iterations: usize,
     stats: &mut Stats,
     y0: SVector<f64, N>,
     phi: &dyn Fn(&SVector<f64, N>, &SMatrix<f64, M, N>) -> f64,
@@ -207,7 +213,7 @@ pub(crate) fn refine<P: Problem<M, N>, const M: usize, const N: usize>(
     let sqrt_eps = f64::EPSILON.sqrt();
     let mut y = y0;
     let mut best: Option<(f64, Corrected<M, N>)> = None;
-    for iteration in 0..8 {
+    for iteration in 0..iterations {
         let (g, jac) = chart.evaluate(&y, stats);
         let value = phi(&y, &jac);
         let norm = max_abs(g.as_slice()).max(value.abs());

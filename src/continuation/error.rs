@@ -5,26 +5,88 @@ use thiserror::Error;
 /// Why one Newton correction failed.
 #[derive(Clone, Debug, Error, PartialEq)]
 pub enum CorrectorFailure {
+    /// Too many iterations.
     #[error("Newton did not converge in {iterations} iterations (residual {residual:.3e})")]
-    MaxIterations { iterations: usize, residual: f64 },
+    MaxIterations {
+        /// Iterations made.
+        iterations: usize,
+        /// The residual's max-norm at the end.
+        residual: f64,
+    },
+    /// The residual grew by more than `divergence_factor`.
     #[error(
         "Newton diverged at iteration {iteration} (residual grew from {from:.3e} to {to:.3e})"
     )]
     Diverged {
+        /// The iteration.
         iteration: usize,
+        /// The first residual.
         from: f64,
+        /// The residual it grew to.
         to: f64,
     },
+    /// A zero or non-finite pivot.
     #[error("the bordered system is singular at iteration {iteration}")]
-    SingularSystem { iteration: usize },
+    SingularSystem {
+        /// The iteration.
+        iteration: usize,
+    },
+    /// The problem returned NaN or an infinity.
     #[error("non-finite residual or Jacobian at iteration {iteration}")]
-    NonFinite { iteration: usize },
+    NonFinite {
+        /// The iteration.
+        iteration: usize,
+    },
+}
+
+/// Why a step was rejected (the last reason is reported when the step size collapses).
+#[derive(Clone, Debug, Error, PartialEq)]
+pub enum StepFailure {
+    /// The corrector failed.
+    #[error("{0}")]
+    Corrector(#[from] CorrectorFailure),
+    /// The corrector landed far from its predictor: on another part of the curve.
+    #[error(
+        "the corrector moved {moved:.3e} from the predictor, more than max_corrector_drift x the \
+         step {step:.3e} (a jump to another part of the curve)"
+    )]
+    Drift {
+        /// How far it moved (scaled).
+        moved: f64,
+        /// The step (scaled arclength).
+        step: f64,
+    },
+    /// No tangent at the corrected point.
+    #[error("singular bordered system for the tangent")]
+    NoTangent,
+    /// The tangent turned too far.
+    #[error("tangent turned {angle:.3} rad > max_angle")]
+    Angle {
+        /// The angle (radians).
+        angle: f64,
+    },
+    /// An event inside the step could not be located.
+    #[error("locating event '{event}' failed: {failure}")]
+    Event {
+        /// The event's name.
+        event: &'static str,
+        /// Why.
+        failure: CorrectorFailure,
+    },
+    /// An event's value looks like it crossed zero twice inside the step.
+    #[error("event '{event}' may change sign twice inside the step")]
+    TwoRoots {
+        /// The event's name.
+        event: &'static str,
+    },
 }
 
 /// Where on the curve something happened: chart, scaled arclength and the last good point.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Location {
+    /// The chart's name.
     pub chart: &'static str,
+    /// Scaled arclength from the start.
     pub arclength: f64,
     /// Coordinates (problem units), each with its name.
     pub point: Vec<(&'static str, f64)>,
@@ -50,39 +112,52 @@ impl std::fmt::Display for Location {
 /// A failed continuation run.
 #[derive(Clone, Debug, Error, PartialEq)]
 pub enum ContinuationError {
+    /// A setting (or the problem's scales, or a bound) is out of range.
     #[error("invalid continuation setting {field} = {value}: allowed {allowed}")]
     InvalidSetting {
+        /// The setting.
         field: &'static str,
+        /// Its value.
         value: String,
+        /// What is allowed.
         allowed: String,
     },
+    /// The start could not be corrected onto the curve.
     #[error("the start point did not converge onto the curve: {failure}; {location}")]
     StartFailed {
+        /// Why.
         failure: CorrectorFailure,
+        /// Where.
         location: Location,
     },
+    /// The Jacobian is rank-deficient at a point where a tangent is needed.
     #[error("no tangent at {location}: the Jacobian is rank-deficient there (a branch point?)")]
-    NoTangent { location: Location },
+    NoTangent {
+        /// Where.
+        location: Location,
+    },
+    /// Steps were halved below `ds_min`.
     #[error(
         "step size collapsed below ds_min = {ds_min:.3e} after {halvings} halvings; last good point: {location}; last failure: {failure}"
     )]
     StepCollapsed {
+        /// The setting.
         ds_min: f64,
+        /// Halvings in a row.
         halvings: usize,
-        failure: String,
+        /// The last reason for a rejection.
+        failure: StepFailure,
+        /// The last good point.
         location: Location,
     },
-    #[error("locating event '{event}' failed: {failure}; bracket starts at {location}")]
-    EventLocation {
-        event: &'static str,
-        failure: CorrectorFailure,
-        location: Location,
-    },
+    /// A chart switch could not be oriented.
     #[error(
         "chart switch at event '{event}' is ambiguous: the new chart's tangent is orthogonal to the old one and no heading was given; {location}"
     )]
     AmbiguousSwitch {
+        /// The switching event.
         event: &'static str,
+        /// Where.
         location: Location,
     },
 }

@@ -2,173 +2,246 @@
 //! second parameter p (AUTO's fold continuation; BifurcationKit's minimally augmented fold
 //! system). The extended system
 //!
-//!   F(x, p) = [ G(x, p) ; φ(x, p) ] = 0,   (x, p) ∈ R^(N+1),
+//!   F(x, p) = [ G(x; p) ; φ(x; p) ] = 0,   (x, p) ∈ R^(N+1),
 //!
-//! is itself a curve, traced by the same engine. φ is either the generic fold condition of a
-//! coordinate k (the tangent's k-component vanishes ⇔ the Jacobian without column k is singular;
-//! φ = det(J₋ₖ)/∏‖rows of J‖, a scale-free minimally augmented form for small systems) or a model's
-//! own indicator function. Folds of p on the extended curve are cusps (two folds merge).
+//! is itself a curve, traced by the same engine. The parameter is data: a [`Lens`] says how to
+//! read it from a problem and how to make the same problem at another value (BifurcationKit's
+//! `BifurcationProblem(F, u0, par, lens)`), so a fold can be continued in any parameter a
+//! problem has. φ is either the generic fold condition of a coordinate combination cᵀx (cᵀτ = 0
+//! ⇔ [J; cᵀ] is singular; φ = det([J; cᵀ])/(∏‖rows of J‖·|c|), a scale-free minimally augmented
+//! form for small systems) or one of the problem's own indicator functions. Folds of p on the
+//! extended curve are cusps (two folds merge).
 
 use nalgebra::{SMatrix, SVector};
 
 use super::corrector::{correct, polish, ScaledChart, Stats};
 use super::error::{ContinuationError, CorrectorFailure, Location};
 use super::linalg::{fold_condition, lu_solve_arrays};
-use super::problem::{finite_difference_jacobian, ChartId, Event, EventAction, Problem};
+use super::problem::{Chart, Event, EventAction, Linear, NoIndicator, OneChart, Problem};
 use super::settings::Settings;
 
-/// A problem with a second, scalar parameter p.
-pub trait Parametric<const M: usize, const N: usize>: Problem<M, N> {
-    /// Name of p in outputs.
-    fn parameter_name(&self) -> &'static str;
+/// A scalar parameter of a problem chosen by a lens: how to read it and how to make the same
+/// problem at another value. Setting should be cheap: a fold curve sets it at every evaluation.
+pub trait Lens<P> {
+    /// The parameter's name in outputs.
+    fn name(&self) -> &'static str;
+    /// Its value in `problem`.
+    fn get(&self, problem: &P) -> f64;
+    /// `problem` with the parameter set to `value`.
+    fn set(&self, problem: &P, value: f64) -> P;
+}
 
-    /// G(x) at parameter p.
-    fn residual_at(&self, chart: ChartId, x: &SVector<f64, N>, p: f64) -> SVector<f64, M>;
+/// A [`Lens`] made of two functions (see [`lens`]).
+#[derive(Clone, Copy, Debug)]
+pub struct FnLens<G, S> {
+    name: &'static str,
+    get: G,
+    set: S,
+}
 
-    /// dG/dx at parameter p; central differences by default.
-    fn jacobian_at(&self, chart: ChartId, x: &SVector<f64, N>, p: f64) -> SMatrix<f64, M, N> {
-        finite_difference_jacobian(|y| self.residual_at(chart, y, p), x, &self.scales())
+/// A lens from a getter and a setter.
+///
+/// ```
+/// use pulloff::continuation::{lens, Lens};
+///
+/// #[derive(Clone, Copy)]
+/// struct Pitchfork { imperfection: f64 }
+/// let eps = lens("imperfection", |p: &Pitchfork| p.imperfection, |_p: &Pitchfork, v| Pitchfork { imperfection: v });
+/// let q = eps.set(&Pitchfork { imperfection: 0.1 }, 0.2);
+/// assert_eq!(eps.get(&q), 0.2);
+/// ```
+pub fn lens<P, G: Fn(&P) -> f64, S: Fn(&P, f64) -> P>(
+    name: &'static str,
+    get: G,
+    set: S,
+) -> FnLens<G, S> {
+    FnLens { name, get, set }
+}
+
+impl<P, G: Fn(&P) -> f64, S: Fn(&P, f64) -> P> Lens<P> for FnLens<G, S> {
+    fn name(&self) -> &'static str {
+        self.name
     }
-
-    /// G and dG/dx at parameter p together (models sharing work between them override it).
-    fn evaluate_at(
-        &self,
-        chart: ChartId,
-        x: &SVector<f64, N>,
-        p: f64,
-    ) -> (SVector<f64, M>, SMatrix<f64, M, N>) {
-        (self.residual_at(chart, x, p), self.jacobian_at(chart, x, p))
+    fn get(&self, problem: &P) -> f64 {
+        (self.get)(problem)
     }
-
-    /// The problem's indicator `id` at parameter p (see [`Problem::indicator`]; the tangent is
-    /// not available on a fold curve, so indicators used here must depend on x only).
-    fn indicator_at(&self, _chart: ChartId, _id: usize, _x: &SVector<f64, N>, _p: f64) -> f64 {
-        0.0
+    fn set(&self, problem: &P, value: f64) -> P {
+        (self.set)(problem, value)
     }
+}
+
+/// Joins a point x ∈ R^N of a problem and a parameter value p into a point (x, p) of its fold
+/// curve.
+pub fn with_parameter<const N: usize, const N1: usize>(
+    x: &SVector<f64, N>,
+    p: f64,
+) -> SVector<f64, N1> {
+    const { assert!(N1 == N + 1, "a fold curve has one more unknown") };
+    SVector::from_fn(|i, _| if i < N { x[i] } else { p })
+}
+
+/// Splits a point (x, p) of a fold curve into the problem's point and the parameter.
+pub fn split_parameter<const N: usize, const N1: usize>(
+    y: &SVector<f64, N1>,
+) -> (SVector<f64, N>, f64) {
+    const { assert!(N1 == N + 1, "a fold curve has one more unknown") };
+    (SVector::from_fn(|i, _| y[i]), y[N])
 }
 
 /// What makes a point a fold.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum FoldCondition {
-    /// The tangent component of this coordinate vanishes.
-    Tangent { coordinate: usize },
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FoldCondition<I> {
+    /// The rate of this coordinate combination along the tangent vanishes.
+    Tangent(Linear),
     /// The problem's indicator function vanishes.
-    Indicator { id: usize },
+    Indicator(I),
 }
 
-/// The curve of folds of `problem` on `chart` as p varies: coordinates (x, p), N1 = N + 1 and
-/// M1 = M + 1 (written out because const generic arithmetic is not stable).
-pub struct FoldCurve<'a, P, const M: usize, const N: usize, const M1: usize, const N1: usize> {
+impl<I> FoldCondition<I> {
+    /// The fold of coordinate `k`.
+    pub const fn coordinate(k: usize) -> Self {
+        FoldCondition::Tangent(Linear::coordinate(k))
+    }
+}
+
+/// The curve of folds of `problem` on one chart as the parameter of `lens` varies: coordinates
+/// (x, p). It is a [`Problem`] of one more equation and unknown, implemented for problems of
+/// 1 to 5 equations, so the engine traces it like any other.
+pub struct FoldCurve<'a, P: Problem<M, N>, L, const M: usize, const N: usize> {
     problem: &'a P,
-    chart: ChartId,
-    condition: FoldCondition,
+    lens: L,
+    chart: P::Chart,
+    condition: FoldCondition<P::Indicator>,
     parameter_scale: f64,
-    names: [&'static str; N1],
-    events: Vec<Event>,
+    events: Vec<Event<OneChart, NoIndicator>>,
 }
 
-impl<'a, P: Parametric<M, N>, const M: usize, const N: usize, const M1: usize, const N1: usize>
-    FoldCurve<'a, P, M, N, M1, N1>
-{
-    /// `parameter_scale`: the natural size of p (arclength weight). `events` are watched on the
+impl<'a, P: Problem<M, N>, L: Lens<P>, const M: usize, const N: usize> FoldCurve<'a, P, L, M, N> {
+    /// The fold curve of `problem`'s fold `condition` on `chart`, in the parameter of `lens`.
+    /// `parameter_scale`: the natural size of p (arclength weight). `ends` are watched on the
     /// fold curve besides the cusp (a fold of p), e.g. the fold leaving the model's domain.
     pub fn new(
         problem: &'a P,
-        chart: ChartId,
-        condition: FoldCondition,
+        lens: L,
+        chart: P::Chart,
+        condition: FoldCondition<P::Indicator>,
         parameter_scale: f64,
-        mut events: Vec<Event>,
+        mut ends: Vec<Event<OneChart, NoIndicator>>,
     ) -> Self {
-        const {
-            assert!(
-                N1 == N + 1 && M1 == M + 1,
-                "a fold curve has one more equation and unknown"
-            )
-        };
-        let inner = problem.coordinate_names();
-        let names = std::array::from_fn(|i| {
-            if i < N {
-                inner[i]
-            } else {
-                problem.parameter_name()
-            }
-        });
-        events.push(Event::fold("cusp", N, EventAction::Report));
+        ends.push(Event::fold("cusp", N, EventAction::Report));
         Self {
             problem,
+            lens,
             chart,
             condition,
             parameter_scale,
-            names,
-            events,
+            events: ends,
         }
     }
 
-    fn split(y: &SVector<f64, N1>) -> (SVector<f64, N>, f64) {
-        (SVector::from_fn(|i, _| y[i]), y[N])
+    /// The problem at parameter `p`.
+    pub fn at(&self, p: f64) -> P {
+        self.lens.set(self.problem, p)
     }
 
-    /// Joins a point of the problem and a parameter value.
-    pub fn join(x: &SVector<f64, N>, p: f64) -> SVector<f64, N1> {
-        SVector::from_fn(|i, _| if i < N { x[i] } else { p })
+    /// The parameter of the problem the curve was built from.
+    pub fn base_parameter(&self) -> f64 {
+        self.lens.get(self.problem)
     }
 
-    /// φ(x, p).
-    pub fn condition_value(&self, x: &SVector<f64, N>, p: f64) -> f64 {
+    /// φ(x) for the problem `q` (at some parameter).
+    pub fn condition_value(&self, q: &P, x: &SVector<f64, N>) -> f64 {
         match self.condition {
-            FoldCondition::Indicator { id } => self.problem.indicator_at(self.chart, id, x, p),
-            FoldCondition::Tangent { coordinate } => {
-                fold_condition(&self.problem.jacobian_at(self.chart, x, p), coordinate)
+            FoldCondition::Indicator(id) => q.indicator(self.chart, id, x),
+            FoldCondition::Tangent(l) => {
+                let scales = q.scales();
+                let c = SVector::<f64, N>::from_fn(|j, _| {
+                    let mut w = 0.0;
+                    for (&k, &wk) in l.coordinates.iter().zip(&l.weights) {
+                        if k == j {
+                            w += wk;
+                        }
+                    }
+                    w * scales[j]
+                });
+                let mut jac = q.jacobian(self.chart, x);
+                for col in 0..N {
+                    for row in 0..M {
+                        jac[(row, col)] *= scales[col];
+                    }
+                }
+                fold_condition(&jac, &c)
             }
         }
     }
-}
 
-impl<P: Parametric<M, N>, const M: usize, const N: usize, const M1: usize, const N1: usize>
-    FoldCurve<'_, P, M, N, M1, N1>
-{
-    /// The fold at the fixed parameter `p`, by Newton on the N×N system [G(x, p); φ(x, p)] = 0
-    /// (the minimally augmented fold system) from `guess`, with φ's gradient by central
-    /// differences. Converges when |G|, |φ| ≤ `newton_tolerance` and the update has reached
-    /// rounding level; fails after `max_newton_iterations` + 4 iterations.
-    pub fn solve_fixed(
+    fn location(&self, x: &SVector<f64, N>, p: f64) -> Location {
+        Location {
+            chart: "fold",
+            arclength: 0.0,
+            point: self
+                .problem
+                .coordinate_names()
+                .iter()
+                .copied()
+                .chain(std::iter::once(self.lens.name()))
+                .zip(x.iter().copied().chain(std::iter::once(p)))
+                .collect(),
+        }
+    }
+
+    /// The N×N Jacobian of [G; φ] in x at parameter p (φ's gradient by forward differences,
+    /// steps relative to the coordinate or its scale) and the residual [G; φ].
+    fn fold_system(&self, q: &P, x: &SVector<f64, N>) -> ([[f64; N]; N], [f64; N], f64) {
+        const { assert!(N == M + 1, "a curve needs N = M + 1 unknowns") };
+        let (g, gx) = q.evaluate(self.chart, x);
+        let phi = self.condition_value(q, x);
+        let scales = q.scales();
+        let sqrt_eps = f64::EPSILON.sqrt();
+        let mut a = [[0.0; N]; N];
+        let mut r = [0.0; N];
+        for j in 0..N {
+            for i in 0..M {
+                a[j][i] = gx[(i, j)];
+            }
+            let h = sqrt_eps * x[j].abs().max(scales[j]);
+            let mut up = *x;
+            up[j] += h;
+            a[j][M] = (self.condition_value(q, &up) - phi) / (up[j] - x[j]);
+        }
+        for i in 0..M {
+            r[i] = g[i];
+        }
+        r[M] = phi;
+        let norm = g.amax().max(phi.abs());
+        (a, r, norm)
+    }
+
+    /// The fold at the fixed parameter `p`, by Newton on the N×N system [G(x; p); φ(x; p)] = 0
+    /// (the minimally augmented fold system) from `guess`. Converges when |G|, |φ| ≤
+    /// `newton_tolerance` and the update has reached rounding level; fails after
+    /// `max_newton_iterations + fold_extra_iterations` iterations.
+    pub fn fold_at(
         &self,
         guess: &SVector<f64, N>,
         p: f64,
         settings: &Settings,
         stats: &mut Stats,
     ) -> Result<SVector<f64, N>, ContinuationError> {
-        const {
-            assert!(
-                N1 == N + 1 && M1 == M + 1,
-                "a fold curve has one more equation and unknown"
-            )
-        };
-        let scales = self.problem.scales();
-        let sqrt_eps = f64::EPSILON.sqrt();
+        let q = self.at(p);
+        let scales = q.scales();
         let mut x = *guess;
         let fail =
             |failure: CorrectorFailure, x: &SVector<f64, N>| ContinuationError::StartFailed {
                 failure,
-                location: Location {
-                    chart: "fold",
-                    arclength: 0.0,
-                    point: self
-                        .names
-                        .iter()
-                        .copied()
-                        .zip(x.iter().copied().chain(std::iter::once(p)))
-                        .collect(),
-                },
+                location: self.location(x, p),
             };
         let mut last_update = f64::INFINITY;
-        let max = settings.max_newton_iterations + 4;
+        let max = settings.max_newton_iterations + settings.fold_extra_iterations;
         for iteration in 0..=max {
-            let (g, gx) = self.problem.evaluate_at(self.chart, &x, p);
-            let phi = self.condition_value(&x, p);
+            let (a, r, norm) = self.fold_system(&q, &x);
             stats.residual_evaluations += 1;
             stats.jacobian_evaluations += 1;
-            let norm = g.amax().max(phi.abs());
             if !norm.is_finite() {
                 return Err(fail(CorrectorFailure::NonFinite { iteration }, &x));
             }
@@ -187,23 +260,7 @@ impl<P: Parametric<M, N>, const M: usize, const N: usize, const M1: usize, const
                     &x,
                 ));
             }
-            let mut a = [[0.0; N]; N];
-            let mut rhs = [0.0; N];
-            // φ's gradient by forward differences: its O(√ε) error only slows the last Newton
-            // step a little, and the answer is set by the residuals, not by the Jacobian.
-            for j in 0..N {
-                for i in 0..M {
-                    a[j][i] = gx[(i, j)];
-                }
-                let h = sqrt_eps * x[j].abs().max(scales[j]);
-                let mut up = x;
-                up[j] += h;
-                a[j][M] = (self.condition_value(&up, p) - phi) / (up[j] - x[j]);
-            }
-            for i in 0..M {
-                rhs[i] = -g[i];
-            }
-            rhs[M] = -phi;
+            let rhs = r.map(|v| -v);
             let delta = lu_solve_arrays(a, rhs)
                 .ok_or_else(|| fail(CorrectorFailure::SingularSystem { iteration }, &x))?;
             stats.newton_iterations += 1;
@@ -222,35 +279,55 @@ impl<P: Parametric<M, N>, const M: usize, const N: usize, const M1: usize, const
             &x,
         ))
     }
-}
 
-impl<P: Parametric<M, N>, const M: usize, const N: usize, const M1: usize, const N1: usize>
-    Problem<M1, N1> for FoldCurve<'_, P, M, N, M1, N1>
-{
-    fn coordinate_names(&self) -> [&'static str; N1] {
-        self.names
+    /// dx/dp along the fold curve at a fold x of parameter p: implicit differentiation of
+    /// [G; φ](x, p) = 0, one linear solve of the fold system's Jacobian against −∂ₚ[G; φ]
+    /// (central differences in p through the lens). `None` where the fold system is singular
+    /// (a cusp).
+    pub fn parameter_derivative(&self, x: &SVector<f64, N>, p: f64) -> Option<SVector<f64, N>> {
+        let q = self.at(p);
+        let (a, _, _) = self.fold_system(&q, x);
+        let h = f64::EPSILON.cbrt() * p.abs().max(self.parameter_scale);
+        let (up, down) = (self.at(p + h), self.at(p - h));
+        let width = (p + h) - (p - h);
+        let gu = up.residual(self.chart, x);
+        let gd = down.residual(self.chart, x);
+        let phi_u = self.condition_value(&up, x);
+        let phi_d = self.condition_value(&down, x);
+        let mut rhs = [0.0; N];
+        for i in 0..M {
+            rhs[i] = -(gu[i] - gd[i]) / width;
+        }
+        rhs[M] = -(phi_u - phi_d) / width;
+        lu_solve_arrays(a, rhs).map(SVector::from)
     }
 
-    fn chart_names(&self) -> &[&'static str] {
-        &["fold curve"]
-    }
-
-    fn residual(&self, _: ChartId, y: &SVector<f64, N1>) -> SVector<f64, M1> {
-        let (x, p) = Self::split(y);
-        let g = self.problem.residual_at(self.chart, &x, p);
-        let phi = self.condition_value(&x, p);
+    fn extended_residual<const M1: usize, const N1: usize>(
+        &self,
+        y: &SVector<f64, N1>,
+    ) -> SVector<f64, M1> {
+        const { assert!(N1 == N + 1 && M1 == M + 1, "one more equation and unknown") };
+        let (x, p) = split_parameter(y);
+        let q = self.at(p);
+        let g = q.residual(self.chart, &x);
+        let phi = self.condition_value(&q, &x);
         SVector::from_fn(|i, _| if i < M { g[i] } else { phi })
     }
 
-    fn jacobian(&self, _: ChartId, y: &SVector<f64, N1>) -> SMatrix<f64, M1, N1> {
-        let (x, p) = Self::split(y);
-        let gx = self.problem.jacobian_at(self.chart, &x, p);
-        let scales = self.problem.scales();
+    fn extended_jacobian<const M1: usize, const N1: usize>(
+        &self,
+        y: &SVector<f64, N1>,
+    ) -> SMatrix<f64, M1, N1> {
+        const { assert!(N1 == N + 1 && M1 == M + 1, "one more equation and unknown") };
+        let (x, p) = split_parameter(y);
+        let q = self.at(p);
+        let gx = q.jacobian(self.chart, &x);
+        let scales = q.scales();
         let cbrt_eps = f64::EPSILON.cbrt();
         let hp = cbrt_eps * p.abs().max(self.parameter_scale);
-        let gp = (self.problem.residual_at(self.chart, &x, p + hp)
-            - self.problem.residual_at(self.chart, &x, p - hp))
-            / (2.0 * hp);
+        let (qu, qd) = (self.at(p + hp), self.at(p - hp));
+        let gp =
+            (qu.residual(self.chart, &x) - qd.residual(self.chart, &x)) / ((p + hp) - (p - hp));
         let mut out = SMatrix::<f64, M1, N1>::zeros();
         for i in 0..M {
             for j in 0..N {
@@ -258,39 +335,65 @@ impl<P: Parametric<M, N>, const M: usize, const N: usize, const M1: usize, const
             }
             out[(i, N)] = gp[i];
         }
-        for j in 0..N1 {
-            let h = if j < N {
-                cbrt_eps * y[j].abs().max(scales[j])
-            } else {
-                hp
-            };
-            let (mut up, mut down) = (*y, *y);
+        for j in 0..N {
+            let h = cbrt_eps * x[j].abs().max(scales[j]);
+            let (mut up, mut down) = (x, x);
             up[j] += h;
             down[j] -= h;
-            let (xu, pu) = Self::split(&up);
-            let (xd, pd) = Self::split(&down);
-            out[(M, j)] =
-                (self.condition_value(&xu, pu) - self.condition_value(&xd, pd)) / (up[j] - down[j]);
+            out[(M, j)] = (self.condition_value(&q, &up) - self.condition_value(&q, &down))
+                / (up[j] - down[j]);
         }
+        out[(M, N)] =
+            (self.condition_value(&qu, &x) - self.condition_value(&qd, &x)) / ((p + hp) - (p - hp));
         out
     }
 
-    fn scales(&self) -> SVector<f64, N1> {
-        let s = self.problem.scales();
-        Self::join(&s, self.parameter_scale)
+    fn extended_names<const N1: usize>(&self) -> [&'static str; N1] {
+        let inner = self.problem.coordinate_names();
+        std::array::from_fn(|i| if i < N { inner[i] } else { self.lens.name() })
     }
 
-    fn events(&self, _: ChartId) -> &[Event] {
-        &self.events
+    fn extended_scales<const N1: usize>(&self) -> SVector<f64, N1> {
+        with_parameter(&self.problem.scales(), self.parameter_scale)
     }
 }
+
+macro_rules! fold_curve_problem {
+    ($m:literal, $n:literal, $m1:literal, $n1:literal) => {
+        impl<P: Problem<$m, $n>, L: Lens<P>> Problem<$m1, $n1> for FoldCurve<'_, P, L, $m, $n> {
+            type Chart = OneChart;
+            type Indicator = NoIndicator;
+            fn coordinate_names(&self) -> [&'static str; $n1] {
+                self.extended_names()
+            }
+            fn residual(&self, _: OneChart, y: &SVector<f64, $n1>) -> SVector<f64, $m1> {
+                self.extended_residual(y)
+            }
+            fn jacobian(&self, _: OneChart, y: &SVector<f64, $n1>) -> SMatrix<f64, $m1, $n1> {
+                self.extended_jacobian(y)
+            }
+            fn scales(&self) -> SVector<f64, $n1> {
+                self.extended_scales()
+            }
+            fn events(&self, _: OneChart) -> &[Event<OneChart, NoIndicator>] {
+                &self.events
+            }
+        }
+    };
+}
+
+fold_curve_problem!(1, 2, 2, 3);
+fold_curve_problem!(2, 3, 3, 4);
+fold_curve_problem!(3, 4, 4, 5);
+fold_curve_problem!(4, 5, 5, 6);
+fold_curve_problem!(5, 6, 6, 7);
 
 /// Newton onto the curve of `problem` with coordinate `coordinate` held at `value`, from `guess`
 /// (natural-parameter correction, then polished): the point of a traced curve at a requested
 /// parameter value.
 pub fn solve_at<P: Problem<M, N>, const M: usize, const N: usize>(
     problem: &P,
-    chart: ChartId,
+    chart: P::Chart,
     guess: &SVector<f64, N>,
     coordinate: usize,
     value: f64,
@@ -311,7 +414,7 @@ pub fn solve_at<P: Problem<M, N>, const M: usize, const N: usize>(
         ContinuationError::StartFailed {
             failure,
             location: Location {
-                chart: problem.chart_names().get(chart).copied().unwrap_or("?"),
+                chart: chart.name(),
                 arclength: 0.0,
                 point: problem
                     .coordinate_names()
@@ -334,44 +437,40 @@ mod tests {
 
     /// x³ − p x − λ = 0 in (x, λ), p the second parameter: folds of λ at x = ±√(p/3), so the
     /// fold curve is λ = ∓(2/3)√(p/3)·p, and the two branches meet in a cusp at p = 0.
+    #[derive(Clone, Copy)]
     struct Cusp {
         p: f64,
     }
 
     impl Problem<1, 2> for Cusp {
+        type Chart = OneChart;
+        type Indicator = NoIndicator;
         fn coordinate_names(&self) -> [&'static str; 2] {
             ["x", "lambda"]
         }
-        fn residual(&self, c: ChartId, x: &SVector<f64, 2>) -> SVector<f64, 1> {
-            self.residual_at(c, x, self.p)
+        fn residual(&self, _: OneChart, x: &SVector<f64, 2>) -> SVector<f64, 1> {
+            vector![x[0].powi(3) - self.p * x[0] - x[1]]
         }
-    }
-
-    impl Parametric<1, 2> for Cusp {
-        fn parameter_name(&self) -> &'static str {
-            "p"
-        }
-        fn residual_at(&self, _: ChartId, x: &SVector<f64, 2>, p: f64) -> SVector<f64, 1> {
-            vector![x[0].powi(3) - p * x[0] - x[1]]
-        }
-        fn jacobian_at(&self, _: ChartId, x: &SVector<f64, 2>, p: f64) -> SMatrix<f64, 1, 2> {
-            matrix![3.0 * x[0] * x[0] - p, -1.0]
+        fn jacobian(&self, _: OneChart, x: &SVector<f64, 2>) -> SMatrix<f64, 1, 2> {
+            matrix![3.0 * x[0] * x[0] - self.p, -1.0]
         }
     }
 
     #[test]
     fn the_fold_curve_of_the_cusp_is_traced_and_its_cusp_found() {
         let problem = Cusp { p: 1.0 };
-        let curve: FoldCurve<'_, Cusp, 1, 2, 2, 3> = FoldCurve::new(
+        let p_lens = lens("p", |c: &Cusp| c.p, |_: &Cusp, p| Cusp { p });
+        let curve = FoldCurve::new(
             &problem,
-            0,
-            FoldCondition::Tangent { coordinate: 1 },
+            p_lens,
+            OneChart,
+            FoldCondition::coordinate(1),
             1.0,
             vec![],
         );
         let x0 = (1.0f64 / 3.0).sqrt();
         let start = Start {
-            chart: 0,
+            chart: OneChart,
             point: vector![x0, x0.powi(3) - x0, 1.0],
             fixed: 2,
             heading: Heading::decreasing(2),
@@ -392,9 +491,25 @@ mod tests {
             "{}",
             cusp[0].x
         );
-        // And a point at a requested parameter value.
+        // A point at a requested parameter value, and the fold there at fixed p.
         let mut stats = Stats::default();
-        let y = solve_at(&curve, 0, &b.points[3].x, 2, 0.5, &settings, &mut stats).unwrap();
+        let y = solve_at(
+            &curve,
+            OneChart,
+            &b.points[3].x,
+            2,
+            0.5,
+            &settings,
+            &mut stats,
+        )
+        .unwrap();
         assert!((y[0] - (0.5f64 / 3.0).sqrt()).abs() < 1e-12, "{y}");
+        let (x, _) = split_parameter::<2, 3>(&y);
+        let f = curve.fold_at(&x, 0.5, &settings, &mut stats).unwrap();
+        assert!((f[0] - (0.5f64 / 3.0).sqrt()).abs() < 1e-15, "{f}");
+        // dλ/dp along the fold: λ = −(2/3)(p/3)^(1/2) p → dλ/dp = −(p/3)^(1/2); dx/dp = 1/(2√(3p)).
+        let d = curve.parameter_derivative(&f, 0.5).unwrap();
+        assert!((d[1] + (0.5f64 / 3.0).sqrt()).abs() < 1e-8, "{d}");
+        assert!((d[0] - 1.0 / (2.0 * 1.5f64.sqrt())).abs() < 1e-8, "{d}");
     }
 }

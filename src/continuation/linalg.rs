@@ -109,20 +109,23 @@ pub(crate) fn determinant<const N: usize>(mut a: SMatrix<f64, N, N>) -> f64 {
     det
 }
 
-/// The fold condition of coordinate k on J: det(J without column k), normalised by the product
-/// of J's row norms (which never vanish). Zero exactly where the tangent's k-component is.
+/// The fold condition of the linear combination cᵀx on J: det([J; cᵀ]) normalised by the product
+/// of J's row norms and |c| (which never vanish). Zero exactly where cᵀτ is, τ the tangent (c is
+/// then in J's row space); for c = e_k it is ± det(J without column k) over the row norms.
 pub(crate) fn fold_condition<const M: usize, const N: usize>(
     jac: &SMatrix<f64, M, N>,
-    coordinate: usize,
+    c: &SVector<f64, N>,
 ) -> f64 {
-    let mut minor = SMatrix::<f64, M, M>::zeros();
-    for (jj, col) in (0..N).filter(|&c| c != coordinate).enumerate() {
+    const { assert!(N == M + 1, "a curve needs N = M + 1 unknowns") };
+    let mut a = SMatrix::<f64, N, N>::zeros();
+    for j in 0..N {
         for i in 0..M {
-            minor[(i, jj)] = jac[(i, col)];
+            a[(i, j)] = jac[(i, j)];
         }
+        a[(M, j)] = c[j];
     }
-    let rows: f64 = (0..M).map(|i| jac.row(i).norm()).product();
-    determinant(minor) / rows
+    let rows: f64 = (0..M).map(|i| jac.row(i).norm()).product::<f64>() * c.norm();
+    determinant(a) / rows
 }
 
 /// Unit tangent: the null vector of J normalised and oriented so that borderᵀ τ > 0.
@@ -141,6 +144,7 @@ pub(crate) fn tangent<const M: usize, const N: usize>(
 /// when J is rank-deficient to working precision. Needs no border, so it starts a chart.
 pub(crate) fn null_vector<const M: usize, const N: usize>(
     jac: &SMatrix<f64, M, N>,
+    rank_tolerance: f64,
 ) -> Option<SVector<f64, N>> {
     const { assert!(N == M + 1, "a curve needs N = M + 1 unknowns") };
     // Rows scaled to unit size first: the kernel is the same, and the rank test below is then
@@ -166,7 +170,7 @@ pub(crate) fn null_vector<const M: usize, const N: usize>(
         z[skip] = sign * determinant(minor);
     }
     let norm = z.norm();
-    (norm.is_finite() && norm > 1e-13).then(|| z / norm)
+    (norm.is_finite() && norm > rank_tolerance).then(|| z / norm)
 }
 
 #[cfg(test)]
@@ -177,10 +181,10 @@ mod tests {
     #[test]
     fn null_vector_is_in_the_kernel() {
         let j = matrix![1.0, 2.0, 3.0; -1.0, 0.5, 4.0];
-        let z = null_vector(&j).unwrap();
+        let z = null_vector(&j, 1e-13).unwrap();
         assert!((j * z).amax() < 1e-15);
         assert!((z.norm() - 1.0).abs() < 1e-15);
-        assert!(null_vector(&matrix![1.0, 2.0, 3.0; 2.0, 4.0, 6.0]).is_none());
+        assert!(null_vector(&matrix![1.0, 2.0, 3.0; 2.0, 4.0, 6.0], 1e-13).is_none());
     }
 
     #[test]

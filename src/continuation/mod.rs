@@ -1,25 +1,38 @@
 //! A continuation engine that knows nothing about adhesion: it follows a one-dimensional solution
 //! curve of G(x) = 0, G: R^(n+1) → R^n, by pseudo-arclength predictor–corrector, and locates folds
-//! (turning points of any coordinate) and events (a coordinate crossing a value) on it.
+//! (turning points of any coordinate or combination of two) and events (a coordinate crossing a
+//! value, an indicator changing sign) on it, on one chart or across the switches between several.
+//!
+//! - [`Problem`]: the residual, its Jacobian, coordinate names and scales, charts and events.
+//! - [`Tracer`]: the run as a value you step or iterate; [`continuation`] collects a [`Branch`].
+//! - [`FoldCurve`]: a fold continued in a second parameter chosen by a [`Lens`].
+//!
+//! Brent's method ([`brent_root`]) and the small LU solves are hand-written: measured against
+//! argmin's Brent and nalgebra's LU on these sizes they take 0.4 µs against 2 µs per located
+//! event and 0.68× the instructions per Newton iteration.
 
+mod branch;
 mod brent;
 mod corrector;
 mod error;
 mod fold;
 mod linalg;
-mod palc;
 mod problem;
 mod settings;
+mod tracer;
 
+pub use branch::{Branch, EventSource, EventStatus, LocatedEvent, PathPoint, Start, Termination};
 pub use brent::brent_root;
 pub use corrector::Stats;
-pub use error::{ContinuationError, CorrectorFailure, Location};
-pub use fold::{solve_at, FoldCondition, FoldCurve, Parametric};
-pub use palc::{
-    continuation, continuation_partial, Branch, LocatedEvent, PathPoint, Start, Termination,
+pub use error::{ContinuationError, CorrectorFailure, Location, StepFailure};
+pub use fold::{
+    lens, solve_at, split_parameter, with_parameter, FnLens, FoldCondition, FoldCurve, Lens,
 };
 pub use problem::{
-    finite_difference_jacobian, ChartEntry, ChartId, Direction, Event, EventAction, EventKind,
-    Heading, Problem,
+    finite_difference_jacobian, Chart, ChartEntry, Direction, Event, EventAction, EventKind,
+    Heading, IndicatorId, Linear, NoIndicator, OneChart, Problem,
 };
-pub use settings::{CoordinateBound, Settings};
+pub use settings::{CoordinateBound, Record, Settings, Watch, WatchKind};
+pub use tracer::{
+    continuation, continuation_partial, continuation_with, Checkpoint, Tracer, Visit,
+};

@@ -1,49 +1,119 @@
 //! What the engine continues: a residual G: R^N → R^M with N = M + 1, its Jacobian, the names of
 //! its coordinates, and optionally several charts (smooth pieces) joined by events.
 
+use std::fmt::Debug;
+
 use nalgebra::{SMatrix, SVector};
 
-/// Index of a chart of a [`Problem`]; a problem with one smooth piece has only chart 0.
-pub type ChartId = usize;
+/// The charts of a problem: its smooth pieces, each with its own residual and events. A problem
+/// with one smooth piece uses [`OneChart`]; a problem with several defines an enum, so that a
+/// chart id can never be out of range.
+pub trait Chart: Copy + Eq + Debug + 'static {
+    /// The chart's name in messages and outputs.
+    fn name(self) -> &'static str;
+}
+
+/// The only chart of a problem with one smooth piece.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct OneChart;
+
+impl Chart for OneChart {
+    fn name(self) -> &'static str {
+        "curve"
+    }
+}
+
+/// The indicator functions of a problem (see [`Problem::indicator`]): an enum of the problem's
+/// own, or [`NoIndicator`] for a problem that has none.
+pub trait IndicatorId: Copy + Eq + Debug + 'static {}
+
+/// No indicator functions: this type has no values, so an indicator event cannot be written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum NoIndicator {}
+
+impl IndicatorId for NoIndicator {}
+
+/// A linear combination c₀·x[i₀] + c₁·x[i₁] of two coordinates (problem units), such as the
+/// piezo position Z = δ + F/k of a spring-loaded sphere. A single coordinate is
+/// [`Linear::coordinate`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Linear {
+    /// The two coordinate indices.
+    pub coordinates: [usize; 2],
+    /// Their weights.
+    pub weights: [f64; 2],
+}
+
+impl Linear {
+    /// The coordinate `k` alone.
+    pub const fn coordinate(k: usize) -> Self {
+        Self {
+            coordinates: [k, k],
+            weights: [1.0, 0.0],
+        }
+    }
+
+    /// x[a] + weight·x[b].
+    pub const fn plus(a: usize, b: usize, weight: f64) -> Self {
+        Self {
+            coordinates: [a, b],
+            weights: [1.0, weight],
+        }
+    }
+
+    /// The combination's value at `x` (or its rate along a tangent `x`).
+    pub fn apply<const N: usize>(&self, x: &SVector<f64, N>) -> f64 {
+        let [a, b] = self.coordinates;
+        let [wa, wb] = self.weights;
+        if wb == 0.0 {
+            wa * x[a]
+        } else {
+            wa * x[a] + wb * x[b]
+        }
+    }
+
+    /// Whether every coordinate index is below `n`.
+    pub fn fits(&self, n: usize) -> bool {
+        self.coordinates.iter().all(|&c| c < n)
+    }
+}
 
 /// What is watched along the curve between two accepted points.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum EventKind {
-    /// Turning point of a coordinate: its tangent component changes sign.
-    Fold { coordinate: usize },
+pub enum EventKind<I> {
+    /// Turning point of a coordinate or of a linear combination of two: its rate along the
+    /// tangent changes sign.
+    Fold(Linear),
     /// A coordinate crosses a value.
-    Crossing { coordinate: usize, value: f64 },
-    /// A function of the point, [`Problem::indicator`] number `id`, changes sign: for turning
-    /// points that a single tangent component does not describe (for example "F turns where
-    /// a > 0", which must not count the turn every path of a sphere has at a = 0: a model can
-    /// write dF/dδ along its branch as a function of the point).
-    Indicator { id: usize },
+    Crossing {
+        /// The coordinate's index.
+        coordinate: usize,
+        /// The value it crosses (problem units).
+        value: f64,
+    },
+    /// A function of the point, the problem's [`Problem::indicator`] `I`, changes sign: for
+    /// turning points that a single tangent component does not describe (for example "F turns
+    /// where a > 0", which must not count the turn every path of a sphere has at a = 0: a model
+    /// can write dF/dδ along its branch as a function of the point).
+    Indicator(I),
 }
 
 /// What the engine does once an event is located.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum EventAction {
+pub enum EventAction<C> {
     /// Record it and go on.
     Report,
     /// Record it and end the branch there.
     Terminate,
     /// Record it, end the current chart there and continue on another from the located point.
-    SwitchChart(ChartId),
+    SwitchChart(C),
 }
 
-/// A named event of one chart.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Event {
-    pub name: &'static str,
-    pub kind: EventKind,
-    pub action: EventAction,
-    /// Which sign changes count (as in ODE solvers' event directions).
-    pub direction: Direction,
-}
-
-/// Which way the watched value must cross zero for an event to count.
+/// Which way the watched value must cross zero for an event to count (as in ODE solvers' event
+/// directions).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Direction {
+    /// Any sign change.
     Either,
     /// From positive to negative.
     Falling,
@@ -51,35 +121,57 @@ pub enum Direction {
     Rising,
 }
 
-impl Event {
-    pub const fn fold(name: &'static str, coordinate: usize, action: EventAction) -> Self {
+impl Direction {
+    /// Whether a change from `before` to `after` (of different signs, or `after` zero) counts.
+    pub fn admits(self, before: f64) -> bool {
+        match self {
+            Direction::Either => true,
+            Direction::Falling => before > 0.0,
+            Direction::Rising => before < 0.0,
+        }
+    }
+}
+
+/// A named event of one chart.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Event<C, I> {
+    /// Its name in results ("C", "H", …).
+    pub name: &'static str,
+    /// What is watched.
+    pub kind: EventKind<I>,
+    /// What happens once it is located.
+    pub action: EventAction<C>,
+    /// Which sign changes count.
+    pub direction: Direction,
+}
+
+impl<C, I> Event<C, I> {
+    /// The fold of coordinate `coordinate`.
+    pub const fn fold(name: &'static str, coordinate: usize, action: EventAction<C>) -> Self {
         Self {
             name,
-            kind: EventKind::Fold { coordinate },
+            kind: EventKind::Fold(Linear::coordinate(coordinate)),
             action,
             direction: Direction::Either,
         }
     }
 
-    pub const fn indicator(name: &'static str, id: usize, action: EventAction) -> Self {
+    /// A sign change of the problem's indicator `id`.
+    pub const fn indicator(name: &'static str, id: I, action: EventAction<C>) -> Self {
         Self {
             name,
-            kind: EventKind::Indicator { id },
+            kind: EventKind::Indicator(id),
             action,
             direction: Direction::Either,
         }
     }
 
-    /// The same event, counted only when its value crosses zero in `direction`.
-    pub const fn crossing_only(self, direction: Direction) -> Self {
-        Self { direction, ..self }
-    }
-
+    /// Coordinate `coordinate` crossing `value`.
     pub const fn crossing(
         name: &'static str,
         coordinate: usize,
         value: f64,
-        action: EventAction,
+        action: EventAction<C>,
     ) -> Self {
         Self {
             name,
@@ -88,22 +180,35 @@ impl Event {
             direction: Direction::Either,
         }
     }
+
+    /// The same event, counted only when its value crosses zero in `direction`.
+    pub const fn crossing_only(self, direction: Direction) -> Self
+    where
+        C: Copy,
+        I: Copy,
+    {
+        Self { direction, ..self }
+    }
 }
 
 /// Which way to go along a coordinate: used to orient the first tangent of a chart.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Heading {
+    /// The coordinate's index.
     pub coordinate: usize,
+    /// Whether it should grow along the first tangent.
     pub increasing: bool,
 }
 
 impl Heading {
+    /// Go where `coordinate` grows.
     pub const fn increasing(coordinate: usize) -> Self {
         Self {
             coordinate,
             increasing: true,
         }
     }
+    /// Go where `coordinate` falls.
     pub const fn decreasing(coordinate: usize) -> Self {
         Self {
             coordinate,
@@ -116,7 +221,10 @@ impl Heading {
 /// charts can be orthogonal (a right-angle corner), which way to go on it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ChartEntry<const N: usize> {
+    /// The first guess of the new chart's first point (corrected there with the heading's
+    /// coordinate, or the old tangent, held).
     pub point: SVector<f64, N>,
+    /// Which way to go on the new chart; `None`: along the old tangent.
     pub heading: Option<Heading>,
 }
 
@@ -124,20 +232,43 @@ pub struct ChartEntry<const N: usize> {
 ///
 /// Coordinates are in the problem's own units; [`Problem::scales`] gives their natural sizes so
 /// that arclength weighs them alike.
+///
+/// ```
+/// use pulloff::continuation::{NoIndicator, OneChart, Problem};
+/// use pulloff::nalgebra::{matrix, vector, SMatrix, SVector};
+///
+/// /// The unit circle x² + y² = 1.
+/// struct Circle;
+///
+/// impl Problem<1, 2> for Circle {
+///     type Chart = OneChart;
+///     type Indicator = NoIndicator;
+///     fn coordinate_names(&self) -> [&'static str; 2] {
+///         ["x", "y"]
+///     }
+///     fn residual(&self, _: OneChart, v: &SVector<f64, 2>) -> SVector<f64, 1> {
+///         vector![v[0] * v[0] + v[1] * v[1] - 1.0]
+///     }
+///     fn jacobian(&self, _: OneChart, v: &SVector<f64, 2>) -> SMatrix<f64, 1, 2> {
+///         matrix![2.0 * v[0], 2.0 * v[1]]
+///     }
+/// }
+/// assert_eq!(Circle.residual(OneChart, &vector![0.6, 0.8])[0], 0.0);
+/// ```
 pub trait Problem<const M: usize, const N: usize> {
+    /// The problem's charts ([`OneChart`] for one smooth piece).
+    type Chart: Chart;
+    /// The problem's indicator functions ([`NoIndicator`] if it has none).
+    type Indicator: IndicatorId;
+
     /// Names of the N coordinates, in order (used in messages and outputs).
     fn coordinate_names(&self) -> [&'static str; N];
 
-    /// Names of the charts; the default is one chart.
-    fn chart_names(&self) -> &[&'static str] {
-        &["curve"]
-    }
-
     /// G(x) on `chart`.
-    fn residual(&self, chart: ChartId, x: &SVector<f64, N>) -> SVector<f64, M>;
+    fn residual(&self, chart: Self::Chart, x: &SVector<f64, N>) -> SVector<f64, M>;
 
     /// dG/dx on `chart`; the default is a central finite difference of [`Problem::residual`].
-    fn jacobian(&self, chart: ChartId, x: &SVector<f64, N>) -> SMatrix<f64, M, N> {
+    fn jacobian(&self, chart: Self::Chart, x: &SVector<f64, N>) -> SMatrix<f64, M, N> {
         finite_difference_jacobian(|y| self.residual(chart, y), x, &self.scales())
     }
 
@@ -145,7 +276,7 @@ pub trait Problem<const M: usize, const N: usize> {
     /// partials) override this; the engine calls only this one.
     fn evaluate(
         &self,
-        chart: ChartId,
+        chart: Self::Chart,
         x: &SVector<f64, N>,
     ) -> (SVector<f64, M>, SMatrix<f64, M, N>) {
         (self.residual(chart, x), self.jacobian(chart, x))
@@ -157,19 +288,35 @@ pub trait Problem<const M: usize, const N: usize> {
     }
 
     /// Events watched on `chart`.
-    fn events(&self, _chart: ChartId) -> &[Event] {
+    fn events(&self, _chart: Self::Chart) -> &[Event<Self::Chart, Self::Indicator>] {
         &[]
     }
 
-    /// Indicator function `id` of `chart` at `x`; its sign changes mark an
+    /// Indicator function `id` on `chart` at `x`; its sign changes mark an
     /// [`EventKind::Indicator`] event. Located events are refined by Newton on [G; indicator],
     /// so it should be smooth and of natural size 1 near its zero.
-    fn indicator(&self, _chart: ChartId, _id: usize, _x: &SVector<f64, N>) -> f64 {
+    fn indicator(&self, _chart: Self::Chart, _id: Self::Indicator, _x: &SVector<f64, N>) -> f64 {
         0.0
     }
 
+    /// The gradient of indicator `id` at `x` (problem units), where the problem knows it; `None`
+    /// (the default) lets the engine difference it.
+    fn indicator_gradient(
+        &self,
+        _chart: Self::Chart,
+        _id: Self::Indicator,
+        _x: &SVector<f64, N>,
+    ) -> Option<SVector<f64, N>> {
+        None
+    }
+
     /// Maps a located switching event on chart `from` to the start point on chart `to`.
-    fn enter_chart(&self, _from: ChartId, _to: ChartId, x: &SVector<f64, N>) -> ChartEntry<N> {
+    fn enter_chart(
+        &self,
+        _from: Self::Chart,
+        _to: Self::Chart,
+        x: &SVector<f64, N>,
+    ) -> ChartEntry<N> {
         ChartEntry {
             point: *x,
             heading: None,
@@ -212,5 +359,13 @@ mod tests {
         ];
         let fd = finite_difference_jacobian(f, &x, &SVector::repeat(1.0));
         assert!((fd - exact).amax() < 1e-9, "{fd} vs {exact}");
+    }
+
+    #[test]
+    fn a_linear_combination_weighs_two_coordinates() {
+        let x = vector![2.0, -1.0, 5.0];
+        assert_eq!(Linear::coordinate(2).apply(&x), 5.0);
+        assert_eq!(Linear::plus(2, 0, 0.5).apply(&x), 6.0);
+        assert!(!Linear::plus(3, 0, 1.0).fits(3));
     }
 }

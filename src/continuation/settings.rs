@@ -2,20 +2,72 @@
 //! expects. Step sizes and tolerances are in scaled coordinates (x / scale).
 
 use super::error::ContinuationError;
+use super::problem::{Direction, Linear};
 
 /// A box constraint on one coordinate (problem units): the branch ends, located, where it
 /// leaves [min, max] (BifurcationKit's `p_min`/`p_max`, for any coordinate).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CoordinateBound {
+    /// The coordinate's index.
     pub coordinate: usize,
+    /// Lower end (problem units).
     pub min: f64,
+    /// Upper end (problem units).
     pub max: f64,
 }
 
+/// What a watch looks for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum WatchKind {
+    /// A turning point of a linear combination of coordinates (say the piezo position
+    /// Z = δ + F/k of a spring-loaded sphere), located on a chart or at the switch between two
+    /// charts where its rate changes sign across the corner.
+    Fold(Linear),
+    /// A coordinate crossing a value (problem units).
+    Crossing {
+        /// The coordinate's index.
+        coordinate: usize,
+        /// The value.
+        value: f64,
+    },
+}
+
+/// An event the caller adds to every chart of a run (the problem's own events come from
+/// [`Problem::events`](super::Problem::events)); reported as a located event whose `watch` is
+/// this watch's index in [`Settings::watches`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Watch {
+    /// Its name in located events.
+    pub name: &'static str,
+    /// What is watched.
+    pub kind: WatchKind,
+    /// Whether the branch ends there.
+    pub terminate: bool,
+    /// Which sign changes count.
+    pub direction: Direction,
+}
+
+/// What a run keeps.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Record {
+    /// Every accepted point, with the located events in arclength order (a path).
+    #[default]
+    Points,
+    /// The start and the located events only (pull-off values: no point is stored).
+    EventsOnly,
+}
+
 /// Settings of one continuation run.
+///
+/// ```
+/// use pulloff::continuation::{Record, Settings};
+///
+/// let settings = Settings { ds_max: 0.05, record: Record::EventsOnly, ..Settings::default() };
+/// assert!(settings.validate().is_ok());
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings {
-    /// First step size (scaled arclength).
+    /// First step size (scaled arclength; BifurcationKit's `ds`).
     pub ds: f64,
     /// Smallest step before the run gives up (`dsmin`).
     pub ds_min: f64,
@@ -31,14 +83,47 @@ pub struct Settings {
     pub max_newton_iterations: usize,
     /// Largest angle (radians) between successive tangents; a larger one rejects the step.
     pub max_angle: f64,
-    /// Events and folds are located to this scaled arclength.
+    /// Events and folds are bracketed to this scaled arclength before their Newton refinement.
     pub event_tolerance: f64,
     /// Largest scaled arclength of a branch (the run ends exactly there).
     pub max_arclength: f64,
-    /// Keep every accepted point (a path), or only the located events (pull-off values).
-    pub store_points: bool,
+    /// Points and events, or events only.
+    pub record: Record,
     /// Coordinates the branch must stay within.
     pub bounds: Vec<CoordinateBound>,
+    /// Events added to every chart.
+    pub watches: Vec<Watch>,
+    /// Newton diverges when the residual grows past this factor of its first value (and past
+    /// 1e-6): the step is rejected.
+    pub divergence_factor: f64,
+    /// A corrector that lands farther than this fraction of the step from its predictor has
+    /// jumped to another part of the curve crossing the same hyperplane (seen near the point
+    /// contact of dry, soft spheres): the step is rejected and halved.
+    pub max_corrector_drift: f64,
+    /// Smallest |cos| between the old tangent and the new chart's null vector for the old tangent
+    /// to orient it; below, the chart's entry must give a heading.
+    pub orientation_tolerance: f64,
+    /// A Jacobian whose row-normalised maximal minors all fall below this has no tangent
+    /// (rank-deficient: a branch point).
+    pub rank_tolerance: f64,
+    /// On the first step of a chart, an event whose value at the start lies within this many
+    /// `event_tolerance`s of zero is the event the chart was entered at, not a new one.
+    pub chart_start_margin: f64,
+    /// A refined event may lie this fraction of the step outside the step and still be accepted.
+    pub event_slack: f64,
+    /// A report event within this (scaled, max-norm) distance of the chart's end event is the
+    /// end itself touching zero, not a separate event.
+    pub event_merge_distance: f64,
+    /// Events are first bracketed to this fraction of the step, then refined by Newton.
+    pub event_bracket_fraction: f64,
+    /// Iterations of the Newton refinement of a located event.
+    pub refine_iterations: usize,
+    /// Extra Newton iterations (past `max_newton_iterations`) of a fold solve at fixed parameter.
+    pub fold_extra_iterations: usize,
+    /// Reject a step over which an event's value keeps its sign at both ends while a parabola
+    /// through its last three values dips through zero in between (two roots in one step, which
+    /// would cancel).
+    pub double_root_guard: bool,
 }
 
 impl Default for Settings {
@@ -54,76 +139,137 @@ impl Default for Settings {
             max_angle: 0.5,
             event_tolerance: 1e-13,
             max_arclength: f64::INFINITY,
-            store_points: true,
+            record: Record::Points,
             bounds: Vec::new(),
+            watches: Vec::new(),
+            divergence_factor: 1e4,
+            max_corrector_drift: 0.6,
+            orientation_tolerance: 1e-8,
+            rank_tolerance: 1e-13,
+            chart_start_margin: 1e3,
+            event_slack: 1e-6,
+            event_merge_distance: 1e-12,
+            event_bracket_fraction: 1e-3,
+            refine_iterations: 8,
+            fold_extra_iterations: 4,
+            double_root_guard: true,
         }
     }
 }
 
-fn check(
-    field: &'static str,
-    value: f64,
-    ok: bool,
-    allowed: &str,
-) -> Result<(), ContinuationError> {
-    if ok && !value.is_nan() {
-        Ok(())
-    } else {
-        Err(ContinuationError::InvalidSetting {
-            field,
-            value: value.to_string(),
-            allowed: allowed.to_string(),
-        })
+fn bad(field: &'static str, value: impl ToString, allowed: &'static str) -> ContinuationError {
+    ContinuationError::InvalidSetting {
+        field,
+        value: value.to_string(),
+        allowed: allowed.into(),
     }
 }
 
 impl Settings {
-    /// Checks every field against its allowed range.
+    /// Checks every field against its allowed range (messages are formatted only on failure).
     pub fn validate(&self) -> Result<(), ContinuationError> {
         let pos = |v: f64| v.is_finite() && v > 0.0;
-        check("ds_min", self.ds_min, pos(self.ds_min), "finite, > 0")?;
-        check(
-            "ds_max",
-            self.ds_max,
-            pos(self.ds_max) && self.ds_max >= self.ds_min,
-            &format!("finite, >= ds_min = {}", self.ds_min),
-        )?;
-        check(
-            "ds",
-            self.ds,
-            pos(self.ds) && self.ds >= self.ds_min && self.ds <= self.ds_max,
-            &format!("ds_min = {} <= ds <= ds_max = {}", self.ds_min, self.ds_max),
-        )?;
-        check(
-            "newton_tolerance",
-            self.newton_tolerance,
-            pos(self.newton_tolerance) && self.newton_tolerance < 1.0,
-            "0 < tolerance < 1",
-        )?;
-        check(
-            "newton_step_tolerance",
-            self.newton_step_tolerance,
-            pos(self.newton_step_tolerance) && self.newton_step_tolerance < 1.0,
-            "0 < tolerance < 1",
-        )?;
-        check(
-            "max_angle",
-            self.max_angle,
-            pos(self.max_angle) && self.max_angle < std::f64::consts::FRAC_PI_2,
-            "0 < max_angle < pi/2",
-        )?;
-        check(
-            "event_tolerance",
-            self.event_tolerance,
-            pos(self.event_tolerance) && self.event_tolerance < 1.0,
-            "0 < tolerance < 1",
-        )?;
-        check(
-            "max_arclength",
-            self.max_arclength,
-            self.max_arclength > 0.0,
-            "> 0 (may be infinite)",
-        )?;
+        let unit = |v: f64| pos(v) && v < 1.0;
+        let checks: [(&'static str, f64, bool, &'static str); 14] = [
+            ("ds_min", self.ds_min, pos(self.ds_min), "finite, > 0"),
+            (
+                "ds_max",
+                self.ds_max,
+                pos(self.ds_max) && self.ds_max >= self.ds_min,
+                "finite, >= ds_min",
+            ),
+            (
+                "ds",
+                self.ds,
+                pos(self.ds) && self.ds >= self.ds_min && self.ds <= self.ds_max,
+                "ds_min <= ds <= ds_max",
+            ),
+            (
+                "newton_tolerance",
+                self.newton_tolerance,
+                unit(self.newton_tolerance),
+                "0 < tolerance < 1",
+            ),
+            (
+                "newton_step_tolerance",
+                self.newton_step_tolerance,
+                unit(self.newton_step_tolerance),
+                "0 < tolerance < 1",
+            ),
+            (
+                "max_angle",
+                self.max_angle,
+                pos(self.max_angle) && self.max_angle < std::f64::consts::FRAC_PI_2,
+                "0 < max_angle < pi/2",
+            ),
+            (
+                "event_tolerance",
+                self.event_tolerance,
+                unit(self.event_tolerance),
+                "0 < tolerance < 1",
+            ),
+            (
+                "max_arclength",
+                self.max_arclength,
+                self.max_arclength > 0.0,
+                "> 0 (may be infinite)",
+            ),
+            (
+                "divergence_factor",
+                self.divergence_factor,
+                pos(self.divergence_factor) && self.divergence_factor > 1.0,
+                "finite, > 1",
+            ),
+            (
+                "max_corrector_drift",
+                self.max_corrector_drift,
+                pos(self.max_corrector_drift),
+                "finite, > 0",
+            ),
+            (
+                "orientation_tolerance",
+                self.orientation_tolerance,
+                unit(self.orientation_tolerance),
+                "0 < tolerance < 1",
+            ),
+            (
+                "rank_tolerance",
+                self.rank_tolerance,
+                unit(self.rank_tolerance),
+                "0 < tolerance < 1",
+            ),
+            (
+                "event_slack",
+                self.event_slack,
+                self.event_slack >= 0.0 && self.event_slack < 1.0,
+                "0 <= slack < 1",
+            ),
+            (
+                "event_bracket_fraction",
+                self.event_bracket_fraction,
+                unit(self.event_bracket_fraction),
+                "0 < fraction < 1",
+            ),
+        ];
+        for (field, value, ok, allowed) in checks {
+            if !ok {
+                return Err(bad(field, value, allowed));
+            }
+        }
+        if !(self.chart_start_margin >= 0.0 && self.chart_start_margin.is_finite()) {
+            return Err(bad(
+                "chart_start_margin",
+                self.chart_start_margin,
+                "finite, >= 0",
+            ));
+        }
+        if !(self.event_merge_distance >= 0.0 && self.event_merge_distance.is_finite()) {
+            return Err(bad(
+                "event_merge_distance",
+                self.event_merge_distance,
+                "finite, >= 0",
+            ));
+        }
         for b in &self.bounds {
             if !(b.min < b.max) {
                 return Err(ContinuationError::InvalidSetting {
@@ -133,19 +279,27 @@ impl Settings {
                 });
             }
         }
-        if self.max_newton_iterations < 1 {
-            return Err(ContinuationError::InvalidSetting {
-                field: "max_newton_iterations",
-                value: self.max_newton_iterations.to_string(),
-                allowed: ">= 1".into(),
-            });
+        for w in &self.watches {
+            let ok = match w.kind {
+                WatchKind::Fold(l) => l.weights.iter().all(|v| v.is_finite()),
+                WatchKind::Crossing { value, .. } => value.is_finite(),
+            };
+            if !ok {
+                return Err(ContinuationError::InvalidSetting {
+                    field: "watches",
+                    value: format!("{:?}", w.kind),
+                    allowed: "finite weights and values".into(),
+                });
+            }
         }
-        if self.max_steps < 1 {
-            return Err(ContinuationError::InvalidSetting {
-                field: "max_steps",
-                value: self.max_steps.to_string(),
-                allowed: ">= 1".into(),
-            });
+        for (field, value) in [
+            ("max_newton_iterations", self.max_newton_iterations),
+            ("max_steps", self.max_steps),
+            ("refine_iterations", self.refine_iterations),
+        ] {
+            if value < 1 {
+                return Err(bad(field, value, ">= 1"));
+            }
         }
         Ok(())
     }

@@ -1,17 +1,47 @@
-//! Bradley's rigid sphere with a meniscus (PHYSICS.md): no deformation, a = 0. In contact
-//! (δ = 0) any load above −4πRγ cos θ is carried; past it the sphere leaves on the water bridge
-//! of (10), identical to the meniscus model's bridge branch. Coordinates (P, A, Δ, u).
+//! Bradley's rigid sphere with a meniscus (docs/physics.md, "Classical models"): no deformation,
+//! a = 0. In contact (δ = 0) any load above −4πRγ cos θ is carried; past it the sphere leaves on
+//! the water bridge of (10), identical to the meniscus model's bridge branch. Coordinates
+//! (P, A, Δ, u).
 
 use std::f64::consts::PI;
 
 use nalgebra::{matrix, vector, SMatrix, SVector};
+use schemars::JsonSchema;
+use serde::Deserialize;
 
-use crate::continuation::{ChartEntry, ChartId, Event, EventAction, Heading, Problem, Start};
+use crate::continuation::{
+    Chart, ChartEntry, Event, EventAction, Heading, NoIndicator, Problem, Record, Start,
+};
 
 use super::meniscus::{Geometry, Params};
-use super::{Derived, LandmarkSpec, Model, ModelError, ModelKind, Roles, State};
+use super::path::{path_run, LandmarkSpec, PathModel, PathRequest, Roles, Run, APPROACH, FORCE};
+use super::{
+    Conditions, Derived, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile,
+    Rgb, State,
+};
 
-#[derive(Clone, Debug)]
+/// Bradley's two charts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BradleyChart {
+    /// The rigid contact at δ = 0.
+    Contact,
+    /// The water bridge.
+    Bridge,
+}
+
+impl Chart for BradleyChart {
+    fn name(self) -> &'static str {
+        match self {
+            BradleyChart::Contact => "rigid contact",
+            BradleyChart::Bridge => "bridge",
+        }
+    }
+}
+
+const WIDTH: usize = 3;
+
+/// Bradley's path problem.
+#[derive(Clone, Copy, Debug)]
 pub struct Bradley {
     p: Params,
     /// Bridge width at the point contact, u_D = A₁(D).
@@ -19,10 +49,14 @@ pub struct Bradley {
     /// P at which the contact lets go: −(πλ/2) u_D².
     contact_force: f64,
     scales: SVector<f64, 4>,
-    events: [Vec<Event>; 2],
+    contact_events: [Event<BradleyChart, NoIndicator>; 1],
 }
 
+const BRIDGE_EVENTS: [Event<BradleyChart, NoIndicator>; 1] =
+    [Event::fold("H", APPROACH, EventAction::Terminate)];
+
 impl Bradley {
+    /// The model at `derived` with `geometry`.
     pub fn new(derived: &Derived, geometry: Geometry) -> Self {
         let p = Params::new(derived, geometry);
         let u_contact = p.bridge_width(0.0, 1.0);
@@ -32,15 +66,12 @@ impl Bradley {
             u_contact,
             contact_force,
             scales: vector![2.0, 1.0, p.zbar, u_contact],
-            events: [
-                vec![Event::crossing(
-                    "D",
-                    0,
-                    contact_force,
-                    EventAction::SwitchChart(1),
-                )],
-                vec![Event::fold("H", 2, EventAction::Terminate)],
-            ],
+            contact_events: [Event::crossing(
+                "D",
+                FORCE,
+                contact_force,
+                EventAction::SwitchChart(BradleyChart::Bridge),
+            )],
         }
     }
 }
@@ -61,50 +92,46 @@ const LANDMARKS: [LandmarkSpec; 2] = [
 ];
 
 impl Problem<3, 4> for Bradley {
+    type Chart = BradleyChart;
+    type Indicator = NoIndicator;
     fn coordinate_names(&self) -> [&'static str; 4] {
         ["force", "contact_radius", "approach", "meniscus_radius"]
     }
-    fn chart_names(&self) -> &[&'static str] {
-        &["rigid contact", "bridge"]
-    }
-    fn residual(&self, chart: ChartId, x: &SVector<f64, 4>) -> SVector<f64, 3> {
-        if chart == 0 {
-            vector![x[1], x[2], x[3] - self.u_contact]
-        } else {
-            self.p.bridge_residual(x)
+    fn residual(&self, chart: BradleyChart, x: &SVector<f64, 4>) -> SVector<f64, 3> {
+        match chart {
+            BradleyChart::Contact => vector![x[1], x[2], x[WIDTH] - self.u_contact],
+            BradleyChart::Bridge => self.p.bridge_residual(x),
         }
     }
-    fn jacobian(&self, chart: ChartId, x: &SVector<f64, 4>) -> SMatrix<f64, 3, 4> {
-        if chart == 0 {
-            matrix![
+    fn jacobian(&self, chart: BradleyChart, x: &SVector<f64, 4>) -> SMatrix<f64, 3, 4> {
+        match chart {
+            BradleyChart::Contact => matrix![
                 0.0, 1.0, 0.0, 0.0;
                 0.0, 0.0, 1.0, 0.0;
                 0.0, 0.0, 0.0, 1.0
-            ]
-        } else {
-            self.p.bridge_jacobian(x)
+            ],
+            BradleyChart::Bridge => self.p.bridge_jacobian(x),
         }
     }
     fn scales(&self) -> SVector<f64, 4> {
         self.scales
     }
-    fn events(&self, chart: ChartId) -> &[Event] {
-        &self.events[chart.min(1)]
+    fn events(&self, chart: BradleyChart) -> &[Event<BradleyChart, NoIndicator>] {
+        match chart {
+            BradleyChart::Contact => &self.contact_events,
+            BradleyChart::Bridge => &BRIDGE_EVENTS,
+        }
     }
-    fn enter_chart(&self, _: ChartId, _: ChartId, x: &SVector<f64, 4>) -> ChartEntry<4> {
+    fn enter_chart(&self, _: BradleyChart, _: BradleyChart, x: &SVector<f64, 4>) -> ChartEntry<4> {
         ChartEntry {
-            point: vector![self.contact_force, 0.0, 0.0, x[3]],
-            heading: Some(Heading::decreasing(2)),
+            point: vector![self.contact_force, 0.0, 0.0, x[WIDTH]],
+            heading: Some(Heading::decreasing(APPROACH)),
         }
     }
 }
 
-impl Model<3, 4> for Bradley {
-    fn kind(&self) -> ModelKind {
-        ModelKind::Bradley
-    }
-
-    fn start(&self, force: f64) -> Result<Start<4>, ModelError> {
+impl PathModel<3, 4> for Bradley {
+    fn start(&self, force: f64) -> Result<Start<BradleyChart, 4>, ModelError> {
         if !(force > self.contact_force) {
             return Err(ModelError::Start {
                 force,
@@ -115,23 +142,88 @@ impl Model<3, 4> for Bradley {
             });
         }
         Ok(Start {
-            chart: 0,
+            chart: BradleyChart::Contact,
             point: vector![force, 0.0, 0.0, self.u_contact],
-            fixed: 0,
-            heading: Heading::decreasing(0),
+            fixed: FORCE,
+            heading: Heading::decreasing(FORCE),
         })
     }
 
-    fn state(&self, _: ChartId, x: &SVector<f64, 4>) -> State {
+    fn state(&self, _: BradleyChart, x: &SVector<f64, 4>) -> State {
         State {
-            force: x[0],
+            force: x[FORCE],
             contact_radius: 0.0,
-            approach: x[2],
-            meniscus_radius: Some(x[3]),
+            approach: x[APPROACH],
+            meniscus_radius: Some(x[WIDTH]),
         }
     }
 
     fn landmarks(&self) -> &[LandmarkSpec] {
         &LANDMARKS
+    }
+}
+
+/// Bradley's options in a scene.
+#[derive(Clone, Copy, Debug, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct BradleyOptions {
+    /// The sphere's shape; "paraboloid" by default.
+    #[serde(default)]
+    pub geometry: Option<Geometry>,
+}
+
+/// Bradley's model as the rest of the program sees it.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct BradleyModel {
+    /// The sphere's shape.
+    pub geometry: Geometry,
+}
+
+impl ModelFamily for BradleyModel {
+    const KIND: &'static str = "bradley";
+    const SUMMARY: &'static str = "Bradley: a rigid sphere held by the meniscus, then its bridge";
+    type Options = BradleyOptions;
+    fn build(options: BradleyOptions) -> Result<ModelRef, InputError> {
+        Ok(std::sync::Arc::new(BradleyModel {
+            geometry: options.geometry.unwrap_or_default(),
+        }))
+    }
+}
+
+/// Its registration.
+pub const FAMILY: Family = Family::of::<BradleyModel>();
+
+impl Model for BradleyModel {
+    fn kind(&self) -> &'static str {
+        BradleyModel::KIND
+    }
+    fn tag(&self) -> String {
+        match self.geometry {
+            Geometry::Paraboloid => "bradley".into(),
+            Geometry::Sphere => "bradley-sphere".into(),
+        }
+    }
+    fn label(&self) -> String {
+        "Bradley".into()
+    }
+    fn colour(&self) -> Rgb {
+        Rgb(20, 140, 60)
+    }
+    fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        let d = conditions.derive()?;
+        path_run(&Bradley::new(&d, self.geometry), &d, request, Record::Points, Vec::new())
+    }
+    fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        let d = conditions.derive()?;
+        let model = Bradley::new(&d, self.geometry);
+        path_run(&model, &d, request, Record::EventsOnly, Vec::new())
+    }
+    fn profile(&self, conditions: &Conditions, force: f64) -> Result<Profile, ModelError> {
+        let d = conditions.derive()?;
+        let shape = self.geometry.shape(&d);
+        // The rigid sphere at δ = 0 whatever the load.
+        Ok(Profile::new(&d, force / d.units.force, 0.0, None, move |rho| {
+            shape.height(rho * rho).0
+        }))
     }
 }

@@ -1,16 +1,47 @@
-//! DMT in Maugis' version (PHYSICS.md): P = A³ − 2, Δ = A² in contact; out of contact the force
-//! stays −2 (−2πwR) for every Δ ≤ 0 (infinite range). Coordinates (P, A, Δ); charts contact and
-//! bridge, joined at the point contact D, which is the pull-off under either control.
+//! DMT in Maugis' version (docs/physics.md, (45)–(46)): P = A³ − 2, Δ = A² in contact; out of
+//! contact the force stays −2 (−2πwR) for every Δ ≤ 0 (infinite range). Coordinates (P, A, Δ);
+//! charts contact and bridge, joined at the point contact D, which is the pull-off under either
+//! control.
 
 use nalgebra::{matrix, vector, SMatrix, SVector};
+use schemars::JsonSchema;
+use serde::Deserialize;
 
-use crate::continuation::{ChartEntry, ChartId, Event, EventAction, Heading, Problem, Start};
+use crate::continuation::{
+    Chart, ChartEntry, Event, EventAction, Heading, NoIndicator, Problem, Record, Start,
+};
 
-use super::{LandmarkSpec, Model, ModelError, ModelKind, Roles, State};
+use super::gap::Shape;
+use super::path::{path_run, LandmarkSpec, PathModel, PathRequest, Roles, Run, APPROACH};
+use super::{
+    Conditions, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile, Rgb, State,
+};
 
-#[derive(Clone, Debug)]
+/// DMT's two charts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DmtChart {
+    /// In contact, A > 0.
+    Contact,
+    /// Out of contact, at constant force.
+    Bridge,
+}
+
+impl Chart for DmtChart {
+    fn name(self) -> &'static str {
+        match self {
+            DmtChart::Contact => "contact",
+            DmtChart::Bridge => "bridge",
+        }
+    }
+}
+
+const RADIUS: usize = 1;
+
+/// The DMT path problem.
+#[derive(Clone, Copy, Debug)]
 pub struct Dmt {
-    events: [Vec<Event>; 2],
+    contact_events: [Event<DmtChart, NoIndicator>; 1],
+    bridge_events: [Event<DmtChart, NoIndicator>; 1],
     scales: SVector<f64, 3>,
 }
 
@@ -21,15 +52,18 @@ impl Dmt {
         Self {
             // The bridge is drawn over Δ ∈ [−extent, 0]: weigh it as one unit of arclength.
             scales: vector![2.0, 1.0, bridge_extent.abs().max(1.0)],
-            events: [
-                vec![Event::crossing("D", 1, 0.0, EventAction::SwitchChart(1))],
-                vec![Event::crossing(
-                    "end",
-                    2,
-                    -bridge_extent.abs(),
-                    EventAction::Terminate,
-                )],
-            ],
+            contact_events: [Event::crossing(
+                "D",
+                RADIUS,
+                0.0,
+                EventAction::SwitchChart(DmtChart::Bridge),
+            )],
+            bridge_events: [Event::crossing(
+                "end",
+                APPROACH,
+                -bridge_extent.abs(),
+                EventAction::Terminate,
+            )],
         }
     }
 }
@@ -43,48 +77,44 @@ const LANDMARKS: [LandmarkSpec; 1] = [LandmarkSpec {
 }];
 
 impl Problem<2, 3> for Dmt {
+    type Chart = DmtChart;
+    type Indicator = NoIndicator;
     fn coordinate_names(&self) -> [&'static str; 3] {
         ["force", "contact_radius", "approach"]
     }
-    fn chart_names(&self) -> &[&'static str] {
-        &["contact", "bridge"]
-    }
-    fn residual(&self, chart: ChartId, x: &SVector<f64, 3>) -> SVector<f64, 2> {
-        let a = x[1];
-        if chart == 0 {
-            vector![x[0] - a * a * a + 2.0, x[2] - a * a]
-        } else {
-            vector![a, x[0] + 2.0]
+    fn residual(&self, chart: DmtChart, x: &SVector<f64, 3>) -> SVector<f64, 2> {
+        let a = x[RADIUS];
+        match chart {
+            DmtChart::Contact => vector![x[0] - a * a * a + 2.0, x[2] - a * a],
+            DmtChart::Bridge => vector![a, x[0] + 2.0],
         }
     }
-    fn jacobian(&self, chart: ChartId, x: &SVector<f64, 3>) -> SMatrix<f64, 2, 3> {
-        let a = x[1];
-        if chart == 0 {
-            matrix![1.0, -3.0 * a * a, 0.0; 0.0, -2.0 * a, 1.0]
-        } else {
-            matrix![0.0, 1.0, 0.0; 1.0, 0.0, 0.0]
+    fn jacobian(&self, chart: DmtChart, x: &SVector<f64, 3>) -> SMatrix<f64, 2, 3> {
+        let a = x[RADIUS];
+        match chart {
+            DmtChart::Contact => matrix![1.0, -3.0 * a * a, 0.0; 0.0, -2.0 * a, 1.0],
+            DmtChart::Bridge => matrix![0.0, 1.0, 0.0; 1.0, 0.0, 0.0],
         }
     }
     fn scales(&self) -> SVector<f64, 3> {
         self.scales
     }
-    fn events(&self, chart: ChartId) -> &[Event] {
-        &self.events[chart.min(1)]
+    fn events(&self, chart: DmtChart) -> &[Event<DmtChart, NoIndicator>] {
+        match chart {
+            DmtChart::Contact => &self.contact_events,
+            DmtChart::Bridge => &self.bridge_events,
+        }
     }
-    fn enter_chart(&self, _: ChartId, _: ChartId, x: &SVector<f64, 3>) -> ChartEntry<3> {
+    fn enter_chart(&self, _: DmtChart, _: DmtChart, x: &SVector<f64, 3>) -> ChartEntry<3> {
         ChartEntry {
             point: vector![x[0], 0.0, 0.0],
-            heading: Some(Heading::decreasing(2)),
+            heading: Some(Heading::decreasing(APPROACH)),
         }
     }
 }
 
-impl Model<2, 3> for Dmt {
-    fn kind(&self) -> ModelKind {
-        ModelKind::Dmt
-    }
-
-    fn start(&self, force: f64) -> Result<Start<3>, ModelError> {
+impl PathModel<2, 3> for Dmt {
+    fn start(&self, force: f64) -> Result<Start<DmtChart, 3>, ModelError> {
         if !(force > -2.0) {
             return Err(ModelError::Start {
                 force,
@@ -93,17 +123,21 @@ impl Model<2, 3> for Dmt {
         }
         let a = (force + 2.0).cbrt();
         Ok(Start {
-            chart: 0,
+            chart: DmtChart::Contact,
             point: vector![force, a, a * a],
-            fixed: 1,
-            heading: Heading::decreasing(1),
+            fixed: RADIUS,
+            heading: Heading::decreasing(RADIUS),
         })
     }
 
-    fn state(&self, chart: ChartId, x: &SVector<f64, 3>) -> State {
+    fn state(&self, chart: DmtChart, x: &SVector<f64, 3>) -> State {
         State {
             force: x[0],
-            contact_radius: if chart == 0 { x[1] } else { 0.0 },
+            contact_radius: if chart == DmtChart::Contact {
+                x[RADIUS]
+            } else {
+                0.0
+            },
             approach: x[2],
             meniscus_radius: None,
         }
@@ -112,12 +146,72 @@ impl Model<2, 3> for Dmt {
     fn landmarks(&self) -> &[LandmarkSpec] {
         &LANDMARKS
     }
+}
 
-    fn warnings(&self) -> Vec<String> {
-        vec![
-            "dmt: the constant-force branch has infinite range; the fixed-grips value is the \
-              force first reached at a = 0, held for every delta <= 0 (the sphere never separates)"
-                .into(),
-        ]
+/// DMT has no options.
+#[derive(Clone, Debug, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DmtOptions {}
+
+/// The DMT model as the rest of the program sees it.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct DmtModel;
+
+impl ModelFamily for DmtModel {
+    const KIND: &'static str = "dmt";
+    const SUMMARY: &'static str =
+        "Derjaguin-Muller-Toporov (Maugis' version): constant force -2 pi w R outside contact";
+    type Options = DmtOptions;
+    fn build(_: DmtOptions) -> Result<ModelRef, InputError> {
+        Ok(std::sync::Arc::new(DmtModel))
+    }
+}
+
+/// Its registration.
+pub const FAMILY: Family = Family::of::<DmtModel>();
+
+const INFINITE_RANGE: &str = "dmt: the constant-force branch has infinite range; the \
+     fixed-grips value is the force first reached at a = 0, held for every delta <= 0 (the \
+     sphere never separates)";
+
+impl DmtModel {
+    fn run(
+        conditions: &Conditions,
+        request: &PathRequest,
+        record: Record,
+    ) -> Result<Run, ModelError> {
+        let d = conditions.derive()?;
+        // The constant-force branch is drawn as far as the meniscus would reach, z*.
+        let model = Dmt::new(d.meniscus_height_maugis());
+        path_run(&model, &d, request, record, vec![INFINITE_RANGE.into()])
+    }
+}
+
+impl Model for DmtModel {
+    fn kind(&self) -> &'static str {
+        DmtModel::KIND
+    }
+    fn label(&self) -> String {
+        "DMT".into()
+    }
+    fn colour(&self) -> Rgb {
+        Rgb(210, 40, 40)
+    }
+    fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        Self::run(conditions, request, Record::Points)
+    }
+    fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        Self::run(conditions, request, Record::EventsOnly)
+    }
+    fn profile(&self, conditions: &Conditions, force: f64) -> Result<Profile, ModelError> {
+        let d = conditions.derive()?;
+        let p = force / d.units.force;
+        if !(p > -2.0) {
+            return Err(ModelError::Start {
+                force: p,
+                reason: "DMT has no contact below P = -2".into(),
+            });
+        }
+        Ok(Profile::hertz(&d, p, (p + 2.0).cbrt(), None, Shape::PARABOLOID))
     }
 }

@@ -1,32 +1,40 @@
-//! JKR (PHYSICS.md, "Models it is compared against") in Maugis units:
+//! JKR (docs/physics.md, "Classical models", (42)–(44)) in Maugis units:
 //! P = A³ − √(6A³), Δ = A² − (2/3)√(6A). Traced in b = √A, in which the path is smooth through
 //! its end A = 0: coordinates (P, b, Δ), G = (P − b⁶ + √6 b³, Δ − b⁴ + (2/3)√6 b).
 //! Fixed load P at the fold of P (A³ = 3/2), fixed grips P′ at the fold of Δ (A³ = 1/6).
 
+use std::f64::consts::{FRAC_2_PI, PI};
+
 use nalgebra::{matrix, vector, SMatrix, SVector};
+use schemars::JsonSchema;
+use serde::Deserialize;
 
-use crate::continuation::{ChartId, Event, EventAction, Heading, Parametric, Problem, Start};
+use crate::continuation::{
+    lens, Event, EventAction, FoldCondition, Heading, NoIndicator, OneChart, Problem, Record,
+    Settings, Start,
+};
 
-use super::{stable_root, LandmarkSpec, Model, ModelError, ModelKind, Roles, State};
+use super::gap::hertz_gap;
+use super::locus::{fold_locus, FoldSpec, LambdaFamily};
+use super::path::{path_run, stable_root, LandmarkSpec, PathModel, PathRequest, Roles, Run};
+use super::{
+    Conditions, Family, InputError, Locus, Model, ModelError, ModelFamily, ModelRef, Profile,
+    Rgb, State, Sweep,
+};
 
 const SQRT6: f64 = 2.449_489_742_783_178;
+/// Coordinate 1: b = √A.
+const ROOT_RADIUS: usize = 1;
 
-#[derive(Clone, Debug)]
-pub struct Jkr {
-    events: Vec<Event>,
-}
+/// The JKR path problem (no parameter: in Maugis units JKR is one curve).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Jkr;
 
-impl Default for Jkr {
-    fn default() -> Self {
-        Self {
-            events: vec![
-                Event::fold("fixed load", 0, EventAction::Report),
-                Event::fold("fixed grips", 2, EventAction::Report),
-                Event::crossing("end", 1, 0.0, EventAction::Terminate),
-            ],
-        }
-    }
-}
+const EVENTS: [Event<OneChart, NoIndicator>; 3] = [
+    Event::fold("fixed load", 0, EventAction::Report),
+    Event::fold("fixed grips", 2, EventAction::Report),
+    Event::crossing("end", ROOT_RADIUS, 0.0, EventAction::Terminate),
+];
 
 impl Jkr {
     /// P(A) on the contact branch.
@@ -38,6 +46,12 @@ impl Jkr {
     pub fn approach(a: f64) -> f64 {
         a * a - 2.0 / 3.0 * (6.0 * a).sqrt()
     }
+}
+
+/// JKR gap at x = r/a ≥ 1: Hertz (3) plus the punch, (2/3)√(6A)(1 − (2/π) arcsin(1/x)).
+pub fn jkr_gap(a: f64, x: f64) -> f64 {
+    let hertz = hertz_gap(a, a * (x * x - 1.0).sqrt()).value / PI;
+    hertz + 2.0 / 3.0 * (6.0 * a).sqrt() * (1.0 - FRAC_2_PI * (1.0 / x).asin())
 }
 
 const LANDMARKS: [LandmarkSpec; 3] = [
@@ -62,19 +76,21 @@ const LANDMARKS: [LandmarkSpec; 3] = [
 ];
 
 impl Problem<2, 3> for Jkr {
+    type Chart = OneChart;
+    type Indicator = NoIndicator;
     fn coordinate_names(&self) -> [&'static str; 3] {
         ["force", "sqrt_contact_radius", "approach"]
     }
-    fn residual(&self, _: ChartId, x: &SVector<f64, 3>) -> SVector<f64, 2> {
-        let b = x[1];
+    fn residual(&self, _: OneChart, x: &SVector<f64, 3>) -> SVector<f64, 2> {
+        let b = x[ROOT_RADIUS];
         let b3 = b * b * b;
         vector![
             x[0] - b3 * b3 + SQRT6 * b3,
             x[2] - b3 * b + 2.0 / 3.0 * SQRT6 * b
         ]
     }
-    fn jacobian(&self, _: ChartId, x: &SVector<f64, 3>) -> SMatrix<f64, 2, 3> {
-        let b = x[1];
+    fn jacobian(&self, _: OneChart, x: &SVector<f64, 3>) -> SMatrix<f64, 2, 3> {
+        let b = x[ROOT_RADIUS];
         let b2 = b * b;
         matrix![
             1.0, -6.0 * b2 * b2 * b + 3.0 * SQRT6 * b2, 0.0;
@@ -84,45 +100,27 @@ impl Problem<2, 3> for Jkr {
     fn scales(&self) -> SVector<f64, 3> {
         vector![1.5, 1.0, 1.0]
     }
-    fn events(&self, _: ChartId) -> &[Event] {
-        &self.events
+    fn events(&self, _: OneChart) -> &[Event<OneChart, NoIndicator>] {
+        &EVENTS
     }
 }
 
-/// JKR in Maugis units has no parameter: a fold curve of it in any parameter is a line, and its
-/// SI locus (against E, R or w) comes from the units alone.
-impl Parametric<2, 3> for Jkr {
-    fn parameter_name(&self) -> &'static str {
-        "ln_lambda"
-    }
-    fn residual_at(&self, c: ChartId, x: &SVector<f64, 3>, _: f64) -> SVector<f64, 2> {
-        self.residual(c, x)
-    }
-    fn jacobian_at(&self, c: ChartId, x: &SVector<f64, 3>, _: f64) -> SMatrix<f64, 2, 3> {
-        self.jacobian(c, x)
-    }
-}
-
-impl Model<2, 3> for Jkr {
-    fn kind(&self) -> ModelKind {
-        ModelKind::Jkr
-    }
-
-    fn start(&self, force: f64) -> Result<Start<3>, ModelError> {
+impl PathModel<2, 3> for Jkr {
+    fn start(&self, force: f64) -> Result<Start<OneChart, 3>, ModelError> {
         let a = stable_root(force, |a| Some(Jkr::force(a)), 1.0)
             .map_err(|reason| ModelError::Start { force, reason })?;
         Ok(Start {
-            chart: 0,
+            chart: OneChart,
             point: vector![Jkr::force(a), a.sqrt(), Jkr::approach(a)],
-            fixed: 1,
-            heading: Heading::decreasing(1),
+            fixed: ROOT_RADIUS,
+            heading: Heading::decreasing(ROOT_RADIUS),
         })
     }
 
-    fn state(&self, _: ChartId, x: &SVector<f64, 3>) -> State {
+    fn state(&self, _: OneChart, x: &SVector<f64, 3>) -> State {
         State {
             force: x[0],
-            contact_radius: x[1] * x[1],
+            contact_radius: x[ROOT_RADIUS] * x[ROOT_RADIUS],
             approach: x[2],
             meniscus_radius: None,
         }
@@ -130,5 +128,87 @@ impl Model<2, 3> for Jkr {
 
     fn landmarks(&self) -> &[LandmarkSpec] {
         &LANDMARKS
+    }
+}
+
+/// JKR has no options.
+#[derive(Clone, Debug, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct JkrOptions {}
+
+/// The JKR model as the rest of the program sees it.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct JkrModel;
+
+impl ModelFamily for JkrModel {
+    const KIND: &'static str = "jkr";
+    const SUMMARY: &'static str = "Johnson-Kendall-Roberts, work of adhesion 2 gamma cos(theta)";
+    type Options = JkrOptions;
+    fn build(_: JkrOptions) -> Result<ModelRef, InputError> {
+        Ok(std::sync::Arc::new(JkrModel))
+    }
+}
+
+/// Its registration.
+pub const FAMILY: Family = Family::of::<JkrModel>();
+
+impl Model for JkrModel {
+    fn kind(&self) -> &'static str {
+        JkrModel::KIND
+    }
+    fn label(&self) -> String {
+        "JKR".into()
+    }
+    fn colour(&self) -> Rgb {
+        Rgb(30, 90, 220)
+    }
+
+    fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        path_run(&Jkr, &conditions.derive()?, request, Record::Points, Vec::new())
+    }
+
+    fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        path_run(&Jkr, &conditions.derive()?, request, Record::EventsOnly, Vec::new())
+    }
+
+    fn profile(&self, conditions: &Conditions, force: f64) -> Result<Profile, ModelError> {
+        let d = conditions.derive()?;
+        let p = force / d.units.force;
+        let b = Jkr.start(p)?.point[ROOT_RADIUS];
+        let a = b * b;
+        Ok(Profile::new(&d, p, a, None, move |rho| jkr_gap(a, rho / a)))
+    }
+
+    /// Every sweep: JKR in Maugis units has no parameter at all.
+    fn lambda_family(&self, _: Sweep) -> bool {
+        true
+    }
+
+    fn locus(
+        &self,
+        base: &Conditions,
+        sweep: Sweep,
+        values: &[f64],
+        settings: &Settings,
+    ) -> Result<Locus, ModelError> {
+        // A fold curve of JKR in ln λ is a line: the lens changes nothing.
+        let run = |name: &'static str, coordinate: usize| {
+            move |ln: &[f64], range: (f64, f64)| {
+                let unchanged = lens("ln_lambda", move |_: &Jkr| range.0, |j: &Jkr, _| *j);
+                let spec = FoldSpec {
+                    landmark: name,
+                    condition: FoldCondition::coordinate(coordinate),
+                    ends: vec![],
+                };
+                fold_locus(&Jkr, unchanged, &spec, range, ln, settings)
+            }
+        };
+        let family = LambdaFamily {
+            base,
+            sweep,
+            values,
+            settings,
+        };
+        family.locus(&run("fixed load", 0), Some(&run("fixed grips", 2)))
     }
 }

@@ -1,16 +1,19 @@
-//! Pull-off loci: a fold of a model's path continued in ln λ by the engine's fold curve, then
-//! read off at requested parameter values. One λ-family serves every sweep whose inputs enter
-//! the model only through λ (humidity, modulus, radius or contact angle for the paraboloid
-//! meniscus, Maugis–Dugdale and JKR); the SI values follow from each point's own units.
+//! Pull-off loci: a fold of a model's path continued in a parameter by the engine's fold curve,
+//! then read off at requested values; or, for a model whose pull-off is not a fold, one pull-off
+//! run per value. One λ-family serves every sweep whose inputs enter the model only through λ
+//! (humidity, modulus, radius or contact angle for the paraboloid meniscus, Maugis–Dugdale and
+//! JKR); the SI values then follow from each point's own units.
 
 use nalgebra::SVector;
 
 use crate::continuation::{
-    continuation, continuation_partial, CoordinateBound, Event, EventAction, FoldCondition,
-    FoldCurve, Heading, Parametric, Settings, Start, Stats, Termination,
+    continuation, continuation_partial, split_parameter, with_parameter, CoordinateBound, Event,
+    FoldCondition, FoldCurve, Heading, Lens, NoIndicator, OneChart, Problem, Record, Settings,
+    Start, Stats, Termination,
 };
 
-use super::{Conditions, Derived, InputError, Model, ModelError, State};
+use super::path::{recording, PathModel, PathRequest, Pulloffs};
+use super::{Conditions, Derived, InputError, Model, ModelError, SiState, State};
 
 /// A parameter a locus runs over, and how λ depends on it (all other inputs held).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -26,6 +29,7 @@ pub enum Sweep {
 }
 
 impl Sweep {
+    /// Its name in scenes and outputs.
     pub fn name(self) -> &'static str {
         match self {
             Sweep::RelativeHumidity => "relative_humidity",
@@ -47,6 +51,7 @@ impl Sweep {
         c
     }
 
+    /// The derived quantities at `value`.
     pub fn derive(self, base: &Conditions, value: f64) -> Result<Derived, InputError> {
         self.conditions(base, value).derive()
     }
@@ -66,66 +71,152 @@ impl Sweep {
     }
 }
 
-/// A point of a fold's locus (Maugis units at its own λ).
+/// One point of a locus in SI.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LocusEntry {
+    /// The parameter's value.
+    pub value: f64,
+    /// The derived quantities there.
+    pub derived: Derived,
+    /// Both pull-offs (`None` where one does not exist).
+    pub pulloffs: Pulloffs<SiState>,
+    /// A value the caller asked for (else a point where the fold continuation landed).
+    pub requested: bool,
+}
+
+/// An event on a fold curve: a cusp, or the fold leaving the model's domain.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LocusEvent {
+    /// The event's name.
+    pub name: &'static str,
+    /// "fixed_load" or "fixed_grips".
+    pub pulloff: &'static str,
+    /// The parameter's value there.
+    pub value: f64,
+    /// λ there.
+    pub lambda: f64,
+    /// The state (SI).
+    pub state: SiState,
+}
+
+/// A model's pull-offs against one parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Locus {
+    /// The requested values in their order, then the points where the continuation landed, all
+    /// sorted by value.
+    pub entries: Vec<LocusEntry>,
+    /// Events on the fold curves.
+    pub events: Vec<LocusEvent>,
+    /// Warnings.
+    pub warnings: Vec<String>,
+    /// Work counters.
+    pub stats: Stats,
+    /// Whether the folds were continued (else computed point by point).
+    pub continued: bool,
+}
+
+/// The locus of `model` by one pull-off run per value (for a model whose pull-off is not a fold
+/// that can be continued).
+pub fn point_by_point<Mo: Model + ?Sized>(
+    model: &Mo,
+    base: &Conditions,
+    sweep: Sweep,
+    values: &[f64],
+    settings: &Settings,
+) -> Result<Locus, ModelError> {
+    let request = PathRequest {
+        settings: recording(settings, Record::EventsOnly),
+        start_force: 0.0,
+    };
+    let mut locus = Locus {
+        entries: Vec::with_capacity(values.len()),
+        events: Vec::new(),
+        warnings: vec![format!(
+            "{}: computed point by point (its pull-off is not a fold that can be continued)",
+            model.kind()
+        )],
+        stats: Stats::default(),
+        continued: false,
+    };
+    for &v in values {
+        let conditions = sweep.conditions(base, v);
+        match model.pulloff(&conditions, &request) {
+            Ok(r) => {
+                locus.stats += r.stats;
+                locus.entries.push(LocusEntry {
+                    value: v,
+                    derived: r.derived,
+                    pulloffs: r.pulloffs,
+                    requested: true,
+                });
+            }
+            Err(e) => locus
+                .warnings
+                .push(format!("at {} = {v}: {e}", sweep.name())),
+        }
+    }
+    Ok(locus)
+}
+
+/// A point of a fold's locus (Maugis units at its own parameter).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FoldPoint {
-    pub lambda: f64,
+    /// The lens parameter.
+    pub parameter: f64,
+    /// The state.
     pub state: State,
 }
 
-/// A fold continued in λ.
+/// A fold continued in a parameter.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FoldLocus {
-    /// Where the continuation landed, in increasing λ.
+    /// Where the continuation landed, in increasing parameter.
     pub accepted: Vec<FoldPoint>,
-    /// At the requested λ values, in their order (`None` where the fold does not exist).
+    /// At the requested parameter values, in their order (`None` where the fold does not exist).
     pub sampled: Vec<Option<FoldPoint>>,
-    /// Events on the fold curve: a cusp, or the fold leaving the domain (its λ and state).
+    /// Events on the fold curve: a cusp, or the fold leaving the domain.
     pub events: Vec<(&'static str, FoldPoint)>,
+    /// Work counters.
     pub stats: Stats,
 }
 
 /// How to find and continue one fold of a model.
 #[derive(Clone, Debug)]
-pub struct FoldSpec {
+pub struct FoldSpec<I> {
     /// The event of the model's own path that marks the fold (e.g. "C").
     pub landmark: &'static str,
-    pub condition: FoldCondition,
+    /// Its condition.
+    pub condition: FoldCondition<I>,
     /// Events on the fold curve that end it (e.g. the fold reaching A = 0).
-    pub ends: Vec<Event>,
+    pub ends: Vec<Event<OneChart, NoIndicator>>,
 }
 
-/// Continues the fold `spec` of `model` (built at λ₀ = its own λ) in ln λ over [λ_lo, λ_hi]
-/// (λ₀ inside), and reads it at `requested` λ values.
-pub fn fold_locus<
-    Mo: Model<M, N> + Parametric<M, N>,
-    const M: usize,
-    const N: usize,
-    const M1: usize,
-    const N1: usize,
->(
+/// Continues the fold `spec` of `model` in the parameter of `lens` over [lo, hi] (the model's
+/// own value inside), and reads it at `requested` parameter values.
+pub fn fold_locus<Mo, L, const M: usize, const N: usize, const M1: usize, const N1: usize>(
     model: &Mo,
-    lambda0: f64,
-    spec: &FoldSpec,
-    (lambda_lo, lambda_hi): (f64, f64),
+    lens: L,
+    spec: &FoldSpec<Mo::Indicator>,
+    (lo, hi): (f64, f64),
     requested: &[f64],
     settings: &Settings,
-) -> Result<FoldLocus, ModelError> {
-    let quiet = Settings {
-        store_points: false,
-        ..settings.clone()
-    };
+) -> Result<FoldLocus, ModelError>
+where
+    Mo: PathModel<M, N>,
+    L: Lens<Mo>,
+    for<'c> FoldCurve<'c, Mo, L, M, N>: Problem<M1, N1, Chart = OneChart, Indicator = NoIndicator>,
+{
+    let quiet = recording(settings, Record::EventsOnly);
     let path = continuation(model, &model.start(0.0)?, &quiet)?;
     let fold = path
         .events_named(spec.landmark)
         .next()
         .ok_or_else(|| ModelError::Unsupported(model.missing_pulloff(false)))?;
     let chart = fold.chart;
-    let curve: FoldCurve<'_, Mo, M, N, M1, N1> =
-        FoldCurve::new(model, chart, spec.condition, 1.0, spec.ends.clone());
-    let p0 = lambda0.ln();
-    let (lo, hi) = (lambda_lo.ln().min(p0), lambda_hi.ln().max(p0));
-    let start_point = FoldCurve::<'_, Mo, M, N, M1, N1>::join(&fold.x, p0);
+    let p0 = lens.get(model);
+    let curve = FoldCurve::new(model, lens, chart, spec.condition, 1.0, spec.ends.clone());
+    let (lo, hi) = (lo.min(p0), hi.max(p0));
+    let start_point: SVector<f64, N1> = with_parameter(&fold.x, p0);
     let mut stats = path.stats;
     let mut accepted: Vec<SVector<f64, N1>> = Vec::new();
     let mut events = Vec::new();
@@ -135,7 +226,7 @@ pub fn fold_locus<
             continue;
         }
         let run = Settings {
-            store_points: true,
+            record: Record::Points,
             bounds: vec![CoordinateBound {
                 coordinate: N,
                 min: lo,
@@ -144,7 +235,7 @@ pub fn fold_locus<
             ..settings.clone()
         };
         let start = Start {
-            chart: 0,
+            chart: OneChart,
             point: start_point,
             fixed: N,
             heading: Heading {
@@ -162,7 +253,7 @@ pub fn fold_locus<
             Termination::MaxSteps | Termination::MaxArclength
         ) {
             return Err(ModelError::Unsupported(format!(
-                "the fold curve did not reach ln(lambda) = {limit} within max_steps"
+                "the fold curve did not reach its parameter's end {limit} within max_steps"
             )));
         }
         let mut pts: Vec<_> = branch.points.iter().map(|p| p.x).collect();
@@ -184,9 +275,9 @@ pub fn fold_locus<
         accepted.push(start_point);
     }
     let point = |y: &SVector<f64, N1>| {
-        let x = SVector::<f64, N>::from_fn(|i, _| y[i]);
+        let (x, p) = split_parameter::<N, N1>(y);
         FoldPoint {
-            lambda: y[N].exp(),
+            parameter: p,
             state: model.state(chart, &x),
         }
     };
@@ -194,8 +285,7 @@ pub fn fold_locus<
     let covered = (accepted[0][N], accepted[accepted.len() - 1][N]);
     let sampled = requested
         .iter()
-        .map(|&lambda| {
-            let p = lambda.ln();
+        .map(|&p| {
             if p < covered.0 - 1e-12 || p > covered.1 + 1e-12 {
                 return Ok(None);
             }
@@ -213,11 +303,11 @@ pub fn fold_locus<
                 };
                 a + (b - a) * f
             };
-            // Newton on the fold system at this λ (the curve's own tangent direction is not
-            // needed once λ is fixed).
-            let x0 = SVector::<f64, N>::from_fn(|i, _| guess[i]);
-            let x = curve.solve_fixed(&x0, p, settings, &mut stats)?;
-            Ok(Some(point(&FoldCurve::<'_, Mo, M, N, M1, N1>::join(&x, p))))
+            // Newton on the fold system at this parameter (the curve's own tangent direction is
+            // not needed once it is fixed).
+            let (x0, _) = split_parameter::<N, N1>(&guess);
+            let x = curve.fold_at(&x0, p, settings, &mut stats)?;
+            Ok(Some(point(&with_parameter(&x, p))))
         })
         .collect::<Result<Vec<_>, ModelError>>()?;
     Ok(FoldLocus {
@@ -228,8 +318,127 @@ pub fn fold_locus<
     })
 }
 
-/// The Maugis–Dugdale curve-end event: the fixed-grips fold reaching a = 0 (contact radius, the
-/// model's coordinate 1).
-pub fn fold_reaches_point_contact() -> Event {
-    Event::crossing("fold reaches a = 0", 1, 0.0, EventAction::Terminate)
+/// Both folds of a λ-family model continued in ln λ and converted to SI: the fixed-load fold at
+/// the requested values and wherever its continuation landed, the fixed-grips fold (if the
+/// model has one) at all of those. `build(λ)` makes the model at λ (the fixed-load fold is
+/// continued from the model at the first value's λ, the fixed-grips one from `grips_from(λs)`).
+pub struct LambdaFamily<'a> {
+    /// The conditions the sweep starts from.
+    pub base: &'a Conditions,
+    /// The parameter swept.
+    pub sweep: Sweep,
+    /// Its requested values.
+    pub values: &'a [f64],
+    /// Engine settings.
+    pub settings: &'a Settings,
+}
+
+/// The fold locus of one pull-off, in ln λ, as found by [`fold_locus`] (a closure the model
+/// writes with its own fold specs).
+pub type FoldRun<'f> = dyn Fn(&[f64], (f64, f64)) -> Result<FoldLocus, ModelError> + 'f;
+
+impl LambdaFamily<'_> {
+    /// The locus from the model's two fold runs (fixed grips optional), each taking requested
+    /// ln λ values and the ln λ range.
+    pub fn locus(
+        &self,
+        fixed_load: &FoldRun<'_>,
+        fixed_grips: Option<&FoldRun<'_>>,
+    ) -> Result<Locus, ModelError> {
+        let derived: Vec<Derived> = self
+            .values
+            .iter()
+            .map(|&v| self.sweep.derive(self.base, v))
+            .collect::<Result<_, _>>()?;
+        let ln: Vec<f64> = derived.iter().map(|d| d.lambda.ln()).collect();
+        let lo = ln.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = ln.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let load = fixed_load(&ln, (lo, hi))?;
+        let mut stats = load.stats;
+        let mut events: Vec<(&'static str, &'static str, FoldPoint)> = load
+            .events
+            .iter()
+            .map(|(n, p)| (*n, "fixed_load", *p))
+            .collect();
+        // Every requested λ, then the landing points not already requested.
+        let mut wanted: Vec<(f64, Option<State>, Option<usize>)> = ln
+            .iter()
+            .zip(&load.sampled)
+            .enumerate()
+            .map(|(i, (&p, s))| (p, s.map(|s| s.state), Some(i)))
+            .collect();
+        for a in &load.accepted {
+            if !ln
+                .iter()
+                .any(|&r| (r - a.parameter).abs() <= 1e-14 * r.abs().max(1.0))
+            {
+                wanted.push((a.parameter, Some(a.state), None));
+            }
+        }
+        let mut warnings = Vec::new();
+        let grips: Vec<Option<State>> = match fixed_grips {
+            None => vec![None; wanted.len()],
+            Some(run) => {
+                let at: Vec<f64> = wanted.iter().map(|w| w.0).collect();
+                match run(&at, (lo, hi)) {
+                    Ok(g) => {
+                        stats += g.stats;
+                        events.extend(g.events.iter().map(|(n, p)| (*n, "fixed_grips", *p)));
+                        g.sampled.iter().map(|p| p.map(|p| p.state)).collect()
+                    }
+                    Err(ModelError::Unsupported(why)) => {
+                        warnings.push(format!("no fixed-grips locus: {why}"));
+                        vec![None; wanted.len()]
+                    }
+                    Err(e) => return Err(e),
+                }
+            }
+        };
+        let reference = (self.values[0], derived[0].lambda);
+        let mut entries = Vec::with_capacity(wanted.len());
+        for ((p, load_state, requested), grips_state) in wanted.into_iter().zip(grips) {
+            let (value, d) = match requested {
+                Some(i) => (self.values[i], derived[i]),
+                None => {
+                    let v = self.sweep.value_at(reference, p.exp());
+                    match self.sweep.derive(self.base, v) {
+                        Ok(d) => (v, d),
+                        Err(_) => continue,
+                    }
+                }
+            };
+            entries.push(LocusEntry {
+                value,
+                derived: d,
+                pulloffs: Pulloffs {
+                    fixed_load: load_state.map(|s| s.si(&d.units)),
+                    fixed_grips: grips_state.map(|s| s.si(&d.units)),
+                },
+                requested: requested.is_some(),
+            });
+        }
+        entries.sort_by(|a, b| a.value.total_cmp(&b.value));
+        let events = events
+            .into_iter()
+            .filter_map(|(name, pulloff, p)| {
+                let lambda = p.parameter.exp();
+                let value = self.sweep.value_at(reference, lambda);
+                let d = self.sweep.derive(self.base, value).ok()?;
+                Some(LocusEvent {
+                    name,
+                    pulloff,
+                    value,
+                    lambda,
+                    state: p.state.si(&d.units),
+                })
+            })
+            .collect();
+        Ok(Locus {
+            entries,
+            events,
+            warnings,
+            stats,
+            continued: true,
+        })
+    }
 }

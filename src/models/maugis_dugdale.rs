@@ -1,4 +1,4 @@
-//! Maugis–Dugdale (PHYSICS.md) in the stable form of `gap`: with u = √(c² − A²) (c the outer
+//! Maugis–Dugdale (docs/physics.md, (48)–(58)) in the stable form of `gap`: with u = √(c² − A²) (c the outer
 //! radius of the Dugdale zone) and φ = atan2(u, A),
 //!   (λ/2) f(A, u) + (4λ²/3) g(A, u) = 1,   P = A³ − λ k(A, u),   Δ = A² − (4/3) λ u,
 //! where f is the same Hertz-gap function as the meniscus model (the Dugdale zone ends where the
@@ -9,20 +9,52 @@
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use nalgebra::{matrix, vector, SMatrix, SVector};
+use schemars::JsonSchema;
+use serde::Deserialize;
 
 use crate::continuation::{
-    brent_root, ChartId, Direction, Event, EventAction, Heading, Parametric, Problem, Start,
+    brent_root, lens, Direction, Event, EventAction, FnLens, FoldCondition, Heading, IndicatorId,
+    OneChart, Problem, Record, Settings, Start,
 };
 
+use super::elliptic::{ellip_e, ellip_e_inc, ellip_f, ellip_k};
 use super::gap::{dugdale_g, dugdale_k, hertz_gap};
-use super::{stable_root, LandmarkSpec, Model, ModelError, ModelKind, Roles, State};
+use super::locus::{fold_locus, FoldSpec, LambdaFamily};
+use super::path::{path_run, stable_root, LandmarkSpec, PathModel, PathRequest, Roles, Run};
+use super::{
+    Conditions, Family, InputError, Locus, Model, ModelError, ModelFamily, ModelRef, Profile, Rgb,
+    State, Sweep,
+};
 
-#[derive(Clone, Debug)]
+/// The Maugis–Dugdale path problem at one λ. Cheap to copy (a fold curve in λ makes one per
+/// evaluation).
+#[derive(Clone, Copy, Debug)]
 pub struct MaugisDugdale {
     lambda: f64,
     scales: SVector<f64, 4>,
-    events: Vec<Event>,
 }
+
+/// The slopes along the contact branch whose zeros are the two folds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MdSlope {
+    /// (dP/dA)/A, normalised: the fixed-load fold C.
+    Load,
+    /// (dΔ/dA)/A: the fixed-grips fold G.
+    Approach,
+}
+
+impl IndicatorId for MdSlope {}
+
+const EVENTS: [Event<OneChart, MdSlope>; 3] = [
+    // Both slopes turn from positive (stable) to negative at their folds.
+    Event::indicator("C", MdSlope::Load, EventAction::Report).crossing_only(Direction::Falling),
+    Event::indicator("G", MdSlope::Approach, EventAction::Report)
+        .crossing_only(Direction::Falling),
+    Event::crossing("end", 1, 0.0, EventAction::Terminate),
+];
+
+/// The lens of ln λ on the model.
+pub type LnLambda = FnLens<fn(&MaugisDugdale) -> f64, fn(&MaugisDugdale, f64) -> MaugisDugdale>;
 
 const LANDMARKS: [LandmarkSpec; 3] = [
     LandmarkSpec {
@@ -55,12 +87,6 @@ impl MaugisDugdale {
         let mut model = Self {
             lambda,
             scales: vector![2.0, 1.0, 1.0, 1.0],
-            events: vec![
-                // Both slopes turn from positive (stable) to negative at their folds.
-                Event::indicator("C", 0, EventAction::Report).crossing_only(Direction::Falling),
-                Event::indicator("G", 1, EventAction::Report).crossing_only(Direction::Falling),
-                Event::crossing("end", 1, 0.0, EventAction::Terminate),
-            ],
         };
         let a0 = stable_root(0.0, |a| model.contact_state(a).map(|s| s.0), 1.0)
             .map_err(|reason| ModelError::Start { force: 0.0, reason })?;
@@ -74,8 +100,21 @@ impl MaugisDugdale {
         Ok(model)
     }
 
+    /// λ.
     pub fn lambda(&self) -> f64 {
         self.lambda
+    }
+
+    /// The lens of ln λ (scales kept).
+    pub fn ln_lambda() -> LnLambda {
+        lens(
+            "ln_lambda",
+            (|m: &MaugisDugdale| m.lambda.ln()) as fn(&MaugisDugdale) -> f64,
+            (|m: &MaugisDugdale, v: f64| MaugisDugdale {
+                lambda: v.exp(),
+                ..*m
+            }) as fn(&MaugisDugdale, f64) -> MaugisDugdale,
+        )
     }
 
     fn zone_equation(&self, a: f64, u: f64) -> (f64, f64, f64) {
@@ -103,7 +142,7 @@ impl MaugisDugdale {
     }
 
     /// (dP/dA)/A (`id` 0) or (dΔ/dA)/A (`id` 1) along the contact branch at A.
-    pub fn slope_at(&self, a: f64, id: usize) -> Option<f64> {
+    pub fn slope_at(&self, a: f64, id: MdSlope) -> Option<f64> {
         let (p, u) = self.contact_state(a)?;
         let x = vector![p, a, a * a - 4.0 / 3.0 * self.lambda * u, u];
         Some(slope(self.lambda, id, &x))
@@ -125,42 +164,28 @@ impl MaugisDugdale {
 }
 
 impl Problem<3, 4> for MaugisDugdale {
+    type Chart = OneChart;
+    type Indicator = MdSlope;
     fn coordinate_names(&self) -> [&'static str; 4] {
         ["force", "contact_radius", "approach", "zone_width"]
     }
-    fn residual(&self, _: ChartId, x: &SVector<f64, 4>) -> SVector<f64, 3> {
+    fn residual(&self, _: OneChart, x: &SVector<f64, 4>) -> SVector<f64, 3> {
         residual(self.lambda, x)
     }
-    fn jacobian(&self, _: ChartId, x: &SVector<f64, 4>) -> SMatrix<f64, 3, 4> {
+    fn jacobian(&self, _: OneChart, x: &SVector<f64, 4>) -> SMatrix<f64, 3, 4> {
         jacobian(self.lambda, x)
     }
-    fn evaluate(&self, _: ChartId, x: &SVector<f64, 4>) -> (SVector<f64, 3>, SMatrix<f64, 3, 4>) {
+    fn evaluate(&self, _: OneChart, x: &SVector<f64, 4>) -> (SVector<f64, 3>, SMatrix<f64, 3, 4>) {
         evaluate(self.lambda, x)
     }
     fn scales(&self) -> SVector<f64, 4> {
         self.scales
     }
-    fn events(&self, _: ChartId) -> &[Event] {
-        &self.events
+    fn events(&self, _: OneChart) -> &[Event<OneChart, MdSlope>] {
+        &EVENTS
     }
-    fn indicator(&self, _: ChartId, id: usize, x: &SVector<f64, 4>) -> f64 {
+    fn indicator(&self, _: OneChart, id: MdSlope, x: &SVector<f64, 4>) -> f64 {
         slope(self.lambda, id, x)
-    }
-}
-
-impl Parametric<3, 4> for MaugisDugdale {
-    /// ln λ: a sweep of humidity spans decades of λ, and equal steps in ln λ weigh them alike.
-    fn parameter_name(&self) -> &'static str {
-        "ln_lambda"
-    }
-    fn residual_at(&self, _: ChartId, x: &SVector<f64, 4>, ln_lambda: f64) -> SVector<f64, 3> {
-        residual(ln_lambda.exp(), x)
-    }
-    fn jacobian_at(&self, _: ChartId, x: &SVector<f64, 4>, ln_lambda: f64) -> SMatrix<f64, 3, 4> {
-        jacobian(ln_lambda.exp(), x)
-    }
-    fn indicator_at(&self, _: ChartId, id: usize, x: &SVector<f64, 4>, ln_lambda: f64) -> f64 {
-        slope(ln_lambda.exp(), id, x)
     }
 }
 
@@ -216,14 +241,14 @@ fn jacobian(l: f64, x: &SVector<f64, 4>) -> SMatrix<f64, 3, 4> {
 }
 
 /// (dP/dA)/A (id 0, normalised) or (dΔ/dA)/A (id 1) along the branch: finite at A = 0.
-fn slope(l: f64, id: usize, x: &SVector<f64, 4>) -> f64 {
+fn slope(l: f64, id: MdSlope, x: &SVector<f64, 4>) -> f64 {
     let (a, u) = (x[1], x[3]);
     let f = hertz_gap(a, u);
     let g = dugdale_g(a, u);
     let c = 4.0 * l * l / 3.0;
     // u_A / A from the zone equation.
     let u_a_over_a = -(0.5 * l * f.d_a_over_a + c * g.d_a_over_a) / (0.5 * l * f.d_u + c * g.d_u);
-    if id == 0 {
+    if id == MdSlope::Load {
         // Normalised by its natural size √(9A² + (πλ)²): both terms are O(λ) at small λ.
         let k = dugdale_k(a, u);
         (3.0 * a - l * (k.d_a_over_a + k.d_u * u_a_over_a)) / (3.0 * a).hypot(PI * l)
@@ -232,12 +257,8 @@ fn slope(l: f64, id: usize, x: &SVector<f64, 4>) -> f64 {
     }
 }
 
-impl Model<3, 4> for MaugisDugdale {
-    fn kind(&self) -> ModelKind {
-        ModelKind::MaugisDugdale
-    }
-
-    fn start(&self, force: f64) -> Result<Start<4>, ModelError> {
+impl PathModel<3, 4> for MaugisDugdale {
+    fn start(&self, force: f64) -> Result<Start<OneChart, 4>, ModelError> {
         let a = stable_root(
             force,
             |a| self.contact_state(a).map(|s| s.0),
@@ -249,14 +270,14 @@ impl Model<3, 4> for MaugisDugdale {
             reason: format!("no Dugdale zone at A = {a}"),
         })?;
         Ok(Start {
-            chart: 0,
+            chart: OneChart,
             point: vector![p, a, a * a - 4.0 / 3.0 * self.lambda * u, u],
             fixed: 1,
             heading: Heading::decreasing(1),
         })
     }
 
-    fn state(&self, _: ChartId, x: &SVector<f64, 4>) -> State {
+    fn state(&self, _: OneChart, x: &SVector<f64, 4>) -> State {
         State {
             force: x[0],
             contact_radius: x[1],
@@ -274,7 +295,7 @@ impl Model<3, 4> for MaugisDugdale {
             format!(
                 "maugis_dugdale: no fixed-grips pull-off at lambda = {:.4}: delta has no fold on \
                  the contact branch, which reaches a = 0 still stable under fixed grips (the \
-                 fold exists only for lambda above about 0.7-1)",
+                 fold exists only for lambda above 0.937947)",
                 self.lambda
             )
         } else {
@@ -283,5 +304,133 @@ impl Model<3, 4> for MaugisDugdale {
                 self.lambda
             )
         }
+    }
+}
+
+/// Maugis–Dugdale gap at x = r/a ≥ 1 (docs/physics.md (55)–(58)):
+/// h̄ = (A²/π)[√(x²−1) + (x²−2) arccos(1/x)] + (8λA/(3π))[s arccos(1/x) − I(x)].
+pub fn dugdale_gap(lambda: f64, a: f64, m: f64, x: f64) -> f64 {
+    let s = (m * m - 1.0).sqrt();
+    let hertz = hertz_gap(a, a * (x * x - 1.0).sqrt()).value / PI;
+    let integral = if x <= m {
+        let k2 = (x / m).powi(2);
+        m * (ellip_e(k2) - ellip_e_inc((1.0 / x).asin(), k2))
+    } else {
+        let k2 = (m / x).powi(2);
+        let phi = (1.0 / m).asin();
+        x * ((ellip_e(k2) - ellip_e_inc(phi, k2)) - (1.0 - k2) * (ellip_k(k2) - ellip_f(phi, k2)))
+    };
+    hertz + 8.0 * lambda * a / (3.0 * PI) * (s * (1.0 / x).acos() - integral)
+}
+
+/// Maugis–Dugdale has no options (its λ comes from the conditions: σ₀ = p*, h₀ = z*).
+#[derive(Clone, Debug, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MaugisDugdaleOptions {}
+
+/// The Maugis–Dugdale model as the rest of the program sees it.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct MaugisDugdaleModel;
+
+impl ModelFamily for MaugisDugdaleModel {
+    const KIND: &'static str = "maugis_dugdale";
+    const SUMMARY: &'static str =
+        "Maugis-Dugdale with the meniscus as the Dugdale zone (sigma0 = p*, h0 = z*)";
+    type Options = MaugisDugdaleOptions;
+    fn build(_: MaugisDugdaleOptions) -> Result<ModelRef, InputError> {
+        Ok(std::sync::Arc::new(MaugisDugdaleModel))
+    }
+}
+
+/// Its registration.
+pub const FAMILY: Family = Family::of::<MaugisDugdaleModel>();
+
+/// The fixed-grips fold reaching a = 0 (contact radius, coordinate 1) ends its fold curve.
+pub fn fold_reaches_point_contact() -> Event<OneChart, crate::continuation::NoIndicator> {
+    Event::crossing("fold reaches a = 0", 1, 0.0, EventAction::Terminate)
+}
+
+impl Model for MaugisDugdaleModel {
+    fn kind(&self) -> &'static str {
+        MaugisDugdaleModel::KIND
+    }
+    fn label(&self) -> String {
+        "Maugis-Dugdale".into()
+    }
+    fn colour(&self) -> Rgb {
+        Rgb(130, 50, 170)
+    }
+    fn zone_label(&self) -> &'static str {
+        "c"
+    }
+    fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        let d = conditions.derive()?;
+        path_run(&MaugisDugdale::new(d.lambda)?, &d, request, Record::Points, Vec::new())
+    }
+    fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        let d = conditions.derive()?;
+        let model = MaugisDugdale::new(d.lambda)?;
+        path_run(&model, &d, request, Record::EventsOnly, Vec::new())
+    }
+    fn profile(&self, conditions: &Conditions, force: f64) -> Result<Profile, ModelError> {
+        let d = conditions.derive()?;
+        let lambda = d.lambda;
+        let x = MaugisDugdale::new(lambda)?.start(force / d.units.force)?.point;
+        let (a, c) = (x[1], x[1].hypot(x[3]));
+        let m = c / a;
+        Ok(Profile::new(&d, x[0], a, Some(c), move |rho| {
+            dugdale_gap(lambda, a, m, rho / a)
+        }))
+    }
+    fn lambda_family(&self, _: Sweep) -> bool {
+        true
+    }
+    fn locus(
+        &self,
+        base: &Conditions,
+        sweep: Sweep,
+        values: &[f64],
+        settings: &Settings,
+    ) -> Result<Locus, ModelError> {
+        let lambdas: Vec<f64> = values
+            .iter()
+            .map(|&v| sweep.derive(base, v).map(|d| d.lambda))
+            .collect::<Result<_, _>>()?;
+        let Some(&first) = lambdas.first() else {
+            return Ok(Locus {
+                entries: Vec::new(),
+                events: Vec::new(),
+                warnings: Vec::new(),
+                stats: Default::default(),
+                continued: true,
+            });
+        };
+        let load_model = MaugisDugdale::new(first)?;
+        // The fixed-grips fold exists only at large λ: start it at the largest.
+        let largest = lambdas.iter().copied().fold(first, f64::max);
+        let grips_model = MaugisDugdale::new(largest)?;
+        let load = |ln: &[f64], range: (f64, f64)| {
+            let spec = FoldSpec {
+                landmark: "C",
+                condition: FoldCondition::Indicator(MdSlope::Load),
+                ends: vec![],
+            };
+            fold_locus(&load_model, MaugisDugdale::ln_lambda(), &spec, range, ln, settings)
+        };
+        let grips = |ln: &[f64], range: (f64, f64)| {
+            let spec = FoldSpec {
+                landmark: "G",
+                condition: FoldCondition::Indicator(MdSlope::Approach),
+                ends: vec![fold_reaches_point_contact()],
+            };
+            fold_locus(&grips_model, MaugisDugdale::ln_lambda(), &spec, range, ln, settings)
+        };
+        let family = LambdaFamily {
+            base,
+            sweep,
+            values,
+            settings,
+        };
+        family.locus(&load, Some(&grips))
     }
 }

@@ -1,85 +1,67 @@
-//! Physical models as residuals for the engine, in Maugis units (PHYSICS.md), with the landmarks
-//! a user cares about. The models know nothing about step sizes; the engine knows nothing about
-//! adhesion.
+//! Physical models as residuals for the engine, in Maugis units (docs/physics.md, "Maugis units"),
+//! with the landmarks a user cares about. The models know nothing about step sizes; the engine
+//! knows nothing about adhesion.
+//!
+//! The rest of the program sees a model only through one object-safe façade, [`Model`]: its
+//! path, pull-offs, profile and loci, in SI, with its label, colour and warnings. Each model's
+//! module answers all of it; a model is added by writing its module and one line of the
+//! [`registry!`] list below, which declares the module and registers its [`Family`] (its name in
+//! scenes and how its options are read).
 
-pub mod bradley;
 pub mod conditions;
-pub mod dmt;
-pub mod double_double;
 pub mod elliptic;
 pub mod gap;
-pub mod jkr;
 pub mod locus;
-pub mod maugis_dugdale;
-pub mod meniscus;
-mod path;
+pub mod path;
 pub mod profile;
-pub mod reference;
-mod run;
+#[macro_use]
+mod registry;
 
 pub use conditions::{Conditions, Derived, InputError, Liquid, MaugisUnits, Sphere};
-pub use path::{direct_trace, stable_root, trace, Landmark, Trace, TracePoint};
-pub use run::{run, ModelSpec, Run, SiLandmark, SiPoint};
+pub use locus::{Locus, LocusEntry, LocusEvent, Sweep};
+pub use path::{
+    Landmark, LandmarkSpec, PathModel, PathRequest, Pulloffs, Roles, Run, SiLandmark, SiPoint,
+    Trace, TracePoint,
+};
+pub use profile::Profile;
+pub use registry::{family, Family, ModelFamily};
 
-use nalgebra::SVector;
+use std::fmt::Debug;
+use std::sync::Arc;
+
 use thiserror::Error;
 
-use crate::continuation::{ChartId, ContinuationError, Problem, Settings, Start};
-
-/// The models pulloff knows.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum ModelKind {
-    Meniscus,
-    Jkr,
-    Dmt,
-    Bradley,
-    MaugisDugdale,
-    Grobelny,
-}
-
-impl ModelKind {
-    pub const ALL: [ModelKind; 6] = [
-        ModelKind::Meniscus,
-        ModelKind::Jkr,
-        ModelKind::Dmt,
-        ModelKind::Bradley,
-        ModelKind::MaugisDugdale,
-        ModelKind::Grobelny,
-    ];
-
-    /// The name used in scenes and outputs.
-    pub fn name(self) -> &'static str {
-        match self {
-            ModelKind::Meniscus => "meniscus",
-            ModelKind::Jkr => "jkr",
-            ModelKind::Dmt => "dmt",
-            ModelKind::Bradley => "bradley",
-            ModelKind::MaugisDugdale => "maugis_dugdale",
-            ModelKind::Grobelny => "grobelny",
-        }
-    }
-}
+use crate::continuation::{ContinuationError, Settings};
 
 /// A state of the sphere in Maugis units: force P = F/(πwR), contact radius A = a/ℓ, approach
 /// Δ = δR/ℓ², and the outer radius of the meniscus (or Dugdale zone) where the model has one.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct State {
+    /// P.
     pub force: f64,
+    /// A.
     pub contact_radius: f64,
+    /// Δ.
     pub approach: f64,
+    /// A₁ (or the Dugdale zone's C).
     pub meniscus_radius: Option<f64>,
 }
 
 /// The same state in SI units (N, m, m, m).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SiState {
+    /// F (N), compressive positive.
     pub force: f64,
+    /// a (m).
     pub contact_radius: f64,
+    /// δ (m).
     pub approach: f64,
+    /// a₁ (m), where the model has a meniscus or cohesive zone.
     pub meniscus_radius: Option<f64>,
 }
 
 impl State {
+    /// In SI units.
     pub fn si(&self, units: &MaugisUnits) -> SiState {
         SiState {
             force: units.force_si(self.force),
@@ -90,92 +72,97 @@ impl State {
     }
 }
 
-/// Which pull-off a landmark is.
+/// A colour for plots (sRGB).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Roles {
-    pub fixed_load: bool,
-    pub fixed_grips: bool,
-}
-
-impl Roles {
-    pub const NONE: Roles = Roles {
-        fixed_load: false,
-        fixed_grips: false,
-    };
-    pub const FIXED_LOAD: Roles = Roles {
-        fixed_load: true,
-        fixed_grips: false,
-    };
-    pub const FIXED_GRIPS: Roles = Roles {
-        fixed_load: false,
-        fixed_grips: true,
-    };
-    pub const BOTH: Roles = Roles {
-        fixed_load: true,
-        fixed_grips: true,
-    };
-}
-
-/// A landmark of a model's path: the engine event that marks it, its label (as in the paper's
-/// figures) and which pull-off it can be. Where several landmarks can be the same pull-off, the
-/// first of them in the model's list that was located is it (the meniscus model with the film
-/// excluded may have no fold C: its force then falls monotonically to D, which is the pull-off).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LandmarkSpec {
-    pub event: &'static str,
-    pub label: &'static str,
-    pub roles: Roles,
-    pub description: &'static str,
-}
+pub struct Rgb(pub u8, pub u8, pub u8);
 
 /// Failures of a model run.
 #[derive(Clone, Debug, Error, PartialEq)]
 pub enum ModelError {
+    /// An input out of range.
     #[error(transparent)]
     Input(#[from] InputError),
+    /// No start point on the stable branch at the requested force.
     #[error("no start point at force P = {force:.6e} (Maugis units): {reason}")]
-    Start { force: f64, reason: String },
+    Start {
+        /// The force (Maugis units).
+        force: f64,
+        /// Why.
+        reason: String,
+    },
+    /// The engine failed (where and why is in the error).
     #[error("continuation failed: {0}")]
     Continuation(#[from] ContinuationError),
+    /// The model cannot do what was asked (with the reason).
     #[error("{0}")]
     Unsupported(String),
 }
 
-/// A physical model the engine can trace: a [`Problem`] plus where its detachment path starts,
-/// what its points mean, and which of its events are the pull-offs.
-pub trait Model<const M: usize, const N: usize>: Problem<M, N> {
-    fn kind(&self) -> ModelKind;
+/// What a model can be asked, in SI, at given conditions: the object-safe façade every model
+/// implements (see the module documentation).
+pub trait Model: Debug + Send + Sync {
+    /// The family's name as in scenes ("meniscus").
+    fn kind(&self) -> &'static str;
 
-    /// The start of the detachment path on the stable contact branch at force `force`.
-    fn start(&self, force: f64) -> Result<Start<N>, ModelError>;
-
-    /// The physical state of a point of `chart`.
-    fn state(&self, chart: ChartId, x: &SVector<f64, N>) -> State;
-
-    /// The landmarks located along the path.
-    fn landmarks(&self) -> &[LandmarkSpec];
-
-    /// Why a pull-off is absent when its landmark was not met (said as a warning).
-    fn missing_pulloff(&self, fixed_grips: bool) -> String {
-        format!(
-            "{}: no {} pull-off was found on the traced path",
-            self.kind().name(),
-            if fixed_grips {
-                "fixed-grips"
-            } else {
-                "fixed-load"
-            }
-        )
+    /// A name unique to this model and its options, for file names ("meniscus",
+    /// "meniscus-film-exclude").
+    fn tag(&self) -> String {
+        self.kind().to_string()
     }
 
-    /// Warnings that hold for the whole run (outside the model's validity, and so on).
-    fn warnings(&self) -> Vec<String> {
-        Vec::new()
+    /// Its name in legends.
+    fn label(&self) -> String;
+
+    /// Its colour in plots.
+    fn colour(&self) -> Rgb;
+
+    /// What the outer edge of its zone is called on profile plots ("a₁", "c").
+    fn zone_label(&self) -> &'static str {
+        "a₁"
     }
 
-    /// The landmarks without the path, where the model can find them directly (a pull-off-only
-    /// run: "model only what a scene needs"); `None` traces the path instead.
-    fn direct(&self, _settings: &Settings, _start_force: f64) -> Option<Result<Trace, ModelError>> {
-        None
+    /// Whether it has a path at all (a pull-off-value model such as Grobelny's has none).
+    fn traces_path(&self) -> bool {
+        true
     }
+
+    /// The detachment path at `conditions` from the load `request.start_force` (N), with its
+    /// points, landmarks and pull-offs in SI and validity warnings.
+    fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError>;
+
+    /// The pull-offs and landmarks only (no points): the cheapest route the model has.
+    fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError>;
+
+    /// The equilibrium at load `force` (N) and the gap around it.
+    fn profile(&self, conditions: &Conditions, force: f64) -> Result<Profile, ModelError>;
+
+    /// Whether every input of `sweep` enters this model only through λ (so one fold curve in λ
+    /// serves the whole sweep).
+    fn lambda_family(&self, _sweep: Sweep) -> bool {
+        false
+    }
+
+    /// The pull-offs against the parameter `sweep` at `values` (the other inputs from `base`):
+    /// by continuing the folds themselves where the model can, else point by point.
+    fn locus(
+        &self,
+        base: &Conditions,
+        sweep: Sweep,
+        values: &[f64],
+        settings: &Settings,
+    ) -> Result<Locus, ModelError> {
+        locus::point_by_point(self, base, sweep, values, settings)
+    }
+}
+
+/// A shared handle to a configured model.
+pub type ModelRef = Arc<dyn Model>;
+
+registry! {
+    meniscus,
+    jkr,
+    dmt,
+    bradley,
+    maugis_dugdale,
+    grobelny,
 }

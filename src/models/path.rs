@@ -1,69 +1,221 @@
 //! Tracing a model's detachment path with the engine and reading its landmarks off the events.
 
-use crate::continuation::{brent_root, continuation_partial, Settings, Stats, Termination};
+use nalgebra::SVector;
 
-use super::{Model, ModelError, Roles, State};
+use crate::continuation::{
+    brent_root, continuation_partial, Problem, Record, Settings, Start, Stats, Termination,
+};
 
-/// A point of a traced path.
+use super::{Derived, ModelError, SiState, State};
+
+/// The coordinate every path model keeps its force P in.
+pub const FORCE: usize = 0;
+/// The coordinate every path model keeps its approach Δ in.
+pub const APPROACH: usize = 2;
+
+/// Which pull-off a landmark is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Roles {
+    /// It is the pull-off under fixed load.
+    pub fixed_load: bool,
+    /// It is the pull-off under fixed grips.
+    pub fixed_grips: bool,
+}
+
+impl Roles {
+    /// Neither pull-off.
+    pub const NONE: Roles = Roles {
+        fixed_load: false,
+        fixed_grips: false,
+    };
+    /// The fixed-load pull-off.
+    pub const FIXED_LOAD: Roles = Roles {
+        fixed_load: true,
+        fixed_grips: false,
+    };
+    /// The fixed-grips pull-off.
+    pub const FIXED_GRIPS: Roles = Roles {
+        fixed_load: false,
+        fixed_grips: true,
+    };
+    /// Both pull-offs.
+    pub const BOTH: Roles = Roles {
+        fixed_load: true,
+        fixed_grips: true,
+    };
+}
+
+/// A landmark of a model's path: the engine event that marks it, its label (as in the paper's
+/// figures) and which pull-off it can be. Where several landmarks can be the same pull-off, the
+/// first of them in the model's list that was located is it (the meniscus model with the film
+/// excluded may have no fold C: its force then falls monotonically to D, which is the pull-off).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LandmarkSpec {
+    /// The engine event's name.
+    pub event: &'static str,
+    /// The label in results and plots.
+    pub label: &'static str,
+    /// Which pull-off it can be.
+    pub roles: Roles,
+    /// What it is.
+    pub description: &'static str,
+}
+
+/// A physical model the engine can trace: a [`Problem`] in Maugis units whose coordinate
+/// [`FORCE`] is P and coordinate [`APPROACH`] is Δ, plus where its detachment path starts, what
+/// its points mean, and which of its events are the pull-offs.
+pub trait PathModel<const M: usize, const N: usize>: Problem<M, N> {
+    /// The start of the detachment path on the stable contact branch at force `force`.
+    fn start(&self, force: f64) -> Result<Start<Self::Chart, N>, ModelError>;
+
+    /// The physical state of a point of `chart`.
+    fn state(&self, chart: Self::Chart, x: &SVector<f64, N>) -> State;
+
+    /// The landmarks located along the path.
+    fn landmarks(&self) -> &[LandmarkSpec];
+
+    /// Why a pull-off is absent when its landmark was not met (said as a warning).
+    fn missing_pulloff(&self, fixed_grips: bool) -> String {
+        format!(
+            "no {} pull-off was found on the traced path",
+            if fixed_grips {
+                "fixed-grips"
+            } else {
+                "fixed-load"
+            }
+        )
+    }
+}
+
+/// What a path or pull-off run is asked for.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PathRequest {
+    /// Engine settings (their `record` is set by the run: points for a path, events only for
+    /// pull-offs).
+    pub settings: Settings,
+    /// The load at the start of the path (N); 0 is the paper's point A.
+    pub start_force: f64,
+}
+
+impl Default for PathRequest {
+    fn default() -> Self {
+        Self {
+            settings: Settings::default(),
+            start_force: 0.0,
+        }
+    }
+}
+
+/// A point of a traced path (Maugis units).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TracePoint {
+    /// The chart's name.
     pub chart: &'static str,
+    /// Scaled arclength from the start.
     pub arclength: f64,
+    /// The state.
     pub state: State,
+    /// (dP/ds, dΔ/ds) along the path, oriented from the start towards detachment.
+    pub rates: [f64; 2],
 }
 
 /// A located landmark.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Landmark {
+    /// Its label.
     pub label: &'static str,
+    /// What it is.
     pub description: &'static str,
+    /// Which pull-off it is.
     pub roles: Roles,
+    /// Scaled arclength from the start (0 where the path was not traced).
     pub arclength: f64,
+    /// The state.
     pub state: State,
+}
+
+/// How a run found its pull-offs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// The whole path was traced and the landmarks located on it.
+    Traced,
+    /// The landmarks were solved for directly (no path: Newton on each one's own system).
+    Direct,
+}
+
+impl Method {
+    /// Its name in results.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Traced => "traced",
+            Method::Direct => "direct",
+        }
+    }
 }
 
 /// A traced path in Maugis units: its points (if kept), landmarks, pull-offs and warnings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Trace {
+    /// The points (empty for a pull-off run).
     pub points: Vec<TracePoint>,
+    /// The start (label "A") and the located landmarks, in path order.
     pub landmarks: Vec<Landmark>,
-    pub fixed_load: Option<State>,
-    pub fixed_grips: Option<State>,
+    /// The fixed-load and fixed-grips pull-offs.
+    pub pulloffs: Pulloffs<State>,
+    /// Warnings about the run.
     pub warnings: Vec<String>,
+    /// Work counters.
     pub stats: Stats,
+    /// Why the path ended.
     pub termination: Termination,
+    /// How the landmarks were found.
+    pub method: Method,
+}
+
+/// The two pull-offs of the paper.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pulloffs<S> {
+    /// Under fixed load (C for the meniscus model).
+    pub fixed_load: Option<S>,
+    /// Under fixed grips (H).
+    pub fixed_grips: Option<S>,
+}
+
+impl<S> Default for Pulloffs<S> {
+    fn default() -> Self {
+        Self {
+            fixed_load: None,
+            fixed_grips: None,
+        }
+    }
 }
 
 impl Trace {
+    /// The landmark labelled `label`.
     pub fn landmark(&self, label: &str) -> Option<&Landmark> {
         self.landmarks.iter().find(|l| l.label == label)
     }
 }
 
-/// Traces `model` from force `start_force` (Maugis units) to the end of its path. A failure
-/// after both pull-offs were located (in the unstable tail beyond them) ends the path there with
-/// a warning; any other failure is an error.
-pub fn trace<Mo: Model<M, N>, const M: usize, const N: usize>(
+/// Traces `model` from force `start_force` (Maugis units) to the end of its path, keeping points
+/// or not as `settings.record` says. A failure after both pull-offs were located (in the unstable
+/// tail beyond them) ends the path there with a warning; any other failure is an error.
+pub fn trace<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     model: &Mo,
     settings: &Settings,
     start_force: f64,
 ) -> Result<Trace, ModelError> {
-    if !settings.store_points {
-        if let Some(direct) = model.direct(settings, start_force) {
-            return direct;
-        }
-    }
     let start = model.start(start_force)?;
     let (branch, failure) = continuation_partial(model, &start, settings);
-    let charts = model.chart_names();
-    let chart_name = |c: usize| charts.get(c).copied().unwrap_or("?");
+    let rates = |t: &SVector<f64, N>| [t[FORCE], t[APPROACH]];
     let points = branch
         .points
         .iter()
         .map(|p| TracePoint {
-            chart: chart_name(p.chart),
+            chart: crate::continuation::Chart::name(p.chart),
             arclength: p.arclength,
             state: model.state(p.chart, &p.x),
+            rates: rates(&p.tangent),
         })
         .collect();
     let located = branch
@@ -71,10 +223,9 @@ pub fn trace<Mo: Model<M, N>, const M: usize, const N: usize>(
         .iter()
         .map(|e| (e.name, e.arclength, model.state(e.chart, &e.x)));
     let start_state = model.state(branch.start.chart, &branch.start.x);
-    let (landmarks, fixed_load, fixed_grips) = landmarks_of(model, start_state, located);
-    let mut warnings = model.warnings();
+    let (landmarks, pulloffs) = landmarks_of(model, start_state, located);
+    let mut warnings = Vec::new();
     match branch.termination {
-        Termination::Event(_) => {}
         Termination::MaxSteps => warnings.push(format!(
             "the path ended after max_steps = {} steps, before its last landmark",
             settings.max_steps
@@ -83,69 +234,80 @@ pub fn trace<Mo: Model<M, N>, const M: usize, const N: usize>(
             "the path ended at max_arclength = {}, before its last landmark",
             settings.max_arclength
         )),
-        Termination::Failed => {}
+        Termination::Event(_) | Termination::Stopped | Termination::Failed => {}
     }
     if let Some(error) = failure {
-        if fixed_load.is_none() || fixed_grips.is_none() {
+        if pulloffs.fixed_load.is_none() || pulloffs.fixed_grips.is_none() {
             return Err(error.into());
         }
         warnings.push(format!(
             "the path was followed past both pull-offs but not to its end: {error}"
         ));
     }
-    if fixed_load.is_none() {
-        warnings.push(model.missing_pulloff(false));
-    }
-    if fixed_grips.is_none() {
-        warnings.push(model.missing_pulloff(true));
-    }
+    missing_warnings(model, &pulloffs, &mut warnings);
     Ok(Trace {
         points,
         landmarks,
-        fixed_load,
-        fixed_grips,
+        pulloffs,
         warnings,
         stats: branch.stats,
         termination: branch.termination,
+        method: Method::Traced,
     })
+}
+
+/// The settings of a run that keeps points (`Record::Points`) or not.
+pub fn recording(settings: &Settings, record: Record) -> Settings {
+    Settings {
+        record,
+        ..settings.clone()
+    }
+}
+
+fn missing_warnings<Mo: PathModel<M, N>, const M: usize, const N: usize>(
+    model: &Mo,
+    pulloffs: &Pulloffs<State>,
+    warnings: &mut Vec<String>,
+) {
+    if pulloffs.fixed_load.is_none() {
+        warnings.push(model.missing_pulloff(false));
+    }
+    if pulloffs.fixed_grips.is_none() {
+        warnings.push(model.missing_pulloff(true));
+    }
 }
 
 /// Assembles the trace of a run that found its landmarks without tracing the path: the start
 /// point A, then the model's landmarks (`located`: event name and state) in its own order.
-pub fn direct_trace<Mo: Model<M, N>, const M: usize, const N: usize>(
+pub fn direct_trace<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     model: &Mo,
     start: State,
     located: &[(&'static str, State)],
     stats: Stats,
 ) -> Trace {
-    let (landmarks, fixed_load, fixed_grips) =
+    let (landmarks, pulloffs) =
         landmarks_of(model, start, located.iter().map(|(n, s)| (*n, 0.0, *s)));
-    let mut warnings = model.warnings();
-    if fixed_load.is_none() {
-        warnings.push(model.missing_pulloff(false));
-    }
-    if fixed_grips.is_none() {
-        warnings.push(model.missing_pulloff(true));
-    }
+    let mut warnings = Vec::new();
+    missing_warnings(model, &pulloffs, &mut warnings);
     Trace {
         points: Vec::new(),
         landmarks,
-        fixed_load,
-        fixed_grips,
+        pulloffs,
         warnings,
         stats,
         termination: Termination::Event(located.last().map_or("", |l| l.0)),
+        method: Method::Direct,
     }
 }
 
 /// The landmarks of a run, the start point A first, then the located events the model names in
 /// its landmark list; and its two pull-offs: for each, the first of the model's candidate
 /// landmarks (in the model's order) that was located.
-fn landmarks_of<'a, Mo: Model<M, N>, const M: usize, const N: usize>(
+fn landmarks_of<'a, Mo: PathModel<M, N>, const M: usize, const N: usize>(
     model: &Mo,
     start: State,
     located: impl Iterator<Item = (&'a str, f64, State)>,
-) -> (Vec<Landmark>, Option<State>, Option<State>) {
+) -> (Vec<Landmark>, Pulloffs<State>) {
     let specs = model.landmarks();
     let mut landmarks = vec![Landmark {
         label: "A",
@@ -172,8 +334,138 @@ fn landmarks_of<'a, Mo: Model<M, N>, const M: usize, const N: usize>(
             .find_map(|s| landmarks.iter().find(|l| l.label == s.label))
             .map(|l| l.state)
     };
-    let (fixed_load, fixed_grips) = (pick(|r| r.fixed_load), pick(|r| r.fixed_grips));
-    (landmarks, fixed_load, fixed_grips)
+    let pulloffs = Pulloffs {
+        fixed_load: pick(|r| r.fixed_load),
+        fixed_grips: pick(|r| r.fixed_grips),
+    };
+    (landmarks, pulloffs)
+}
+
+/// A landmark in SI.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SiLandmark {
+    /// Its label.
+    pub label: &'static str,
+    /// What it is.
+    pub description: &'static str,
+    /// Which pull-off it is.
+    pub roles: Roles,
+    /// The state.
+    pub state: SiState,
+}
+
+/// A point of a path in SI.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SiPoint {
+    /// The chart's name.
+    pub chart: &'static str,
+    /// The state.
+    pub state: SiState,
+    /// (dP/ds, dΔ/ds) in Maugis units, oriented towards detachment.
+    pub rates: [f64; 2],
+}
+
+/// The outcome of one model at one set of conditions, in SI.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Run {
+    /// The quantities derived from the conditions (λ, units, …).
+    pub derived: Derived,
+    /// Points of the path (empty for pull-off runs).
+    pub points: Vec<SiPoint>,
+    /// The start and the located landmarks.
+    pub landmarks: Vec<SiLandmark>,
+    /// The two pull-offs.
+    pub pulloffs: Pulloffs<SiState>,
+    /// Warnings (validity, missing pull-offs, …).
+    pub warnings: Vec<String>,
+    /// Work counters.
+    pub stats: Stats,
+    /// How the landmarks were found.
+    pub method: Method,
+}
+
+impl Run {
+    /// A run without a path: only the warnings (a model that does not apply here).
+    pub fn empty(derived: &Derived, warnings: Vec<String>) -> Self {
+        Self {
+            derived: *derived,
+            points: Vec::new(),
+            landmarks: Vec::new(),
+            pulloffs: Pulloffs::default(),
+            warnings,
+            stats: Stats::default(),
+            method: Method::Direct,
+        }
+    }
+
+    /// `trace` in SI, with the validity warnings of docs/physics.md ("Validity") for each
+    /// landmark and the model's own `warnings` first.
+    pub fn from_trace(derived: &Derived, trace: Trace, mut warnings: Vec<String>) -> Self {
+        let u = &derived.units;
+        let r = derived.radius;
+        warnings.extend(trace.warnings);
+        let landmarks: Vec<SiLandmark> = trace
+            .landmarks
+            .iter()
+            .map(|l| SiLandmark {
+                label: l.label,
+                description: l.description,
+                roles: l.roles,
+                state: l.state.si(u),
+            })
+            .collect();
+        for l in &landmarks {
+            let a = l.state.contact_radius / r;
+            if a > 0.1 {
+                warnings.push(format!(
+                    "Hertz needs a << R: a/R = {a:.3} at landmark {} (above 0.1)",
+                    l.label
+                ));
+            }
+            if let Some(a1) = l.state.meniscus_radius.map(|m| m / r) {
+                if a1 > 0.5 {
+                    warnings.push(format!(
+                        "the meniscus needs a1 << R: a1/R = {a1:.3} at landmark {} (above 0.5)",
+                        l.label
+                    ));
+                }
+            }
+        }
+        Run {
+            derived: *derived,
+            points: trace
+                .points
+                .iter()
+                .map(|p| SiPoint {
+                    chart: p.chart,
+                    state: p.state.si(u),
+                    rates: p.rates,
+                })
+                .collect(),
+            landmarks,
+            pulloffs: Pulloffs {
+                fixed_load: trace.pulloffs.fixed_load.map(|s| s.si(u)),
+                fixed_grips: trace.pulloffs.fixed_grips.map(|s| s.si(u)),
+            },
+            warnings,
+            stats: trace.stats,
+            method: trace.method,
+        }
+    }
+}
+
+/// The path of a path model in SI: builds the model at `conditions` with `build`, traces it
+/// with points, and converts ( `warnings` are the model's own, said first).
+pub fn path_run<Mo: PathModel<M, N>, const M: usize, const N: usize>(
+    model: &Mo,
+    derived: &Derived,
+    request: &PathRequest,
+    record: Record,
+    warnings: Vec<String>,
+) -> Result<Run, ModelError> {
+    let settings = recording(&request.settings, record);
+    let t = trace(model, &settings, request.start_force / derived.units.force)?;
+    Ok(Run::from_trace(derived, t, warnings))
 }
 
 /// The contact radius A on the stable branch (dP/dA > 0) where the graph P(A) equals `force`.

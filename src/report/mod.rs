@@ -1,500 +1,306 @@
-//! Reports: results.json, one CSV per traced path or profile, and the SVG plots a scene asks for.
+//! Reports: a scene's runs mapped to results.json, one CSV per path, profile or locus, and the
+//! SVG plots the scene asks for. This is the only layer that knows those formats.
 
 pub mod csv;
+pub mod figures;
+pub mod names;
 pub mod plot;
 pub mod results;
 mod write;
 
+pub use figures::{percent, PulloffRecord, View};
 pub use write::write_atomic;
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use plotters::style::RGBColor;
+use crate::models::{Locus, Run, SiPoint};
+use crate::scene::{ProfileRun, RunData, RunRecord, Scene, Study};
+use csv::Table;
+use results::{
+    LandmarkJson, LocusEntryJson, LocusEventJson, ProfileJson, PulloffJson, ResultsJson, RunJson,
+    StateJson, StatsJson,
+};
 
-use crate::models::locus::Sweep;
-use crate::models::{ModelKind, SiState};
-use crate::scene::file::PanelFile;
-use crate::scene::{Outcome, Plot, PulloffRecord, Quantity, Scene};
-use plot::{Figure, Marker, Panel, Series};
-use results::ResultsJson;
-
-const NANO: f64 = 1e9;
-
-/// The name of a model in legends.
-pub fn model_label(kind: ModelKind) -> &'static str {
-    match kind {
-        ModelKind::Meniscus => "meniscus model",
-        ModelKind::Jkr => "JKR",
-        ModelKind::Dmt => "DMT",
-        ModelKind::Bradley => "Bradley",
-        ModelKind::MaugisDugdale => "Maugis-Dugdale",
-        ModelKind::Grobelny => "Grobelny et al.",
-    }
+/// Runs every study of `scene` and keeps the records (see [`crate::scene::execute`]); `tick`
+/// is called after each run.
+pub fn collect(scene: &Scene, tick: &mut dyn FnMut()) -> Vec<RunRecord> {
+    let mut records = Vec::new();
+    crate::scene::execute(scene, &mut |r| {
+        records.push(r);
+        tick();
+    });
+    records
 }
 
-fn model_color(kind: ModelKind) -> RGBColor {
-    match kind {
-        ModelKind::Jkr => plot::JKR_BLUE,
-        ModelKind::Dmt => plot::DMT_RED,
-        ModelKind::Bradley => plot::BRADLEY_GREEN,
-        ModelKind::MaugisDugdale => plot::MD_PURPLE,
-        ModelKind::Grobelny => plot::GROBELNY_ORANGE,
-        ModelKind::Meniscus => plot::family_color(0, 1),
-    }
-}
-
-/// A relative humidity in legends ("35 %").
-pub fn percent(rh: f64) -> String {
-    let p = rh * 100.0;
-    let s = format!("{p:.3}");
-    format!("{} %", s.trim_end_matches('0').trim_end_matches('.'))
-}
-
-/// A quantity in display units (nN, nm) and its axis label.
-fn display(q: Quantity, s: &SiState) -> Option<f64> {
-    Some(match q {
-        Quantity::Force => s.force * NANO,
-        Quantity::ContactRadius => s.contact_radius * NANO,
-        Quantity::Approach => s.approach * NANO,
-        Quantity::MeniscusRadius => s.meniscus_radius? * NANO,
-    })
-}
-
-fn axis_label(q: Quantity) -> &'static str {
-    match q {
-        Quantity::Force => "applied load F (nN)",
-        Quantity::ContactRadius => "contact radius a (nm)",
-        Quantity::Approach => "approach δ (nm)",
-        Quantity::MeniscusRadius => "meniscus radius a₁ (nm)",
-    }
-}
-
-/// The figure of a path plot.
-pub fn path_figure(scene: &Scene, plot: &Plot, outcome: &Outcome) -> Option<Figure> {
-    let Plot::Path {
-        x,
-        y,
-        file,
-        title,
-        fixed_load_locus,
-        fixed_grips_locus,
-        x_range,
-        y_range,
-        ..
-    } = plot
-    else {
-        return None;
-    };
-    let main = scene.models[0].kind;
-    let point = |s: &SiState| Some((display(*x, s)?, display(*y, s)?));
-    let mut panel = Panel {
-        x_label: axis_label(*x).into(),
-        y_label: axis_label(*y).into(),
-        x_range: x_range.map(|r| (r[0] * NANO, r[1] * NANO)),
-        y_range: y_range.map(|r| (r[0] * NANO, r[1] * NANO)),
-        ..Panel::default()
-    };
-    let mains: Vec<_> = outcome.paths.iter().filter(|p| p.model == main).collect();
-    for (i, p) in mains.iter().enumerate() {
-        panel.series.push(Series {
-            label: Some(format!(
-                "{}, RH = {}",
-                model_label(main),
-                percent(p.relative_humidity)
-            )),
-            points: p.points.iter().filter_map(|q| point(&q.state)).collect(),
-            color: plot::family_color(i, mains.len()),
-            dashed: false,
-            width: 2,
-        });
-        for l in &p.landmarks {
-            if let Some((mx, my)) = point(&l.state) {
-                panel.markers.push(Marker {
-                    x: mx,
-                    y: my,
-                    label: if i == 0 {
-                        l.label.to_string()
-                    } else {
-                        String::new()
-                    },
-                    color: plot::family_color(i, mains.len()),
-                    ring: false,
-                });
-            }
-        }
-    }
-    let mut labelled = Vec::new();
-    for p in outcome.paths.iter().filter(|p| p.model != main) {
-        let first = !labelled.contains(&p.model);
-        labelled.push(p.model);
-        panel.series.push(Series {
-            label: first.then(|| model_label(p.model).to_string()),
-            points: p.points.iter().filter_map(|q| point(&q.state)).collect(),
-            color: model_color(p.model),
-            dashed: true,
-            width: 2,
-        });
-        for l in p.landmarks.iter().filter(|l| l.label != "A") {
-            if let Some((mx, my)) = point(&l.state) {
-                panel.markers.push(Marker {
-                    x: mx,
-                    y: my,
-                    label: if first {
-                        l.label.to_string()
-                    } else {
-                        String::new()
-                    },
-                    color: model_color(p.model),
-                    ring: true,
-                });
-            }
-        }
-    }
-    let locus = |pick: fn(&PulloffRecord) -> Option<SiState>, label: &str| Series {
-        label: Some(label.to_string()),
-        points: outcome
-            .loci
+/// The table of a path's points.
+pub fn path_table(points: &[SiPoint]) -> Table {
+    Table {
+        columns: vec![
+            "force_N",
+            "contact_radius_m",
+            "approach_m",
+            "meniscus_radius_m",
+        ],
+        label: Some("chart"),
+        rows: points
             .iter()
-            .filter_map(|r| point(&pick(r)?))
+            .map(|p| {
+                let s = p.state;
+                (
+                    p.chart.to_string(),
+                    vec![
+                        Some(s.force),
+                        Some(s.contact_radius),
+                        Some(s.approach),
+                        // A model without a meniscus leaves the cell empty.
+                        s.meniscus_radius,
+                    ],
+                )
+            })
             .collect(),
-        color: plot::LOCUS_GREY,
-        dashed: false,
-        width: 3,
-    };
-    if *fixed_load_locus {
-        panel
-            .series
-            .push(locus(|r| r.fixed_load, "fixed-load pull-off locus (C)"));
     }
-    if *fixed_grips_locus {
-        panel
-            .series
-            .push(locus(|r| r.fixed_grips, "fixed-grips pull-off locus (H)"));
-    }
-    Some(Figure {
-        file: file.clone(),
-        title: title.clone(),
-        panels: vec![panel],
-        width: 1000,
-        panel_height: 720,
-    })
 }
 
-/// A value read off a pull-off record for a curve.
-type Pick = fn(&PulloffRecord) -> Option<f64>;
+/// The table of a gap profile.
+pub fn profile_table(p: &ProfileRun) -> Table {
+    Table {
+        columns: vec!["r_m", "gap_m"],
+        label: None,
+        rows: p
+            .points
+            .iter()
+            .map(|&(r, z)| (String::new(), vec![Some(r), Some(z)]))
+            .collect(),
+    }
+}
 
-/// The figure of a pull-off plot: one panel each against RH.
-pub fn pulloff_figure(scene: &Scene, plot: &Plot, outcome: &Outcome) -> Option<Figure> {
-    let Plot::Pulloff {
-        file,
-        title,
-        panels,
-        film_threshold,
-    } = plot
-    else {
-        return None;
+fn source(requested: bool) -> &'static str {
+    if requested {
+        "requested"
+    } else {
+        "continuation"
+    }
+}
+
+/// The table of a pull-off locus.
+pub fn locus_table(parameter: &'static str, locus: &Locus) -> Table {
+    let cells = |s: &Option<crate::models::SiState>| match s {
+        Some(s) => [Some(s.force), Some(s.contact_radius), Some(s.approach)],
+        None => [None; 3],
     };
-    let main = scene.models[0].kind;
-    // One parameter per plot: that of the first record (a locus study's, else the humidity).
-    let sweep = outcome
-        .pulloffs
-        .iter()
-        .find(|r| r.from_locus)
-        .or(outcome.pulloffs.first())
-        .map_or(Sweep::RelativeHumidity, |r| r.sweep);
-    let (x_label, x_of): (&str, fn(f64) -> f64) = match sweep {
-        Sweep::RelativeHumidity => ("relative humidity RH (%)", |v| v * 100.0),
-        Sweep::YoungsModulus => ("Young's modulus E (GPa)", |v| v * 1e-9),
-        Sweep::Radius => ("sphere radius R (nm)", |v| v * NANO),
-        Sweep::ContactAngle => ("contact angle θ (°)", |v| v),
-    };
-    let mut figure_panels = Vec::new();
-    for panel_kind in panels {
-        let mut panel = Panel {
-            x_label: x_label.into(),
-            ..Panel::default()
-        };
-        panel.y_label = match panel_kind {
-            PanelFile::Force => "pull-off tension −F† (nN)",
-            PanelFile::ContactRadius => "contact radius at pull-off a† (nm)",
-            PanelFile::Approach => "approach at pull-off δ†, δ†† (nm)",
-            PanelFile::FixedLoadApproach => "approach at fixed-load pull-off δ† (nm)",
-            PanelFile::RuptureDistance => "bridge rupture distance −δ†† (nm)",
+    Table {
+        columns: vec![
+            parameter,
+            "fixed_load_force_N",
+            "fixed_load_contact_radius_m",
+            "fixed_load_approach_m",
+            "fixed_grips_force_N",
+            "fixed_grips_contact_radius_m",
+            "fixed_grips_approach_m",
+        ],
+        label: Some("source"),
+        rows: locus
+            .entries
+            .iter()
+            .map(|e| {
+                let mut row = vec![Some(e.value)];
+                row.extend(cells(&e.pulloffs.fixed_load));
+                row.extend(cells(&e.pulloffs.fixed_grips));
+                (source(e.requested).to_string(), row)
+            })
+            .collect(),
+    }
+}
+
+/// The CSV table of a record, where it has one.
+pub fn table(scene: &Scene, record: &RunRecord) -> Option<Table> {
+    match (&record.result, record.study.map(|i| &scene.studies[i])) {
+        (Ok(RunData::Trace(run)), Some(Study::Path { .. })) if !run.points.is_empty() => {
+            Some(path_table(&run.points))
         }
-        .into();
-        for spec in &scene.models {
-            let of_model = |r: &&PulloffRecord| r.model == spec.kind && r.sweep == sweep;
-            let has_locus = outcome
-                .pulloffs
+        (Ok(RunData::Profile(p)), _) => Some(profile_table(p)),
+        (Ok(RunData::Locus(l)), Some(Study::PulloffLocus { sweep, .. })) => {
+            Some(locus_table(sweep.name(), l))
+        }
+        _ => None,
+    }
+}
+
+fn trace_json(study: &'static str, model: String, rh: Option<f64>, run: &Run) -> RunJson {
+    let mut stats = StatsJson::new(&run.stats, 0.0);
+    stats.method = Some(run.method.name());
+    RunJson {
+        pulloff: Some(PulloffJson {
+            fixed_load: run.pulloffs.fixed_load.as_ref().map(StateJson::from),
+            fixed_grips: run.pulloffs.fixed_grips.as_ref().map(StateJson::from),
+        }),
+        landmarks: run.landmarks.iter().map(LandmarkJson::from).collect(),
+        warnings: run.warnings.clone(),
+        derived: Some((&run.derived).into()),
+        stats,
+        ..RunJson::new(study, model, rh)
+    }
+}
+
+fn locus_json(model: String, parameter: &'static str, locus: &Locus) -> RunJson {
+    let key = |v: f64| BTreeMap::from([(parameter, v)]);
+    let mut stats = StatsJson::new(&locus.stats, 0.0);
+    stats.method = Some(if locus.continued {
+        "fold continuation"
+    } else {
+        "point by point"
+    });
+    RunJson {
+        parameter: Some(parameter),
+        locus: Some(
+            locus
+                .entries
                 .iter()
-                .filter(of_model)
-                .any(|r| r.from_locus);
-            let mut rows: Vec<&PulloffRecord> = outcome
-                .pulloffs
+                .map(|e| LocusEntryJson {
+                    parameter: key(e.value),
+                    fixed_load: e.pulloffs.fixed_load.as_ref().map(StateJson::from),
+                    fixed_grips: e.pulloffs.fixed_grips.as_ref().map(StateJson::from),
+                    source: source(e.requested),
+                })
+                .collect(),
+        ),
+        locus_events: Some(
+            locus
+                .events
                 .iter()
-                .filter(of_model)
-                .filter(|r| r.from_locus == has_locus)
-                .collect();
-            rows.sort_by(|a, b| a.value.total_cmp(&b.value));
-            let color = if spec.kind == main {
-                plot::family_color(0, 1)
-            } else {
-                model_color(spec.kind)
-            };
-            let curves: Vec<(String, bool, Pick)> = match panel_kind {
-                PanelFile::Force => {
-                    vec![(String::new(), false, |r| Some(-r.fixed_load?.force * NANO))]
-                }
-                PanelFile::ContactRadius => vec![(String::new(), false, |r| {
-                    Some(r.fixed_load?.contact_radius * NANO)
-                })],
-                PanelFile::Approach => vec![
-                    (" δ† (fixed load)".into(), false, |r| {
-                        Some(r.fixed_load?.approach * NANO)
-                    }),
-                    (" δ†† (fixed grips)".into(), true, |r| {
-                        Some(r.fixed_grips?.approach * NANO)
-                    }),
-                ],
-                PanelFile::FixedLoadApproach => vec![(String::new(), false, |r| {
-                    Some(r.fixed_load?.approach * NANO)
-                })],
-                PanelFile::RuptureDistance => vec![(String::new(), false, |r| {
-                    Some(-r.fixed_grips?.approach * NANO)
-                })],
-            };
-            for (suffix, dashed, value) in curves {
-                let pts: Vec<(f64, f64, bool)> = rows
-                    .iter()
-                    .filter_map(|r| {
-                        let valid = film_threshold.is_none_or(|h| r.meniscus_height >= h);
-                        Some((x_of(r.value), value(r)?, valid))
-                    })
-                    .collect();
-                if pts.is_empty() {
-                    continue;
-                }
-                let label = format!("{}{suffix}", model_label(spec.kind));
-                let split = spec.kind == main && film_threshold.is_some();
-                if split {
-                    // Solid where a meniscus can form (z* ≥ h_m), dashed below, joined.
-                    let below: Vec<_> = pts.iter().filter(|p| !p.2).map(|p| (p.0, p.1)).collect();
-                    let mut above: Vec<_> =
-                        pts.iter().filter(|p| p.2).map(|p| (p.0, p.1)).collect();
-                    if let (Some(b), false) = (below.last(), above.is_empty()) {
-                        above.insert(0, *b);
-                    }
-                    if !above.is_empty() {
-                        panel.series.push(Series {
-                            label: Some(format!("{label} (z* ≥ h_m)")),
-                            points: above,
-                            color,
-                            dashed,
-                            width: 2,
-                        });
-                    }
-                    if !below.is_empty() {
-                        panel.series.push(Series {
-                            label: Some(format!("{label} (z* < h_m: no meniscus)")),
-                            points: below,
-                            color,
-                            dashed: true,
-                            width: 2,
-                        });
-                    }
-                } else {
-                    panel.series.push(Series {
-                        label: Some(label),
-                        points: pts.iter().map(|p| (p.0, p.1)).collect(),
-                        color,
-                        dashed: dashed || spec.kind != main,
-                        width: 2,
-                    });
-                }
+                .map(|e| LocusEventJson {
+                    name: e.name,
+                    pulloff: e.pulloff,
+                    parameter: BTreeMap::from([(parameter, e.value), ("lambda", e.lambda)]),
+                    state: (&e.state).into(),
+                })
+                .collect(),
+        ),
+        warnings: locus.warnings.clone(),
+        stats,
+        ..RunJson::new("pulloff_locus", model, None)
+    }
+}
+
+/// The results.json record of a run, pointing at its CSV file `csv` if it has one.
+pub fn run_json(scene: &Scene, record: &RunRecord, csv: Option<String>) -> RunJson {
+    let model = scene.models[record.model].tag();
+    let study = record.study.map(|i| &scene.studies[i]);
+    let name = study.map_or("pulloff_locus", Study::name);
+    let rh = record.relative_humidity;
+    let mut json = match &record.result {
+        Err(e) => RunJson {
+            error: Some(e.clone()),
+            ..RunJson::new(name, model, rh)
+        },
+        Ok(RunData::Trace(run)) => trace_json(name, model, rh, run),
+        Ok(RunData::Profile(p)) => {
+            let u = &p.profile.derived.units;
+            RunJson {
+                profile: Some(ProfileJson {
+                    force: u.force_si(p.profile.force),
+                    contact_radius: u.length_si(p.profile.contact_radius),
+                    zone_radius: p.profile.zone_radius.map(|z| u.length_si(z)),
+                    points: p.points.len(),
+                }),
+                warnings: p.profile.warnings.clone(),
+                derived: Some((&p.profile.derived).into()),
+                ..RunJson::new(name, model, rh)
             }
         }
-        let xs: Vec<f64> = panel
-            .series
-            .iter()
-            .flat_map(|s| s.points.iter().map(|p| p.0))
-            .collect();
-        let (x_lo, x_hi) = xs.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| {
-            (lo.min(x), hi.max(x))
-        });
-        panel.log_x = sweep != Sweep::RelativeHumidity && x_lo > 0.0 && x_hi / x_lo > 100.0;
-        if *panel_kind == PanelFile::RuptureDistance {
-            let ys: Vec<f64> = panel
-                .series
-                .iter()
-                .flat_map(|s| s.points.iter().map(|p| p.1))
-                .collect();
-            let lo = ys.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = ys.iter().copied().fold(0.0, f64::max);
-            panel.log_y = lo > 0.0 && hi / lo > 100.0;
+        Ok(RunData::Locus(l)) => {
+            let parameter = match study {
+                Some(Study::PulloffLocus { sweep, .. }) => sweep.name(),
+                _ => "relative_humidity",
+            };
+            locus_json(model, parameter, l)
         }
-        figure_panels.push(panel);
-    }
-    Some(Figure {
-        file: file.clone(),
-        title: title.clone(),
-        panels: figure_panels,
-        width: 1000,
-        panel_height: 460,
-    })
-}
-
-/// The figure of a profile plot.
-pub fn profile_figure(scene: &Scene, plot: &Plot, outcome: &Outcome) -> Option<Figure> {
-    let Plot::Profile {
-        file,
-        title,
-        film_line,
-        y_range,
-    } = plot
-    else {
-        return None;
     };
-    let main = scene.models[0].kind;
-    let mut panel = Panel {
-        x_label: "radius r (nm)".into(),
-        y_label: "gap z(r) (nm)".into(),
-        y_range: y_range.map(|r| (r[0] * NANO, r[1] * NANO)),
-        ..Panel::default()
-    };
-    let mains: Vec<_> = outcome
-        .profiles
-        .iter()
-        .filter(|p| p.model == main)
-        .collect();
-    for (i, p) in mains.iter().enumerate() {
-        let color = plot::family_color(i, mains.len());
-        panel.series.push(Series {
-            label: Some(format!(
-                "{}, RH = {}",
-                model_label(main),
-                percent(p.relative_humidity)
-            )),
-            points: p
-                .points
-                .iter()
-                .map(|&(r, z)| (r * NANO, z * NANO))
-                .collect(),
-            color,
-            dashed: false,
-            width: 2,
-        });
-        let r_end = p.points.last().map_or(0.0, |q| q.0);
-        if let Some(c) = p.zone_radius.filter(|&c| c <= r_end) {
-            let z = p
-                .points
-                .iter()
-                .min_by(|a, b| (a.0 - c).abs().total_cmp(&(b.0 - c).abs()))
-                .map(|q| q.1)
-                .unwrap_or(0.0);
-            panel.markers.push(Marker {
-                x: c * NANO,
-                y: z * NANO,
-                label: if i == 0 {
-                    if main == ModelKind::MaugisDugdale {
-                        "c".into()
-                    } else {
-                        "a₁".into()
-                    }
-                } else {
-                    String::new()
-                },
-                color,
-                ring: true,
-            });
-        }
-    }
-    let mut labelled = Vec::new();
-    for p in outcome.profiles.iter().filter(|p| p.model != main) {
-        let first = !labelled.contains(&p.model);
-        labelled.push(p.model);
-        panel.series.push(Series {
-            label: first.then(|| format!("{} limit", model_label(p.model))),
-            points: p
-                .points
-                .iter()
-                .map(|&(r, z)| (r * NANO, z * NANO))
-                .collect(),
-            color: model_color(p.model),
-            dashed: true,
-            width: 2,
-        });
-    }
-    if let Some(h) = film_line {
-        let r_max = outcome
-            .profiles
-            .iter()
-            .flat_map(|p| p.points.last().map(|q| q.0))
-            .fold(0.0, f64::max);
-        panel.series.push(Series {
-            label: Some(format!("water film h_m = {:.2} nm", h * NANO)),
-            points: vec![(0.0, h * NANO), (r_max * NANO, h * NANO)],
-            color: plot::LOCUS_GREY,
-            dashed: true,
-            width: 2,
-        });
-    }
-    Some(Figure {
-        file: file.clone(),
-        title: title.clone(),
-        panels: vec![panel],
-        width: 1000,
-        panel_height: 680,
-    })
-}
-
-/// The figure of any plot.
-pub fn figure(scene: &Scene, plot: &Plot, outcome: &Outcome) -> Option<Figure> {
-    match plot {
-        Plot::Path { .. } => path_figure(scene, plot, outcome),
-        Plot::Pulloff { .. } => pulloff_figure(scene, plot, outcome),
-        Plot::Profile { .. } => profile_figure(scene, plot, outcome),
-    }
+    json.csv = csv;
+    json.stats.seconds = record.seconds;
+    json
 }
 
 /// Renders every plot of the scene: (file name, SVG).
-pub fn render_plots(scene: &Scene, outcome: &Outcome) -> Result<Vec<(String, String)>, String> {
+pub fn render_plots(
+    scene: &Scene,
+    records: &[RunRecord],
+) -> Result<Vec<(String, String)>, plot::PlotError> {
+    let view = View::new(scene, records);
     scene
         .plots
         .iter()
-        .filter_map(|p| figure(scene, p, outcome))
-        .map(|f| {
-            plot::render_svg(&f)
-                .map(|svg| (f.file.clone(), svg))
-                .map_err(|e| e.to_string())
-        })
+        .filter_map(|p| figures::figure(scene, p, &view))
+        .map(|f| plot::render_svg(&f).map(|svg| (f.file.clone(), svg)))
         .collect()
 }
 
-/// results.json of a scene.
-pub fn results(scene: &Scene, outcome: &Outcome, plots: &[String]) -> ResultsJson {
+/// results.json of a scene (the plot loci for path plots are not runs of their own).
+pub fn results(
+    scene: &Scene,
+    records: &[RunRecord],
+    csv: &[Option<String>],
+    plots: &[String],
+) -> ResultsJson {
+    let runs: Vec<RunJson> = records
+        .iter()
+        .zip(csv)
+        .filter(|(r, _)| r.study.is_some())
+        .map(|(r, c)| run_json(scene, r, c.clone()))
+        .collect();
+    let failures = runs.iter().filter(|r| r.error.is_some()).count();
     ResultsJson {
         scene: scene.name.clone(),
         description: scene.description.clone(),
         notes: scene.notes.clone(),
         units: "SI: forces in N, lengths in m (compressive force positive)",
-        runs: outcome.runs.clone(),
+        runs,
         plots: plots.to_vec(),
-        failures: outcome.failures,
+        failures,
     }
+}
+
+/// Writing the outputs failed.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    /// A plot could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] plot::PlotError),
+    /// results.json could not be serialised.
+    #[error("results.json: {0}")]
+    Json(#[from] serde_json::Error),
+    /// A file could not be written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The folder or file.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
 }
 
 /// Writes results.json, the CSVs and the SVGs into `dir` (created if needed), each file
 /// atomically. Returns the files written.
-pub fn write_outputs(dir: &Path, scene: &Scene, outcome: &Outcome) -> Result<Vec<PathBuf>, String> {
-    let plots = render_plots(scene, outcome)?;
-    let names: Vec<String> = plots.iter().map(|p| p.0.clone()).collect();
-    let json = serde_json::to_string_pretty(&results(scene, outcome, &names))
-        .map_err(|e| format!("results.json: {e}"))?;
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+pub fn write_outputs(
+    dir: &Path,
+    scene: &Scene,
+    records: &[RunRecord],
+) -> Result<Vec<PathBuf>, OutputError> {
+    let plots = render_plots(scene, records)?;
+    let names = names::csv_names(scene, records);
+    let plot_names: Vec<String> = plots.iter().map(|p| p.0.clone()).collect();
+    let json = serde_json::to_string_pretty(&results(scene, records, &names, &plot_names))?;
+    let io = |source: std::io::Error| OutputError::Io {
+        path: dir.display().to_string(),
+        source,
+    };
+    std::fs::create_dir_all(dir).map_err(io)?;
     let mut written = Vec::new();
-    let io = |e: std::io::Error| format!("{}: {e}", dir.display());
-    for (name, table) in &outcome.tables {
-        written.push(write_atomic(dir, name, table.render().as_bytes()).map_err(io)?);
+    for (record, name) in records.iter().zip(&names) {
+        if let (Some(name), Some(t)) = (name, table(scene, record)) {
+            written.push(write_atomic(dir, name, t.render().as_bytes()).map_err(io)?);
+        }
     }
     for (name, svg) in &plots {
         written.push(write_atomic(dir, name, svg.as_bytes()).map_err(io)?);

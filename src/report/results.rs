@@ -6,11 +6,16 @@ use serde::Serialize;
 use crate::continuation::Stats;
 use crate::models::{Derived, SiLandmark, SiState};
 
+/// A state (SI).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct StateJson {
+    /// F (N).
     pub force: f64,
+    /// a (m).
     pub contact_radius: f64,
+    /// δ (m).
     pub approach: f64,
+    /// a₁ (m), where the model has one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub meniscus_radius: Option<f64>,
 }
@@ -27,6 +32,7 @@ impl From<&SiState> for StateJson {
 }
 
 impl StateJson {
+    /// Every number finite?
     pub fn is_finite(&self) -> bool {
         [self.force, self.contact_radius, self.approach]
             .iter()
@@ -35,16 +41,23 @@ impl StateJson {
     }
 }
 
+/// The two pull-offs.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct PulloffJson {
+    /// Under fixed load.
     pub fixed_load: Option<StateJson>,
+    /// Under fixed grips.
     pub fixed_grips: Option<StateJson>,
 }
 
+/// A landmark.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct LandmarkJson {
+    /// Its label.
     pub name: String,
+    /// What it is.
     pub description: String,
+    /// Its state.
     #[serde(flatten)]
     pub state: StateJson,
 }
@@ -62,11 +75,17 @@ impl From<&SiLandmark> for LandmarkJson {
 /// The quantities derived from the inputs at this humidity.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct DerivedJson {
+    /// λ.
     pub lambda: f64,
+    /// r_k (m).
     pub kelvin_radius: f64,
+    /// p* (Pa).
     pub laplace_pressure: f64,
+    /// z* (m).
     pub meniscus_height: f64,
+    /// w (J/m²).
     pub work_of_adhesion: f64,
+    /// E* (Pa).
     pub reduced_modulus: f64,
     /// ℓ = (π w R² / K)^(1/3), the Maugis length unit.
     pub maugis_length: f64,
@@ -90,6 +109,7 @@ impl From<&Derived> for DerivedJson {
 }
 
 impl DerivedJson {
+    /// Every number finite?
     pub fn is_finite(&self) -> bool {
         [
             self.lambda,
@@ -106,19 +126,28 @@ impl DerivedJson {
     }
 }
 
+/// Work counters of a run.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct StatsJson {
     /// Accepted continuation steps.
     pub steps: usize,
+    /// Rejected (halved) steps.
     pub rejected_steps: usize,
+    /// Evaluations of G.
     pub residual_evaluations: usize,
+    /// Evaluations of dG/dx.
     pub jacobian_evaluations: usize,
+    /// Newton updates.
     pub newton_iterations: usize,
+    /// "traced" (landmarks located on the path) or "direct" (each solved for on its own).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub method: Option<&'static str>,
     /// Wall time of the run.
     pub seconds: f64,
 }
 
 impl StatsJson {
+    /// From the engine's counters.
     pub fn new(s: &Stats, seconds: f64) -> Self {
         Self {
             steps: s.accepted_steps,
@@ -126,6 +155,7 @@ impl StatsJson {
             residual_evaluations: s.residual_evaluations,
             jacobian_evaluations: s.jacobian_evaluations,
             newton_iterations: s.newton_iterations,
+            method: None,
             seconds,
         }
     }
@@ -134,11 +164,14 @@ impl StatsJson {
 /// A gap profile's summary (the points are in its CSV).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ProfileJson {
+    /// The load (N).
     pub force: f64,
+    /// a (m).
     pub contact_radius: f64,
     /// Outer edge of the meniscus or Dugdale zone, where the model has one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub zone_radius: Option<f64>,
+    /// Samples in the CSV.
     pub points: usize,
 }
 
@@ -146,9 +179,12 @@ pub struct ProfileJson {
 /// whether the continuation landed there or the scene asked for it.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct LocusEntryJson {
+    /// The parameter's value, keyed by its name.
     #[serde(flatten)]
     pub parameter: std::collections::BTreeMap<&'static str, f64>,
+    /// Under fixed load.
     pub fixed_load: Option<StateJson>,
+    /// Under fixed grips.
     pub fixed_grips: Option<StateJson>,
     /// "requested" (a value of the scene) or "continuation" (where the fold curve landed).
     pub source: &'static str,
@@ -157,47 +193,62 @@ pub struct LocusEntryJson {
 /// An event on a fold curve (a cusp, or the fold leaving the model's domain).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct LocusEventJson {
+    /// The event.
     pub name: &'static str,
+    /// Which pull-off's curve.
     pub pulloff: &'static str,
+    /// The parameter (and λ) there.
     #[serde(flatten)]
     pub parameter: std::collections::BTreeMap<&'static str, f64>,
+    /// The state.
     pub state: StateJson,
 }
 
 /// One run: one study, one model, one humidity (or one locus over a parameter).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct RunJson {
+    /// The study's kind.
     pub study: &'static str,
-    pub model: &'static str,
+    /// The model, with its options ("meniscus-film-exclude-8.4e-10").
+    pub model: String,
+    /// The humidity.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub relative_humidity: Option<f64>,
     /// The parameter a `pulloff_locus` run goes over.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub parameter: Option<&'static str>,
+    /// A locus: its points.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub locus: Option<Vec<LocusEntryJson>>,
+    /// A locus: events on its fold curves.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub locus_events: Option<Vec<LocusEventJson>>,
+    /// The pull-offs.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub pulloff: Option<PulloffJson>,
+    /// The landmarks (A first).
     pub landmarks: Vec<LandmarkJson>,
+    /// A profile's summary.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub profile: Option<ProfileJson>,
     /// The CSV file of this run's points, where it has one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub csv: Option<String>,
+    /// Warnings: where the model stops applying, what does not exist and why.
     pub warnings: Vec<String>,
     /// Set when the run failed: which run, where on the path and why.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
+    /// Quantities derived from the inputs.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub derived: Option<DerivedJson>,
+    /// Work counters.
     pub stats: StatsJson,
 }
 
 impl RunJson {
     /// A run with nothing in it yet: the other fields are filled by struct update.
-    pub fn new(study: &'static str, model: &'static str, relative_humidity: Option<f64>) -> Self {
+    pub fn new(study: &'static str, model: String, relative_humidity: Option<f64>) -> Self {
         Self {
             study,
             model,
@@ -256,11 +307,16 @@ impl RunJson {
 /// results.json.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ResultsJson {
+    /// The scene's name.
     pub scene: String,
+    /// Its description.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub description: Option<String>,
+    /// Its notes.
     pub notes: Vec<String>,
+    /// The units of every number.
     pub units: &'static str,
+    /// The runs, in order.
     pub runs: Vec<RunJson>,
     /// The SVG plots written.
     pub plots: Vec<String>,

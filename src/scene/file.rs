@@ -28,11 +28,13 @@ pub struct SceneFile {
     /// Relative humidity, 0 < RH < 1: a number, a list, or {"from", "to", "points", "spacing"}.
     #[schemars(with = "HumidityFile")]
     pub relative_humidity: serde_json::Value,
-    /// The model the studies are about.
-    pub model: ModelFile,
+    /// The model the studies are about: `{"kind": …}` and that model's options.
+    #[schemars(schema_with = "model_schema")]
+    pub model: serde_json::Value,
     /// Models to run beside it, for comparison (each gets the same studies).
     #[serde(default)]
-    pub compare: Vec<ModelFile>,
+    #[schemars(schema_with = "models_schema")]
+    pub compare: Vec<serde_json::Value>,
     pub studies: Vec<StudyFile>,
     #[serde(default)]
     pub plots: Vec<PlotFile>,
@@ -96,50 +98,18 @@ pub enum Spacing {
     Log,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum ModelKindFile {
-    Meniscus,
-    Jkr,
-    Dmt,
-    Bradley,
-    MaugisDugdale,
-    Grobelny,
+/// The schema of a model object: one of the registered families'.
+fn model_schema(generator: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    let one_of: Vec<serde_json::Value> = crate::models::FAMILIES
+        .iter()
+        .map(|f| f.schema(generator).to_value())
+        .collect();
+    schemars::json_schema!({ "oneOf": one_of })
 }
 
-#[derive(Debug, Clone, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct ModelFile {
-    pub kind: ModelKindFile,
-    /// Meniscus model only: a molecular water film of thickness h_m.
-    #[serde(default)]
-    pub molecular_film: Option<FilmFile>,
-    /// Meniscus and Bradley models: the undeformed shape; "paraboloid" by default.
-    #[serde(default)]
-    pub geometry: Option<GeometryFile>,
-}
-
-#[derive(Debug, Clone, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct FilmFile {
-    /// h_m (m), > 0 (the paper: 8.4e-10, two hydrogen-bonded water molecules).
-    pub thickness: f64,
-    /// "validity": flag z* < h_m only; "exclude": no Laplace pressure where z < h_m.
-    pub mode: FilmModeFile,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum FilmModeFile {
-    Validity,
-    Exclude,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum GeometryFile {
-    Paraboloid,
-    Sphere,
+fn models_schema(generator: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    let item = model_schema(generator).to_value();
+    schemars::json_schema!({ "type": "array", "items": item })
 }
 
 /// What to compute for each model and humidity.

@@ -2,10 +2,9 @@
 //! value and what is allowed, before anything runs or is written.
 
 pub mod file;
-mod locus;
 mod run;
 
-pub use run::{execute, run_count, Outcome, PathTrace, ProfileTrace, PulloffRecord};
+pub use run::{execute, run_count, ProfileRun, RunData, RunRecord};
 
 use std::path::Path;
 
@@ -13,22 +12,36 @@ use thiserror::Error;
 
 use crate::continuation::Settings;
 use crate::models::conditions::ROOM_TEMPERATURE;
-use crate::models::locus::Sweep;
-use crate::models::meniscus::{FilmMode, Geometry, MeniscusOptions, MolecularFilm};
-use crate::models::{Conditions, Liquid, ModelKind, ModelSpec, Sphere};
+use crate::models::{Conditions, Liquid, ModelRef, Sphere, Sweep};
 use file::*;
 
 /// A scene that cannot be used.
 #[derive(Clone, Debug, Error, PartialEq)]
 pub enum SceneError {
+    /// The file cannot be read.
     #[error("cannot read scene file {file}: {message}")]
-    Io { file: String, message: String },
+    Io {
+        /// The file.
+        file: String,
+        /// Why.
+        message: String,
+    },
+    /// The JSON does not fit the scene format.
     #[error("invalid scene: {path}: {message}")]
-    Parse { path: String, message: String },
+    Parse {
+        /// The JSON path of the bad part.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A value out of its range.
     #[error("invalid scene: {path} = {value}: allowed {allowed}")]
     Invalid {
+        /// The JSON path of the field.
         path: String,
+        /// Its value.
         value: String,
+        /// What is allowed.
         allowed: String,
     },
 }
@@ -48,24 +61,36 @@ fn invalid(
 /// What a study computes.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Study {
+    /// The whole path of each model at each humidity.
     Path {
+        /// The load at the start (N).
         start_force: f64,
     },
+    /// The pull-offs only.
     Pulloff {
+        /// The load at the start (N).
         start_force: f64,
     },
+    /// The gap profile at a load.
     Profile {
+        /// The load (N).
         force: f64,
+        /// The largest radius (m); by default from the equilibria.
         r_max: Option<f64>,
+        /// Points along r.
         points: usize,
     },
+    /// Pull-offs against a parameter, by fold continuation where possible.
     PulloffLocus {
+        /// The parameter.
         sweep: Sweep,
+        /// Its values.
         values: Vec<f64>,
     },
 }
 
 impl Study {
+    /// Its kind as in scenes.
     pub fn name(&self) -> &'static str {
         match self {
             Study::Path { .. } => "path",
@@ -79,41 +104,66 @@ impl Study {
 /// A quantity of a state.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Quantity {
+    /// F.
     Force,
+    /// a.
     ContactRadius,
+    /// δ.
     Approach,
+    /// a₁.
     MeniscusRadius,
 }
 
 /// A plot asked for by the scene.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Plot {
+    /// Paths of the path study.
     Path {
+        /// The x quantity.
         x: Quantity,
+        /// The y quantity.
         y: Quantity,
+        /// Output file name.
         file: String,
+        /// Title.
         title: String,
+        /// Draw the fixed-load pull-off locus.
         fixed_load_locus: bool,
+        /// Draw the fixed-grips pull-off locus.
         fixed_grips_locus: bool,
+        /// Humidities on each locus.
         locus_points: usize,
+        /// Visible x range (SI).
         x_range: Option<[f64; 2]>,
+        /// Visible y range (SI).
         y_range: Option<[f64; 2]>,
     },
+    /// Pull-offs against the swept parameter.
     Pulloff {
+        /// Output file name.
         file: String,
+        /// Title.
         title: String,
+        /// Panels, top to bottom.
         panels: Vec<PanelFile>,
+        /// Draw the main model dashed where z* is below this film thickness (m).
         film_threshold: Option<f64>,
     },
+    /// Gap profiles.
     Profile {
+        /// Output file name.
         file: String,
+        /// Title.
         title: String,
+        /// A horizontal line at this gap (m).
         film_line: Option<f64>,
+        /// Visible y range (SI).
         y_range: Option<[f64; 2]>,
     },
 }
 
 impl Plot {
+    /// Its file name.
     pub fn file(&self) -> &str {
         match self {
             Plot::Path { file, .. } | Plot::Pulloff { file, .. } | Plot::Profile { file, .. } => {
@@ -124,18 +174,25 @@ impl Plot {
 }
 
 /// A validated scene.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct Scene {
+    /// Its name (the default output folder).
     pub name: String,
+    /// Free text.
     pub description: Option<String>,
+    /// Assumptions stated with the results.
     pub notes: Vec<String>,
     /// Sphere, liquid and temperature; its relative humidity is a placeholder.
     pub conditions: Conditions,
+    /// The humidities.
     pub humidities: Vec<f64>,
     /// The main model first, then the comparisons.
-    pub models: Vec<ModelSpec>,
+    pub models: Vec<ModelRef>,
+    /// The studies, in order.
     pub studies: Vec<Study>,
+    /// The plots.
     pub plots: Vec<Plot>,
+    /// Engine settings of pull-off, profile and locus studies.
     pub settings: Settings,
     /// The settings of `path` studies: as `settings`, but with steps short enough for smooth
     /// curves (ds_max ≤ 0.04) unless the scene sets ds_max itself.
@@ -291,52 +348,32 @@ fn humidities(value: &serde_json::Value) -> Result<Vec<f64>, SceneError> {
     }
 }
 
-fn model(path: &str, m: &ModelFile) -> Result<ModelSpec, SceneError> {
-    let kind = match m.kind {
-        ModelKindFile::Meniscus => ModelKind::Meniscus,
-        ModelKindFile::Jkr => ModelKind::Jkr,
-        ModelKindFile::Dmt => ModelKind::Dmt,
-        ModelKindFile::Bradley => ModelKind::Bradley,
-        ModelKindFile::MaugisDugdale => ModelKind::MaugisDugdale,
-        ModelKindFile::Grobelny => ModelKind::Grobelny,
+/// The configured model of the scene object at `path`, by its family's own options.
+fn model(path: &str, v: &serde_json::Value) -> Result<ModelRef, SceneError> {
+    let kinds = || {
+        let names: Vec<String> = crate::models::FAMILIES
+            .iter()
+            .map(|f| format!("\"{}\"", f.kind))
+            .collect();
+        format!("one of {}", names.join(", "))
     };
-    let mut options = MeniscusOptions::default();
-    if let Some(film) = &m.molecular_film {
-        if kind != ModelKind::Meniscus {
-            return Err(invalid(
-                format!("{path}.molecular_film"),
-                "(given)",
-                format!("only with kind \"meniscus\", not \"{}\"", kind.name()),
-            ));
-        }
-        options.film = Some(MolecularFilm {
-            thickness: positive(&format!("{path}.molecular_film.thickness"), film.thickness)?,
-            mode: match film.mode {
-                FilmModeFile::Validity => FilmMode::Validity,
-                FilmModeFile::Exclude => FilmMode::Exclude,
-            },
-        });
-    }
-    if let Some(g) = m.geometry {
-        if !matches!(kind, ModelKind::Meniscus | ModelKind::Bradley) {
-            return Err(invalid(
-                format!("{path}.geometry"),
-                "(given)",
-                format!(
-                    "only with kind \"meniscus\" or \"bradley\", not \"{}\"",
-                    kind.name()
-                ),
-            ));
-        }
-        options.geometry = match g {
-            GeometryFile::Paraboloid => Geometry::Paraboloid,
-            GeometryFile::Sphere => Geometry::Sphere,
-        };
-    }
-    Ok(ModelSpec {
-        kind,
-        meniscus: options,
-    })
+    let object = v
+        .as_object()
+        .ok_or_else(|| invalid(path, v, "an object {\"kind\": ..., options}"))?;
+    let kind = object.get("kind");
+    let family = kind
+        .and_then(serde_json::Value::as_str)
+        .and_then(crate::models::family)
+        .ok_or_else(|| {
+            invalid(
+                format!("{path}.kind"),
+                kind.map_or("(missing)".to_string(), |k| k.to_string()),
+                kinds(),
+            )
+        })?;
+    family
+        .parse(object, path)
+        .map_err(|e| invalid(e.field, e.value, e.allowed))
 }
 
 fn file_name(path: &str, name: Option<&String>, default: String) -> Result<String, SceneError> {
@@ -802,7 +839,7 @@ mod tests {
         let s = parse(MINIMAL).unwrap();
         assert_eq!(s.humidities, vec![0.05, 0.35]);
         assert_eq!(s.studies.len(), 2);
-        assert_eq!(s.models[0].kind, ModelKind::Meniscus);
+        assert_eq!(s.models[0].kind(), "meniscus");
     }
 
     #[test]

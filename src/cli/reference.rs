@@ -5,8 +5,8 @@
 use argmin::core::{CostFunction, Error as ArgminError, Executor};
 use argmin::solver::brent::BrentRoot;
 
-use super::maugis_dugdale::MaugisDugdale;
-use super::meniscus::Meniscus;
+use pulloff::models::maugis_dugdale::{MaugisDugdale, MdSlope};
+use pulloff::models::meniscus::Meniscus;
 
 struct Scalar<F: Fn(f64) -> Option<f64>>(F);
 
@@ -61,13 +61,13 @@ pub fn meniscus_fold(model: &Meniscus, a_start: f64) -> Result<(f64, f64), Strin
     Ok((a, p))
 }
 
-/// A Maugis–Dugdale fold by Brent on its branch slope: `id` 0 the fixed-load fold (dP/dA = 0),
-/// 1 the fixed-grips one (dΔ/dA = 0), scanning A downward from `a_start` for the sign change.
+/// A Maugis–Dugdale fold by Brent on its branch slope: `id` Load the fixed-load fold (dP/dA = 0),
+/// Approach the fixed-grips one (dΔ/dA = 0), scanning A downward from `a_start` for the sign change.
 /// Returns (A, P, Δ), or `None` if the slope keeps its sign down to A = 1e-9·a_start.
 pub fn maugis_dugdale_fold(
     model: &MaugisDugdale,
     a_start: f64,
-    id: usize,
+    id: MdSlope,
 ) -> Result<Option<(f64, f64, f64)>, String> {
     let slope = |a: f64| model.slope_at(a, id);
     let mut hi = a_start;

@@ -6,14 +6,17 @@
 
 use std::time::Instant;
 
-use crate::continuation::{FoldCondition, Settings};
-use crate::models::jkr::Jkr;
-use crate::models::locus::{fold_locus, FoldSpec, Sweep};
-use crate::models::maugis_dugdale::MaugisDugdale;
-use crate::models::meniscus::Meniscus;
-use crate::models::{reference, trace, Conditions, State, Trace};
-use crate::report::csv::Table;
-use crate::report::plot::{self, Figure, Panel, Series};
+use pulloff::continuation::{FoldCondition, Record, Settings};
+use pulloff::models::jkr::Jkr;
+use pulloff::models::locus::{fold_locus, FoldSpec};
+use pulloff::models::maugis_dugdale::{MaugisDugdale, MdSlope};
+use pulloff::models::meniscus::{Meniscus, Slope};
+use pulloff::models::path::trace;
+use pulloff::models::{Conditions, State, Sweep, Trace};
+use pulloff::report::csv::Table;
+use pulloff::report::plot::{self, Figure, Panel, Series};
+
+use super::reference;
 
 /// Median seconds per call of `f`, timed in batches long enough for the clock.
 pub fn median_seconds(mut f: impl FnMut(), batches: usize) -> f64 {
@@ -58,9 +61,24 @@ pub fn settings_for(tolerance: f64, store_points: bool) -> Settings {
     Settings {
         newton_tolerance: tolerance,
         event_tolerance: 0.1 * tolerance,
-        store_points,
+        record: if store_points {
+            Record::Points
+        } else {
+            Record::EventsOnly
+        },
         ..Settings::default()
     }
+}
+
+/// The meniscus path (points stored) or its pull-offs by the direct route (falling back to the
+/// traced path where the direct route declines), as `pulloff run` computes them.
+fn meniscus_trace(m: &Meniscus, s: &Settings) -> Option<Trace> {
+    if s.record == Record::EventsOnly {
+        if let Some(t) = m.direct_landmarks(s, 0.0) {
+            return Some(t);
+        }
+    }
+    trace(m, s, 0.0).ok()
 }
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -166,10 +184,7 @@ pub fn run(quick: bool, mut progress: impl FnMut(&str)) -> Report {
         let Ok(m) = Meniscus::with_lambda(lambda) else {
             continue;
         };
-        let Ok(t) = trace(&m, &settings_for(1e-13, false), 0.0) else {
-            continue;
-        };
-        let a0 = t.landmarks[0].state.contact_radius;
+        let a0 = m.zero_load().0;
         let Ok(c_ref) = reference::meniscus_fold(&m, a0) else {
             continue;
         };
@@ -178,7 +193,7 @@ pub fn run(quick: bool, mut progress: impl FnMut(&str)) -> Report {
                 let s = settings_for(tol, store);
                 let err = match Meniscus::with_lambda(lambda)
                     .ok()
-                    .and_then(|m| trace(&m, &s, 0.0).ok())
+                    .and_then(|m| meniscus_trace(&m, &s))
                 {
                     Some(t) => meniscus_error(&t, lambda, c_ref),
                     None => f64::INFINITY,
@@ -186,7 +201,7 @@ pub fn run(quick: bool, mut progress: impl FnMut(&str)) -> Report {
                 let seconds = median_seconds(
                     || {
                         if let Ok(m) = Meniscus::with_lambda(lambda) {
-                            let _ = std::hint::black_box(trace(&m, &s, 0.0));
+                            let _ = std::hint::black_box(meniscus_trace(&m, &s));
                         }
                     },
                     batches,
@@ -234,12 +249,18 @@ pub fn run(quick: bool, mut progress: impl FnMut(&str)) -> Report {
     for &tol in tolerances {
         for (task, store) in [("path", true), ("pulloff", false)] {
             let s = settings_for(tol, store);
-            let err = trace(&Jkr::default(), &s, 0.0)
-                .map(|t| pulloff_error(t.fixed_load, t.fixed_grips, (jkr_load, Some(jkr_grips))))
+            let err = trace(&Jkr, &s, 0.0)
+                .map(|t| {
+                    pulloff_error(
+                        t.pulloffs.fixed_load,
+                        t.pulloffs.fixed_grips,
+                        (jkr_load, Some(jkr_grips)),
+                    )
+                })
                 .unwrap_or(f64::INFINITY);
             let seconds = median_seconds(
                 || {
-                    let _ = std::hint::black_box(trace(&Jkr::default(), &s, 0.0));
+                    let _ = std::hint::black_box(trace(&Jkr, &s, 0.0));
                 },
                 batches,
             );
@@ -271,10 +292,11 @@ pub fn run(quick: bool, mut progress: impl FnMut(&str)) -> Report {
                 meniscus_radius: None,
             })
         };
-        let Ok(Some(load)) = reference::maugis_dugdale_fold(&m, a0, 0).map(state) else {
+        let Ok(Some(load)) = reference::maugis_dugdale_fold(&m, a0, MdSlope::Load).map(state)
+        else {
             continue;
         };
-        let grips = reference::maugis_dugdale_fold(&m, a0, 1)
+        let grips = reference::maugis_dugdale_fold(&m, a0, MdSlope::Approach)
             .ok()
             .and_then(state);
         for &tol in tolerances {
@@ -283,7 +305,9 @@ pub fn run(quick: bool, mut progress: impl FnMut(&str)) -> Report {
                 let err = MaugisDugdale::new(lambda)
                     .ok()
                     .and_then(|m| trace(&m, &s, 0.0).ok())
-                    .map(|t| pulloff_error(t.fixed_load, t.fixed_grips, (load, grips)))
+                    .map(|t| {
+                        pulloff_error(t.pulloffs.fixed_load, t.pulloffs.fixed_grips, (load, grips))
+                    })
                     .unwrap_or(f64::INFINITY);
                 let seconds = median_seconds(
                     || {
@@ -318,22 +342,28 @@ pub fn run(quick: bool, mut progress: impl FnMut(&str)) -> Report {
         .iter()
         .map(|&i| {
             let m = Meniscus::with_lambda(lambdas[i]).ok()?;
-            let a0 = trace(&m, &settings_for(1e-13, false), 0.0).ok()?.landmarks[0]
-                .state
-                .contact_radius;
-            reference::meniscus_fold(&m, a0).ok()
+            reference::meniscus_fold(&m, m.zero_load().0).ok()
         })
         .collect();
     let (lo, hi) = (lambdas[lambdas.len() - 1], lambdas[0]);
+    let ln_lambdas: Vec<f64> = lambdas.iter().map(|l| l.ln()).collect();
     let spec = FoldSpec {
         landmark: "C",
-        condition: FoldCondition::Indicator { id: 0 },
+        condition: FoldCondition::Indicator(Slope::Load),
         ends: vec![],
     };
     let locus_at = |tol: f64| {
         let m = Meniscus::with_lambda(hi).ok()?;
-        fold_locus::<_, 3, 4, 4, 5>(&m, hi, &spec, (lo, hi), &lambdas, &settings_for(tol, false))
-            .ok()
+        let range = (lo.ln(), hi.ln());
+        fold_locus(
+            &m,
+            Meniscus::ln_lambda(),
+            &spec,
+            range,
+            &ln_lambdas,
+            &settings_for(tol, false),
+        )
+        .ok()
     };
     let locus_batches = if quick { 3 } else { 11 };
     for &tol in tolerances {
@@ -372,8 +402,8 @@ pub fn run(quick: bool, mut progress: impl FnMut(&str)) -> Report {
             .map(|(&i, r)| {
                 let t = Meniscus::with_lambda(lambdas[i])
                     .ok()
-                    .and_then(|m| trace(&m, &s, 0.0).ok());
-                match (t.and_then(|t| t.fixed_load), r) {
+                    .and_then(|m| meniscus_trace(&m, &s));
+                match (t.and_then(|t| t.pulloffs.fixed_load), r) {
                     (Some(c), Some((a, pf))) => rel(c.contact_radius, *a).max(rel(c.force, *pf)),
                     _ => f64::INFINITY,
                 }
@@ -383,7 +413,7 @@ pub fn run(quick: bool, mut progress: impl FnMut(&str)) -> Report {
             || {
                 for &l in &lambdas {
                     if let Ok(m) = Meniscus::with_lambda(l) {
-                        let _ = std::hint::black_box(trace(&m, &s, 0.0));
+                        let _ = std::hint::black_box(meniscus_trace(&m, &s));
                     }
                 }
             },

@@ -1,0 +1,5 @@
+//! The command line's own tools, outside the library: the bench and the independent references
+//! it (and the tests) measure against.
+
+pub mod bench;
+pub mod reference;

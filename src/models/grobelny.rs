@@ -1,0 +1,99 @@
+//! Grobelny et al. (docs/physics.md (47)): the capillary force of the meniscus model at zero
+//! applied load, taken alone as the pull-off (F_H dropped from (5)). A pull-off value, not a path.
+
+use schemars::JsonSchema;
+use serde::Deserialize;
+
+use crate::continuation::{Stats, Termination};
+
+use super::meniscus::{Geometry, Meniscus};
+use super::path::{Landmark, Method, PathRequest, Pulloffs, Roles, Run, Trace};
+use super::{
+    Conditions, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile, Rgb,
+};
+
+/// Grobelny's options in a scene.
+#[derive(Clone, Copy, Debug, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct GrobelnyOptions {
+    /// The sphere's shape; "paraboloid" by default.
+    #[serde(default)]
+    pub geometry: Option<Geometry>,
+}
+
+/// Grobelny's pull-off as the rest of the program sees it.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct GrobelnyModel {
+    /// The sphere's shape.
+    pub geometry: Geometry,
+}
+
+impl ModelFamily for GrobelnyModel {
+    const KIND: &'static str = "grobelny";
+    const SUMMARY: &'static str =
+        "Grobelny et al.: the meniscus force at zero load taken as the pull-off (a value only)";
+    type Options = GrobelnyOptions;
+    fn build(options: GrobelnyOptions) -> Result<ModelRef, InputError> {
+        Ok(std::sync::Arc::new(GrobelnyModel {
+            geometry: options.geometry.unwrap_or_default(),
+        }))
+    }
+}
+
+/// Its registration.
+pub const FAMILY: Family = Family::of::<GrobelnyModel>();
+
+impl Model for GrobelnyModel {
+    fn kind(&self) -> &'static str {
+        GrobelnyModel::KIND
+    }
+    fn tag(&self) -> String {
+        match self.geometry {
+            Geometry::Paraboloid => "grobelny".into(),
+            Geometry::Sphere => "grobelny-sphere".into(),
+        }
+    }
+    fn label(&self) -> String {
+        "Grobelny et al.".into()
+    }
+    fn colour(&self) -> Rgb {
+        Rgb(230, 130, 20)
+    }
+    fn traces_path(&self) -> bool {
+        false
+    }
+    fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        self.pulloff(conditions, request)
+    }
+    fn pulloff(&self, conditions: &Conditions, _: &PathRequest) -> Result<Run, ModelError> {
+        let d = conditions.derive()?;
+        let state = Meniscus::new(&d, self.geometry)?.grobelny_pulloff();
+        let trace = Trace {
+            points: Vec::new(),
+            landmarks: vec![Landmark {
+                label: "G",
+                description: "Grobelny et al.: the capillary force at zero load taken as \
+                              pull-off (F_H dropped from the force balance)",
+                roles: Roles::FIXED_LOAD,
+                arclength: 0.0,
+                state,
+            }],
+            pulloffs: Pulloffs {
+                fixed_load: Some(state),
+                fixed_grips: None,
+            },
+            warnings: vec![
+                "grobelny: a pull-off value, not a path; it has no fixed-grips value".into(),
+            ],
+            stats: Stats::default(),
+            termination: Termination::Event("G"),
+            method: Method::Direct,
+        };
+        Ok(Run::from_trace(&d, trace, Vec::new()))
+    }
+    fn profile(&self, _: &Conditions, _: f64) -> Result<Profile, ModelError> {
+        Err(ModelError::Unsupported(
+            "grobelny is a pull-off value: it has no deformed profile".into(),
+        ))
+    }
+}

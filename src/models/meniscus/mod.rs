@@ -1,0 +1,328 @@
+//! The paper's meniscus model (docs/physics.md, "The meniscus model", (1)–(10)) in Maugis units,
+//! with its options (contact angle through the liquid; the molecular film as a validity check or
+//! excluded from the meniscus; the exact-sphere geometry), as one [`Model`].
+//!
+//! - `params`: the equations shared by both variants (and by Bradley's and Grobelny's models).
+//! - `plain`: the model without film exclusion, (P, A, Δ, u), and its direct pull-off route.
+//! - `film`: the model with the film excluded, (P, A, Δ, u, u_m).
+
+mod film;
+mod params;
+mod plain;
+
+pub use film::{FilmChart, MeniscusWithFilm};
+pub use params::Params;
+pub use plain::{LnLambda, Meniscus, MeniscusChart, Slope};
+
+use schemars::JsonSchema;
+use serde::Deserialize;
+
+use crate::continuation::{FoldCondition, Record, Settings};
+
+use super::gap::Shape;
+use super::locus::{fold_locus, point_by_point, FoldSpec, LambdaFamily};
+use super::path::{path_run, recording, trace, PathRequest, Run};
+use super::{
+    Conditions, Derived, Family, InputError, Locus, Model, ModelError, ModelFamily, ModelRef,
+    Profile, Rgb, Sweep,
+};
+
+pub(crate) use super::path::{APPROACH, FORCE};
+/// The contact radius A.
+pub(crate) const RADIUS: usize = 1;
+/// u = √(A₁² − A²) in contact, A₁ on the bridge.
+pub(crate) const WIDTH: usize = 3;
+
+/// Undeformed shape outside the contact.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Geometry {
+    /// r²/2R: exact Hertz.
+    #[default]
+    Paraboloid,
+    /// R − √(R² − r²) in the undeformed part of the gap.
+    Sphere,
+}
+
+impl Geometry {
+    /// The gap shape at `derived` (the sphere needs ℓ/R).
+    pub fn shape(self, derived: &Derived) -> Shape {
+        Shape {
+            sphere_slenderness: match self {
+                Geometry::Paraboloid => None,
+                Geometry::Sphere => Some(derived.units.slenderness),
+            },
+        }
+    }
+}
+
+/// What a molecular water film of thickness h_m does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum FilmMode {
+    /// Only flag z* < h_m (no meniscus can form there: the paper's dashed curve).
+    Validity,
+    /// The Laplace pressure acts only where h_m ≤ z ≤ z*.
+    Exclude,
+}
+
+/// A molecular water film.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MolecularFilm {
+    /// h_m (m), > 0 (the paper: 8.4e-10, two hydrogen-bonded water molecules).
+    pub thickness: f64,
+    /// "validity": flag z* < h_m only; "exclude": no Laplace pressure where z < h_m.
+    pub mode: FilmMode,
+}
+
+/// The meniscus model's options in a scene.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MeniscusOptions {
+    /// A molecular water film of thickness h_m.
+    #[serde(default)]
+    pub molecular_film: Option<MolecularFilm>,
+    /// The undeformed shape; "paraboloid" by default.
+    #[serde(default)]
+    pub geometry: Option<Geometry>,
+}
+
+/// The meniscus model with its options, as the rest of the program sees it.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MeniscusModel {
+    /// The undeformed shape.
+    pub geometry: Geometry,
+    /// The molecular film, if any.
+    pub film: Option<MolecularFilm>,
+}
+
+impl ModelFamily for MeniscusModel {
+    const KIND: &'static str = "meniscus";
+    const SUMMARY: &'static str =
+        "Sun, Mueftue, Gu & Wan (2018): Hertz contact pulled by the Laplace pressure of a meniscus";
+    type Options = MeniscusOptions;
+    fn build(options: MeniscusOptions) -> Result<ModelRef, InputError> {
+        if let Some(f) = options.molecular_film {
+            if !(f.thickness.is_finite() && f.thickness > 0.0) {
+                return Err(InputError::new(
+                    "molecular_film.thickness",
+                    f.thickness,
+                    "a finite number > 0",
+                ));
+            }
+        }
+        Ok(std::sync::Arc::new(MeniscusModel {
+            geometry: options.geometry.unwrap_or_default(),
+            film: options.molecular_film,
+        }))
+    }
+}
+
+/// Its registration.
+pub const FAMILY: Family = Family::of::<MeniscusModel>();
+
+impl MeniscusModel {
+    fn excluded_film(&self) -> Option<f64> {
+        self.film
+            .filter(|f| f.mode == FilmMode::Exclude)
+            .map(|f| f.thickness)
+    }
+
+    /// The warning of a film thicker than the meniscus (validity mode: outside the model).
+    fn validity(&self, derived: &Derived) -> Vec<String> {
+        match self.film {
+            Some(f) if f.mode == FilmMode::Validity && derived.meniscus_height < f.thickness => {
+                vec![format!(
+                    "z* = {:.4e} m is below the molecular film thickness h_m = {:.4e} m: no \
+                     meniscus can form at this humidity, the model is outside its validity",
+                    derived.meniscus_height, f.thickness
+                )]
+            }
+            _ => Vec::new(),
+        }
+    }
+
+    fn no_meniscus(derived: &Derived, thickness: f64) -> Run {
+        Run::empty(
+            derived,
+            vec![format!(
+                "z* = {:.4e} m does not exceed the molecular film thickness h_m = {:.4e} m: with \
+                 the film excluded no meniscus forms, there is no adhesion and no pull-off",
+                derived.meniscus_height, thickness
+            )],
+        )
+    }
+
+    fn run(
+        &self,
+        conditions: &Conditions,
+        request: &PathRequest,
+        record: Record,
+    ) -> Result<Run, ModelError> {
+        let d = conditions.derive()?;
+        match self.excluded_film() {
+            Some(h) => match MeniscusWithFilm::new(&d, self.geometry, h)? {
+                Some(m) => path_run(&m, &d, request, record, Vec::new()),
+                None => Ok(Self::no_meniscus(&d, h)),
+            },
+            None => {
+                let m = Meniscus::new(&d, self.geometry)?;
+                if record == Record::EventsOnly {
+                    let settings = recording(&request.settings, Record::EventsOnly);
+                    let p0 = request.start_force / d.units.force;
+                    let t = match m.direct_landmarks(&settings, p0) {
+                        Some(t) => t,
+                        None => trace(&m, &settings, p0)?,
+                    };
+                    return Ok(Run::from_trace(&d, t, self.validity(&d)));
+                }
+                path_run(&m, &d, request, record, self.validity(&d))
+            }
+        }
+    }
+}
+
+impl Model for MeniscusModel {
+    fn kind(&self) -> &'static str {
+        MeniscusModel::KIND
+    }
+
+    fn tag(&self) -> String {
+        let mut tag = String::from("meniscus");
+        if self.geometry == Geometry::Sphere {
+            tag.push_str("-sphere");
+        }
+        if let Some(f) = self.film {
+            let mode = match f.mode {
+                FilmMode::Validity => "validity",
+                FilmMode::Exclude => "exclude",
+            };
+            tag.push_str(&format!("-film-{mode}-{}", f.thickness));
+        }
+        tag
+    }
+
+    fn label(&self) -> String {
+        let mut label = String::from("meniscus model");
+        if self.geometry == Geometry::Sphere {
+            label.push_str(", exact sphere");
+        }
+        if self.excluded_film().is_some() {
+            label.push_str(", film excluded");
+        }
+        label
+    }
+
+    fn colour(&self) -> Rgb {
+        Rgb(20, 20, 30)
+    }
+
+    /// The pull-offs directly where the model can (Newton on each landmark's own system, see
+    /// [`Meniscus::direct_landmarks`]; the run's method says which), else from the traced path.
+    fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        self.run(conditions, request, Record::EventsOnly)
+    }
+
+    fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        self.run(conditions, request, Record::Points)
+    }
+
+    fn profile(&self, conditions: &Conditions, force: f64) -> Result<Profile, ModelError> {
+        let d = conditions.derive()?;
+        let p = force / d.units.force;
+        let shape = self.geometry.shape(&d);
+        // The deformed gap is Hertz's either way; the film, when excluded, changes the
+        // equilibrium (less pull, a smaller contact) and so the profile.
+        let (a, u) = match self.excluded_film() {
+            Some(h) => match MeniscusWithFilm::new(&d, self.geometry, h)? {
+                Some(m) => {
+                    let x = crate::models::PathModel::start(&m, p)?.point;
+                    (x[RADIUS], x[WIDTH])
+                }
+                None => {
+                    // No meniscus, no adhesion: a Hertz contact, which carries no tension.
+                    if !(p >= 0.0) {
+                        return Err(ModelError::Start {
+                            force: p,
+                            reason: "with the film excluded there is no meniscus at this \
+                                     humidity, so no adhesion to hold a tension"
+                                .into(),
+                        });
+                    }
+                    return Ok(Profile::hertz(&d, p, p.cbrt(), None, shape));
+                }
+            },
+            None => {
+                let x = crate::models::PathModel::start(&Meniscus::new(&d, self.geometry)?, p)?
+                    .point;
+                (x[RADIUS], x[WIDTH])
+            }
+        };
+        let mut profile = Profile::hertz(&d, p, a, Some(a.hypot(u)), shape);
+        profile.warnings = self.validity(&d);
+        Ok(profile)
+    }
+
+    fn lambda_family(&self, sweep: Sweep) -> bool {
+        // The exact sphere adds ℓ/R, which only a humidity sweep leaves unchanged; the excluded
+        // film adds h_m/z*, which every sweep changes.
+        self.excluded_film().is_none()
+            && (self.geometry == Geometry::Paraboloid || sweep == Sweep::RelativeHumidity)
+    }
+
+    fn locus(
+        &self,
+        base: &Conditions,
+        sweep: Sweep,
+        values: &[f64],
+        settings: &Settings,
+    ) -> Result<Locus, ModelError> {
+        let mut locus = if self.lambda_family(sweep) && !values.is_empty() {
+            let first = sweep.derive(base, values[0])?;
+            let model = Meniscus::new(&first, self.geometry)?;
+            let load = |ln: &[f64], range: (f64, f64)| {
+                let spec = FoldSpec {
+                    landmark: "C",
+                    condition: FoldCondition::Indicator(Slope::Load),
+                    ends: vec![],
+                };
+                fold_locus(&model, Meniscus::ln_lambda(), &spec, range, ln, settings)
+            };
+            let grips = |ln: &[f64], range: (f64, f64)| {
+                let spec = FoldSpec {
+                    landmark: "H",
+                    condition: FoldCondition::coordinate(APPROACH),
+                    ends: vec![],
+                };
+                fold_locus(&model, Meniscus::ln_lambda(), &spec, range, ln, settings)
+            };
+            let family = LambdaFamily {
+                base,
+                sweep,
+                values,
+                settings,
+            };
+            family.locus(&load, Some(&grips))?
+        } else {
+            point_by_point(self, base, sweep, values, settings)?
+        };
+        // Film validity, once for the run.
+        if let Some(f) = self.film {
+            let below = locus
+                .entries
+                .iter()
+                .filter(|e| e.requested && e.derived.meniscus_height < f.thickness)
+                .count();
+            if below > 0 {
+                locus.warnings.push(format!(
+                    "{below} of {} values have z* below the film thickness h_m = {:.3e} m: no \
+                     meniscus can form there, outside the model's validity",
+                    values.len(),
+                    f.thickness
+                ));
+            }
+        }
+        Ok(locus)
+    }
+}

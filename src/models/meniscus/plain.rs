@@ -1,0 +1,455 @@
+//! The meniscus model without film exclusion: coordinates x = (P, A, Δ, u), u = √(A₁² − A²)
+//! (docs/physics.md (31)). Two charts:
+//! - contact (A > 0):  λ·f(A, u) = 2,  P = A³ − (πλ/2) u²,  Δ = A²;
+//! - bridge (A = 0):   u²/2 − Δ = z̄* = 2/(πλ),  P = −(πλ/2) u²   (u = A₁ there).
+//!
+//! C is the fold of P on the contact chart at A > 0, located as the zero of the slope dP/dΔ
+//! along the branch (implicit u(A)); F also turns in A at the point contact A = 0, but dP/dΔ
+//! stays −πλ/2 there, so only C counts. D, the crossing A = 0, switches to the bridge; H is the
+//! fold of Δ on the bridge (u → 0), where the bridge ruptures.
+
+use std::f64::consts::{FRAC_PI_2, PI};
+use std::sync::OnceLock;
+
+use nalgebra::{vector, SMatrix, SVector};
+
+use crate::continuation::{
+    continuation, lens, solve_at, with_parameter, Chart, ChartEntry, CoordinateBound, Direction,
+    Event, EventAction, FnLens, FoldCondition, FoldCurve, Heading, Problem, Record, Settings,
+    Start, Stats,
+};
+use crate::models::gap::Shape;
+use crate::models::path::{direct_trace, LandmarkSpec, PathModel, Roles, Trace};
+use crate::models::{Derived, ModelError, State};
+
+use super::params::Params;
+use super::{Geometry, APPROACH, FORCE, RADIUS, WIDTH};
+
+/// The two charts of the meniscus model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MeniscusChart {
+    /// In contact (A > 0), the meniscus around it.
+    Contact,
+    /// Out of contact (A = 0), held by a water bridge.
+    Bridge,
+}
+
+impl Chart for MeniscusChart {
+    fn name(self) -> &'static str {
+        match self {
+            MeniscusChart::Contact => "contact",
+            MeniscusChart::Bridge => "bridge",
+        }
+    }
+}
+
+/// The indicator function of the meniscus models.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Slope {
+    /// dP/dΔ along the contact branch, normalised (its zero is the fold C).
+    Load,
+}
+
+impl crate::continuation::IndicatorId for Slope {}
+
+/// The meniscus model without film exclusion (see the module documentation). Cheap to copy:
+/// a fold curve in λ makes one per evaluation.
+#[derive(Clone, Copy, Debug)]
+pub struct Meniscus {
+    pub(super) p: Params,
+    /// The contact radius and meniscus width at zero load (point A).
+    pub(super) zero_load: (f64, f64),
+    scales: SVector<f64, 4>,
+}
+
+const CONTACT_EVENTS: [Event<MeniscusChart, Slope>; 2] = [
+    // dP/dΔ turns from positive (stable) to negative at the fold.
+    Event::indicator("C", Slope::Load, EventAction::Report).crossing_only(Direction::Falling),
+    Event::crossing(
+        "D",
+        RADIUS,
+        0.0,
+        EventAction::SwitchChart(MeniscusChart::Bridge),
+    ),
+];
+const BRIDGE_EVENTS: [Event<MeniscusChart, Slope>; 1] =
+    [Event::fold("H", APPROACH, EventAction::Terminate)];
+
+pub(super) const LANDMARKS: [LandmarkSpec; 3] = [
+    LandmarkSpec {
+        event: "C",
+        label: "C",
+        roles: Roles::FIXED_LOAD,
+        description: "fixed-load pull-off: fold dF/da = 0 on the contact branch",
+    },
+    LandmarkSpec {
+        event: "D",
+        label: "D",
+        roles: Roles::FIXED_LOAD,
+        description: "point contact a = 0, delta = 0: the meniscus becomes a bridge (the \
+                      fixed-load pull-off where the force has no fold C before it)",
+    },
+    LandmarkSpec {
+        event: "H",
+        label: "H",
+        roles: Roles::FIXED_GRIPS,
+        description: "fixed-grips pull-off: the bridge ruptures, a1 = 0, delta = -z*",
+    },
+];
+
+/// The lens of ln λ on the model: one parameter sets the whole path (docs/physics.md, "Maugis
+/// units and the one parameter λ"); equal steps in ln λ weigh the decades of a humidity sweep
+/// alike. The zero-load state and the scales stay those of the model it is set on.
+pub type LnLambda = FnLens<fn(&Meniscus) -> f64, fn(&Meniscus, f64) -> Meniscus>;
+
+impl Meniscus {
+    /// The model at `derived` with `geometry`.
+    pub fn new(derived: &Derived, geometry: Geometry) -> Result<Self, ModelError> {
+        if geometry == Geometry::Sphere && !(derived.meniscus_height < derived.radius) {
+            return Err(ModelError::Unsupported(format!(
+                "the exact-sphere geometry needs the meniscus height below the radius: z* = \
+                 {:.4e} m >= R = {:.4e} m (the bridge would reach past the equator)",
+                derived.meniscus_height, derived.radius
+            )));
+        }
+        Self::from_params(Params::new(derived, geometry))
+    }
+
+    /// The paraboloid model by its one parameter λ.
+    pub fn with_lambda(lambda: f64) -> Result<Self, ModelError> {
+        if !(lambda.is_finite() && lambda > 0.0) {
+            return Err(ModelError::Unsupported(format!(
+                "the meniscus model needs a finite lambda > 0, got {lambda}"
+            )));
+        }
+        Self::from_params(Params {
+            lambda,
+            zbar: 2.0 / (PI * lambda),
+            shape: Shape::PARABOLOID,
+        })
+    }
+
+    fn from_params(p: Params) -> Result<Self, ModelError> {
+        let (a0, u0) = zero_load_contact(&p).ok_or_else(|| ModelError::Start {
+            force: 0.0,
+            reason: "no contact state at zero load".into(),
+        })?;
+        let u_d = (2.0 * p.zbar).sqrt();
+        let scales = vector![2.0, a0, (a0 * a0).max(p.zbar), u0.max(u_d)];
+        Ok(Self {
+            p,
+            zero_load: (a0, u0),
+            scales,
+        })
+    }
+
+    /// λ.
+    pub fn lambda(&self) -> f64 {
+        self.p.lambda
+    }
+
+    /// The same model at another λ (zero-load state and scales kept: for fold curves).
+    pub fn at_lambda(&self, lambda: f64) -> Self {
+        Self {
+            p: self.p.with_lambda(lambda),
+            ..*self
+        }
+    }
+
+    /// The lens of ln λ.
+    pub fn ln_lambda() -> LnLambda {
+        lens(
+            "ln_lambda",
+            (|m: &Meniscus| m.p.lambda.ln()) as fn(&Meniscus) -> f64,
+            (|m: &Meniscus, v: f64| m.at_lambda(v.exp())) as fn(&Meniscus, f64) -> Meniscus,
+        )
+    }
+
+    /// The contact radius and meniscus width at zero load.
+    pub fn zero_load(&self) -> (f64, f64) {
+        self.zero_load
+    }
+
+    /// The contact state at contact radius A: (P, u), or `None` if it has no meniscus edge.
+    pub fn contact_state(&self, a: f64) -> Option<(f64, f64)> {
+        let u = self.p.edge(a, 1.0)?;
+        Some((a * a * a - 0.5 * PI * self.p.lambda * u * u, u))
+    }
+
+    /// dP/dA along the contact branch at A: 3A² + πλ u f_A / f_u (implicit u(A)).
+    pub fn force_slope(&self, a: f64) -> Option<f64> {
+        let u = self.p.edge(a, 1.0)?;
+        let g = self.p.shape.contact_gap(a, u);
+        Some(3.0 * a * a + PI * self.p.lambda * u * g.d_a / g.d_u)
+    }
+
+    /// The Grobelny et al. variant (docs/physics.md (47)): the capillary force at zero applied
+    /// load, taken alone as the pull-off force (F_H dropped from (5)), at the zero-load state.
+    pub fn grobelny_pulloff(&self) -> State {
+        let (a0, u0) = self.zero_load;
+        State {
+            force: -0.5 * PI * self.p.lambda * u0 * u0,
+            contact_radius: a0,
+            approach: a0 * a0,
+            meniscus_radius: Some(a0.hypot(u0)),
+        }
+    }
+}
+
+/// The contact radius and meniscus width at zero load (point A).
+fn zero_load_contact(p: &Params) -> Option<(f64, f64)> {
+    p.contact_newton(0.0, zero_load_guess(p.lambda)).or_else(|| {
+        let a0 = p.stable_contact(0.0, zero_load_guess(p.lambda)).ok()?;
+        Some((a0, p.edge(a0, 1.0)?))
+    })
+}
+
+/// A first guess of the zero-load contact radius from the two asymptotes of the model: dry
+/// (thin annulus, (4/3)u³/A = 2/λ, so A^(7/3) = (π/2)(3/2)^(2/3) λ^(1/3)) and humid (DMT,
+/// A³ ≈ 2), whichever is larger.
+fn zero_load_guess(lambda: f64) -> f64 {
+    let dry = (FRAC_PI_2 * 1.5f64.powf(2.0 / 3.0) * lambda.cbrt()).powf(3.0 / 7.0);
+    dry.max(2f64.cbrt())
+}
+
+impl Problem<3, 4> for Meniscus {
+    type Chart = MeniscusChart;
+    type Indicator = Slope;
+    fn coordinate_names(&self) -> [&'static str; 4] {
+        ["force", "contact_radius", "approach", "meniscus_width"]
+    }
+    fn scales(&self) -> SVector<f64, 4> {
+        self.scales
+    }
+    fn events(&self, chart: MeniscusChart) -> &[Event<MeniscusChart, Slope>] {
+        match chart {
+            MeniscusChart::Contact => &CONTACT_EVENTS,
+            MeniscusChart::Bridge => &BRIDGE_EVENTS,
+        }
+    }
+
+    fn residual(&self, chart: MeniscusChart, x: &SVector<f64, 4>) -> SVector<f64, 3> {
+        match chart {
+            MeniscusChart::Contact => self.p.contact(x).0,
+            MeniscusChart::Bridge => self.p.bridge_residual(x),
+        }
+    }
+
+    fn jacobian(&self, chart: MeniscusChart, x: &SVector<f64, 4>) -> SMatrix<f64, 3, 4> {
+        match chart {
+            MeniscusChart::Contact => self.p.contact(x).1,
+            MeniscusChart::Bridge => self.p.bridge_jacobian(x),
+        }
+    }
+
+    fn evaluate(
+        &self,
+        chart: MeniscusChart,
+        x: &SVector<f64, 4>,
+    ) -> (SVector<f64, 3>, SMatrix<f64, 3, 4>) {
+        match chart {
+            MeniscusChart::Contact => self.p.contact(x),
+            MeniscusChart::Bridge => (self.p.bridge_residual(x), self.p.bridge_jacobian(x)),
+        }
+    }
+
+    fn indicator(&self, _: MeniscusChart, _: Slope, x: &SVector<f64, 4>) -> f64 {
+        self.p.fold_indicator(x[RADIUS], &[(x[WIDTH], 1.0)])
+    }
+
+    fn enter_chart(
+        &self,
+        _from: MeniscusChart,
+        _to: MeniscusChart,
+        x: &SVector<f64, 4>,
+    ) -> ChartEntry<4> {
+        // At D, u = A₁ on both charts; A = 0 and Δ = 0 exactly.
+        let mut point = *x;
+        point[RADIUS] = 0.0;
+        point[APPROACH] = 0.0;
+        ChartEntry {
+            point,
+            heading: Some(Heading::decreasing(APPROACH)),
+        }
+    }
+}
+
+impl PathModel<3, 4> for Meniscus {
+    fn start(&self, force: f64) -> Result<Start<MeniscusChart, 4>, ModelError> {
+        let (a, u) = if force == 0.0 {
+            self.zero_load
+        } else if let Some(state) = self.p.contact_newton(force, self.zero_load.0) {
+            state
+        } else {
+            let a = self
+                .p
+                .stable_contact(force, self.zero_load.0)
+                .map_err(|reason| ModelError::Start { force, reason })?;
+            let u = self.p.edge(a, 1.0).ok_or_else(|| ModelError::Start {
+                force,
+                reason: format!("no meniscus edge at A = {a}"),
+            })?;
+            (a, u)
+        };
+        let pf = a * a * a - 0.5 * PI * self.p.lambda * u * u;
+        Ok(Start {
+            chart: MeniscusChart::Contact,
+            point: vector![pf, a, a * a, u],
+            fixed: RADIUS,
+            heading: Heading::decreasing(RADIUS),
+        })
+    }
+
+    fn state(&self, chart: MeniscusChart, x: &SVector<f64, 4>) -> State {
+        meniscus_state(chart == MeniscusChart::Contact, x)
+    }
+
+    fn landmarks(&self) -> &[LandmarkSpec] {
+        &LANDMARKS
+    }
+}
+
+/// The state of a point of either meniscus model: a₁ = √(A² + u²) in contact, u on a bridge,
+/// where A is exactly 0.
+pub(super) fn meniscus_state<const N: usize>(in_contact: bool, x: &SVector<f64, N>) -> State {
+    let a = if in_contact { x[RADIUS] } else { 0.0 };
+    State {
+        force: x[FORCE],
+        contact_radius: a,
+        approach: x[APPROACH],
+        meniscus_radius: Some(a.hypot(x[WIDTH])),
+    }
+}
+
+/// Decades of λ the fold table covers: [10^FIRST_DECADE, 10^(FIRST_DECADE + DECADES)].
+const FIRST_DECADE: i32 = -7;
+const DECADES: usize = 14;
+
+/// The meniscus fold C over one decade of λ, [10^k, 10^(k+1)], traced by fold continuation from
+/// a model built at its lower end, the first time a run needs it (once per process, whatever
+/// the caller's settings: it only supplies first guesses): rows (ln λ, P, A, Δ, u) in
+/// increasing ln λ.
+fn fold_table(decade: i32) -> Option<&'static [[f64; 5]]> {
+    static TABLES: [OnceLock<Option<Vec<[f64; 5]>>>; DECADES] =
+        [const { OnceLock::new() }; DECADES];
+    let slot = usize::try_from(decade - FIRST_DECADE)
+        .ok()
+        .filter(|&i| i < DECADES)?;
+    TABLES[slot]
+        .get_or_init(|| {
+            let settings = Settings {
+                ds: 0.02,
+                ds_max: 0.05,
+                ..Settings::default()
+            };
+            let (lo, hi) = (10f64.powi(decade).ln(), 10f64.powi(decade + 1).ln());
+            let m = Meniscus::with_lambda(lo.exp()).ok()?;
+            let quiet = Settings {
+                record: Record::EventsOnly,
+                ..settings.clone()
+            };
+            let st = m.start(0.0).ok()?;
+            let path = continuation(&m, &st, &quiet).ok()?;
+            let c = path.events_named("C").next()?.x;
+            let curve = FoldCurve::new(
+                &m,
+                Meniscus::ln_lambda(),
+                MeniscusChart::Contact,
+                FoldCondition::Indicator(Slope::Load),
+                1.0,
+                vec![],
+            );
+            let run = Settings {
+                bounds: vec![CoordinateBound {
+                    coordinate: 4,
+                    min: lo - 1e-9,
+                    max: hi,
+                }],
+                ..settings
+            };
+            let start = Start {
+                chart: crate::continuation::OneChart,
+                point: with_parameter(&c, lo),
+                fixed: 4,
+                heading: Heading::increasing(4),
+            };
+            let b = continuation(&curve, &start, &run).ok()?;
+            let rows: Vec<[f64; 5]> = b
+                .points
+                .iter()
+                .map(|p| [p.x[4], p.x[0], p.x[1], p.x[2], p.x[3]])
+                .collect();
+            (rows.len() > 1).then_some(rows)
+        })
+        .as_deref()
+}
+
+impl Meniscus {
+    /// C, D and H without the path: C by Newton on the fold system [G; dP/dΔ] = 0 at this λ from
+    /// a first guess interpolated in a fold table (traced once per process and decade of λ), D
+    /// by Newton at A = 0 on the contact chart, H by Newton on the bridge's fold system (whose
+    /// solution, a₁ = 0 and δ = −z*, it reaches at once). `None` where that fails (λ outside
+    /// the table, a fold off the stable branch): the caller then traces the path.
+    pub fn direct_landmarks(&self, settings: &Settings, start_force: f64) -> Option<Trace> {
+        let ln_lambda = self.p.lambda.ln();
+        let table = fold_table(self.p.lambda.log10().floor() as i32)?;
+        // λ at the very ends of its decade (10^k itself) interpolates from the end rows.
+        let (first, last) = (table[0][0], table[table.len() - 1][0]);
+        if !(ln_lambda >= first - 1e-6 && ln_lambda <= last + 1e-6) {
+            return None;
+        }
+        let k = table
+            .partition_point(|r| r[0] < ln_lambda)
+            .clamp(1, table.len() - 1);
+        let (r0, r1) = (&table[k - 1], &table[k]);
+        let f = (ln_lambda - r0[0]) / (r1[0] - r0[0]);
+        let guess = SVector::<f64, 4>::from_fn(|i, _| r0[i + 1] + f * (r1[i + 1] - r0[i + 1]));
+        let mut stats = Stats::default();
+        let load = FoldCurve::new(
+            self,
+            Meniscus::ln_lambda(),
+            MeniscusChart::Contact,
+            FoldCondition::Indicator(Slope::Load),
+            1.0,
+            vec![],
+        );
+        let c = load.fold_at(&guess, ln_lambda, settings, &mut stats).ok()?;
+        // The fold of the stable branch: between the point contact and the zero-load state.
+        if !(c[RADIUS] > 0.0 && c[RADIUS] < self.zero_load.0 && c[WIDTH] > 0.0) {
+            return None;
+        }
+        let u_d = self.p.bridge_width(0.0, 1.0);
+        let d_guess = vector![-0.5 * PI * self.p.lambda * u_d * u_d, 0.0, 0.0, u_d];
+        let d = solve_at(
+            self,
+            MeniscusChart::Contact,
+            &d_guess,
+            RADIUS,
+            0.0,
+            settings,
+            &mut stats,
+        )
+        .ok()?;
+        let grips = FoldCurve::new(
+            self,
+            Meniscus::ln_lambda(),
+            MeniscusChart::Bridge,
+            FoldCondition::coordinate(APPROACH),
+            1.0,
+            vec![],
+        );
+        let h_guess = vector![0.0, 0.0, -self.p.zbar, 0.0];
+        let h = grips.fold_at(&h_guess, ln_lambda, settings, &mut stats).ok()?;
+        let start = self.start(start_force).ok()?.point;
+        Some(direct_trace(
+            self,
+            self.state(MeniscusChart::Contact, &start),
+            &[
+                ("C", self.state(MeniscusChart::Contact, &c)),
+                ("D", self.state(MeniscusChart::Contact, &d)),
+                ("H", self.state(MeniscusChart::Bridge, &h)),
+            ],
+            stats,
+        ))
+    }
+}

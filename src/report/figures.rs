@@ -1,0 +1,503 @@
+//! The figures a scene asks for, built from its runs: paths, pull-offs against the swept
+//! parameter, and gap profiles.
+
+use plotters::style::RGBColor;
+
+use crate::models::{Rgb, SiState, Sweep};
+use crate::scene::file::PanelFile;
+use crate::scene::{Plot, ProfileRun, Quantity, RunData, RunRecord, Scene, Study};
+
+use super::plot::{self, Figure, Marker, Panel, Series};
+
+const NANO: f64 = 1e9;
+
+fn rgb(c: Rgb) -> RGBColor {
+    RGBColor(c.0, c.1, c.2)
+}
+
+/// A relative humidity in legends ("35 %").
+pub fn percent(rh: f64) -> String {
+    let p = rh * 100.0;
+    let s = format!("{p:.3}");
+    format!("{} %", s.trim_end_matches('0').trim_end_matches('.'))
+}
+
+/// A quantity in display units (nN, nm).
+fn display(q: Quantity, s: &SiState) -> Option<f64> {
+    Some(match q {
+        Quantity::Force => s.force * NANO,
+        Quantity::ContactRadius => s.contact_radius * NANO,
+        Quantity::Approach => s.approach * NANO,
+        Quantity::MeniscusRadius => s.meniscus_radius? * NANO,
+    })
+}
+
+fn axis_label(q: Quantity) -> &'static str {
+    match q {
+        Quantity::Force => "applied load F (nN)",
+        Quantity::ContactRadius => "contact radius a (nm)",
+        Quantity::Approach => "approach δ (nm)",
+        Quantity::MeniscusRadius => "meniscus radius a₁ (nm)",
+    }
+}
+
+/// The pull-off values of one model at one value of a parameter (by default the humidity).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PulloffRecord {
+    /// Index of the model in the scene.
+    pub model: usize,
+    /// The parameter.
+    pub sweep: Sweep,
+    /// Its value.
+    pub value: f64,
+    /// Under fixed load.
+    pub fixed_load: Option<SiState>,
+    /// Under fixed grips.
+    pub fixed_grips: Option<SiState>,
+    /// z* there (m).
+    pub meniscus_height: f64,
+    /// From a `pulloff_locus` study (else from `pulloff` runs).
+    pub from_locus: bool,
+}
+
+/// What the figures read from a scene's runs.
+#[derive(Default)]
+pub struct View<'a> {
+    /// (model, RH, run) of the path study's successful runs.
+    pub paths: Vec<(usize, f64, &'a crate::models::Run)>,
+    /// Pull-off values of pull-off and locus studies.
+    pub pulloffs: Vec<PulloffRecord>,
+    /// The main model's pull-off loci for path plots.
+    pub loci: Vec<PulloffRecord>,
+    /// (model, RH, profile) of the profile study.
+    pub profiles: Vec<(usize, f64, &'a ProfileRun)>,
+}
+
+impl<'a> View<'a> {
+    /// The view of `records`.
+    pub fn new(scene: &Scene, records: &'a [RunRecord]) -> Self {
+        let mut v = View::default();
+        for r in records {
+            let Ok(data) = &r.result else { continue };
+            let study = r.study.map(|i| &scene.studies[i]);
+            match (study, data) {
+                (Some(Study::Path { .. }), RunData::Trace(run)) => {
+                    if let Some(rh) = r.relative_humidity {
+                        v.paths.push((r.model, rh, run));
+                    }
+                }
+                (Some(Study::Pulloff { .. }), RunData::Trace(run)) => {
+                    if let Some(rh) = r.relative_humidity {
+                        v.pulloffs.push(PulloffRecord {
+                            model: r.model,
+                            sweep: Sweep::RelativeHumidity,
+                            value: rh,
+                            fixed_load: run.pulloffs.fixed_load,
+                            fixed_grips: run.pulloffs.fixed_grips,
+                            meniscus_height: run.derived.meniscus_height,
+                            from_locus: false,
+                        });
+                    }
+                }
+                (Some(Study::PulloffLocus { .. }) | None, RunData::Locus(l)) => {
+                    let sweep = match study {
+                        Some(Study::PulloffLocus { sweep, .. }) => *sweep,
+                        _ => Sweep::RelativeHumidity,
+                    };
+                    let out = if study.is_some() {
+                        &mut v.pulloffs
+                    } else {
+                        &mut v.loci
+                    };
+                    for e in &l.entries {
+                        out.push(PulloffRecord {
+                            model: r.model,
+                            sweep,
+                            value: e.value,
+                            fixed_load: e.pulloffs.fixed_load,
+                            fixed_grips: e.pulloffs.fixed_grips,
+                            meniscus_height: e.derived.meniscus_height,
+                            from_locus: true,
+                        });
+                    }
+                }
+                (Some(Study::Profile { .. }), RunData::Profile(p)) => {
+                    if let Some(rh) = r.relative_humidity {
+                        v.profiles.push((r.model, rh, p));
+                    }
+                }
+                _ => {}
+            }
+        }
+        v
+    }
+}
+
+/// The figure of a path plot.
+pub fn path_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Figure> {
+    let Plot::Path {
+        x,
+        y,
+        file,
+        title,
+        fixed_load_locus,
+        fixed_grips_locus,
+        x_range,
+        y_range,
+        ..
+    } = plot
+    else {
+        return None;
+    };
+    let main = &scene.models[0];
+    let point = |s: &SiState| Some((display(*x, s)?, display(*y, s)?));
+    let mut panel = Panel {
+        x_label: axis_label(*x).into(),
+        y_label: axis_label(*y).into(),
+        x_range: x_range.map(|r| (r[0] * NANO, r[1] * NANO)),
+        y_range: y_range.map(|r| (r[0] * NANO, r[1] * NANO)),
+        ..Panel::default()
+    };
+    let mains: Vec<_> = view.paths.iter().filter(|p| p.0 == 0).collect();
+    for (i, &&(_, rh, run)) in mains.iter().enumerate() {
+        panel.series.push(Series {
+            label: Some(format!("{}, RH = {}", main.label(), percent(rh))),
+            points: run.points.iter().filter_map(|q| point(&q.state)).collect(),
+            color: plot::family_color(i, mains.len()),
+            dashed: false,
+            width: 2,
+        });
+        for l in &run.landmarks {
+            if let Some((mx, my)) = point(&l.state) {
+                panel.markers.push(Marker {
+                    x: mx,
+                    y: my,
+                    label: if i == 0 {
+                        l.label.to_string()
+                    } else {
+                        String::new()
+                    },
+                    color: plot::family_color(i, mains.len()),
+                    ring: false,
+                });
+            }
+        }
+    }
+    let mut labelled = Vec::new();
+    for &(m, _, run) in view.paths.iter().filter(|p| p.0 != 0) {
+        let model = &scene.models[m];
+        let first = !labelled.contains(&m);
+        labelled.push(m);
+        panel.series.push(Series {
+            label: first.then(|| model.label()),
+            points: run.points.iter().filter_map(|q| point(&q.state)).collect(),
+            color: rgb(model.colour()),
+            dashed: true,
+            width: 2,
+        });
+        for l in run.landmarks.iter().filter(|l| l.label != "A") {
+            if let Some((mx, my)) = point(&l.state) {
+                panel.markers.push(Marker {
+                    x: mx,
+                    y: my,
+                    label: if first {
+                        l.label.to_string()
+                    } else {
+                        String::new()
+                    },
+                    color: rgb(model.colour()),
+                    ring: true,
+                });
+            }
+        }
+    }
+    let locus = |pick: fn(&PulloffRecord) -> Option<SiState>, label: &str| Series {
+        label: Some(label.to_string()),
+        points: view.loci.iter().filter_map(|r| point(&pick(r)?)).collect(),
+        color: plot::LOCUS_GREY,
+        dashed: false,
+        width: 3,
+    };
+    if *fixed_load_locus {
+        panel
+            .series
+            .push(locus(|r| r.fixed_load, "fixed-load pull-off locus (C)"));
+    }
+    if *fixed_grips_locus {
+        panel
+            .series
+            .push(locus(|r| r.fixed_grips, "fixed-grips pull-off locus (H)"));
+    }
+    Some(Figure {
+        file: file.clone(),
+        title: title.clone(),
+        panels: vec![panel],
+        width: 1000,
+        panel_height: 720,
+    })
+}
+
+/// A value read off a pull-off record for a curve.
+type Pick = fn(&PulloffRecord) -> Option<f64>;
+
+/// The figure of a pull-off plot: one panel each against RH.
+pub fn pulloff_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Figure> {
+    let Plot::Pulloff {
+        file,
+        title,
+        panels,
+        film_threshold,
+    } = plot
+    else {
+        return None;
+    };
+    // One parameter per plot: that of the first record (a locus study's, else the humidity).
+    let sweep = view
+        .pulloffs
+        .iter()
+        .find(|r| r.from_locus)
+        .or(view.pulloffs.first())
+        .map_or(Sweep::RelativeHumidity, |r| r.sweep);
+    let (x_label, x_of): (&str, fn(f64) -> f64) = match sweep {
+        Sweep::RelativeHumidity => ("relative humidity RH (%)", |v| v * 100.0),
+        Sweep::YoungsModulus => ("Young's modulus E (GPa)", |v| v * 1e-9),
+        Sweep::Radius => ("sphere radius R (nm)", |v| v * NANO),
+        Sweep::ContactAngle => ("contact angle θ (°)", |v| v),
+    };
+    let mut figure_panels = Vec::new();
+    for panel_kind in panels {
+        let mut panel = Panel {
+            x_label: x_label.into(),
+            ..Panel::default()
+        };
+        panel.y_label = match panel_kind {
+            PanelFile::Force => "pull-off tension −F† (nN)",
+            PanelFile::ContactRadius => "contact radius at pull-off a† (nm)",
+            PanelFile::Approach => "approach at pull-off δ†, δ†† (nm)",
+            PanelFile::FixedLoadApproach => "approach at fixed-load pull-off δ† (nm)",
+            PanelFile::RuptureDistance => "bridge rupture distance −δ†† (nm)",
+        }
+        .into();
+        for (m, model) in scene.models.iter().enumerate() {
+            let is_main = m == 0;
+            let of_model = |r: &&PulloffRecord| r.model == m && r.sweep == sweep;
+            let has_locus = view.pulloffs.iter().filter(of_model).any(|r| r.from_locus);
+            let mut rows: Vec<&PulloffRecord> = view
+                .pulloffs
+                .iter()
+                .filter(of_model)
+                .filter(|r| r.from_locus == has_locus)
+                .collect();
+            rows.sort_by(|a, b| a.value.total_cmp(&b.value));
+            let color = if is_main {
+                plot::family_color(0, 1)
+            } else {
+                rgb(model.colour())
+            };
+            let curves: Vec<(String, bool, Pick)> = match panel_kind {
+                PanelFile::Force => {
+                    vec![(String::new(), false, |r| Some(-r.fixed_load?.force * NANO))]
+                }
+                PanelFile::ContactRadius => vec![(String::new(), false, |r| {
+                    Some(r.fixed_load?.contact_radius * NANO)
+                })],
+                PanelFile::Approach => vec![
+                    (" δ† (fixed load)".into(), false, |r| {
+                        Some(r.fixed_load?.approach * NANO)
+                    }),
+                    (" δ†† (fixed grips)".into(), true, |r| {
+                        Some(r.fixed_grips?.approach * NANO)
+                    }),
+                ],
+                PanelFile::FixedLoadApproach => vec![(String::new(), false, |r| {
+                    Some(r.fixed_load?.approach * NANO)
+                })],
+                PanelFile::RuptureDistance => vec![(String::new(), false, |r| {
+                    Some(-r.fixed_grips?.approach * NANO)
+                })],
+            };
+            for (suffix, dashed, value) in curves {
+                let pts: Vec<(f64, f64, bool)> = rows
+                    .iter()
+                    .filter_map(|r| {
+                        let valid = film_threshold.is_none_or(|h| r.meniscus_height >= h);
+                        Some((x_of(r.value), value(r)?, valid))
+                    })
+                    .collect();
+                if pts.is_empty() {
+                    continue;
+                }
+                let label = format!("{}{suffix}", model.label());
+                let split = is_main && film_threshold.is_some();
+                if split {
+                    // Solid where a meniscus can form (z* ≥ h_m), dashed below, joined.
+                    let below: Vec<_> = pts.iter().filter(|p| !p.2).map(|p| (p.0, p.1)).collect();
+                    let mut above: Vec<_> =
+                        pts.iter().filter(|p| p.2).map(|p| (p.0, p.1)).collect();
+                    if let (Some(b), false) = (below.last(), above.is_empty()) {
+                        above.insert(0, *b);
+                    }
+                    if !above.is_empty() {
+                        panel.series.push(Series {
+                            label: Some(format!("{label} (z* ≥ h_m)")),
+                            points: above,
+                            color,
+                            dashed,
+                            width: 2,
+                        });
+                    }
+                    if !below.is_empty() {
+                        panel.series.push(Series {
+                            label: Some(format!("{label} (z* < h_m: no meniscus)")),
+                            points: below,
+                            color,
+                            dashed: true,
+                            width: 2,
+                        });
+                    }
+                } else {
+                    panel.series.push(Series {
+                        label: Some(label),
+                        points: pts.iter().map(|p| (p.0, p.1)).collect(),
+                        color,
+                        dashed: dashed || !is_main,
+                        width: 2,
+                    });
+                }
+            }
+        }
+        let xs: Vec<f64> = panel
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| p.0))
+            .collect();
+        let (x_lo, x_hi) = xs.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| {
+            (lo.min(x), hi.max(x))
+        });
+        panel.log_x = sweep != Sweep::RelativeHumidity && x_lo > 0.0 && x_hi / x_lo > 100.0;
+        if *panel_kind == PanelFile::RuptureDistance {
+            let ys: Vec<f64> = panel
+                .series
+                .iter()
+                .flat_map(|s| s.points.iter().map(|p| p.1))
+                .collect();
+            let lo = ys.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = ys.iter().copied().fold(0.0, f64::max);
+            panel.log_y = lo > 0.0 && hi / lo > 100.0;
+        }
+        figure_panels.push(panel);
+    }
+    Some(Figure {
+        file: file.clone(),
+        title: title.clone(),
+        panels: figure_panels,
+        width: 1000,
+        panel_height: 460,
+    })
+}
+
+/// The figure of a profile plot.
+pub fn profile_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Figure> {
+    let Plot::Profile {
+        file,
+        title,
+        film_line,
+        y_range,
+    } = plot
+    else {
+        return None;
+    };
+    let main = &scene.models[0];
+    let mut panel = Panel {
+        x_label: "radius r (nm)".into(),
+        y_label: "gap z(r) (nm)".into(),
+        y_range: y_range.map(|r| (r[0] * NANO, r[1] * NANO)),
+        ..Panel::default()
+    };
+    let mains: Vec<_> = view.profiles.iter().filter(|p| p.0 == 0).collect();
+    for (i, &&(_, rh, p)) in mains.iter().enumerate() {
+        let color = plot::family_color(i, mains.len());
+        panel.series.push(Series {
+            label: Some(format!("{}, RH = {}", main.label(), percent(rh))),
+            points: p
+                .points
+                .iter()
+                .map(|&(r, z)| (r * NANO, z * NANO))
+                .collect(),
+            color,
+            dashed: false,
+            width: 2,
+        });
+        let r_end = p.points.last().map_or(0.0, |q| q.0);
+        let zone = p
+            .profile
+            .zone_radius
+            .map(|z| p.profile.derived.units.length_si(z));
+        if let Some(c) = zone.filter(|&c| c <= r_end) {
+            let z = p
+                .points
+                .iter()
+                .min_by(|a, b| (a.0 - c).abs().total_cmp(&(b.0 - c).abs()))
+                .map(|q| q.1)
+                .unwrap_or(0.0);
+            panel.markers.push(Marker {
+                x: c * NANO,
+                y: z * NANO,
+                label: if i == 0 {
+                    main.zone_label().into()
+                } else {
+                    String::new()
+                },
+                color,
+                ring: true,
+            });
+        }
+    }
+    let mut labelled = Vec::new();
+    for &(m, _, p) in view.profiles.iter().filter(|p| p.0 != 0) {
+        let model = &scene.models[m];
+        let first = !labelled.contains(&m);
+        labelled.push(m);
+        panel.series.push(Series {
+            label: first.then(|| format!("{} limit", model.label())),
+            points: p
+                .points
+                .iter()
+                .map(|&(r, z)| (r * NANO, z * NANO))
+                .collect(),
+            color: rgb(model.colour()),
+            dashed: true,
+            width: 2,
+        });
+    }
+    if let Some(h) = film_line {
+        let r_max = view
+            .profiles
+            .iter()
+            .flat_map(|p| p.2.points.last().map(|q| q.0))
+            .fold(0.0, f64::max);
+        panel.series.push(Series {
+            label: Some(format!("water film h_m = {:.2} nm", h * NANO)),
+            points: vec![(0.0, h * NANO), (r_max * NANO, h * NANO)],
+            color: plot::LOCUS_GREY,
+            dashed: true,
+            width: 2,
+        });
+    }
+    Some(Figure {
+        file: file.clone(),
+        title: title.clone(),
+        panels: vec![panel],
+        width: 1000,
+        panel_height: 680,
+    })
+}
+
+/// The figure of any plot.
+pub fn figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Figure> {
+    match plot {
+        Plot::Path { .. } => path_figure(scene, plot, view),
+        Plot::Pulloff { .. } => pulloff_figure(scene, plot, view),
+        Plot::Profile { .. } => profile_figure(scene, plot, view),
+    }
+}
