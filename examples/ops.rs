@@ -12,10 +12,14 @@
 use std::f64::consts::PI;
 use std::process::ExitCode;
 
-use pulloff::continuation::{FoldCondition, Settings};
+use pulloff::continuation::{FoldCondition, Record, Settings};
 use pulloff::models::locus::{fold_locus, FoldSpec};
-use pulloff::models::meniscus::Meniscus;
-use pulloff::models::{reference, trace, Conditions, Model, ModelKind, ModelSpec, Trace};
+use pulloff::models::meniscus::{Geometry, Meniscus, Slope};
+use pulloff::models::path::trace;
+use pulloff::models::{Conditions, Trace};
+
+#[path = "../src/cli/reference.rs"]
+mod reference;
 
 fn rel(a: f64, b: f64) -> f64 {
     if b == 0.0 {
@@ -30,8 +34,7 @@ fn landmark_error(t: &Trace, lambda: f64) -> f64 {
     let Ok(m) = Meniscus::with_lambda(lambda) else {
         return f64::INFINITY;
     };
-    let a0 = t.landmarks[0].state.contact_radius;
-    let Ok((a_ref, p_ref)) = reference::meniscus_fold(&m, a0) else {
+    let Ok((a_ref, p_ref)) = reference::meniscus_fold(&m, m.zero_load().0) else {
         return f64::INFINITY;
     };
     let get = |l: &str| t.landmark(l).map(|l| l.state);
@@ -68,17 +71,28 @@ fn main() -> ExitCode {
         return ExitCode::from(2);
     };
     let lambda = derived.lambda;
-    let spec = ModelSpec::new(ModelKind::Meniscus);
     let error = match op.as_str() {
         "path" | "pulloff" => {
+            let path = op == "path";
             let settings = Settings {
-                store_points: op == "path",
+                record: if path {
+                    Record::Points
+                } else {
+                    Record::EventsOnly
+                },
                 ..Settings::default()
             };
             let mut last = None;
             for _ in 0..n {
-                let m = Meniscus::new(&derived, spec.meniscus).ok();
-                last = m.and_then(|m| trace(&m, &settings, 0.0).ok());
+                let m = Meniscus::new(&derived, Geometry::Paraboloid).ok();
+                last = m.and_then(|m| {
+                    if path {
+                        trace(&m, &settings, 0.0).ok()
+                    } else {
+                        m.direct_landmarks(&settings, 0.0)
+                            .or_else(|| trace(&m, &settings, 0.0).ok())
+                    }
+                });
                 std::hint::black_box(&last);
             }
             last.map_or(f64::INFINITY, |t| landmark_error(&t, lambda))
@@ -92,27 +106,21 @@ fn main() -> ExitCode {
                 .collect();
             let (lo, hi) = (lambdas[lambdas.len() - 1], lambdas[0]);
             let settings = Settings {
-                store_points: false,
+                record: Record::EventsOnly,
                 ..Settings::default()
             };
             let spec = FoldSpec {
                 landmark: "C",
-                condition: FoldCondition::Indicator { id: 0 },
+                condition: FoldCondition::Indicator(Slope::Load),
                 ends: vec![],
             };
+            let ln: Vec<f64> = lambdas.iter().map(|l| l.ln()).collect();
             let mut last = None;
             for _ in 0..n {
                 let m = Meniscus::with_lambda(lambdas[0]).ok();
                 last = m.and_then(|m| {
-                    fold_locus::<_, 3, 4, 4, 5>(
-                        &m,
-                        lambdas[0],
-                        &spec,
-                        (lo, hi),
-                        &lambdas,
-                        &settings,
-                    )
-                    .ok()
+                    let range = (lo.ln(), hi.ln());
+                    fold_locus(&m, Meniscus::ln_lambda(), &spec, range, &ln, &settings).ok()
                 });
                 std::hint::black_box(&last);
             }
@@ -124,10 +132,9 @@ fn main() -> ExitCode {
                     .step_by(50)
                     .map(|p| {
                         let Some(p) = p else { return f64::INFINITY };
-                        let r = Meniscus::with_lambda(p.lambda).ok().and_then(|m| {
-                            let a0 = m.start(0.0).ok()?.point[1];
-                            reference::meniscus_fold(&m, a0).ok()
-                        });
+                        let r = Meniscus::with_lambda(p.parameter.exp())
+                            .ok()
+                            .and_then(|m| reference::meniscus_fold(&m, m.zero_load().0).ok());
                         r.map_or(f64::INFINITY, |(_, p_ref)| rel(p.state.force, p_ref))
                     })
                     .fold(0.0, f64::max),

@@ -16,7 +16,7 @@ use nalgebra::{SMatrix, SVector};
 
 use super::corrector::{correct, polish, ScaledChart, Stats};
 use super::error::{ContinuationError, CorrectorFailure, Location};
-use super::linalg::{fold_condition, lu_solve_arrays};
+use super::linalg::{coordinate_fold_condition, fold_condition, lu_solve_arrays};
 use super::problem::{Chart, Event, EventAction, Linear, NoIndicator, OneChart, Problem};
 use super::settings::Settings;
 
@@ -153,6 +153,13 @@ impl<'a, P: Problem<M, N>, L: Lens<P>, const M: usize, const N: usize> FoldCurve
     pub fn condition_value(&self, q: &P, x: &SVector<f64, N>) -> f64 {
         match self.condition {
             FoldCondition::Indicator(id) => q.indicator(self.chart, id, x),
+            FoldCondition::Tangent(l)
+                if l.weights[1] == 0.0 || l.coordinates[0] == l.coordinates[1] =>
+            {
+                // One coordinate: scaling columns does not move the minor's zero.
+                let jac = q.jacobian(self.chart, x);
+                coordinate_fold_condition(&jac, l.coordinates[0])
+            }
             FoldCondition::Tangent(l) => {
                 let scales = q.scales();
                 let c = SVector::<f64, N>::from_fn(|j, _| {

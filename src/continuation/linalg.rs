@@ -117,6 +117,11 @@ pub(crate) fn fold_condition<const M: usize, const N: usize>(
     c: &SVector<f64, N>,
 ) -> f64 {
     const { assert!(N == M + 1, "a curve needs N = M + 1 unknowns") };
+    // A single coordinate: the M×M minor, a smaller determinant.
+    let mut nonzero = (0..N).filter(|&j| c[j] != 0.0);
+    if let (Some(k), None) = (nonzero.next(), nonzero.next()) {
+        return c[k].signum() * coordinate_fold_condition(jac, k);
+    }
     let mut a = SMatrix::<f64, N, N>::zeros();
     for j in 0..N {
         for i in 0..M {
@@ -126,6 +131,22 @@ pub(crate) fn fold_condition<const M: usize, const N: usize>(
     }
     let rows: f64 = (0..M).map(|i| jac.row(i).norm()).product::<f64>() * c.norm();
     determinant(a) / rows
+}
+
+/// The fold condition of coordinate k on J: det(J without column k), normalised by the product
+/// of J's row norms. Zero exactly where the tangent's k-component is.
+pub(crate) fn coordinate_fold_condition<const M: usize, const N: usize>(
+    jac: &SMatrix<f64, M, N>,
+    coordinate: usize,
+) -> f64 {
+    let mut minor = SMatrix::<f64, M, M>::zeros();
+    for (jj, col) in (0..N).filter(|&c| c != coordinate).enumerate() {
+        for i in 0..M {
+            minor[(i, jj)] = jac[(i, col)];
+        }
+    }
+    let rows: f64 = (0..M).map(|i| jac.row(i).norm()).product();
+    determinant(minor) / rows
 }
 
 /// Unit tangent: the null vector of J normalised and oriented so that borderᵀ τ > 0.

@@ -120,7 +120,9 @@ pub struct Tracer<'a, P: Problem<M, N>, const M: usize, const N: usize> {
     halvings: usize,
     at_chart_start: bool,
     curvature: Option<SVector<f64, N>>,
-    /// Event values at the head and at the previous head (same order as `watched`).
+    /// The events watched on the current chart (built when it is entered).
+    list: Vec<Watched<P::Chart, P::Indicator>>,
+    /// Event values at the head and at the previous head (same order as `list`).
     values: Vec<f64>,
     previous_values: Vec<f64>,
     /// Visits of the last step, read from `read` on by the iterator.
@@ -230,6 +232,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
             halvings: 0,
             at_chart_start: true,
             curvature: None,
+            list: Vec::with_capacity(8),
             values: Vec::with_capacity(8),
             previous_values: Vec::with_capacity(8),
             visits: Vec::with_capacity(8),
@@ -444,11 +447,16 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         event_value(self.problem, chart, &self.scale, kind, h)
     }
 
-    /// Recomputes the cached event values at the head (a new chart, a resumed run).
+    /// Builds the current chart's event list and its values at the head (a new chart, a
+    /// resumed run).
     fn enter_values(&mut self) {
+        let mut list = std::mem::take(&mut self.list);
+        list.clear();
+        list.extend(self.watched(self.chart));
+        self.list = list;
         let mut values = std::mem::take(&mut self.values);
         values.clear();
-        for w in self.watched(self.chart) {
+        for w in &self.list {
             values.push(self.value(self.chart, &w.kind, &self.head));
         }
         self.values = values;
@@ -488,7 +496,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
             }
             let mut next_values = std::mem::take(&mut self.previous_values);
             next_values.clear();
-            for w in self.watched(self.chart) {
+            for w in &self.list {
                 next_values.push(self.value(self.chart, &w.kind, &next));
             }
             if let Some(event) = self.two_roots(&next, &next_values, step) {
@@ -621,7 +629,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         }
         let prev = self.previous?;
         let (s0, s1, s2) = (prev.s, self.head.s, next.s);
-        for (i, w) in self.watched(self.chart).enumerate() {
+        for (i, w) in self.list.iter().enumerate() {
             let (Some(&g0), Some(&g1), Some(&g2)) = (
                 self.previous_values.get(i),
                 self.values.get(i),
@@ -674,7 +682,8 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         // First where the chart ends in this step (its earliest terminal or switching event):
         // events beyond it are not on this chart.
         let mut end: Option<(Watched<P::Chart, P::Indicator>, Head<N>, EventStatus)> = None;
-        for (i, w) in self.watched(chart).enumerate() {
+        for i in 0..self.list.len() {
+            let w = self.list[i];
             if matches!(w.action, EventAction::Report) {
                 continue;
             }
@@ -691,7 +700,8 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         let limit = end.as_ref().map_or(*b, |(_, h, _)| *h);
         // Allocates only on a step that holds a reported event.
         let mut found: Vec<(Watched<P::Chart, P::Indicator>, Head<N>, EventStatus)> = Vec::new();
-        for (i, w) in self.watched(chart).enumerate() {
+        for i in 0..self.list.len() {
+            let w = self.list[i];
             if !matches!(w.action, EventAction::Report) {
                 continue;
             }

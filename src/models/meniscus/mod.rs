@@ -198,7 +198,7 @@ impl Model for MeniscusModel {
                 FilmMode::Validity => "validity",
                 FilmMode::Exclude => "exclude",
             };
-            tag.push_str(&format!("-film-{mode}-{}", f.thickness));
+            tag.push_str(&format!("-film-{mode}-{:e}", f.thickness));
         }
         tag
     }

@@ -276,7 +276,9 @@ impl Params {
     /// whose terms are O(λ) near the small-λ fold (A ≈ πλ/3), so that a Newton tolerance on
     /// it is a relative one for every λ. Same sign and zeros as the slope.
     pub fn fold_indicator(&self, a: f64, edges: &[(f64, f64)]) -> f64 {
-        self.slope(a, edges) / (1.5 * a.hypot(PI * self.lambda / 3.0))
+        let b = PI * self.lambda / 3.0;
+        // √ of the sum: A and λ are far from overflow here, and hypot costs 4x as much.
+        self.slope(a, edges) / (1.5 * (a * a + b * b).sqrt())
     }
 
     /// Bridge from the apex height: u such that height(u²) − Δ = level·z̄*.
