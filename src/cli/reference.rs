@@ -2,6 +2,11 @@
 //! argmin's Brent root finder, a code path that shares the physics functions but none of the
 //! engine (no tangents, no arclength, no bordered systems).
 
+// Shared by the CLI's bench, the tests and examples (through `#[path]`): each uses a part.
+#![allow(dead_code)]
+// `!(x > 0.0)` rejects NaN together with out-of-range values.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use argmin::core::{CostFunction, Error as ArgminError, Executor};
 use argmin::solver::brent::BrentRoot;
 

@@ -33,7 +33,7 @@ pub enum NoIndicator {}
 
 impl IndicatorId for NoIndicator {}
 
-/// A linear combination c₀·x[i₀] + c₁·x[i₁] of two coordinates (problem units), such as the
+/// A linear combination `c₀·x[i₀] + c₁·x[i₁]` of two coordinates (problem units), such as the
 /// piezo position Z = δ + F/k of a spring-loaded sphere. A single coordinate is
 /// [`Linear::coordinate`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -53,7 +53,7 @@ impl Linear {
         }
     }
 
-    /// x[a] + weight·x[b].
+    /// `x[a] + weight·x[b]`.
     pub const fn plus(a: usize, b: usize, weight: f64) -> Self {
         Self {
             coordinates: [a, b],

@@ -61,6 +61,13 @@ struct Watched<C, I> {
     source: EventSource<C, I>,
 }
 
+/// A located event of the current step: what, where, how well.
+type Found<C, I, const N: usize> = (Watched<C, I>, Head<N>, EventStatus);
+
+/// The visits of a [`Tracer`] of problem `P`.
+pub type VisitOf<P, const M: usize, const N: usize> =
+    Visit<<P as Problem<M, N>>::Chart, <P as Problem<M, N>>::Indicator, N>;
+
 enum Outcome<C, const N: usize> {
     Continue,
     Switched(C, Head<N>),
@@ -301,9 +308,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
     /// returns the visits it made: its located events, each followed by its point, and its end
     /// point (on a chart switch, the new chart's first point). The first call returns the start
     /// point first. `Ok(None)` once the run has ended.
-    pub fn step(
-        &mut self,
-    ) -> Result<Option<&[Visit<P::Chart, P::Indicator, N>]>, ContinuationError> {
+    pub fn step(&mut self) -> Result<Option<&[VisitOf<P, M, N>]>, ContinuationError> {
         if !self.start_pending {
             self.visits.clear();
         }
@@ -662,6 +667,8 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
 
     /// Detects the events of the chart between `a` (the head) and `b`, locates them, records
     /// them in order and carries out the first terminal or switching one.
+    // Indexed loops: `locate` needs `&mut self` while the event list is read.
+    #[allow(clippy::needless_range_loop)]
     fn events_on_step(
         &mut self,
         a: &Head<N>,
@@ -681,7 +688,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         };
         // First where the chart ends in this step (its earliest terminal or switching event):
         // events beyond it are not on this chart.
-        let mut end: Option<(Watched<P::Chart, P::Indicator>, Head<N>, EventStatus)> = None;
+        let mut end: Option<Found<P::Chart, P::Indicator, N>> = None;
         for i in 0..self.list.len() {
             let w = self.list[i];
             if matches!(w.action, EventAction::Report) {
@@ -699,7 +706,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         }
         let limit = end.as_ref().map_or(*b, |(_, h, _)| *h);
         // Allocates only on a step that holds a reported event.
-        let mut found: Vec<(Watched<P::Chart, P::Indicator>, Head<N>, EventStatus)> = Vec::new();
+        let mut found: Vec<Found<P::Chart, P::Indicator, N>> = Vec::new();
         for i in 0..self.list.len() {
             let w = self.list[i];
             if !matches!(w.action, EventAction::Report) {

@@ -12,12 +12,16 @@ pub const BOLTZMANN: f64 = 1.380_649e-23;
 #[derive(Clone, Debug, Error, PartialEq)]
 #[error("{field} = {value} is out of range: allowed {allowed}")]
 pub struct InputError {
+    /// The field (JSON path or name).
     pub field: String,
+    /// Its value, as given.
     pub value: String,
+    /// What is allowed.
     pub allowed: String,
 }
 
 impl InputError {
+    /// The error of `field` = `value`, with what is allowed.
     pub fn new(field: impl Into<String>, value: impl ToString, allowed: impl Into<String>) -> Self {
         Self {
             field: field.into(),
@@ -50,6 +54,7 @@ pub struct Liquid {
 }
 
 impl Liquid {
+    /// Water: γ = 0.072 N/m, v_m = 3.0e-29 m³, θ = 0.
     pub const fn water() -> Self {
         Self {
             surface_tension: 0.072,
@@ -71,7 +76,9 @@ pub const ROOM_TEMPERATURE: f64 = 300.0;
 /// Everything a model needs to know about one sphere in one humidity.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Conditions {
+    /// The sphere.
     pub sphere: Sphere,
+    /// The liquid.
     pub liquid: Liquid,
     /// T (K).
     pub temperature: f64,
@@ -82,6 +89,7 @@ pub struct Conditions {
 /// Quantities derived from [`Conditions`], in SI, and the Maugis units.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Derived {
+    /// R (m).
     pub radius: f64,
     /// E* = E / (1 − ν²).
     pub reduced_modulus: f64,
@@ -99,6 +107,7 @@ pub struct Derived {
     pub work_of_adhesion: f64,
     /// λ = 2 p* (R / (π w K²))^(1/3).
     pub lambda: f64,
+    /// The Maugis units.
     pub units: MaugisUnits,
 }
 
@@ -106,20 +115,26 @@ pub struct Derived {
 /// forces.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MaugisUnits {
+    /// ℓ (m): radii.
     pub length: f64,
+    /// ℓ²/R (m): approaches and gaps.
     pub approach: f64,
+    /// πwR (N): forces.
     pub force: f64,
     /// ℓ / R: how small the contact is against the sphere (the exact-sphere correction).
     pub slenderness: f64,
 }
 
 impl MaugisUnits {
+    /// P → F (N).
     pub fn force_si(&self, p: f64) -> f64 {
         p * self.force
     }
+    /// A → a (m).
     pub fn length_si(&self, a: f64) -> f64 {
         a * self.length
     }
+    /// Δ → δ (m).
     pub fn approach_si(&self, d: f64) -> f64 {
         d * self.approach
     }

@@ -20,8 +20,11 @@ const TERMS: usize = 24;
 /// A value with its two partial derivatives.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Partials {
+    /// The value.
     pub value: f64,
+    /// ∂/∂A.
     pub d_a: f64,
+    /// ∂/∂u.
     pub d_u: f64,
     /// ∂/∂A divided by A, finite at A = 0 (where ∂/∂A vanishes): the slopes dP/dΔ of the
     /// contact branches use it, so that they stay defined through the point contact.
@@ -164,6 +167,7 @@ pub struct Shape {
 }
 
 impl Shape {
+    /// The paraboloid r²/2R.
     pub const PARABOLOID: Shape = Shape {
         sphere_slenderness: None,
     };

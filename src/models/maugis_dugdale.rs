@@ -78,6 +78,7 @@ const LANDMARKS: [LandmarkSpec; 3] = [
 ];
 
 impl MaugisDugdale {
+    /// The model at λ (> 0, finite), with its zero-load state for the scales.
     pub fn new(lambda: f64) -> Result<Self, ModelError> {
         if !(lambda.is_finite() && lambda > 0.0) {
             return Err(ModelError::Unsupported(format!(

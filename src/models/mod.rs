@@ -5,7 +5,7 @@
 //! The rest of the program sees a model only through one object-safe façade, [`Model`]: its
 //! path, pull-offs, profile and loci, in SI, with its label, colour and warnings. Each model's
 //! module answers all of it; a model is added by writing its module and one line of the
-//! [`registry!`] list below, which declares the module and registers its [`Family`] (its name in
+//! `registry!` list in this file, which declares the module and registers its [`Family`] (its name in
 //! scenes and how its options are read).
 
 pub mod conditions;
@@ -100,6 +100,20 @@ pub enum ModelError {
 
 /// What a model can be asked, in SI, at given conditions: the object-safe façade every model
 /// implements (see the module documentation).
+///
+/// ```
+/// use pulloff::models::{family, Conditions, PathRequest};
+///
+/// // A model as a scene names it, with its options.
+/// let options = serde_json::json!({"kind": "meniscus", "geometry": "paraboloid"});
+/// let model = family("meniscus").unwrap().parse(options.as_object().unwrap(), "model").unwrap();
+/// // R = 50 nm, E = 1 GPa, ν = 0.3, water at 300 K, RH = 5 %.
+/// let run = model.pulloff(&Conditions::paper_sphere(0.05), &PathRequest::default()).unwrap();
+/// let c = run.pulloffs.fixed_load.unwrap();
+/// assert!((c.force + 5.932149e-8).abs() < 1e-13);
+/// // Beyond 4πRγ, the point-contact value.
+/// assert!(-c.force > run.derived.point_contact_force());
+/// ```
 pub trait Model: Debug + Send + Sync {
     /// The family's name as in scenes ("meniscus").
     fn kind(&self) -> &'static str;

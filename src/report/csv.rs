@@ -6,19 +6,23 @@ use std::fmt::Write;
 /// A CSV table of named columns.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Table {
+    /// Names of the number columns.
     pub columns: Vec<&'static str>,
     /// A text column first (e.g. the chart), then the numbers.
     pub label: Option<&'static str>,
+    /// Rows: the label and the numbers (`None`: an empty cell).
     pub rows: Vec<(String, Vec<Option<f64>>)>,
 }
 
 impl Table {
+    /// Every number finite?
     pub fn is_finite(&self) -> bool {
         self.rows
             .iter()
             .all(|(_, r)| r.iter().flatten().all(|v| v.is_finite()))
     }
 
+    /// The CSV text.
     pub fn render(&self) -> String {
         let mut out = String::new();
         let mut header: Vec<&str> = self.label.into_iter().collect();

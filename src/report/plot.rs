@@ -8,8 +8,11 @@ use thiserror::Error;
 
 #[derive(Clone, Debug, Error, PartialEq)]
 #[error("plot {file}: {message}")]
+/// A plot that could not be drawn.
 pub struct PlotError {
+    /// The plot's file.
     pub file: String,
+    /// Why.
     pub message: String,
 }
 
@@ -18,42 +21,64 @@ pub struct PlotError {
 pub struct Series {
     /// Legend text; `None` keeps it out of the legend (e.g. the second of a family).
     pub label: Option<String>,
+    /// The points (display units).
     pub points: Vec<(f64, f64)>,
+    /// Its colour.
     pub color: RGBColor,
+    /// Dashed or solid.
     pub dashed: bool,
+    /// Line width (px).
     pub width: u32,
 }
 
 /// A point drawn as a dot (or a ring) with a text label beside it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Marker {
+    /// x (display units).
     pub x: f64,
+    /// y (display units).
     pub y: f64,
+    /// Text beside it ("" for none).
     pub label: String,
+    /// Its colour.
     pub color: RGBColor,
+    /// A ring instead of a dot.
     pub ring: bool,
 }
 
 /// One chart area.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Panel {
+    /// x axis label.
     pub x_label: String,
+    /// y axis label.
     pub y_label: String,
+    /// The curves.
     pub series: Vec<Series>,
+    /// The labelled points.
     pub markers: Vec<Marker>,
+    /// Visible x range; from the data if `None`.
     pub x_range: Option<(f64, f64)>,
+    /// Visible y range; from the data if `None`.
     pub y_range: Option<(f64, f64)>,
+    /// Logarithmic x axis.
     pub log_x: bool,
+    /// Logarithmic y axis.
     pub log_y: bool,
 }
 
 /// A figure: a title and panels top to bottom.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Figure {
+    /// Its file name.
     pub file: String,
+    /// Its title.
     pub title: String,
+    /// Panels, top to bottom.
     pub panels: Vec<Panel>,
+    /// Width (px).
     pub width: u32,
+    /// Height of each panel (px).
     pub panel_height: u32,
 }
 
@@ -87,11 +112,17 @@ pub fn distinct_color(i: usize) -> RGBColor {
     RGBColor(r, g, b)
 }
 
+/// Pull-off loci.
 pub const LOCUS_GREY: RGBColor = RGBColor(150, 150, 150);
+/// JKR.
 pub const JKR_BLUE: RGBColor = RGBColor(30, 90, 220);
+/// DMT.
 pub const DMT_RED: RGBColor = RGBColor(210, 40, 40);
+/// Bradley.
 pub const BRADLEY_GREEN: RGBColor = RGBColor(20, 140, 60);
+/// Maugis–Dugdale.
 pub const MD_PURPLE: RGBColor = RGBColor(130, 50, 170);
+/// Grobelny et al.
 pub const GROBELNY_ORANGE: RGBColor = RGBColor(230, 130, 20);
 
 fn tick(v: f64, log: bool) -> String {

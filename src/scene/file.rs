@@ -18,6 +18,7 @@ pub struct SceneFile {
     /// Assumptions worth stating with the results (echoed into results.json).
     #[serde(default)]
     pub notes: Vec<String>,
+    /// The elastic sphere (the substrate is rigid).
     pub sphere: SphereFile,
     /// The condensing liquid; water by default.
     #[serde(default)]
@@ -35,8 +36,10 @@ pub struct SceneFile {
     #[serde(default)]
     #[schemars(schema_with = "models_schema")]
     pub compare: Vec<serde_json::Value>,
+    /// What to compute, in order.
     pub studies: Vec<StudyFile>,
     #[serde(default)]
+    /// The SVG plots to draw.
     pub plots: Vec<PlotFile>,
     /// Overrides of the continuation engine's settings.
     #[serde(default)]
@@ -45,6 +48,7 @@ pub struct SceneFile {
 
 #[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
+/// The elastic sphere.
 pub struct SphereFile {
     /// R (m), > 0.
     pub radius: f64,
@@ -56,6 +60,7 @@ pub struct SphereFile {
 
 #[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
+/// The condensing liquid.
 pub struct LiquidFile {
     /// γ (N/m); 0.072 by default.
     #[serde(default)]
@@ -73,16 +78,22 @@ pub struct LiquidFile {
 #[serde(untagged)]
 #[allow(dead_code)]
 pub enum HumidityFile {
+    /// One humidity.
     One(f64),
+    /// A list of humidities, each once.
     List(Vec<f64>),
+    /// Evenly spaced humidities.
     Range(HumidityRange),
 }
 
 #[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 #[allow(dead_code)]
+/// Evenly spaced humidities from `from` to `to`.
 pub struct HumidityRange {
+    /// The first (0 < RH < 1).
     pub from: f64,
+    /// The last (0 < RH < 1).
     pub to: f64,
     /// Number of values, ≥ 1 (from and to included when ≥ 2).
     pub points: u64,
@@ -93,8 +104,11 @@ pub struct HumidityRange {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
+/// How values are spaced.
 pub enum Spacing {
+    /// Equal differences.
     Linear,
+    /// Equal ratios.
     Log,
 }
 
@@ -120,10 +134,12 @@ pub enum StudyFile {
     Path {
         /// Load at the start of the path (N); 0 (the paper's point A) by default.
         #[serde(default)]
+        /// Load at the start of the path (N); 0 (the paper's point A) by default.
         start_force: Option<f64>,
     },
     /// Landmarks and pull-off values only: no points are kept and no CSV is written.
     Pulloff {
+        /// Load at the start of the path (N); 0 by default.
         #[serde(default)]
         start_force: Option<f64>,
     },
@@ -135,13 +151,16 @@ pub enum StudyFile {
         #[serde(default)]
         parameter: Option<SweepFile>,
         #[serde(default)]
+        /// First value of the parameter (SI; degrees for the contact angle).
         from: Option<f64>,
         #[serde(default)]
+        /// Last value of the parameter.
         to: Option<f64>,
         /// Values reported, ≥ 2 (besides the points where the continuation landed).
         #[serde(default)]
         points: Option<u64>,
         #[serde(default)]
+        /// "linear" (default) or "log".
         spacing: Option<Spacing>,
     },
     /// The deformed gap z(r) at a given load (the paper's Fig. 4).
@@ -162,9 +181,13 @@ pub enum StudyFile {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum SweepFile {
+    /// Relative humidity (over the scene's humidities).
     RelativeHumidity,
+    /// Young's modulus E (Pa).
     YoungsModulus,
+    /// Sphere radius R (m).
     Radius,
+    /// Contact angle θ (degrees).
     ContactAngleDeg,
 }
 
@@ -172,9 +195,13 @@ pub enum SweepFile {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum QuantityFile {
+    /// F (N).
     Force,
+    /// a (m).
     ContactRadius,
+    /// δ (m).
     Approach,
+    /// a₁ (m).
     MeniscusRadius,
 }
 
@@ -198,21 +225,28 @@ pub enum PanelFile {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum LocusFile {
+    /// The fixed-load pull-off (C).
     FixedLoad,
+    /// The fixed-grips pull-off (H).
     FixedGrips,
 }
 
 #[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+/// A plot to draw.
 pub enum PlotFile {
     /// Paths of the `path` study: y against x, landmarks labelled.
     Path {
+        /// The quantity on the x axis.
         x: QuantityFile,
+        /// The quantity on the y axis.
         y: QuantityFile,
         /// Output file name (.svg); by default from the axes.
         #[serde(default)]
+        /// Output file name (.svg).
         file: Option<String>,
         #[serde(default)]
+        /// Title above the plot.
         title: Option<String>,
         /// Pull-off loci of the main model across the scene's humidity range.
         #[serde(default)]
@@ -224,13 +258,16 @@ pub enum PlotFile {
         #[serde(default)]
         x_range: Option<[f64; 2]>,
         #[serde(default)]
+        /// Visible y range [min, max] (SI).
         y_range: Option<[f64; 2]>,
     },
     /// Pull-off values of the `pulloff` study against relative humidity, one panel each.
     Pulloff {
         #[serde(default)]
+        /// Output file name (.svg).
         file: Option<String>,
         #[serde(default)]
+        /// Title above the plot.
         title: Option<String>,
         /// Panels, top to bottom; ["force"] by default.
         #[serde(default)]
@@ -241,14 +278,17 @@ pub enum PlotFile {
     },
     /// Gap profiles of the `profile` study.
     Profile {
+        /// Output file name (.svg).
         #[serde(default)]
         file: Option<String>,
+        /// Title above the plot.
         #[serde(default)]
         title: Option<String>,
         /// A horizontal line at this gap (m), e.g. the 8.4e-10 water film.
         #[serde(default)]
         film_line: Option<f64>,
         #[serde(default)]
+        /// Visible y range [min, max] (SI).
         y_range: Option<[f64; 2]>,
     },
 }
@@ -257,14 +297,24 @@ pub enum PlotFile {
 #[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ContinuationFile {
+    /// First step size (scaled arclength).
     pub ds: Option<f64>,
+    /// Smallest step before a run gives up.
     pub ds_min: Option<f64>,
+    /// Largest step.
     pub ds_max: Option<f64>,
+    /// Largest number of accepted steps.
     pub max_steps: Option<u64>,
+    /// Newton converges when the residual's max-norm is at most this.
     pub newton_tolerance: Option<f64>,
+    /// ...and its last update (scaled) at most this.
     pub newton_step_tolerance: Option<f64>,
+    /// Newton iterations before a step is halved.
     pub max_newton_iterations: Option<u64>,
+    /// Largest angle (radians) between successive tangents.
     pub max_angle: Option<f64>,
+    /// Events are bracketed to this scaled arclength.
     pub event_tolerance: Option<f64>,
+    /// Largest scaled arclength of a path.
     pub max_arclength: Option<f64>,
 }

@@ -219,6 +219,25 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
 }
 
 /// Parses and validates scene JSON.
+///
+/// ```
+/// let scene = pulloff::scene::parse(r#"{
+///     "name": "dry",
+///     "sphere": {"radius": 5e-8, "youngs_modulus": 1e9, "poisson_ratio": 0.3},
+///     "relative_humidity": {"from": 0.05, "to": 0.25, "points": 3},
+///     "model": {"kind": "meniscus"},
+///     "compare": [{"kind": "jkr"}],
+///     "studies": [{"kind": "pulloff"}]
+/// }"#).unwrap();
+/// assert_eq!(scene.humidities.len(), 3);
+/// assert_eq!(scene.humidities[2], 0.25);
+/// assert_eq!(scene.models[1].label(), "JKR");
+/// // Errors name the field, its value and what is allowed.
+/// let bad = pulloff::scene::parse(r#"{"name": "x", "sphere": {"radius": -1, "youngs_modulus": 1e9,
+///     "poisson_ratio": 0.3}, "relative_humidity": 0.5, "model": {"kind": "meniscus"},
+///     "studies": [{"kind": "pulloff"}]}"#).unwrap_err();
+/// assert!(bad.to_string().contains("sphere.radius = -1"));
+/// ```
 pub fn parse(text: &str) -> Result<Scene, SceneError> {
     let de = &mut serde_json::Deserializer::from_str(text);
     let file: SceneFile = serde_path_to_error::deserialize(de).map_err(|e| {
