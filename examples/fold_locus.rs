@@ -83,7 +83,7 @@ fn main() {
         branch.points.len(),
         branch.termination
     );
-    if !(worst < 1e-10) {
+    if worst.is_nan() || worst >= 1e-10 {
         std::process::exit(1);
     }
 }
