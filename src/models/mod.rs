@@ -179,4 +179,5 @@ registry! {
     bradley,
     maugis_dugdale,
     grobelny,
+    lennard_jones,
 }
