@@ -1,11 +1,13 @@
 //! User events, chart switches, and the engine's typed failures.
 
+mod common;
+
+use common::textbook::SCurve;
 use nalgebra::{matrix, vector, SMatrix, SVector};
 use pulloff::continuation::{
-    continuation, ContinuationError, Event, EventAction, Heading, Problem, Settings, Start,
-    Termination,
+    continuation, Chart, ContinuationError, Event, EventAction, Heading, NoIndicator, OneChart,
+    Problem, Settings, Start, Termination,
 };
-use pulloff::demo::SCurve;
 
 #[test]
 fn crossings_are_located_and_can_end_the_branch() {
@@ -16,7 +18,7 @@ fn crossings_are_located_and_can_end_the_branch() {
         ],
     };
     let start = Start {
-        chart: 0,
+        chart: OneChart,
         point: vector![-1.5, -1.875],
         fixed: 1,
         heading: Heading::increasing(0),
@@ -31,51 +33,68 @@ fn crossings_are_located_and_can_end_the_branch() {
     assert_eq!(b.points.last().unwrap().x, e[1].x);
 }
 
-/// Chart 0: the line λ = x up to x = 1; chart 1: the circle (x−1)² + (λ−2)² = 1 from its bottom,
-/// oriented to go on the way the line went, up to its top (a fold of λ).
+/// The two charts of [`LineThenCircle`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Piece {
+    Line,
+    Circle,
+}
+
+impl Chart for Piece {
+    fn name(self) -> &'static str {
+        match self {
+            Piece::Line => "line",
+            Piece::Circle => "circle",
+        }
+    }
+}
+
+/// Chart line: λ = x up to x = 1; chart circle: (x−1)² + (λ−2)² = 1 from its bottom, oriented
+/// to go on the way the line went, up to its top (a fold of λ).
 struct LineThenCircle {
-    events: [Vec<Event>; 2],
+    line: Vec<Event<Piece, NoIndicator>>,
+    circle: Vec<Event<Piece, NoIndicator>>,
 }
 
 impl Problem<1, 2> for LineThenCircle {
+    type Chart = Piece;
+    type Indicator = NoIndicator;
     fn coordinate_names(&self) -> [&'static str; 2] {
         ["x", "lambda"]
     }
-    fn chart_names(&self) -> &[&'static str] {
-        &["line", "circle"]
-    }
-    fn residual(&self, chart: usize, v: &SVector<f64, 2>) -> SVector<f64, 1> {
+    fn residual(&self, chart: Piece, v: &SVector<f64, 2>) -> SVector<f64, 1> {
         match chart {
-            0 => vector![v[1] - v[0]],
-            _ => vector![(v[0] - 1.0).powi(2) + (v[1] - 2.0).powi(2) - 1.0],
+            Piece::Line => vector![v[1] - v[0]],
+            Piece::Circle => vector![(v[0] - 1.0).powi(2) + (v[1] - 2.0).powi(2) - 1.0],
         }
     }
-    fn jacobian(&self, chart: usize, v: &SVector<f64, 2>) -> SMatrix<f64, 1, 2> {
+    fn jacobian(&self, chart: Piece, v: &SVector<f64, 2>) -> SMatrix<f64, 1, 2> {
         match chart {
-            0 => matrix![-1.0, 1.0],
-            _ => matrix![2.0 * (v[0] - 1.0), 2.0 * (v[1] - 2.0)],
+            Piece::Line => matrix![-1.0, 1.0],
+            Piece::Circle => matrix![2.0 * (v[0] - 1.0), 2.0 * (v[1] - 2.0)],
         }
     }
-    fn events(&self, chart: usize) -> &[Event] {
-        &self.events[chart]
+    fn events(&self, chart: Piece) -> &[Event<Piece, NoIndicator>] {
+        match chart {
+            Piece::Line => &self.line,
+            Piece::Circle => &self.circle,
+        }
     }
 }
 
 #[test]
 fn a_chart_switch_continues_from_the_located_point() {
     let p = LineThenCircle {
-        events: [
-            vec![Event::crossing(
-                "corner",
-                0,
-                1.0,
-                EventAction::SwitchChart(1),
-            )],
-            vec![Event::fold("top", 1, EventAction::Terminate)],
-        ],
+        line: vec![Event::crossing(
+            "corner",
+            0,
+            1.0,
+            EventAction::SwitchChart(Piece::Circle),
+        )],
+        circle: vec![Event::fold("top", 1, EventAction::Terminate)],
     };
     let start = Start {
-        chart: 0,
+        chart: Piece::Line,
         point: vector![0.0, 0.0],
         fixed: 0,
         heading: Heading::increasing(0),
@@ -85,23 +104,28 @@ fn a_chart_switch_continues_from_the_located_point() {
     let corner = b.events_named("corner").next().unwrap();
     assert!((corner.x - vector![1.0, 1.0]).amax() < 1e-12);
     let top = b.events_named("top").next().unwrap();
-    assert_eq!(top.chart, 1);
+    assert_eq!(top.chart, Piece::Circle);
     assert!((top.x - vector![1.0, 3.0]).amax() < 1e-12, "{}", top.x);
     // The circle was entered going to +x (the line's direction), so it passed x = 2 on its way.
-    assert!(b.points.iter().any(|p| p.chart == 1 && p.x[0] > 1.99));
+    assert!(b
+        .points
+        .iter()
+        .any(|p| p.chart == Piece::Circle && p.x[0] > 1.99));
 }
 
 /// λ = √x ends at x = 0 and is NaN beyond: the steps collapse there and the error says where.
 struct SquareRoot;
 
 impl Problem<1, 2> for SquareRoot {
+    type Chart = OneChart;
+    type Indicator = NoIndicator;
     fn coordinate_names(&self) -> [&'static str; 2] {
         ["x", "lambda"]
     }
-    fn residual(&self, _: usize, v: &SVector<f64, 2>) -> SVector<f64, 1> {
+    fn residual(&self, _: OneChart, v: &SVector<f64, 2>) -> SVector<f64, 1> {
         vector![v[1] - v[0].sqrt()]
     }
-    fn jacobian(&self, _: usize, v: &SVector<f64, 2>) -> SMatrix<f64, 1, 2> {
+    fn jacobian(&self, _: OneChart, v: &SVector<f64, 2>) -> SMatrix<f64, 1, 2> {
         matrix![-0.5 / v[0].sqrt(), 1.0]
     }
 }
@@ -109,7 +133,7 @@ impl Problem<1, 2> for SquareRoot {
 #[test]
 fn step_collapse_reports_where_and_why() {
     let start = Start {
-        chart: 0,
+        chart: OneChart,
         point: vector![1.0, 1.0],
         fixed: 0,
         heading: Heading::decreasing(0),
@@ -143,10 +167,12 @@ fn step_collapse_reports_where_and_why() {
 struct NoSolution;
 
 impl Problem<1, 2> for NoSolution {
+    type Chart = OneChart;
+    type Indicator = NoIndicator;
     fn coordinate_names(&self) -> [&'static str; 2] {
         ["x", "lambda"]
     }
-    fn residual(&self, _: usize, v: &SVector<f64, 2>) -> SVector<f64, 1> {
+    fn residual(&self, _: OneChart, v: &SVector<f64, 2>) -> SVector<f64, 1> {
         vector![v[0] * v[0] + v[1] * v[1] + 1.0]
     }
 }
@@ -154,7 +180,7 @@ impl Problem<1, 2> for NoSolution {
 #[test]
 fn a_start_off_every_curve_fails_cleanly() {
     let start = Start {
-        chart: 0,
+        chart: OneChart,
         point: vector![0.5, 0.5],
         fixed: 1,
         heading: Heading::increasing(0),
@@ -169,10 +195,12 @@ fn a_start_off_every_curve_fails_cleanly() {
 struct Cross;
 
 impl Problem<1, 2> for Cross {
+    type Chart = OneChart;
+    type Indicator = NoIndicator;
     fn coordinate_names(&self) -> [&'static str; 2] {
         ["x", "lambda"]
     }
-    fn residual(&self, _: usize, v: &SVector<f64, 2>) -> SVector<f64, 1> {
+    fn residual(&self, _: OneChart, v: &SVector<f64, 2>) -> SVector<f64, 1> {
         vector![v[0] * v[1]]
     }
 }
@@ -180,7 +208,7 @@ impl Problem<1, 2> for Cross {
 #[test]
 fn a_branch_point_has_no_tangent() {
     let start = Start {
-        chart: 0,
+        chart: OneChart,
         point: vector![0.0, 0.0],
         fixed: 1,
         heading: Heading::increasing(0),
@@ -192,7 +220,7 @@ fn a_branch_point_has_no_tangent() {
 #[test]
 fn invalid_settings_are_refused() {
     let start = Start {
-        chart: 0,
+        chart: OneChart,
         point: vector![0.0, 0.0],
         fixed: 1,
         heading: Heading::increasing(0),
@@ -211,7 +239,7 @@ fn invalid_settings_are_refused() {
 fn a_coordinate_bound_ends_the_branch_where_it_is_crossed() {
     use pulloff::continuation::CoordinateBound;
     let start = Start {
-        chart: 0,
+        chart: OneChart,
         point: vector![0.0, 0.0],
         fixed: 0,
         heading: Heading::increasing(0),

@@ -4,7 +4,8 @@
 use nalgebra::{vector, Matrix2, SVector};
 use proptest::prelude::*;
 use pulloff::continuation::{
-    continuation, Event, EventAction, Heading, Problem, Settings, Start, Termination,
+    continuation, Event, EventAction, Heading, NoIndicator, OneChart, Problem, Settings, Start,
+    Termination,
 };
 
 /// G = Q [g₁, g₂] with g₁ = y − α sin x − β, g₂ = λ − k((x−x₀)³/3 − r²(x−x₀)) − μ g₁ y.
@@ -18,7 +19,7 @@ struct Family {
     x0: f64,
     mu: f64,
     q: Matrix2<f64>,
-    events: Vec<Event>,
+    events: Vec<Event<OneChart, NoIndicator>>,
 }
 
 impl Family {
@@ -32,16 +33,18 @@ impl Family {
 }
 
 impl Problem<2, 3> for Family {
+    type Chart = OneChart;
+    type Indicator = NoIndicator;
     fn coordinate_names(&self) -> [&'static str; 3] {
         ["x", "y", "lambda"]
     }
-    fn residual(&self, _: usize, v: &SVector<f64, 3>) -> SVector<f64, 2> {
+    fn residual(&self, _: OneChart, v: &SVector<f64, 3>) -> SVector<f64, 2> {
         let (x, y, l) = (v[0], v[1], v[2]);
         let g1 = y - self.y(x);
         let g2 = l - self.lambda(x) - self.mu * g1 * y;
         self.q * vector![g1, g2]
     }
-    fn events(&self, _: usize) -> &[Event] {
+    fn events(&self, _: OneChart) -> &[Event<OneChart, NoIndicator>] {
         &self.events
     }
 }
@@ -83,7 +86,7 @@ proptest! {
     fn every_point_is_on_the_curve_and_every_fold_is_found_once(p in family()) {
         let x_start = p.x0 - p.r - 1.0;
         let start = Start {
-            chart: 0,
+            chart: OneChart,
             point: vector![x_start, p.y(x_start) + 0.01, p.lambda(x_start)],
             fixed: 0,
             heading: Heading::increasing(0),
@@ -92,7 +95,7 @@ proptest! {
         let b = continuation(&p, &start, &settings).unwrap();
         prop_assert_eq!(b.termination, Termination::Event("end"));
         for pt in &b.points {
-            let g = p.residual(0, &pt.x).amax();
+            let g = p.residual(OneChart, &pt.x).amax();
             prop_assert!(g <= settings.newton_tolerance, "|G| = {} at {}", g, pt.x);
         }
         let folds: Vec<_> = b.events_named("fold of lambda").collect();

@@ -2,17 +2,23 @@
 
 use std::f64::consts::PI;
 
-use nalgebra::{vector, SVector};
-use pulloff::continuation::{continuation, Branch, Heading, Problem, Settings, Start, Termination};
-use pulloff::demo::{Circle, CoupledFolds, SCurve};
+mod common;
 
-fn folds<const N: usize>(branch: &Branch<N>, name: &str) -> Vec<SVector<f64, N>> {
+use common::textbook::{Circle, CoupledFolds, SCurve};
+use nalgebra::{vector, SVector};
+use pulloff::continuation::{
+    continuation, Branch, Heading, NoIndicator, OneChart, Problem, Settings, Start, Termination,
+};
+
+type CurveBranch<const N: usize> = Branch<OneChart, NoIndicator, N>;
+
+fn folds<const N: usize>(branch: &CurveBranch<N>, name: &str) -> Vec<SVector<f64, N>> {
     branch.events_named(name).map(|e| e.x).collect()
 }
 
-fn circle_round(ds_max: f64) -> Branch<2> {
+fn circle_round(ds_max: f64) -> CurveBranch<2> {
     let start = Start {
-        chart: 0,
+        chart: OneChart,
         point: vector![1.0, 0.0],
         fixed: 1,
         heading: Heading::increasing(1),
@@ -60,7 +66,7 @@ fn unit_circle_is_traced_all_the_way_round() {
 #[test]
 fn s_curve_folds_are_located_to_1e_12() {
     let start = Start {
-        chart: 0,
+        chart: OneChart,
         point: vector![-1.5, -1.875],
         fixed: 1,
         heading: Heading::increasing(0),
@@ -92,7 +98,7 @@ fn coupled_system_folds_match_the_closed_form() {
     let x0 = -1.6f64;
     let y0 = x0.powi(3) - x0;
     let start = Start {
-        chart: 0,
+        chart: OneChart,
         point: vector![x0, y0, (x0 + 1.0) * y0],
         fixed: 0,
         heading: Heading::increasing(0),
@@ -109,7 +115,7 @@ fn coupled_system_folds_match_the_closed_form() {
         for k in 0..3 {
             assert!((got[k] - want[k]).abs() < 1e-12, "{got} vs {want:?}");
         }
-        assert!(problem.residual(0, got).amax() <= 1e-12);
+        assert!(problem.residual(OneChart, got).amax() <= 1e-12);
     }
 }
 
@@ -120,7 +126,7 @@ fn folds_do_not_depend_on_ds_max_and_orientation_is_kept() {
     let xc = 1.0 / 3f64.sqrt();
     for ds_max in [1e-3f64, 1e-2, 0.05, 0.1, 0.2, 0.3, 0.5] {
         let start = Start {
-            chart: 0,
+            chart: OneChart,
             point: vector![-1.5, -1.875],
             fixed: 1,
             heading: Heading::increasing(0),

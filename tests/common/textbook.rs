@@ -2,12 +2,15 @@
 
 use nalgebra::{matrix, vector, SMatrix, SVector};
 
-use crate::continuation::{Event, EventAction, Problem};
+use pulloff::continuation::{Event, EventAction, NoIndicator, OneChart, Problem};
+
+/// An event of a one-chart textbook curve.
+pub type CurveEvent = Event<OneChart, NoIndicator>;
 
 /// The unit circle x² + λ² = 1, coordinates (x, λ): folds of λ at (0, ±1), of x at (±1, 0).
 #[derive(Clone, Debug)]
 pub struct Circle {
-    pub events: Vec<Event>,
+    pub events: Vec<CurveEvent>,
 }
 
 impl Default for Circle {
@@ -22,16 +25,18 @@ impl Default for Circle {
 }
 
 impl Problem<1, 2> for Circle {
+    type Chart = OneChart;
+    type Indicator = NoIndicator;
     fn coordinate_names(&self) -> [&'static str; 2] {
         ["x", "lambda"]
     }
-    fn residual(&self, _: usize, x: &SVector<f64, 2>) -> SVector<f64, 1> {
+    fn residual(&self, _: OneChart, x: &SVector<f64, 2>) -> SVector<f64, 1> {
         vector![x[0] * x[0] + x[1] * x[1] - 1.0]
     }
-    fn jacobian(&self, _: usize, x: &SVector<f64, 2>) -> SMatrix<f64, 1, 2> {
+    fn jacobian(&self, _: OneChart, x: &SVector<f64, 2>) -> SMatrix<f64, 1, 2> {
         matrix![2.0 * x[0], 2.0 * x[1]]
     }
-    fn events(&self, _: usize) -> &[Event] {
+    fn events(&self, _: OneChart) -> &[CurveEvent] {
         &self.events
     }
 }
@@ -39,7 +44,7 @@ impl Problem<1, 2> for Circle {
 /// The S-curve x³ − x − λ = 0, coordinates (x, λ): folds of λ at x = ±1/√3, λ = ∓2/(3√3).
 #[derive(Clone, Debug)]
 pub struct SCurve {
-    pub events: Vec<Event>,
+    pub events: Vec<CurveEvent>,
 }
 
 impl Default for SCurve {
@@ -51,16 +56,18 @@ impl Default for SCurve {
 }
 
 impl Problem<1, 2> for SCurve {
+    type Chart = OneChart;
+    type Indicator = NoIndicator;
     fn coordinate_names(&self) -> [&'static str; 2] {
         ["x", "lambda"]
     }
-    fn residual(&self, _: usize, x: &SVector<f64, 2>) -> SVector<f64, 1> {
+    fn residual(&self, _: OneChart, x: &SVector<f64, 2>) -> SVector<f64, 1> {
         vector![x[0].powi(3) - x[0] - x[1]]
     }
-    fn jacobian(&self, _: usize, x: &SVector<f64, 2>) -> SMatrix<f64, 1, 2> {
+    fn jacobian(&self, _: OneChart, x: &SVector<f64, 2>) -> SMatrix<f64, 1, 2> {
         matrix![3.0 * x[0] * x[0] - 1.0, -1.0]
     }
-    fn events(&self, _: usize) -> &[Event] {
+    fn events(&self, _: OneChart) -> &[CurveEvent] {
         &self.events
     }
 }
@@ -72,7 +79,7 @@ impl Problem<1, 2> for SCurve {
 #[derive(Clone, Debug)]
 pub struct CoupledFolds {
     pub coupling: f64,
-    pub events: Vec<Event>,
+    pub events: Vec<CurveEvent>,
 }
 
 impl Default for CoupledFolds {
@@ -96,15 +103,17 @@ impl CoupledFolds {
 }
 
 impl Problem<2, 3> for CoupledFolds {
+    type Chart = OneChart;
+    type Indicator = NoIndicator;
     fn coordinate_names(&self) -> [&'static str; 3] {
         ["x", "y", "lambda"]
     }
-    fn residual(&self, _: usize, v: &SVector<f64, 3>) -> SVector<f64, 2> {
+    fn residual(&self, _: OneChart, v: &SVector<f64, 3>) -> SVector<f64, 2> {
         let (x, y, l) = (v[0], v[1], v[2]);
         let g1 = y - x * x * x + x;
         vector![g1, l - (x + 1.0) * y - self.coupling * g1 * y]
     }
-    fn jacobian(&self, _: usize, v: &SVector<f64, 3>) -> SMatrix<f64, 2, 3> {
+    fn jacobian(&self, _: OneChart, v: &SVector<f64, 3>) -> SMatrix<f64, 2, 3> {
         let (x, y) = (v[0], v[1]);
         let g1 = y - x * x * x + x;
         let dg1 = [1.0 - 3.0 * x * x, 1.0];
@@ -114,7 +123,7 @@ impl Problem<2, 3> for CoupledFolds {
             -y - c * dg1[0] * y, -(x + 1.0) - c * (dg1[1] * y + g1), 1.0
         ]
     }
-    fn events(&self, _: usize) -> &[Event] {
+    fn events(&self, _: OneChart) -> &[CurveEvent] {
         &self.events
     }
 }
