@@ -8,14 +8,34 @@
 
 use std::f64::consts::PI;
 
+#[allow(dead_code)]
+#[path = "common/double_double.rs"]
+mod double_double;
+#[allow(dead_code)]
+#[path = "../src/cli/reference.rs"]
+mod reference;
+
 use nalgebra::SVector;
-use pulloff::continuation::{continuation, Settings};
-use pulloff::models::double_double;
+use pulloff::continuation::{continuation, Chart, Settings};
 use pulloff::models::maugis_dugdale::MaugisDugdale;
 use pulloff::models::meniscus::{
-    FilmMode, Geometry, Meniscus, MeniscusOptions, MeniscusWithFilm, MolecularFilm,
+    FilmMode, Geometry, Meniscus, MeniscusModel, MeniscusWithFilm, MolecularFilm,
 };
-use pulloff::models::{run, trace, Conditions, Liquid, Model, ModelKind, ModelSpec, Sphere};
+use pulloff::models::path::trace;
+use pulloff::models::{Conditions, Liquid, Model, PathModel, PathRequest, Sphere};
+
+/// The high-precision meniscus fold C = (A, u, P) at λ from a guess of A: the one place the
+/// reference is chosen (double-double for now; an arbitrary-precision one can replace it here).
+fn reference_fold(lambda: f64, a_guess: f64) -> Option<(f64, f64, f64)> {
+    double_double::meniscus_fold(lambda, a_guess)
+}
+
+fn request(settings: &Settings) -> PathRequest {
+    PathRequest {
+        settings: settings.clone(),
+        start_force: 0.0,
+    }
+}
 
 const RH: [f64; 6] = [1e-4, 0.01, 0.3, 0.7, 0.99, 0.999];
 const MODULUS: [f64; 3] = [1e6, 1e9, 1e12];
@@ -44,7 +64,7 @@ fn rel(a: f64, b: f64) -> f64 {
 }
 
 /// Every stored point of a traced branch on its curve to the Newton tolerance.
-fn points_on_curve<Mo: Model<M, N>, const M: usize, const N: usize>(
+fn points_on_curve<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     model: &Mo,
     settings: &Settings,
 ) -> Result<usize, String> {
@@ -56,7 +76,7 @@ fn points_on_curve<Mo: Model<M, N>, const M: usize, const N: usize>(
             return Err(format!(
                 "|G| = {g:e} at {:?} on chart {}",
                 p.x.as_slice(),
-                p.chart
+                p.chart.name()
             ));
         }
     }
@@ -66,23 +86,23 @@ fn points_on_curve<Mo: Model<M, N>, const M: usize, const N: usize>(
 fn case(rh: f64, e: f64, r: f64, theta: f64, film: Option<FilmMode>) -> Result<(), String> {
     let c = conditions(rh, e, r, theta);
     let d = c.derive().map_err(|e| e.to_string())?;
-    let options = MeniscusOptions {
+    let model = MeniscusModel {
         geometry: Geometry::Paraboloid,
         film: film.map(|mode| MolecularFilm {
             thickness: FILM,
             mode,
         }),
     };
-    let spec = ModelSpec {
-        kind: ModelKind::Meniscus,
-        meniscus: options,
-    };
     let settings = Settings::default();
-    let out = run(&spec, &c, &settings, 0.0).map_err(|e| format!("run failed: {e}"))?;
+    let out = model
+        .path(&c, &request(&settings))
+        .map_err(|e| format!("run failed: {e}"))?;
     let excluded_without_meniscus = film == Some(FilmMode::Exclude) && d.meniscus_height <= FILM;
     if excluded_without_meniscus {
         // The model does not apply, and says so.
-        if out.fixed_load.is_some() || !out.warnings.iter().any(|w| w.contains("no meniscus")) {
+        if out.pulloffs.fixed_load.is_some()
+            || !out.warnings.iter().any(|w| w.contains("no meniscus"))
+        {
             return Err("no meniscus: expected no pull-off and a warning".into());
         }
         return Ok(());
@@ -132,14 +152,12 @@ fn case(rh: f64, e: f64, r: f64, theta: f64, film: Option<FilmMode>) -> Result<(
     let p_d = dd.force / d.units.force;
     let a_small = 1e-7 * point("A").unwrap().contact_radius / d.units.length;
     let p_near = match film {
-        Some(FilmMode::Exclude) => {
-            MeniscusWithFilm::new(&d, Geometry::Paraboloid, options.film.unwrap())
-                .map_err(|e| e.to_string())?
-                .ok_or("no model")?
-                .contact_state(a_small)
-                .map(|s| s.0)
-        }
-        _ => Meniscus::new(&d, options)
+        Some(FilmMode::Exclude) => MeniscusWithFilm::new(&d, Geometry::Paraboloid, FILM)
+            .map_err(|e| e.to_string())?
+            .ok_or("no model")?
+            .contact_state(a_small)
+            .map(|s| s.0),
+        _ => Meniscus::new(&d, Geometry::Paraboloid)
             .map_err(|e| e.to_string())?
             .contact_state(a_small)
             .map(|s| s.0),
@@ -171,7 +189,7 @@ fn case(rh: f64, e: f64, r: f64, theta: f64, film: Option<FilmMode>) -> Result<(
     if film != Some(FilmMode::Exclude) {
         let cc = point("C").unwrap();
         let u = &d.units;
-        let (a, _, p) = double_double::meniscus_fold(d.lambda, cc.contact_radius / u.length)
+        let (a, _, p) = reference_fold(d.lambda, cc.contact_radius / u.length)
             .ok_or("double-double fold failed")?;
         let (a_si, p_si) = (a * u.length, p * u.force);
         if rel(cc.contact_radius, a_si) > 1e-8
@@ -225,13 +243,13 @@ fn case(rh: f64, e: f64, r: f64, theta: f64, film: Option<FilmMode>) -> Result<(
     // Every stored point on the curve.
     match film {
         Some(FilmMode::Exclude) => {
-            let m = MeniscusWithFilm::new(&d, Geometry::Paraboloid, options.film.unwrap())
+            let m = MeniscusWithFilm::new(&d, Geometry::Paraboloid, FILM)
                 .map_err(|e| e.to_string())?
                 .ok_or("no model")?;
             points_on_curve(&m, &settings)?;
         }
         _ => {
-            let m = Meniscus::new(&d, options).map_err(|e| e.to_string())?;
+            let m = Meniscus::new(&d, Geometry::Paraboloid).map_err(|e| e.to_string())?;
             points_on_curve(&m, &settings)?;
         }
     }
@@ -281,20 +299,15 @@ fn pulloff_only_runs_hold_over_the_extremes_too() {
         for &e in &MODULUS {
             for &r in &RADIUS {
                 let c = conditions(rh, e, r, 30.0);
-                let spec = ModelSpec::new(ModelKind::Meniscus);
-                let path = run(&spec, &c, &Settings::default(), 0.0);
-                let quick = run(
-                    &spec,
-                    &c,
-                    &Settings {
-                        store_points: false,
-                        ..Settings::default()
-                    },
-                    0.0,
-                );
+                let model = MeniscusModel::default();
+                let path = model.path(&c, &request(&Settings::default()));
+                let quick = model.pulloff(&c, &request(&Settings::default()));
                 match (path, quick) {
                     (Ok(p), Ok(q)) => {
-                        let (a, b) = (p.fixed_load.unwrap(), q.fixed_load.unwrap());
+                        let (a, b) = (
+                            p.pulloffs.fixed_load.unwrap(),
+                            q.pulloffs.fixed_load.unwrap(),
+                        );
                         if rel(a.force, b.force) > 1e-10
                             || rel(a.contact_radius, b.contact_radius) > 1e-9
                         {
@@ -332,9 +345,9 @@ fn maugis_dugdale_near_the_end_of_its_fixed_grips_fold() {
             0.0,
         )
         .unwrap();
-        assert_eq!(t.fixed_grips.is_some(), exists, "lambda {lambda}");
+        assert_eq!(t.pulloffs.fixed_grips.is_some(), exists, "lambda {lambda}");
         assert!(t.landmark("C").is_some() && t.landmark("E").is_some());
-        if let Some(g) = t.fixed_grips {
+        if let Some(g) = t.pulloffs.fixed_grips {
             assert!(g.contact_radius > 0.0, "lambda {lambda}: {g:?}");
         }
     }
@@ -349,7 +362,7 @@ fn fold_next_to_the_corner_at_tiny_lambda() {
         let t = trace(&m, &Settings::default(), 0.0).unwrap();
         let c: Vec<_> = t.landmarks.iter().filter(|l| l.label == "C").collect();
         assert_eq!(c.len(), 1, "lambda {lambda}");
-        let (a, _, p) = double_double::meniscus_fold(lambda, c[0].state.contact_radius).unwrap();
+        let (a, _, p) = reference_fold(lambda, c[0].state.contact_radius).unwrap();
         assert!(
             rel(c[0].state.contact_radius, a) < 1e-8,
             "lambda {lambda}: {} vs {a}",
@@ -363,12 +376,7 @@ fn fold_next_to_the_corner_at_tiny_lambda() {
 #[test]
 fn jkr_path_ends_vertically_at_a_zero() {
     // δ(a) = a² − (2/3)√(6a) has an infinite slope at a = 0; the √a coordinate keeps it smooth.
-    let t = trace(
-        &pulloff::models::jkr::Jkr::default(),
-        &Settings::default(),
-        0.0,
-    )
-    .unwrap();
+    let t = trace(&pulloff::models::jkr::Jkr, &Settings::default(), 0.0).unwrap();
     let o = t.landmark("O").unwrap().state;
     assert!(o.contact_radius.abs() < 1e-20 && o.force.abs() < 1e-10 && o.approach.abs() < 1e-8);
     let _ = SVector::<f64, 1>::zeros();
@@ -396,7 +404,7 @@ fn no_jump_back_onto_the_stable_branch_before_d() {
     };
     let d = c.derive().unwrap();
     let t = trace(
-        &Meniscus::new(&d, MeniscusOptions::default()).unwrap(),
+        &Meniscus::new(&d, Geometry::Paraboloid).unwrap(),
         &Settings::default(),
         0.0,
     )
