@@ -4,8 +4,14 @@
 use std::f64::consts::PI;
 
 use pulloff::continuation::Settings;
+use pulloff::models::bradley::BradleyModel;
+use pulloff::models::dmt::DmtModel;
+use pulloff::models::grobelny::GrobelnyModel;
+use pulloff::models::jkr::JkrModel;
 use pulloff::models::maugis_dugdale::MaugisDugdale;
-use pulloff::models::{run, trace, Conditions, Liquid, ModelKind, ModelSpec, Run, Sphere};
+use pulloff::models::meniscus::MeniscusModel;
+use pulloff::models::path::trace;
+use pulloff::models::{Conditions, Liquid, Model, PathRequest, Run, Sphere};
 
 fn conditions(radius: f64, modulus: f64, nu: f64, gamma: f64, theta: f64, rh: f64) -> Conditions {
     Conditions {
@@ -28,8 +34,13 @@ fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
 }
 
-fn go(kind: ModelKind, c: &Conditions) -> Run {
-    run(&ModelSpec::new(kind), c, &Settings::default(), 0.0).unwrap()
+/// The model's whole path from zero load, default settings.
+fn go(model: &dyn Model, c: &Conditions) -> Run {
+    let request = PathRequest {
+        settings: Settings::default(),
+        start_force: 0.0,
+    };
+    model.path(c, &request).unwrap()
 }
 
 const CASES: [(f64, f64, f64, f64, f64); 5] = [
@@ -44,10 +55,10 @@ const CASES: [(f64, f64, f64, f64, f64); 5] = [
 fn jkr_pulloffs_match_the_closed_forms() {
     for (r, e, nu, gamma, theta) in CASES {
         let c = conditions(r, e, nu, gamma, theta, 0.4);
-        let out = go(ModelKind::Jkr, &c);
+        let out = go(&JkrModel, &c);
         let w = 2.0 * gamma * theta.to_radians().cos();
         let e_star = e / (1.0 - nu * nu);
-        let load = out.fixed_load.unwrap();
+        let load = out.pulloffs.fixed_load.unwrap();
         let a_load = (9.0 * PI * w * r * r / (8.0 * e_star)).cbrt();
         assert!(
             rel(load.force, -1.5 * PI * w * r) < 1e-10,
@@ -56,7 +67,7 @@ fn jkr_pulloffs_match_the_closed_forms() {
         );
         assert!(rel(load.contact_radius, a_load) < 1e-10);
         assert!(rel(load.approach, -a_load * a_load / (3.0 * r)) < 1e-10);
-        let grips = out.fixed_grips.unwrap();
+        let grips = out.pulloffs.fixed_grips.unwrap();
         let a_grips = (PI * w * r * r / (8.0 * e_star)).cbrt();
         assert!(
             rel(grips.force, -5.0 / 6.0 * PI * w * r) < 1e-10,
@@ -75,12 +86,12 @@ fn jkr_pulloffs_match_the_closed_forms() {
 fn dmt_pulls_off_at_the_point_contact_under_both_controls() {
     for (r, e, nu, gamma, theta) in CASES {
         let c = conditions(r, e, nu, gamma, theta, 0.4);
-        let out = go(ModelKind::Dmt, &c);
+        let out = go(&DmtModel, &c);
         let w = 2.0 * gamma * theta.to_radians().cos();
-        let load = out.fixed_load.unwrap();
+        let load = out.pulloffs.fixed_load.unwrap();
         assert!(rel(load.force, -2.0 * PI * w * r) < 1e-10);
         assert!(load.contact_radius.abs() < 1e-10 * out.derived.units.length);
-        assert_eq!(out.fixed_grips.unwrap().force, load.force);
+        assert_eq!(out.pulloffs.fixed_grips.unwrap().force, load.force);
         // Zero load: K a³/R = 2πwR, δ = a²/R.
         let a = out.landmarks[0].state;
         let k = 4.0 / 3.0 * e / (1.0 - nu * nu);
@@ -98,13 +109,13 @@ fn dmt_pulls_off_at_the_point_contact_under_both_controls() {
 fn bradley_is_the_bridge_of_equation_10() {
     for (r, e, nu, gamma, theta) in CASES {
         let c = conditions(r, e, nu, gamma, theta, 0.7);
-        let out = go(ModelKind::Bradley, &c);
+        let out = go(&BradleyModel::default(), &c);
         let d = &out.derived;
         let f_ad = 4.0 * PI * r * gamma * theta.to_radians().cos();
-        let load = out.fixed_load.unwrap();
+        let load = out.pulloffs.fixed_load.unwrap();
         assert!(rel(load.force, -f_ad) < 1e-10);
         assert_eq!(load.approach, 0.0);
-        let grips = out.fixed_grips.unwrap();
+        let grips = out.pulloffs.fixed_grips.unwrap();
         assert!(rel(grips.approach, -d.meniscus_height) < 1e-10);
         assert!(grips.force.abs() < 1e-10 * f_ad);
         for p in out.points.iter().filter(|p| p.chart == "bridge") {
@@ -185,7 +196,7 @@ fn maugis_dugdale_reproduces_the_table() {
     for (lambda, p_table) in MD_TABLE {
         let m = MaugisDugdale::new(lambda).unwrap();
         let t = trace(&m, &Settings::default(), 0.0).unwrap();
-        let c = t.fixed_load.unwrap();
+        let c = t.pulloffs.fixed_load.unwrap();
         let p = c.force;
         let tolerance = if lambda == 0.2 { 0.001 } else { 0.0005 };
         assert!(
@@ -206,8 +217,8 @@ fn maugis_dugdale_reproduces_the_table() {
     }
     // λ → ∞ is JKR: −1.5.
     let t = trace(&MaugisDugdale::new(1e4).unwrap(), &Settings::default(), 0.0).unwrap();
-    assert!((t.fixed_load.unwrap().force + 1.5).abs() < 0.0005);
-    let grips = t.fixed_grips.unwrap();
+    assert!((t.pulloffs.fixed_load.unwrap().force + 1.5).abs() < 0.0005);
+    let grips = t.pulloffs.fixed_grips.unwrap();
     assert!((grips.force + 5.0 / 6.0).abs() < 0.0005 && (grips.approach + 0.9086).abs() < 0.0005);
 }
 
@@ -221,12 +232,12 @@ fn maugis_dugdale_fixed_grips_exists_only_at_large_lambda() {
         )
         .unwrap()
     };
-    let one = at(1.0).fixed_grips.unwrap();
+    let one = at(1.0).pulloffs.fixed_grips.unwrap();
     assert!((one.force + 0.892).abs() <= 0.0005, "{}", one.force);
     assert!((one.approach + 0.992).abs() <= 0.0005, "{}", one.approach);
     // λ = 2 computes to −0.84017 (the printed −0.841 is one unit off in its last digit), which
     // the m-form evaluation confirms.
-    let two = at(2.0).fixed_grips.unwrap();
+    let two = at(2.0).pulloffs.fixed_grips.unwrap();
     assert!((two.force + 0.841).abs() <= 0.001, "{}", two.force);
     for (lambda, g) in [(1.0, one), (2.0, two)] {
         let a_ref = m_form::minimum(|a| m_form::approach(a, lambda), 1e-3, 1.5);
@@ -235,7 +246,7 @@ fn maugis_dugdale_fixed_grips_exists_only_at_large_lambda() {
     }
     for lambda in [0.01, 0.1, 0.5] {
         let t = at(lambda);
-        assert!(t.fixed_grips.is_none(), "lambda {lambda}");
+        assert!(t.pulloffs.fixed_grips.is_none(), "lambda {lambda}");
         assert!(t
             .warnings
             .iter()
@@ -248,14 +259,14 @@ fn maugis_dugdale_fixed_grips_exists_only_at_large_lambda() {
 fn grobelny_is_the_capillary_force_at_zero_load() {
     for (r, e, nu, gamma, theta) in CASES {
         let c = conditions(r, e, nu, gamma, theta, 0.5);
-        let g = go(ModelKind::Grobelny, &c);
-        let p = g.fixed_load.unwrap();
+        let g = go(&GrobelnyModel::default(), &c);
+        let p = g.pulloffs.fixed_load.unwrap();
         // At zero load the Hertz force K a³/R balances the capillary force F_ad(a).
         let k = 4.0 / 3.0 * e / (1.0 - nu * nu);
         assert!(rel(-p.force, k * p.contact_radius.powi(3) / r) < 1e-10);
         // And it is the meniscus model's point A.
-        let m = go(ModelKind::Meniscus, &c);
+        let m = go(&MeniscusModel::default(), &c);
         assert!(rel(p.contact_radius, m.landmarks[0].state.contact_radius) < 1e-12);
-        assert!(g.fixed_grips.is_none());
+        assert!(g.pulloffs.fixed_grips.is_none());
     }
 }

@@ -1,21 +1,25 @@
 //! Each model's analytic Jacobian against the engine's central differences, on every chart, at
 //! points of its own traced path.
 
-use pulloff::continuation::{continuation, finite_difference_jacobian, Settings};
-use pulloff::models::bradley::Bradley;
-use pulloff::models::dmt::Dmt;
+use pulloff::continuation::{continuation, finite_difference_jacobian, Chart, OneChart, Settings};
+use pulloff::models::bradley::{Bradley, BradleyChart};
+use pulloff::models::dmt::{Dmt, DmtChart};
 use pulloff::models::jkr::Jkr;
 use pulloff::models::maugis_dugdale::MaugisDugdale;
-use pulloff::models::meniscus::{
-    FilmMode, Geometry, Meniscus, MeniscusOptions, MeniscusWithFilm, MolecularFilm,
-};
-use pulloff::models::{Conditions, Model};
+use pulloff::models::meniscus::{FilmChart, Geometry, Meniscus, MeniscusChart, MeniscusWithFilm};
+use pulloff::models::{Conditions, PathModel};
 
-fn check<Mo: Model<M, N>, const M: usize, const N: usize>(name: &str, model: &Mo) {
+/// `charts`: every chart of the model (the engine has no list of a problem's charts any more,
+/// so each model's are written out here; each must be visited).
+fn check<Mo: PathModel<M, N>, const M: usize, const N: usize>(
+    name: &str,
+    model: &Mo,
+    charts: &[Mo::Chart],
+) {
     let start = model.start(0.0).unwrap();
     let branch = continuation(model, &start, &Settings::default()).unwrap();
     let scale = model.scales();
-    let mut charts_seen = vec![false; model.chart_names().len()];
+    let mut charts_seen = vec![false; charts.len()];
     for p in &branch.points {
         let exact = model.jacobian(p.chart, &p.x);
         let fd = finite_difference_jacobian(|y| model.residual(p.chart, y), &p.x, &scale);
@@ -28,14 +32,18 @@ fn check<Mo: Model<M, N>, const M: usize, const N: usize>(name: &str, model: &Mo
                 assert!(
                     err <= 1e-6 * row_size.max(1e-300),
                     "{name}, chart {}, dG{i}/dx{j}: {} vs {} at {}",
-                    p.chart,
+                    p.chart.name(),
                     exact[(i, j)],
                     fd[(i, j)],
                     p.x
                 );
             }
         }
-        charts_seen[p.chart] = true;
+        let k = charts
+            .iter()
+            .position(|c| *c == p.chart)
+            .unwrap_or_else(|| panic!("{name}: chart {} not listed", p.chart.name()));
+        charts_seen[k] = true;
     }
     assert!(
         charts_seen.iter().all(|s| *s),
@@ -48,28 +56,40 @@ fn analytic_jacobians_match_finite_differences() {
     let c = Conditions::paper_sphere(0.6);
     let d = c.derive().unwrap();
     for geometry in [Geometry::Paraboloid, Geometry::Sphere] {
-        let options = MeniscusOptions {
-            geometry,
-            film: None,
-        };
-        check("meniscus", &Meniscus::new(&d, options).unwrap());
-        let film = MolecularFilm {
-            thickness: 8.4e-10,
-            mode: FilmMode::Exclude,
-        };
+        check(
+            "meniscus",
+            &Meniscus::new(&d, geometry).unwrap(),
+            &[MeniscusChart::Contact, MeniscusChart::Bridge],
+        );
         check(
             "meniscus with film",
-            &MeniscusWithFilm::new(&d, geometry, film).unwrap().unwrap(),
+            &MeniscusWithFilm::new(&d, geometry, 8.4e-10)
+                .unwrap()
+                .unwrap(),
+            &[FilmChart::Contact, FilmChart::DryCore, FilmChart::Bridge],
         );
-        check("bradley", &Bradley::new(&d, geometry));
+        check(
+            "bradley",
+            &Bradley::new(&d, geometry),
+            &[BradleyChart::Contact, BradleyChart::Bridge],
+        );
     }
-    check("jkr", &Jkr::default());
-    check("dmt", &Dmt::new(1.0));
+    check("jkr", &Jkr, &[OneChart]);
+    check(
+        "dmt",
+        &Dmt::new(1.0),
+        &[DmtChart::Contact, DmtChart::Bridge],
+    );
     for lambda in [0.05, 0.7, 3.0] {
-        check("maugis-dugdale", &MaugisDugdale::new(lambda).unwrap());
+        check(
+            "maugis-dugdale",
+            &MaugisDugdale::new(lambda).unwrap(),
+            &[OneChart],
+        );
         check(
             "meniscus by lambda",
             &Meniscus::with_lambda(lambda).unwrap(),
+            &[MeniscusChart::Contact, MeniscusChart::Bridge],
         );
     }
 }

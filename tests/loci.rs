@@ -2,12 +2,22 @@
 
 use std::f64::consts::PI;
 
-use pulloff::continuation::{FoldCondition, Settings};
+#[allow(dead_code)]
+#[path = "../src/cli/reference.rs"]
+mod reference;
+
+use pulloff::continuation::{lens, FoldCondition, Settings};
 use pulloff::models::jkr::Jkr;
-use pulloff::models::locus::{fold_locus, fold_reaches_point_contact, FoldSpec, Sweep};
-use pulloff::models::maugis_dugdale::MaugisDugdale;
-use pulloff::models::meniscus::Meniscus;
-use pulloff::models::{reference, trace, Conditions};
+use pulloff::models::locus::{fold_locus, FoldSpec, Sweep};
+use pulloff::models::maugis_dugdale::{fold_reaches_point_contact, MaugisDugdale, MdSlope};
+use pulloff::models::meniscus::{Meniscus, Slope};
+use pulloff::models::path::trace;
+use pulloff::models::Conditions;
+
+/// The natural logarithms of `lambdas` (the fold curves run in ln λ).
+fn ln(lambdas: &[f64]) -> Vec<f64> {
+    lambdas.iter().map(|l| l.ln()).collect()
+}
 
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
@@ -29,17 +39,23 @@ fn meniscus_locus_matches_per_humidity_fold_solves() {
     let model = Meniscus::with_lambda(hi).unwrap();
     let spec = FoldSpec {
         landmark: "C",
-        condition: FoldCondition::Indicator { id: 0 },
+        condition: FoldCondition::Indicator(Slope::Load),
         ends: vec![],
     };
-    let locus =
-        fold_locus::<_, 3, 4, 4, 5>(&model, hi, &spec, (lo, hi), &lambdas, &Settings::default())
-            .unwrap();
+    let locus = fold_locus::<_, _, 3, 4, 4, 5>(
+        &model,
+        Meniscus::ln_lambda(),
+        &spec,
+        (lo.ln(), hi.ln()),
+        &ln(&lambdas),
+        &Settings::default(),
+    )
+    .unwrap();
     assert!(locus.accepted.len() >= 5);
     let mut worst: f64 = 0.0;
     for (lambda, point) in lambdas.iter().zip(&locus.sampled) {
         let p = point.unwrap();
-        assert!(rel(p.lambda, *lambda) < 1e-14);
+        assert!(rel(p.parameter.exp(), *lambda) < 1e-14);
         let m = Meniscus::with_lambda(*lambda).unwrap();
         let a0 = trace(&m, &Settings::default(), 0.0).unwrap().landmarks[0]
             .state
@@ -56,16 +72,13 @@ fn meniscus_locus_matches_per_humidity_fold_solves() {
     assert!(worst <= 1e-9, "worst relative error {worst:e}");
     // And every accepted point is a fold too (spot checks).
     for p in locus.accepted.iter().step_by(3) {
-        let m = Meniscus::with_lambda(p.lambda).unwrap();
+        let lambda = p.parameter.exp();
+        let m = Meniscus::with_lambda(lambda).unwrap();
         let a0 = trace(&m, &Settings::default(), 0.0).unwrap().landmarks[0]
             .state
             .contact_radius;
         let (a_ref, _) = reference::meniscus_fold(&m, a0).unwrap();
-        assert!(
-            rel(p.state.contact_radius, a_ref) < 1e-9,
-            "lambda {}",
-            p.lambda
-        );
+        assert!(rel(p.state.contact_radius, a_ref) < 1e-9, "lambda {lambda}");
     }
 }
 
@@ -84,22 +97,25 @@ fn jkr_locus_against_modulus_is_the_closed_form() {
     ] {
         let spec = FoldSpec {
             landmark,
-            condition: FoldCondition::Tangent { coordinate },
+            condition: FoldCondition::coordinate(coordinate),
             ends: vec![],
         };
-        let locus = fold_locus::<_, 2, 3, 3, 4>(
-            &Jkr::default(),
-            hi,
+        // JKR in Maugis units has no parameter: a lens that reads the model as built at λ = hi
+        // and changes nothing.
+        let unchanged = lens("ln_lambda", move |_: &Jkr| hi.ln(), |j: &Jkr, _| *j);
+        let locus = fold_locus::<_, _, 2, 3, 3, 4>(
+            &Jkr,
+            unchanged,
             &spec,
-            (lo, hi),
-            &lambdas,
+            (lo.ln(), hi.ln()),
+            &ln(&lambdas),
             &Settings::default(),
         )
         .unwrap();
         for ((e, lambda), p) in moduli.iter().zip(&lambdas).zip(&locus.sampled) {
             let p = p.unwrap();
             let d = Sweep::YoungsModulus.derive(&c, *e).unwrap();
-            assert!(rel(p.lambda, *lambda) < 1e-12);
+            assert!(rel(p.parameter.exp(), *lambda) < 1e-12);
             let s = p.state.si(&d.units);
             let w = d.work_of_adhesion;
             let (r, e_star) = (c.sphere.radius, d.reduced_modulus);
@@ -132,15 +148,15 @@ fn maugis_dugdale_fixed_load_locus_reproduces_the_table() {
     let model = MaugisDugdale::new(10.0).unwrap();
     let spec = FoldSpec {
         landmark: "C",
-        condition: FoldCondition::Indicator { id: 0 },
+        condition: FoldCondition::Indicator(MdSlope::Load),
         ends: vec![],
     };
-    let locus = fold_locus::<_, 3, 4, 4, 5>(
+    let locus = fold_locus::<_, _, 3, 4, 4, 5>(
         &model,
-        10.0,
+        MaugisDugdale::ln_lambda(),
         &spec,
-        (0.01, 10.0),
-        &lambdas,
+        (0.01f64.ln(), 10f64.ln()),
+        &ln(&lambdas),
         &Settings::default(),
     )
     .unwrap();
@@ -158,6 +174,7 @@ fn maugis_dugdale_fixed_load_locus_reproduces_the_table() {
             0.0,
         )
         .unwrap()
+        .pulloffs
         .fixed_load
         .unwrap();
         assert!(
@@ -172,15 +189,15 @@ fn maugis_dugdale_fixed_grips_fold_disappears_at_a_located_lambda() {
     let model = MaugisDugdale::new(10.0).unwrap();
     let spec = FoldSpec {
         landmark: "G",
-        condition: FoldCondition::Indicator { id: 1 },
+        condition: FoldCondition::Indicator(MdSlope::Approach),
         ends: vec![fold_reaches_point_contact()],
     };
-    let locus = fold_locus::<_, 3, 4, 4, 5>(
+    let locus = fold_locus::<_, _, 3, 4, 4, 5>(
         &model,
-        10.0,
+        MaugisDugdale::ln_lambda(),
         &spec,
-        (0.1, 10.0),
-        &[2.0, 1.0, 0.5],
+        (0.1f64.ln(), 10f64.ln()),
+        &ln(&[2.0, 1.0, 0.5]),
         &Settings::default(),
     )
     .unwrap();
@@ -190,7 +207,7 @@ fn maugis_dugdale_fixed_grips_fold_disappears_at_a_located_lambda() {
         .filter(|e| e.0 == "fold reaches a = 0")
         .collect();
     assert_eq!(end.len(), 1, "{:?}", locus.events);
-    let lambda_end = end[0].1.lambda;
+    let lambda_end = end[0].1.parameter.exp();
     eprintln!("Maugis-Dugdale fixed-grips fold disappears at lambda = {lambda_end:.12}, P = {:.9}, delta = {:.9}", end[0].1.state.force, end[0].1.state.approach);
     assert!(lambda_end > 0.7 && lambda_end < 1.0, "{lambda_end}");
     assert!(end[0].1.state.contact_radius.abs() < 1e-12);
@@ -207,7 +224,7 @@ fn maugis_dugdale_fixed_grips_fold_disappears_at_a_located_lambda() {
         0.0,
     )
     .unwrap();
-    assert!(above.fixed_grips.is_some() && below.fixed_grips.is_none());
+    assert!(above.pulloffs.fixed_grips.is_some() && below.pulloffs.fixed_grips.is_none());
     // Requested points: λ = 2 and 1 exist (the table's values), 0.5 does not.
     let s = &locus.sampled;
     assert!((s[0].unwrap().state.force + 0.8402).abs() < 1e-4);

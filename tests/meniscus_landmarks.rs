@@ -3,9 +3,14 @@
 
 use std::f64::consts::PI;
 
-use pulloff::continuation::Settings;
-use pulloff::models::meniscus::Meniscus;
-use pulloff::models::{reference, run, trace, Conditions, Liquid, ModelKind, ModelSpec, Sphere};
+#[allow(dead_code)]
+#[path = "../src/cli/reference.rs"]
+mod reference;
+
+use pulloff::continuation::{Record, Settings};
+use pulloff::models::meniscus::{Meniscus, MeniscusModel};
+use pulloff::models::path::trace;
+use pulloff::models::{Conditions, Liquid, Model, ModelError, PathRequest, Run, Sphere};
 
 fn conditions(radius: f64, modulus: f64, theta: f64, rh: f64) -> Conditions {
     Conditions {
@@ -31,6 +36,15 @@ fn path_settings() -> Settings {
     Settings::default()
 }
 
+/// The whole path of `model` at `c` from zero load.
+fn run(model: &dyn Model, c: &Conditions, settings: &Settings) -> Result<Run, ModelError> {
+    let request = PathRequest {
+        settings: settings.clone(),
+        start_force: 0.0,
+    };
+    model.path(c, &request)
+}
+
 #[test]
 fn point_contact_and_rupture_match_the_closed_forms() {
     for (r, e, theta, rh) in [
@@ -40,13 +54,7 @@ fn point_contact_and_rupture_match_the_closed_forms() {
         (10e-9, 3e6, 60.0, 0.9),
     ] {
         let c = conditions(r, e, theta, rh);
-        let run = run(
-            &ModelSpec::new(ModelKind::Meniscus),
-            &c,
-            &path_settings(),
-            0.0,
-        )
-        .unwrap();
+        let run = run(&MeniscusModel::default(), &c, &path_settings()).unwrap();
         let d = &run.derived;
         let f_ad = 4.0 * PI * r * 0.072 * theta.to_radians().cos();
         let point = |label: &str| {
@@ -74,7 +82,7 @@ fn point_contact_and_rupture_match_the_closed_forms() {
         );
         assert!(h.force.abs() < 1e-10 * f_ad, "F = 0 at H: {}", h.force);
         assert!(h.meniscus_radius.unwrap().abs() < 1e-8 * (r * d.meniscus_height).sqrt());
-        let g = run.fixed_grips.unwrap();
+        let g = run.pulloffs.fixed_grips.unwrap();
         assert_eq!(g, h);
     }
 }
@@ -82,13 +90,7 @@ fn point_contact_and_rupture_match_the_closed_forms() {
 #[test]
 fn bridge_points_follow_equation_10() {
     let c = conditions(50e-9, 1e9, 20.0, 0.6);
-    let run = run(
-        &ModelSpec::new(ModelKind::Meniscus),
-        &c,
-        &path_settings(),
-        0.0,
-    )
-    .unwrap();
+    let run = run(&MeniscusModel::default(), &c, &path_settings()).unwrap();
     let d = &run.derived;
     let f_ad = 4.0 * PI * 50e-9 * d.effective_tension;
     let bridge: Vec<_> = run.points.iter().filter(|p| p.chart == "bridge").collect();
@@ -202,14 +204,8 @@ fn strongly_compressed_dry_contact_keeps_its_digits() {
 #[test]
 fn reported_fold_at_5_percent_exceeds_the_point_contact_force() {
     let c = conditions(50e-9, 1e9, 0.0, 0.05);
-    let run = run(
-        &ModelSpec::new(ModelKind::Meniscus),
-        &c,
-        &path_settings(),
-        0.0,
-    )
-    .unwrap();
-    let f = run.fixed_load.unwrap();
+    let run = run(&MeniscusModel::default(), &c, &path_settings()).unwrap();
+    let f = run.pulloffs.fixed_load.unwrap();
     let f_point = 4.0 * PI * 50e-9 * 0.072;
     eprintln!(
         "meniscus fold at R = 50 nm, E = 1 GPa, nu = 0.3, RH = 5 %: F = {:.6e} N, a = {:.6e} m, \
@@ -270,32 +266,23 @@ fn force_is_continuous_at_d_with_the_two_one_sided_slopes() {
 
 mod options {
     use super::*;
-    use pulloff::models::meniscus::{
-        FilmMode, Geometry, MeniscusOptions, MeniscusWithFilm, MolecularFilm,
-    };
-
-    fn spec(options: MeniscusOptions) -> ModelSpec {
-        ModelSpec {
-            kind: ModelKind::Meniscus,
-            meniscus: options,
-        }
-    }
+    use pulloff::models::meniscus::{FilmMode, Geometry, MeniscusWithFilm, MolecularFilm};
 
     #[test]
     fn exact_sphere_lowers_the_point_contact_force() {
         // PHYSICS.md: at D, F = −4πRγ(1 − z*/2R) cos θ for the sphere.
         for (r, theta, rh) in [(50e-9, 0.0, 0.9), (20e-9, 30.0, 0.9)] {
             let c = conditions(r, 1e9, theta, rh);
-            let options = MeniscusOptions {
+            let model = MeniscusModel {
                 geometry: Geometry::Sphere,
                 film: None,
             };
-            let out = run(&spec(options), &c, &Settings::default(), 0.0).unwrap();
+            let out = run(&model, &c, &Settings::default()).unwrap();
             let d = &out.derived;
             let dd = out.landmarks.iter().find(|l| l.label == "D").unwrap().state;
             let exact = -4.0 * PI * r * d.effective_tension * (1.0 - d.meniscus_height / (2.0 * r));
             assert!(rel(dd.force, exact) < 1e-10, "{} vs {exact}", dd.force);
-            let h = out.fixed_grips.unwrap();
+            let h = out.pulloffs.fixed_grips.unwrap();
             assert!(rel(h.approach, -d.meniscus_height) < 1e-10);
             // The sphere's bridge: a₁² = 2R(δ + z*) − (δ + z*)².
             for p in out.points.iter().filter(|p| p.chart == "bridge") {
@@ -311,11 +298,11 @@ mod options {
     #[test]
     fn exact_sphere_refuses_a_meniscus_taller_than_the_sphere() {
         let c = conditions(20e-9, 1e9, 0.0, 0.97);
-        let options = MeniscusOptions {
+        let model = MeniscusModel {
             geometry: Geometry::Sphere,
             film: None,
         };
-        let err = run(&spec(options), &c, &Settings::default(), 0.0).unwrap_err();
+        let err = run(&model, &c, &Settings::default()).unwrap_err();
         assert!(err.to_string().contains("z* ="), "{err}");
     }
 
@@ -323,14 +310,14 @@ mod options {
     fn excluded_film_leaves_a_dry_core_on_the_bridge() {
         let h_m = 8.4e-10;
         let c = conditions(50e-9, 1e9, 0.0, 0.6);
-        let options = MeniscusOptions {
+        let model = MeniscusModel {
             geometry: Geometry::Paraboloid,
             film: Some(MolecularFilm {
                 thickness: h_m,
                 mode: FilmMode::Exclude,
             }),
         };
-        let out = run(&spec(options), &c, &Settings::default(), 0.0).unwrap();
+        let out = run(&model, &c, &Settings::default()).unwrap();
         let d = &out.derived;
         assert!(d.meniscus_height > h_m);
         // With the core (−h_m < δ < 0): F = −p* π 2R (z* − h_m) = −4πRγ (1 − h_m/z*).
@@ -355,8 +342,13 @@ mod options {
             let exact = -f_ad * (1.0 + p.state.approach / d.meniscus_height);
             assert!((p.state.force - exact).abs() < 1e-10 * f_ad);
         }
-        assert!(rel(out.fixed_grips.unwrap().approach, -d.meniscus_height) < 1e-10);
-        assert!(out.fixed_load.unwrap().force <= plateau * (1.0 - 1e-12));
+        assert!(
+            rel(
+                out.pulloffs.fixed_grips.unwrap().approach,
+                -d.meniscus_height
+            ) < 1e-10
+        );
+        assert!(out.pulloffs.fixed_load.unwrap().force <= plateau * (1.0 - 1e-12));
         // F grows with a all along the contact branch here: no fold, the pull-off is D itself
         // (dP/dΔ only touches zero at the point contact, which is no fold).
         assert!(
@@ -365,29 +357,28 @@ mod options {
             out.landmarks
         );
         let dd = out.landmarks.iter().find(|l| l.label == "D").unwrap().state;
-        assert_eq!(out.fixed_load.unwrap(), dd);
+        assert_eq!(out.pulloffs.fixed_load.unwrap(), dd);
     }
 
     #[test]
     fn excluded_film_profiles_use_their_own_equilibrium() {
-        use pulloff::models::profile::equilibrium;
         let c = conditions(50e-9, 1e9, 0.0, 0.5);
         let d = c.derive().unwrap();
         let film = MolecularFilm {
             thickness: 8.4e-10,
             mode: FilmMode::Exclude,
         };
-        let with = spec(MeniscusOptions {
+        let with = MeniscusModel {
             geometry: Geometry::Paraboloid,
             film: Some(film),
-        });
-        let e = equilibrium(&with, &d, 0.0).unwrap();
-        let m = MeniscusWithFilm::new(&d, Geometry::Paraboloid, film)
+        };
+        let e = with.profile(&c, 0.0).unwrap();
+        let m = MeniscusWithFilm::new(&d, Geometry::Paraboloid, film.thickness)
             .unwrap()
             .unwrap();
         let (p, _, _) = m.contact_state(e.contact_radius).unwrap();
         assert!(p.abs() < 1e-12, "zero load: {p}");
-        let without = equilibrium(&spec(MeniscusOptions::default()), &d, 0.0).unwrap();
+        let without = MeniscusModel::default().profile(&c, 0.0).unwrap();
         assert!(e.contact_radius < 0.8 * without.contact_radius);
     }
 
@@ -398,23 +389,23 @@ mod options {
             thickness: 8.4e-10,
             mode: FilmMode::Exclude,
         };
-        let options = MeniscusOptions {
+        let model = MeniscusModel {
             geometry: Geometry::Paraboloid,
             film: Some(film),
         };
-        let out = run(&spec(options), &c, &Settings::default(), 0.0).unwrap();
-        assert!(out.fixed_load.is_none() && out.fixed_grips.is_none());
+        let out = run(&model, &c, &Settings::default()).unwrap();
+        assert!(out.pulloffs.fixed_load.is_none() && out.pulloffs.fixed_grips.is_none());
         assert!(out.warnings.iter().any(|w| w.contains("no meniscus forms")));
         // In validity mode the run goes on, flagged.
-        let options = MeniscusOptions {
+        let model = MeniscusModel {
             geometry: Geometry::Paraboloid,
             film: Some(MolecularFilm {
                 mode: FilmMode::Validity,
                 ..film
             }),
         };
-        let out = run(&spec(options), &c, &Settings::default(), 0.0).unwrap();
-        assert!(out.fixed_load.is_some());
+        let out = run(&model, &c, &Settings::default()).unwrap();
+        assert!(out.pulloffs.fixed_load.is_some());
         assert!(out
             .warnings
             .iter()
@@ -423,7 +414,8 @@ mod options {
 }
 
 /// A pull-off-only run finds C, D and H without tracing (Newton on the fold system from the
-/// traced fold table); it must give the traced path's landmarks.
+/// traced fold table); it must give the traced path's landmarks. The direct route, and the
+/// traced fallback where it declines, as the meniscus model's pull-off run takes them.
 #[test]
 fn pulloff_only_runs_agree_with_traced_paths() {
     let mut direct_used = 0;
@@ -431,15 +423,14 @@ fn pulloff_only_runs_agree_with_traced_paths() {
         let lambda = 10f64.powf(-6.0 + 0.5 * k as f64);
         let m = Meniscus::with_lambda(lambda).unwrap();
         let path = trace(&m, &Settings::default(), 0.0).unwrap();
-        let quick = trace(
-            &m,
-            &Settings {
-                store_points: false,
-                ..Settings::default()
-            },
-            0.0,
-        )
-        .unwrap();
+        let quiet = Settings {
+            record: Record::EventsOnly,
+            ..Settings::default()
+        };
+        let quick = match m.direct_landmarks(&quiet, 0.0) {
+            Some(t) => t,
+            None => trace(&m, &quiet, 0.0).unwrap(),
+        };
         if quick.stats.accepted_steps == 0 {
             direct_used += 1;
         } else {
@@ -468,8 +459,14 @@ fn pulloff_only_runs_agree_with_traced_paths() {
                 "lambda {lambda} {label} delta"
             );
         }
-        assert_eq!(path.fixed_load, path.landmark("C").map(|l| l.state));
-        assert_eq!(quick.fixed_load, quick.landmark("C").map(|l| l.state));
+        assert_eq!(
+            path.pulloffs.fixed_load,
+            path.landmark("C").map(|l| l.state)
+        );
+        assert_eq!(
+            quick.pulloffs.fixed_load,
+            quick.landmark("C").map(|l| l.state)
+        );
     }
     assert!(
         direct_used >= 20,

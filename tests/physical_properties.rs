@@ -3,8 +3,9 @@
 
 use proptest::prelude::*;
 use pulloff::continuation::Settings;
-use pulloff::models::meniscus::{Meniscus, MeniscusOptions};
-use pulloff::models::{trace, Conditions, Liquid, Sphere};
+use pulloff::models::meniscus::{Geometry, Meniscus, MeniscusModel};
+use pulloff::models::path::trace;
+use pulloff::models::{Conditions, Liquid, Model, PathRequest, Sphere};
 
 fn log_uniform(lo: f64, hi: f64) -> impl Strategy<Value = f64> {
     (lo.ln()..hi.ln()).prop_map(f64::exp)
@@ -41,17 +42,17 @@ proptest! {
     #[test]
     fn landmarks_are_ordered_and_bounded(c in conditions()) {
         let d = c.derive().unwrap();
-        let m = Meniscus::new(&d, MeniscusOptions::default()).unwrap();
+        let m = Meniscus::new(&d, Geometry::Paraboloid).unwrap();
         let t = trace(&m, &Settings::default(), 0.0).unwrap();
         let labels: Vec<&str> = t.landmarks.iter().map(|l| l.label).collect();
         prop_assert_eq!(labels, vec!["A", "C", "D", "H"]);
         for w in t.landmarks.windows(2) {
             prop_assert!(w[0].arclength <= w[1].arclength, "{:?}", t.landmarks);
         }
-        let c_state = t.fixed_load.unwrap();
+        let c_state = t.pulloffs.fixed_load.unwrap();
         // In Maugis units 4πRγ cos θ is P = 2; allow rounding where (π³/54)λ³ is below it.
         prop_assert!(-c_state.force >= 2.0 * (1.0 - 4.0 * f64::EPSILON), "P_C = {}", c_state.force);
-        let h = t.fixed_grips.unwrap();
+        let h = t.pulloffs.fixed_grips.unwrap();
         let zbar = d.meniscus_height_maugis();
         prop_assert!((h.approach + zbar).abs() <= 1e-10 * zbar, "{} vs {}", h.approach, -zbar);
         for s in t.points.iter().map(|p| p.state).chain(t.landmarks.iter().map(|l| l.state)) {
@@ -59,8 +60,9 @@ proptest! {
             prop_assert!(values.iter().all(|v| v.is_finite()), "{:?}", s);
         }
         // The SI run says the same, with no NaN either.
-        let si = pulloff::models::run(&pulloff::models::ModelSpec::new(pulloff::models::ModelKind::Meniscus), &c, &Settings::default(), 0.0).unwrap();
-        let f = si.fixed_load.unwrap().force;
+        let request = PathRequest { settings: Settings::default(), start_force: 0.0 };
+        let si = MeniscusModel::default().path(&c, &request).unwrap();
+        let f = si.pulloffs.fixed_load.unwrap().force;
         prop_assert!(f.is_finite() && -f >= d.point_contact_force() * (1.0 - 4.0 * f64::EPSILON));
     }
 }

@@ -15,9 +15,10 @@ fn every_plot_shows_its_series() {
             continue;
         }
         let s = scene::load(&path).unwrap();
-        let outcome = scene::execute(&s, &mut || {});
-        assert_eq!(outcome.failures, 0, "{}", s.name);
-        let plots = report::render_plots(&s, &outcome).unwrap();
+        let records = report::collect(&s, &mut || {});
+        let failures = records.iter().filter(|r| r.result.is_err()).count();
+        assert_eq!(failures, 0, "{}", s.name);
+        let plots = report::render_plots(&s, &records).unwrap();
         assert_eq!(plots.len(), s.plots.len());
         for (plot, (file, svg)) in s.plots.iter().zip(&plots) {
             assert_eq!(plot.file(), file);
@@ -27,7 +28,7 @@ fn every_plot_shows_its_series() {
             );
             let texts = svg_texts(svg);
             let mut expected: Vec<String> = Vec::new();
-            let main = s.models[0].kind;
+            let main = s.models[0].label();
             match plot {
                 Plot::Path {
                     fixed_load_locus,
@@ -35,14 +36,10 @@ fn every_plot_shows_its_series() {
                     ..
                 } => {
                     for rh in &s.humidities {
-                        expected.push(format!(
-                            "{}, RH = {}",
-                            report::model_label(main),
-                            report::percent(*rh)
-                        ));
+                        expected.push(format!("{main}, RH = {}", report::percent(*rh)));
                     }
                     for m in &s.models[1..] {
-                        expected.push(report::model_label(m.kind).to_string());
+                        expected.push(m.label());
                     }
                     if *fixed_load_locus {
                         expected.push("fixed-load pull-off locus (C)".into());
@@ -56,9 +53,9 @@ fn every_plot_shows_its_series() {
                 Plot::Pulloff { panels, .. } => {
                     assert!(!panels.is_empty());
                     for m in &s.models {
-                        let label = report::model_label(m.kind);
+                        let label = m.label();
                         assert!(
-                            texts.iter().any(|t| t.starts_with(label)),
+                            texts.iter().any(|t| t.starts_with(&label)),
                             "{file}: no series of {label}: {texts:?}"
                         );
                     }
@@ -66,14 +63,10 @@ fn every_plot_shows_its_series() {
                 }
                 Plot::Profile { film_line, .. } => {
                     for rh in &s.humidities {
-                        expected.push(format!(
-                            "{}, RH = {}",
-                            report::model_label(main),
-                            report::percent(*rh)
-                        ));
+                        expected.push(format!("{main}, RH = {}", report::percent(*rh)));
                     }
                     for m in &s.models[1..] {
-                        expected.push(format!("{} limit", report::model_label(m.kind)));
+                        expected.push(format!("{} limit", m.label()));
                     }
                     if film_line.is_some() {
                         assert!(texts.iter().any(|t| t.starts_with("water film h_m")));
