@@ -350,10 +350,12 @@ fn a_failing_run_is_reported_and_the_others_are_written() {
         .iter()
         .find(|r| r["relative_humidity"] == 0.999)
         .unwrap();
+    // The run is named by study, model tag (the exact-sphere meniscus is "meniscus-sphere")
+    // and humidity.
     assert!(bad["error"]
         .as_str()
         .unwrap()
-        .contains("path / meniscus / RH = 0.999"));
+        .contains("path / meniscus-sphere / RH = 0.999"));
     std::fs::remove_dir_all(&out).unwrap();
 }
 
