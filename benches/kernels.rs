@@ -6,10 +6,10 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::vector;
-use pulloff::continuation::{FoldCondition, FoldCurve, Problem, Settings, Stats};
+use pulloff::continuation::{FoldCondition, FoldCurve, Problem, Record, Settings, Stats};
 use pulloff::models::gap::hertz_gap;
-use pulloff::models::meniscus::Meniscus;
-use pulloff::models::trace;
+use pulloff::models::meniscus::{Meniscus, MeniscusChart, Slope};
+use pulloff::models::path::trace;
 
 fn kernels(c: &mut Criterion) {
     c.bench_function("hertz_gap (atan2 form)", |b| {
@@ -21,7 +21,7 @@ fn kernels(c: &mut Criterion) {
     let m = Meniscus::with_lambda(0.712).unwrap();
     let x = vector![-2.0, 0.46, 0.21, 1.39];
     c.bench_function("meniscus evaluate (G and J)", |b| {
-        b.iter(|| m.evaluate(0, black_box(&x)))
+        b.iter(|| m.evaluate(MeniscusChart::Contact, black_box(&x)))
     });
     let path = Settings::default();
     c.bench_function("meniscus path A-C-D-H, RH 50 %", |b| {
@@ -34,26 +34,30 @@ fn kernels(c: &mut Criterion) {
         })
     });
     let quick = Settings {
-        store_points: false,
+        record: Record::EventsOnly,
         ..Settings::default()
     };
-    let _ = trace(&m, &quick, 0.0);
-    c.bench_function("meniscus pull-off only, RH 50 %", |b| {
+    let _ = m.direct_landmarks(&quick, 0.0);
+    c.bench_function("meniscus pull-off only (direct), RH 50 %", |b| {
         b.iter(|| {
-            trace(
-                &Meniscus::with_lambda(black_box(0.712)).unwrap(),
-                &quick,
-                0.0,
-            )
+            Meniscus::with_lambda(black_box(0.712))
+                .unwrap()
+                .direct_landmarks(&quick, 0.0)
         })
     });
-    let curve: FoldCurve<'_, Meniscus, 3, 4, 4, 5> =
-        FoldCurve::new(&m, 0, FoldCondition::Indicator { id: 0 }, 1.0, vec![]);
+    let curve = FoldCurve::new(
+        &m,
+        Meniscus::ln_lambda(),
+        MeniscusChart::Contact,
+        FoldCondition::Indicator(Slope::Load),
+        1.0,
+        vec![],
+    );
     let guess = vector![-2.08, 0.46, 0.21, 1.39];
     c.bench_function("fold at fixed lambda (Newton on [G; dP/dDelta])", |b| {
         b.iter(|| {
             let mut stats = Stats::default();
-            curve.solve_fixed(black_box(&guess), 0.712f64.ln(), &path, &mut stats)
+            curve.fold_at(black_box(&guess), 0.712f64.ln(), &path, &mut stats)
         })
     });
 }

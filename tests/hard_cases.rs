@@ -1,17 +1,16 @@
 //! Hard cases: the meniscus model over the physical extremes (RH 1e-4 to 0.999, E 1 MPa to
 //! 1 TPa, R 1 nm to 1 mm, θ 0 to 85°, with and without the molecular film), and the paths that
 //! touch a cusp or a near-vertical tangent. Every case must give a correct answer, checked
-//! against a double-double fold solve, or say plainly that the model does not apply.
+//! against an arbitrary-precision fold solve (tests/common/mp_reference.rs), or say plainly that
+//! the model does not apply.
 
 // `!(x <= tol)` rejects NaN with the out-of-range values.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use std::f64::consts::PI;
 
-#[allow(dead_code)]
-#[path = "common/double_double.rs"]
-mod double_double;
-#[allow(dead_code, clippy::neg_cmp_op_on_partial_ord)]
+#[path = "common/mp_reference.rs"]
+mod mp_reference;
 #[path = "../src/cli/reference.rs"]
 mod reference;
 
@@ -24,10 +23,9 @@ use pulloff::models::meniscus::{
 use pulloff::models::path::trace;
 use pulloff::models::{Conditions, Liquid, Model, PathModel, PathRequest, Sphere};
 
-/// The high-precision meniscus fold C = (A, u, P) at λ from a guess of A: the one place the
-/// reference is chosen (double-double for now; an arbitrary-precision one can replace it here).
+/// The 192-bit meniscus fold C = (A, u, P) at λ from a guess of A (dashu-float).
 fn reference_fold(lambda: f64, a_guess: f64) -> Option<(f64, f64, f64)> {
-    double_double::meniscus_fold(lambda, a_guess)
+    mp_reference::meniscus_fold(lambda, a_guess)
 }
 
 fn request(settings: &Settings) -> PathRequest {

@@ -2,7 +2,6 @@
 
 use std::f64::consts::PI;
 
-#[allow(dead_code, clippy::neg_cmp_op_on_partial_ord)]
 #[path = "../src/cli/reference.rs"]
 mod reference;
 

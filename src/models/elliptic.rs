@@ -1,5 +1,22 @@
 //! Elliptic integrals by Carlson's symmetric forms (duplication theorem), with parameter m = k²
 //! as in scipy and mpmath: F(φ|m), E(φ|m), K(m), E(m). Used by the Maugis–Dugdale gap profile.
+//!
+//! Kept here rather than taken from the `ellip` crate (1.2.4), on a side-by-side measurement
+//! (2026-12-14; 256-bit references by Carlson duplication in dashu-float, checked against the
+//! AGM to 1e-67 and against the integrands by differentiation; 3,000 random (φ, m) with
+//! φ ∈ (0, π/2), m ∈ (0, 1) down to 1 − m = 1e-12, and 3,000 arguments as `dugdale_gap` forms
+//! them; errors relative, in ε = 2.2e-16):
+//! - `ellip` needs Rust 1.88 (through its dependency num-lazy-proc 0.3); pulloff supports 1.82.
+//! - `ellip`'s E(φ|m) is off by up to 1.9e7 ε near m → 1, φ → π/2 (4e6 times what the
+//!   conditioning explains): E(1.5707 | 1 − 1e-9) comes out 1.000000000199, above 1 (exact
+//!   0.99999999982447; this code: 25 ε). And `dugdale_gap`'s differences E(m) − E(φ|m) and
+//!   K(m) − F(φ|m) carry errors of up to 1,074 ε of its bracket with `ellip` against 41 ε here,
+//!   where complete and incomplete integrals share one Carlson path and their errors cancel.
+//! - `ellip` is faster (a `dugdale_gap`'s four integrals: 226 ns against 713 ns), but the
+//!   function only draws profiles, a few hundred points each, so that gains nothing visible.
+//!
+//! Elsewhere the two are alike: where well conditioned, at most 2–26 ε for `ellip` and 3–8 ε
+//! here; `ellip`'s E(m) stays within 3 ε as m → 1, this one within 41 ε.
 
 /// Carlson's R_F(x, y, z), at most one argument zero.
 pub fn carlson_rf(mut x: f64, mut y: f64, mut z: f64) -> f64 {
