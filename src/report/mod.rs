@@ -1,6 +1,7 @@
 //! Reports: results.json, one CSV per traced path or profile, and the SVG plots a scene asks for.
 
 pub mod csv;
+pub mod output_set;
 pub mod plot;
 pub mod results;
 mod write;
