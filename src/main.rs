@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
+use pulloff::report::{output_set, OutputError, OutputSet, WriteError};
 use pulloff::{report, scene};
 
 #[derive(Parser)]
@@ -129,6 +130,17 @@ fn run(path: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
         }
     };
     let dir = out.unwrap_or_else(|| PathBuf::from("output").join(&scene.name));
+    if let Err(e) = output_set::catch_interrupts() {
+        eprintln!("warning: {e}");
+    }
+    // Before any computing: a folder that must not be replaced is refused at once.
+    let staging = match OutputSet::begin(&dir) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return output_exit(&e);
+        }
+    };
     let bar = if std::io::stderr().is_terminal() {
         let bar = ProgressBar::new(scene::run_count(&scene) as u64);
         if let Ok(style) =
@@ -141,17 +153,41 @@ fn run(path: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
     } else {
         ProgressBar::hidden()
     };
-    let outcome = scene::execute(&scene, &mut || bar.inc(1));
+    let mut staging = Some(staging);
+    // The interruption check between runs: a signal ends the process after the run in progress.
+    let outcome = scene::execute(&scene, &mut || {
+        bar.inc(1);
+        if let Some(signal) = output_set::interrupted() {
+            bar.finish_and_clear();
+            // The staging folder goes now: `exit` runs no destructors.
+            drop(staging.take());
+            eprintln!("{}", interrupted_message(signal, &dir));
+            std::process::exit(128 + signal);
+        }
+    });
     bar.finish_and_clear();
-    match report::write_outputs(&dir, &scene, &outcome) {
-        Ok(files) => {
+    let Some(staging) = staging else {
+        return ExitCode::from(1);
+    };
+    let written = report::write_set(&staging, &scene, &outcome)
+        .and_then(|()| staging.commit().map_err(WriteError::from));
+    match written {
+        Ok(set) => {
             println!(
                 "{}: {} runs, {} files in {}",
                 scene.name,
                 outcome.runs.len(),
-                files.len(),
-                dir.display()
+                set.files.len(),
+                set.dir.display()
             );
+        }
+        Err(WriteError::Output(OutputError::Interrupted { signal })) => {
+            eprintln!("{}", interrupted_message(signal, &dir));
+            return exit_code(128 + signal);
+        }
+        Err(WriteError::Output(e)) => {
+            eprintln!("error: writing outputs: {e}");
+            return output_exit(&e);
         }
         Err(e) => {
             eprintln!("error: writing outputs: {e}");
@@ -170,4 +206,25 @@ fn run(path: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
         return ExitCode::from(1);
     }
     ExitCode::SUCCESS
+}
+
+fn interrupted_message(signal: i32, dir: &std::path::Path) -> String {
+    format!(
+        "interrupted by signal {signal}: nothing written, {} left as it was",
+        dir.display()
+    )
+}
+
+fn exit_code(code: i32) -> ExitCode {
+    ExitCode::from(u8::try_from(code).unwrap_or(1))
+}
+
+/// 2 for a folder that is not pulloff's (invalid input), 128 + the signal for an interruption,
+/// else 1.
+fn output_exit(e: &OutputError) -> ExitCode {
+    match e {
+        OutputError::Interrupted { signal } => exit_code(128 + signal),
+        e if e.is_refusal() => ExitCode::from(2),
+        _ => ExitCode::from(1),
+    }
 }

@@ -6,9 +6,10 @@ pub mod plot;
 pub mod results;
 mod write;
 
+pub use output_set::{Committed, OutputError, OutputSet, Staging};
 pub use write::write_atomic;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use plotters::style::RGBColor;
 
@@ -484,22 +485,45 @@ pub fn results(scene: &Scene, outcome: &Outcome, plots: &[String]) -> ResultsJso
     }
 }
 
-/// Writes results.json, the CSVs and the SVGs into `dir` (created if needed), each file
-/// atomically. Returns the files written.
-pub fn write_outputs(dir: &Path, scene: &Scene, outcome: &Outcome) -> Result<Vec<PathBuf>, String> {
-    let plots = render_plots(scene, outcome)?;
+/// Why a scene's outputs were not written.
+#[derive(Debug, thiserror::Error)]
+pub enum WriteError {
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    #[error("rendering a plot: {0}")]
+    Plot(String),
+}
+
+/// Writes results.json (streamed), the CSVs and the SVGs of a scene into a staged set (see
+/// [`output_set`]); nothing reaches the target before [`Staging::commit`].
+pub fn write_set(staging: &Staging, scene: &Scene, outcome: &Outcome) -> Result<(), WriteError> {
+    if let Some(signal) = output_set::interrupted() {
+        return Err(OutputError::Interrupted { signal }.into());
+    }
+    let plots = render_plots(scene, outcome).map_err(WriteError::Plot)?;
     let names: Vec<String> = plots.iter().map(|p| p.0.clone()).collect();
-    let json = serde_json::to_string_pretty(&results(scene, outcome, &names))
-        .map_err(|e| format!("results.json: {e}"))?;
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let mut written = Vec::new();
-    let io = |e: std::io::Error| format!("{}: {e}", dir.display());
     for (name, table) in &outcome.tables {
-        written.push(write_atomic(dir, name, table.render().as_bytes()).map_err(io)?);
+        staging.write(name, table.render().as_bytes())?;
     }
     for (name, svg) in &plots {
-        written.push(write_atomic(dir, name, svg.as_bytes()).map_err(io)?);
+        staging.write(name, svg.as_bytes())?;
     }
-    written.push(write_atomic(dir, "results.json", json.as_bytes()).map_err(io)?);
-    Ok(written)
+    let name = "results.json";
+    let mut file = staging.create(name)?;
+    serde_json::to_writer_pretty(&mut file, &results(scene, outcome, &names))
+        .map_err(|e| OutputError::io(&staging.dir().join(name), e.into()))?;
+    file.finish()?;
+    Ok(())
+}
+
+/// Writes results.json, the CSVs and the SVGs into `dir` as one output set that replaces the
+/// old one whole (refused if `dir` is a folder pulloff did not write). Returns the set.
+pub fn write_outputs(
+    dir: &Path,
+    scene: &Scene,
+    outcome: &Outcome,
+) -> Result<Committed, WriteError> {
+    let staging = OutputSet::begin(dir)?;
+    write_set(&staging, scene, outcome)?;
+    Ok(staging.commit()?)
 }

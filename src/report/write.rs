@@ -1,5 +1,7 @@
-//! Writing outputs atomically: each file goes to a temporary name in the same folder and is then
-//! renamed over the old one, so a reader (or an interrupted run) never sees half a file.
+//! Writing one file atomically (for `pulloff bench`): the file goes to a temporary name in the
+//! same folder and is then renamed over the old one, so a reader never sees half a file. There
+//! is no fsync: the file is whole or absent after an interruption, not necessarily durable
+//! after a power loss. Scene outputs are written as whole sets instead (`output_set`).
 
 use std::fs;
 use std::io::Write;
@@ -12,7 +14,6 @@ pub fn write_atomic(dir: &Path, name: &str, contents: &[u8]) -> std::io::Result<
     let result = (|| {
         let mut f = fs::File::create(&tmp)?;
         f.write_all(contents)?;
-        f.sync_all()?;
         fs::rename(&tmp, &target)
     })();
     if result.is_err() {
