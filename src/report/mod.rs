@@ -4,15 +4,17 @@
 pub mod csv;
 pub mod figures;
 pub mod names;
+pub mod output_set;
 pub mod plot;
 pub mod results;
 mod write;
 
 pub use figures::{percent, PulloffRecord, View};
+pub use output_set::{Committed, OutputError, OutputSet, Staging};
 pub use write::write_atomic;
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use crate::models::{Locus, Run, SiPoint};
 use crate::scene::{ProfileRun, RunData, RunRecord, Scene, Study};
@@ -261,50 +263,54 @@ pub fn results(
     }
 }
 
-/// Writing the outputs failed.
+/// Why a scene's outputs were not written.
 #[derive(Debug, thiserror::Error)]
-pub enum OutputError {
+pub enum WriteError {
+    /// The output set could not be staged or committed.
+    #[error(transparent)]
+    Output(#[from] OutputError),
     /// A plot could not be drawn.
     #[error(transparent)]
     Plot(#[from] plot::PlotError),
-    /// results.json could not be serialised.
-    #[error("results.json: {0}")]
-    Json(#[from] serde_json::Error),
-    /// A file could not be written.
-    #[error("{path}: {source}")]
-    Io {
-        /// The folder or file.
-        path: String,
-        /// Why.
-        source: std::io::Error,
-    },
 }
 
-/// Writes results.json, the CSVs and the SVGs into `dir` (created if needed), each file
-/// atomically. Returns the files written.
+/// Writes results.json (streamed), the CSVs and the SVGs of a scene into a staged set (see
+/// [`output_set`]); nothing reaches the target before [`Staging::commit`].
+pub fn write_set(
+    staging: &Staging,
+    scene: &Scene,
+    records: &[RunRecord],
+) -> Result<(), WriteError> {
+    if let Some(signal) = output_set::interrupted() {
+        return Err(OutputError::Interrupted { signal }.into());
+    }
+    let plots = render_plots(scene, records)?;
+    let names = names::csv_names(scene, records);
+    for (record, name) in records.iter().zip(&names) {
+        if let (Some(name), Some(t)) = (name, table(scene, record)) {
+            staging.write(name, t.render().as_bytes())?;
+        }
+    }
+    for (name, svg) in &plots {
+        staging.write(name, svg.as_bytes())?;
+    }
+    let plot_names: Vec<String> = plots.iter().map(|p| p.0.clone()).collect();
+    let name = "results.json";
+    let mut file = staging.create(name)?;
+    serde_json::to_writer_pretty(&mut file, &results(scene, records, &names, &plot_names))
+        .map_err(|e| OutputError::io(&staging.dir().join(name), e.into()))?;
+    file.finish()?;
+    Ok(())
+}
+
+/// Writes results.json, the CSVs and the SVGs into `dir` as one output set that replaces the
+/// old one whole (refused if `dir` is a folder pulloff did not write). Returns the set.
 pub fn write_outputs(
     dir: &Path,
     scene: &Scene,
     records: &[RunRecord],
-) -> Result<Vec<PathBuf>, OutputError> {
-    let plots = render_plots(scene, records)?;
-    let names = names::csv_names(scene, records);
-    let plot_names: Vec<String> = plots.iter().map(|p| p.0.clone()).collect();
-    let json = serde_json::to_string_pretty(&results(scene, records, &names, &plot_names))?;
-    let io = |source: std::io::Error| OutputError::Io {
-        path: dir.display().to_string(),
-        source,
-    };
-    std::fs::create_dir_all(dir).map_err(io)?;
-    let mut written = Vec::new();
-    for (record, name) in records.iter().zip(&names) {
-        if let (Some(name), Some(t)) = (name, table(scene, record)) {
-            written.push(write_atomic(dir, name, t.render().as_bytes()).map_err(io)?);
-        }
-    }
-    for (name, svg) in &plots {
-        written.push(write_atomic(dir, name, svg.as_bytes()).map_err(io)?);
-    }
-    written.push(write_atomic(dir, "results.json", json.as_bytes()).map_err(io)?);
-    Ok(written)
+) -> Result<Committed, WriteError> {
+    let staging = OutputSet::begin(dir)?;
+    write_set(&staging, scene, records)?;
+    Ok(staging.commit()?)
 }
