@@ -1,5 +1,5 @@
 //! JKR, DMT, Bradley, Maugis–Dugdale and Grobelny against their closed forms and the
-//! Maugis–Dugdale table of PHYSICS.md.
+//! Maugis–Dugdale table of docs/physics.md.
 
 use std::f64::consts::PI;
 
@@ -125,7 +125,7 @@ fn bradley_is_the_bridge_of_equation_10() {
     }
 }
 
-/// PHYSICS.md's table of the fixed-load pull-off P_c of Maugis–Dugdale.
+/// docs/physics.md's table of the fixed-load pull-off P_c of Maugis–Dugdale.
 const MD_TABLE: [(f64, f64); 12] = [
     (0.01, -1.998),
     (0.1, -1.951),

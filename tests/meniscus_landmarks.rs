@@ -269,7 +269,7 @@ mod options {
 
     #[test]
     fn exact_sphere_lowers_the_point_contact_force() {
-        // PHYSICS.md: at D, F = −4πRγ(1 − z*/2R) cos θ for the sphere.
+        // docs/physics.md (41): at D, F = −4πRγ(1 − z*/2R) cos θ for the sphere.
         for (r, theta, rh) in [(50e-9, 0.0, 0.9), (20e-9, 30.0, 0.9)] {
             let c = conditions(r, 1e9, theta, rh);
             let model = MeniscusModel {

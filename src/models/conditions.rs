@@ -1,5 +1,5 @@
 //! Material, liquid and air: the inputs of every model, the quantities derived from them
-//! (PHYSICS.md, "Symbols and defaults") and the Maugis units the solver works in.
+//! (docs/physics.md, "Symbols and defaults") and the Maugis units the solver works in.
 
 use std::f64::consts::PI;
 
@@ -42,7 +42,7 @@ pub struct Sphere {
     pub poisson_ratio: f64,
 }
 
-/// The condensing liquid; [`Liquid::water`] gives the defaults of PHYSICS.md.
+/// The condensing liquid; [`Liquid::water`] gives the defaults of docs/physics.md.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Liquid {
     /// γ (N/m).
@@ -257,7 +257,7 @@ mod tests {
 
     #[test]
     fn kelvin_radius_matches_the_physics_check_values() {
-        // PHYSICS.md: γ v_m/(kT) = 0.5215 nm; 2 r_k = 0.866 nm (30 %), 1.51 nm (50 %), 9.9 nm (90 %).
+        // docs/physics.md, "Symbols and defaults": γ v_m/(kT) = 0.5215 nm; 2 r_k = 0.866 nm (30 %), 1.51 nm (50 %), 9.9 nm (90 %).
         let g = 0.072 * 3.0e-29 / (BOLTZMANN * 300.0);
         assert!((g - 0.5215e-9).abs() < 0.0001e-9);
         for (rh, two_rk) in [(0.3, 0.866e-9), (0.5, 1.51e-9), (0.9, 9.9e-9)] {

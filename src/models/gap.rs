@@ -1,4 +1,4 @@
-//! The gap outside a Hertz contact, in forms that keep their digits (PHYSICS.md, (3)).
+//! The gap outside a Hertz contact, in forms that keep their digits (docs/physics.md (3), (11)–(18), (32)–(35)).
 //!
 //! In Maugis units (radii in ℓ, gaps in ℓ²/R) the gap at radius ρ = √(A² + u²) outside a Hertz
 //! contact of radius A is z̄ = f(A, u)/π with
@@ -159,7 +159,7 @@ pub fn sphere_excess(rho2: f64, slenderness: f64) -> Option<(f64, f64)> {
 }
 
 /// The sphere's undeformed shape: the paraboloid ρ²/2 (exact Hertz), or the exact sphere
-/// (PHYSICS.md, "Sphere geometry"), which adds [`sphere_excess`] to the gap outside the contact.
+/// (docs/physics.md (39)–(41)), which adds [`sphere_excess`] to the gap outside the contact.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Shape {
     /// ℓ/R when the exact sphere is used, `None` for the paraboloid.

@@ -108,7 +108,7 @@ impl Problem<2, 3> for Jkr {
 impl PathModel<2, 3> for Jkr {
     fn start(&self, force: f64) -> Result<Start<OneChart, 3>, ModelError> {
         let a = stable_root(force, |a| Some(Jkr::force(a)), 1.0)
-            .map_err(|reason| ModelError::Start { force, reason })?;
+            .map_err(|source| ModelError::Branch { force, source })?;
         Ok(Start {
             chart: OneChart,
             point: vector![Jkr::force(a), a.sqrt(), Jkr::approach(a)],

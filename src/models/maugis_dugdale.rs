@@ -90,7 +90,7 @@ impl MaugisDugdale {
             scales: vector![2.0, 1.0, 1.0, 1.0],
         };
         let a0 = stable_root(0.0, |a| model.contact_state(a).map(|s| s.0), 1.0)
-            .map_err(|reason| ModelError::Start { force: 0.0, reason })?;
+            .map_err(|source| ModelError::Branch { force: 0.0, source })?;
         let (_, u0) = model.contact_state(a0).ok_or_else(|| ModelError::Start {
             force: 0.0,
             reason: "no Dugdale zone at zero load".into(),
@@ -265,7 +265,7 @@ impl PathModel<3, 4> for MaugisDugdale {
             |a| self.contact_state(a).map(|s| s.0),
             self.scales[1],
         )
-        .map_err(|reason| ModelError::Start { force, reason })?;
+        .map_err(|source| ModelError::Branch { force, source })?;
         let (p, u) = self.contact_state(a).ok_or_else(|| ModelError::Start {
             force,
             reason: format!("no Dugdale zone at A = {a}"),

@@ -90,6 +90,15 @@ pub enum ModelError {
         /// Why.
         reason: String,
     },
+    /// No start point: the contact branch has no stable state at the requested force.
+    #[error("no start point at force P = {force:.6e} (Maugis units): {source}")]
+    Branch {
+        /// The force (Maugis units).
+        force: f64,
+        /// Why.
+        #[source]
+        source: path::BranchError,
+    },
     /// The engine failed (where and why is in the error).
     #[error("continuation failed: {0}")]
     Continuation(#[from] ContinuationError),

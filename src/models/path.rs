@@ -468,6 +468,37 @@ pub fn path_run<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     Ok(Run::from_trace(derived, t, warnings))
 }
 
+/// Why no start point was found on a contact branch.
+#[derive(Clone, Debug, thiserror::Error, PartialEq)]
+pub enum BranchError {
+    /// The branch has no state at this contact radius.
+    #[error("no contact state at A = {radius:.6e}")]
+    NoState {
+        /// A (Maugis units).
+        radius: f64,
+    },
+    /// The force never rises above the target.
+    #[error("the force never exceeds P = {force}")]
+    NeverExceeds {
+        /// P (Maugis units).
+        force: f64,
+    },
+    /// No contact radius carries this force.
+    #[error("no contact radius with P = {force}")]
+    NoRadius {
+        /// P (Maugis units).
+        force: f64,
+    },
+    /// The force is below the branch's minimum: beyond the fixed-load pull-off.
+    #[error("the start force P = {force} is below the fixed-load pull-off force P = {minimum:.6}")]
+    BelowPulloff {
+        /// P (Maugis units).
+        force: f64,
+        /// The branch's minimum.
+        minimum: f64,
+    },
+}
+
 /// The contact radius A on the stable branch (dP/dA > 0) where the graph P(A) equals `force`.
 /// `force_at` is P(A) on the contact branch (`None` where it has no solution); `guess` a typical
 /// contact radius. Errors when `force` is below the branch's minimum (beyond pull-off).
@@ -475,9 +506,9 @@ pub fn stable_root(
     force: f64,
     force_at: impl Fn(f64) -> Option<f64>,
     guess: f64,
-) -> Result<f64, String> {
-    let p = |a: f64| force_at(a).ok_or_else(|| format!("no contact state at A = {a:.6e}"));
-    let rising = |a: f64| -> Result<bool, String> { Ok(p(a * (1.0 + 1e-7))? > p(a)?) };
+) -> Result<f64, BranchError> {
+    let p = |a: f64| force_at(a).ok_or(BranchError::NoState { radius: a });
+    let rising = |a: f64| -> Result<bool, BranchError> { Ok(p(a * (1.0 + 1e-7))? > p(a)?) };
     // Up until the force exceeds the target on a rising part of the branch; where the branch
     // has no state (beyond the sphere's equator, say) grow more cautiously.
     let mut hi = guess.max(f64::MIN_POSITIVE);
@@ -486,7 +517,7 @@ pub fn stable_root(
     loop {
         up += 1;
         if up > 400 || growth < 1.0 + 1e-9 {
-            return Err(format!("the force never exceeds P = {force}"));
+            return Err(BranchError::NeverExceeds { force });
         }
         match (force_at(hi), force_at(hi * (1.0 + 1e-7))) {
             (Some(p_hi), Some(p_next)) if p_hi > force && p_next > p_hi => break,
@@ -504,7 +535,7 @@ pub fn stable_root(
         let next = hi * 0.7;
         down += 1;
         if down > 3000 || next < 1e-300 {
-            return Err(format!("no contact radius with P = {force}"));
+            return Err(BranchError::NoRadius { force });
         }
         if p(next)? <= force {
             break next;
@@ -514,9 +545,10 @@ pub fn stable_root(
             let a_min = golden_minimum(&p, next, hi)?;
             let p_min = p(a_min)?;
             if p_min > force {
-                return Err(format!(
-                    "the start force P = {force} is below the fixed-load pull-off force P = {p_min:.6}"
-                ));
+                return Err(BranchError::BelowPulloff {
+                    force,
+                    minimum: p_min,
+                });
             }
             break a_min;
         }
@@ -529,10 +561,10 @@ pub fn stable_root(
 }
 
 fn golden_minimum(
-    p: &impl Fn(f64) -> Result<f64, String>,
+    p: &impl Fn(f64) -> Result<f64, BranchError>,
     mut a: f64,
     mut b: f64,
-) -> Result<f64, String> {
+) -> Result<f64, BranchError> {
     let r = 0.5 * (5f64.sqrt() - 1.0);
     let mut c = b - r * (b - a);
     let mut d = a + r * (b - a);
@@ -571,6 +603,9 @@ mod tests {
         let a = stable_root(-1.4, jkr, 1.0).unwrap();
         assert!(a > 1.5f64.cbrt() && (jkr(a).unwrap() + 1.4).abs() < 1e-13);
         let e = stable_root(-1.6, jkr, 1.0).unwrap_err();
-        assert!(e.contains("below the fixed-load pull-off"), "{e}");
+        assert!(
+            matches!(e, BranchError::BelowPulloff { minimum, .. } if (minimum + 1.5).abs() < 1e-12),
+            "{e}"
+        );
     }
 }

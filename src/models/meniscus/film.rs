@@ -105,7 +105,7 @@ impl MeniscusWithFilm {
         };
         let probe = model(1.0, 1.0);
         let a0 = stable_root(0.0, |a| probe.contact_state(a).map(|s| s.0), 1.0)
-            .map_err(|reason| ModelError::Start { force: 0.0, reason })?;
+            .map_err(|source| ModelError::Branch { force: 0.0, source })?;
         let (_, u0, _) = probe.contact_state(a0).ok_or_else(|| ModelError::Start {
             force: 0.0,
             reason: "no contact state at zero load".into(),
@@ -248,7 +248,7 @@ impl PathModel<4, 5> for MeniscusWithFilm {
             |a| self.contact_state(a).map(|s| s.0),
             self.scales[RADIUS],
         )
-        .map_err(|reason| ModelError::Start { force, reason })?;
+        .map_err(|source| ModelError::Branch { force, source })?;
         let (pf, u, um) = self.contact_state(a).ok_or_else(|| ModelError::Start {
             force,
             reason: format!("no meniscus edge at A = {a}"),

@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 use nalgebra::{matrix, vector, SMatrix, SVector};
 
 use crate::models::gap::Shape;
-use crate::models::path::stable_root;
+use crate::models::path::{stable_root, BranchError};
 use crate::models::Derived;
 
 use super::{Geometry, APPROACH, FORCE, RADIUS, WIDTH};
@@ -153,7 +153,7 @@ impl Params {
     /// The contact radius on the stable branch where P = `force`: Newton on P(A) with the
     /// analytic slope, from the right of the root (P grows like A³ there), falling back to the
     /// bracketing search if Newton strays off the stable side.
-    pub fn stable_contact(&self, force: f64, guess: f64) -> Result<f64, String> {
+    pub fn stable_contact(&self, force: f64, guess: f64) -> Result<f64, BranchError> {
         let last_u = std::cell::Cell::new(None);
         let at = |a: f64| -> Option<(f64, f64)> {
             let u = self.edge_from(a, 1.0, last_u.get())?;

@@ -284,7 +284,7 @@ impl PathModel<3, 4> for Meniscus {
             let a = self
                 .p
                 .stable_contact(force, self.zero_load.0)
-                .map_err(|reason| ModelError::Start { force, reason })?;
+                .map_err(|source| ModelError::Branch { force, source })?;
             let u = self.p.edge(a, 1.0).ok_or_else(|| ModelError::Start {
                 force,
                 reason: format!("no meniscus edge at A = {a}"),

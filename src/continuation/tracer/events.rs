@@ -1,0 +1,431 @@
+//! Events on an accepted step: detection (with the double-root guard), location by Brent's method
+//! on the pseudo-arclength then Newton on [G; condition], chart switches and the watches whose
+//! rate changes sign across one.
+
+use nalgebra::SVector;
+
+use super::{unit, Found, Head, Outcome, StepError, Tracer, Visit, Watched};
+use crate::continuation::branch::{EventSource, EventStatus, LocatedEvent, Termination};
+use crate::continuation::brent::brent_root;
+use crate::continuation::corrector::{correct, polish, refine, Corrected, Stats};
+use crate::continuation::error::{ContinuationError, CorrectorFailure, StepFailure};
+use crate::continuation::linalg::{fold_condition, tangent};
+use crate::continuation::problem::{EventAction, EventKind, Linear, Problem};
+use crate::continuation::settings::WatchKind;
+
+impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
+    /// The point on the step from `a` where the value of `w` vanishes: Brent's method on the
+    /// pseudo-arclength t ∈ [0, step] (each value a corrected point, not an interpolant) to a
+    /// loose bracket, then Newton on [G; condition] to rounding level. If that fails, Brent to
+    /// the full `event_tolerance` and the refinement again; failing that, Brent's point polished
+    /// (status [`EventStatus::Bracketed`]).
+    fn locate(
+        &mut self,
+        w: &Watched<P::Chart, P::Indicator>,
+        a: &Head<N>,
+        b: &Head<N>,
+        g0: f64,
+        g1: f64,
+    ) -> Result<(Head<N>, EventStatus), StepFailure> {
+        let chart = self.chart;
+        let sc = self.scaled(chart);
+        let problem = self.problem;
+        let settings = self.settings;
+        let scale = self.scale;
+        let step = b.s - a.s;
+        let mut stats = self.stats;
+        let mut last: Option<(f64, Head<N>)> = None;
+        let evaluate = |t: f64, stats: &mut Stats| -> Result<Head<N>, CorrectorFailure> {
+            let guess = hermite(a, b, t / step, step);
+            stats.event_corrections += 1;
+            let c = correct(&sc, settings, stats, guess, &a.y, &a.tau, t)?;
+            let tau =
+                tangent(&c.jac, &a.tau).ok_or(CorrectorFailure::SingularSystem { iteration: 0 })?;
+            Ok(Head {
+                y: c.y,
+                tau,
+                s: a.s + t,
+            })
+        };
+        let kind = w.kind;
+        let loose = settings
+            .event_tolerance
+            .max(settings.event_bracket_fraction * step);
+        let mut result = Err(CorrectorFailure::SingularSystem { iteration: 0 });
+        for (xtol, last_try) in [(loose, false), (settings.event_tolerance, true)] {
+            let root = brent_root(
+                |t| {
+                    let h = evaluate(t, &mut stats)?;
+                    last = Some((t, h));
+                    Ok(event_value(problem, chart, &scale, &kind, &h))
+                },
+                0.0,
+                step,
+                g0,
+                g1,
+                xtol,
+                100,
+            );
+            let bracketed = match root {
+                Ok((t, _)) if t == step => Ok(*b),
+                Ok((t, _)) => match last {
+                    Some((tl, h)) if tl == t => Ok(h),
+                    _ => evaluate(t, &mut stats),
+                },
+                Err(f) => Err(f),
+            };
+            let h = match bracketed {
+                Ok(h) => h,
+                Err(f) => {
+                    result = Err(f);
+                    break;
+                }
+            };
+            // Newton on [G; φ] sets the event to rounding level in every coordinate (Brent's
+            // tolerance is absolute in scaled arclength: a fold at A ≈ 1e-6 would keep only
+            // seven digits).
+            let iterations = settings.refine_iterations;
+            let refined = match kind {
+                EventKind::Crossing { coordinate, value } => {
+                    let v = value / scale[coordinate];
+                    refine(
+                        &sc,
+                        iterations,
+                        &mut stats,
+                        h.y,
+                        &|y, _| y[coordinate] - v,
+                        Some(coordinate),
+                        false,
+                    )
+                }
+                EventKind::Fold(l) => {
+                    let c = scaled_combination(&l, &scale);
+                    refine(
+                        &sc,
+                        iterations,
+                        &mut stats,
+                        h.y,
+                        &|_, j| fold_condition(j, &c),
+                        None,
+                        true,
+                    )
+                }
+                EventKind::Indicator(id) => refine(
+                    &sc,
+                    iterations,
+                    &mut stats,
+                    h.y,
+                    &|y, _| problem.indicator(chart, id, &y.component_mul(&scale)),
+                    None,
+                    false,
+                ),
+            };
+            // Accepted if it stays on the step and on the curve to the Newton tolerance.
+            let within = |(c, residual): &(Corrected<M, N>, f64)| {
+                let t = a.tau.dot(&(c.y - a.y));
+                let slack = settings.event_slack * step + settings.event_tolerance;
+                t >= -slack && t <= step + slack && *residual <= settings.newton_tolerance
+            };
+            if let Some((c, _)) = refined.filter(within) {
+                if let Some(tau) = tangent(&c.jac, &a.tau) {
+                    result = Ok((
+                        Head {
+                            y: c.y,
+                            tau,
+                            s: a.s + a.tau.dot(&(c.y - a.y)),
+                        },
+                        EventStatus::Converged,
+                    ));
+                    break;
+                }
+            }
+            if last_try {
+                let c = polish(&sc, &mut stats, h.y, &a.y, &a.tau, h.s - a.s);
+                let status = EventStatus::Bracketed {
+                    from: h.s - xtol,
+                    to: h.s + xtol,
+                };
+                result = Ok(match tangent(&c.jac, &a.tau) {
+                    Some(tau) => (
+                        Head {
+                            y: c.y,
+                            tau,
+                            s: h.s,
+                        },
+                        status,
+                    ),
+                    None => (h, status),
+                });
+            }
+        }
+        self.stats = stats;
+        result.map_err(|failure| StepFailure::Event {
+            event: w.name,
+            failure,
+        })
+    }
+
+    /// Starts chart `to` at the point where a switching event on `from` was located.
+    fn enter(
+        &mut self,
+        from: P::Chart,
+        to: P::Chart,
+        at: &Head<N>,
+        event: &'static str,
+    ) -> Result<Head<N>, ContinuationError> {
+        let entry = self
+            .problem
+            .enter_chart(from, to, &at.y.component_mul(&self.scale));
+        let y0 = entry.point.component_div(&self.scale);
+        let border = match entry.heading {
+            Some(h) => unit(h.coordinate),
+            None => at.tau,
+        };
+        let sc = self.scaled(to);
+        let c = correct(&sc, self.settings, &mut self.stats, y0, &y0, &border, 0.0).map_err(
+            |failure| ContinuationError::StartFailed {
+                failure,
+                location: self.location(to, &y0, at.s),
+            },
+        )?;
+        let tau = self.oriented_tangent(to, &c, entry.heading, Some(&at.tau), event, at.s)?;
+        Ok(Head {
+            y: c.y,
+            tau,
+            s: at.s,
+        })
+    }
+
+    /// After a chart switch: a watched fold whose rate changed sign across the corner (from the
+    /// old chart's end to the new chart's start) is located at the switch point itself.
+    pub(super) fn switch_watches(&mut self) -> Result<(), ContinuationError> {
+        let Some((from, end)) = self.switched_from.take() else {
+            return Ok(());
+        };
+        let settings = self.settings;
+        for (index, w) in settings.watches.iter().enumerate() {
+            let WatchKind::Fold(l) = w.kind else {
+                continue;
+            };
+            let kind = EventKind::Fold(l);
+            let before = self.value(from, &kind, &end);
+            let after = self.value(self.chart, &kind, &self.head);
+            let crossed = before != 0.0 && (after == 0.0 || (before > 0.0) != (after > 0.0));
+            if !(crossed && w.direction.admits(before)) {
+                continue;
+            }
+            let e = LocatedEvent {
+                name: w.name,
+                source: EventSource::Watch {
+                    index,
+                    kind: w.kind,
+                },
+                chart: from,
+                arclength: end.s,
+                x: end.y.component_mul(&self.scale),
+                tangent: end.tau.component_mul(&self.scale),
+                status: EventStatus::AtSwitch,
+            };
+            // Before the new chart's first point.
+            let at = self.visits.len().saturating_sub(1);
+            self.visits.insert(at, Visit::Event(e));
+            if w.terminate {
+                self.finish(Termination::Event(w.name));
+                self.visits.truncate(at + 1);
+                self.visits.push(Visit::Point(e.point()));
+                return Ok(());
+            }
+        }
+        Ok(())
+    }
+
+    /// The name of an event whose value keeps its sign over the step although a parabola through
+    /// its last three values dips through zero inside it (two roots that would cancel).
+    pub(super) fn two_roots(
+        &self,
+        next: &Head<N>,
+        next_values: &[f64],
+        step: f64,
+    ) -> Option<&'static str> {
+        if !self.settings.double_root_guard || step <= 1e3 * self.settings.ds_min {
+            return None;
+        }
+        let prev = self.previous?;
+        let (s0, s1, s2) = (prev.s, self.head.s, next.s);
+        for (i, w) in self.list.iter().enumerate() {
+            let (Some(&g0), Some(&g1), Some(&g2)) = (
+                self.previous_values.get(i),
+                self.values.get(i),
+                next_values.get(i),
+            ) else {
+                continue;
+            };
+            if !(g1 * g2 > 0.0 && g0 * g1 > 0.0) {
+                continue;
+            }
+            // Newton's divided differences: g(s) = g1 + d1 (s − s1) + d2 (s − s1)(s − s0).
+            let d1 = (g1 - g0) / (s1 - s0);
+            let d12 = (g2 - g1) / (s2 - s1);
+            let d2 = (d12 - d1) / (s2 - s0);
+            if d2 == 0.0 {
+                continue;
+            }
+            // Vertex of the parabola.
+            let sv = 0.5 * (s1 + s0) - 0.5 * d1 / d2;
+            if !(sv > s1 && sv < s2) {
+                continue;
+            }
+            let gv = g1 + d1 * (sv - s1) + d2 * (sv - s1) * (sv - s0);
+            if gv * g1 < 0.0 {
+                return Some(w.name);
+            }
+        }
+        None
+    }
+
+    /// Detects the events of the chart between `a` (the head) and `b`, locates them, records
+    /// them in order and carries out the first terminal or switching one.
+    // Indexed loops: `locate` needs `&mut self` while the event list is read.
+    #[allow(clippy::needless_range_loop)]
+    pub(super) fn events_on_step(
+        &mut self,
+        a: &Head<N>,
+        b: &Head<N>,
+        b_values: &[f64],
+    ) -> Result<Outcome<P::Chart, N>, StepError> {
+        let chart = self.chart;
+        let settings = self.settings;
+        let on_event = if self.at_chart_start {
+            settings.chart_start_margin * settings.event_tolerance
+        } else {
+            0.0
+        };
+        let changes = |w: &Watched<P::Chart, P::Indicator>, g0: f64, g1: f64| {
+            let crossed = !(g0.abs() <= on_event || (g1 != 0.0 && (g0 > 0.0) == (g1 > 0.0)));
+            crossed && w.direction.admits(g0)
+        };
+        // First where the chart ends in this step (its earliest terminal or switching event):
+        // events beyond it are not on this chart.
+        let mut end: Option<Found<P::Chart, P::Indicator, N>> = None;
+        for i in 0..self.list.len() {
+            let w = self.list[i];
+            if matches!(w.action, EventAction::Report) {
+                continue;
+            }
+            let g0 = self.values[i];
+            let (limit, g1) = match &end {
+                None => (*b, b_values[i]),
+                Some((_, h, _)) => (*h, self.value(chart, &w.kind, h)),
+            };
+            if changes(&w, g0, g1) {
+                let (at, status) = self.locate(&w, a, &limit, g0, g1)?;
+                end = Some((w, at, status));
+            }
+        }
+        let limit = end.as_ref().map_or(*b, |(_, h, _)| *h);
+        // Allocates only on a step that holds a reported event.
+        let mut found: Vec<Found<P::Chart, P::Indicator, N>> = Vec::new();
+        for i in 0..self.list.len() {
+            let w = self.list[i];
+            if !matches!(w.action, EventAction::Report) {
+                continue;
+            }
+            let g0 = self.values[i];
+            let g1 = if end.is_some() {
+                self.value(chart, &w.kind, &limit)
+            } else {
+                b_values[i]
+            };
+            if changes(&w, g0, g1) {
+                let (at, status) = self.locate(&w, a, &limit, g0, g1)?;
+                // A value that vanishes exactly where the chart ends (the film model's dP/dΔ
+                // at the point contact) only touches zero there: that is the end, not an event.
+                let at_end = end
+                    .as_ref()
+                    .is_some_and(|(_, h, _)| (at.y - h.y).amax() <= settings.event_merge_distance);
+                if !at_end {
+                    found.push((w, at, status));
+                }
+            }
+        }
+        found.sort_by(|p, q| p.1.s.total_cmp(&q.1.s));
+        for (w, at, status) in found.into_iter().chain(end) {
+            let e = LocatedEvent {
+                name: w.name,
+                source: w.source,
+                chart,
+                arclength: at.s,
+                x: at.y.component_mul(&self.scale),
+                tangent: at.tau.component_mul(&self.scale),
+                status,
+            };
+            self.visits.push(Visit::Event(e));
+            self.visits.push(Visit::Point(e.point()));
+            match w.action {
+                EventAction::Report => {}
+                EventAction::Terminate => {
+                    return Ok(Outcome::Finished(Termination::Event(w.name)));
+                }
+                EventAction::SwitchChart(to) => {
+                    let head = self
+                        .enter(chart, to, &at, w.name)
+                        .map_err(StepError::Fatal)?;
+                    self.switched_from = Some((chart, at));
+                    return Ok(Outcome::Switched(to, head));
+                }
+            }
+        }
+        Ok(Outcome::Continue)
+    }
+}
+
+/// The combination's weights on scaled coordinates: cᵀx = Σ c_j s_j y_j.
+fn scaled_combination<const N: usize>(l: &Linear, scale: &SVector<f64, N>) -> SVector<f64, N> {
+    let mut c = SVector::<f64, N>::zeros();
+    for (&k, &w) in l.coordinates.iter().zip(&l.weights) {
+        c[k] += w * scale[k];
+    }
+    c
+}
+
+/// Value whose sign change marks `kind` at `h`: a fold's rate along the unit tangent (of the
+/// scaled combination, normalised), a crossing's scaled distance, an indicator's value.
+pub(super) fn event_value<P: Problem<M, N>, const M: usize, const N: usize>(
+    problem: &P,
+    chart: P::Chart,
+    scale: &SVector<f64, N>,
+    kind: &EventKind<P::Indicator>,
+    h: &Head<N>,
+) -> f64 {
+    match kind {
+        EventKind::Fold(l) => {
+            let [a, b] = l.coordinates;
+            if l.weights[1] == 0.0 || a == b {
+                // A single coordinate: its tangent component (sign of the weight kept).
+                (l.weights[0] + if a == b { l.weights[1] } else { 0.0 }).signum() * h.tau[a]
+            } else {
+                let c = scaled_combination(l, scale);
+                c.dot(&h.tau) / c.norm()
+            }
+        }
+        EventKind::Crossing { coordinate, value } => h.y[*coordinate] - value / scale[*coordinate],
+        EventKind::Indicator(id) => problem.indicator(chart, *id, &h.y.component_mul(scale)),
+    }
+}
+
+/// Cubic Hermite interpolant between two accepted points at fraction θ of the step: the initial
+/// guess of a correction inside the step.
+pub(super) fn hermite<const N: usize>(
+    a: &Head<N>,
+    b: &Head<N>,
+    theta: f64,
+    step: f64,
+) -> SVector<f64, N> {
+    let t2 = theta * theta;
+    let t3 = t2 * theta;
+    let h00 = 2.0 * t3 - 3.0 * t2 + 1.0;
+    let h10 = t3 - 2.0 * t2 + theta;
+    let h01 = -2.0 * t3 + 3.0 * t2;
+    let h11 = t3 - t2;
+    a.y * h00 + a.tau * (h10 * step) + b.y * h01 + b.tau * (h11 * step)
+}
