@@ -38,7 +38,7 @@ fn rel(a: f64, b: f64) -> f64 {
 fn go(model: &dyn Model, c: &Conditions) -> Run {
     let request = PathRequest {
         settings: Settings::default(),
-        start_force: 0.0,
+        ..PathRequest::default()
     };
     model.path(c, &request).unwrap()
 }

@@ -89,8 +89,10 @@ fn results_json_holds_the_closed_forms() {
             "path" => {
                 let csv = out.join(run["csv"].as_str().unwrap());
                 let text = std::fs::read_to_string(csv).unwrap();
-                assert!(text
-                    .starts_with("chart,force_N,contact_radius_m,approach_m,meniscus_radius_m\n"));
+                assert!(text.starts_with(
+                    "chart,force_N,contact_radius_m,approach_m,meniscus_radius_m,\
+                     stiffness_N_per_m,stable_fixed_load,stable_fixed_grips\n"
+                ));
                 assert!(text.lines().count() > 10);
                 assert!(!text.contains("NaN") && !text.contains("inf"));
             }

@@ -31,7 +31,7 @@ fn reference_fold(lambda: f64, a_guess: f64) -> Option<(f64, f64, f64)> {
 fn request(settings: &Settings) -> PathRequest {
     PathRequest {
         settings: settings.clone(),
-        start_force: 0.0,
+        ..PathRequest::default()
     }
 }
 

@@ -39,7 +39,7 @@ fn path_settings() -> Settings {
 fn run(model: &dyn Model, c: &Conditions, settings: &Settings) -> Result<Run, ModelError> {
     let request = PathRequest {
         settings: settings.clone(),
-        start_force: 0.0,
+        ..PathRequest::default()
     };
     model.path(c, &request)
 }

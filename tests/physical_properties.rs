@@ -60,7 +60,10 @@ proptest! {
             prop_assert!(values.iter().all(|v| v.is_finite()), "{:?}", s);
         }
         // The SI run says the same, with no NaN either.
-        let request = PathRequest { settings: Settings::default(), start_force: 0.0 };
+        let request = PathRequest {
+        settings: Settings::default(),
+        ..PathRequest::default()
+    };
         let si = MeniscusModel::default().path(&c, &request).unwrap();
         let f = si.pulloffs.fixed_load.unwrap().force;
         prop_assert!(f.is_finite() && -f >= d.point_contact_force() * (1.0 - 4.0 * f64::EPSILON));

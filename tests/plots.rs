@@ -50,7 +50,9 @@ fn every_plot_shows_its_series() {
                         expected.push("H".into());
                     }
                 }
-                Plot::Pulloff { panels, .. } => {
+                Plot::Pulloff {
+                    panels, parameter, ..
+                } => {
                     assert!(!panels.is_empty());
                     for m in &s.models {
                         let label = m.label();
@@ -59,7 +61,31 @@ fn every_plot_shows_its_series() {
                             "{file}: no series of {label}: {texts:?}"
                         );
                     }
-                    expected.push("relative humidity RH (%)".into());
+                    expected.push(
+                        match parameter {
+                            Some(pulloff::models::Sweep::Stiffness) => "spring stiffness k (N/m)",
+                            _ => "relative humidity RH (%)",
+                        }
+                        .into(),
+                    );
+                }
+                Plot::ForceCurve {
+                    stiffness,
+                    relative_humidity,
+                    ..
+                } => {
+                    // Each model's curve under each spring, and the main model's jump.
+                    for k in stiffness {
+                        for m in &s.models {
+                            expected.push(format!(
+                                "{}, k = {k} N/m, RH = {}",
+                                m.label(),
+                                report::percent(*relative_humidity)
+                            ));
+                        }
+                    }
+                    assert!(texts.iter().any(|t| t.starts_with("jump (")), "{file}");
+                    expected.push("piezo position Z = δ + F/k (nm)".into());
                 }
                 Plot::Profile { film_line, .. } => {
                     for rh in &s.humidities {

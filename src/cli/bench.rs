@@ -549,7 +549,11 @@ pub fn markdown(report: &Report, header: &str) -> String {
 /// The report as a CSV table.
 pub fn table(report: &Report) -> Table {
     Table {
-        columns: vec!["tolerance", "median_seconds", "max_relative_error"],
+        columns: vec![
+            "tolerance".into(),
+            "median_seconds".into(),
+            "max_relative_error".into(),
+        ],
         label: Some("model/case/task"),
         rows: report
             .rows

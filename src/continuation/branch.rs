@@ -165,8 +165,9 @@ impl<C: Chart, I, const N: usize> Branch<C, I, N> {
     }
 }
 
-/// The cubic Hermite interpolant of two points of one chart at arclength `s` between them.
-pub(crate) fn hermite_point<C: Chart, const N: usize>(
+/// The cubic Hermite interpolant of two points of one chart at arclength `s` between them
+/// (dense output not corrected onto the curve; see [`point_between`](super::point_between)).
+pub fn hermite_point<C: Chart, const N: usize>(
     a: &PathPoint<C, N>,
     b: &PathPoint<C, N>,
     s: f64,

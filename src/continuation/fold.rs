@@ -88,6 +88,37 @@ pub fn split_parameter<const N: usize, const N1: usize>(
     (SVector::from_fn(|i, _| y[i]), y[N])
 }
 
+/// The fold condition of the coordinate combination `l` on the Jacobian `jac` of a problem with
+/// coordinate scales `scales`: zero exactly where the rate of `l` along the curve vanishes
+/// (det([J; cᵀ]) over the row norms, in scaled coordinates; for one coordinate the M×M minor of
+/// J without it). Of natural size 1.
+pub fn combination_fold_condition<const M: usize, const N: usize>(
+    jac: &SMatrix<f64, M, N>,
+    scales: &SVector<f64, N>,
+    l: &Linear,
+) -> f64 {
+    if l.weights[1] == 0.0 || l.coordinates[0] == l.coordinates[1] {
+        // One coordinate: scaling columns does not move the minor's zero.
+        return coordinate_fold_condition(jac, l.coordinates[0]);
+    }
+    let c = SVector::<f64, N>::from_fn(|j, _| {
+        let mut w = 0.0;
+        for (&k, &wk) in l.coordinates.iter().zip(&l.weights) {
+            if k == j {
+                w += wk;
+            }
+        }
+        w * scales[j]
+    });
+    let mut scaled = *jac;
+    for col in 0..N {
+        for row in 0..M {
+            scaled[(row, col)] *= scales[col];
+        }
+    }
+    fold_condition(&scaled, &c)
+}
+
 /// What makes a point a fold.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum FoldCondition<I> {
@@ -153,31 +184,8 @@ impl<'a, P: Problem<M, N>, L: Lens<P>, const M: usize, const N: usize> FoldCurve
     pub fn condition_value(&self, q: &P, x: &SVector<f64, N>) -> f64 {
         match self.condition {
             FoldCondition::Indicator(id) => q.indicator(self.chart, id, x),
-            FoldCondition::Tangent(l)
-                if l.weights[1] == 0.0 || l.coordinates[0] == l.coordinates[1] =>
-            {
-                // One coordinate: scaling columns does not move the minor's zero.
-                let jac = q.jacobian(self.chart, x);
-                coordinate_fold_condition(&jac, l.coordinates[0])
-            }
             FoldCondition::Tangent(l) => {
-                let scales = q.scales();
-                let c = SVector::<f64, N>::from_fn(|j, _| {
-                    let mut w = 0.0;
-                    for (&k, &wk) in l.coordinates.iter().zip(&l.weights) {
-                        if k == j {
-                            w += wk;
-                        }
-                    }
-                    w * scales[j]
-                });
-                let mut jac = q.jacobian(self.chart, x);
-                for col in 0..N {
-                    for row in 0..M {
-                        jac[(row, col)] *= scales[col];
-                    }
-                }
-                fold_condition(&jac, &c)
+                combination_fold_condition(&q.jacobian(self.chart, x), &q.scales(), &l)
             }
         }
     }

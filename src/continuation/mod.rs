@@ -21,12 +21,15 @@ mod problem;
 mod settings;
 mod tracer;
 
-pub use branch::{Branch, EventSource, EventStatus, LocatedEvent, PathPoint, Start, Termination};
+pub use branch::{
+    hermite_point, Branch, EventSource, EventStatus, LocatedEvent, PathPoint, Start, Termination,
+};
 pub use brent::brent_root;
 pub use corrector::Stats;
 pub use error::{ContinuationError, CorrectorFailure, Location, StepFailure};
 pub use fold::{
-    lens, solve_at, split_parameter, with_parameter, FnLens, FoldCondition, FoldCurve, Lens,
+    combination_fold_condition, lens, solve_at, split_parameter, with_parameter, FnLens,
+    FoldCondition, FoldCurve, Lens,
 };
 pub use problem::{
     finite_difference_jacobian, Chart, ChartEntry, Direction, Event, EventAction, EventKind,
@@ -34,5 +37,6 @@ pub use problem::{
 };
 pub use settings::{CoordinateBound, Record, Settings, Watch, WatchKind};
 pub use tracer::{
-    continuation, continuation_partial, continuation_with, Checkpoint, Tracer, Visit,
+    continuation, continuation_partial, continuation_with, point_between, Checkpoint, Tracer,
+    Visit, VisitOf,
 };

@@ -14,6 +14,10 @@ use crate::continuation::{
 };
 
 use super::meniscus::{Geometry, Params};
+use super::locus::point_by_point;
+use super::spring;
+use super::{Locus, Sweep};
+use crate::continuation::Settings;
 use super::path::{path_run, LandmarkSpec, PathModel, PathRequest, Roles, Run, APPROACH, FORCE};
 use super::{
     Conditions, Derived, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile,
@@ -225,5 +229,19 @@ impl Model for BradleyModel {
         Ok(Profile::new(&d, force / d.units.force, 0.0, None, move |rho| {
             shape.height(rho * rho).0
         }))
+    }
+
+    fn locus(
+        &self,
+        base: &Conditions,
+        sweep: Sweep,
+        values: &[f64],
+        settings: &Settings,
+    ) -> Result<Locus, ModelError> {
+        if sweep == Sweep::Stiffness {
+            let d = base.derive()?;
+            return spring::locus(&Bradley::new(&d, self.geometry), &d, values, settings);
+        }
+        point_by_point(self, base, sweep, values, settings)
     }
 }

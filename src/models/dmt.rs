@@ -12,6 +12,10 @@ use crate::continuation::{
 };
 
 use super::gap::Shape;
+use super::locus::point_by_point;
+use super::spring;
+use super::{Locus, Sweep};
+use crate::continuation::Settings;
 use super::path::{path_run, LandmarkSpec, PathModel, PathRequest, Roles, Run, APPROACH};
 use super::{
     Conditions, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile, Rgb, State,
@@ -213,5 +217,19 @@ impl Model for DmtModel {
             });
         }
         Ok(Profile::hertz(&d, p, (p + 2.0).cbrt(), None, Shape::PARABOLOID))
+    }
+
+    fn locus(
+        &self,
+        base: &Conditions,
+        sweep: Sweep,
+        values: &[f64],
+        settings: &Settings,
+    ) -> Result<Locus, ModelError> {
+        if sweep == Sweep::Stiffness {
+            let d = base.derive()?;
+            return spring::locus(&Dmt::new(d.meniscus_height_maugis()), &d, values, settings);
+        }
+        point_by_point(self, base, sweep, values, settings)
     }
 }

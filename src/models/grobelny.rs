@@ -88,6 +88,7 @@ impl Model for GrobelnyModel {
             stats: Stats::default(),
             termination: Termination::Event("G"),
             method: Method::Direct,
+            hits: Vec::new(),
         };
         Ok(Run::from_trace(&d, trace, Vec::new()))
     }

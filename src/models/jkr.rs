@@ -17,6 +17,7 @@ use crate::continuation::{
 use super::gap::hertz_gap;
 use super::locus::{fold_locus, FoldSpec, LambdaFamily};
 use super::path::{path_run, stable_root, LandmarkSpec, PathModel, PathRequest, Roles, Run};
+use super::spring;
 use super::{
     Conditions, Family, InputError, Locus, Model, ModelError, ModelFamily, ModelRef, Profile,
     Rgb, State, Sweep,
@@ -179,9 +180,9 @@ impl Model for JkrModel {
         Ok(Profile::new(&d, p, a, None, move |rho| jkr_gap(a, rho / a)))
     }
 
-    /// Every sweep: JKR in Maugis units has no parameter at all.
-    fn lambda_family(&self, _: Sweep) -> bool {
-        true
+    /// Every sweep of the conditions: JKR in Maugis units has no parameter at all.
+    fn lambda_family(&self, sweep: Sweep) -> bool {
+        sweep != Sweep::Stiffness
     }
 
     fn locus(
@@ -191,6 +192,9 @@ impl Model for JkrModel {
         values: &[f64],
         settings: &Settings,
     ) -> Result<Locus, ModelError> {
+        if sweep == Sweep::Stiffness {
+            return spring::locus(&Jkr, &base.derive()?, values, settings);
+        }
         // A fold curve of JKR in ln λ is a line: the lens changes nothing.
         let run = |name: &'static str, coordinate: usize| {
             move |ln: &[f64], range: (f64, f64)| {

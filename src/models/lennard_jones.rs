@@ -27,6 +27,10 @@ use crate::continuation::{brent_root, Event, EventAction, Heading, NoIndicator, 
 use crate::continuation::{Record, Start};
 
 use super::path::{path_run, LandmarkSpec, PathModel, PathRequest, Roles, Run, APPROACH, FORCE};
+use super::locus::point_by_point;
+use super::spring;
+use super::{Locus, Sweep};
+use crate::continuation::Settings;
 use super::{
     Conditions, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile, Rgb, State,
 };
@@ -240,5 +244,21 @@ impl Model for LennardJonesModel {
         // The rigid sphere at separation h = z₀/ζ.
         let h = model.spacing / zeta;
         Ok(Profile::new(&d, p, 0.0, None, move |rho| h + 0.5 * rho * rho))
+    }
+
+    fn locus(
+        &self,
+        base: &Conditions,
+        sweep: Sweep,
+        values: &[f64],
+        settings: &Settings,
+    ) -> Result<Locus, ModelError> {
+        if sweep == Sweep::Stiffness {
+            let d = base.derive()?;
+            return spring::locus(&LennardJones {
+                    spacing: self.equilibrium_separation / d.units.approach,
+                }, &d, values, settings);
+        }
+        point_by_point(self, base, sweep, values, settings)
     }
 }

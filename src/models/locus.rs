@@ -26,6 +26,9 @@ pub enum Sweep {
     Radius,
     /// λ ∝ (cos θ)^(−1/3).
     ContactAngle,
+    /// The stiffness of the spring the sphere is pulled through (N/m): the conditions, and λ,
+    /// stay as they are.
+    Stiffness,
 }
 
 impl Sweep {
@@ -36,6 +39,7 @@ impl Sweep {
             Sweep::YoungsModulus => "youngs_modulus",
             Sweep::Radius => "radius",
             Sweep::ContactAngle => "contact_angle_deg",
+            Sweep::Stiffness => "stiffness",
         }
     }
 
@@ -47,6 +51,7 @@ impl Sweep {
             Sweep::YoungsModulus => c.sphere.youngs_modulus = value,
             Sweep::Radius => c.sphere.radius = value,
             Sweep::ContactAngle => c.liquid.contact_angle_deg = value,
+            Sweep::Stiffness => {}
         }
         c
     }
@@ -67,12 +72,14 @@ impl Sweep {
                 .clamp(-1.0, 1.0)
                 .acos()
                 .to_degrees(),
+            // λ does not depend on it.
+            Sweep::Stiffness => value,
         }
     }
 }
 
 /// One point of a locus in SI.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct LocusEntry {
     /// The parameter's value.
     pub value: f64,
@@ -82,6 +89,8 @@ pub struct LocusEntry {
     pub pulloffs: Pulloffs<SiState>,
     /// A value the caller asked for (else a point where the fold continuation landed).
     pub requested: bool,
+    /// For a locus over the stiffness: the jump under the spring.
+    pub spring: Option<super::SpringPulloff>,
 }
 
 /// An event on a fold curve: a cusp, or the fold leaving the model's domain.
@@ -126,7 +135,7 @@ pub fn point_by_point<Mo: Model + ?Sized>(
 ) -> Result<Locus, ModelError> {
     let request = PathRequest {
         settings: recording(settings, Record::EventsOnly),
-        start_force: 0.0,
+        ..PathRequest::default()
     };
     let mut locus = Locus {
         entries: Vec::with_capacity(values.len()),
@@ -138,6 +147,41 @@ pub fn point_by_point<Mo: Model + ?Sized>(
         stats: Stats::default(),
         continued: false,
     };
+    if sweep == Sweep::Stiffness {
+        let d = base.derive()?;
+        for batch in values.chunks(super::path::MAX_SPRINGS) {
+            let springs = PathRequest {
+                springs: batch.to_vec(),
+                ..request.clone()
+            };
+            let r = model.pulloff(base, &springs)?;
+            locus.stats += r.stats;
+            for (i, &k) in batch.iter().enumerate() {
+                let spring = r.springs.get(i).cloned().unwrap_or(super::SpringPulloff {
+                    stiffness: k,
+                    jump: None,
+                    piezo: None,
+                    at: None,
+                    landing: None,
+                    landing_on: None,
+                    force_drop: None,
+                    jump_distance: None,
+                    energy_dissipated: None,
+                    min_force: None,
+                    converged: false,
+                });
+                locus.entries.push(LocusEntry {
+                    value: k,
+                    derived: d,
+                    pulloffs: Pulloffs::default(),
+                    requested: true,
+                    spring: Some(spring),
+                });
+            }
+        }
+        locus.entries.sort_by(|a, b| a.value.total_cmp(&b.value));
+        return Ok(locus);
+    }
     for &v in values {
         let conditions = sweep.conditions(base, v);
         match model.pulloff(&conditions, &request) {
@@ -148,6 +192,7 @@ pub fn point_by_point<Mo: Model + ?Sized>(
                     derived: r.derived,
                     pulloffs: r.pulloffs,
                     requested: true,
+                    spring: None,
                 });
             }
             Err(e) => locus
@@ -415,6 +460,7 @@ impl LambdaFamily<'_> {
                     fixed_grips: grips_state.map(|s| s.si(&d.units)),
                 },
                 requested: requested.is_some(),
+                spring: None,
             });
         }
         entries.sort_by(|a, b| a.value.total_cmp(&b.value));

@@ -21,6 +21,7 @@ use super::elliptic::{ellip_e, ellip_e_inc, ellip_f, ellip_k};
 use super::gap::{dugdale_g, dugdale_k, hertz_gap};
 use super::locus::{fold_locus, FoldSpec, LambdaFamily};
 use super::path::{path_run, stable_root, LandmarkSpec, PathModel, PathRequest, Roles, Run};
+use super::spring;
 use super::{
     Conditions, Family, InputError, Locus, Model, ModelError, ModelFamily, ModelRef, Profile, Rgb,
     State, Sweep,
@@ -383,8 +384,8 @@ impl Model for MaugisDugdaleModel {
             dugdale_gap(lambda, a, m, rho / a)
         }))
     }
-    fn lambda_family(&self, _: Sweep) -> bool {
-        true
+    fn lambda_family(&self, sweep: Sweep) -> bool {
+        sweep != Sweep::Stiffness
     }
     fn locus(
         &self,
@@ -393,6 +394,10 @@ impl Model for MaugisDugdaleModel {
         values: &[f64],
         settings: &Settings,
     ) -> Result<Locus, ModelError> {
+        if sweep == Sweep::Stiffness {
+            let d = base.derive()?;
+            return spring::locus(&MaugisDugdale::new(d.lambda)?, &d, values, settings);
+        }
         let lambdas: Vec<f64> = values
             .iter()
             .map(|&v| sweep.derive(base, v).map(|d| d.lambda))

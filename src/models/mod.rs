@@ -16,15 +16,17 @@ pub mod path;
 pub mod profile;
 #[macro_use]
 mod registry;
+pub mod spring;
 
 pub use conditions::{Conditions, Derived, InputError, Liquid, MaugisUnits, Sphere};
 pub use locus::{Locus, LocusEntry, LocusEvent, Sweep};
 pub use path::{
-    Landmark, LandmarkSpec, PathModel, PathRequest, Pulloffs, Roles, Run, SiLandmark, SiPoint,
-    Trace, TracePoint,
+    Control, Landmark, LandmarkSpec, PathModel, PathRequest, Pulloffs, Roles, Run, SiLandmark,
+    SiPoint, Trace, TracePoint,
 };
 pub use profile::Profile;
 pub use registry::{family, Family, ModelFamily};
+pub use spring::SpringPulloff;
 
 use std::fmt::Debug;
 use std::sync::Arc;

@@ -3,9 +3,11 @@
 use nalgebra::SVector;
 
 use crate::continuation::{
-    brent_root, continuation_partial, Problem, Record, Settings, Start, Stats, Termination,
+    brent_root, continuation_partial, Direction, EventSource, EventStatus, Linear, PathPoint,
+    Problem, Record, Settings, Start, Stats, Termination, Watch, WatchKind,
 };
 
+use super::spring::{self, SpringPulloff, WatchHit};
 use super::{Derived, ModelError, SiState, State};
 
 /// The coordinate every path model keeps its force P in.
@@ -95,6 +97,9 @@ pub struct PathRequest {
     pub settings: Settings,
     /// The load at the start of the path (N); 0 is the paper's point A.
     pub start_force: f64,
+    /// Stiffnesses (N/m, finite and > 0) of the springs the sphere is pulled through: each gets
+    /// its jump, landing and dissipated energy (docs/physics.md, "Loading through a spring").
+    pub springs: Vec<f64>,
 }
 
 impl Default for PathRequest {
@@ -102,6 +107,7 @@ impl Default for PathRequest {
         Self {
             settings: Settings::default(),
             start_force: 0.0,
+            springs: Vec::new(),
         }
     }
 }
@@ -170,6 +176,8 @@ pub struct Trace {
     pub termination: Termination,
     /// How the landmarks were found.
     pub method: Method,
+    /// The folds of Z = δ + F/k located for each spring of the request.
+    pub hits: Vec<WatchHit>,
 }
 
 /// The two pull-offs of the paper.
@@ -205,8 +213,34 @@ pub fn trace<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     settings: &Settings,
     start_force: f64,
 ) -> Result<Trace, ModelError> {
+    trace_branch(model, settings, start_force).map(|(t, _)| t)
+}
+
+/// As [`trace`], with the engine's own points (problem units, with their tangents) beside the
+/// trace's, one for one.
+#[allow(clippy::type_complexity)]
+fn trace_branch<Mo: PathModel<M, N>, const M: usize, const N: usize>(
+    model: &Mo,
+    settings: &Settings,
+    start_force: f64,
+) -> Result<(Trace, Vec<PathPoint<Mo::Chart, N>>), ModelError> {
     let start = model.start(start_force)?;
     let (branch, failure) = continuation_partial(model, &start, settings);
+    let hits = branch
+        .events
+        .iter()
+        .filter_map(|e| match e.source {
+            EventSource::Watch { index, .. } => Some(WatchHit {
+                index,
+                arclength: e.arclength,
+                state: model.state(e.chart, &e.x),
+                chart: crate::continuation::Chart::name(e.chart),
+                at_switch: e.status == EventStatus::AtSwitch,
+                converged: e.status == EventStatus::Converged,
+            }),
+            _ => None,
+        })
+        .collect();
     let rates = |t: &SVector<f64, N>| [t[FORCE], t[APPROACH]];
     let points = branch
         .points
@@ -245,15 +279,74 @@ pub fn trace<Mo: PathModel<M, N>, const M: usize, const N: usize>(
         ));
     }
     missing_warnings(model, &pulloffs, &mut warnings);
-    Ok(Trace {
-        points,
-        landmarks,
-        pulloffs,
-        warnings,
-        stats: branch.stats,
-        termination: branch.termination,
-        method: Method::Traced,
-    })
+    Ok((
+        Trace {
+            points,
+            landmarks,
+            pulloffs,
+            warnings,
+            stats: branch.stats,
+            termination: branch.termination,
+            method: Method::Traced,
+            hits,
+        },
+        branch.points,
+    ))
+}
+
+/// The area ∫ [P − k̄(Z̄ − Δ)] (−dΔ) over the step from stored point `w` (to arclength `end`, or
+/// the next point), by three-point Gauss–Legendre in the step's pseudo-arclength σ on points
+/// corrected onto the curve (dΔ/dσ = (dΔ/ds)/(τ_w·τ)): the dissipated energy to ~h⁶.
+#[allow(clippy::too_many_arguments)]
+fn corrected_area<Mo: PathModel<M, N>, const M: usize, const N: usize>(
+    model: &Mo,
+    settings: &Settings,
+    points: &[PathPoint<Mo::Chart, N>],
+    w: usize,
+    end: Option<f64>,
+    kbar: f64,
+    z: f64,
+) -> f64 {
+    const GAUSS: [(f64, f64); 3] = [
+        (0.112_701_665_379_258_3, 5.0 / 18.0),
+        (0.5, 8.0 / 18.0),
+        (0.887_298_334_620_741_7, 5.0 / 18.0),
+    ];
+    let (Some(a), Some(b)) = (points.get(w), points.get(w + 1)) else {
+        return 0.0;
+    };
+    let s_end = end.unwrap_or(b.arclength);
+    let h = s_end - a.arclength;
+    if !(h > 0.0) || a.chart != b.chart {
+        return 0.0;
+    }
+    let scale = model.scales();
+    let unit = |t: &SVector<f64, N>| {
+        let y = t.component_div(&scale);
+        y / y.norm()
+    };
+    let tau_a = unit(&a.tangent);
+    // Two Gauss panels a step: an error of ~1e-8 relative on the 0.2-long steps of pull-off
+    // runs, below 1e-12 on the 0.04-long ones of paths.
+    let panels = [(0.0, 0.5), (0.5, 0.5)];
+    panels
+        .iter()
+        .flat_map(|&(offset, width)| {
+            GAUSS
+                .iter()
+                .map(move |&(t, w)| (offset + width * t, width * w))
+        })
+        .map(|(t, weight)| {
+            let s = a.arclength + t * h;
+            // Where Newton cannot land, the step's interpolant.
+            let p = crate::continuation::point_between(model, settings, a, b, s)
+                .unwrap_or_else(|_| crate::continuation::hermite_point(a, b, s));
+            let cos = tau_a.dot(&unit(&p.tangent)).max(1e-12);
+            let d_delta = p.tangent[APPROACH] / cos;
+            let (pf, delta) = (p.x[FORCE], p.x[APPROACH]);
+            weight * h * (pf - kbar * (z - delta)) * (-d_delta)
+        })
+        .sum()
 }
 
 /// The settings of a run that keeps points (`Record::Points`) or not.
@@ -297,6 +390,7 @@ pub fn direct_trace<Mo: PathModel<M, N>, const M: usize, const N: usize>(
         stats,
         termination: Termination::Event(located.last().map_or("", |l| l.0)),
         method: Method::Direct,
+        hits: Vec::new(),
     }
 }
 
@@ -363,7 +457,39 @@ pub struct SiPoint {
     pub state: SiState,
     /// (dP/ds, dΔ/ds) in Maugis units, oriented towards detachment.
     pub rates: [f64; 2],
+    /// dF/dδ (N/m), the contact stiffness along the path; `None` where δ turns (dδ = 0).
+    pub slope: Option<f64>,
+    /// Stability: bit 0 under fixed load, bit 1 under fixed grips, bit 2 + i under spring i of
+    /// the request (see [`SiPoint::stable_under`]).
+    pub stable: u64,
 }
+
+/// Under which control a point's stability is asked.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Control {
+    /// Fixed load (k = 0).
+    FixedLoad,
+    /// Fixed grips (k = ∞).
+    FixedGrips,
+    /// Spring `i` of the request.
+    Spring(usize),
+}
+
+impl SiPoint {
+    /// Whether the point is stable under `control`: dZ/ds keeps the sign it had at the start
+    /// (docs/physics.md (62)); the fold where stability is lost counts as stable.
+    pub fn stable_under(&self, control: Control) -> bool {
+        let bit = match control {
+            Control::FixedLoad => 0,
+            Control::FixedGrips => 1,
+            Control::Spring(i) => 2 + i,
+        };
+        bit < 64 && self.stable & (1 << bit) != 0
+    }
+}
+
+/// The most springs a request may hold (one stability bit each beside fixed load and grips).
+pub const MAX_SPRINGS: usize = 62;
 
 /// The outcome of one model at one set of conditions, in SI.
 #[derive(Clone, Debug, PartialEq)]
@@ -382,6 +508,8 @@ pub struct Run {
     pub stats: Stats,
     /// How the landmarks were found.
     pub method: Method,
+    /// Each spring of the request: its jump, landing and dissipated energy.
+    pub springs: Vec<SpringPulloff>,
 }
 
 impl Run {
@@ -395,6 +523,7 @@ impl Run {
             warnings,
             stats: Stats::default(),
             method: Method::Direct,
+            springs: Vec::new(),
         }
     }
 
@@ -431,6 +560,7 @@ impl Run {
                 }
             }
         }
+        let slope_unit = u.force / u.approach;
         Run {
             derived: *derived,
             points: trace
@@ -440,6 +570,8 @@ impl Run {
                     chart: p.chart,
                     state: p.state.si(u),
                     rates: p.rates,
+                    slope: (p.rates[1] != 0.0).then(|| p.rates[0] / p.rates[1] * slope_unit),
+                    stable: 0,
                 })
                 .collect(),
             landmarks,
@@ -450,12 +582,14 @@ impl Run {
             warnings,
             stats: trace.stats,
             method: trace.method,
+            springs: Vec::new(),
         }
     }
 }
 
-/// The path of a path model in SI: builds the model at `conditions` with `build`, traces it
-/// with points, and converts ( `warnings` are the model's own, said first).
+/// The path of a path model in SI (points kept when `record` says so), with each spring of the
+/// request analysed on it; `warnings` are the model's own, said first. A run with springs
+/// traces the path even when no point is kept: the jump, its landing and energy need it.
 pub fn path_run<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     model: &Mo,
     derived: &Derived,
@@ -463,9 +597,121 @@ pub fn path_run<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     record: Record,
     warnings: Vec<String>,
 ) -> Result<Run, ModelError> {
-    let settings = recording(&request.settings, record);
-    let t = trace(model, &settings, request.start_force / derived.units.force)?;
-    Ok(Run::from_trace(derived, t, warnings))
+    let p0 = request.start_force / derived.units.force;
+    let keep = record == Record::Points;
+    if request.springs.is_empty() && !keep {
+        let settings = recording(&request.settings, record);
+        let t = trace(model, &settings, p0)?;
+        return Ok(Run::from_trace(derived, t, warnings));
+    }
+    let kbars: Vec<f64> = request
+        .springs
+        .iter()
+        .map(|&k| spring::kbar(k, &derived.units))
+        .collect();
+    let mut settings = recording(&request.settings, Record::Points);
+    settings.watches.extend(kbars.iter().map(|&kb| Watch {
+        name: "spring",
+        // Z̄ = Δ + P/k̄: its rate turns from negative (stable) to positive at the jump.
+        kind: WatchKind::Fold(Linear::plus(APPROACH, FORCE, 1.0 / kb)),
+        terminate: false,
+        direction: Direction::Rising,
+    }));
+    let (t, engine_points) = trace_branch(model, &settings, p0)?;
+    let area = |w: usize, end: Option<f64>, kb: f64, z: f64| {
+        corrected_area(model, &settings, &engine_points, w, end, kb, z)
+    };
+    let runs: Vec<spring::SpringRun> = kbars
+        .iter()
+        .enumerate()
+        .map(|(i, &kb)| spring::analyse(&t, kb, i, &area))
+        .collect();
+    let mut warnings = warnings;
+    for (r, &k) in runs.iter().zip(&request.springs) {
+        warnings.extend(
+            r.warnings
+                .iter()
+                .map(|w| format!("spring k = {k} N/m: {w}")),
+        );
+    }
+    let masks = if keep {
+        stability(&t, &runs)
+    } else {
+        Vec::new()
+    };
+    let mut run = Run::from_trace(derived, t, warnings);
+    run.springs = runs
+        .iter()
+        .zip(&request.springs)
+        .map(|(r, &k)| r.si(k, &derived.units))
+        .collect();
+    if keep {
+        for (p, m) in run.points.iter_mut().zip(masks) {
+            p.stable = m;
+        }
+    } else {
+        run.points.clear();
+    }
+    Ok(run)
+}
+
+/// Stability of each point of a traced path under fixed load, fixed grips and each spring
+/// (docs/physics.md (62)): the rate of Z along the path negative, the fold where it is lost
+/// counting as stable.
+fn stability(t: &Trace, springs: &[spring::SpringRun]) -> Vec<u64> {
+    let fold_at = |role: fn(&Roles) -> bool| {
+        t.landmarks
+            .iter()
+            .find(|l| role(&l.roles))
+            .map(|l| l.arclength)
+    };
+    let (load_fold, grips_fold) = (fold_at(|r| r.fixed_load), fold_at(|r| r.fixed_grips));
+    // A point where both rates vanish is a turn of the parametrisation, not of the state (the
+    // meniscus's point contact on its contact chart, where P and Δ are even in A): it takes the
+    // stability of the next point, the same state on the next chart.
+    let size = t
+        .points
+        .iter()
+        .map(|p| p.rates[0].abs().max(p.rates[1].abs()))
+        .fold(0.0, f64::max);
+    let still = |p: &TracePoint| p.rates[0].abs().max(p.rates[1].abs()) <= 1e-9 * size;
+    let mut masks: Vec<u64> = t
+        .points
+        .iter()
+        .map(|p| {
+            let mut m = 0u64;
+            if spring::stable(0.0, p.rates) {
+                m |= 1;
+            }
+            if spring::stable(f64::INFINITY, p.rates) {
+                m |= 2;
+            }
+            for (i, r) in springs.iter().enumerate().take(MAX_SPRINGS) {
+                if spring::stable(r.kbar, p.rates) {
+                    m |= 1 << (2 + i);
+                }
+            }
+            m
+        })
+        .collect();
+    for i in (0..masks.len().saturating_sub(1)).rev() {
+        if still(&t.points[i]) {
+            masks[i] = masks[i + 1];
+        }
+    }
+    // The point where stability is lost counts as stable: the first stored at its arclength
+    // (at a corner the next one, on the new chart, is already past it).
+    let mut mark = |s: Option<f64>, bit: u64| {
+        if let Some(k) = s.and_then(|s| t.points.iter().position(|p| p.arclength == s)) {
+            masks[k] |= bit;
+        }
+    };
+    mark(load_fold, 1);
+    mark(grips_fold, 2);
+    for (i, r) in springs.iter().enumerate().take(MAX_SPRINGS) {
+        mark(r.jump.as_ref().map(|j| j.arclength), 1 << (2 + i));
+    }
+    masks
 }
 
 /// Why no start point was found on a contact branch.

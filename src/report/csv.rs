@@ -7,7 +7,7 @@ use std::fmt::Write;
 #[derive(Clone, Debug, PartialEq)]
 pub struct Table {
     /// Names of the number columns.
-    pub columns: Vec<&'static str>,
+    pub columns: Vec<std::borrow::Cow<'static, str>>,
     /// A text column first (e.g. the chart), then the numbers.
     pub label: Option<&'static str>,
     /// Rows: the label and the numbers (`None`: an empty cell).
@@ -26,7 +26,7 @@ impl Table {
     pub fn render(&self) -> String {
         let mut out = String::new();
         let mut header: Vec<&str> = self.label.into_iter().collect();
-        header.extend(self.columns.iter());
+        header.extend(self.columns.iter().map(|c| c.as_ref()));
         out.push_str(&header.join(","));
         out.push('\n');
         for (label, row) in &self.rows {
@@ -40,8 +40,15 @@ impl Table {
                     out.push(',');
                 }
                 first = false;
-                if let Some(v) = v {
-                    let _ = write!(out, "{v:e}");
+                match v {
+                    // Integers (flags, counts) as such; everything else in exponent form.
+                    Some(v) if v.fract() == 0.0 && v.abs() < 1e15 => {
+                        let _ = write!(out, "{}", *v as i64);
+                    }
+                    Some(v) => {
+                        let _ = write!(out, "{v:e}");
+                    }
+                    None => {}
                 }
             }
             out.push('\n');
@@ -57,7 +64,7 @@ mod tests {
     #[test]
     fn renders_header_and_rows() {
         let t = Table {
-            columns: vec!["force_N", "approach_m"],
+            columns: vec!["force_N".into(), "approach_m".into()],
             label: Some("chart"),
             rows: vec![
                 ("contact".into(), vec![Some(-1.5e-8), Some(2e-10)]),

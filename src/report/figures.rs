@@ -3,7 +3,7 @@
 
 use plotters::style::RGBColor;
 
-use crate::models::{Rgb, SiState, Sweep};
+use crate::models::{Control, Rgb, SiPoint, SiState, SpringPulloff, Sweep};
 use crate::scene::file::PanelFile;
 use crate::scene::{Plot, ProfileRun, Quantity, RunData, RunRecord, Scene, Study};
 
@@ -58,13 +58,15 @@ pub struct PulloffRecord {
     pub meniscus_height: f64,
     /// From a `pulloff_locus` study (else from `pulloff` runs).
     pub from_locus: bool,
+    /// The jumps under the springs of the study (or the locus's one spring).
+    pub springs: Vec<SpringPulloff>,
 }
 
 /// What the figures read from a scene's runs.
 #[derive(Default)]
 pub struct View<'a> {
-    /// (model, RH, run) of the path study's successful runs.
-    pub paths: Vec<(usize, f64, &'a crate::models::Run)>,
+    /// (model, RH, run, study index) of the path studies' successful runs.
+    pub paths: Vec<(usize, f64, &'a crate::models::Run, usize)>,
     /// Pull-off values of pull-off and locus studies.
     pub pulloffs: Vec<PulloffRecord>,
     /// The main model's pull-off loci for path plots.
@@ -82,8 +84,8 @@ impl<'a> View<'a> {
             let study = r.study.map(|i| &scene.studies[i]);
             match (study, data) {
                 (Some(Study::Path { .. }), RunData::Trace(run)) => {
-                    if let Some(rh) = r.relative_humidity {
-                        v.paths.push((r.model, rh, run));
+                    if let (Some(rh), Some(i)) = (r.relative_humidity, r.study) {
+                        v.paths.push((r.model, rh, run, i));
                     }
                 }
                 (Some(Study::Pulloff { .. }), RunData::Trace(run)) => {
@@ -96,6 +98,7 @@ impl<'a> View<'a> {
                             fixed_grips: run.pulloffs.fixed_grips,
                             meniscus_height: run.derived.meniscus_height,
                             from_locus: false,
+                            springs: run.springs.clone(),
                         });
                     }
                 }
@@ -118,6 +121,7 @@ impl<'a> View<'a> {
                             fixed_grips: e.pulloffs.fixed_grips,
                             meniscus_height: e.derived.meniscus_height,
                             from_locus: true,
+                            springs: e.spring.iter().cloned().collect(),
                         });
                     }
                 }
@@ -144,6 +148,7 @@ pub fn path_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Figure
         fixed_grips_locus,
         x_range,
         y_range,
+        unstable,
         ..
     } = plot
     else {
@@ -159,14 +164,17 @@ pub fn path_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Figure
         ..Panel::default()
     };
     let mains: Vec<_> = view.paths.iter().filter(|p| p.0 == 0).collect();
-    for (i, &&(_, rh, run)) in mains.iter().enumerate() {
-        panel.series.push(Series {
-            label: Some(format!("{}, RH = {}", main.label(), percent(rh))),
-            points: run.points.iter().filter_map(|q| point(&q.state)).collect(),
-            color: plot::family_color(i, mains.len()),
-            dashed: false,
-            width: 2,
-        });
+    for (i, &&(_, rh, run, _)) in mains.iter().enumerate() {
+        let color = plot::family_color(i, mains.len());
+        for (k, (stable, segment)) in segments(&run.points, *unstable).into_iter().enumerate() {
+            panel.series.push(Series {
+                label: (k == 0).then(|| format!("{}, RH = {}", main.label(), percent(rh))),
+                points: segment.iter().filter_map(|q| point(&q.state)).collect(),
+                color,
+                dashed: !stable,
+                width: 2,
+            });
+        }
         for l in &run.landmarks {
             if let Some((mx, my)) = point(&l.state) {
                 panel.markers.push(Marker {
@@ -184,7 +192,7 @@ pub fn path_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Figure
         }
     }
     let mut labelled = Vec::new();
-    for &(m, _, run) in view.paths.iter().filter(|p| p.0 != 0) {
+    for &(m, _, run, _) in view.paths.iter().filter(|p| p.0 != 0) {
         let model = &scene.models[m];
         let first = !labelled.contains(&m);
         labelled.push(m);
@@ -237,6 +245,30 @@ pub fn path_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Figure
     })
 }
 
+/// A path cut where its stability under `control` changes: (stable, points), consecutive pieces
+/// sharing their boundary point. One stable piece when `control` is `None`.
+fn segments(points: &[SiPoint], control: Option<Control>) -> Vec<(bool, Vec<&SiPoint>)> {
+    let Some(control) = control else {
+        return vec![(true, points.iter().collect())];
+    };
+    let mut out: Vec<(bool, Vec<&SiPoint>)> = Vec::new();
+    for p in points {
+        let stable = p.stable_under(control);
+        match out.last_mut() {
+            Some((s, seg)) if *s == stable => seg.push(p),
+            Some((_, seg)) => {
+                let boundary = seg.last().copied();
+                let mut next = Vec::new();
+                next.extend(boundary);
+                next.push(p);
+                out.push((stable, next));
+            }
+            None => out.push((stable, vec![p])),
+        }
+    }
+    out
+}
+
 /// A value read off a pull-off record for a curve.
 type Pick = fn(&PulloffRecord) -> Option<f64>;
 
@@ -247,22 +279,26 @@ pub fn pulloff_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Fig
         title,
         panels,
         film_threshold,
+        parameter,
     } = plot
     else {
         return None;
     };
-    // One parameter per plot: that of the first record (a locus study's, else the humidity).
-    let sweep = view
-        .pulloffs
-        .iter()
-        .find(|r| r.from_locus)
-        .or(view.pulloffs.first())
-        .map_or(Sweep::RelativeHumidity, |r| r.sweep);
+    // One parameter per plot: the plot's, else that of the first record (a locus study's, else
+    // the humidity).
+    let sweep = parameter.unwrap_or_else(|| {
+        view.pulloffs
+            .iter()
+            .find(|r| r.from_locus)
+            .or(view.pulloffs.first())
+            .map_or(Sweep::RelativeHumidity, |r| r.sweep)
+    });
     let (x_label, x_of): (&str, fn(f64) -> f64) = match sweep {
         Sweep::RelativeHumidity => ("relative humidity RH (%)", |v| v * 100.0),
         Sweep::YoungsModulus => ("Young's modulus E (GPa)", |v| v * 1e-9),
         Sweep::Radius => ("sphere radius R (nm)", |v| v * NANO),
         Sweep::ContactAngle => ("contact angle θ (°)", |v| v),
+        Sweep::Stiffness => ("spring stiffness k (N/m)", |v| v),
     };
     let mut figure_panels = Vec::new();
     for panel_kind in panels {
@@ -276,6 +312,7 @@ pub fn pulloff_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Fig
             PanelFile::Approach => "approach at pull-off δ†, δ†† (nm)",
             PanelFile::FixedLoadApproach => "approach at fixed-load pull-off δ† (nm)",
             PanelFile::RuptureDistance => "bridge rupture distance −δ†† (nm)",
+            PanelFile::SpringForce => "tension just before the jump −F (nN)",
         }
         .into();
         for (m, model) in scene.models.iter().enumerate() {
@@ -315,7 +352,57 @@ pub fn pulloff_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Fig
                 PanelFile::RuptureDistance => vec![(String::new(), false, |r| {
                     Some(-r.fixed_grips?.approach * NANO)
                 })],
+                PanelFile::SpringForce => vec![
+                    (", fixed load".into(), false, |r| {
+                        Some(-r.fixed_load?.force * NANO)
+                    }),
+                    (", fixed grips".into(), true, |r| {
+                        Some(-r.fixed_grips?.force * NANO)
+                    }),
+                ],
             };
+            // Compare models: their fixed-load pull-off only, so that the springs stay readable
+            // (against the stiffness, each model's one jump curve).
+            let curves = if *panel_kind == PanelFile::SpringForce && !is_main {
+                curves.into_iter().take(1).collect()
+            } else {
+                curves
+            };
+            if *panel_kind == PanelFile::SpringForce && (is_main || sweep == Sweep::Stiffness) {
+                // One curve per spring of the study, in its order.
+                let count = rows.iter().map(|r| r.springs.len()).max().unwrap_or(0);
+                for j in 0..count {
+                    let pts: Vec<(f64, f64)> = rows
+                        .iter()
+                        .filter_map(|r| {
+                            let s = r.springs.get(j)?;
+                            Some((x_of(r.value), -s.jump?.force * NANO))
+                        })
+                        .collect();
+                    let k = rows
+                        .iter()
+                        .find_map(|r| r.springs.get(j))
+                        .map(|s| s.stiffness);
+                    if let (false, Some(k)) = (pts.is_empty(), k) {
+                        let label = if sweep == Sweep::Stiffness {
+                            format!("{}, under the spring", model.label())
+                        } else {
+                            format!("{}, k = {} N/m", model.label(), fmt_k(k))
+                        };
+                        panel.series.push(Series {
+                            label: Some(label),
+                            points: pts,
+                            color: if is_main {
+                                plot::distinct_color(j)
+                            } else {
+                                color
+                            },
+                            dashed: !is_main,
+                            width: 2,
+                        });
+                    }
+                }
+            }
             for (suffix, dashed, value) in curves {
                 let pts: Vec<(f64, f64, bool)> = rows
                     .iter()
@@ -499,5 +586,115 @@ pub fn figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Figure> {
         Plot::Path { .. } => path_figure(scene, plot, view),
         Plot::Pulloff { .. } => pulloff_figure(scene, plot, view),
         Plot::Profile { .. } => profile_figure(scene, plot, view),
+        Plot::ForceCurve { .. } => force_curve_figure(scene, plot, view),
     }
+}
+
+/// A stiffness in legends: "0.1", "40", "1e+03".
+fn fmt_k(k: f64) -> String {
+    if (1e-3..1e4).contains(&k) {
+        let s = format!("{k:.6}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        format!("{k:.3e}")
+    }
+}
+
+/// The figure of a force-curve plot: F against Z = δ + F/k, one panel per stiffness.
+pub fn force_curve_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Figure> {
+    let Plot::ForceCurve {
+        file,
+        title,
+        stiffness,
+        relative_humidity,
+    } = plot
+    else {
+        return None;
+    };
+    let mut panels = Vec::new();
+    for &k in stiffness {
+        let mut panel = Panel {
+            x_label: "piezo position Z = δ + F/k (nm)".into(),
+            y_label: "force on the cantilever F (nN)".into(),
+            ..Panel::default()
+        };
+        for &(m, rh, run, study) in &view.paths {
+            if rh != *relative_humidity {
+                continue;
+            }
+            let Study::Path { stiffness: ks, .. } = &scene.studies[study] else {
+                continue;
+            };
+            let Some(j) = ks.iter().position(|&x| x == k) else {
+                continue;
+            };
+            let Some(spring) = run.springs.get(j) else {
+                continue;
+            };
+            let model = &scene.models[m];
+            let color = if m == 0 {
+                plot::family_color(0, 1)
+            } else {
+                rgb(model.colour())
+            };
+            let z = |s: &SiState| (s.approach + s.force / k) * NANO;
+            let label = format!(
+                "{}, k = {} N/m, RH = {}",
+                model.label(),
+                fmt_k(k),
+                percent(rh)
+            );
+            for (n, (stable, segment)) in segments(&run.points, Some(Control::Spring(j)))
+                .into_iter()
+                .enumerate()
+            {
+                panel.series.push(Series {
+                    label: (n == 0).then(|| label.clone()),
+                    points: segment
+                        .iter()
+                        .map(|q| (z(&q.state), q.state.force * NANO))
+                        .collect(),
+                    color,
+                    dashed: !stable,
+                    width: if stable { 2 } else { 1 },
+                });
+            }
+            if let (Some(jump), Some(zj)) = (spring.jump, spring.piezo) {
+                let (zj, fj) = (zj * NANO, jump.force * NANO);
+                let fl = spring.landing.map_or(0.0, |l| l.force * NANO);
+                // The jump at fixed Z, then on along the landing branch (free: F = 0).
+                let span = run
+                    .points
+                    .iter()
+                    .map(|q| z(&q.state))
+                    .fold(0.0f64, |a, v| a.max((v - zj).abs()));
+                panel.series.push(Series {
+                    label: None,
+                    points: vec![(zj, fj), (zj, fl), (zj - 0.25 * span, fl)],
+                    color,
+                    dashed: false,
+                    width: 2,
+                });
+                panel.markers.push(Marker {
+                    x: zj,
+                    y: fj,
+                    label: if m == 0 {
+                        format!("jump ({})", spring.at.as_deref().unwrap_or("?"))
+                    } else {
+                        String::new()
+                    },
+                    color,
+                    ring: true,
+                });
+            }
+        }
+        panels.push(panel);
+    }
+    Some(Figure {
+        file: file.clone(),
+        title: title.clone(),
+        panels,
+        width: 1000,
+        panel_height: 520,
+    })
 }

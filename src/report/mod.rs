@@ -16,12 +16,12 @@ pub use write::write_atomic;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use crate::models::{Locus, Run, SiPoint};
+use crate::models::{Control, Locus, Run};
 use crate::scene::{ProfileRun, RunData, RunRecord, Scene, Study};
 use csv::Table;
 use results::{
     LandmarkJson, LocusEntryJson, LocusEventJson, ProfileJson, PulloffJson, ResultsJson, RunJson,
-    StateJson, StatsJson,
+    SpringJson, StateJson, StatsJson,
 };
 
 /// Runs every study of `scene` and keeps the records (see [`crate::scene::execute`]); `tick`
@@ -35,30 +35,44 @@ pub fn collect(scene: &Scene, tick: &mut dyn FnMut()) -> Vec<RunRecord> {
     records
 }
 
-/// The table of a path's points.
-pub fn path_table(points: &[SiPoint]) -> Table {
+/// The table of a path's points: the state, the contact stiffness dF/dδ along the path, and
+/// stability under fixed load, fixed grips and each spring of the study (1 stable, 0 not).
+pub fn path_table(run: &Run, stiffness: &[f64]) -> Table {
+    let mut columns: Vec<std::borrow::Cow<'static, str>> = vec![
+        "force_N".into(),
+        "contact_radius_m".into(),
+        "approach_m".into(),
+        "meniscus_radius_m".into(),
+        "stiffness_N_per_m".into(),
+        "stable_fixed_load".into(),
+        "stable_fixed_grips".into(),
+    ];
+    for k in stiffness {
+        columns.push(format!("stable_k{}", names::short_number(*k)).into());
+    }
+    let flag = |b: bool| Some(if b { 1.0 } else { 0.0 });
     Table {
-        columns: vec![
-            "force_N",
-            "contact_radius_m",
-            "approach_m",
-            "meniscus_radius_m",
-        ],
+        columns,
         label: Some("chart"),
-        rows: points
+        rows: run
+            .points
             .iter()
             .map(|p| {
                 let s = p.state;
-                (
-                    p.chart.to_string(),
-                    vec![
-                        Some(s.force),
-                        Some(s.contact_radius),
-                        Some(s.approach),
-                        // A model without a meniscus leaves the cell empty.
-                        s.meniscus_radius,
-                    ],
-                )
+                let mut row = vec![
+                    Some(s.force),
+                    Some(s.contact_radius),
+                    Some(s.approach),
+                    // A model without a meniscus leaves the cell empty.
+                    s.meniscus_radius,
+                    p.slope,
+                ];
+                row.push(flag(p.stable_under(Control::FixedLoad)));
+                row.push(flag(p.stable_under(Control::FixedGrips)));
+                for i in 0..stiffness.len() {
+                    row.push(flag(p.stable_under(Control::Spring(i))));
+                }
+                (p.chart.to_string(), row)
             })
             .collect(),
     }
@@ -67,7 +81,7 @@ pub fn path_table(points: &[SiPoint]) -> Table {
 /// The table of a gap profile.
 pub fn profile_table(p: &ProfileRun) -> Table {
     Table {
-        columns: vec!["r_m", "gap_m"],
+        columns: vec!["r_m".into(), "gap_m".into()],
         label: None,
         rows: p
             .points
@@ -85,6 +99,44 @@ fn source(requested: bool) -> &'static str {
     }
 }
 
+/// The table of the jump under a spring against its stiffness.
+pub fn spring_locus_table(locus: &Locus) -> Table {
+    Table {
+        columns: [
+            "stiffness_N_per_m",
+            "jump_force_N",
+            "jump_contact_radius_m",
+            "jump_approach_m",
+            "piezo_m",
+            "landing_force_N",
+            "landing_approach_m",
+            "energy_dissipated_J",
+        ]
+        .into_iter()
+        .map(Into::into)
+        .collect(),
+        label: Some("at"),
+        rows: locus
+            .entries
+            .iter()
+            .filter_map(|e| {
+                let s = e.spring.as_ref()?;
+                let row = vec![
+                    Some(s.stiffness),
+                    s.jump.map(|j| j.force),
+                    s.jump.map(|j| j.contact_radius),
+                    s.jump.map(|j| j.approach),
+                    s.piezo,
+                    s.landing.map(|l| l.force),
+                    s.landing.map(|l| l.approach),
+                    s.energy_dissipated,
+                ];
+                Some((s.at.clone().unwrap_or_default(), row))
+            })
+            .collect(),
+    }
+}
+
 /// The table of a pull-off locus.
 pub fn locus_table(parameter: &'static str, locus: &Locus) -> Table {
     let cells = |s: &Option<crate::models::SiState>| match s {
@@ -92,7 +144,7 @@ pub fn locus_table(parameter: &'static str, locus: &Locus) -> Table {
         None => [None; 3],
     };
     Table {
-        columns: vec![
+        columns: [
             parameter,
             "fixed_load_force_N",
             "fixed_load_contact_radius_m",
@@ -100,7 +152,10 @@ pub fn locus_table(parameter: &'static str, locus: &Locus) -> Table {
             "fixed_grips_force_N",
             "fixed_grips_contact_radius_m",
             "fixed_grips_approach_m",
-        ],
+        ]
+        .into_iter()
+        .map(Into::into)
+        .collect(),
         label: Some("source"),
         rows: locus
             .entries
@@ -118,12 +173,18 @@ pub fn locus_table(parameter: &'static str, locus: &Locus) -> Table {
 /// The CSV table of a record, where it has one.
 pub fn table(scene: &Scene, record: &RunRecord) -> Option<Table> {
     match (&record.result, record.study.map(|i| &scene.studies[i])) {
-        (Ok(RunData::Trace(run)), Some(Study::Path { .. })) if !run.points.is_empty() => {
-            Some(path_table(&run.points))
+        (Ok(RunData::Trace(run)), Some(Study::Path { stiffness, .. }))
+            if !run.points.is_empty() =>
+        {
+            Some(path_table(run, stiffness))
         }
         (Ok(RunData::Profile(p)), _) => Some(profile_table(p)),
         (Ok(RunData::Locus(l)), Some(Study::PulloffLocus { sweep, .. })) => {
-            Some(locus_table(sweep.name(), l))
+            Some(if *sweep == crate::models::Sweep::Stiffness {
+                spring_locus_table(l)
+            } else {
+                locus_table(sweep.name(), l)
+            })
         }
         _ => None,
     }
@@ -136,6 +197,7 @@ fn trace_json(study: &'static str, model: String, rh: Option<f64>, run: &Run) ->
         pulloff: Some(PulloffJson {
             fixed_load: run.pulloffs.fixed_load.as_ref().map(StateJson::from),
             fixed_grips: run.pulloffs.fixed_grips.as_ref().map(StateJson::from),
+            spring: run.springs.iter().map(SpringJson::from).collect(),
         }),
         landmarks: run.landmarks.iter().map(LandmarkJson::from).collect(),
         warnings: run.warnings.clone(),
@@ -163,6 +225,7 @@ fn locus_json(model: String, parameter: &'static str, locus: &Locus) -> RunJson 
                     parameter: key(e.value),
                     fixed_load: e.pulloffs.fixed_load.as_ref().map(StateJson::from),
                     fixed_grips: e.pulloffs.fixed_grips.as_ref().map(StateJson::from),
+                    spring: e.spring.as_ref().map(SpringJson::from),
                     source: source(e.requested),
                 })
                 .collect(),

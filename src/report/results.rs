@@ -4,7 +4,7 @@
 use serde::Serialize;
 
 use crate::continuation::Stats;
-use crate::models::{Derived, SiLandmark, SiState};
+use crate::models::{Derived, SiLandmark, SiState, SpringPulloff};
 
 /// A state (SI).
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -41,13 +41,106 @@ impl StateJson {
     }
 }
 
-/// The two pull-offs.
+/// The two pull-offs, and the jump under each spring of the study.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct PulloffJson {
     /// Under fixed load.
     pub fixed_load: Option<StateJson>,
     /// Under fixed grips.
     pub fixed_grips: Option<StateJson>,
+    /// Under each spring, in the order of the study's `stiffness`.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub spring: Vec<SpringJson>,
+}
+
+/// Where a jump under a spring lands.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LandingJson {
+    /// "free" (F = 0 at δ = Z) or "path" (a later part of the path stable under the spring).
+    pub on: &'static str,
+    /// The landing state.
+    #[serde(flatten)]
+    pub state: StateJson,
+}
+
+/// The pull-off under one spring (SI): the state just before the jump and where it lands.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SpringJson {
+    /// k (N/m).
+    pub stiffness: f64,
+    /// F just before the jump (N); `null` if the sphere never jumps.
+    pub force: Option<f64>,
+    /// a there (m).
+    pub contact_radius: Option<f64>,
+    /// δ there (m).
+    pub approach: Option<f64>,
+    /// a₁ there (m), where the model has one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub meniscus_radius: Option<f64>,
+    /// Z = δ + F/k at the jump (m).
+    pub piezo: Option<f64>,
+    /// Where the jump lies: a landmark ("D", "H") or a segment ("C-D", "bridge").
+    pub at: Option<String>,
+    /// Located to rounding level.
+    pub converged: bool,
+    /// Where it lands.
+    pub landing: Option<LandingJson>,
+    /// F(landing) − F(jump) (N).
+    pub force_drop: Option<f64>,
+    /// δ(jump) − δ(landing) (m).
+    pub jump_distance: Option<f64>,
+    /// The energy the jump dissipates (J): the area between the path and the spring line.
+    pub energy_dissipated: Option<f64>,
+    /// The most tensile force on the part of the path stable under this spring (N).
+    pub min_force: Option<f64>,
+}
+
+impl From<&SpringPulloff> for SpringJson {
+    fn from(s: &SpringPulloff) -> Self {
+        Self {
+            stiffness: s.stiffness,
+            force: s.jump.map(|j| j.force),
+            contact_radius: s.jump.map(|j| j.contact_radius),
+            approach: s.jump.map(|j| j.approach),
+            meniscus_radius: s.jump.and_then(|j| j.meniscus_radius),
+            piezo: s.piezo,
+            at: s.at.clone(),
+            converged: s.converged,
+            landing: match (s.landing, s.landing_on) {
+                (Some(l), Some(on)) => Some(LandingJson {
+                    on,
+                    state: (&l).into(),
+                }),
+                _ => None,
+            },
+            force_drop: s.force_drop,
+            jump_distance: s.jump_distance,
+            energy_dissipated: s.energy_dissipated,
+            min_force: s.min_force,
+        }
+    }
+}
+
+impl SpringJson {
+    /// Every number finite?
+    pub fn is_finite(&self) -> bool {
+        [
+            Some(self.stiffness),
+            self.force,
+            self.contact_radius,
+            self.approach,
+            self.meniscus_radius,
+            self.piezo,
+            self.force_drop,
+            self.jump_distance,
+            self.energy_dissipated,
+            self.min_force,
+        ]
+        .iter()
+        .flatten()
+        .all(|v| v.is_finite())
+            && self.landing.iter().all(|l| l.state.is_finite())
+    }
 }
 
 /// A landmark.
@@ -186,6 +279,9 @@ pub struct LocusEntryJson {
     pub fixed_load: Option<StateJson>,
     /// Under fixed grips.
     pub fixed_grips: Option<StateJson>,
+    /// A locus over the stiffness: the jump under the spring.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub spring: Option<SpringJson>,
     /// "requested" (a value of the scene) or "continuation" (where the fold curve landed).
     pub source: &'static str,
 }
@@ -274,6 +370,7 @@ impl RunJson {
                 .iter()
                 .chain(p.fixed_grips.iter())
                 .all(StateJson::is_finite)
+                && p.spring.iter().all(SpringJson::is_finite)
         });
         let profile = self.profile.iter().all(|p| {
             [p.force, p.contact_radius]
@@ -287,6 +384,7 @@ impl RunJson {
                     .iter()
                     .chain(e.fixed_grips.iter())
                     .all(StateJson::is_finite)
+                && e.spring.iter().all(SpringJson::is_finite)
         });
         let events = self
             .locus_events

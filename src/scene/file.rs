@@ -134,20 +134,26 @@ pub enum StudyFile {
     Path {
         /// Load at the start of the path (N); 0 (the paper's point A) by default.
         #[serde(default)]
-        /// Load at the start of the path (N); 0 (the paper's point A) by default.
         start_force: Option<f64>,
+        /// Springs the sphere is pulled through (N/m, finite and > 0): a number or a list; each
+        /// gets its jump, landing and dissipated energy, and a stability column in the CSV.
+        #[serde(default)]
+        stiffness: Option<StiffnessFile>,
     },
     /// Landmarks and pull-off values only: no points are kept and no CSV is written.
     Pulloff {
         /// Load at the start of the path (N); 0 by default.
         #[serde(default)]
         start_force: Option<f64>,
+        /// Springs the sphere is pulled through (N/m, finite and > 0): a number or a list.
+        #[serde(default)]
+        stiffness: Option<StiffnessFile>,
     },
     /// Pull-off values as a function of one parameter, by continuing the folds themselves in
     /// that parameter (one run per model); over the scene's humidities by default.
     PulloffLocus {
         /// "relative_humidity" (over the scene's humidities), or "youngs_modulus", "radius",
-        /// "contact_angle_deg" over from..to at the scene's first humidity.
+        /// "contact_angle_deg", "stiffness" (N/m) over from..to at the scene's first humidity.
         #[serde(default)]
         parameter: Option<SweepFile>,
         #[serde(default)]
@@ -177,6 +183,16 @@ pub enum StudyFile {
     },
 }
 
+/// Spring stiffnesses: one or a list (N/m).
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(untagged)]
+pub enum StiffnessFile {
+    /// One spring.
+    One(f64),
+    /// Several, in the order their results are reported.
+    List(Vec<f64>),
+}
+
 /// A parameter a pull-off locus runs over.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
@@ -189,6 +205,8 @@ pub enum SweepFile {
     Radius,
     /// Contact angle θ (degrees).
     ContactAngleDeg,
+    /// Stiffness k of the spring the sphere is pulled through (N/m): the jump against k.
+    Stiffness,
 }
 
 /// A physical quantity of a state along a path.
@@ -219,6 +237,9 @@ pub enum PanelFile {
     FixedLoadApproach,
     /// −δ†† (m), on a log axis where it spans decades.
     RuptureDistance,
+    /// −F just before the jump under each spring of the `pulloff` study (N), beside the
+    /// fixed-load and fixed-grips pull-offs.
+    SpringForce,
 }
 
 /// A pull-off locus drawn over a path plot.
@@ -243,7 +264,6 @@ pub enum PlotFile {
         y: QuantityFile,
         /// Output file name (.svg); by default from the axes.
         #[serde(default)]
-        /// Output file name (.svg).
         file: Option<String>,
         #[serde(default)]
         /// Title above the plot.
@@ -254,6 +274,10 @@ pub enum PlotFile {
         /// Humidities on each locus, ≥ 2; 60 by default.
         #[serde(default)]
         locus_points: Option<u64>,
+        /// Draw the main model's unstable parts dashed: "fixed_load" (default), "fixed_grips" or
+        /// "none".
+        #[serde(default)]
+        unstable: Option<UnstableFile>,
         /// Visible x range [min, max] (SI).
         #[serde(default)]
         x_range: Option<[f64; 2]>,
@@ -275,6 +299,11 @@ pub enum PlotFile {
         /// Draw the main model dashed where z* is below this film thickness (m).
         #[serde(default)]
         film_threshold: Option<f64>,
+        /// The x axis: "relative_humidity" (the `pulloff` study's runs, or a humidity locus) or
+        /// the parameter of a `pulloff_locus` study; by default a locus's parameter if the scene
+        /// has one, else the humidity.
+        #[serde(default)]
+        parameter: Option<SweepFile>,
     },
     /// Gap profiles of the `profile` study.
     Profile {
@@ -291,6 +320,34 @@ pub enum PlotFile {
         /// Visible y range [min, max] (SI).
         y_range: Option<[f64; 2]>,
     },
+    /// The force curve an AFM records: F against the piezo position Z = δ + F/k under a spring of
+    /// stiffness k, the jump drawn as a vertical drop at fixed Z; one panel per stiffness, each
+    /// model of the `path` study (which must list the stiffness).
+    ForceCurve {
+        /// The spring (N/m): a number or a list (one panel each).
+        stiffness: StiffnessFile,
+        /// The humidity of the curves (one of the scene's); the first by default.
+        #[serde(default)]
+        relative_humidity: Option<f64>,
+        /// Output file name (.svg); "force_curve.svg" by default.
+        #[serde(default)]
+        file: Option<String>,
+        /// Title above the plot.
+        #[serde(default)]
+        title: Option<String>,
+    },
+}
+
+/// Under which control a path plot draws its unstable parts dashed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum UnstableFile {
+    /// Dashed where unstable under fixed load (the classical JKR and Maugis figures).
+    FixedLoad,
+    /// Dashed where unstable under fixed grips.
+    FixedGrips,
+    /// Every path solid.
+    None,
 }
 
 /// Engine settings, named as in BifurcationKit (all optional).

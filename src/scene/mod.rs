@@ -65,11 +65,15 @@ pub enum Study {
     Path {
         /// The load at the start (N).
         start_force: f64,
+        /// Stiffnesses of the springs (N/m).
+        stiffness: Vec<f64>,
     },
     /// The pull-offs only.
     Pulloff {
         /// The load at the start (N).
         start_force: f64,
+        /// Stiffnesses of the springs (N/m).
+        stiffness: Vec<f64>,
     },
     /// The gap profile at a load.
     Profile {
@@ -137,6 +141,19 @@ pub enum Plot {
         x_range: Option<[f64; 2]>,
         /// Visible y range (SI).
         y_range: Option<[f64; 2]>,
+        /// Draw the main model dashed where it is unstable under this control (`None`: solid).
+        unstable: Option<crate::models::Control>,
+    },
+    /// The force curve an AFM records under springs, one panel per stiffness.
+    ForceCurve {
+        /// Output file name.
+        file: String,
+        /// Title.
+        title: String,
+        /// The springs (N/m), each listed by a path study.
+        stiffness: Vec<f64>,
+        /// The humidity of the curves.
+        relative_humidity: f64,
     },
     /// Pull-offs against the swept parameter.
     Pulloff {
@@ -148,6 +165,8 @@ pub enum Plot {
         panels: Vec<PanelFile>,
         /// Draw the main model dashed where z* is below this film thickness (m).
         film_threshold: Option<f64>,
+        /// The parameter on the x axis (`None`: a locus's if any, else the humidity).
+        parameter: Option<Sweep>,
     },
     /// Gap profiles.
     Profile {
@@ -166,9 +185,10 @@ impl Plot {
     /// Its file name.
     pub fn file(&self) -> &str {
         match self {
-            Plot::Path { file, .. } | Plot::Pulloff { file, .. } | Plot::Profile { file, .. } => {
-                file
-            }
+            Plot::Path { file, .. }
+            | Plot::Pulloff { file, .. }
+            | Plot::Profile { file, .. }
+            | Plot::ForceCurve { file, .. } => file,
         }
     }
 }

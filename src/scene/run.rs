@@ -136,7 +136,14 @@ fn failure(scene: &Scene, study: &str, model: usize, rh: f64, e: &ModelError) ->
 pub fn execute(scene: &Scene, sink: &mut dyn FnMut(RunRecord)) {
     for (index, study) in scene.studies.iter().enumerate() {
         match study {
-            Study::Path { start_force } | Study::Pulloff { start_force } => {
+            Study::Path {
+                start_force,
+                stiffness,
+            }
+            | Study::Pulloff {
+                start_force,
+                stiffness,
+            } => {
                 let path = matches!(study, Study::Path { .. });
                 let (base, record) = if path {
                     (&scene.path_settings, Record::Points)
@@ -146,6 +153,7 @@ pub fn execute(scene: &Scene, sink: &mut dyn FnMut(RunRecord)) {
                 let request = PathRequest {
                     settings: recording(base, record),
                     start_force: *start_force,
+                    springs: stiffness.clone(),
                 };
                 for (m, model) in scene.models.iter().enumerate() {
                     for &rh in &scene.humidities {

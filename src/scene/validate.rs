@@ -3,6 +3,8 @@
 
 use crate::continuation::Settings;
 use crate::models::conditions::ROOM_TEMPERATURE;
+use crate::models::path::MAX_SPRINGS;
+use crate::models::Control;
 use crate::models::{Conditions, Liquid, ModelRef, Sphere, Sweep};
 
 use super::file::*;
@@ -22,6 +24,39 @@ fn finite(path: &str, v: f64) -> Result<f64, SceneError> {
     } else {
         Err(invalid(path, v, "a finite number"))
     }
+}
+
+/// The springs of a study: each finite and > 0, at most [`MAX_SPRINGS`].
+fn stiffnesses(path: &str, s: Option<&StiffnessFile>) -> Result<Vec<f64>, SceneError> {
+    let list = match s {
+        None => return Ok(Vec::new()),
+        Some(StiffnessFile::One(k)) => vec![*k],
+        Some(StiffnessFile::List(l)) => l.clone(),
+    };
+    if list.is_empty() {
+        return Err(invalid(
+            path,
+            "[]",
+            "a number or a non-empty list of stiffnesses (N/m)",
+        ));
+    }
+    if list.len() > MAX_SPRINGS {
+        return Err(invalid(
+            path,
+            format!("a list of {}", list.len()),
+            format!("at most {MAX_SPRINGS} stiffnesses"),
+        ));
+    }
+    for (i, &k) in list.iter().enumerate() {
+        let at = match s {
+            Some(StiffnessFile::List(_)) => format!("{path}[{i}]"),
+            _ => path.to_string(),
+        };
+        if !(k.is_finite() && k > 0.0 && k <= 1e12) {
+            return Err(invalid(at, k, "a stiffness in N/m, 0 < k <= 1e12"));
+        }
+    }
+    Ok(list)
 }
 
 fn humidity(path: &str, v: f64) -> Result<f64, SceneError> {
@@ -236,6 +271,16 @@ fn settings(c: &Option<ContinuationFile>) -> Result<Settings, SceneError> {
 
 type Range = (Option<f64>, Option<f64>, Option<u64>, Option<Spacing>);
 
+fn sweep_of(s: SweepFile) -> Sweep {
+    match s {
+        SweepFile::RelativeHumidity => Sweep::RelativeHumidity,
+        SweepFile::YoungsModulus => Sweep::YoungsModulus,
+        SweepFile::Radius => Sweep::Radius,
+        SweepFile::ContactAngleDeg => Sweep::ContactAngle,
+        SweepFile::Stiffness => Sweep::Stiffness,
+    }
+}
+
 fn locus_study(
     i: usize,
     conditions: &Conditions,
@@ -244,12 +289,7 @@ fn locus_study(
     (from, to, points, spacing): Range,
 ) -> Result<Study, SceneError> {
     let p = |k: &str| format!("studies[{i}].{k}");
-    let sweep = match parameter.unwrap_or(SweepFile::RelativeHumidity) {
-        SweepFile::RelativeHumidity => Sweep::RelativeHumidity,
-        SweepFile::YoungsModulus => Sweep::YoungsModulus,
-        SweepFile::Radius => Sweep::Radius,
-        SweepFile::ContactAngleDeg => Sweep::ContactAngle,
-    };
+    let sweep = sweep_of(parameter.unwrap_or(SweepFile::RelativeHumidity));
     if sweep == Sweep::RelativeHumidity {
         if let Some((k, v)) = [("from", from), ("to", to)]
             .iter()
@@ -309,9 +349,16 @@ fn locus_study(
         })
         .collect();
     for v in [from, to] {
+        let key = p(if v == from { "from" } else { "to" });
+        if sweep == Sweep::Stiffness {
+            if !(v > 0.0 && v <= 1e12) {
+                return Err(invalid(key, v, "a stiffness in N/m, 0 < k <= 1e12"));
+            }
+            continue;
+        }
         sweep
             .derive(conditions, v)
-            .map_err(|e| invalid(p(if v == from { "from" } else { "to" }), v, e.allowed))?;
+            .map_err(|e| invalid(key, v, e.allowed))?;
     }
     Ok(Study::PulloffLocus { sweep, values })
 }
@@ -423,11 +470,19 @@ pub(super) fn validate(f: SceneFile) -> Result<Scene, SceneError> {
     for (i, s) in f.studies.iter().enumerate() {
         let p = |k: &str| format!("studies[{i}].{k}");
         studies.push(match s {
-            StudyFile::Path { start_force } => Study::Path {
+            StudyFile::Path {
+                start_force,
+                stiffness,
+            } => Study::Path {
                 start_force: finite(&p("start_force"), start_force.unwrap_or(0.0))?,
+                stiffness: stiffnesses(&p("stiffness"), stiffness.as_ref())?,
             },
-            StudyFile::Pulloff { start_force } => Study::Pulloff {
+            StudyFile::Pulloff {
+                start_force,
+                stiffness,
+            } => Study::Pulloff {
                 start_force: finite(&p("start_force"), start_force.unwrap_or(0.0))?,
+                stiffness: stiffnesses(&p("stiffness"), stiffness.as_ref())?,
             },
             StudyFile::PulloffLocus {
                 parameter,
@@ -490,6 +545,7 @@ pub(super) fn validate(f: SceneFile) -> Result<Scene, SceneError> {
                 title,
                 loci,
                 locus_points,
+                unstable,
                 x_range,
                 y_range,
             } => {
@@ -519,6 +575,54 @@ pub(super) fn validate(f: SceneFile) -> Result<Scene, SceneError> {
                     },
                     x_range: range(&p("x_range"), *x_range)?,
                     y_range: range(&p("y_range"), *y_range)?,
+                    unstable: match unstable.unwrap_or(UnstableFile::FixedLoad) {
+                        UnstableFile::FixedLoad => Some(Control::FixedLoad),
+                        UnstableFile::FixedGrips => Some(Control::FixedGrips),
+                        UnstableFile::None => None,
+                    },
+                }
+            }
+            PlotFile::ForceCurve {
+                stiffness,
+                relative_humidity,
+                file,
+                title,
+            } => {
+                needs("path")?;
+                let ks = stiffnesses(&p("stiffness"), Some(stiffness))?;
+                // Each must be a spring of a path study.
+                for (j, k) in ks.iter().enumerate() {
+                    let listed = studies.iter().any(
+                        |s| matches!(s, Study::Path { stiffness, .. } if stiffness.contains(k)),
+                    );
+                    if !listed {
+                        return Err(invalid(
+                            if ks.len() > 1 {
+                                format!("plots[{i}].stiffness[{j}]")
+                            } else {
+                                p("stiffness")
+                            },
+                            k,
+                            "a stiffness listed by a path study's \"stiffness\"",
+                        ));
+                    }
+                }
+                let rh = match relative_humidity {
+                    None => humidities[0],
+                    Some(rh) if humidities.contains(rh) => *rh,
+                    Some(rh) => {
+                        return Err(invalid(
+                            p("relative_humidity"),
+                            rh,
+                            "one of the scene's relative humidities",
+                        ))
+                    }
+                };
+                Plot::ForceCurve {
+                    file: file_name(&p("file"), file.as_ref(), "force_curve.svg".into())?,
+                    title: title.clone().unwrap_or_default(),
+                    stiffness: ks,
+                    relative_humidity: rh,
                 }
             }
             PlotFile::Pulloff {
@@ -526,9 +630,11 @@ pub(super) fn validate(f: SceneFile) -> Result<Scene, SceneError> {
                 title,
                 panels,
                 film_threshold,
+                parameter,
             } => {
                 needs("pulloff")?;
                 Plot::Pulloff {
+                    parameter: parameter.map(sweep_of),
                     file: file_name(&p("file"), file.as_ref(), "pulloff_vs_humidity.svg".into())?,
                     title: title.clone().unwrap_or_default(),
                     panels: if panels.is_empty() {

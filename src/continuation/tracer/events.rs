@@ -14,6 +14,47 @@ use crate::continuation::problem::{EventAction, EventKind, Linear, Problem};
 use crate::continuation::settings::WatchKind;
 
 impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
+    /// A corrected point inside the step from `a` to `b` where the value of `w` has the sign
+    /// opposite to `g0` (and the event's direction admits the change), probing towards `b`.
+    fn probe(
+        &mut self,
+        w: &Watched<P::Chart, P::Indicator>,
+        a: &Head<N>,
+        b: &Head<N>,
+        g0: f64,
+    ) -> Result<Option<(Head<N>, f64)>, StepFailure> {
+        if !w.direction.admits(g0) {
+            return Ok(None);
+        }
+        let chart = self.chart;
+        let sc = self.scaled(chart);
+        let step = b.s - a.s;
+        for fraction in [0.5, 0.8, 0.95, 0.99, 0.999, 0.9999] {
+            let t = fraction * step;
+            let guess = hermite(a, b, fraction, step);
+            self.stats.event_corrections += 1;
+            let c = correct(&sc, self.settings, &mut self.stats, guess, &a.y, &a.tau, t).map_err(
+                |failure| StepFailure::Event {
+                    event: w.name,
+                    failure,
+                },
+            )?;
+            let Some(tau) = tangent(&c.jac, &a.tau) else {
+                return Err(StepFailure::NoTangent);
+            };
+            let h = Head {
+                y: c.y,
+                tau,
+                s: a.s + t,
+            };
+            let g = self.value(chart, &w.kind, &h);
+            if g != 0.0 && (g > 0.0) != (g0 > 0.0) {
+                return Ok(Some((h, g)));
+            }
+        }
+        Ok(None)
+    }
+
     /// The point on the step from `a` where the value of `w` vanishes: Brent's method on the
     /// pseudo-arclength t ∈ [0, step] (each value a corrected point, not an interpolant) to a
     /// loose bracket, then Newton on [G; condition] to rounding level. If that fails, Brent to
@@ -199,16 +240,23 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
     /// After a chart switch: a watched fold whose rate changed sign across the corner (from the
     /// old chart's end to the new chart's start) is located at the switch point itself.
     pub(super) fn switch_watches(&mut self) -> Result<(), ContinuationError> {
-        let Some((from, end)) = self.switched_from.take() else {
+        let Some((from, end, last)) = self.switched_from.take() else {
             return Ok(());
         };
+        // A rate that vanishes at the chart's end itself (a coordinate that turns there: the
+        // meniscus's P and Δ are even in A at the point contact) gives no sign at the corner:
+        // the sign the old chart approached it with is that of its last accepted point.
+        let zero = settings_zero(self.settings);
         let settings = self.settings;
         for (index, w) in settings.watches.iter().enumerate() {
             let WatchKind::Fold(l) = w.kind else {
                 continue;
             };
             let kind = EventKind::Fold(l);
-            let before = self.value(from, &kind, &end);
+            let mut before = self.value(from, &kind, &end);
+            if before.abs() <= zero {
+                before = self.value(from, &kind, &last);
+            }
             let after = self.value(self.chart, &kind, &self.head);
             let crossed = before != 0.0 && (after == 0.0 || (before > 0.0) != (after > 0.0));
             if !(crossed && w.direction.admits(before)) {
@@ -336,6 +384,17 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
             } else {
                 b_values[i]
             };
+            // A value that vanishes where the chart ends (a rate whose coordinate turns there,
+            // such as the meniscus's Δ = A² at the point contact, where every fold condition
+            // holds) hides a sign change just before the end: probe for it inside the step.
+            let zero = settings_zero(settings);
+            if end.is_some() && g1.abs() <= zero && g0.abs() > zero {
+                if let Some((inside, gi)) = self.probe(&w, a, &limit, g0)? {
+                    let (at, status) = self.locate(&w, a, &inside, g0, gi)?;
+                    found.push((w, at, status));
+                }
+                continue;
+            }
             if changes(&w, g0, g1) {
                 let (at, status) = self.locate(&w, a, &limit, g0, g1)?;
                 // A value that vanishes exactly where the chart ends (the film model's dP/dΔ
@@ -370,13 +429,18 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
                     let head = self
                         .enter(chart, to, &at, w.name)
                         .map_err(StepError::Fatal)?;
-                    self.switched_from = Some((chart, at));
+                    self.switched_from = Some((chart, at, *a));
                     return Ok(Outcome::Switched(to, head));
                 }
             }
         }
         Ok(Outcome::Continue)
     }
+}
+
+/// What counts as a zero event value: `chart_start_margin` event tolerances.
+fn settings_zero(settings: &crate::continuation::Settings) -> f64 {
+    settings.chart_start_margin * settings.event_tolerance
 }
 
 /// The combination's weights on scaled coordinates: cᵀx = Σ c_j s_j y_j.

@@ -10,7 +10,7 @@ use super::branch::{
     hermite_point, Branch, EventSource, EventStatus, LocatedEvent, PathPoint, Start, Termination,
 };
 use super::corrector::{correct, Corrected, ScaledChart, Stats};
-use super::error::{ContinuationError, Location, StepFailure};
+use super::error::{ContinuationError, CorrectorFailure, Location, StepFailure};
 use super::linalg::{null_vector, tangent};
 use super::problem::{Chart, Direction, EventAction, EventKind, Heading, Problem};
 use super::settings::{Record, Settings, WatchKind};
@@ -141,8 +141,9 @@ pub struct Tracer<'a, P: Problem<M, N>, const M: usize, const N: usize> {
     read: usize,
     /// Whether `visits` still holds the start point, not yet returned.
     start_pending: bool,
-    /// The end of the old chart at the last switch (chart, head), for watches across it.
-    switched_from: Option<(P::Chart, Head<N>)>,
+    /// The end of the old chart at the last switch (chart, its end, the last accepted point
+    /// before it), for watches across it.
+    switched_from: Option<(P::Chart, Head<N>, Head<N>)>,
     finished: Option<Termination>,
 }
 
@@ -655,6 +656,45 @@ impl<P: Problem<M, N>, const M: usize, const N: usize> Iterator for Tracer<'_, P
             }
         }
     }
+}
+
+/// Dense output of a stored branch corrected onto the curve: the point at scaled arclength `s`
+/// between two consecutive stored points `a` and `b` of one chart, by Newton from their cubic
+/// Hermite interpolant with the pseudo-arclength constraint of `a` held.
+pub fn point_between<P: Problem<M, N>, const M: usize, const N: usize>(
+    problem: &P,
+    settings: &Settings,
+    a: &PathPoint<P::Chart, N>,
+    b: &PathPoint<P::Chart, N>,
+    s: f64,
+) -> Result<PathPoint<P::Chart, N>, CorrectorFailure> {
+    let scale = problem.scales();
+    let sc = ScaledChart {
+        problem,
+        chart: a.chart,
+        scale,
+    };
+    let guess = crate::continuation::branch::hermite_point(a, b, s).x;
+    let tau_a = a.tangent.component_div(&scale);
+    let tau_a = tau_a / tau_a.norm();
+    let ya = a.x.component_div(&scale);
+    let mut stats = Stats::default();
+    let c = correct(
+        &sc,
+        settings,
+        &mut stats,
+        guess.component_div(&scale),
+        &ya,
+        &tau_a,
+        s - a.arclength,
+    )?;
+    let tau = tangent(&c.jac, &tau_a).ok_or(CorrectorFailure::SingularSystem { iteration: 0 })?;
+    Ok(PathPoint {
+        arclength: s,
+        chart: a.chart,
+        x: c.y.component_mul(&scale),
+        tangent: tau.component_mul(&scale),
+    })
 }
 
 /// The problem's scales, checked, and the settings and bounds against the start.

@@ -22,6 +22,7 @@ use crate::continuation::{FoldCondition, Record, Settings};
 use super::gap::Shape;
 use super::locus::{fold_locus, point_by_point, FoldSpec, LambdaFamily};
 use super::path::{path_run, recording, trace, PathRequest, Run};
+use super::spring;
 use super::{
     Conditions, Derived, Family, InputError, Locus, Model, ModelError, ModelFamily, ModelRef,
     Profile, Rgb, Sweep,
@@ -168,7 +169,7 @@ impl MeniscusModel {
             },
             None => {
                 let m = Meniscus::new(&d, self.geometry)?;
-                if record == Record::EventsOnly {
+                if record == Record::EventsOnly && request.springs.is_empty() {
                     let settings = recording(&request.settings, Record::EventsOnly);
                     let p0 = request.start_force / d.units.force;
                     let t = match m.direct_landmarks(&settings, p0) {
@@ -267,7 +268,8 @@ impl Model for MeniscusModel {
     fn lambda_family(&self, sweep: Sweep) -> bool {
         // The exact sphere adds ℓ/R, which only a humidity sweep leaves unchanged; the excluded
         // film adds h_m/z*, which every sweep changes.
-        self.excluded_film().is_none()
+        sweep != Sweep::Stiffness
+            && self.excluded_film().is_none()
             && (self.geometry == Geometry::Paraboloid || sweep == Sweep::RelativeHumidity)
     }
 
@@ -278,6 +280,18 @@ impl Model for MeniscusModel {
         values: &[f64],
         settings: &Settings,
     ) -> Result<Locus, ModelError> {
+        if sweep == Sweep::Stiffness {
+            let d = base.derive()?;
+            let mut locus = match self.excluded_film() {
+                Some(h) => match MeniscusWithFilm::new(&d, self.geometry, h)? {
+                    Some(m) => spring::locus(&m, &d, values, settings)?,
+                    None => point_by_point(self, base, sweep, values, settings)?,
+                },
+                None => spring::locus(&Meniscus::new(&d, self.geometry)?, &d, values, settings)?,
+            };
+            locus.warnings.extend(self.validity(&d));
+            return Ok(locus);
+        }
         let mut locus = if self.lambda_family(sweep) && !values.is_empty() {
             let first = sweep.derive(base, values[0])?;
             let model = Meniscus::new(&first, self.geometry)?;

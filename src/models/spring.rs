@@ -1,0 +1,758 @@
+//! Pull-off under a spring of finite stiffness (an AFM cantilever, an SFA spring):
+//! docs/physics.md, "Loading through a spring", (60)–(72).
+//!
+//! With the base at Z the spring holds F = k(Z − δ), so Z = δ + F/k; the path is stable under the
+//! spring while dZ/ds keeps the sign it had at the start (negative: the path runs towards
+//! detachment), and the sphere jumps at the first fold of Z after the start, dF/dδ = −k. In
+//! Maugis units Z̄ = Δ + P/k̄ with k̄ = k ℓ²/(πwR²). The jump is a fold of a linear combination
+//! of two coordinates, watched by the engine on every chart and across chart switches (where
+//! the rate changes sign at a corner, the jump is the corner itself: the meniscus model's D for
+//! πRp* ≤ k ≤ 2πRp*). Where no fold of Z comes before the path's end, the jump is the end (the
+//! bridge's rupture H) when the force vanishes there; a path that never separates (DMT, the
+//! rigid Lennard-Jones sphere) has no jump.
+//!
+//! The landing is the stable state at the same Z: on a later part of the path stable under the
+//! spring, or free (F = 0 at δ = Z) once Z is beyond the path's end. The energy the jump
+//! dissipates is the area between the path and the spring line F = k(Z − δ) from the landing to
+//! the jump, (69): W = ∫ [F(δ) − k(Z − δ)] dδ, integrated on each step's cubic Hermite
+//! interpolant (exact for it; error O(h⁴) in the step).
+
+use nalgebra::{SMatrix, SVector};
+
+use crate::continuation::{
+    combination_fold_condition, continuation, lens, split_parameter, with_parameter,
+    CoordinateBound, Direction, Event, EventAction, EventKind, EventSource, EventStatus, FnLens,
+    FoldCondition, FoldCurve, Heading, IndicatorId, Linear, NoIndicator, OneChart, Problem, Record,
+    Settings, Start, Stats, Watch, WatchKind,
+};
+
+use super::locus::{Locus, LocusEntry, LocusEvent};
+use super::path::{
+    path_run, recording, trace, Landmark, PathModel, PathRequest, Pulloffs, Trace, TracePoint,
+    APPROACH, FORCE, MAX_SPRINGS,
+};
+use super::{Derived, MaugisUnits, ModelError, SiState, State};
+
+/// A located fold of Z on the traced path (the engine's watch of spring `index`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WatchHit {
+    /// Which spring (its index in the request).
+    pub index: usize,
+    /// Scaled arclength.
+    pub arclength: f64,
+    /// The state.
+    pub state: State,
+    /// The chart's name.
+    pub chart: &'static str,
+    /// Located at a chart switch (a corner), not inside a chart.
+    pub at_switch: bool,
+    /// Refined by Newton to rounding level (else only bracketed).
+    pub converged: bool,
+}
+
+/// Where a jump lands.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Landing {
+    /// Out of contact and out of reach of the meniscus: F = 0 at δ = Z.
+    Free(State),
+    /// On a later part of the path that is stable under the spring (Hermite-interpolated).
+    Path(State),
+}
+
+impl Landing {
+    /// The landing state.
+    pub fn state(&self) -> State {
+        match self {
+            Landing::Free(s) | Landing::Path(s) => *s,
+        }
+    }
+}
+
+/// The jump under one spring, in Maugis units.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Jump {
+    /// The state just before the jump.
+    pub state: State,
+    /// Z̄ = Δ + P/k̄ there.
+    pub piezo: f64,
+    /// Where it lies: a landmark's label ("D", "H") or the segment ("C-D", "bridge").
+    pub at: String,
+    /// Where it lands.
+    pub landing: Option<Landing>,
+    /// The energy dissipated (units πwℓ²).
+    pub energy: Option<f64>,
+    /// Whether the jump point was refined to rounding level (or is a corner or the path's end).
+    pub converged: bool,
+    /// Scaled arclength of the jump on the path.
+    pub arclength: f64,
+}
+
+/// The outcome of one spring (Maugis units).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpringRun {
+    /// k̄.
+    pub kbar: f64,
+    /// The jump, if the sphere ever leaves.
+    pub jump: Option<Jump>,
+    /// The most tensile state on the part of the path stable under this spring.
+    pub min_force: Option<State>,
+    /// Why something is missing.
+    pub warnings: Vec<String>,
+}
+
+/// The same in SI.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpringPulloff {
+    /// k (N/m).
+    pub stiffness: f64,
+    /// The state just before the jump.
+    pub jump: Option<SiState>,
+    /// Z = δ + F/k at the jump (m).
+    pub piezo: Option<f64>,
+    /// Where the jump lies.
+    pub at: Option<String>,
+    /// Where it lands.
+    pub landing: Option<SiState>,
+    /// "free" or "path".
+    pub landing_on: Option<&'static str>,
+    /// F(landing) − F(jump) (N).
+    pub force_drop: Option<f64>,
+    /// δ(jump) − δ(landing) (m): how far the sphere jumps away.
+    pub jump_distance: Option<f64>,
+    /// The energy dissipated by the jump (J).
+    pub energy_dissipated: Option<f64>,
+    /// The most tensile force on the part of the path stable under this spring (N).
+    pub min_force: Option<f64>,
+    /// Whether the jump is located to rounding level.
+    pub converged: bool,
+}
+
+/// k̄ = k ℓ²/(πwR²) for k in N/m (units' force πwR and approach ℓ²/R).
+pub fn kbar(stiffness: f64, units: &MaugisUnits) -> f64 {
+    stiffness * units.approach / units.force
+}
+
+/// The rate of Z̄ along the path (sign only matters): k̄·dΔ/ds + dP/ds; negative where the path
+/// is stable under the spring (k̄ = 0: fixed load, ∞: fixed grips).
+pub fn z_rate(kbar: f64, rates: [f64; 2]) -> f64 {
+    if kbar.is_infinite() {
+        rates[1]
+    } else {
+        kbar * rates[1] + rates[0]
+    }
+}
+
+/// Whether a point with these rates is strictly stable under k̄ (a zero rate is marginal).
+pub fn stable(kbar: f64, rates: [f64; 2]) -> bool {
+    z_rate(kbar, rates) < 0.0
+}
+
+/// Three-point Gauss–Legendre nodes and weights on [0, 1].
+const GAUSS: [(f64, f64); 3] = [
+    (0.112_701_665_379_258_3, 5.0 / 18.0),
+    (0.5, 8.0 / 18.0),
+    (0.887_298_334_620_741_7, 5.0 / 18.0),
+];
+
+/// Cubic Hermite value and derivative of one coordinate on [a, b] at fraction t.
+fn hermite(va: f64, da: f64, vb: f64, db: f64, h: f64, t: f64) -> (f64, f64) {
+    let (t2, t3) = (t * t, t * t * t);
+    let v = va * (2.0 * t3 - 3.0 * t2 + 1.0)
+        + da * h * (t3 - 2.0 * t2 + t)
+        + vb * (-2.0 * t3 + 3.0 * t2)
+        + db * h * (t3 - t2);
+    let d = (va - vb) * (6.0 * t2 - 6.0 * t) / h
+        + da * (3.0 * t2 - 4.0 * t + 1.0)
+        + db * (3.0 * t2 - 2.0 * t);
+    (v, d)
+}
+
+/// ∫ [P − k̄(Z̄ − Δ)] (−dΔ/ds) ds over one step (the area between path and spring line as δ
+/// falls), on the step's cubic Hermite interpolant.
+fn step_area(a: &TracePoint, b: &TracePoint, kbar: f64, z: f64) -> f64 {
+    let h = b.arclength - a.arclength;
+    if !(h > 0.0) || a.chart != b.chart {
+        return 0.0;
+    }
+    GAUSS
+        .iter()
+        .map(|&(t, w)| {
+            let (p, _) = hermite(a.state.force, a.rates[0], b.state.force, b.rates[0], h, t);
+            let (d, dd) = hermite(
+                a.state.approach,
+                a.rates[1],
+                b.state.approach,
+                b.rates[1],
+                h,
+                t,
+            );
+            w * h * (p - kbar * (z - d)) * (-dd)
+        })
+        .sum()
+}
+
+/// The point of the path at arclength `s`, on the Hermite interpolant of the step around it.
+fn point_at(points: &[TracePoint], s: f64) -> Option<State> {
+    let k = points.partition_point(|p| p.arclength < s);
+    let (a, b) = (points.get(k.checked_sub(1)?)?, points.get(k)?);
+    let h = b.arclength - a.arclength;
+    if !(h > 0.0) {
+        return Some(b.state);
+    }
+    let t = (s - a.arclength) / h;
+    let lerp = |x: f64, y: f64| x + t * (y - x);
+    let (p, _) = hermite(a.state.force, a.rates[0], b.state.force, b.rates[0], h, t);
+    let (d, _) = hermite(
+        a.state.approach,
+        a.rates[1],
+        b.state.approach,
+        b.rates[1],
+        h,
+        t,
+    );
+    Some(State {
+        force: p,
+        contact_radius: lerp(a.state.contact_radius, b.state.contact_radius),
+        approach: d,
+        meniscus_radius: match (a.state.meniscus_radius, b.state.meniscus_radius) {
+            (Some(x), Some(y)) => Some(lerp(x, y)),
+            _ => None,
+        },
+    })
+}
+
+/// The label of where arclength `s` lies: a landmark there, else the segment between the
+/// landmarks around it on the first chart, else the chart's name.
+fn place(trace: &Trace, s: f64, chart: &'static str) -> String {
+    let first_chart = trace.points.first().map(|p| p.chart);
+    let near = |l: &&Landmark| (l.arclength - s).abs() <= 1e-12 * (1.0 + s.abs());
+    if let Some(l) = trace.landmarks.iter().skip(1).find(near) {
+        return l.label.to_string();
+    }
+    if Some(chart) != first_chart {
+        return chart.to_string();
+    }
+    let before = trace
+        .landmarks
+        .iter()
+        .rfind(|l| l.arclength < s)
+        .map_or("A", |l| l.label);
+    match trace.landmarks.iter().find(|l| l.arclength > s) {
+        Some(after) => format!("{before}-{}", after.label),
+        None => chart.to_string(),
+    }
+}
+
+/// The area ∫ [P − k̄(Z̄ − Δ)] (−dΔ) over the step from stored point `w` to the next (or to
+/// arclength `end` inside it), for k̄ and Z̄: what the dissipated energy sums.
+pub type StepArea<'a> = dyn Fn(usize, Option<f64>, f64, f64) -> f64 + 'a;
+
+/// The area over one step on its cubic Hermite interpolant (exact for the interpolant, O(h⁴)):
+/// for a trace without its typed points.
+pub fn hermite_area(points: &[TracePoint], w: usize, end: Option<f64>, kbar: f64, z: f64) -> f64 {
+    let (Some(a), Some(b)) = (points.get(w), points.get(w + 1)) else {
+        return 0.0;
+    };
+    match end.and_then(|s| point_at(points, s).map(|st| (s, st))) {
+        Some((s, state)) => step_area(
+            a,
+            &TracePoint {
+                arclength: s,
+                state,
+                ..*b
+            },
+            kbar,
+            z,
+        ),
+        None => step_area(a, b, kbar, z),
+    }
+}
+
+/// The spring `index` of stiffness k̄ on a traced path with its points; `area` integrates the
+/// dissipated energy over a step.
+pub fn analyse(trace: &Trace, kbar: f64, index: usize, area: &StepArea<'_>) -> SpringRun {
+    let points = &trace.points;
+    let mut warnings = Vec::new();
+    let hit = trace.hits.iter().find(|h| h.index == index);
+    let end = points.last();
+    // The jump: the first fold of Z, else the path's end where the force vanishes.
+    let jump = match (hit, end) {
+        (Some(h), _) => Some(Jump {
+            state: h.state,
+            piezo: h.state.approach + h.state.force / kbar,
+            at: place(trace, h.arclength, h.chart),
+            landing: None,
+            energy: None,
+            converged: h.converged || h.at_switch,
+            arclength: h.arclength,
+        }),
+        (None, Some(e)) if e.state.force.abs() <= 1e-9 => Some(Jump {
+            state: e.state,
+            piezo: e.state.approach + e.state.force / kbar,
+            at: place(trace, e.arclength, e.chart),
+            landing: None,
+            energy: None,
+            converged: true,
+            arclength: e.arclength,
+        }),
+        _ => {
+            warnings.push(
+                "no jump under this spring: the path is stable under it to its end (the sphere \
+                 never separates in this model)"
+                    .to_string(),
+            );
+            None
+        }
+    };
+    let min_force = {
+        let limit = jump.as_ref().map_or(f64::INFINITY, |j| j.arclength);
+        points
+            .iter()
+            .filter(|p| p.arclength <= limit)
+            .map(|p| p.state)
+            .chain(
+                trace
+                    .landmarks
+                    .iter()
+                    .filter(|l| l.arclength <= limit)
+                    .map(|l| l.state),
+            )
+            .min_by(|a, b| a.force.total_cmp(&b.force))
+    };
+    let jump = jump.map(|mut j| {
+        let (landing, energy) = land(points, kbar, &j, area);
+        if landing.is_none() {
+            warnings.push(
+                "the jump has no stable landing within the traced path (Z is not beyond its end)"
+                    .to_string(),
+            );
+        }
+        j.landing = landing;
+        j.energy = energy;
+        j
+    });
+    SpringRun {
+        kbar,
+        jump,
+        min_force,
+        warnings,
+    }
+}
+
+/// Where the jump `j` lands and the energy it dissipates.
+fn land(
+    points: &[TracePoint],
+    kbar: f64,
+    j: &Jump,
+    step_area: &StepArea<'_>,
+) -> (Option<Landing>, Option<f64>) {
+    let z = j.piezo;
+    let start = points.partition_point(|p| p.arclength < j.arclength);
+    let mut area = 0.0;
+    // The path's own points before the first one past the jump: the jump point itself is a
+    // stored point (events are), so the integral starts there.
+    for w in start..points.len().saturating_sub(1) {
+        let (a, b) = (&points[w], &points[w + 1]);
+        let (za, zb) = (
+            a.state.approach + a.state.force / kbar,
+            b.state.approach + b.state.force / kbar,
+        );
+        let crosses = (za - z) * (zb - z) < 0.0 || (zb == z && b.arclength > j.arclength);
+        if crosses && w > start && stable(kbar, a.rates) && stable(kbar, b.rates) {
+            // Landing on the path: bisection on the interpolant for Z = Z_jump.
+            let (mut lo, mut hi) = (a.arclength, b.arclength);
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                let s = point_at(points, mid).map_or(za, |s| s.approach + s.force / kbar);
+                if (s - z) * (za - z) > 0.0 {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            let state = point_at(points, hi).unwrap_or(b.state);
+            area += step_area(w, Some(hi), kbar, z);
+            return (Some(Landing::Path(state)), Some(area));
+        }
+        area += step_area(w, None, kbar, z);
+    }
+    // Free: past the path's end (F = 0 there), out to δ = Z along F = 0.
+    match points.last() {
+        Some(e) if e.state.force.abs() <= 1e-9 && z <= e.state.approach + 1e-12 => {
+            let d_end = e.state.approach;
+            // ∫ from Z to δ_end of [0 − k̄(Z − δ)] dδ = k̄ (δ_end − Z)²/2.
+            area += 0.5 * kbar * (d_end - z) * (d_end - z);
+            let state = State {
+                force: 0.0,
+                contact_radius: 0.0,
+                approach: z,
+                meniscus_radius: None,
+            };
+            (Some(Landing::Free(state)), Some(area))
+        }
+        _ => (None, None),
+    }
+}
+
+impl SpringRun {
+    /// In SI, for the spring of stiffness `stiffness` (N/m).
+    pub fn si(&self, stiffness: f64, units: &MaugisUnits) -> SpringPulloff {
+        let jump = self.jump.as_ref();
+        let state = jump.map(|j| j.state.si(units));
+        let landing = jump.and_then(|j| j.landing);
+        let landing_si = landing.map(|l| l.state().si(units));
+        let energy_unit = units.force * units.approach;
+        SpringPulloff {
+            stiffness,
+            jump: state,
+            piezo: jump.map(|j| units.approach_si(j.piezo)),
+            at: jump.map(|j| j.at.clone()),
+            landing: landing_si,
+            landing_on: landing.map(|l| match l {
+                Landing::Free(_) => "free",
+                Landing::Path(_) => "path",
+            }),
+            force_drop: match (state, landing_si) {
+                (Some(j), Some(l)) => Some(l.force - j.force),
+                _ => None,
+            },
+            jump_distance: match (state, landing_si) {
+                (Some(j), Some(l)) => Some(j.approach - l.approach),
+                _ => None,
+            },
+            energy_dissipated: jump.and_then(|j| j.energy).map(|e| e * energy_unit),
+            min_force: self.min_force.map(|s| units.force_si(s.force)),
+            converged: jump.is_some_and(|j| j.converged),
+        }
+    }
+}
+
+/// A path model pulled through a spring of stiffness k̄: the same curve, with the fold condition
+/// of Z̄ = Δ + P/k̄ as its indicator, so that the jump can be continued in ln k̄ by a fold curve
+/// like any other fold (the parameter enters only the condition).
+#[derive(Clone, Copy, Debug)]
+pub struct Sprung<Mo> {
+    /// The model.
+    pub model: Mo,
+    /// k̄ = k ℓ²/(πwR²).
+    pub kbar: f64,
+}
+
+/// The indicator of a [`Sprung`] model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum JumpCondition {
+    /// The fold condition of Z̄ (zero at the jump).
+    Jump,
+}
+
+impl IndicatorId for JumpCondition {}
+
+impl<Mo: PathModel<M, N>, const M: usize, const N: usize> Problem<M, N> for Sprung<Mo> {
+    type Chart = Mo::Chart;
+    type Indicator = JumpCondition;
+    fn coordinate_names(&self) -> [&'static str; N] {
+        self.model.coordinate_names()
+    }
+    fn residual(&self, chart: Mo::Chart, x: &SVector<f64, N>) -> SVector<f64, M> {
+        self.model.residual(chart, x)
+    }
+    fn jacobian(&self, chart: Mo::Chart, x: &SVector<f64, N>) -> SMatrix<f64, M, N> {
+        self.model.jacobian(chart, x)
+    }
+    fn evaluate(
+        &self,
+        chart: Mo::Chart,
+        x: &SVector<f64, N>,
+    ) -> (SVector<f64, M>, SMatrix<f64, M, N>) {
+        self.model.evaluate(chart, x)
+    }
+    fn scales(&self) -> SVector<f64, N> {
+        self.model.scales()
+    }
+    fn indicator(&self, chart: Mo::Chart, _: JumpCondition, x: &SVector<f64, N>) -> f64 {
+        combination_fold_condition(
+            &self.model.jacobian(chart, x),
+            &self.model.scales(),
+            &z_combination(self.kbar),
+        )
+    }
+}
+
+/// Z̄ = Δ + P/k̄ as a combination of the path coordinates.
+pub fn z_combination(kbar: f64) -> Linear {
+    Linear::plus(APPROACH, FORCE, 1.0 / kbar)
+}
+
+fn ln_kbar<Mo>(s: &Sprung<Mo>) -> f64 {
+    s.kbar.ln()
+}
+
+fn at_ln_kbar<Mo: Clone>(s: &Sprung<Mo>, v: f64) -> Sprung<Mo> {
+    Sprung {
+        model: s.model.clone(),
+        kbar: v.exp(),
+    }
+}
+
+/// The lens of ln k̄ on a [`Sprung`] model.
+pub type LnKbar<Mo> = FnLens<fn(&Sprung<Mo>) -> f64, fn(&Sprung<Mo>, f64) -> Sprung<Mo>>;
+
+/// The lens of ln k̄.
+pub fn ln_kbar_lens<Mo: Clone>() -> LnKbar<Mo> {
+    lens(
+        "ln_kbar",
+        ln_kbar::<Mo> as fn(&Sprung<Mo>) -> f64,
+        at_ln_kbar::<Mo> as fn(&Sprung<Mo>, f64) -> Sprung<Mo>,
+    )
+}
+
+/// The jump against the spring's stiffness, `stiffness` (N/m, any order): the jump continued as
+/// a fold curve in ln k̄ from the softest spring while it lies inside a chart, up to where it
+/// reaches the chart's end (the meniscus model's point contact D: reported as a locus event);
+/// the stiffnesses beyond, where the jump sits at a corner or at the path's end, by traced runs.
+pub fn locus<Mo, const M: usize, const N: usize, const M1: usize, const N1: usize>(
+    model: &Mo,
+    derived: &Derived,
+    stiffness: &[f64],
+    settings: &Settings,
+) -> Result<Locus, ModelError>
+where
+    Mo: PathModel<M, N> + Clone,
+    for<'c> FoldCurve<'c, Sprung<Mo>, LnKbar<Mo>, M, N>:
+        Problem<M1, N1, Chart = OneChart, Indicator = NoIndicator>,
+{
+    let units = &derived.units;
+    let empty = Locus {
+        entries: Vec::new(),
+        events: Vec::new(),
+        warnings: Vec::new(),
+        stats: Stats::default(),
+        continued: true,
+    };
+    let Some(&k_min) = stiffness.iter().min_by(|a, b| a.total_cmp(b)) else {
+        return Ok(empty);
+    };
+    let k_max = stiffness.iter().copied().fold(k_min, f64::max);
+    let (kb_min, kb_max) = (kbar(k_min, units), kbar(k_max, units));
+    // The softest spring's jump on the path, with its full coordinates.
+    let watched = Settings {
+        record: Record::EventsOnly,
+        watches: vec![Watch {
+            name: "spring",
+            kind: WatchKind::Fold(z_combination(kb_min)),
+            terminate: true,
+            direction: Direction::Rising,
+        }],
+        ..settings.clone()
+    };
+    let branch = continuation(model, &model.start(0.0)?, &watched)?;
+    let mut locus = Locus {
+        stats: branch.stats,
+        ..empty
+    };
+    let first = branch
+        .events
+        .iter()
+        .find(|e| matches!(e.source, EventSource::Watch { .. }));
+    // The fold curve of the jump, where the softest one lies inside a chart.
+    let mut covered: Option<(f64, f64)> = None;
+    let mut accepted: Vec<SVector<f64, N1>> = Vec::new();
+    let mut chart = None;
+    if let Some(e) = first.filter(|e| e.status == EventStatus::Converged) {
+        chart = Some(e.chart);
+        let sprung = Sprung {
+            model: model.clone(),
+            kbar: kb_min,
+        };
+        // The chart's own ends end the jump's curve too, a hair before them: at the meniscus's
+        // point contact every fold condition holds whatever k, so the jump's curve meets the
+        // line x = D there and would run on along it without crossing A = 0.
+        let scales = model.scales();
+        let ends: Vec<Event<OneChart, NoIndicator>> = model
+            .events(e.chart)
+            .iter()
+            .filter_map(|ev| match (ev.kind, ev.action) {
+                (EventKind::Crossing { coordinate, value }, action)
+                    if action != EventAction::Report =>
+                {
+                    let side = (e.x[coordinate] - value).signum();
+                    Some(Event::crossing(
+                        "jump reaches the end of its chart",
+                        coordinate,
+                        value + side * 1e-10 * scales[coordinate],
+                        EventAction::Terminate,
+                    ))
+                }
+                _ => None,
+            })
+            .collect();
+        let curve = FoldCurve::new(
+            &sprung,
+            ln_kbar_lens(),
+            e.chart,
+            FoldCondition::Indicator(JumpCondition::Jump),
+            1.0,
+            ends,
+        );
+        let (p0, p1) = (kb_min.ln(), kb_max.ln());
+        accepted.push(with_parameter(&e.x, p0));
+        if p1 > p0 {
+            let run = Settings {
+                record: Record::Points,
+                bounds: vec![CoordinateBound {
+                    coordinate: N,
+                    min: p0 - 1e-12,
+                    max: p1,
+                }],
+                ..settings.clone()
+            };
+            let start = Start {
+                chart: OneChart,
+                point: with_parameter(&e.x, p0),
+                fixed: N,
+                heading: Heading::increasing(N),
+            };
+            let b = continuation(&curve, &start, &run)?;
+            locus.stats += b.stats;
+            accepted = b.points.iter().map(|p| p.x).collect();
+            for ev in b.events.iter().filter(|ev| ev.name.starts_with("jump")) {
+                let (x, p) = split_parameter::<N, N1>(&ev.x);
+                let kb = p.exp();
+                locus.events.push(LocusEvent {
+                    name: ev.name,
+                    pulloff: "spring",
+                    value: kb * units.force / units.approach,
+                    lambda: derived.lambda,
+                    state: model.state(e.chart, &x).si(units),
+                });
+            }
+        }
+        covered = Some((p0, accepted.last().map_or(p0, |y| y[N])));
+        let trace_place = path_trace_place(model, settings, Some((e.arclength, e.chart)))?;
+        // Every requested stiffness on the curve, by Newton at its k̄.
+        for &k in stiffness {
+            let p = kbar(k, units).ln();
+            let Some((lo, hi)) = covered else { break };
+            if p < lo - 1e-12 || p > hi + 1e-12 {
+                continue;
+            }
+            let kk = accepted
+                .partition_point(|y| y[N] < p)
+                .clamp(1, accepted.len().max(2) - 1);
+            let guess = if accepted.len() == 1 {
+                accepted[0]
+            } else {
+                let (a, b) = (&accepted[kk - 1], &accepted[kk]);
+                let f = if b[N] != a[N] {
+                    (p - a[N]) / (b[N] - a[N])
+                } else {
+                    0.0
+                };
+                a + (b - a) * f
+            };
+            let (x0, _) = split_parameter::<N, N1>(&guess);
+            let x = curve.fold_at(&x0, p, settings, &mut locus.stats)?;
+            let state = model.state(e.chart, &x);
+            locus
+                .entries
+                .push(continued_entry(derived, k, state, &trace_place, true));
+        }
+        // And where the continuation landed (but at a requested value).
+        let requested: Vec<f64> = stiffness.iter().map(|&k| kbar(k, units).ln()).collect();
+        for y in &accepted {
+            let (x, p) = split_parameter::<N, N1>(y);
+            if requested
+                .iter()
+                .any(|&r| (r - p).abs() <= 1e-12 * r.abs().max(1.0))
+            {
+                continue;
+            }
+            let k = p.exp() * units.force / units.approach;
+            let state = model.state(e.chart, &x);
+            locus
+                .entries
+                .push(continued_entry(derived, k, state, &trace_place, false));
+        }
+    }
+    // The rest by traced runs, a batch of springs each.
+    let rest: Vec<f64> = stiffness
+        .iter()
+        .copied()
+        .filter(|&k| {
+            let p = kbar(k, units).ln();
+            covered.is_none_or(|(lo, hi)| p < lo - 1e-12 || p > hi + 1e-12)
+        })
+        .collect();
+    for batch in rest.chunks(MAX_SPRINGS) {
+        let request = PathRequest {
+            settings: settings.clone(),
+            start_force: 0.0,
+            springs: batch.to_vec(),
+        };
+        let run = path_run(model, derived, &request, Record::EventsOnly, Vec::new())?;
+        locus.stats += run.stats;
+        for s in run.springs {
+            locus.entries.push(LocusEntry {
+                value: s.stiffness,
+                derived: *derived,
+                pulloffs: Pulloffs::default(),
+                requested: true,
+                spring: Some(s),
+            });
+        }
+    }
+    if chart.is_none() && first.is_some_and(|e| e.status != EventStatus::Converged) {
+        locus.warnings.push(
+            "the softest spring's jump is not inside a chart (a corner or the path's end): \
+             every stiffness by a traced run"
+                .into(),
+        );
+    }
+    locus.entries.sort_by(|a, b| a.value.total_cmp(&b.value));
+    Ok(locus)
+}
+
+/// Where the softest spring's jump lies on the path ("C-D"), from a traced run.
+fn path_trace_place<Mo: PathModel<M, N>, const M: usize, const N: usize>(
+    model: &Mo,
+    settings: &Settings,
+    at: Option<(f64, Mo::Chart)>,
+) -> Result<String, ModelError> {
+    let t = trace(model, &recording(settings, Record::Points), 0.0)?;
+    Ok(match at {
+        Some((s, chart)) => place(&t, s, crate::continuation::Chart::name(chart)),
+        None => "A".into(),
+    })
+}
+
+/// A locus entry of the jump at stiffness `k` from the fold curve (landing and energy are not
+/// computed there: one-parameter runs give them).
+fn continued_entry(
+    derived: &Derived,
+    k: f64,
+    state: State,
+    at: &str,
+    requested: bool,
+) -> LocusEntry {
+    let units = &derived.units;
+    let si = state.si(units);
+    LocusEntry {
+        value: k,
+        derived: *derived,
+        pulloffs: Pulloffs::default(),
+        requested,
+        spring: Some(SpringPulloff {
+            stiffness: k,
+            jump: Some(si),
+            piezo: Some(si.approach + si.force / k),
+            at: Some(at.to_string()),
+            landing: None,
+            landing_on: None,
+            force_drop: None,
+            jump_distance: None,
+            energy_dissipated: None,
+            min_force: None,
+            converged: true,
+        }),
+    }
+}
