@@ -224,8 +224,9 @@ impl<'a, P: Problem<M, N>, L: Lens<P>, const M: usize, const N: usize> FoldCurve
         (a, r, norm)
     }
 
-    /// The fold at the fixed parameter `p`, by Newton on the N×N system [G(x; p); φ(x; p)] = 0
-    /// (the minimally augmented fold system) from `guess`. Converges when |G|, |φ| ≤
+    /// The fold at the fixed parameter `p`: the problem's own [`Problem::fold_point`] where it
+    /// has one, else Newton on the N×N system [G(x; p); φ(x; p)] = 0 (the minimally augmented
+    /// fold system) from `guess`. Converges when |G|, |φ| ≤
     /// `newton_tolerance` and the update has reached rounding level; fails after
     /// `max_newton_iterations + fold_extra_iterations` iterations.
     pub fn fold_at(
@@ -236,6 +237,12 @@ impl<'a, P: Problem<M, N>, L: Lens<P>, const M: usize, const N: usize> FoldCurve
         stats: &mut Stats,
     ) -> Result<SVector<f64, N>, ContinuationError> {
         let q = self.at(p);
+        if let Some(x) = q.fold_point(self.chart, self.condition, guess) {
+            if x.iter().all(|v| v.is_finite()) {
+                stats.residual_evaluations += 1;
+                return Ok(x);
+            }
+        }
         let scales = q.scales();
         let mut x = *guess;
         let fail =

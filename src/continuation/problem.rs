@@ -5,6 +5,8 @@ use std::fmt::Debug;
 
 use nalgebra::{SMatrix, SVector};
 
+use super::fold::FoldCondition;
+
 /// The charts of a problem: its smooth pieces, each with its own residual and events. A problem
 /// with one smooth piece uses [`OneChart`]; a problem with several defines an enum, so that a
 /// chart id can never be out of range.
@@ -306,6 +308,19 @@ pub trait Problem<const M: usize, const N: usize> {
         _chart: Self::Chart,
         _id: Self::Indicator,
         _x: &SVector<f64, N>,
+    ) -> Option<SVector<f64, N>> {
+        None
+    }
+
+    /// The problem's own solution of the fold `condition` on `chart` (a closed form, or a solve
+    /// built on one), to rounding level, near `guess` where it has several; `None` (the
+    /// default) lets the engine solve the fold system by Newton
+    /// ([`FoldCurve::fold_at`](super::FoldCurve::fold_at) asks this first).
+    fn fold_point(
+        &self,
+        _chart: Self::Chart,
+        _condition: FoldCondition<Self::Indicator>,
+        _guess: &SVector<f64, N>,
     ) -> Option<SVector<f64, N>> {
         None
     }

@@ -309,13 +309,15 @@ fn landmarks_of<'a, Mo: PathModel<M, N>, const M: usize, const N: usize>(
     located: impl Iterator<Item = (&'a str, f64, State)>,
 ) -> (Vec<Landmark>, Pulloffs<State>) {
     let specs = model.landmarks();
-    let mut landmarks = vec![Landmark {
+    // One allocation: the start and at most one of each landmark as a rule.
+    let mut landmarks = Vec::with_capacity(1 + specs.len());
+    landmarks.push(Landmark {
         label: "A",
         description: "start of the detachment path",
         roles: Roles::NONE,
         arclength: 0.0,
         state: start,
-    }];
+    });
     for (event, arclength, state) in located {
         if let Some(spec) = specs.iter().find(|s| s.event == event) {
             landmarks.push(Landmark {

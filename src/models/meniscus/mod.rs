@@ -4,9 +4,13 @@
 //!
 //! - `params`: the equations shared by both variants (and by Bradley's and Grobelny's models).
 //! - `plain`: the model without film exclusion, (P, A, Δ, u), and its direct pull-off route.
+//! - `angle`: the paraboloid's fold C and zero-load point A in closed form in θ = atan2(u, A),
+//!   from the first guesses of `fold_fit` (written by scripts/fold_fit.py).
 //! - `film`: the model with the film excluded, (P, A, Δ, u, u_m).
 
+mod angle;
 mod film;
+mod fold_fit;
 mod params;
 mod plain;
 

@@ -9,13 +9,12 @@
 //! fold of Δ on the bridge (u → 0), where the bridge ruptures.
 
 use std::f64::consts::{FRAC_PI_2, PI};
-use std::sync::OnceLock;
 
 use nalgebra::{vector, SMatrix, SVector};
 
 use crate::continuation::{
-    continuation, lens, solve_at, with_parameter, Chart, ChartEntry, CoordinateBound, Direction,
-    Event, EventAction, FnLens, FoldCondition, FoldCurve, Heading, Problem, Record, Settings,
+    lens, solve_at, Chart, ChartEntry, Direction,
+    Event, EventAction, FnLens, FoldCondition, FoldCurve, Heading, Problem, Settings,
     Start, Stats,
 };
 use crate::models::gap::Shape;
@@ -196,10 +195,16 @@ impl Meniscus {
     }
 }
 
-/// The contact radius and meniscus width at zero load (point A).
+/// The contact radius and meniscus width at zero load (point A): for the paraboloid the closed
+/// form in θ, else Newton on the branch from it (or from the asymptotes' guess).
 fn zero_load_contact(p: &Params) -> Option<(f64, f64)> {
-    p.contact_newton(0.0, zero_load_guess(p.lambda)).or_else(|| {
-        let a0 = p.stable_contact(0.0, zero_load_guess(p.lambda)).ok()?;
+    let paraboloid = super::angle::zero_load(p.lambda, &mut 0);
+    if p.shape.sphere_slenderness.is_none() && paraboloid.is_some() {
+        return paraboloid;
+    }
+    let guess = paraboloid.map_or_else(|| zero_load_guess(p.lambda), |(a, _)| a);
+    p.contact_newton(0.0, guess).or_else(|| {
+        let a0 = p.stable_contact(0.0, guess).ok()?;
         Some((a0, p.edge(a0, 1.0)?))
     })
 }
@@ -255,6 +260,32 @@ impl Problem<3, 4> for Meniscus {
 
     fn indicator(&self, _: MeniscusChart, _: Slope, x: &SVector<f64, 4>) -> f64 {
         self.p.fold_indicator(x[RADIUS], &[(x[WIDTH], 1.0)])
+    }
+
+    /// The paraboloid's folds in closed form: C (dP/dΔ = 0 on the contact chart) by
+    /// its closed form in θ = atan2(u, A), H (the fold of Δ on the bridge) at u = 0, Δ = −z̄*, P = 0.
+    fn fold_point(
+        &self,
+        chart: MeniscusChart,
+        condition: FoldCondition<Slope>,
+        _guess: &SVector<f64, 4>,
+    ) -> Option<SVector<f64, 4>> {
+        if self.p.shape.sphere_slenderness.is_some() {
+            return None;
+        }
+        match (chart, condition) {
+            (MeniscusChart::Contact, FoldCondition::Indicator(Slope::Load)) => {
+                let (a, u) = super::angle::fold(self.p.lambda, &mut 0)?;
+                let pf = a * a * a - 0.5 * PI * self.p.lambda * u * u;
+                Some(vector![pf, a, a * a, u])
+            }
+            (MeniscusChart::Bridge, FoldCondition::Tangent(l))
+                if l == crate::continuation::Linear::coordinate(APPROACH) =>
+            {
+                Some(vector![0.0, 0.0, -self.p.zbar, 0.0])
+            }
+            _ => None,
+        }
     }
 
     fn enter_chart(
@@ -317,94 +348,34 @@ pub(super) fn meniscus_state<const N: usize>(in_contact: bool, x: &SVector<f64, 
         force: x[FORCE],
         contact_radius: a,
         approach: x[APPROACH],
-        meniscus_radius: Some(a.hypot(x[WIDTH])),
+        meniscus_radius: Some(radius_of(a, x[WIDTH])),
     }
 }
 
-/// Decades of λ the fold table covers: [10^FIRST_DECADE, 10^(FIRST_DECADE + DECADES)].
-const FIRST_DECADE: i32 = -7;
-const DECADES: usize = 14;
-
-/// The meniscus fold C over one decade of λ, [10^k, 10^(k+1)], traced by fold continuation from
-/// a model built at its lower end, the first time a run needs it (once per process, whatever
-/// the caller's settings: it only supplies first guesses): rows (ln λ, P, A, Δ, u) in
-/// increasing ln λ.
-fn fold_table(decade: i32) -> Option<&'static [[f64; 5]]> {
-    static TABLES: [OnceLock<Option<Vec<[f64; 5]>>>; DECADES] =
-        [const { OnceLock::new() }; DECADES];
-    let slot = usize::try_from(decade - FIRST_DECADE)
-        .ok()
-        .filter(|&i| i < DECADES)?;
-    TABLES[slot]
-        .get_or_init(|| {
-            let settings = Settings {
-                ds: 0.02,
-                ds_max: 0.05,
-                ..Settings::default()
-            };
-            let (lo, hi) = (10f64.powi(decade).ln(), 10f64.powi(decade + 1).ln());
-            let m = Meniscus::with_lambda(lo.exp()).ok()?;
-            let quiet = Settings {
-                record: Record::EventsOnly,
-                ..settings.clone()
-            };
-            let st = m.start(0.0).ok()?;
-            let path = continuation(&m, &st, &quiet).ok()?;
-            let c = path.events_named("C").next()?.x;
-            let curve = FoldCurve::new(
-                &m,
-                Meniscus::ln_lambda(),
-                MeniscusChart::Contact,
-                FoldCondition::Indicator(Slope::Load),
-                1.0,
-                vec![],
-            );
-            let run = Settings {
-                bounds: vec![CoordinateBound {
-                    coordinate: 4,
-                    min: lo - 1e-9,
-                    max: hi,
-                }],
-                ..settings
-            };
-            let start = Start {
-                chart: crate::continuation::OneChart,
-                point: with_parameter(&c, lo),
-                fixed: 4,
-                heading: Heading::increasing(4),
-            };
-            let b = continuation(&curve, &start, &run).ok()?;
-            let rows: Vec<[f64; 5]> = b
-                .points
-                .iter()
-                .map(|p| [p.x[4], p.x[0], p.x[1], p.x[2], p.x[3]])
-                .collect();
-            (rows.len() > 1).then_some(rows)
-        })
-        .as_deref()
+/// √(A² + u²): the plain square root of the sum where it cannot overflow (hypot costs 4× as
+/// much), hypot beyond.
+pub(super) fn radius_of(a: f64, u: f64) -> f64 {
+    if a.abs() < 1e150 && u.abs() < 1e150 {
+        (a * a + u * u).sqrt()
+    } else {
+        a.hypot(u)
+    }
 }
 
 impl Meniscus {
-    /// C, D and H without the path: C by Newton on the fold system [G; dP/dΔ] = 0 at this λ from
-    /// a first guess interpolated in a fold table (traced once per process and decade of λ), D
-    /// by Newton at A = 0 on the contact chart, H by Newton on the bridge's fold system (whose
-    /// solution, a₁ = 0 and δ = −z*, it reaches at once). `None` where that fails (λ outside
-    /// the table, a fold off the stable branch): the caller then traces the path.
-    pub fn direct_landmarks(&self, settings: &Settings, start_force: f64) -> Option<Trace> {
-        let ln_lambda = self.p.lambda.ln();
-        let table = fold_table(self.p.lambda.log10().floor() as i32)?;
-        // λ at the very ends of its decade (10^k itself) interpolates from the end rows.
-        let (first, last) = (table[0][0], table[table.len() - 1][0]);
-        if !(ln_lambda >= first - 1e-6 && ln_lambda <= last + 1e-6) {
-            return None;
+    /// The fold C at this λ, (P, A, Δ, u): for the paraboloid the closed form in θ
+    /// (the `angle` module), else Newton on the fold system [G; dP/dΔ] = 0 from the
+    /// paraboloid's fold at the same λ. `None` where that fails or lands off the stable branch.
+    fn fold_c(&self, settings: &Settings, stats: &mut Stats) -> Option<SVector<f64, 4>> {
+        let mut iterations = 0;
+        let (a, u) = super::angle::fold(self.p.lambda, &mut iterations)?;
+        stats.newton_iterations += iterations;
+        stats.residual_evaluations += iterations;
+        let pl = PI * self.p.lambda;
+        let c = vector![a * a * a - 0.5 * pl * u * u, a, a * a, u];
+        if self.p.shape.sphere_slenderness.is_none() {
+            return Some(c);
         }
-        let k = table
-            .partition_point(|r| r[0] < ln_lambda)
-            .clamp(1, table.len() - 1);
-        let (r0, r1) = (&table[k - 1], &table[k]);
-        let f = (ln_lambda - r0[0]) / (r1[0] - r0[0]);
-        let guess = SVector::<f64, 4>::from_fn(|i, _| r0[i + 1] + f * (r1[i + 1] - r0[i + 1]));
-        let mut stats = Stats::default();
         let load = FoldCurve::new(
             self,
             Meniscus::ln_lambda(),
@@ -413,34 +384,61 @@ impl Meniscus {
             1.0,
             vec![],
         );
-        let c = load.fold_at(&guess, ln_lambda, settings, &mut stats).ok()?;
+        let c = load
+            .fold_at(&c, self.p.lambda.ln(), settings, stats)
+            .ok()?;
         // The fold of the stable branch: between the point contact and the zero-load state.
-        if !(c[RADIUS] > 0.0 && c[RADIUS] < self.zero_load.0 && c[WIDTH] > 0.0) {
-            return None;
-        }
-        let u_d = self.p.bridge_width(0.0, 1.0);
-        let d_guess = vector![-0.5 * PI * self.p.lambda * u_d * u_d, 0.0, 0.0, u_d];
-        let d = solve_at(
-            self,
-            MeniscusChart::Contact,
-            &d_guess,
-            RADIUS,
-            0.0,
-            settings,
-            &mut stats,
-        )
-        .ok()?;
-        let grips = FoldCurve::new(
-            self,
-            Meniscus::ln_lambda(),
-            MeniscusChart::Bridge,
-            FoldCondition::coordinate(APPROACH),
-            1.0,
-            vec![],
-        );
-        let h_guess = vector![0.0, 0.0, -self.p.zbar, 0.0];
-        let h = grips.fold_at(&h_guess, ln_lambda, settings, &mut stats).ok()?;
-        let start = self.start(start_force).ok()?.point;
+        (c[RADIUS] > 0.0 && c[RADIUS] < self.zero_load.0 && c[WIDTH] > 0.0).then_some(c)
+    }
+
+    /// C, D and H without the path: C by the closed form in θ (the exact sphere: Newton on the
+    /// fold system from it); D, the point contact, and H,
+    /// where the bridge ruptures, from the bridge's closed forms ((27)–(28): D at A = 0, Δ = 0,
+    /// u² = 2z̄*, P = −(πλ/2)u² = −2; H at u = 0, Δ = −z̄*, P = 0), the exact sphere's by Newton
+    /// on the contact chart at A = 0 and on the bridge's fold system. `None` where that fails:
+    /// the caller then traces the path.
+    pub fn direct_landmarks(&self, settings: &Settings, start_force: f64) -> Option<Trace> {
+        let mut stats = Stats::default();
+        let c = self.fold_c(settings, &mut stats)?;
+        let (d, h) = if self.p.shape.sphere_slenderness.is_none() {
+            let u2 = 2.0 * self.p.zbar;
+            (
+                vector![-0.5 * PI * self.p.lambda * u2, 0.0, 0.0, u2.sqrt()],
+                vector![0.0, 0.0, -self.p.zbar, 0.0],
+            )
+        } else {
+            let u_d = self.p.bridge_width(0.0, 1.0);
+            let d_guess = vector![-0.5 * PI * self.p.lambda * u_d * u_d, 0.0, 0.0, u_d];
+            let d = solve_at(
+                self,
+                MeniscusChart::Contact,
+                &d_guess,
+                RADIUS,
+                0.0,
+                settings,
+                &mut stats,
+            )
+            .ok()?;
+            let grips = FoldCurve::new(
+                self,
+                Meniscus::ln_lambda(),
+                MeniscusChart::Bridge,
+                FoldCondition::coordinate(APPROACH),
+                1.0,
+                vec![],
+            );
+            let h_guess = vector![0.0, 0.0, -self.p.zbar, 0.0];
+            let h = grips
+                .fold_at(&h_guess, self.p.lambda.ln(), settings, &mut stats)
+                .ok()?;
+            (d, h)
+        };
+        let start = if start_force == 0.0 {
+            let (a, u) = self.zero_load;
+            vector![0.0, a, a * a, u]
+        } else {
+            self.start(start_force).ok()?.point
+        };
         Some(direct_trace(
             self,
             self.state(MeniscusChart::Contact, &start),
