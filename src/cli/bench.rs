@@ -249,7 +249,15 @@ pub fn run(quick: bool, mut progress: impl FnMut(&str)) -> Report {
     for &tol in tolerances {
         for (task, store) in [("path", true), ("pulloff", false)] {
             let s = settings_for(tol, store);
-            let err = trace(&Jkr, &s, 0.0)
+            // The pull-off-only run is the model's direct route, as `pulloff run` takes it.
+            let jkr = |s: &Settings| {
+                if store {
+                    trace(&Jkr, s, 0.0)
+                } else {
+                    Jkr.direct_landmarks(0.0)
+                }
+            };
+            let err = jkr(&s)
                 .map(|t| {
                     pulloff_error(
                         t.pulloffs.fixed_load,
@@ -260,7 +268,7 @@ pub fn run(quick: bool, mut progress: impl FnMut(&str)) -> Report {
                 .unwrap_or(f64::INFINITY);
             let seconds = median_seconds(
                 || {
-                    let _ = std::hint::black_box(trace(&Jkr, &s, 0.0));
+                    let _ = std::hint::black_box(jkr(&s));
                 },
                 batches,
             );
@@ -434,6 +442,12 @@ fn us(s: f64) -> String {
     format!("{:.2}", s * 1e6)
 }
 
+/// Issue 15's targets (seconds): about 35,000, 2,500 and 700,000 instructions on the bench
+/// machine (callgrind counts: scripts/count_instructions.sh).
+const PATH_TARGET: f64 = 5e-6;
+const PULLOFF_TARGET: f64 = 0.3e-6;
+const LOCUS_TARGET: f64 = 0.1e-3;
+
 /// The issue's targets against the measurements: for each task the fastest tolerance of the
 /// ladder whose landmarks are within 1e-9, and the grid baseline's time to reach that accuracy
 /// as a multiple of the pull-off run's.
@@ -458,22 +472,23 @@ pub fn targets(report: &Report) -> String {
     cases.dedup();
     for case in &cases {
         if let Some(r) = at("meniscus", case, "path") {
-            let ok = r.seconds <= 20e-6 && r.error <= 1e-9;
+            let ok = r.seconds <= PATH_TARGET && r.error <= 1e-9;
             md.push_str(&format!(
-                "| full path A-C-D-H, C/D/H to 1e-9: <= 20 us | {case} | {} us | {:.1e} | {} ({:.2}x the target) |\n",
+                "| full path A-C-D-H, C/D/H to 1e-9: <= 5 us | {case} | {} us | {:.1e} | {} ({:.2}x the target) |\n",
                 us(r.seconds),
                 r.error,
                 verdict(ok),
-                r.seconds / 20e-6
+                r.seconds / PATH_TARGET
             ));
         }
         if let Some(r) = at("meniscus", case, "pulloff") {
-            let ok = r.seconds <= 3e-6 && r.error <= 1e-9;
+            let ok = r.seconds <= PULLOFF_TARGET && r.error <= 1e-9;
             md.push_str(&format!(
-                "| pull-off only (C and H) to 1e-9: <= 3 us | {case} | {} us | {:.1e} | {} |\n",
+                "| pull-off only (C, D and H) to 1e-9: <= 0.3 us | {case} | {} us | {:.1e} | {} ({:.2}x the target) |\n",
                 us(r.seconds),
                 r.error,
-                verdict(ok)
+                verdict(ok),
+                r.seconds / PULLOFF_TARGET
             ));
             let grid = report
                 .baseline
@@ -502,11 +517,12 @@ pub fn targets(report: &Report) -> String {
         .min_by(|a, b| a.seconds.total_cmp(&b.seconds))
     {
         md.push_str(&format!(
-            "| locus of 1,000 RH to 1e-9: <= 5 ms | {} | {:.3} ms | {:.1e} | {} |\n",
+            "| locus of 1,000 RH to 1e-9: <= 0.1 ms | {} | {:.3} ms | {:.1e} | {} ({:.2}x the target) |\n",
             r.case,
             r.seconds * 1e3,
             r.error,
-            verdict(r.seconds <= 5e-3 && r.error <= 1e-9)
+            verdict(r.seconds <= LOCUS_TARGET && r.error <= 1e-9),
+            r.seconds / LOCUS_TARGET
         ));
     }
     md

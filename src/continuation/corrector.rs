@@ -197,16 +197,20 @@ pub(crate) fn polish<P: Problem<M, N>, const M: usize, const N: usize>(
     best
 }
 
-/// Newton on the square system [G(y); φ(y)] = 0 from `y0`, φ's gradient by forward differences
-/// (exact for a coordinate): the located event to rounding level, whatever the arclength scale
+/// Newton on the square system [G(y); φ(y)] = 0 from `y0`, φ's gradient from `gradient` where
+/// it answers, else by forward differences (exact for a coordinate): the located event to rounding level, whatever the arclength scale
 /// of the step that bracketed it. Returns the best point and its residual max-norm (of G and
 /// φ together); `None` if no point could be evaluated.
+// The condition, its gradient and how to difference it are three views of one φ: kept apart so
+// that each event kind passes only what it has.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn refine<P: Problem<M, N>, const M: usize, const N: usize>(
     chart: &ScaledChart<'_, P, M, N>,
     iterations: usize,
     stats: &mut Stats,
     y0: SVector<f64, N>,
     phi: &dyn Fn(&SVector<f64, N>, &SMatrix<f64, M, N>) -> f64,
+    gradient: &dyn Fn(&SVector<f64, N>) -> Option<SVector<f64, N>>,
     coordinate: Option<usize>,
     needs_jacobian: bool,
 ) -> Option<(Corrected<M, N>, f64)> {
@@ -237,13 +241,19 @@ pub(crate) fn refine<P: Problem<M, N>, const M: usize, const N: usize>(
         }
         let mut a = [[0.0; N]; N];
         let mut rhs = [0.0; N];
+        let known = if coordinate.is_none() {
+            gradient(&y)
+        } else {
+            None
+        };
         for j in 0..N {
             for i in 0..M {
                 a[j][i] = jac[(i, j)];
             }
-            a[j][M] = match coordinate {
-                Some(k) => f64::from(u8::from(j == k)),
-                None => {
+            a[j][M] = match (coordinate, &known) {
+                (Some(k), _) => f64::from(u8::from(j == k)),
+                (None, Some(g)) => g[j],
+                (None, None) => {
                     // Relative to the coordinate itself: a fold can sit at A ~ 1e-8 of its scale.
                     let h = sqrt_eps * y[j].abs().max(1e-12);
                     let mut up = y;

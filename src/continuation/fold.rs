@@ -182,6 +182,15 @@ impl<'a, P: Problem<M, N>, L: Lens<P>, const M: usize, const N: usize> FoldCurve
         }
     }
 
+    /// ∂φ/∂x where the problem knows it (an indicator with its
+    /// [`Problem::indicator_gradient`]); `None`: the caller differences φ.
+    fn condition_gradient(&self, q: &P, x: &SVector<f64, N>) -> Option<SVector<f64, N>> {
+        match self.condition {
+            FoldCondition::Indicator(id) => q.indicator_gradient(self.chart, id, x),
+            FoldCondition::Tangent(_) => None,
+        }
+    }
+
     fn location(&self, x: &SVector<f64, N>, p: f64) -> Location {
         Location {
             chart: "fold",
@@ -205,16 +214,22 @@ impl<'a, P: Problem<M, N>, L: Lens<P>, const M: usize, const N: usize> FoldCurve
         let phi = self.condition_value(q, x);
         let scales = q.scales();
         let sqrt_eps = f64::EPSILON.sqrt();
+        let gradient = self.condition_gradient(q, x);
         let mut a = [[0.0; N]; N];
         let mut r = [0.0; N];
         for j in 0..N {
             for i in 0..M {
                 a[j][i] = gx[(i, j)];
             }
-            let h = sqrt_eps * x[j].abs().max(scales[j]);
-            let mut up = *x;
-            up[j] += h;
-            a[j][M] = (self.condition_value(q, &up) - phi) / (up[j] - x[j]);
+            a[j][M] = match &gradient {
+                Some(g) => g[j],
+                None => {
+                    let h = sqrt_eps * x[j].abs().max(scales[j]);
+                    let mut up = *x;
+                    up[j] += h;
+                    (self.condition_value(q, &up) - phi) / (up[j] - x[j])
+                }
+            };
         }
         for i in 0..M {
             r[i] = g[i];
@@ -349,13 +364,19 @@ impl<'a, P: Problem<M, N>, L: Lens<P>, const M: usize, const N: usize> FoldCurve
             }
             out[(i, N)] = gp[i];
         }
+        let gradient = self.condition_gradient(&q, &x);
         for j in 0..N {
-            let h = cbrt_eps * x[j].abs().max(scales[j]);
-            let (mut up, mut down) = (x, x);
-            up[j] += h;
-            down[j] -= h;
-            out[(M, j)] = (self.condition_value(&q, &up) - self.condition_value(&q, &down))
-                / (up[j] - down[j]);
+            out[(M, j)] = match &gradient {
+                Some(g) => g[j],
+                None => {
+                    let h = cbrt_eps * x[j].abs().max(scales[j]);
+                    let (mut up, mut down) = (x, x);
+                    up[j] += h;
+                    down[j] -= h;
+                    (self.condition_value(&q, &up) - self.condition_value(&q, &down))
+                        / (up[j] - down[j])
+                }
+            };
         }
         out[(M, N)] =
             (self.condition_value(&qu, &x) - self.condition_value(&qd, &x)) / ((p + hp) - (p - hp));

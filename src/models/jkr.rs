@@ -11,12 +11,14 @@ use serde::Deserialize;
 
 use crate::continuation::{
     lens, Event, EventAction, FoldCondition, Heading, NoIndicator, OneChart, Problem, Record,
-    Settings, Start,
+    Settings, Start, Stats,
 };
 
 use super::gap::hertz_gap;
 use super::locus::{fold_locus, FoldSpec, LambdaFamily};
-use super::path::{path_run, stable_root, LandmarkSpec, PathModel, PathRequest, Roles, Run};
+use super::path::{
+    direct_trace, path_run, stable_root, LandmarkSpec, PathModel, PathRequest, Roles, Run, Trace,
+};
 use super::{
     Conditions, Family, InputError, Locus, Model, ModelError, ModelFamily, ModelRef, Profile,
     Rgb, State, Sweep,
@@ -105,6 +107,39 @@ impl Problem<2, 3> for Jkr {
     }
 }
 
+impl Jkr {
+    /// The landmarks without the path, from their closed forms: the fixed-load fold at
+    /// A³ = 3/2 (P = −3/2), the fixed-grips fold at A³ = 1/6 (P = −5/6), the end at A = 0; and
+    /// the start on the stable branch at `start_force` (Maugis units).
+    pub fn direct_landmarks(&self, start_force: f64) -> Result<Trace, ModelError> {
+        // The branch equations evaluated: the start's root search, then each landmark.
+        let evaluations = std::cell::Cell::new(0);
+        let force = |a: f64| {
+            evaluations.set(evaluations.get() + 1);
+            Some(Jkr::force(a))
+        };
+        let a0 = stable_root(start_force, force, 1.0).map_err(|source| ModelError::Branch {
+            force: start_force,
+            source,
+        })?;
+        let state = |a: f64| {
+            evaluations.set(evaluations.get() + 1);
+            self.state(OneChart, &vector![Jkr::force(a), a.sqrt(), Jkr::approach(a)])
+        };
+        let start = state(a0);
+        let located = [
+            ("fixed load", state(1.5f64.cbrt())),
+            ("fixed grips", state(6f64.cbrt().recip())),
+            ("end", state(0.0)),
+        ];
+        let stats = Stats {
+            residual_evaluations: evaluations.get(),
+            ..Stats::default()
+        };
+        Ok(direct_trace(self, start, &located, stats))
+    }
+}
+
 impl PathModel<2, 3> for Jkr {
     fn start(&self, force: f64) -> Result<Start<OneChart, 3>, ModelError> {
         let a = stable_root(force, |a| Some(Jkr::force(a)), 1.0)
@@ -167,8 +202,11 @@ impl Model for JkrModel {
         path_run(&Jkr, &conditions.derive()?, request, Record::Points, Vec::new())
     }
 
+    /// The closed forms (docs/physics.md (44)): no path is traced.
     fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
-        path_run(&Jkr, &conditions.derive()?, request, Record::EventsOnly, Vec::new())
+        let d = conditions.derive()?;
+        let t = Jkr.direct_landmarks(request.start_force / d.units.force)?;
+        Ok(Run::from_trace(&d, t, Vec::new()))
     }
 
     fn profile(&self, conditions: &Conditions, force: f64) -> Result<Profile, ModelError> {

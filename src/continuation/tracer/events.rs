@@ -94,6 +94,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
                         &mut stats,
                         h.y,
                         &|y, _| y[coordinate] - v,
+                        &|_| None,
                         Some(coordinate),
                         false,
                     )
@@ -106,6 +107,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
                         &mut stats,
                         h.y,
                         &|_, j| fold_condition(j, &c),
+                        &|_| None,
                         None,
                         true,
                     )
@@ -116,6 +118,12 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
                     &mut stats,
                     h.y,
                     &|y, _| problem.indicator(chart, id, &y.component_mul(&scale)),
+                    // ∂φ/∂y = ∂φ/∂x · scale.
+                    &|y| {
+                        problem
+                            .indicator_gradient(chart, id, &y.component_mul(&scale))
+                            .map(|g| g.component_mul(&scale))
+                    },
                     None,
                     false,
                 ),

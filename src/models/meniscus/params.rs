@@ -281,6 +281,36 @@ impl Params {
         self.slope(a, edges) / (1.5 * (a * a + b * b).sqrt())
     }
 
+    /// The gradient in (A, u) of [`Params::fold_indicator`] with one meniscus edge, for the
+    /// paraboloid (`None` for the exact sphere), from f's second derivatives, which need no
+    /// second arctangent: with g₁ = f_A/A, g₂ = f_u and c² = A² + u², ∂g₁/∂A = 4u³/c⁴,
+    /// ∂g₁/∂u = −4Au²/c⁴, ∂g₂/∂A = −4A²u²/c⁴, ∂g₂/∂u = g₂/u + 4A³u/c⁴.
+    pub fn fold_indicator_gradient(&self, a: f64, u: f64) -> Option<[f64; 2]> {
+        if self.shape.sphere_slenderness.is_some() || !(u > 0.0) {
+            return None;
+        }
+        let g = self.shape.contact_gap(a, u);
+        let (g1, g2) = (g.d_a_over_a, g.d_u);
+        let c2 = a * a + u * u;
+        let c4 = c2 * c2;
+        let g1a = 4.0 * u * u * u / c4;
+        let g1u = -4.0 * a * u * u / c4;
+        let g2a = -4.0 * a * a * u * u / c4;
+        let g2u = g2 / u + 4.0 * a * a * a * u / c4;
+        let k = 0.5 * PI * self.lambda;
+        let slope = 1.5 * a + k * u * g1 / g2;
+        let slope_a = 1.5 + k * u * (g1a * g2 - g1 * g2a) / (g2 * g2);
+        let slope_u = k * (g1 / g2 + u * (g1u * g2 - g1 * g2u) / (g2 * g2));
+        let b = PI * self.lambda / 3.0;
+        let r = (a * a + b * b).sqrt();
+        let size = 1.5 * r;
+        let grad = [
+            (slope_a * size - slope * 1.5 * a / r) / (size * size),
+            slope_u / size,
+        ];
+        grad.iter().all(|v| v.is_finite()).then_some(grad)
+    }
+
     /// Bridge from the apex height: u such that height(u²) − Δ = level·z̄*.
     pub fn bridge_width(&self, delta: f64, level: f64) -> f64 {
         // Paraboloid: u² = 2(Δ + level z̄*); the sphere adds a small excess, solved by Newton.
@@ -294,3 +324,29 @@ impl Params {
     }
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_fold_indicator_gradient_matches_differences() {
+        for lambda in [1e-4, 0.05, 0.7, 3.0, 200.0] {
+            let p = Params {
+                lambda,
+                zbar: 2.0 / (PI * lambda),
+                shape: Shape::PARABOLOID,
+            };
+            for (a, u) in [(0.0, 2.0), (1e-3, 1.5), (0.3, 0.9), (1.2, 0.3), (2.0, 0.05)] {
+                let phi = |a: f64, u: f64| p.fold_indicator(a, &[(u, 1.0)]);
+                let [ga, gu] = p.fold_indicator_gradient(a, u).unwrap();
+                // Steps on the scales the indicator varies on: A against πλ/3, u against itself.
+                let (ha, hu) = (1e-5 * (a + PI * lambda / 3.0), 1e-6 * u);
+                let fa = (phi(a + ha, u) - phi(a - ha, u)) / (2.0 * ha);
+                let fu = (phi(a, u + hu) - phi(a, u - hu)) / (2.0 * hu);
+                assert!((ga - fa).abs() < 1e-6 * (1.0 + fa.abs()), "{lambda} {a} {u}: {ga} {fa}");
+                assert!((gu - fu).abs() < 1e-6 * (1.0 + fu.abs()), "{lambda} {a} {u}: {gu} {fu}");
+            }
+        }
+    }
+}

@@ -262,6 +262,19 @@ impl Problem<3, 4> for Meniscus {
         self.p.fold_indicator(x[RADIUS], &[(x[WIDTH], 1.0)])
     }
 
+    fn indicator_gradient(
+        &self,
+        chart: MeniscusChart,
+        _: Slope,
+        x: &SVector<f64, 4>,
+    ) -> Option<SVector<f64, 4>> {
+        if chart != MeniscusChart::Contact {
+            return None;
+        }
+        let [d_a, d_u] = self.p.fold_indicator_gradient(x[RADIUS], x[WIDTH])?;
+        Some(vector![0.0, d_a, 0.0, d_u])
+    }
+
     /// The paraboloid's folds in closed form: C (dP/dΔ = 0 on the contact chart) by
     /// its closed form in θ = atan2(u, A), H (the fold of Δ on the bridge) at u = 0, Δ = −z̄*, P = 0.
     fn fold_point(
