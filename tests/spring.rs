@@ -65,7 +65,7 @@ fn bisect(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
 
 /// T at contact radius A: λ A² H(T) = 2.
 fn t_of(lambda: f64, a: f64) -> f64 {
-    bisect(|t| lambda * a * a * h(t) - 2.0, 1e-12, 1e8)
+    bisect(|t| lambda * a * a * h(t) - 2.0, 1e-12, 1e12)
 }
 
 /// P(A) on the contact branch.
@@ -101,7 +101,7 @@ fn the_jump_inside_c_d_satisfies_df_ddelta_equals_minus_k() {
         assert_eq!(s.at.as_deref(), Some("C-D"));
         assert!(s.converged);
         // Independent: A where dP/dΔ = −k̄, between the point contact and C.
-        let a = bisect(|a| slope(d.lambda, a) + kbar, 1e-9 * a_c, a_c);
+        let a = bisect(|a| slope(d.lambda, a) + kbar, 1e-4 * a_c, a_c);
         assert!(
             rel(jump.contact_radius, a * u.length) < 1e-10,
             "k = {}: a = {:e} vs {:e}",

@@ -190,6 +190,15 @@ impl<'a, P: Problem<M, N>, L: Lens<P>, const M: usize, const N: usize> FoldCurve
         }
     }
 
+    /// ∂φ/∂x where the problem knows it (an indicator with its
+    /// [`Problem::indicator_gradient`]); `None`: the caller differences φ.
+    fn condition_gradient(&self, q: &P, x: &SVector<f64, N>) -> Option<SVector<f64, N>> {
+        match self.condition {
+            FoldCondition::Indicator(id) => q.indicator_gradient(self.chart, id, x),
+            FoldCondition::Tangent(_) => None,
+        }
+    }
+
     fn location(&self, x: &SVector<f64, N>, p: f64) -> Location {
         Location {
             chart: "fold",
@@ -213,16 +222,22 @@ impl<'a, P: Problem<M, N>, L: Lens<P>, const M: usize, const N: usize> FoldCurve
         let phi = self.condition_value(q, x);
         let scales = q.scales();
         let sqrt_eps = f64::EPSILON.sqrt();
+        let gradient = self.condition_gradient(q, x);
         let mut a = [[0.0; N]; N];
         let mut r = [0.0; N];
         for j in 0..N {
             for i in 0..M {
                 a[j][i] = gx[(i, j)];
             }
-            let h = sqrt_eps * x[j].abs().max(scales[j]);
-            let mut up = *x;
-            up[j] += h;
-            a[j][M] = (self.condition_value(q, &up) - phi) / (up[j] - x[j]);
+            a[j][M] = match &gradient {
+                Some(g) => g[j],
+                None => {
+                    let h = sqrt_eps * x[j].abs().max(scales[j]);
+                    let mut up = *x;
+                    up[j] += h;
+                    (self.condition_value(q, &up) - phi) / (up[j] - x[j])
+                }
+            };
         }
         for i in 0..M {
             r[i] = g[i];
@@ -232,8 +247,9 @@ impl<'a, P: Problem<M, N>, L: Lens<P>, const M: usize, const N: usize> FoldCurve
         (a, r, norm)
     }
 
-    /// The fold at the fixed parameter `p`, by Newton on the N×N system [G(x; p); φ(x; p)] = 0
-    /// (the minimally augmented fold system) from `guess`. Converges when |G|, |φ| ≤
+    /// The fold at the fixed parameter `p`: the problem's own [`Problem::fold_point`] where it
+    /// has one, else Newton on the N×N system [G(x; p); φ(x; p)] = 0 (the minimally augmented
+    /// fold system) from `guess`. Converges when |G|, |φ| ≤
     /// `newton_tolerance` and the update has reached rounding level; fails after
     /// `max_newton_iterations + fold_extra_iterations` iterations.
     pub fn fold_at(
@@ -244,6 +260,12 @@ impl<'a, P: Problem<M, N>, L: Lens<P>, const M: usize, const N: usize> FoldCurve
         stats: &mut Stats,
     ) -> Result<SVector<f64, N>, ContinuationError> {
         let q = self.at(p);
+        if let Some(x) = q.fold_point(self.chart, self.condition, guess) {
+            if x.iter().all(|v| v.is_finite()) {
+                stats.residual_evaluations += 1;
+                return Ok(x);
+            }
+        }
         let scales = q.scales();
         let mut x = *guess;
         let fail =
@@ -350,13 +372,19 @@ impl<'a, P: Problem<M, N>, L: Lens<P>, const M: usize, const N: usize> FoldCurve
             }
             out[(i, N)] = gp[i];
         }
+        let gradient = self.condition_gradient(&q, &x);
         for j in 0..N {
-            let h = cbrt_eps * x[j].abs().max(scales[j]);
-            let (mut up, mut down) = (x, x);
-            up[j] += h;
-            down[j] -= h;
-            out[(M, j)] = (self.condition_value(&q, &up) - self.condition_value(&q, &down))
-                / (up[j] - down[j]);
+            out[(M, j)] = match &gradient {
+                Some(g) => g[j],
+                None => {
+                    let h = cbrt_eps * x[j].abs().max(scales[j]);
+                    let (mut up, mut down) = (x, x);
+                    up[j] += h;
+                    down[j] -= h;
+                    (self.condition_value(&q, &up) - self.condition_value(&q, &down))
+                        / (up[j] - down[j])
+                }
+            };
         }
         out[(M, N)] =
             (self.condition_value(&qu, &x) - self.condition_value(&qd, &x)) / ((p + hp) - (p - hp));

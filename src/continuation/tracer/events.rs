@@ -135,6 +135,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
                         &mut stats,
                         h.y,
                         &|y, _| y[coordinate] - v,
+                        &|_| None,
                         Some(coordinate),
                         false,
                     )
@@ -147,6 +148,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
                         &mut stats,
                         h.y,
                         &|_, j| fold_condition(j, &c),
+                        &|_| None,
                         None,
                         true,
                     )
@@ -157,6 +159,12 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
                     &mut stats,
                     h.y,
                     &|y, _| problem.indicator(chart, id, &y.component_mul(&scale)),
+                    // ∂φ/∂y = ∂φ/∂x · scale.
+                    &|y| {
+                        problem
+                            .indicator_gradient(chart, id, &y.component_mul(&scale))
+                            .map(|g| g.component_mul(&scale))
+                    },
                     None,
                     false,
                 ),
