@@ -22,7 +22,7 @@ use super::path::{
 use super::spring;
 use super::{
     Conditions, Family, InputError, Locus, Model, ModelError, ModelFamily, ModelRef, Profile,
-    Rgb, State, Sweep,
+    Rgb, State, Sweep, Which,
 };
 
 const SQRT6: f64 = 2.449_489_742_783_178;
@@ -212,6 +212,27 @@ impl Model for JkrModel {
         }
         let t = Jkr.direct_landmarks(request.start_force / d.units.force)?;
         Ok(Run::from_trace(&d, t, Vec::new()))
+    }
+
+    /// JKR's pull-offs are constants in Maugis units: their derivative in ln λ is zero.
+    fn pulloff_lambda_derivative(
+        &self,
+        _conditions: &Conditions,
+        which: Which,
+        _settings: &Settings,
+    ) -> Option<Result<(State, State), ModelError>> {
+        let a: f64 = match which {
+            Which::FixedLoad => 1.5f64.cbrt(),
+            Which::FixedGrips => 6f64.cbrt().recip(),
+        };
+        let state = Jkr.state(OneChart, &vector![Jkr::force(a), a.sqrt(), Jkr::approach(a)]);
+        let zero = State {
+            force: 0.0,
+            contact_radius: 0.0,
+            approach: 0.0,
+            meniscus_radius: None,
+        };
+        Some(Ok((state, zero)))
     }
 
     fn profile(&self, conditions: &Conditions, force: f64) -> Result<Profile, ModelError> {

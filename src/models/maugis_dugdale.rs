@@ -24,7 +24,7 @@ use super::path::{path_run, stable_root, LandmarkSpec, PathModel, PathRequest, R
 use super::spring;
 use super::{
     Conditions, Family, InputError, Locus, Model, ModelError, ModelFamily, ModelRef, Profile, Rgb,
-    State, Sweep,
+    State, Sweep, Which,
 };
 
 /// The Maugis–Dugdale path problem at one λ. Cheap to copy (a fold curve in λ makes one per
@@ -386,6 +386,54 @@ impl Model for MaugisDugdaleModel {
     }
     fn lambda_family(&self, sweep: Sweep) -> bool {
         sweep != Sweep::Stiffness
+    }
+
+    fn pulloff_lambda_derivative(
+        &self,
+        conditions: &Conditions,
+        which: Which,
+        settings: &Settings,
+    ) -> Option<Result<(State, State), ModelError>> {
+        let run = || -> Result<(State, State), ModelError> {
+            let d = conditions.derive()?;
+            let m = MaugisDugdale::new(d.lambda)?;
+            let (name, id) = match which {
+                Which::FixedLoad => ("C", MdSlope::Load),
+                Which::FixedGrips => ("G", MdSlope::Approach),
+            };
+            // The fold's guess from the path.
+            let quiet = crate::models::path::recording(settings, Record::EventsOnly);
+            let path = crate::continuation::continuation(&m, &m.start(0.0)?, &quiet)?;
+            let guess = path
+                .events_named(name)
+                .next()
+                .map(|e| e.x)
+                .ok_or_else(|| ModelError::Unsupported(m.missing_pulloff(which == Which::FixedGrips)))?;
+            let (x, dx) = super::fold_sensitivity(
+                &m,
+                MaugisDugdale::ln_lambda(),
+                OneChart,
+                FoldCondition::Indicator(id),
+                &guess,
+                settings,
+            )?;
+            let state = m.state(OneChart, &x);
+            let c = x[1].hypot(x[3]);
+            Ok((
+                state,
+                State {
+                    force: dx[0],
+                    contact_radius: dx[1],
+                    approach: dx[2],
+                    meniscus_radius: Some(if c > 0.0 {
+                        (x[1] * dx[1] + x[3] * dx[3]) / c
+                    } else {
+                        0.0
+                    }),
+                },
+            ))
+        };
+        Some(run())
     }
     fn locus(
         &self,

@@ -10,6 +10,7 @@
 
 pub mod conditions;
 pub mod elliptic;
+pub mod fit;
 pub mod gap;
 pub mod locus;
 pub mod path;
@@ -167,6 +168,30 @@ pub trait Model: Debug + Send + Sync {
         false
     }
 
+    /// The pull-off `which` (Maugis units) and its derivative with respect to ln λ, where the
+    /// model is a λ family and that pull-off a fold: implicit differentiation of its fold
+    /// system [G; φ] = 0 (docs/physics.md (79)–(80)), one linear solve. `None`: the model has no
+    /// such derivative (a fit then differences the model).
+    fn pulloff_lambda_derivative(
+        &self,
+        _conditions: &Conditions,
+        _which: Which,
+        _settings: &Settings,
+    ) -> Option<Result<(State, State), ModelError>> {
+        None
+    }
+
+    /// This model with its own option `name` set to `value` (a fitted model parameter such as
+    /// the meniscus's "film_thickness"); `None` if it has no such option.
+    fn with_option(&self, _name: &str, _value: f64) -> Option<ModelRef> {
+        None
+    }
+
+    /// The value of its option `name`, if it has one.
+    fn option(&self, _name: &str) -> Option<f64> {
+        None
+    }
+
     /// The pull-offs against the parameter `sweep` at `values` (the other inputs from `base`):
     /// by continuing the folds themselves where the model can, else point by point.
     fn locus(
@@ -182,6 +207,39 @@ pub trait Model: Debug + Send + Sync {
 
 /// A shared handle to a configured model.
 pub type ModelRef = Arc<dyn Model>;
+
+/// Which of the paper's two pull-offs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Which {
+    /// Under fixed load.
+    FixedLoad,
+    /// Under fixed grips.
+    FixedGrips,
+}
+
+/// The state at a fold and its derivative with respect to the fold curve's parameter: the
+/// fold of `spec` on `chart`, solved at the model's own parameter, then one linear solve.
+pub fn fold_sensitivity<P, L, const M: usize, const N: usize>(
+    model: &P,
+    lens: L,
+    chart: P::Chart,
+    condition: crate::continuation::FoldCondition<P::Indicator>,
+    guess: &nalgebra::SVector<f64, N>,
+    settings: &Settings,
+) -> Result<(nalgebra::SVector<f64, N>, nalgebra::SVector<f64, N>), ModelError>
+where
+    P: crate::continuation::Problem<M, N>,
+    L: crate::continuation::Lens<P>,
+{
+    let p = lens.get(model);
+    let curve = crate::continuation::FoldCurve::new(model, lens, chart, condition, 1.0, vec![]);
+    let mut stats = crate::continuation::Stats::default();
+    let x = curve.fold_at(guess, p, settings, &mut stats)?;
+    let d = curve.parameter_derivative(&x, p).ok_or_else(|| {
+        ModelError::Unsupported("the fold system is singular there (a cusp)".into())
+    })?;
+    Ok((x, d))
+}
 
 registry! {
     meniscus,

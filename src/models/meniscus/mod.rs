@@ -28,8 +28,8 @@ use super::locus::{fold_locus, point_by_point, FoldSpec, LambdaFamily};
 use super::path::{path_run, recording, trace, PathRequest, Run};
 use super::spring;
 use super::{
-    Conditions, Derived, Family, InputError, Locus, Model, ModelError, ModelFamily, ModelRef,
-    Profile, Rgb, Sweep,
+    fold_sensitivity, Conditions, Derived, Family, InputError, Locus, Model, ModelError,
+    ModelFamily, ModelRef, Profile, Rgb, State, Sweep, Which,
 };
 
 pub(crate) use super::path::{APPROACH, FORCE};
@@ -267,6 +267,77 @@ impl Model for MeniscusModel {
         let mut profile = Profile::hertz(&d, p, a, Some(a.hypot(u)), shape);
         profile.warnings = self.validity(&d);
         Ok(profile)
+    }
+
+    fn pulloff_lambda_derivative(
+        &self,
+        conditions: &Conditions,
+        which: Which,
+        settings: &Settings,
+    ) -> Option<Result<(State, State), ModelError>> {
+        if self.excluded_film().is_some() {
+            return None;
+        }
+        let run = || -> Result<(State, State), ModelError> {
+            let d = conditions.derive()?;
+            let m = Meniscus::new(&d, self.geometry)?;
+            let (a0, u0) = m.zero_load();
+            let (chart, condition, guess) = match which {
+                Which::FixedLoad => (
+                    MeniscusChart::Contact,
+                    FoldCondition::Indicator(Slope::Load),
+                    nalgebra::vector![0.0, a0, a0 * a0, u0],
+                ),
+                Which::FixedGrips => (
+                    MeniscusChart::Bridge,
+                    FoldCondition::coordinate(APPROACH),
+                    nalgebra::vector![0.0, 0.0, -2.0 / (std::f64::consts::PI * d.lambda), 0.0],
+                ),
+            };
+            let (x, dx) =
+                fold_sensitivity(&m, Meniscus::ln_lambda(), chart, condition, &guess, settings)?;
+            let state = crate::models::PathModel::state(&m, chart, &x);
+            // The derivative's state: P, A, Δ as such; a₁ = √(A² + u²) by the chain rule.
+            let a1 = state.meniscus_radius.unwrap_or(0.0);
+            let contact = chart == MeniscusChart::Contact;
+            let (a, u) = (if contact { x[RADIUS] } else { 0.0 }, x[WIDTH]);
+            let da = if contact { dx[RADIUS] } else { 0.0 };
+            let d_a1 = if a1 > 0.0 {
+                (a * da + u * dx[WIDTH]) / a1
+            } else {
+                0.0
+            };
+            Ok((
+                state,
+                State {
+                    force: dx[FORCE],
+                    contact_radius: da,
+                    approach: dx[APPROACH],
+                    meniscus_radius: Some(d_a1),
+                },
+            ))
+        };
+        Some(run())
+    }
+
+    fn with_option(&self, name: &str, value: f64) -> Option<ModelRef> {
+        match (name, self.film) {
+            ("film_thickness", Some(f)) => Some(std::sync::Arc::new(MeniscusModel {
+                film: Some(MolecularFilm {
+                    thickness: value,
+                    ..f
+                }),
+                ..*self
+            })),
+            _ => None,
+        }
+    }
+
+    fn option(&self, name: &str) -> Option<f64> {
+        match name {
+            "film_thickness" => self.film.map(|f| f.thickness),
+            _ => None,
+        }
     }
 
     fn lambda_family(&self, sweep: Sweep) -> bool {
