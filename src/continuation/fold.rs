@@ -319,23 +319,27 @@ impl<'a, P: Problem<M, N>, L: Lens<P>, const M: usize, const N: usize> FoldCurve
 
     /// dx/dp along the fold curve at a fold x of parameter p: implicit differentiation of
     /// [G; φ](x, p) = 0, one linear solve of the fold system's Jacobian against −∂ₚ[G; φ]
-    /// (central differences in p through the lens). `None` where the fold system is singular
-    /// (a cusp).
+    /// (Richardson-extrapolated central differences in p through the lens). `None` where the
+    /// fold system is singular (a cusp).
     pub fn parameter_derivative(&self, x: &SVector<f64, N>, p: f64) -> Option<SVector<f64, N>> {
         let q = self.at(p);
         let (a, _, _) = self.fold_system(&q, x);
-        let h = f64::EPSILON.cbrt() * p.abs().max(self.parameter_scale);
-        let (up, down) = (self.at(p + h), self.at(p - h));
-        let width = (p + h) - (p - h);
-        let gu = up.residual(self.chart, x);
-        let gd = down.residual(self.chart, x);
-        let phi_u = self.condition_value(&up, x);
-        let phi_d = self.condition_value(&down, x);
-        let mut rhs = [0.0; N];
-        for i in 0..M {
-            rhs[i] = -(gu[i] - gd[i]) / width;
-        }
-        rhs[M] = -(phi_u - phi_d) / width;
+        // ∂E/∂p by central differences at steps h and h/2 combined by Richardson: the error
+        // falls from ε^(2/3) (one central difference) to about ε^(4/5), step h = ε^(1/5).
+        let h = f64::EPSILON.powf(0.2) * p.abs().max(self.parameter_scale);
+        let central = |h: f64| {
+            let (up, down) = (self.at(p + h), self.at(p - h));
+            let width = (p + h) - (p - h);
+            let (gu, gd) = (up.residual(self.chart, x), down.residual(self.chart, x));
+            let mut d = [0.0; N];
+            for i in 0..M {
+                d[i] = (gu[i] - gd[i]) / width;
+            }
+            d[M] = (self.condition_value(&up, x) - self.condition_value(&down, x)) / width;
+            d
+        };
+        let (coarse, fine) = (central(h), central(0.5 * h));
+        let rhs: [f64; N] = std::array::from_fn(|i| -(4.0 * fine[i] - coarse[i]) / 3.0);
         lu_solve_arrays(a, rhs).map(SVector::from)
     }
 

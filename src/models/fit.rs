@@ -2,22 +2,19 @@
 //! forces", (73)–(83)): which contact angle, radius, modulus, surface tension, molecular volume or
 //! film thickness explains the data, how well each is determined, and how well the model does.
 //!
-//! Weighted least squares χ² = Σ ((yᵢ − fᵢ(β))/σᵢ)², minimised by argmin's Gauss–Newton with a
-//! backtracking (Armijo) line search in unbounded variables q: each parameter β = lo +
-//! (hi − lo)/(1 + e^(−q)) stays inside its bounds. The model's derivatives with respect to β come
+//! Weighted least squares χ² = Σ ((yᵢ − fᵢ(β))/σᵢ)², minimised by Levenberg–Marquardt in
+//! unbounded variables q: each parameter β = lo + (hi − lo)/(1 + e^(−q)) stays inside its bounds.
+//! (argmin's Gauss–Newton, tried first, stops with an error where JᵀJ is singular, exactly the
+//! unidentifiable fits a user most needs told about, and cannot treat a trial point where the
+//! model has no value as a rejected step; the damped solve here does both.) The model's derivatives with respect to β come
 //! from the fold system itself where the model is a λ family and the pull-off a fold (one linear
 //! solve: [`Model::pulloff_lambda_derivative`], then the chain rule through λ and the units);
 //! elsewhere from central differences of the model. Standard errors from (JᵀWJ)⁻¹ at the
 //! optimum, scaled by χ²/dof when the data carry no σ.
 
-use std::cell::RefCell;
 use std::f64::consts::PI;
 
-use argmin::core::{CostFunction, Error as ArgminError, Executor, Jacobian, Operator, State as _};
-use argmin::solver::gaussnewton::GaussNewtonLS;
-use argmin::solver::linesearch::condition::ArmijoCondition;
-use argmin::solver::linesearch::BacktrackingLineSearch;
-use nalgebra034::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector};
 use thiserror::Error;
 
 use crate::continuation::{Record, Settings};
@@ -83,12 +80,7 @@ impl FitParameter {
     }
 
     /// `conditions` and `model` with the parameter set to `value`.
-    fn apply(
-        self,
-        c: &mut Conditions,
-        model: &mut ModelRef,
-        value: f64,
-    ) -> Result<(), FitError> {
+    fn apply(self, c: &mut Conditions, model: &mut ModelRef, value: f64) -> Result<(), FitError> {
         match self {
             FitParameter::ContactAngle => c.liquid.contact_angle_deg = value,
             FitParameter::Radius => c.sphere.radius = value,
@@ -96,12 +88,13 @@ impl FitParameter {
             FitParameter::SurfaceTension => c.liquid.surface_tension = value,
             FitParameter::MolecularVolume => c.liquid.molecular_volume = value,
             FitParameter::FilmThickness => {
-                *model = model
-                    .with_option("film_thickness", value)
-                    .ok_or(FitError::NotAParameter {
-                        parameter: self.name(),
-                        model: model.tag(),
-                    })?;
+                *model =
+                    model
+                        .with_option("film_thickness", value)
+                        .ok_or(FitError::NotAParameter {
+                            parameter: self.name(),
+                            model: model.tag(),
+                        })?;
             }
         }
         Ok(())
@@ -260,7 +253,7 @@ pub enum FitError {
         parameters: String,
         /// Why.
         #[source]
-        source: ModelError,
+        source: Box<ModelError>,
     },
     /// The model has no value of the observable there (no such pull-off).
     #[error("{model} has no {what} at {sweep} = {at}")]
@@ -317,10 +310,7 @@ fn value_and_gradient(
     ]
     .iter()
     .all(|s| model.lambda_family(*s));
-    let logs: Option<Vec<[f64; 3]>> = with
-        .iter()
-        .map(|&(p, v)| p.log_derivatives(v))
-        .collect();
+    let logs: Option<Vec<[f64; 3]>> = with.iter().map(|&(p, v)| p.log_derivatives(v)).collect();
     if let (Some(which), true, Some(logs)) = (which, family, logs) {
         if let Some(result) = model.pulloff_lambda_derivative(c, which, settings) {
             let (state, d) = result?;
@@ -379,7 +369,10 @@ fn value_of(
                 ..PathRequest::default()
             };
             let run = model.pulloff(c, &request)?;
-            let s = run.springs.first().ok_or_else(|| missing("spring result"))?;
+            let s = run
+                .springs
+                .first()
+                .ok_or_else(|| missing("spring result"))?;
             let jump = s.jump.ok_or_else(|| missing("jump under this spring"))?;
             match quantity {
                 SpringQuantity::JumpForce => Ok(jump.force),
@@ -415,18 +408,15 @@ struct Problem<'a> {
     /// Weighted residuals are divided by this (the data's typical size when σ is absent), so that
     /// the solver's tolerances are relative.
     scale: f64,
-    cache: RefCell<Option<(Vec<f64>, DVector<f64>, DMatrix<f64>)>>,
-    /// Counters and the first failure, kept by the caller (the solver owns the problem).
-    evaluations: &'a RefCell<usize>,
-    error: &'a RefCell<Option<FitError>>,
+    evaluations: usize,
 }
 
 impl Problem<'_> {
-    fn parameters(&self, q: &[f64]) -> Vec<(FitParameter, f64)> {
+    fn parameters(&self, q: &DVector<f64>) -> Vec<(FitParameter, f64)> {
         self.spec
             .parameters
             .iter()
-            .zip(q)
+            .zip(q.iter())
             .map(|(&(p, b), &qi)| (p, b.min + (b.max - b.min) * logistic(qi)))
             .collect()
     }
@@ -440,7 +430,10 @@ impl Problem<'_> {
     }
 
     /// The model and base conditions with the parameters set.
-    fn configured(&self, values: &[(FitParameter, f64)]) -> Result<(Conditions, ModelRef), FitError> {
+    fn configured(
+        &self,
+        values: &[(FitParameter, f64)],
+    ) -> Result<(Conditions, ModelRef), FitError> {
         let mut c = *self.base;
         let mut m = self.model.clone();
         for &(p, v) in values {
@@ -449,9 +442,14 @@ impl Problem<'_> {
         Ok((c, m))
     }
 
-    /// Predictions fᵢ and their derivatives ∂fᵢ/∂βⱼ at parameters `values`.
-    fn predict(&self, values: &[(FitParameter, f64)]) -> Result<(Vec<f64>, Vec<Vec<f64>>), FitError> {
+    /// Predictions fᵢ at parameters `values`, and their derivatives ∂fᵢ/∂βⱼ if `derivatives`.
+    fn predict(
+        &mut self,
+        values: &[(FitParameter, f64)],
+        derivatives: bool,
+    ) -> Result<(Vec<f64>, Vec<Vec<f64>>), FitError> {
         let (base, model) = self.configured(values)?;
+        let observable = self.spec.observable;
         let mut f = Vec::with_capacity(self.spec.data.len());
         let mut grad = Vec::with_capacity(self.spec.data.len());
         for d in &self.spec.data {
@@ -460,11 +458,15 @@ impl Problem<'_> {
                 sweep: d.sweep.name(),
                 at: d.at,
                 parameters: Self::describe(values),
-                source,
+                source: Box::new(source),
             };
-            *self.evaluations.borrow_mut() += 1;
-            let (v, g) = value_and_gradient(&model, &c, self.spec.observable, self.settings, values)
-                .map_err(fail)?;
+            self.evaluations += 1;
+            if !derivatives {
+                f.push(value_of(&model, &c, observable, self.settings).map_err(fail)?);
+                continue;
+            }
+            let (v, g) =
+                value_and_gradient(&model, &c, observable, self.settings, values).map_err(fail)?;
             let g = match g {
                 Some(g) => g,
                 None => {
@@ -473,18 +475,22 @@ impl Problem<'_> {
                     for j in 0..values.len() {
                         let v0 = values[j].1;
                         let h = 1e-6 * v0.abs().max(1e-300);
-                        let mut up = values.to_vec();
-                        let mut down = values.to_vec();
-                        up[j].1 = v0 + h;
-                        down[j].1 = v0 - h;
-                        let (cu, mu) = self.configured(&up)?;
-                        let (cd, md) = self.configured(&down)?;
-                        *self.evaluations.borrow_mut() += 2;
-                        let fu = value_of(&mu, &d.sweep.conditions(&cu, d.at), self.spec.observable, self.settings)
+                        let mut shifted = [values.to_vec(), values.to_vec()];
+                        shifted[0][j].1 = v0 + h;
+                        shifted[1][j].1 = v0 - h;
+                        let mut ends = [0.0; 2];
+                        for (end, at) in ends.iter_mut().zip(&shifted) {
+                            let (cs, ms) = self.configured(at)?;
+                            self.evaluations += 1;
+                            *end = value_of(
+                                &ms,
+                                &d.sweep.conditions(&cs, d.at),
+                                observable,
+                                self.settings,
+                            )
                             .map_err(fail)?;
-                        let fd = value_of(&md, &d.sweep.conditions(&cd, d.at), self.spec.observable, self.settings)
-                            .map_err(fail)?;
-                        g.push((fu - fd) / ((v0 + h) - (v0 - h)));
+                        }
+                        g.push((ends[0] - ends[1]) / ((v0 + h) - (v0 - h)));
                     }
                     g
                 }
@@ -495,63 +501,148 @@ impl Problem<'_> {
         Ok((f, grad))
     }
 
-    /// Residuals rᵢ = (yᵢ − fᵢ)/(σᵢ·scale) and their Jacobian in q, cached for the last q.
-    fn evaluate(&self, q: &DVector<f64>) -> Result<(DVector<f64>, DMatrix<f64>), ArgminError> {
-        let key: Vec<f64> = q.iter().copied().collect();
-        if let Some((k, r, j)) = self.cache.borrow().as_ref() {
-            if *k == key {
-                return Ok((r.clone(), j.clone()));
-            }
-        }
-        let values = self.parameters(&key);
-        let (f, g) = match self.predict(&values) {
-            Ok(x) => x,
-            Err(e) => {
-                let message = e.to_string();
-                *self.error.borrow_mut() = Some(e);
-                return Err(ArgminError::msg(message));
-            }
-        };
+    /// Residuals rᵢ = (yᵢ − fᵢ)/(σᵢ·scale) at q, and their Jacobian ∂r/∂q if `jacobian`.
+    fn evaluate(
+        &mut self,
+        q: &DVector<f64>,
+        jacobian: bool,
+    ) -> Result<(DVector<f64>, Option<DMatrix<f64>>), FitError> {
+        let values = self.parameters(q);
+        let (f, g) = self.predict(&values, jacobian)?;
         let n = self.spec.data.len();
         let p = values.len();
         let mut r = DVector::zeros(n);
-        let mut jac = DMatrix::zeros(n, p);
+        let mut jac = jacobian.then(|| DMatrix::zeros(n, p));
         for (i, d) in self.spec.data.iter().enumerate() {
             let w = 1.0 / (d.sigma.unwrap_or(1.0) * self.scale);
             r[i] = (d.value - f[i]) * w;
-            for (j, (&(_, b), &qj)) in self.spec.parameters.iter().zip(&key).enumerate() {
-                let s = logistic(qj);
-                let dbeta_dq = (b.max - b.min) * s * (1.0 - s);
-                jac[(i, j)] = -g[i][j] * dbeta_dq * w;
+            if let Some(jac) = jac.as_mut() {
+                for (j, (&(_, b), &qj)) in self.spec.parameters.iter().zip(q.iter()).enumerate() {
+                    let s = logistic(qj);
+                    let dbeta_dq = (b.max - b.min) * s * (1.0 - s);
+                    jac[(i, j)] = -g[i][j] * dbeta_dq * w;
+                }
             }
         }
-        *self.cache.borrow_mut() = Some((key, r.clone(), jac.clone()));
         Ok((r, jac))
     }
 }
 
-impl Operator for Problem<'_> {
-    type Param = DVector<f64>;
-    type Output = DVector<f64>;
-    fn apply(&self, q: &DVector<f64>) -> Result<DVector<f64>, ArgminError> {
-        Ok(self.evaluate(q)?.0)
-    }
+/// How a Levenberg–Marquardt run ended.
+struct Minimum {
+    q: DVector<f64>,
+    iterations: u64,
+    converged: bool,
 }
 
-impl Jacobian for Problem<'_> {
-    type Param = DVector<f64>;
-    type Jacobian = DMatrix<f64>;
-    fn jacobian(&self, q: &DVector<f64>) -> Result<DMatrix<f64>, ArgminError> {
-        Ok(self.evaluate(q)?.1)
+/// Levenberg–Marquardt on ½‖r(q)‖² (docs/physics.md (74)): the step (JᵀJ + μ D) Δq = −Jᵀr with
+/// D = diag(JᵀJ), μ lowered after a step that reduces the cost as predicted and raised after
+/// one that does not (Nielsen's rule); a trial point where the model fails counts as a step
+/// that does not reduce the cost. Converged when the parameters β move by less than 1e-10
+/// relative, when the residuals are orthogonal to the Jacobian's columns to 1e-12, or when they
+/// vanish.
+fn levenberg_marquardt(problem: &mut Problem, q0: DVector<f64>) -> Result<Minimum, FitError> {
+    const MAX_ITERATIONS: u64 = 200;
+    let p = q0.len();
+    let mut q = q0;
+    let (mut r, jac) = problem.evaluate(&q, true)?;
+    let mut jac = jac.expect("asked for");
+    let mut cost = 0.5 * r.norm_squared();
+    let mut mu = -1.0;
+    let mut nu = 2.0;
+    let size = |r: &DVector<f64>| r.norm_squared();
+    let floor = 1e-30 * problem.spec.data.len() as f64;
+    for iteration in 1..=MAX_ITERATIONS {
+        let a = jac.transpose() * &jac;
+        let g = jac.transpose() * &r;
+        // Orthogonality of r to each column of J (MINPACK's gtol), or r = 0.
+        let rn = r.norm();
+        let orthogonal = (0..p).all(|j| {
+            let cn = jac.column(j).norm();
+            cn == 0.0 || g[j].abs() <= 1e-12 * cn * rn
+        });
+        if size(&r) <= floor || orthogonal {
+            return Ok(Minimum {
+                q,
+                iterations: iteration - 1,
+                converged: true,
+            });
+        }
+        let diag: Vec<f64> = (0..p)
+            .map(|j| a[(j, j)].max(1e-300 * (1.0 + a.diagonal().max())))
+            .collect();
+        if mu < 0.0 {
+            mu = 1e-3 * diag.iter().cloned().fold(0.0, f64::max);
+        }
+        loop {
+            let mut damped = a.clone();
+            for j in 0..p {
+                damped[(j, j)] += mu * diag[j];
+            }
+            let step = damped.cholesky().map(|c| c.solve(&(-&g)));
+            let Some(step) = step.filter(|s| s.iter().all(|x| x.is_finite())) else {
+                mu *= nu;
+                nu *= 2.0;
+                if !(mu.is_finite() && mu < 1e300) {
+                    return Ok(Minimum {
+                        q,
+                        iterations: iteration,
+                        converged: false,
+                    });
+                }
+                continue;
+            };
+            let trial = &q + &step;
+            let predicted =
+                0.5 * step.dot(&(step.component_mul(&DVector::from_column_slice(&diag)) * mu - &g));
+            let tried = problem.evaluate(&trial, false);
+            let new_cost = match &tried {
+                Ok((rt, _)) => 0.5 * rt.norm_squared(),
+                Err(FitError::Model { .. }) => f64::INFINITY,
+                Err(_) => return Err(tried.unwrap_err()),
+            };
+            let rho = (cost - new_cost) / predicted;
+            if new_cost < cost && rho > 0.0 {
+                let before = problem.parameters(&q);
+                let after = problem.parameters(&trial);
+                let small = before.iter().zip(&after).zip(&problem.spec.parameters).all(
+                    |(((_, b0), (_, b1)), (_, bounds))| {
+                        (b1 - b0).abs() <= 1e-10 * b1.abs().max(1e-6 * (bounds.max - bounds.min))
+                    },
+                );
+                let (rt, jt) = problem.evaluate(&trial, true)?;
+                q = trial;
+                r = rt;
+                jac = jt.expect("asked for");
+                cost = 0.5 * r.norm_squared();
+                mu *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
+                nu = 2.0;
+                if small {
+                    return Ok(Minimum {
+                        q,
+                        iterations: iteration,
+                        converged: true,
+                    });
+                }
+                break;
+            }
+            mu *= nu;
+            nu *= 2.0;
+            if !(mu.is_finite() && mu < 1e300) {
+                // No step reduces the cost: q is a minimum to rounding.
+                return Ok(Minimum {
+                    q,
+                    iterations: iteration,
+                    converged: true,
+                });
+            }
+        }
     }
-}
-
-impl CostFunction for Problem<'_> {
-    type Param = DVector<f64>;
-    type Output = f64;
-    fn cost(&self, q: &DVector<f64>) -> Result<f64, ArgminError> {
-        Ok(self.evaluate(q)?.0.norm())
-    }
+    Ok(Minimum {
+        q,
+        iterations: MAX_ITERATIONS,
+        converged: false,
+    })
 }
 
 /// Fits `model` (the other inputs from `base`) to `spec`'s data.
@@ -576,16 +667,13 @@ pub fn fit(
             .sqrt()
             .max(f64::MIN_POSITIVE)
     };
-    let (evaluations, error) = (RefCell::new(0), RefCell::new(None));
-    let problem = Problem {
+    let mut problem = Problem {
         model,
         base,
         spec,
         settings,
         scale,
-        cache: RefCell::new(None),
-        evaluations: &evaluations,
-        error: &error,
+        evaluations: 0,
     };
     // q from the initial values (inside their bounds: checked by the caller).
     let q0 = DVector::from_iterator(
@@ -595,37 +683,14 @@ pub fn fit(
             (s / (1.0 - s)).ln()
         }),
     );
-    let linesearch = BacktrackingLineSearch::new(
-        ArmijoCondition::new(1e-4).map_err(|e| FitError::Solver(e.to_string()))?,
-    );
-    let solver = GaussNewtonLS::new(linesearch)
-        .with_tolerance(1e-15)
-        .map_err(|e| FitError::Solver(e.to_string()))?;
-    let outcome = Executor::new(problem, solver)
-        .configure(|s| s.param(q0.clone()).max_iters(100))
-        .ctrlc(false)
-        .run();
-    if let Some(e) = error.borrow_mut().take() {
-        return Err(e);
-    }
-    let mut result = outcome.map_err(|e| FitError::Solver(e.to_string()))?;
-    let problem = result
-        .problem
-        .take_problem()
-        .ok_or_else(|| FitError::Solver("the solver kept the problem".into()))?;
-    let state = &result.state;
-    let q = state.get_best_param().cloned().unwrap_or(q0);
-    let iterations = state.get_iter();
-    let converged = matches!(
-        state.get_termination_status(),
-        argmin::core::TerminationStatus::Terminated(
-            argmin::core::TerminationReason::SolverConverged
-        )
-    );
+    let Minimum {
+        q,
+        iterations,
+        converged,
+    } = levenberg_marquardt(&mut problem, q0)?;
     // At the optimum: residuals and the Jacobian in β (not q) for the covariance.
-    let key: Vec<f64> = q.iter().copied().collect();
-    let values = problem.parameters(&key);
-    let (f, g) = problem.predict(&values)?;
+    let values = problem.parameters(&q);
+    let (f, g) = problem.predict(&values, true)?;
     let mut residuals = Vec::with_capacity(n);
     let mut jac = DMatrix::zeros(n, p);
     for (i, d) in spec.data.iter().enumerate() {
@@ -730,7 +795,7 @@ pub fn fit(
         (l + 2.0 * pf, l + pf * nf.ln())
     };
     // NaN never leaves: what is undefined is absent from the results (see the report).
-    let evaluations = *evaluations.borrow();
+    let evaluations = problem.evaluations;
     Ok(FitResult {
         parameters,
         correlation,
@@ -772,7 +837,7 @@ pub fn predict(
                     sweep: sweep.name(),
                     at,
                     parameters: Problem::describe(values),
-                    source,
+                    source: Box::new(source),
                 }
             })
         })
@@ -789,4 +854,48 @@ pub fn gradient(
     settings: &Settings,
 ) -> Result<Option<Vec<f64>>, ModelError> {
     value_and_gradient(model, conditions, observable, settings, values).map(|(_, g)| g)
+}
+
+/// A small reproducible source of Gaussian noise (SplitMix64, then Box–Muller) for synthetic
+/// data: the same seed gives the same numbers on every platform.
+#[derive(Clone, Debug)]
+pub struct Noise {
+    state: u64,
+    spare: Option<f64>,
+}
+
+impl Noise {
+    /// A source started from `seed`.
+    pub fn new(seed: u64) -> Self {
+        Self {
+            state: seed,
+            spare: None,
+        }
+    }
+
+    /// The next 64 random bits (SplitMix64).
+    pub fn next_u64(&mut self) -> u64 {
+        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform on (0, 1), never 0.
+    pub fn uniform(&mut self) -> f64 {
+        ((self.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+
+    /// Standard normal.
+    pub fn normal(&mut self) -> f64 {
+        if let Some(z) = self.spare.take() {
+            return z;
+        }
+        let (u1, u2) = (self.uniform(), self.uniform());
+        let r = (-2.0 * u1.ln()).sqrt();
+        let (s, c) = (2.0 * PI * u2).sin_cos();
+        self.spare = Some(r * s);
+        r * c
+    }
 }
