@@ -36,6 +36,28 @@ enum Command {
     Check { scene: PathBuf },
     /// Print the JSON Schema of scenes.
     Schema,
+    /// Synthetic measurements for a `fit` study: the scene's main model at its humidities, with
+    /// the scene's own inputs as the truth, plus seeded Gaussian noise. Writes CSV (stdout by
+    /// default).
+    Synth {
+        scene: PathBuf,
+        /// Relative standard deviation of the noise (0.02 is 2 %); also written as each row's
+        /// sigma. 0 gives exact values and no sigma column.
+        #[arg(long, default_value_t = 0.02)]
+        noise: f64,
+        /// Seed of the noise.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// What is measured.
+        #[arg(long, value_enum, default_value_t = cli::synth::ObservableArg::FixedLoad)]
+        observable: cli::synth::ObservableArg,
+        /// The cantilever (N/m) of a spring observable.
+        #[arg(long)]
+        stiffness: Option<f64>,
+        /// Output file (written whole or not at all); stdout by default.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Measure speed against error: writes bench.md, bench.csv and work_precision.svg.
     Bench {
         /// A shorter ladder and fewer repetitions (under a minute).
@@ -82,6 +104,68 @@ fn main() -> ExitCode {
         },
         Command::Run { scene, out } => run(&scene, out),
         Command::Bench { quick, out } => bench(quick, out),
+        Command::Synth {
+            scene,
+            noise,
+            seed,
+            observable,
+            stiffness,
+            out,
+        } => synth(&scene, noise, seed, observable, stiffness, out),
+    }
+}
+
+fn synth(
+    path: &std::path::Path,
+    noise: f64,
+    seed: u64,
+    observable: cli::synth::ObservableArg,
+    stiffness: Option<f64>,
+    out: Option<PathBuf>,
+) -> ExitCode {
+    let scene = match scene::load(path) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let text = match cli::synth::csv(&scene, observable, stiffness, noise, seed) {
+        Ok(t) => t,
+        Err(e) if e.starts_with("--") => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    match out {
+        None => {
+            print!("{text}");
+            ExitCode::SUCCESS
+        }
+        Some(file) => {
+            let dir = match file.parent() {
+                Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+                _ => PathBuf::from("."),
+            };
+            let Some(name) = file.file_name().and_then(|n| n.to_str()) else {
+                eprintln!("error: --out = {}: allowed a file name", file.display());
+                return ExitCode::from(2);
+            };
+            match pulloff::report::write_atomic(&dir, name, text.as_bytes()) {
+                Ok(_) => {
+                    eprintln!("wrote {}", file.display());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: writing {}: {e}", file.display());
+                    ExitCode::from(1)
+                }
+            }
+        }
     }
 }
 

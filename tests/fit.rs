@@ -332,7 +332,7 @@ fn parameters_the_data_cannot_separate_are_flagged() {
     let result = fit(&model, &base(), &spec, &settings).unwrap();
     eprintln!("γ and R at one RH: {:?}", result.warnings);
     assert!(
-        result.warnings.iter().any(|w| w.contains("near singular")),
+        result.warnings.iter().any(|w| w.contains("singular")),
         "{:?}",
         result.warnings
     );
@@ -349,7 +349,7 @@ fn parameters_the_data_cannot_separate_are_flagged() {
     let result = fit(&model, &base(), &spec, &settings).unwrap();
     eprintln!("R, E, γ against RH: {:?}", result.warnings);
     assert!(
-        result.warnings.iter().any(|w| w.contains("near singular")),
+        result.warnings.iter().any(|w| w.contains("singular")),
         "{:?}",
         result.warnings
     );

@@ -99,6 +99,18 @@ fn every_plot_shows_its_series() {
                     }
                     expected.push("radius r (nm)".into());
                 }
+                Plot::Fit { .. } => {
+                    // The data, each model's fitted curve with its parameters, the residuals.
+                    assert!(texts.iter().any(|t| t.starts_with("data (")), "{file}");
+                    for m in &s.models {
+                        let label = format!("{}: θ = ", m.label());
+                        assert!(
+                            texts.iter().any(|t| t.starts_with(&label)),
+                            "{file}: no fit of {label}: {texts:?}"
+                        );
+                    }
+                    expected.push("residual (y − f)/σ".into());
+                }
             }
             for e in &expected {
                 assert!(

@@ -3,3 +3,4 @@
 
 pub mod bench;
 pub mod reference;
+pub mod synth;

@@ -390,6 +390,15 @@ fn value_of(
     }
 }
 
+/// A number in messages: plain between 1e-3 and 1e5, else in exponent form (shortest digits).
+fn number(v: f64) -> String {
+    if v == 0.0 || (1e-3..1e5).contains(&v.abs()) {
+        v.to_string()
+    } else {
+        format!("{v:e}")
+    }
+}
+
 fn logistic(q: f64) -> f64 {
     if q >= 0.0 {
         1.0 / (1.0 + (-q).exp())
@@ -424,7 +433,7 @@ impl Problem<'_> {
     fn describe(values: &[(FitParameter, f64)]) -> String {
         values
             .iter()
-            .map(|(p, v)| format!("{} = {v}", p.name()))
+            .map(|(p, v)| format!("{} = {}", p.name(), number(*v)))
             .collect::<Vec<_>>()
             .join(", ")
     }
@@ -721,51 +730,71 @@ pub fn fit(
     let jtj = scaled.transpose() * &scaled;
     let svd = jtj.clone().svd(false, false);
     let (smax, smin) = (svd.singular_values.max(), svd.singular_values.min());
-    if !(smin > 1e-12 * smax) {
-        warnings.push(format!(
-            "the data cannot determine the parameters independently: JᵀJ is near singular \
-             (condition number {:.1e}); their standard errors are not meaningful",
-            smax / smin.max(f64::MIN_POSITIVE)
-        ));
-    }
-    let inverse = jtj.try_inverse();
     let factor = if weighted { 1.0 } else { reduced };
-    let mut parameters = Vec::with_capacity(p);
+    let mut parameters: Vec<Fitted> = values
+        .iter()
+        .map(|&(parameter, value)| Fitted {
+            parameter,
+            value,
+            standard_error: f64::NAN,
+        })
+        .collect();
     let mut correlation = vec![vec![f64::NAN; p]; p];
+    let inverse = (smin > 1e-12 * smax)
+        .then(|| jtj.clone().try_inverse())
+        .flatten();
     match &inverse {
         Some(inv) => {
             for j in 0..p {
                 let var = inv[(j, j)] * factor / (norms[j] * norms[j]);
-                parameters.push(Fitted {
-                    parameter: values[j].0,
-                    value: values[j].1,
-                    standard_error: if var >= 0.0 { var.sqrt() } else { f64::NAN },
-                });
+                if var >= 0.0 {
+                    parameters[j].standard_error = var.sqrt();
+                }
                 for k in 0..p {
                     correlation[j][k] = inv[(j, k)] / (inv[(j, j)] * inv[(k, k)]).sqrt();
                 }
             }
-        }
-        None => {
-            for &(parameter, value) in &values {
-                parameters.push(Fitted {
-                    parameter,
-                    value,
-                    standard_error: f64::NAN,
-                });
+            for j in 0..p {
+                for k in j + 1..p {
+                    if correlation[j][k].abs() > 0.99 {
+                        warnings.push(format!(
+                            "{} and {} are correlated at {:.4}: the data determine a \
+                             combination of them better than each",
+                            values[j].0.name(),
+                            values[k].0.name(),
+                            correlation[j][k]
+                        ));
+                    }
+                }
             }
         }
-    }
-    for j in 0..p {
-        for k in j + 1..p {
-            if correlation[j][k].abs() > 0.99 {
-                warnings.push(format!(
-                    "{} and {} are correlated at {:.4}: the data determine a combination of \
-                     them, not each",
-                    values[j].0.name(),
-                    values[k].0.name(),
-                    correlation[j][k]
-                ));
+        None => {
+            warnings.push(format!(
+                "the data cannot determine the parameters independently: JᵀJ is singular to \
+                 working precision (condition number {:.1e}); no standard errors or \
+                 correlations are given",
+                smax / smin.max(f64::MIN_POSITIVE)
+            ));
+            // Which parameters act alike: the cosines between the Jacobian's columns.
+            for j in 0..p {
+                if jac.column(j).norm() == 0.0 {
+                    warnings.push(format!(
+                        "{} does not change the model's values at these data",
+                        values[j].0.name()
+                    ));
+                }
+                for k in j + 1..p {
+                    let cosine = jtj[(j, k)];
+                    if cosine.abs() > 0.99 {
+                        warnings.push(format!(
+                            "{} and {} change the model's values alike (cosine {:.6} between \
+                             their effects): only a combination of them is determined",
+                            values[j].0.name(),
+                            values[k].0.name(),
+                            cosine
+                        ));
+                    }
+                }
             }
         }
     }
@@ -776,9 +805,9 @@ pub fn fit(
                 "{} = {} sits at a bound of [{}, {}]: the best fit lies outside, its standard \
                  error is not meaningful",
                 param.name(),
-                fitted.value,
-                b.min,
-                b.max
+                number(fitted.value),
+                number(b.min),
+                number(b.max)
             ));
         }
     }
@@ -898,4 +927,33 @@ impl Noise {
         self.spare = Some(r * s);
         r * c
     }
+}
+
+/// Synthetic measurements: the model's values of `observable` at `points` (the other inputs
+/// from `base`), each with Gaussian noise of relative size `noise` (σᵢ = noise·|fᵢ|, recorded
+/// with the point; none when `noise` is 0) from a [`Noise`] seeded by `seed`.
+pub fn synthesize(
+    model: &ModelRef,
+    base: &Conditions,
+    observable: Observable,
+    points: &[(Sweep, f64)],
+    noise: f64,
+    seed: u64,
+    settings: &Settings,
+) -> Result<Vec<DataPoint>, FitError> {
+    let values = predict(model, base, observable, points, &[], settings)?;
+    let mut rng = Noise::new(seed);
+    Ok(points
+        .iter()
+        .zip(values)
+        .map(|(&(sweep, at), f)| {
+            let sigma = (noise > 0.0).then(|| noise * f.abs());
+            DataPoint {
+                sweep,
+                at,
+                value: f + sigma.map_or(0.0, |s| s * rng.normal()),
+                sigma,
+            }
+        })
+        .collect())
 }

@@ -11,7 +11,7 @@ use super::plot::{self, Figure, Marker, Panel, Series};
 
 const NANO: f64 = 1e9;
 
-fn rgb(c: Rgb) -> RGBColor {
+pub(super) fn rgb(c: Rgb) -> RGBColor {
     RGBColor(c.0, c.1, c.2)
 }
 
@@ -73,6 +73,8 @@ pub struct View<'a> {
     pub loci: Vec<PulloffRecord>,
     /// (model, RH, profile) of the profile study.
     pub profiles: Vec<(usize, f64, &'a ProfileRun)>,
+    /// (study index, model, fit) of the fit studies' successful runs.
+    pub fits: Vec<(usize, usize, &'a crate::scene::FitRun)>,
 }
 
 impl<'a> View<'a> {
@@ -123,6 +125,11 @@ impl<'a> View<'a> {
                             from_locus: true,
                             springs: e.spring.iter().cloned().collect(),
                         });
+                    }
+                }
+                (Some(Study::Fit(_)), RunData::Fit(f)) => {
+                    if let Some(i) = r.study {
+                        v.fits.push((i, r.model, f));
                     }
                 }
                 (Some(Study::Profile { .. }), RunData::Profile(p)) => {
@@ -587,6 +594,12 @@ pub fn figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Figure> {
         Plot::Pulloff { .. } => pulloff_figure(scene, plot, view),
         Plot::Profile { .. } => profile_figure(scene, plot, view),
         Plot::ForceCurve { .. } => force_curve_figure(scene, plot, view),
+        Plot::Fit {
+            file,
+            title,
+            study,
+            log_x,
+        } => super::fit::fit_figure(scene, &view.fits, *study, file, title, *log_x),
     }
 }
 

@@ -3,6 +3,7 @@
 
 pub mod csv;
 pub mod figures;
+pub mod fit;
 pub mod names;
 pub mod output_set;
 pub mod plot;
@@ -179,6 +180,7 @@ pub fn table(scene: &Scene, record: &RunRecord) -> Option<Table> {
             Some(path_table(run, stiffness))
         }
         (Ok(RunData::Profile(p)), _) => Some(profile_table(p)),
+        (Ok(RunData::Fit(f)), Some(Study::Fit(study))) => Some(fit::fit_table(study, &f.result)),
         (Ok(RunData::Locus(l)), Some(Study::PulloffLocus { sweep, .. })) => {
             Some(if *sweep == crate::models::Sweep::Stiffness {
                 spring_locus_table(l)
@@ -274,6 +276,14 @@ pub fn run_json(scene: &Scene, record: &RunRecord, csv: Option<String>) -> RunJs
                 ..RunJson::new(name, model, rh)
             }
         }
+        Ok(RunData::Fit(f)) => match study {
+            Some(Study::Fit(s)) => RunJson {
+                fit: Some(fit::fit_json(s, &f.result)),
+                warnings: f.result.warnings.clone(),
+                ..RunJson::new(name, model, rh)
+            },
+            _ => RunJson::new(name, model, rh),
+        },
         Ok(RunData::Locus(l)) => {
             let parameter = match study {
                 Some(Study::PulloffLocus { sweep, .. }) => sweep.name(),

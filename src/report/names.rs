@@ -58,6 +58,7 @@ fn csv_base(scene: &Scene, r: &RunRecord) -> Option<String> {
         Study::Path { .. } => "path",
         Study::Profile { .. } => "profile",
         Study::PulloffLocus { .. } => "locus",
+        Study::Fit(_) => "fit",
         Study::Pulloff { .. } => return None,
     };
     let ok = match &r.result {

@@ -327,6 +327,9 @@ pub struct RunJson {
     /// A profile's summary.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub profile: Option<ProfileJson>,
+    /// A fit: parameters, standard errors, correlations, χ², AIC, BIC.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fit: Option<super::fit::FitJson>,
     /// The CSV file of this run's points, where it has one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub csv: Option<String>,
@@ -355,6 +358,7 @@ impl RunJson {
             pulloff: None,
             landmarks: Vec::new(),
             profile: None,
+            fit: None,
             csv: None,
             warnings: Vec::new(),
             error: None,
@@ -396,6 +400,7 @@ impl RunJson {
             && events
             && pulloff
             && profile
+            && self.fit.iter().all(super::fit::is_finite)
             && self.landmarks.iter().all(|l| l.state.is_finite())
             && self.derived.iter().all(DerivedJson::is_finite)
             && self.stats.seconds.is_finite()

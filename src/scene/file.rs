@@ -169,6 +169,9 @@ pub enum StudyFile {
         /// "linear" (default) or "log".
         spacing: Option<Spacing>,
     },
+    /// Fit every model of the scene to measured values (one fit per model): the parameters with
+    /// standard errors and correlations, χ², AIC and BIC, and the residuals.
+    Fit(super::fit::FitFile),
     /// The deformed gap z(r) at a given load (the paper's Fig. 4).
     Profile {
         /// Load (N); 0 by default.
@@ -319,6 +322,22 @@ pub enum PlotFile {
         #[serde(default)]
         /// Visible y range [min, max] (SI).
         y_range: Option<[f64; 2]>,
+    },
+    /// The data of a `fit` study with error bars, each model's fitted curve, and the weighted
+    /// residuals (y − f)/σ in a panel below.
+    Fit {
+        /// Index of the fit study among the scene's studies; the first fit study by default.
+        #[serde(default)]
+        study: Option<u64>,
+        /// Output file name (.svg); "fit.svg" by default.
+        #[serde(default)]
+        file: Option<String>,
+        /// Title above the plot.
+        #[serde(default)]
+        title: Option<String>,
+        /// A logarithmic x axis (e.g. for a modulus or a radius); linear by default.
+        #[serde(default)]
+        log_x: Option<bool>,
     },
     /// The force curve an AFM records: F against the piezo position Z = δ + F/k under a spring of
     /// stiffness k, the jump drawn as a vertical drop at fixed Z; one panel per stiffness, each

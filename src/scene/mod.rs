@@ -2,10 +2,11 @@
 //! value and what is allowed, before anything runs or is written.
 
 pub mod file;
+pub mod fit;
 mod run;
 mod validate;
 
-pub use run::{execute, run_count, ProfileRun, RunData, RunRecord};
+pub use run::{execute, run_count, FitRun, ProfileRun, RunData, RunRecord};
 
 use std::path::Path;
 
@@ -91,6 +92,8 @@ pub enum Study {
         /// Its values.
         values: Vec<f64>,
     },
+    /// Every model fitted to measured values.
+    Fit(fit::FitStudy),
 }
 
 impl Study {
@@ -101,6 +104,7 @@ impl Study {
             Study::Pulloff { .. } => "pulloff",
             Study::Profile { .. } => "profile",
             Study::PulloffLocus { .. } => "pulloff_locus",
+            Study::Fit(_) => "fit",
         }
     }
 }
@@ -168,6 +172,17 @@ pub enum Plot {
         /// The parameter on the x axis (`None`: a locus's if any, else the humidity).
         parameter: Option<Sweep>,
     },
+    /// A fit's data, fitted curves and residuals.
+    Fit {
+        /// Output file name.
+        file: String,
+        /// Title.
+        title: String,
+        /// Index of the fit study.
+        study: usize,
+        /// Logarithmic x axis.
+        log_x: bool,
+    },
     /// Gap profiles.
     Profile {
         /// Output file name.
@@ -188,6 +203,7 @@ impl Plot {
             Plot::Path { file, .. }
             | Plot::Pulloff { file, .. }
             | Plot::Profile { file, .. }
+            | Plot::Fit { file, .. }
             | Plot::ForceCurve { file, .. } => file,
         }
     }
@@ -235,7 +251,7 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
         file: path.display().to_string(),
         message: e.to_string(),
     })?;
-    parse(&text)
+    parse_in(&text, path.parent())
 }
 
 /// Parses and validates scene JSON.
@@ -259,6 +275,12 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
 /// assert!(bad.to_string().contains("sphere.radius = -1"));
 /// ```
 pub fn parse(text: &str) -> Result<Scene, SceneError> {
+    parse_in(text, None)
+}
+
+/// Parses and validates scene JSON whose relative file names (a fit's data) are in `dir` (the
+/// current folder if `None`).
+pub fn parse_in(text: &str, dir: Option<&Path>) -> Result<Scene, SceneError> {
     let de = &mut serde_json::Deserializer::from_str(text);
     let file: SceneFile = serde_path_to_error::deserialize(de).map_err(|e| {
         let path = e.path().to_string();
@@ -271,7 +293,7 @@ pub fn parse(text: &str) -> Result<Scene, SceneError> {
             message: e.into_inner().to_string(),
         }
     })?;
-    validate::validate(file)
+    validate::validate(file, dir)
 }
 
 #[cfg(test)]

@@ -5,6 +5,7 @@
 use std::time::Instant;
 
 use crate::continuation::{Record, Settings};
+use crate::models::fit::{self, FitResult, FitSpec};
 use crate::models::path::recording;
 use crate::models::{Locus, ModelError, PathRequest, Profile, Pulloffs, Run, SiState, Sweep};
 
@@ -28,6 +29,18 @@ pub enum RunData {
     Profile(ProfileRun),
     /// A pull-off locus.
     Locus(Locus),
+    /// A model fitted to a fit study's data.
+    Fit(FitRun),
+}
+
+/// A model fitted to measured values.
+#[derive(Debug)]
+pub struct FitRun {
+    /// The fit.
+    pub result: FitResult,
+    /// The fitted model along the data's range (sweep value, model value), for plots: present
+    /// only if a plot draws this fit; points where the model has no value are left out.
+    pub curve: Option<Vec<(f64, f64)>>,
 }
 
 /// One run of a scene: which study and model, at which humidity, and what came out.
@@ -93,7 +106,7 @@ pub fn run_count(scene: &Scene) -> usize {
         .studies
         .iter()
         .map(|s| match s {
-            Study::PulloffLocus { .. } => scene.models.len(),
+            Study::PulloffLocus { .. } | Study::Fit(_) => scene.models.len(),
             _ => per,
         })
         .sum();
@@ -192,6 +205,7 @@ pub fn execute(scene: &Scene, sink: &mut dyn FnMut(RunRecord)) {
                 r_max,
                 points,
             } => profile_runs(scene, index, *force, *r_max, *points, sink),
+            Study::Fit(study) => fit_runs(scene, index, study, sink),
             Study::PulloffLocus { sweep, values } => {
                 for (m, model) in scene.models.iter().enumerate() {
                     let clock = Instant::now();
@@ -328,4 +342,94 @@ fn profile_runs(
             seconds,
         });
     }
+}
+
+/// Fits every model to the study's data; samples the fitted curve when a plot draws it.
+fn fit_runs(
+    scene: &Scene,
+    index: usize,
+    study: &super::fit::FitStudy,
+    sink: &mut dyn FnMut(RunRecord),
+) {
+    let plotted = scene
+        .plots
+        .iter()
+        .any(|p| matches!(p, Plot::Fit { study, .. } if *study == index));
+    let spec = FitSpec {
+        observable: study.observable,
+        data: study.data.clone(),
+        parameters: study.parameters.clone(),
+    };
+    let settings = recording(&scene.settings, Record::EventsOnly);
+    for (m, model) in scene.models.iter().enumerate() {
+        let clock = Instant::now();
+        let why = |e: &dyn std::fmt::Display| format!("run fit / {}: {e}", model.tag());
+        let result = fit::fit(model, &scene.conditions, &spec, &settings)
+            .map_err(|e| why(&e))
+            .and_then(|result| {
+                let finite = result.parameters.iter().all(|p| p.value.is_finite())
+                    && result.chi_square.is_finite()
+                    && result.predicted.iter().all(|v| v.is_finite());
+                if !finite {
+                    return Err(why(&"a fitted value is not finite"));
+                }
+                let curve = plotted.then(|| fitted_curve(scene, study, model, &result, &settings));
+                Ok(RunData::Fit(FitRun { result, curve }))
+            });
+        sink(RunRecord {
+            study: Some(index),
+            model: m,
+            relative_humidity: None,
+            result,
+            seconds: clock.elapsed().as_secs_f64(),
+        });
+    }
+}
+
+/// The fitted model at `study.curve_points` values spanning the data (geometric spacing when
+/// the data span more than a decade of a positive variable).
+fn fitted_curve(
+    scene: &Scene,
+    study: &super::fit::FitStudy,
+    model: &crate::models::ModelRef,
+    result: &FitResult,
+    settings: &Settings,
+) -> Vec<(f64, f64)> {
+    let (lo, hi) = study
+        .data
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), d| {
+            (a.min(d.at), b.max(d.at))
+        });
+    let n = study.curve_points;
+    let log = lo > 0.0 && hi > 10.0 * lo;
+    let xs: Vec<f64> = (0..n)
+        .map(|i| {
+            let t = i as f64 / (n - 1) as f64;
+            if log {
+                lo * (hi / lo).powf(t)
+            } else {
+                lo + (hi - lo) * t
+            }
+        })
+        .collect();
+    let values: Vec<_> = result
+        .parameters
+        .iter()
+        .map(|p| (p.parameter, p.value))
+        .collect();
+    xs.into_iter()
+        .filter_map(|x| {
+            let y = fit::predict(
+                model,
+                &scene.conditions,
+                study.observable,
+                &[(study.sweep, x)],
+                &values,
+                settings,
+            )
+            .ok()?[0];
+            y.is_finite().then_some((x, y))
+        })
+        .collect()
 }

@@ -372,7 +372,7 @@ fn path_settings(c: &Option<ContinuationFile>) -> Result<Settings, SceneError> {
     Ok(s)
 }
 
-pub(super) fn validate(f: SceneFile) -> Result<Scene, SceneError> {
+pub(super) fn validate(f: SceneFile, dir: Option<&std::path::Path>) -> Result<Scene, SceneError> {
     let name_ok = !f.name.is_empty()
         && f.name.len() <= 100
         && !f.name.starts_with('.')
@@ -497,6 +497,13 @@ pub(super) fn validate(f: SceneFile) -> Result<Scene, SceneError> {
                 *parameter,
                 (*from, *to, *points, *spacing),
             )?,
+            StudyFile::Fit(fit) => Study::Fit(super::fit::fit_study(
+                fit,
+                &format!("studies[{i}]"),
+                dir,
+                &conditions,
+                &models,
+            )?),
             StudyFile::Profile {
                 force,
                 r_max,
@@ -645,6 +652,33 @@ pub(super) fn validate(f: SceneFile) -> Result<Scene, SceneError> {
                     film_threshold: film_threshold
                         .map(|t| positive(&p("film_threshold"), t))
                         .transpose()?,
+                }
+            }
+            PlotFile::Fit {
+                study,
+                file,
+                title,
+                log_x,
+            } => {
+                needs("fit")?;
+                let index = match study {
+                    None => studies.iter().position(|s| matches!(s, Study::Fit(_))),
+                    Some(j) => usize::try_from(*j)
+                        .ok()
+                        .filter(|&j| matches!(studies.get(j), Some(Study::Fit(_)))),
+                };
+                let Some(index) = index else {
+                    return Err(invalid(
+                        p("study"),
+                        study.map_or("none".to_string(), |j| j.to_string()),
+                        "the index of a fit study among the scene's studies",
+                    ));
+                };
+                Plot::Fit {
+                    file: file_name(&p("file"), file.as_ref(), "fit.svg".into())?,
+                    title: title.clone().unwrap_or_default(),
+                    study: index,
+                    log_x: log_x.unwrap_or(false),
                 }
             }
             PlotFile::Profile {

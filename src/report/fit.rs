@@ -1,0 +1,380 @@
+//! A fit's outputs: its results.json record (numbers that are undefined, such as a standard error
+//! of a parameter the data cannot determine, are `null`, never NaN), its CSV of data, model
+//! values and residuals, and its figure (data with error bars, fitted curves, residuals).
+
+use serde::Serialize;
+
+use crate::models::fit::{FitResult, Observable, SpringQuantity};
+use crate::scene::fit::FitStudy;
+use crate::scene::{FitRun, Scene};
+
+use super::csv::Table;
+use super::plot::{Figure, Marker, Panel, Series};
+
+/// A fitted parameter.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FittedJson {
+    /// Its name.
+    pub name: &'static str,
+    /// Its best value.
+    pub value: f64,
+    /// Its standard error; `null` where the data cannot determine it.
+    pub standard_error: Option<f64>,
+    /// Where the fit started.
+    pub initial: f64,
+    /// Its bounds.
+    pub min: f64,
+    /// Upper bound.
+    pub max: f64,
+}
+
+/// A fit's record.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FitJson {
+    /// What the data measure.
+    pub observable: String,
+    /// The variable that differs between measurements.
+    pub sweep: &'static str,
+    /// Where the data came from (a file, or "inline").
+    pub data: String,
+    /// Measurements.
+    pub points: usize,
+    /// Whether the data carried σ (χ², AIC and BIC are then in units of σ²).
+    pub weighted: bool,
+    /// The parameters.
+    pub parameters: Vec<FittedJson>,
+    /// Their correlation matrix (rows in the order of `parameters`); `null` entries where
+    /// undefined.
+    pub correlation: Vec<Vec<Option<f64>>>,
+    /// χ² (with σ), or the plain sum of squared residuals (SI units², without).
+    pub chi_square: f64,
+    /// χ²/(n − p); `null` when n = p.
+    pub reduced_chi_square: Option<f64>,
+    /// n − p.
+    pub degrees_of_freedom: usize,
+    /// Akaike's criterion (lower is better; only differences between models on the same data
+    /// mean anything).
+    pub aic: f64,
+    /// Bayes' criterion.
+    pub bic: f64,
+    /// Whether the solver converged.
+    pub converged: bool,
+    /// Levenberg–Marquardt iterations.
+    pub iterations: u64,
+    /// Model evaluations.
+    pub evaluations: usize,
+}
+
+/// The name of an observable in outputs.
+pub fn observable_name(o: Observable) -> String {
+    match o {
+        Observable::FixedLoad => "fixed_load".into(),
+        Observable::FixedGrips => "fixed_grips".into(),
+        Observable::Spring {
+            stiffness,
+            quantity,
+        } => format!(
+            "spring k = {stiffness} N/m: {}",
+            match quantity {
+                SpringQuantity::JumpForce => "jump_force",
+                SpringQuantity::SnapOffDistance => "snap_off_distance",
+            }
+        ),
+    }
+}
+
+/// A parameter's symbol, scale and unit in legends.
+fn display(p: crate::models::fit::FitParameter) -> (&'static str, f64, &'static str) {
+    use crate::models::fit::FitParameter as P;
+    match p {
+        P::ContactAngle => ("θ", 1.0, "°"),
+        P::Radius => ("R", 1e9, " nm"),
+        P::YoungsModulus => ("E", 1e-9, " GPa"),
+        P::SurfaceTension => ("γ", 1e3, " mN/m"),
+        P::MolecularVolume => ("v_m", 1e27, " nm³"),
+        P::FilmThickness => ("h_m", 1e10, " Å"),
+    }
+}
+
+/// A number in legends: four significant digits, exponent form outside 1e-3..1e5.
+fn short(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 || (1e-3..1e5).contains(&a) {
+        let s = format!(
+            "{:.*}",
+            (3 - a.log10().floor().max(-3.0) as i32).max(0) as usize,
+            v
+        );
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+fn defined(v: f64) -> Option<f64> {
+    v.is_finite().then_some(v)
+}
+
+/// The record of a fit.
+pub fn fit_json(study: &FitStudy, r: &FitResult) -> FitJson {
+    FitJson {
+        observable: observable_name(study.observable),
+        sweep: study.sweep.name(),
+        data: study.source.clone(),
+        points: study.data.len(),
+        weighted: r.weighted,
+        parameters: r
+            .parameters
+            .iter()
+            .zip(&study.parameters)
+            .map(|(p, (_, b))| FittedJson {
+                name: p.parameter.name(),
+                value: p.value,
+                standard_error: defined(p.standard_error),
+                initial: b.initial,
+                min: b.min,
+                max: b.max,
+            })
+            .collect(),
+        correlation: r
+            .correlation
+            .iter()
+            .map(|row| row.iter().map(|&v| defined(v)).collect())
+            .collect(),
+        chi_square: r.chi_square,
+        reduced_chi_square: defined(r.reduced_chi_square),
+        degrees_of_freedom: r.degrees_of_freedom,
+        aic: r.aic,
+        bic: r.bic,
+        converged: r.converged,
+        iterations: r.iterations,
+        evaluations: r.evaluations,
+    }
+}
+
+/// Every number of the record finite (the optional ones are `None` when not).
+pub fn is_finite(f: &FitJson) -> bool {
+    f.parameters.iter().all(|p| {
+        [p.value, p.initial, p.min, p.max]
+            .iter()
+            .all(|v| v.is_finite())
+    }) && [f.chi_square, f.aic, f.bic].iter().all(|v| v.is_finite())
+}
+
+/// The CSV of a fit: each measurement, its σ, the model's value and the residual (weighted,
+/// (y − f)/σ, where the data carry σ; else y − f in SI).
+pub fn fit_table(study: &FitStudy, r: &FitResult) -> Table {
+    let unit = if study.observable.is_force() {
+        "N"
+    } else {
+        "m"
+    };
+    let columns = vec![
+        study.sweep.name().into(),
+        format!("measured_{unit}").into(),
+        format!("sigma_{unit}").into(),
+        format!("model_{unit}").into(),
+        if r.weighted {
+            "residual_over_sigma".into()
+        } else {
+            format!("residual_{unit}").into()
+        },
+    ];
+    Table {
+        columns,
+        label: None,
+        rows: study
+            .data
+            .iter()
+            .zip(&r.predicted)
+            .zip(&r.residuals)
+            .map(|((d, &f), &res)| {
+                (
+                    String::new(),
+                    vec![Some(d.at), Some(d.value), d.sigma, Some(f), Some(res)],
+                )
+            })
+            .collect(),
+    }
+}
+
+/// The figure of a fit plot: data with error bars and each model's fitted curve above, the
+/// weighted residuals below. Forces in nN (tension up: −F), distances in nm.
+pub fn fit_figure(
+    scene: &Scene,
+    fits: &[(usize, usize, &FitRun)],
+    study_index: usize,
+    file: &str,
+    title: &str,
+    log_x: bool,
+) -> Option<Figure> {
+    let crate::scene::Study::Fit(study) = &scene.studies[study_index] else {
+        return None;
+    };
+    let force = study.observable.is_force();
+    // Display: −F in nN, distances in nm; the humidity in %.
+    let y_scale = if force { -1e9 } else { 1e9 };
+    let (x_scale, x_label) = match study.sweep {
+        crate::models::Sweep::RelativeHumidity => (100.0, "relative humidity (%)".to_string()),
+        crate::models::Sweep::ContactAngle => (1.0, "contact angle θ (°)".to_string()),
+        crate::models::Sweep::Radius => (1e9, "radius R (nm)".to_string()),
+        crate::models::Sweep::YoungsModulus => (1e-9, "Young's modulus E (GPa)".to_string()),
+        crate::models::Sweep::Stiffness => (1.0, "stiffness (N/m)".to_string()),
+    };
+    let y_label = match study.observable {
+        Observable::FixedLoad => "pull-off force −F† (nN)".to_string(),
+        Observable::FixedGrips => "rupture distance −δ†† (nm)".to_string(),
+        Observable::Spring {
+            stiffness,
+            quantity: SpringQuantity::JumpForce,
+        } => format!("jump force −F at k = {stiffness} N/m (nN)"),
+        Observable::Spring {
+            stiffness,
+            quantity: SpringQuantity::SnapOffDistance,
+        } => format!("snap-off distance at k = {stiffness} N/m (nm)"),
+    };
+    let ink = plotters::style::RGBColor(20, 20, 20);
+    let mut top = Panel {
+        x_label: x_label.clone(),
+        y_label,
+        log_x,
+        ..Panel::default()
+    };
+    let mut bottom = Panel {
+        x_label,
+        y_label: if study.data.iter().all(|d| d.sigma.is_some()) {
+            "residual (y − f)/σ".into()
+        } else if force {
+            "residual y − f (nN)".into()
+        } else {
+            "residual y − f (nm)".into()
+        },
+        log_x,
+        ..Panel::default()
+    };
+    let (lo, hi) = study
+        .data
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), d| {
+            (a.min(d.at * x_scale), b.max(d.at * x_scale))
+        });
+    let cap = if log_x && lo > 0.0 {
+        0.0
+    } else {
+        0.006 * (hi - lo).max(hi.abs() * 1e-3).max(1e-300)
+    };
+    // The data with ±σ bars.
+    for d in &study.data {
+        let (x, y) = (d.at * x_scale, d.value * y_scale);
+        if let Some(s) = d.sigma {
+            let s = s * y_scale.abs();
+            top.series.push(Series {
+                label: None,
+                points: vec![(x, y - s), (x, y + s)],
+                color: ink,
+                dashed: false,
+                width: 1,
+            });
+            if cap > 0.0 {
+                for end in [y - s, y + s] {
+                    top.series.push(Series {
+                        label: None,
+                        points: vec![(x - cap, end), (x + cap, end)],
+                        color: ink,
+                        dashed: false,
+                        width: 1,
+                    });
+                }
+            }
+        }
+        top.markers.push(Marker {
+            x,
+            y,
+            label: String::new(),
+            color: ink,
+            ring: true,
+        });
+    }
+    top.series.push(Series {
+        label: Some(format!("data ({} points)", study.data.len())),
+        points: Vec::new(),
+        color: ink,
+        dashed: false,
+        width: 1,
+    });
+    // Each model's curve and residuals.
+    let residual_scale = if study.data.iter().all(|d| d.sigma.is_some()) {
+        1.0
+    } else {
+        y_scale.abs()
+    };
+    for &(_, m, FitRun { result, curve }) in fits.iter().filter(|f| f.0 == study_index) {
+        let model = &scene.models[m];
+        let color = super::figures::rgb(model.colour());
+        let values = result
+            .parameters
+            .iter()
+            .map(|p| {
+                let (symbol, scale, unit) = display(p.parameter);
+                let se = if p.standard_error.is_finite() {
+                    format!(" ± {}", short(p.standard_error * scale))
+                } else {
+                    String::new()
+                };
+                format!("{symbol} = {}{se}{unit}", short(p.value * scale))
+            })
+            .collect::<Vec<_>>()
+            .join(", ");
+        top.series.push(Series {
+            label: Some(format!(
+                "{}: {values}; χ²/dof {}, AIC {}",
+                model.label(),
+                if result.reduced_chi_square.is_finite() {
+                    short(result.reduced_chi_square)
+                } else {
+                    "–".into()
+                },
+                short(result.aic)
+            )),
+            points: curve
+                .iter()
+                .flatten()
+                .map(|&(x, y)| (x * x_scale, y * y_scale))
+                .collect(),
+            color,
+            dashed: false,
+            width: 2,
+        });
+        for (d, &res) in study.data.iter().zip(&result.residuals) {
+            bottom.markers.push(Marker {
+                x: d.at * x_scale,
+                y: res * residual_scale,
+                label: String::new(),
+                color,
+                ring: false,
+            });
+        }
+    }
+    bottom.series.push(Series {
+        label: None,
+        points: vec![(lo, 0.0), (hi, 0.0)],
+        color: super::plot::LOCUS_GREY,
+        dashed: true,
+        width: 1,
+    });
+    Some(Figure {
+        file: file.to_string(),
+        title: if title.is_empty() {
+            format!("{}: fit to {}", scene.name, study.source)
+        } else {
+            title.to_string()
+        },
+        panels: vec![top, bottom],
+        width: 900,
+        panel_height: 380,
+    })
+}

@@ -1,0 +1,559 @@
+//! The `fit` study: measured pull-offs in (inline rows or a CSV file beside the scene), the
+//! parameters to adjust with their starts and bounds, and every row checked before a model runs.
+//!
+//! ```json
+//! {"kind": "fit", "observable": "fixed_load", "data": "pulloff_vs_rh.csv",
+//!  "parameters": {"contact_angle_deg": {"initial": 30, "min": 0, "max": 89}}}
+//! ```
+//!
+//! Data rows name the variable that differs between measurements (one of relative_humidity,
+//! youngs_modulus, radius, contact_angle_deg), the measured `value` in SI (N for forces, m for
+//! distances) and, optionally on every row, its standard deviation `sigma`. A CSV file has the
+//! same names in its header line; lines starting with `#` are comments.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use schemars::JsonSchema;
+use serde::Deserialize;
+
+use crate::models::fit::{Bounds, DataPoint, FitParameter, Observable, SpringQuantity};
+use crate::models::{Conditions, ModelRef, Sweep};
+
+use super::{invalid, SceneError};
+
+/// The most data rows a fit takes (inline or from a file).
+pub const MAX_ROWS: usize = 1_000_000;
+/// The largest data file read (bytes).
+pub const MAX_FILE_BYTES: u64 = 64 << 20;
+
+/// A fit of every model of the scene to measured values.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FitFile {
+    /// What the data measure: "fixed_load" (pull-off force, N, tensile negative),
+    /// "fixed_grips" (rupture distance −δ††, m, positive) or {"spring": {...}}.
+    pub observable: ObservableFile,
+    /// The measurements: a list of rows, or the name of a CSV file (relative to the scene file).
+    pub data: DataFile,
+    /// The parameters to adjust, by name (contact_angle_deg, radius, youngs_modulus,
+    /// surface_tension, molecular_volume, film_thickness), each with optional initial, min, max.
+    pub parameters: BTreeMap<String, BoundsFile>,
+    /// Points along each fitted curve in plots (≥ 2); 120 by default.
+    #[serde(default)]
+    pub curve_points: Option<u64>,
+}
+
+/// What a fit's data measure.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ObservableFile {
+    /// The fixed-load pull-off force (N, tensile negative).
+    FixedLoad,
+    /// The fixed-grips rupture distance −δ†† (m, positive).
+    FixedGrips,
+    /// The jump under a cantilever.
+    Spring(SpringObservableFile),
+}
+
+/// The jump under a cantilever of stiffness k.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SpringObservableFile {
+    /// k (N/m).
+    pub stiffness: f64,
+    /// "jump_force" (N, tensile negative; the default) or "snap_off_distance" (m, positive: how
+    /// far the piezo travels from the zero-load contact to the jump).
+    #[serde(default)]
+    pub quantity: Option<SpringQuantityFile>,
+}
+
+/// What of the jump is measured.
+#[derive(Debug, Clone, Copy, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum SpringQuantityFile {
+    /// The force just before the jump (N).
+    JumpForce,
+    /// Z(A) − Z(jump) (m).
+    SnapOffDistance,
+}
+
+/// Rows or a file.
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[serde(untagged)]
+pub enum DataFile {
+    /// A CSV file (relative to the scene file's folder).
+    File(String),
+    /// Rows such as {"relative_humidity": 0.3, "value": -9.1e-9, "sigma": 2e-10}.
+    Rows(Vec<BTreeMap<String, f64>>),
+}
+
+/// Start and bounds of a fitted parameter (its units: degrees, m, Pa, N/m, m³).
+#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct BoundsFile {
+    /// Where the fit starts; the scene's own value by default.
+    #[serde(default)]
+    pub initial: Option<f64>,
+    /// Lower bound; 0 for the contact angle, initial/100 otherwise, by default.
+    #[serde(default)]
+    pub min: Option<f64>,
+    /// Upper bound; 89.9° for the contact angle, 100 × initial otherwise, by default.
+    #[serde(default)]
+    pub max: Option<f64>,
+}
+
+/// A validated fit study.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FitStudy {
+    /// What the data measure.
+    pub observable: Observable,
+    /// The variable that differs between measurements.
+    pub sweep: Sweep,
+    /// The measurements, in their order.
+    pub data: Vec<DataPoint>,
+    /// The adjusted parameters, in the fixed order of [`FitParameter::ALL`].
+    pub parameters: Vec<(FitParameter, Bounds)>,
+    /// Where the data came from: the CSV file as given, or "inline".
+    pub source: String,
+    /// Points along each fitted curve in plots.
+    pub curve_points: usize,
+}
+
+const SWEEPS: [Sweep; 4] = [
+    Sweep::RelativeHumidity,
+    Sweep::YoungsModulus,
+    Sweep::Radius,
+    Sweep::ContactAngle,
+];
+
+fn sweep_named(name: &str) -> Option<Sweep> {
+    SWEEPS.iter().copied().find(|s| s.name() == name)
+}
+
+/// A value of the sweep variable, checked against its range.
+fn sweep_value(at: &str, sweep: Sweep, v: f64) -> Result<f64, SceneError> {
+    let ok = v.is_finite()
+        && match sweep {
+            Sweep::RelativeHumidity => v > 0.0 && v < 1.0,
+            Sweep::ContactAngle => (0.0..90.0).contains(&v),
+            _ => v > 0.0,
+        };
+    if ok {
+        Ok(v)
+    } else {
+        Err(invalid(
+            at,
+            v,
+            match sweep {
+                Sweep::RelativeHumidity => "a relative humidity, 0 < RH < 1",
+                Sweep::ContactAngle => "an angle in degrees, 0 <= θ < 90",
+                _ => "a finite number > 0",
+            },
+        ))
+    }
+}
+
+/// The measured value, checked against the observable's sign convention.
+fn measured(at: &str, observable: Observable, v: f64) -> Result<f64, SceneError> {
+    if observable.is_force() {
+        if !(v.is_finite() && v < 0.0) {
+            return Err(invalid(
+                at,
+                v,
+                "a finite force < 0 (N): pull-off forces are tensile, and tension is negative \
+                 here (give −|F| if the data list magnitudes)",
+            ));
+        }
+    } else if !(v.is_finite() && v > 0.0) {
+        return Err(invalid(at, v, "a finite distance > 0 (m)"));
+    }
+    Ok(v)
+}
+
+fn sigma(at: &str, v: f64) -> Result<f64, SceneError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(invalid(
+            at,
+            v,
+            "a finite standard deviation > 0 (same units as value)",
+        ))
+    }
+}
+
+fn observable(path: &str, o: &ObservableFile) -> Result<Observable, SceneError> {
+    Ok(match o {
+        ObservableFile::FixedLoad => Observable::FixedLoad,
+        ObservableFile::FixedGrips => Observable::FixedGrips,
+        ObservableFile::Spring(s) => {
+            let k = s.stiffness;
+            if !(k.is_finite() && k > 0.0 && k <= 1e12) {
+                return Err(invalid(
+                    format!("{path}.spring.stiffness"),
+                    k,
+                    "a stiffness in N/m, 0 < k <= 1e12",
+                ));
+            }
+            Observable::Spring {
+                stiffness: k,
+                quantity: match s.quantity {
+                    None | Some(SpringQuantityFile::JumpForce) => SpringQuantity::JumpForce,
+                    Some(SpringQuantityFile::SnapOffDistance) => SpringQuantity::SnapOffDistance,
+                },
+            }
+        }
+    })
+}
+
+/// One row's cells by column name, from JSON or CSV: checked and turned into a data point.
+/// `at(column)` names the cell in messages.
+fn row(
+    cells: &[(&str, f64)],
+    observable: Observable,
+    sweep: &mut Option<Sweep>,
+    weighted: &mut Option<bool>,
+    at: &dyn Fn(&str) -> String,
+    first: &dyn Fn() -> String,
+) -> Result<DataPoint, SceneError> {
+    let allowed = "relative_humidity, youngs_modulus, radius or contact_angle_deg (one of them), \
+                   value, and sigma on every row or none";
+    let mut here: Option<(Sweep, f64)> = None;
+    let (mut value, mut sd) = (None, None);
+    for &(name, v) in cells {
+        match name {
+            "value" => value = Some(v),
+            "sigma" => sd = Some(v),
+            _ => match sweep_named(name) {
+                Some(s) if here.is_none() => here = Some((s, v)),
+                Some(_) => {
+                    return Err(invalid(
+                        at(name),
+                        v,
+                        "one variable per data set (a second one is given)",
+                    ))
+                }
+                None => return Err(invalid(at(name), v, format!("a column among {allowed}"))),
+            },
+        }
+    }
+    let Some((s, x)) = here else {
+        return Err(invalid(
+            at("(row)"),
+            "no variable",
+            format!("a row with {allowed}"),
+        ));
+    };
+    match sweep {
+        Some(prev) if *prev != s => {
+            return Err(invalid(
+                at(s.name()),
+                x,
+                format!(
+                    "the same variable on every row ({} on the first)",
+                    prev.name()
+                ),
+            ))
+        }
+        _ => *sweep = Some(s),
+    }
+    let Some(v) = value else {
+        return Err(invalid(
+            at("value"),
+            "missing",
+            "a measured value on every row",
+        ));
+    };
+    match (*weighted, sd) {
+        (Some(true), None) | (Some(false), Some(_)) => {
+            return Err(invalid(
+                at("sigma"),
+                sd.map_or("missing".to_string(), |s| s.to_string()),
+                format!("sigma on every row or on none ({})", first()),
+            ))
+        }
+        _ => *weighted = Some(sd.is_some()),
+    }
+    Ok(DataPoint {
+        sweep: s,
+        at: sweep_value(&at(s.name()), s, x)?,
+        value: measured(&at("value"), observable, v)?,
+        sigma: sd.map(|v| sigma(&at("sigma"), v)).transpose()?,
+    })
+}
+
+/// Reads a CSV data file: a header line naming the columns, then one row per measurement.
+pub fn read_csv(
+    text: &str,
+    file: &str,
+    observable: Observable,
+) -> Result<Vec<DataPoint>, SceneError> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim()))
+        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
+    let Some((header_line, header)) = lines.next() else {
+        return Err(invalid(
+            file,
+            "an empty file",
+            "a header line (e.g. relative_humidity,value,sigma) and one row per measurement",
+        ));
+    };
+    let columns: Vec<String> = header
+        .split(',')
+        .map(|c| c.trim().trim_matches('"').to_string())
+        .collect();
+    for (j, c) in columns.iter().enumerate() {
+        if columns[..j].contains(c) {
+            return Err(invalid(
+                format!("{file} line {header_line}"),
+                c,
+                "each column once",
+            ));
+        }
+    }
+    let (mut sweep, mut weighted) = (None, None);
+    let mut points = Vec::new();
+    let mut first_row = None;
+    for (line, text) in lines {
+        if points.len() == MAX_ROWS {
+            return Err(invalid(
+                file,
+                format!("more than {MAX_ROWS} rows"),
+                format!("at most {MAX_ROWS} rows"),
+            ));
+        }
+        let fields: Vec<&str> = text.split(',').map(str::trim).collect();
+        if fields.len() != columns.len() {
+            return Err(invalid(
+                format!("{file} line {line}"),
+                format!("{} fields", fields.len()),
+                format!(
+                    "{} fields, as the header ({})",
+                    columns.len(),
+                    columns.join(",")
+                ),
+            ));
+        }
+        let at = |c: &str| format!("{file} line {line} column {c}");
+        let mut cells = Vec::with_capacity(fields.len());
+        for (c, f) in columns.iter().zip(&fields) {
+            let v: f64 = f
+                .parse()
+                .map_err(|_| invalid(at(c), format!("{f:?}"), "a number"))?;
+            cells.push((c.as_str(), v));
+        }
+        let first_line = *first_row.get_or_insert(line);
+        let first = || format!("see line {first_line}");
+        points.push(row(
+            &cells,
+            observable,
+            &mut sweep,
+            &mut weighted,
+            &at,
+            &first,
+        )?);
+    }
+    Ok(points)
+}
+
+/// The fit study at JSON path `path` of a scene whose file lies in `dir` (the data file is read
+/// from there), with the scene's `conditions` and `models`.
+pub fn fit_study(
+    f: &FitFile,
+    path: &str,
+    dir: Option<&Path>,
+    conditions: &Conditions,
+    models: &[ModelRef],
+) -> Result<FitStudy, SceneError> {
+    let observable = observable(&format!("{path}.observable"), &f.observable)?;
+    let (data, source) = match &f.data {
+        DataFile::File(name) => {
+            let file: PathBuf = match dir {
+                Some(d) => d.join(name),
+                None => PathBuf::from(name),
+            };
+            let label = format!("{path}.data ({})", file.display());
+            let size = std::fs::metadata(&file)
+                .map_err(|e| invalid(&label, name, format!("a readable CSV file ({e})")))?
+                .len();
+            if size > MAX_FILE_BYTES {
+                return Err(invalid(
+                    &label,
+                    format!("{size} bytes"),
+                    format!("a file of at most {MAX_FILE_BYTES} bytes"),
+                ));
+            }
+            let text = std::fs::read_to_string(&file)
+                .map_err(|e| invalid(&label, name, format!("a readable UTF-8 CSV file ({e})")))?;
+            (
+                read_csv(&text, &file.display().to_string(), observable)?,
+                name.clone(),
+            )
+        }
+        DataFile::Rows(rows) => {
+            if rows.len() > MAX_ROWS {
+                return Err(invalid(
+                    format!("{path}.data"),
+                    format!("a list of {}", rows.len()),
+                    format!("at most {MAX_ROWS} rows"),
+                ));
+            }
+            let (mut sweep, mut weighted) = (None, None);
+            let mut points = Vec::with_capacity(rows.len());
+            for (i, r) in rows.iter().enumerate() {
+                let cells: Vec<(&str, f64)> = r.iter().map(|(k, v)| (k.as_str(), *v)).collect();
+                let at = |c: &str| format!("{path}.data[{i}].{c}");
+                let first = || format!("see {path}.data[0]");
+                points.push(row(
+                    &cells,
+                    observable,
+                    &mut sweep,
+                    &mut weighted,
+                    &at,
+                    &first,
+                )?);
+            }
+            (points, "inline".to_string())
+        }
+    };
+    let sweep = data.first().map_or(Sweep::RelativeHumidity, |d| d.sweep);
+    // The parameters, each with its start and bounds.
+    let main = &models[0];
+    let mut parameters = Vec::new();
+    for (name, b) in &f.parameters {
+        let at = |field: &str| format!("{path}.parameters.{name}{field}");
+        let Some(p) = FitParameter::from_name(name) else {
+            return Err(invalid(
+                at(""),
+                name,
+                "one of contact_angle_deg, radius, youngs_modulus, surface_tension, \
+                 molecular_volume, film_thickness",
+            ));
+        };
+        if p.name() == sweep.name() {
+            return Err(invalid(
+                at(""),
+                name,
+                "a parameter other than the data's own variable",
+            ));
+        }
+        let own = models
+            .iter()
+            .find_map(|m| p.get(conditions, m.as_ref()))
+            .or_else(|| {
+                // The film's thickness may start from 8.4 Å when no model sets it.
+                (p == FitParameter::FilmThickness).then_some(8.4e-10)
+            });
+        if p == FitParameter::FilmThickness
+            && !models.iter().any(|m| m.option("film_thickness").is_some())
+        {
+            return Err(invalid(
+                at(""),
+                name,
+                format!(
+                    "a parameter of the scene's models ({} has no molecular film: set \
+                     \"molecular_film\" on the meniscus model)",
+                    main.tag()
+                ),
+            ));
+        }
+        let own = own.unwrap_or(f64::NAN);
+        let initial = b.initial.unwrap_or(own);
+        let angle = p == FitParameter::ContactAngle;
+        let (lo, hi) = if angle {
+            (0.0, 89.9)
+        } else {
+            (initial / 100.0, initial * 100.0)
+        };
+        let (min, max) = (b.min.unwrap_or(lo), b.max.unwrap_or(hi));
+        let check = |field: &str, v: f64| -> Result<f64, SceneError> {
+            let ok = v.is_finite()
+                && if angle {
+                    (0.0..90.0).contains(&v)
+                } else {
+                    v > 0.0
+                };
+            if ok {
+                Ok(v)
+            } else {
+                Err(invalid(
+                    at(field),
+                    v,
+                    if angle {
+                        "an angle in degrees, 0 <= θ < 90"
+                    } else {
+                        "a finite number > 0"
+                    },
+                ))
+            }
+        };
+        let (initial, min, max) = (
+            check(".initial", initial)?,
+            check(".min", min)?,
+            check(".max", max)?,
+        );
+        if !(min < max) {
+            return Err(invalid(
+                at(".max"),
+                max,
+                format!("a bound above min = {min}"),
+            ));
+        }
+        // A start taken from the scene (not given) that sits on a bound, such as θ = 0, moves
+        // 1 % of the range inside.
+        let initial = if b.initial.is_none() {
+            let inset = 0.01 * (max - min);
+            initial.clamp(min + inset, max - inset)
+        } else {
+            initial
+        };
+        if !(min < initial && initial < max) {
+            return Err(invalid(
+                at(".initial"),
+                initial,
+                format!("a start strictly inside the bounds ({min}, {max})"),
+            ));
+        }
+        parameters.push((p, Bounds { initial, min, max }));
+    }
+    parameters.sort_by_key(|(p, _)| *p);
+    if parameters.is_empty() {
+        return Err(invalid(
+            format!("{path}.parameters"),
+            "{}",
+            "at least one parameter to fit",
+        ));
+    }
+    if data.len() < parameters.len() {
+        return Err(invalid(
+            format!("{path}.data"),
+            format!("{} rows", data.len()),
+            format!(
+                "at least as many rows as fitted parameters ({})",
+                parameters.len()
+            ),
+        ));
+    }
+    let curve_points = match f.curve_points {
+        None => 120,
+        Some(n) if (2..=100_000).contains(&n) => n as usize,
+        Some(n) => {
+            return Err(invalid(
+                format!("{path}.curve_points"),
+                n,
+                "2 <= curve_points <= 100000",
+            ))
+        }
+    };
+    Ok(FitStudy {
+        observable,
+        sweep,
+        data,
+        parameters,
+        source,
+        curve_points,
+    })
+}
