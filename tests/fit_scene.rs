@@ -111,12 +111,10 @@ fn synth_is_reproducible_and_its_data_fit_back() {
         file.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let scene = format!(
-        r#"{{"name": "back", "sphere": {{"radius": 5e-8, "youngs_modulus": 1e9, "poisson_ratio": 0.3}},
-        "liquid": {{"contact_angle_deg": 45}}, "relative_humidity": 0.5, "model": {{"kind": "meniscus"}},
-        "studies": [{{"kind": "fit", "observable": "fixed_load", "data": "data.csv",
-        "parameters": {{"contact_angle_deg": {{}}}}}}]}}"#
-    );
+    let scene = r#"{"name": "back", "sphere": {"radius": 5e-8, "youngs_modulus": 1e9, "poisson_ratio": 0.3},
+        "liquid": {"contact_angle_deg": 45}, "relative_humidity": 0.5, "model": {"kind": "meniscus"},
+        "studies": [{"kind": "fit", "observable": "fixed_load", "data": "data.csv",
+        "parameters": {"contact_angle_deg": {}}}]}"#;
     std::fs::write(out.join("back.json"), scene).unwrap();
     let o = pulloff(&[
         "run",
