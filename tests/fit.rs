@@ -252,7 +252,8 @@ fn noisy(clean: &[(f64, f64)], sigma: f64, noise: &mut Noise) -> Vec<DataPoint> 
 
 /// Fits 200 noisy data sets (relative noise `sigma`) made at R = 50 nm and angle `theta`, and
 /// returns, for each fitted parameter, the fractions of fits whose truth lies within one and two
-/// standard errors, and the mean χ².
+/// standard errors, and the mean χ²; checks that each parameter's mean bias is small against
+/// its standard error.
 fn coverage(theta: f64, sigma: f64, fitted: &[(FitParameter, Bounds)]) -> (Vec<[f64; 2]>, f64) {
     let model = meniscus();
     let settings = Settings::default();
@@ -267,6 +268,7 @@ fn coverage(theta: f64, sigma: f64, fitted: &[(FitParameter, Bounds)]) -> (Vec<[
     let mut noise = Noise::new(1);
     let reps = 200;
     let mut within = vec![[0.0; 2]; fitted.len()];
+    let (mut bias, mut se) = (vec![0.0; fitted.len()], vec![0.0; fitted.len()]);
     let mut chi = 0.0;
     for _ in 0..reps {
         let spec = FitSpec {
@@ -279,10 +281,24 @@ fn coverage(theta: f64, sigma: f64, fitted: &[(FitParameter, Bounds)]) -> (Vec<[
         for (j, (p, _)) in fitted.iter().enumerate() {
             let t = p.get(&base, model.as_ref()).unwrap();
             let z = (result.parameters[j].value - t).abs() / result.parameters[j].standard_error;
+            bias[j] += (result.parameters[j].value - t) / reps as f64;
+            se[j] += result.parameters[j].standard_error / reps as f64;
             within[j][0] += (z <= 1.0) as u8 as f64 / reps as f64;
             within[j][1] += (z <= 2.0) as u8 as f64 / reps as f64;
         }
         chi += result.chi_square / reps as f64;
+    }
+    // The mean of 200 estimates scatters by SE/√200 = 0.07 SE about the truth; least squares
+    // on a curved model adds a bias of order SE²: a quarter of SE bounds both.
+    for (j, (p, _)) in fitted.iter().enumerate() {
+        eprintln!(
+            "{}: mean bias {:e}, mean standard error {:e} (ratio {:.3})",
+            p.name(),
+            bias[j],
+            se[j],
+            bias[j] / se[j]
+        );
+        assert!(bias[j].abs() < 0.25 * se[j], "{}", p.name());
     }
     (within, chi)
 }
@@ -402,7 +418,11 @@ fn the_information_criteria_pick_the_model_that_made_the_data() {
             })
             .collect()
     };
-    // Meniscus data (the reference's), 2 % noise.
+    // Meniscus data (the reference's), noise-free with σ = 2 %, then with 2 % noise.
+    let points = data(&clean(50e-9, 20.0), Some(0.02));
+    let s = scores(&points);
+    eprintln!("noise-free meniscus data: {s:?}");
+    assert!(s[0].1 < 2.0 + 1e-6 && s[0].1 < s[1].1 - 50.0 && s[0].1 < s[2].1 - 50.0);
     let points = noisy(&clean(50e-9, 20.0), 0.02, &mut noise);
     let s = scores(&points);
     eprintln!("meniscus data: {s:?}");

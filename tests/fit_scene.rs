@@ -42,8 +42,12 @@ fn the_example_fit_reports_parameters_errors_and_criteria() {
     // holds the truth within two standard errors and wins by AIC.
     let m = &runs[0]["fit"];
     assert_eq!(runs[0]["model"], "meniscus");
-    for (j, truth) in [(0, 20.0), (1, 50e-9)] {
-        let p = &m["parameters"][j];
+    assert_eq!(
+        m["order"],
+        serde_json::json!(["contact_angle_deg", "radius"])
+    );
+    for (name, truth) in [("contact_angle_deg", 20.0), ("radius", 50e-9)] {
+        let p = &m["parameters"][name];
         let (v, se) = (
             p["value"].as_f64().unwrap(),
             p["standard_error"].as_f64().unwrap(),
@@ -53,7 +57,8 @@ fn the_example_fit_reports_parameters_errors_and_criteria() {
     assert!(aic(0) < aic(1) - 50.0 && aic(0) < aic(2) - 50.0);
     // JKR cannot separate θ from R: no standard errors, and a warning that says why.
     assert_eq!(runs[1]["model"], "jkr");
-    assert!(runs[1]["fit"]["parameters"][0]["standard_error"].is_null());
+    assert!(runs[1]["fit"]["parameters"]["radius"]["standard_error"].is_null());
+    assert!(runs[1]["fit"]["correlation"][0][1].is_null());
     assert!(runs[1]["warnings"].as_array().unwrap().iter().any(|w| w
         .as_str()
         .unwrap()
@@ -114,7 +119,7 @@ fn synth_is_reproducible_and_its_data_fit_back() {
     let scene = r#"{"name": "back", "sphere": {"radius": 5e-8, "youngs_modulus": 1e9, "poisson_ratio": 0.3},
         "liquid": {"contact_angle_deg": 45}, "relative_humidity": 0.5, "model": {"kind": "meniscus"},
         "studies": [{"kind": "fit", "observable": "fixed_load", "data": "data.csv",
-        "parameters": {"contact_angle_deg": {}}}]}"#;
+        "parameters": {"contact_angle_deg": {"min": 0, "max": 89}}}]}"#;
     std::fs::write(out.join("back.json"), scene).unwrap();
     let o = pulloff(&[
         "run",
@@ -127,7 +132,9 @@ fn synth_is_reproducible_and_its_data_fit_back() {
         serde_json::from_str(&std::fs::read_to_string(out.join("o/results.json")).unwrap())
             .unwrap();
     let fit = &results["runs"][0]["fit"];
-    let theta = fit["parameters"][0]["value"].as_f64().unwrap();
+    let theta = fit["parameters"]["contact_angle_deg"]["value"]
+        .as_f64()
+        .unwrap();
     assert!((theta - 20.0).abs() < 2e-5, "{theta}");
     assert_eq!(fit["weighted"], false);
     // Bad options: exit 2.
@@ -152,6 +159,17 @@ fn synth_is_reproducible_and_its_data_fit_back() {
 /// `parameters`; it must be refused with exit code 2, stderr naming each of `expected`, and no
 /// output folder.
 fn refused(name: &str, data: &str, parameters: &str, expected: &[&str]) {
+    refused_measuring(name, "\"fixed_load\"", data, parameters, expected)
+}
+
+/// As [`refused`], with the observable's JSON.
+fn refused_measuring(
+    name: &str,
+    observable: &str,
+    data: &str,
+    parameters: &str,
+    expected: &[&str],
+) {
     let dir = scratch(name);
     let data_field = if data.trim_start().starts_with('[') || data.starts_with('"') {
         data.to_string()
@@ -162,7 +180,7 @@ fn refused(name: &str, data: &str, parameters: &str, expected: &[&str]) {
     let scene = format!(
         r#"{{"name": "{name}", "sphere": {{"radius": 5e-8, "youngs_modulus": 1e9, "poisson_ratio": 0.3}},
         "relative_humidity": 0.5, "model": {{"kind": "meniscus"}},
-        "studies": [{{"kind": "fit", "observable": "fixed_load", "data": {data_field},
+        "studies": [{{"kind": "fit", "observable": {observable}, "data": {data_field},
         "parameters": {parameters}}}]}}"#
     );
     std::fs::write(dir.join("scene.json"), scene).unwrap();
@@ -181,7 +199,7 @@ fn refused(name: &str, data: &str, parameters: &str, expected: &[&str]) {
     assert!(!out.exists(), "{name}: output written");
 }
 
-const THETA: &str = r#"{"contact_angle_deg": {}}"#;
+const THETA: &str = r#"{"contact_angle_deg": {"min": 0, "max": 89}}"#;
 
 #[test]
 fn bad_data_are_refused_naming_the_row() {
@@ -239,9 +257,15 @@ fn bad_data_are_refused_naming_the_row() {
     );
     refused(
         "unknown",
-        "humidity,value\n0.2,-5e-8\n",
+        "humidity,force\n0.2,-5e-8\n",
         THETA,
         &["column humidity", "relative_humidity, youngs_modulus"],
+    );
+    refused(
+        "twice",
+        "relative_humidity,force,value\n0.2,-5e-8,-5e-8\n",
+        THETA,
+        &["column value", "one measured value per row"],
     );
     // An empty file, a missing one, fewer rows than parameters.
     refused(
@@ -259,7 +283,7 @@ fn bad_data_are_refused_naming_the_row() {
     refused(
         "few",
         "relative_humidity,value\n0.2,-5e-8\n",
-        r#"{"contact_angle_deg": {}, "radius": {}}"#,
+        r#"{"contact_angle_deg": {"min": 0, "max": 89}, "radius": {"min": 1e-9, "max": 1e-6}}"#,
         &[
             "studies[0].data = 1 rows",
             "at least as many rows as fitted parameters (2)",
@@ -273,7 +297,7 @@ fn bad_parameters_are_refused_naming_the_field() {
     refused(
         "name",
         ok,
-        r#"{"angle": {}}"#,
+        r#"{"angle": {"min": 0, "max": 89}}"#,
         &["studies[0].parameters.angle", "one of contact_angle_deg"],
     );
     refused(
@@ -294,8 +318,17 @@ fn bad_parameters_are_refused_naming_the_field() {
     refused(
         "angle",
         ok,
-        r#"{"contact_angle_deg": {"max": 95}}"#,
+        r#"{"contact_angle_deg": {"min": 0, "max": 95}}"#,
         &["contact_angle_deg.max = 95", "0 <= θ < 90"],
+    );
+    refused(
+        "unbounded",
+        ok,
+        r#"{"contact_angle_deg": {"initial": 30}}"#,
+        &[
+            "studies[0].parameters.contact_angle_deg.min = missing",
+            "required",
+        ],
     );
     refused(
         "none",
@@ -306,13 +339,50 @@ fn bad_parameters_are_refused_naming_the_field() {
     refused(
         "film",
         ok,
-        r#"{"film_thickness": {}}"#,
+        r#"{"film_thickness": {"min": 1e-10, "max": 1e-8}}"#,
         &["film_thickness", "molecular_film"],
     );
     refused(
         "own",
         ok,
-        r#"{"contact_angle_deg": {}, "relative_humidity": {}}"#,
+        r#"{"contact_angle_deg": {"min": 0, "max": 89}, "relative_humidity": {"min": 0.1, "max": 0.9}}"#,
         &["parameters.relative_humidity", "one of contact_angle_deg"],
+    );
+}
+
+#[test]
+fn bad_observables_are_refused() {
+    let ok = "relative_humidity,force\n0.2,-5e-8\n0.4,-4.5e-8\n";
+    refused_measuring(
+        "stiff",
+        r#"{"stiffness": 0, "quantity": "jump_force"}"#,
+        ok,
+        THETA,
+        &["studies[0].observable.stiffness = 0", "0 < k <= 1e12"],
+    );
+    refused_measuring(
+        "what",
+        r#"{"stiffness": 1, "quantity": "adhesion"}"#,
+        ok,
+        THETA,
+        &["studies[0]: observable = ", "adhesion", "snap_off_distance"],
+    );
+    refused_measuring(
+        "named",
+        r#""fixed_force""#,
+        ok,
+        THETA,
+        &[
+            "studies[0]: observable = \"fixed_force\"",
+            "allowed \"fixed_load\"",
+        ],
+    );
+    // A distance observable wants distances: a force column is not one.
+    refused_measuring(
+        "distance",
+        r#""fixed_grips""#,
+        ok,
+        THETA,
+        &["column force", "distance (or value)"],
     );
 }

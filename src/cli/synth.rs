@@ -91,7 +91,12 @@ pub fn csv(
     let sigma = noise > 0.0;
     let _ = writeln!(
         out,
-        "relative_humidity,value{}",
+        "relative_humidity,{}{}",
+        if observable.is_force() {
+            "force"
+        } else {
+            "distance"
+        },
         if sigma { ",sigma" } else { "" }
     );
     for d in &data {

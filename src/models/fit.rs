@@ -2,11 +2,16 @@
 //! forces", (73)–(83)): which contact angle, radius, modulus, surface tension, molecular volume or
 //! film thickness explains the data, how well each is determined, and how well the model does.
 //!
-//! Weighted least squares χ² = Σ ((yᵢ − fᵢ(β))/σᵢ)², minimised by Levenberg–Marquardt in
-//! unbounded variables q: each parameter β = lo + (hi − lo)/(1 + e^(−q)) stays inside its bounds.
-//! (argmin's Gauss–Newton, tried first, stops with an error where JᵀJ is singular, exactly the
-//! unidentifiable fits a user most needs told about, and cannot treat a trial point where the
-//! model has no value as a rejected step; the damped solve here does both.) The model's derivatives with respect to β come
+//! Weighted least squares χ² = Σ ((yᵢ − fᵢ(β))/σᵢ)², minimised by argmin's trust region
+//! (Steihaug's conjugate gradients on the Gauss–Newton model ½‖r + JΔq‖²) in unbounded variables
+//! q: each parameter β = lo + (hi − lo)/(1 + e^(−q)) stays inside its bounds. A trial point where
+//! the model has no value costs +∞, so the trust region rejects it and shrinks. argmin's
+//! Gauss–Newton with line search was tried first and left: it inverts JᵀJ and stops with an
+//! error where that is singular, which is exactly the unidentifiable fit a user most needs told
+//! about. The vectors are argmin-math's `Vec<f64>` backend, not its nalgebra 0.34 one: with 1 to
+//! 6 parameters the solver's own arithmetic is a few hundred instructions a step against the
+//! model evaluations' thousands (callgrind, see the README), and a second nalgebra in the build
+//! buys nothing. The model's derivatives with respect to β come
 //! from the fold system itself where the model is a λ family and the pull-off a fold (one linear
 //! solve: [`Model::pulloff_lambda_derivative`], then the chain rule through λ and the units);
 //! elsewhere from central differences of the model. Standard errors from (JᵀWJ)⁻¹ at the
@@ -14,6 +19,13 @@
 
 use std::f64::consts::PI;
 
+use std::cell::{Cell, RefCell};
+
+use argmin::core::{
+    CostFunction, Error as ArgminError, Executor, Gradient, Hessian, IterState,
+    Problem as ArgminProblem, Solver, State as _, TerminationReason, TerminationStatus, KV,
+};
+use argmin::solver::trustregion::{Steihaug, TrustRegion};
 use nalgebra::{DMatrix, DVector};
 use thiserror::Error;
 
@@ -408,6 +420,9 @@ fn logistic(q: f64) -> f64 {
     }
 }
 
+/// A point q, its residuals and their Jacobian ∂r/∂q.
+type Evaluated = (Vec<f64>, DVector<f64>, DMatrix<f64>);
+
 /// The least-squares problem in the unbounded variables q.
 struct Problem<'a> {
     model: &'a ModelRef,
@@ -417,11 +432,17 @@ struct Problem<'a> {
     /// Weighted residuals are divided by this (the data's typical size when σ is absent), so that
     /// the solver's tolerances are relative.
     scale: f64,
-    evaluations: usize,
+    evaluations: Cell<usize>,
+    /// The last point whose Jacobian was computed: q, residuals, Jacobian ∂r/∂q.
+    cache: RefCell<Option<Evaluated>>,
+    /// Whether the last trial point had no model value (it then counts as a step that does not
+    /// reduce the cost), and the first error that is not of that kind.
+    trial_failed: &'a Cell<bool>,
+    error: RefCell<Option<FitError>>,
 }
 
 impl Problem<'_> {
-    fn parameters(&self, q: &DVector<f64>) -> Vec<(FitParameter, f64)> {
+    fn parameters(&self, q: &[f64]) -> Vec<(FitParameter, f64)> {
         self.spec
             .parameters
             .iter()
@@ -453,7 +474,7 @@ impl Problem<'_> {
 
     /// Predictions fᵢ at parameters `values`, and their derivatives ∂fᵢ/∂βⱼ if `derivatives`.
     fn predict(
-        &mut self,
+        &self,
         values: &[(FitParameter, f64)],
         derivatives: bool,
     ) -> Result<(Vec<f64>, Vec<Vec<f64>>), FitError> {
@@ -469,7 +490,7 @@ impl Problem<'_> {
                 parameters: Self::describe(values),
                 source: Box::new(source),
             };
-            self.evaluations += 1;
+            self.evaluations.set(self.evaluations.get() + 1);
             if !derivatives {
                 f.push(value_of(&model, &c, observable, self.settings).map_err(fail)?);
                 continue;
@@ -490,7 +511,7 @@ impl Problem<'_> {
                         let mut ends = [0.0; 2];
                         for (end, at) in ends.iter_mut().zip(&shifted) {
                             let (cs, ms) = self.configured(at)?;
-                            self.evaluations += 1;
+                            self.evaluations.set(self.evaluations.get() + 1);
                             *end = value_of(
                                 &ms,
                                 &d.sweep.conditions(&cs, d.at),
@@ -512,8 +533,8 @@ impl Problem<'_> {
 
     /// Residuals rᵢ = (yᵢ − fᵢ)/(σᵢ·scale) at q, and their Jacobian ∂r/∂q if `jacobian`.
     fn evaluate(
-        &mut self,
-        q: &DVector<f64>,
+        &self,
+        q: &[f64],
         jacobian: bool,
     ) -> Result<(DVector<f64>, Option<DMatrix<f64>>), FitError> {
         let values = self.parameters(q);
@@ -535,123 +556,174 @@ impl Problem<'_> {
         }
         Ok((r, jac))
     }
-}
 
-/// How a Levenberg–Marquardt run ended.
-struct Minimum {
-    q: DVector<f64>,
-    iterations: u64,
-    converged: bool,
-}
-
-/// Levenberg–Marquardt on ½‖r(q)‖² (docs/physics.md (74)): the step (JᵀJ + μ D) Δq = −Jᵀr with
-/// D = diag(JᵀJ), μ lowered after a step that reduces the cost as predicted and raised after
-/// one that does not (Nielsen's rule); a trial point where the model fails counts as a step
-/// that does not reduce the cost. Converged when the parameters β move by less than 1e-10
-/// relative, when the residuals are orthogonal to the Jacobian's columns to 1e-12, or when they
-/// vanish.
-fn levenberg_marquardt(problem: &mut Problem, q0: DVector<f64>) -> Result<Minimum, FitError> {
-    const MAX_ITERATIONS: u64 = 200;
-    let p = q0.len();
-    let mut q = q0;
-    let (mut r, jac) = problem.evaluate(&q, true)?;
-    let mut jac = jac.expect("asked for");
-    let mut cost = 0.5 * r.norm_squared();
-    let mut mu = -1.0;
-    let mut nu = 2.0;
-    let size = |r: &DVector<f64>| r.norm_squared();
-    let floor = 1e-30 * problem.spec.data.len() as f64;
-    for iteration in 1..=MAX_ITERATIONS {
-        let a = jac.transpose() * &jac;
-        let g = jac.transpose() * &r;
-        // Orthogonality of r to each column of J (MINPACK's gtol), or r = 0.
-        let rn = r.norm();
-        let orthogonal = (0..p).all(|j| {
-            let cn = jac.column(j).norm();
-            cn == 0.0 || g[j].abs() <= 1e-12 * cn * rn
-        });
-        if size(&r) <= floor || orthogonal {
-            return Ok(Minimum {
-                q,
-                iterations: iteration - 1,
-                converged: true,
-            });
+    /// Residuals and Jacobian at q, from the cache when q was the last point asked.
+    fn jacobian_at(&self, q: &[f64]) -> Result<(DVector<f64>, DMatrix<f64>), ArgminError> {
+        if let Some((k, r, j)) = self.cache.borrow().as_ref() {
+            if k == q {
+                return Ok((r.clone(), j.clone()));
+            }
         }
-        let diag: Vec<f64> = (0..p)
-            .map(|j| a[(j, j)].max(1e-300 * (1.0 + a.diagonal().max())))
-            .collect();
-        if mu < 0.0 {
-            mu = 1e-3 * diag.iter().cloned().fold(0.0, f64::max);
-        }
-        loop {
-            let mut damped = a.clone();
-            for j in 0..p {
-                damped[(j, j)] += mu * diag[j];
+        match self.evaluate(q, true) {
+            Ok((r, Some(j))) => {
+                *self.cache.borrow_mut() = Some((q.to_vec(), r.clone(), j.clone()));
+                Ok((r, j))
             }
-            let step = damped.cholesky().map(|c| c.solve(&(-&g)));
-            let Some(step) = step.filter(|s| s.iter().all(|x| x.is_finite())) else {
-                mu *= nu;
-                nu *= 2.0;
-                if !(mu.is_finite() && mu < 1e300) {
-                    return Ok(Minimum {
-                        q,
-                        iterations: iteration,
-                        converged: false,
-                    });
-                }
-                continue;
-            };
-            let trial = &q + &step;
-            let predicted =
-                0.5 * step.dot(&(step.component_mul(&DVector::from_column_slice(&diag)) * mu - &g));
-            let tried = problem.evaluate(&trial, false);
-            let new_cost = match &tried {
-                Ok((rt, _)) => 0.5 * rt.norm_squared(),
-                Err(FitError::Model { .. }) => f64::INFINITY,
-                Err(_) => return Err(tried.unwrap_err()),
-            };
-            let rho = (cost - new_cost) / predicted;
-            if new_cost < cost && rho > 0.0 {
-                let before = problem.parameters(&q);
-                let after = problem.parameters(&trial);
-                let small = before.iter().zip(&after).zip(&problem.spec.parameters).all(
-                    |(((_, b0), (_, b1)), (_, bounds))| {
-                        (b1 - b0).abs() <= 1e-10 * b1.abs().max(1e-6 * (bounds.max - bounds.min))
-                    },
-                );
-                let (rt, jt) = problem.evaluate(&trial, true)?;
-                q = trial;
-                r = rt;
-                jac = jt.expect("asked for");
-                cost = 0.5 * r.norm_squared();
-                mu *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
-                nu = 2.0;
-                if small {
-                    return Ok(Minimum {
-                        q,
-                        iterations: iteration,
-                        converged: true,
-                    });
-                }
-                break;
-            }
-            mu *= nu;
-            nu *= 2.0;
-            if !(mu.is_finite() && mu < 1e300) {
-                // No step reduces the cost: q is a minimum to rounding.
-                return Ok(Minimum {
-                    q,
-                    iterations: iteration,
-                    converged: true,
-                });
-            }
+            Ok((_, None)) => unreachable!("a Jacobian was asked for"),
+            Err(e) => Err(self.fail(e)),
         }
     }
-    Ok(Minimum {
-        q,
-        iterations: MAX_ITERATIONS,
-        converged: false,
-    })
+
+    fn fail(&self, e: FitError) -> ArgminError {
+        let message = e.to_string();
+        self.error.borrow_mut().get_or_insert(e);
+        ArgminError::msg(message)
+    }
+}
+
+// The least-squares problem as argmin sees it: the cost ½‖r‖², its gradient Jᵀr and the
+// Gauss–Newton Hessian JᵀJ, in argmin-math's Vec backend.
+impl CostFunction for Problem<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+    fn cost(&self, q: &Vec<f64>) -> Result<f64, ArgminError> {
+        match self.evaluate(q, false) {
+            Ok((r, _)) => {
+                self.trial_failed.set(false);
+                Ok(0.5 * r.norm_squared())
+            }
+            // No model value there: a step the trust region rejects.
+            Err(FitError::Model { .. }) => {
+                self.trial_failed.set(true);
+                Ok(f64::INFINITY)
+            }
+            Err(e) => Err(self.fail(e)),
+        }
+    }
+}
+
+impl Gradient for Problem<'_> {
+    type Param = Vec<f64>;
+    type Gradient = Vec<f64>;
+    fn gradient(&self, q: &Vec<f64>) -> Result<Vec<f64>, ArgminError> {
+        let (r, j) = self.jacobian_at(q)?;
+        Ok((j.transpose() * r).iter().copied().collect())
+    }
+}
+
+impl Hessian for Problem<'_> {
+    type Param = Vec<f64>;
+    type Hessian = Vec<Vec<f64>>;
+    fn hessian(&self, q: &Vec<f64>) -> Result<Vec<Vec<f64>>, ArgminError> {
+        let (_, j) = self.jacobian_at(q)?;
+        let h = j.transpose() * &j;
+        Ok((0..h.nrows())
+            .map(|a| (0..h.ncols()).map(|b| h[(a, b)]).collect())
+            .collect())
+    }
+}
+
+type Trust = TrustRegion<Steihaug<Vec<f64>, f64>, f64>;
+type LsState = IterState<Vec<f64>, Vec<f64>, (), Vec<Vec<f64>>, (), f64>;
+
+/// argmin's trust region (Steihaug's conjugate gradients on the subproblem) with the
+/// convergence tests of a least-squares fit, which argmin's trust region does not have: the
+/// residuals orthogonal to every column of J to 1e-12 (MINPACK's gtol), or the residuals
+/// vanishing, or an accepted step moving every parameter β by less than 1e-10 relative, or 60
+/// rejected steps in a row (the radius then is 4⁻⁶⁰ of the last step: no step reduces the cost).
+struct LeastSquares<'a> {
+    inner: Trust,
+    bounds: Vec<Bounds>,
+    previous: Option<Vec<f64>>,
+    rejected: u32,
+    trial_failed: &'a Cell<bool>,
+    floor: f64,
+    /// Why it stopped, when it stopped by itself: converged, or no value near the point.
+    outcome: Option<bool>,
+}
+
+impl LeastSquares<'_> {
+    fn beta(&self, q: &[f64]) -> Vec<f64> {
+        self.bounds
+            .iter()
+            .zip(q)
+            .map(|(b, &qi)| b.min + (b.max - b.min) * logistic(qi))
+            .collect()
+    }
+
+    fn stop(&mut self, converged: bool) -> TerminationStatus {
+        self.outcome = Some(converged);
+        TerminationStatus::Terminated(if converged {
+            TerminationReason::SolverConverged
+        } else {
+            TerminationReason::SolverExit("no model value near the point".into())
+        })
+    }
+}
+
+impl<'p> Solver<Problem<'p>, LsState> for LeastSquares<'_> {
+    fn name(&self) -> &str {
+        "trust-region least squares"
+    }
+
+    fn init(
+        &mut self,
+        problem: &mut ArgminProblem<Problem<'p>>,
+        state: LsState,
+    ) -> Result<(LsState, Option<KV>), ArgminError> {
+        self.inner.init(problem, state)
+    }
+
+    fn next_iter(
+        &mut self,
+        problem: &mut ArgminProblem<Problem<'p>>,
+        state: LsState,
+    ) -> Result<(LsState, Option<KV>), ArgminError> {
+        self.previous = state.get_param().cloned();
+        self.inner.next_iter(problem, state)
+    }
+
+    fn terminate(&mut self, state: &LsState) -> TerminationStatus {
+        let (Some(q), Some(g), Some(h)) =
+            (state.get_param(), state.get_gradient(), state.get_hessian())
+        else {
+            return TerminationStatus::NotTerminated;
+        };
+        let cost = state.get_cost();
+        if cost <= self.floor {
+            return self.stop(true);
+        }
+        let rn = (2.0 * cost).sqrt();
+        let orthogonal = g
+            .iter()
+            .zip(h)
+            .enumerate()
+            .all(|(j, (gj, row))| gj.abs() <= 1e-12 * row[j].max(0.0).sqrt() * rn);
+        if orthogonal {
+            return self.stop(true);
+        }
+        let Some(previous) = self.previous.clone() else {
+            return TerminationStatus::NotTerminated;
+        };
+        if previous == *q {
+            self.rejected += 1;
+            if self.rejected >= 60 {
+                return self.stop(!self.trial_failed.get());
+            }
+            return TerminationStatus::NotTerminated;
+        }
+        self.rejected = 0;
+        let (before, after) = (self.beta(&previous), self.beta(q));
+        let small = before
+            .iter()
+            .zip(&after)
+            .zip(&self.bounds)
+            .all(|((b0, b1), b)| (b1 - b0).abs() <= 1e-10 * b1.abs().max(1e-6 * (b.max - b.min)));
+        if small {
+            return self.stop(true);
+        }
+        TerminationStatus::NotTerminated
+    }
 }
 
 /// Fits `model` (the other inputs from `base`) to `spec`'s data.
@@ -676,27 +748,71 @@ pub fn fit(
             .sqrt()
             .max(f64::MIN_POSITIVE)
     };
-    let mut problem = Problem {
+    let trial_failed = Cell::new(false);
+    let problem = Problem {
         model,
         base,
         spec,
         settings,
         scale,
-        evaluations: 0,
+        evaluations: Cell::new(0),
+        cache: RefCell::new(None),
+        trial_failed: &trial_failed,
+        error: RefCell::new(None),
     };
     // q from the initial values (inside their bounds: checked by the caller).
-    let q0 = DVector::from_iterator(
-        p,
-        spec.parameters.iter().map(|(_, b)| {
+    let q0: Vec<f64> = spec
+        .parameters
+        .iter()
+        .map(|(_, b)| {
             let s = ((b.initial - b.min) / (b.max - b.min)).clamp(1e-12, 1.0 - 1e-12);
             (s / (1.0 - s)).ln()
-        }),
-    );
-    let Minimum {
-        q,
-        iterations,
-        converged,
-    } = levenberg_marquardt(&mut problem, q0)?;
+        })
+        .collect();
+    let steihaug = Steihaug::new()
+        .with_epsilon(f64::MIN_POSITIVE)
+        .map_err(|e| FitError::Solver(e.to_string()))?
+        .with_max_iters(p as u64);
+    let solver = LeastSquares {
+        inner: TrustRegion::new(steihaug)
+            .with_radius(1.0)
+            .map_err(|e| FitError::Solver(e.to_string()))?,
+        bounds: spec.parameters.iter().map(|(_, b)| *b).collect(),
+        previous: None,
+        rejected: 0,
+        trial_failed: &trial_failed,
+        floor: 1e-30 * n as f64,
+        outcome: None,
+    };
+    const MAX_ITERATIONS: u64 = 200;
+    let run = Executor::new(problem, solver)
+        .configure(|s| s.param(q0.clone()).max_iters(MAX_ITERATIONS))
+        .ctrlc(false)
+        .run();
+    let (problem, q, iterations, converged) = match run {
+        Ok(mut result) => {
+            let problem = result
+                .problem
+                .take_problem()
+                .ok_or_else(|| FitError::Solver("argmin kept the problem".into()))?;
+            let state = &result.state;
+            let q = state
+                .get_best_param()
+                .or(state.get_param())
+                .cloned()
+                .unwrap_or(q0);
+            (
+                problem,
+                q,
+                state.get_iter(),
+                result.solver.outcome == Some(true),
+            )
+        }
+        Err(e) => return Err(FitError::Solver(e.to_string())),
+    };
+    if let Some(e) = problem.error.borrow_mut().take() {
+        return Err(e);
+    }
     // At the optimum: residuals and the Jacobian in β (not q) for the covariance.
     let values = problem.parameters(&q);
     let (f, g) = problem.predict(&values, true)?;
@@ -824,7 +940,7 @@ pub fn fit(
         (l + 2.0 * pf, l + pf * nf.ln())
     };
     // NaN never leaves: what is undefined is absent from the results (see the report).
-    let evaluations = problem.evaluations;
+    let evaluations = problem.evaluations.get();
     Ok(FitResult {
         parameters,
         correlation,

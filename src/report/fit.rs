@@ -14,8 +14,6 @@ use super::plot::{Figure, Marker, Panel, Series};
 /// A fitted parameter.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FittedJson {
-    /// Its name.
-    pub name: &'static str,
     /// Its best value.
     pub value: f64,
     /// Its standard error; `null` where the data cannot determine it.
@@ -41,10 +39,11 @@ pub struct FitJson {
     pub points: usize,
     /// Whether the data carried σ (χ², AIC and BIC are then in units of σ²).
     pub weighted: bool,
-    /// The parameters.
-    pub parameters: Vec<FittedJson>,
-    /// Their correlation matrix (rows in the order of `parameters`); `null` entries where
-    /// undefined.
+    /// The parameters by name, in the order of `order`.
+    pub parameters: Parameters,
+    /// The parameters' names in the order of the correlation matrix's rows and columns.
+    pub order: Vec<&'static str>,
+    /// Their correlation matrix; `null` entries where undefined (no standard errors).
     pub correlation: Vec<Vec<Option<f64>>>,
     /// χ² (with σ), or the plain sum of squared residuals (SI units², without).
     pub chi_square: f64,
@@ -63,6 +62,25 @@ pub struct FitJson {
     pub iterations: u64,
     /// Model evaluations.
     pub evaluations: usize,
+    /// The residuals at the optimum, in the data's order: (y − f)/σ with σ, y − f (SI) without.
+    pub residuals: Vec<f64>,
+    /// What the data cannot determine, bounds reached, no convergence.
+    pub warnings: Vec<String>,
+}
+
+/// Fitted parameters as a JSON object keyed by name, in a fixed order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Parameters(pub Vec<(&'static str, FittedJson)>);
+
+impl Serialize for Parameters {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut map = s.serialize_map(Some(self.0.len()))?;
+        for (name, p) in &self.0 {
+            map.serialize_entry(name, p)?;
+        }
+        map.end()
+    }
 }
 
 /// The name of an observable in outputs.
@@ -127,19 +145,25 @@ pub fn fit_json(study: &FitStudy, r: &FitResult) -> FitJson {
         data: study.source.clone(),
         points: study.data.len(),
         weighted: r.weighted,
-        parameters: r
-            .parameters
-            .iter()
-            .zip(&study.parameters)
-            .map(|(p, (_, b))| FittedJson {
-                name: p.parameter.name(),
-                value: p.value,
-                standard_error: defined(p.standard_error),
-                initial: b.initial,
-                min: b.min,
-                max: b.max,
-            })
-            .collect(),
+        parameters: Parameters(
+            r.parameters
+                .iter()
+                .zip(&study.parameters)
+                .map(|(p, (_, b))| {
+                    (
+                        p.parameter.name(),
+                        FittedJson {
+                            value: p.value,
+                            standard_error: defined(p.standard_error),
+                            initial: b.initial,
+                            min: b.min,
+                            max: b.max,
+                        },
+                    )
+                })
+                .collect(),
+        ),
+        order: r.parameters.iter().map(|p| p.parameter.name()).collect(),
         correlation: r
             .correlation
             .iter()
@@ -153,16 +177,21 @@ pub fn fit_json(study: &FitStudy, r: &FitResult) -> FitJson {
         converged: r.converged,
         iterations: r.iterations,
         evaluations: r.evaluations,
+        residuals: r.residuals.clone(),
+        warnings: r.warnings.clone(),
     }
 }
 
 /// Every number of the record finite (the optional ones are `None` when not).
 pub fn is_finite(f: &FitJson) -> bool {
-    f.parameters.iter().all(|p| {
+    f.parameters.0.iter().all(|(_, p)| {
         [p.value, p.initial, p.min, p.max]
             .iter()
             .all(|v| v.is_finite())
-    }) && [f.chi_square, f.aic, f.bic].iter().all(|v| v.is_finite())
+    }) && [f.chi_square, f.aic, f.bic]
+        .iter()
+        .chain(&f.residuals)
+        .all(|v| v.is_finite())
 }
 
 /// The CSV of a fit: each measurement, its σ, the model's value and the residual (weighted,

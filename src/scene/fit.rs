@@ -4,12 +4,15 @@
 //! ```json
 //! {"kind": "fit", "observable": "fixed_load", "data": "pulloff_vs_rh.csv",
 //!  "parameters": {"contact_angle_deg": {"initial": 30, "min": 0, "max": 89}}}
+//! {"kind": "fit", "observable": {"stiffness": 0.5, "quantity": "jump_force"},
+//!  "data": [{"relative_humidity": 0.3, "force": -4.1e-8, "sigma": 1e-9}, …], …}
 //! ```
 //!
 //! Data rows name the variable that differs between measurements (one of relative_humidity,
-//! youngs_modulus, radius, contact_angle_deg), the measured `value` in SI (N for forces, m for
-//! distances) and, optionally on every row, its standard deviation `sigma`. A CSV file has the
-//! same names in its header line; lines starting with `#` are comments.
+//! youngs_modulus, radius, contact_angle_deg), the measured `force` (N) or `distance` (m) as the
+//! observable measures (or `value` for either) and, optionally on every row, its standard
+//! deviation `sigma`. A CSV file has the same names in its header line; lines starting with `#`
+//! are comments.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -32,7 +35,8 @@ pub const MAX_FILE_BYTES: u64 = 64 << 20;
 #[serde(deny_unknown_fields)]
 pub struct FitFile {
     /// What the data measure: "fixed_load" (pull-off force, N, tensile negative),
-    /// "fixed_grips" (rupture distance −δ††, m, positive) or {"spring": {...}}.
+    /// "fixed_grips" (rupture distance −δ††, m, positive) or {"stiffness": k, "quantity": …}
+    /// (the jump under a cantilever).
     pub observable: ObservableFile,
     /// The measurements: a list of rows, or the name of a CSV file (relative to the scene file).
     pub data: DataFile,
@@ -45,15 +49,46 @@ pub struct FitFile {
 }
 
 /// What a fit's data measure.
-#[derive(Debug, Clone, Deserialize, JsonSchema)]
-#[serde(rename_all = "snake_case")]
+#[derive(Debug, Clone, JsonSchema)]
+#[serde(untagged)]
 pub enum ObservableFile {
+    /// "fixed_load" or "fixed_grips".
+    Control(ControlFile),
+    /// {"stiffness": k, "quantity": "jump_force" | "snap_off_distance"}: the jump under a
+    /// cantilever of stiffness k (N/m).
+    Spring(SpringObservableFile),
+}
+
+// By hand, for a message that says what is allowed (an untagged enum's says only that nothing
+// matched, and a study's fields lose their JSON path inside the tagged study).
+impl<'de> Deserialize<'de> for ObservableFile {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = serde_json::Value::deserialize(d)?;
+        let allowed = "\"fixed_load\", \"fixed_grips\" or {\"stiffness\": k (N/m), \"quantity\": \
+                       \"jump_force\" or \"snap_off_distance\"}";
+        let bad = || serde::de::Error::custom(format!("observable = {v}: allowed {allowed}"));
+        match &v {
+            serde_json::Value::String(_) => ControlFile::deserialize(&v)
+                .map(ObservableFile::Control)
+                .map_err(|_| bad()),
+            serde_json::Value::Object(_) => SpringObservableFile::deserialize(&v)
+                .map(ObservableFile::Spring)
+                .map_err(|e| {
+                    serde::de::Error::custom(format!("observable = {v}: {e}; allowed {allowed}"))
+                }),
+            _ => Err(bad()),
+        }
+    }
+}
+
+/// A pull-off under fixed load or fixed grips.
+#[derive(Debug, Clone, Copy, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ControlFile {
     /// The fixed-load pull-off force (N, tensile negative).
     FixedLoad,
     /// The fixed-grips rupture distance −δ†† (m, positive).
     FixedGrips,
-    /// The jump under a cantilever.
-    Spring(SpringObservableFile),
 }
 
 /// The jump under a cantilever of stiffness k.
@@ -84,21 +119,22 @@ pub enum SpringQuantityFile {
 pub enum DataFile {
     /// A CSV file (relative to the scene file's folder).
     File(String),
-    /// Rows such as {"relative_humidity": 0.3, "value": -9.1e-9, "sigma": 2e-10}.
+    /// Rows such as {"relative_humidity": 0.3, "force": -9.1e-9, "sigma": 2e-10}.
     Rows(Vec<BTreeMap<String, f64>>),
 }
 
 /// Start and bounds of a fitted parameter (its units: degrees, m, Pa, N/m, m³).
-#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
+#[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct BoundsFile {
-    /// Where the fit starts; the scene's own value by default.
+    /// Where the fit starts; by default the scene's own value (moved 1 % of the range inside if
+    /// it sits on a bound).
     #[serde(default)]
     pub initial: Option<f64>,
-    /// Lower bound; 0 for the contact angle, initial/100 otherwise, by default.
+    /// Lower bound (required).
     #[serde(default)]
     pub min: Option<f64>,
-    /// Upper bound; 89.9° for the contact angle, 100 × initial otherwise, by default.
+    /// Upper bound (required).
     #[serde(default)]
     pub max: Option<f64>,
 }
@@ -185,13 +221,13 @@ fn sigma(at: &str, v: f64) -> Result<f64, SceneError> {
 
 fn observable(path: &str, o: &ObservableFile) -> Result<Observable, SceneError> {
     Ok(match o {
-        ObservableFile::FixedLoad => Observable::FixedLoad,
-        ObservableFile::FixedGrips => Observable::FixedGrips,
+        ObservableFile::Control(ControlFile::FixedLoad) => Observable::FixedLoad,
+        ObservableFile::Control(ControlFile::FixedGrips) => Observable::FixedGrips,
         ObservableFile::Spring(s) => {
             let k = s.stiffness;
             if !(k.is_finite() && k > 0.0 && k <= 1e12) {
                 return Err(invalid(
-                    format!("{path}.spring.stiffness"),
+                    format!("{path}.stiffness"),
                     k,
                     "a stiffness in N/m, 0 < k <= 1e12",
                 ));
@@ -217,13 +253,34 @@ fn row(
     at: &dyn Fn(&str) -> String,
     first: &dyn Fn() -> String,
 ) -> Result<DataPoint, SceneError> {
-    let allowed = "relative_humidity, youngs_modulus, radius or contact_angle_deg (one of them), \
-                   value, and sigma on every row or none";
+    let allowed = if observable.is_force() {
+        "relative_humidity, youngs_modulus, radius or contact_angle_deg (one of them), force \
+         (or value), and sigma on every row or none"
+    } else {
+        "relative_humidity, youngs_modulus, radius or contact_angle_deg (one of them), distance \
+         (or value), and sigma on every row or none"
+    };
+    let value_name = if observable.is_force() {
+        "force"
+    } else {
+        "distance"
+    };
     let mut here: Option<(Sweep, f64)> = None;
     let (mut value, mut sd) = (None, None);
+    let mut value_column = value_name;
     for &(name, v) in cells {
         match name {
-            "value" => value = Some(v),
+            _ if name == "value" || name == value_name => {
+                value_column = if name == "value" { "value" } else { value_name };
+                if value.is_some() {
+                    return Err(invalid(
+                        at(name),
+                        v,
+                        format!("one measured value per row ({value_name} or value)"),
+                    ));
+                }
+                value = Some(v)
+            }
             "sigma" => sd = Some(v),
             _ => match sweep_named(name) {
                 Some(s) if here.is_none() => here = Some((s, v)),
@@ -278,7 +335,7 @@ fn row(
     Ok(DataPoint {
         sweep: s,
         at: sweep_value(&at(s.name()), s, x)?,
-        value: measured(&at("value"), observable, v)?,
+        value: measured(&at(value_column), observable, v)?,
         sigma: sd.map(|v| sigma(&at("sigma"), v)).transpose()?,
     })
 }
@@ -460,15 +517,20 @@ pub fn fit_study(
                 ),
             ));
         }
-        let own = own.unwrap_or(f64::NAN);
-        let initial = b.initial.unwrap_or(own);
+        let initial = b.initial.or(own).unwrap_or(f64::NAN);
         let angle = p == FitParameter::ContactAngle;
-        let (lo, hi) = if angle {
-            (0.0, 89.9)
-        } else {
-            (initial / 100.0, initial * 100.0)
+        // Required, checked here so that the message names the parameter (inside a study,
+        // serde's own would name only the study).
+        let required = |field: &str, v: Option<f64>| {
+            v.ok_or_else(|| {
+                invalid(
+                    at(field),
+                    "missing",
+                    "a bound (min and max are required for every fitted parameter)",
+                )
+            })
         };
-        let (min, max) = (b.min.unwrap_or(lo), b.max.unwrap_or(hi));
+        let (min, max) = (required(".min", b.min)?, required(".max", b.max)?);
         let check = |field: &str, v: f64| -> Result<f64, SceneError> {
             let ok = v.is_finite()
                 && if angle {
