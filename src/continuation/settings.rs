@@ -157,10 +157,15 @@ impl Default for Settings {
     }
 }
 
-fn bad(field: &'static str, value: impl ToString, allowed: &'static str) -> ContinuationError {
+/// `value` in its shortest form that reads back (exponent form for tiny or huge numbers).
+fn bad(
+    field: &'static str,
+    value: impl std::fmt::Debug,
+    allowed: &'static str,
+) -> ContinuationError {
     ContinuationError::InvalidSetting {
         field,
-        value: value.to_string(),
+        value: format!("{value:?}"),
         allowed: allowed.into(),
     }
 }

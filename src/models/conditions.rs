@@ -144,7 +144,7 @@ fn positive(field: &str, v: f64) -> Result<(), InputError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(InputError::new(field, v, "finite and > 0"))
+        Err(InputError::new(field, format!("{v:?}"), "finite and > 0"))
     }
 }
 
@@ -173,7 +173,7 @@ impl Conditions {
         if !(s.poisson_ratio > -1.0 && s.poisson_ratio <= 0.5) {
             return Err(InputError::new(
                 "sphere.poisson_ratio",
-                s.poisson_ratio,
+                format!("{:?}", s.poisson_ratio),
                 "-1 < poisson_ratio <= 0.5",
             ));
         }
@@ -182,21 +182,30 @@ impl Conditions {
         if !(l.contact_angle_deg >= 0.0 && l.contact_angle_deg < 90.0) {
             return Err(InputError::new(
                 "liquid.contact_angle_deg",
-                l.contact_angle_deg,
+                format!("{:?}", l.contact_angle_deg),
                 "0 <= contact_angle_deg < 90",
             ));
         }
         positive("temperature", self.temperature)?;
         let rh = self.relative_humidity;
         if !(rh > 0.0 && rh < 1.0) {
-            return Err(InputError::new("relative_humidity", rh, "0 < RH < 1"));
+            return Err(InputError::new(
+                "relative_humidity",
+                format!("{rh:?}"),
+                "0 < RH < 1",
+            ));
         }
         let e_star = s.youngs_modulus / (1.0 - s.poisson_ratio * s.poisson_ratio);
         let k = 4.0 * e_star / 3.0;
         let cos = l.contact_angle_deg.to_radians().cos();
         let gamma = l.surface_tension;
-        // ln(1/RH) = −ln RH, kept accurate near RH = 1 by ln_1p.
-        let log_inverse = -(rh - 1.0).ln_1p();
+        // ln(1/RH) = −ln RH, kept accurate near RH = 1 by ln_1p (RH − 1 is exact from 0.5 up);
+        // below, ln RH itself (RH − 1 would round to −1 for tiny RH).
+        let log_inverse = if rh >= 0.5 {
+            -(rh - 1.0).ln_1p()
+        } else {
+            -rh.ln()
+        };
         let kelvin = gamma * l.molecular_volume / (BOLTZMANN * self.temperature * log_inverse);
         let p_star = gamma / kelvin;
         let z_star = 2.0 * kelvin * cos;
@@ -227,7 +236,7 @@ impl Conditions {
         if !all_finite {
             return Err(InputError::new(
                 "relative_humidity",
-                rh,
+                format!("{rh:?}"),
                 "a value whose Kelvin radius and Maugis parameter are finite (the inputs overflow)",
             ));
         }

@@ -180,11 +180,11 @@ impl ModelFamily for LennardJonesModel {
     type Options = LennardJonesOptions;
     fn build(options: LennardJonesOptions) -> Result<ModelRef, InputError> {
         let z0 = options.equilibrium_separation.unwrap_or(3e-10);
-        if !(z0.is_finite() && z0 > 0.0 && z0 < 1e-6) {
+        if !(1e-12..1e-6).contains(&z0) {
             return Err(InputError::new(
                 "equilibrium_separation",
-                z0,
-                "0 < z0 < 1e-6 m (a molecular spacing)",
+                format!("{z0:?}"),
+                "1e-12 <= z0 < 1e-6 m (a molecular spacing)",
             ));
         }
         Ok(std::sync::Arc::new(LennardJonesModel {
@@ -217,6 +217,17 @@ impl Model for LennardJonesModel {
     }
     fn tag(&self) -> String {
         format!("lennard_jones-z0-{:e}", self.equilibrium_separation)
+    }
+    fn check(&self, conditions: &Conditions) -> Result<(), InputError> {
+        if self.equilibrium_separation < conditions.sphere.radius {
+            Ok(())
+        } else {
+            Err(InputError::new(
+                "equilibrium_separation",
+                format!("{:?}", self.equilibrium_separation),
+                format!("below the sphere's radius R = {:?} m", conditions.sphere.radius),
+            ))
+        }
     }
     fn label(&self) -> String {
         "rigid Lennard-Jones sphere".into()

@@ -152,7 +152,7 @@ pub fn point_by_point<Mo: Model + ?Sized>(
             }
             Err(e) => locus
                 .warnings
-                .push(format!("at {} = {v}: {e}", sweep.name())),
+                .push(format!("at {} = {v:?}: {e}", sweep.name())),
         }
     }
     Ok(locus)

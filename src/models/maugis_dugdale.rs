@@ -268,7 +268,7 @@ impl PathModel<3, 4> for MaugisDugdale {
         .map_err(|source| ModelError::Branch { force, source })?;
         let (p, u) = self.contact_state(a).ok_or_else(|| ModelError::Start {
             force,
-            reason: format!("no Dugdale zone at A = {a}"),
+            reason: format!("no Dugdale zone at A = {a:?}"),
         })?;
         Ok(Start {
             chart: OneChart,

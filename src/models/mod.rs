@@ -144,6 +144,13 @@ pub trait Model: Debug + Send + Sync {
         "a₁"
     }
 
+    /// Checks the model's options against `conditions` before anything runs (a molecular film
+    /// thinner than the sphere, say); `Err` names the option (relative to the model object),
+    /// its value and what is allowed. Nothing to check by default.
+    fn check(&self, _conditions: &Conditions) -> Result<(), InputError> {
+        Ok(())
+    }
+
     /// Whether it has a path at all (a pull-off-value model such as Grobelny's has none).
     fn traces_path(&self) -> bool {
         true

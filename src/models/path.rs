@@ -415,21 +415,7 @@ impl Run {
             })
             .collect();
         for l in &landmarks {
-            let a = l.state.contact_radius / r;
-            if a > 0.1 {
-                warnings.push(format!(
-                    "Hertz needs a << R: a/R = {a:.3} at landmark {} (above 0.1)",
-                    l.label
-                ));
-            }
-            if let Some(a1) = l.state.meniscus_radius.map(|m| m / r) {
-                if a1 > 0.5 {
-                    warnings.push(format!(
-                        "the meniscus needs a1 << R: a1/R = {a1:.3} at landmark {} (above 0.5)",
-                        l.label
-                    ));
-                }
-            }
+            geometry_warnings(r, &format!("landmark {}", l.label), &l.state, &mut warnings);
         }
         Run {
             derived: *derived,
@@ -450,6 +436,31 @@ impl Run {
             warnings,
             stats: trace.stats,
             method: trace.method,
+        }
+    }
+}
+
+/// The validity warnings of docs/physics.md ("Validity") for a state (SI) on a sphere of radius
+/// `radius`, said to be `at` ("landmark C", "the profile's equilibrium"): Hertz needs a << R
+/// (a/R above 0.1), the meniscus a₁ << R (above 0.5), and a contact beyond the sphere's radius
+/// is said as such.
+pub fn geometry_warnings(radius: f64, at: &str, state: &SiState, warnings: &mut Vec<String>) {
+    let a = state.contact_radius / radius;
+    if a > 1.0 {
+        warnings.push(format!(
+            "the contact radius exceeds the sphere's: a/R = {a:.3e} at {at}, the result has no \
+             physical meaning"
+        ));
+    } else if a > 0.1 {
+        warnings.push(format!(
+            "Hertz needs a << R: a/R = {a:.3} at {at} (above 0.1)"
+        ));
+    }
+    if let Some(a1) = state.meniscus_radius.map(|m| m / radius) {
+        if a1 > 0.5 {
+            warnings.push(format!(
+                "the meniscus needs a1 << R: a1/R = {a1:.3} at {at} (above 0.5)"
+            ));
         }
     }
 }
@@ -478,19 +489,22 @@ pub enum BranchError {
         radius: f64,
     },
     /// The force never rises above the target.
-    #[error("the force never exceeds P = {force}")]
+    #[error("the force never exceeds P = {force:?}")]
     NeverExceeds {
         /// P (Maugis units).
         force: f64,
     },
     /// No contact radius carries this force.
-    #[error("no contact radius with P = {force}")]
+    #[error("no contact radius with P = {force:?}")]
     NoRadius {
         /// P (Maugis units).
         force: f64,
     },
     /// The force is below the branch's minimum: beyond the fixed-load pull-off.
-    #[error("the start force P = {force} is below the fixed-load pull-off force P = {minimum:.6}")]
+    #[error(
+        "the start force P = {force:?} is below the fixed-load pull-off force P = {minimum:?} \
+         (the least force of the stable branch): no state holds it"
+    )]
     BelowPulloff {
         /// P (Maugis units).
         force: f64,
@@ -544,11 +558,15 @@ pub fn stable_root(
             // The minimum is in (next, lo): find it, and whether it reaches the target.
             let a_min = golden_minimum(&p, next, hi)?;
             let p_min = p(a_min)?;
-            if p_min > force {
+            // A start on the fold itself (force = the minimum to rounding) starts there.
+            if p_min > force && p_min - force > 8.0 * f64::EPSILON * force.abs().max(1.0) {
                 return Err(BranchError::BelowPulloff {
                     force,
                     minimum: p_min,
                 });
+            }
+            if p_min >= force {
+                return Ok(a_min);
             }
             break a_min;
         }
@@ -607,5 +625,18 @@ mod tests {
             matches!(e, BranchError::BelowPulloff { minimum, .. } if (minimum + 1.5).abs() < 1e-12),
             "{e}"
         );
+        // Exactly on the fold: the start is the fold itself, not an error that quotes
+        // "-1.5 is below -1.500000".
+        let a = stable_root(-1.5, jkr, 1.0).unwrap();
+        assert!((a - 1.5f64.cbrt()).abs() < 1e-6, "{a}");
+        // Far below it: the minimum quoted is the fold's, to full precision.
+        for force in [-1e3, -1e10, -1e300] {
+            match stable_root(force, jkr, 1.0) {
+                Err(BranchError::BelowPulloff { minimum, .. }) => {
+                    assert!((minimum + 1.5).abs() < 1e-12, "{force}: {minimum}")
+                }
+                other => panic!("{force}: {other:?}"),
+            }
+        }
     }
 }

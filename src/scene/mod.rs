@@ -2,10 +2,12 @@
 //! value and what is allowed, before anything runs or is written.
 
 pub mod file;
+mod json;
+pub mod limits;
 mod run;
 mod validate;
 
-pub use run::{execute, run_count, ProfileRun, RunData, RunRecord};
+pub use run::{execute, run_count, run_each, ProfileRun, RunData, RunRecord};
 
 use std::path::Path;
 
@@ -184,6 +186,8 @@ pub struct Scene {
     pub notes: Vec<String>,
     /// Sphere, liquid and temperature; its relative humidity is a placeholder.
     pub conditions: Conditions,
+    /// The liquid is the default water (its runs are warned outside water's liquid range).
+    pub water: bool,
     /// The humidities.
     pub humidities: Vec<f64>,
     /// The main model first, then the comparisons.
@@ -211,10 +215,25 @@ impl Scene {
 
 /// Reads and validates a scene file.
 pub fn load(path: &Path) -> Result<Scene, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|e| SceneError::Io {
+    use std::io::Read;
+    let io = |message: String| SceneError::Io {
         file: path.display().to_string(),
-        message: e.to_string(),
-    })?;
+        message,
+    };
+    let file = std::fs::File::open(path).map_err(|e| io(e.to_string()))?;
+    // Read at most one byte more than allowed: a larger file (or an endless one, a pipe or
+    // /dev/zero) is refused without being read whole.
+    let mut bytes = Vec::new();
+    file.take(limits::MAX_SCENE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| io(e.to_string()))?;
+    if bytes.len() as u64 > limits::MAX_SCENE_BYTES {
+        return Err(io(format!(
+            "larger than {} bytes (the largest scene file allowed)",
+            limits::MAX_SCENE_BYTES
+        )));
+    }
+    let text = String::from_utf8(bytes).map_err(|e| io(format!("not UTF-8 text: {e}")))?;
     parse(&text)
 }
 
@@ -239,8 +258,24 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
 /// assert!(bad.to_string().contains("sphere.radius = -1"));
 /// ```
 pub fn parse(text: &str) -> Result<Scene, SceneError> {
+    if text.len() as u64 > limits::MAX_SCENE_BYTES {
+        return Err(SceneError::Parse {
+            path: "(top level)".into(),
+            message: format!("the scene is larger than {} bytes", limits::MAX_SCENE_BYTES),
+        });
+    }
+    // Duplicate keys and the number of values, in one linear pass; a syntax error is left to
+    // the reading below, which names its JSON path.
+    if let Err(e) = json::check(text) {
+        if e.classify() == serde_json::error::Category::Data {
+            return Err(SceneError::Parse {
+                path: "(text)".into(),
+                message: e.to_string(),
+            });
+        }
+    }
     let de = &mut serde_json::Deserializer::from_str(text);
-    let file: SceneFile = serde_path_to_error::deserialize(de).map_err(|e| {
+    let file: SceneFile = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
         let path = e.path().to_string();
         SceneError::Parse {
             path: if path == "." {
@@ -250,6 +285,10 @@ pub fn parse(text: &str) -> Result<Scene, SceneError> {
             },
             message: e.into_inner().to_string(),
         }
+    })?;
+    de.end().map_err(|e| SceneError::Parse {
+        path: "(text)".into(),
+        message: e.to_string(),
     })?;
     validate::validate(file)
 }

@@ -2,13 +2,17 @@
 //! runner produces domain results ([`RunRecord`]) and hands each to a sink as soon as it is done;
 //! only the report layer knows JSON, CSV and SVG.
 
+use std::ops::ControlFlow;
 use std::time::Instant;
 
 use crate::continuation::{Record, Settings};
+use crate::models::path::geometry_warnings;
 use crate::models::path::recording;
-use crate::models::{Locus, ModelError, PathRequest, Profile, Pulloffs, Run, SiState, Sweep};
+use crate::models::{
+    Derived, Locus, ModelError, PathRequest, Profile, Pulloffs, Run, SiState, Sweep,
+};
 
-use super::{Plot, Scene, Study};
+use super::{limits, Plot, Scene, Study};
 
 /// A gap profile and its samples.
 #[derive(Debug)]
@@ -127,13 +131,60 @@ fn failure(scene: &Scene, study: &str, model: usize, rh: f64, e: &ModelError) ->
              force in pi w R = {:.4e} N]",
             d.units.length, d.units.approach, d.units.force
         ),
+        (ModelError::Branch { .. } | ModelError::Start { .. }, Ok(d)) => format!(
+            " [forces in Maugis units of pi w R = {:.4e} N, radii of l = {:.4e} m]",
+            d.units.force, d.units.length
+        ),
         _ => String::new(),
     };
-    format!("run {study} / {} / RH = {rh}: {e}{units}", m.tag())
+    format!("run {study} / {} / RH = {rh:?}: {e}{units}", m.tag())
+}
+
+/// Warnings a run carries for its inputs (see [`limits::input_warnings`]), said first.
+fn with_input_warnings(scene: &Scene, rh: f64, derived: &Derived, warnings: &mut Vec<String>) {
+    let own = limits::input_warnings(&scene.at(rh), derived, scene.water);
+    if !own.is_empty() {
+        warnings.splice(0..0, own);
+    }
+}
+
+/// The warnings of a locus's requested values, once for the run: how many values carry each
+/// kind of input warning, and the first such value's.
+fn locus_input_warnings(scene: &Scene, sweep: Sweep, locus: &mut Locus) {
+    let mut first: Vec<(&'static str, String, usize)> = Vec::new();
+    let mut requested = 0;
+    for e in locus.entries.iter().filter(|e| e.requested) {
+        requested += 1;
+        let c = sweep.conditions(&scene.conditions, e.value);
+        for (kind, w) in limits::keyed_input_warnings(&c, &e.derived, scene.water) {
+            match first.iter_mut().find(|f| f.0 == kind) {
+                Some(slot) => slot.2 += 1,
+                None => first.push((kind, w, 1)),
+            }
+        }
+    }
+    let mut own: Vec<String> = first
+        .into_iter()
+        .map(|(_, w, n)| format!("{n} of {requested} values, the first: {w}"))
+        .collect();
+    own.append(&mut locus.warnings);
+    locus.warnings = own;
 }
 
 /// Runs every study of `scene`, handing each run to `sink` as it is done.
 pub fn execute(scene: &Scene, sink: &mut dyn FnMut(RunRecord)) {
+    let _ = run_each(scene, &mut |r| {
+        sink(r);
+        ControlFlow::Continue(())
+    });
+}
+
+/// Runs the studies of `scene` in order, handing each run to `sink` as it is done, until `sink`
+/// breaks (an interruption, a failed write); returns whether it did.
+pub fn run_each(
+    scene: &Scene,
+    sink: &mut dyn FnMut(RunRecord) -> ControlFlow<()>,
+) -> ControlFlow<()> {
     for (index, study) in scene.studies.iter().enumerate() {
         match study {
             Study::Path { start_force } | Study::Pulloff { start_force } => {
@@ -158,12 +209,14 @@ pub fn execute(scene: &Scene, sink: &mut dyn FnMut(RunRecord)) {
                         };
                         let result = result
                             .map_err(|e| failure(scene, study.name(), m, rh, &e))
-                            .and_then(|r| {
+                            .and_then(|mut r| {
                                 if finite_run(&r) {
+                                    with_input_warnings(scene, rh, &r.derived, &mut r.warnings);
                                     Ok(RunData::Trace(r))
                                 } else {
                                     Err(format!(
-                                        "run {} / {} / RH = {rh}: a computed value is not finite",
+                                        "run {} / {} / RH = {rh:?}: a computed value is not \
+                                         finite",
                                         study.name(),
                                         model.tag()
                                     ))
@@ -175,7 +228,7 @@ pub fn execute(scene: &Scene, sink: &mut dyn FnMut(RunRecord)) {
                             relative_humidity: Some(rh),
                             result,
                             seconds: clock.elapsed().as_secs_f64(),
-                        });
+                        })?;
                     }
                 }
             }
@@ -183,7 +236,7 @@ pub fn execute(scene: &Scene, sink: &mut dyn FnMut(RunRecord)) {
                 force,
                 r_max,
                 points,
-            } => profile_runs(scene, index, *force, *r_max, *points, sink),
+            } => profile_runs(scene, index, *force, *r_max, *points, sink)?,
             Study::PulloffLocus { sweep, values } => {
                 for (m, model) in scene.models.iter().enumerate() {
                     let clock = Instant::now();
@@ -197,8 +250,9 @@ pub fn execute(scene: &Scene, sink: &mut dyn FnMut(RunRecord)) {
                     let result = model
                         .locus(&scene.conditions, *sweep, values, &scene.settings)
                         .map_err(|e| why(&e))
-                        .and_then(|l| {
+                        .and_then(|mut l| {
                             if finite_locus(&l) {
+                                locus_input_warnings(scene, *sweep, &mut l);
                                 Ok(RunData::Locus(l))
                             } else {
                                 Err(why(&"a computed value is not finite"))
@@ -210,19 +264,24 @@ pub fn execute(scene: &Scene, sink: &mut dyn FnMut(RunRecord)) {
                         relative_humidity: None,
                         result,
                         seconds: clock.elapsed().as_secs_f64(),
-                    });
+                    })?;
                 }
             }
         }
     }
     let n = locus_points(scene);
     if n > 0 {
-        plot_locus(scene, n, sink);
+        plot_locus(scene, n, sink)?;
     }
+    ControlFlow::Continue(())
 }
 
 /// The main model's pull-off locus across the scene's humidity range, for path plots.
-fn plot_locus(scene: &Scene, n: usize, sink: &mut dyn FnMut(RunRecord)) {
+fn plot_locus(
+    scene: &Scene,
+    n: usize,
+    sink: &mut dyn FnMut(RunRecord) -> ControlFlow<()>,
+) -> ControlFlow<()> {
     let clock = Instant::now();
     let lo = scene
         .humidities
@@ -255,7 +314,7 @@ fn plot_locus(scene: &Scene, n: usize, sink: &mut dyn FnMut(RunRecord)) {
         relative_humidity: None,
         result,
         seconds: clock.elapsed().as_secs_f64(),
-    });
+    })
 }
 
 fn profile_runs(
@@ -264,8 +323,8 @@ fn profile_runs(
     force: f64,
     r_max: Option<f64>,
     points: usize,
-    sink: &mut dyn FnMut(RunRecord),
-) {
+    sink: &mut dyn FnMut(RunRecord) -> ControlFlow<()>,
+) -> ControlFlow<()> {
     // First every equilibrium, so that all profiles share one r axis.
     let mut states = Vec::new();
     for (m, model) in scene.models.iter().enumerate() {
@@ -279,7 +338,7 @@ fn profile_runs(
                     relative_humidity: Some(rh),
                     result: Err(failure(scene, "profile", m, rh, &e)),
                     seconds: clock.elapsed().as_secs_f64(),
-                }),
+                })?,
             }
         }
     }
@@ -293,7 +352,7 @@ fn profile_runs(
             })
             .fold(0.0, f64::max)
     });
-    for (m, rh, profile, seconds) in states {
+    for (m, rh, mut profile, seconds) in states {
         let pts: Vec<(f64, f64)> = (0..points)
             .map(|i| {
                 let r = r_max * i as f64 / (points - 1) as f64;
@@ -302,13 +361,29 @@ fn profile_runs(
             .collect();
         let finite = pts.iter().all(|(r, z)| r.is_finite() && z.is_finite());
         let result = if finite {
+            // The validity warnings the other runs carry, at the profile's equilibrium.
+            let u = profile.derived.units;
+            let state = SiState {
+                force,
+                contact_radius: u.length_si(profile.contact_radius),
+                approach: 0.0,
+                meniscus_radius: profile.zone_radius.map(|z| u.length_si(z)),
+            };
+            geometry_warnings(
+                profile.derived.radius,
+                "the profile's equilibrium",
+                &state,
+                &mut profile.warnings,
+            );
+            let derived = profile.derived;
+            with_input_warnings(scene, rh, &derived, &mut profile.warnings);
             Ok(RunData::Profile(ProfileRun {
                 profile,
                 points: pts,
             }))
         } else {
             Err(format!(
-                "run profile / {} / RH = {rh}: a gap value is not finite",
+                "run profile / {} / RH = {rh:?}: a gap value is not finite",
                 scene.models[m].tag()
             ))
         };
@@ -318,6 +393,7 @@ fn profile_runs(
             relative_humidity: Some(rh),
             result,
             seconds,
-        });
+        })?;
     }
+    ControlFlow::Continue(())
 }

@@ -6,30 +6,110 @@ use crate::models::conditions::ROOM_TEMPERATURE;
 use crate::models::{Conditions, Liquid, ModelRef, Sphere, Sweep};
 
 use super::file::*;
+use super::limits::{
+    self, MAX_ITEMS, MAX_LOCUS_POINTS, MAX_NAME, MAX_RUNS, MAX_TEXT, MAX_TITLE, MAX_VALUES,
+};
 use super::{invalid, Plot, Quantity, Scene, SceneError, Study};
+
+/// A number as in error messages: the shortest form that reads back to it, in exponent form
+/// when very large or small ("1e-300", not 300 digits).
+pub(super) fn num(v: f64) -> String {
+    format!("{v:?}")
+}
 
 fn positive(path: &str, v: f64) -> Result<f64, SceneError> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        Err(invalid(path, v, "a finite number > 0"))
+        Err(invalid(path, num(v), "a finite number > 0"))
     }
 }
 
-fn finite(path: &str, v: f64) -> Result<f64, SceneError> {
-    if v.is_finite() {
-        Ok(v)
+/// A value inside a physical range of [`limits`].
+fn bounded(path: &str, v: f64, range: (f64, f64), unit: &str) -> Result<f64, SceneError> {
+    limits::within(v, range, unit).map_err(|allowed| invalid(path, num(v), allowed))
+}
+
+/// A list no longer than `max`.
+pub(super) fn list_len(path: &str, len: usize, max: usize) -> Result<(), SceneError> {
+    if len <= max {
+        Ok(())
     } else {
-        Err(invalid(path, v, "a finite number"))
+        Err(invalid(
+            path,
+            format!("a list of {len}"),
+            format!("at most {max} entries"),
+        ))
     }
+}
+
+/// Free text of at most `max` characters; `line` also refuses every control character (text
+/// drawn into an SVG), else only those JSON-escaped text should not carry (all but tab and
+/// newline).
+fn text(path: &str, t: &str, max: usize, line: bool) -> Result<(), SceneError> {
+    let len = t.chars().count();
+    if len > max {
+        return Err(invalid(
+            path,
+            format!("a text of {len} characters"),
+            format!("at most {max} characters"),
+        ));
+    }
+    let bad = |c: char| {
+        (c.is_control() && (line || !matches!(c, '\t' | '\n')))
+            || matches!(c, '\u{fffe}' | '\u{ffff}')
+    };
+    if let Some(c) = t.chars().find(|&c| bad(c)) {
+        return Err(invalid(
+            path,
+            format!("{t:?}"),
+            format!(
+                "text without control characters (found U+{:04X}){}",
+                c as u32,
+                if line {
+                    ""
+                } else {
+                    "; tab and newline are allowed"
+                }
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn humidity(path: &str, v: f64) -> Result<f64, SceneError> {
     if v > 0.0 && v < 1.0 {
         Ok(v)
     } else {
-        Err(invalid(path, v, "0 < relative_humidity < 1"))
+        Err(invalid(path, num(v), "0 < relative_humidity < 1"))
     }
+}
+
+/// `points` values from `from` to `to` (both included when points >= 2), evenly or
+/// logarithmically spaced, non-decreasing (`from <= to`).
+fn spaced(from: f64, to: f64, points: usize, log: bool) -> Vec<f64> {
+    (0..points)
+        .map(|i| {
+            if i == 0 {
+                return from;
+            }
+            if i == points - 1 {
+                return to;
+            }
+            let f = i as f64 / (points - 1) as f64;
+            if log {
+                (from.ln() + f * (to.ln() - from.ln())).exp()
+            } else {
+                from + f * (to - from)
+            }
+            .clamp(from, to)
+        })
+        .collect()
+}
+
+/// The first value of `values` (ascending from a range) that is not above the one before.
+fn repeated(values: &[f64]) -> Option<usize> {
+    (1..values.len()).find(|&i| !(values[i] > values[i - 1]))
 }
 
 fn humidities(value: &serde_json::Value) -> Result<Vec<f64>, SceneError> {
@@ -46,10 +126,24 @@ fn humidities(value: &serde_json::Value) -> Result<Vec<f64>, SceneError> {
             if list.is_empty() {
                 return Err(invalid(path, "[]", "a non-empty list of 0 < RH < 1"));
             }
-            list.iter()
+            list_len(path, list.len(), MAX_VALUES)?;
+            let values = list
+                .iter()
                 .enumerate()
                 .map(|(i, v)| number(&format!("{path}[{i}]"), v))
-                .collect()
+                .collect::<Result<Vec<f64>, _>>()?;
+            // Each once: one pass with a hash set (linear).
+            let mut seen = std::collections::HashSet::with_capacity(values.len());
+            for (i, rh) in values.iter().enumerate() {
+                if !seen.insert(rh.to_bits()) {
+                    return Err(invalid(
+                        format!("{path}[{i}]"),
+                        num(*rh),
+                        "each humidity listed once",
+                    ));
+                }
+            }
+            Ok(values)
         }
         Value::Object(map) => {
             for key in map.keys() {
@@ -70,19 +164,26 @@ fn humidities(value: &serde_json::Value) -> Result<Vec<f64>, SceneError> {
             let points_value = field("points")?;
             let points = points_value
                 .as_u64()
-                .filter(|n| (1..=1_000_000).contains(n))
+                .filter(|n| (1..=MAX_VALUES as u64).contains(n))
                 .ok_or_else(|| {
                     invalid(
                         format!("{path}.points"),
                         points_value,
-                        "an integer, 1 <= points <= 1000000",
+                        format!("an integer, 1 <= points <= {MAX_VALUES}"),
                     )
                 })? as usize;
             if points > 1 && !(from < to) {
                 return Err(invalid(
                     format!("{path}.from"),
-                    from,
-                    format!("from < to = {to}"),
+                    num(from),
+                    format!("from < to = {}", num(to)),
+                ));
+            }
+            if points == 1 && from != to {
+                return Err(invalid(
+                    format!("{path}.to"),
+                    num(to),
+                    format!("to = from = {} when points = 1 (one humidity)", num(from)),
                 ));
             }
             let log = match map.get("spacing") {
@@ -97,21 +198,20 @@ fn humidities(value: &serde_json::Value) -> Result<Vec<f64>, SceneError> {
                     ))
                 }
             };
-            Ok((0..points)
-                .map(|i| {
-                    let f = if points == 1 {
-                        0.0
-                    } else {
-                        i as f64 / (points - 1) as f64
-                    };
-                    if log {
-                        (from.ln() + f * (to.ln() - from.ln())).exp()
-                    } else {
-                        from + f * (to - from)
-                    }
-                    .clamp(from, to)
-                })
-                .collect())
+            let values = spaced(from, to, points, log);
+            if let Some(i) = repeated(&values) {
+                return Err(invalid(
+                    format!("{path}.points"),
+                    points,
+                    format!(
+                        "fewer points: from {} to {} they repeat in double precision (at the {}th)",
+                        num(from),
+                        num(to),
+                        i + 1
+                    ),
+                ));
+            }
+            Ok(values)
         }
         other => Err(invalid(
             path,
@@ -151,8 +251,9 @@ fn model(path: &str, v: &serde_json::Value) -> Result<ModelRef, SceneError> {
 
 fn file_name(path: &str, name: Option<&String>, default: String) -> Result<String, SceneError> {
     let name = name.cloned().unwrap_or(default);
-    let ok = !name.is_empty()
-        && name.ends_with(".svg")
+    let stem = name.strip_suffix(".svg").unwrap_or("");
+    let ok = !stem.is_empty()
+        && stem.chars().count() <= MAX_NAME
         && name
             .chars()
             .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
@@ -163,19 +264,41 @@ fn file_name(path: &str, name: Option<&String>, default: String) -> Result<Strin
         Err(invalid(
             path,
             format!("{name:?}"),
-            "a file name ending in .svg, of letters, digits, '-', '_' and '.'",
+            format!(
+                "a file name ending in .svg, of 1 to {MAX_NAME} letters, digits, '-', '_' and '.' \
+                 before it, not starting with '.'"
+            ),
         ))
     }
 }
 
+/// A plot's visible range [min, max] (SI): finite, at most [`limits::PLOT_RANGE`] in size and
+/// wide enough for distinct ticks, so that its display values (nm, nN) stay finite.
 fn range(path: &str, r: Option<[f64; 2]>) -> Result<Option<[f64; 2]>, SceneError> {
     match r {
-        Some([lo, hi]) if !(lo.is_finite() && hi.is_finite() && lo < hi) => Err(invalid(
-            path,
-            format!("[{lo}, {hi}]"),
-            "[min, max] with finite min < max",
-        )),
-        other => Ok(other),
+        Some([lo, hi]) => {
+            let big = lo.abs().max(hi.abs());
+            let ok = lo.is_finite()
+                && hi.is_finite()
+                && big <= limits::PLOT_RANGE
+                && hi - lo >= limits::MIN_RELATIVE_WIDTH * big
+                && lo < hi;
+            if ok {
+                Ok(r)
+            } else {
+                Err(invalid(
+                    path,
+                    format!("[{}, {}]", num(lo), num(hi)),
+                    format!(
+                        "[min, max] with min < max, |min|, |max| <= {:e} (SI) and max - min >= \
+                         {:e} x max(|min|, |max|)",
+                        limits::PLOT_RANGE,
+                        limits::MIN_RELATIVE_WIDTH
+                    ),
+                ))
+            }
+        }
+        None => Ok(None),
     }
 }
 
@@ -202,23 +325,23 @@ fn settings(c: &Option<ContinuationFile>) -> Result<Settings, SceneError> {
     let Some(c) = c else {
         return Ok(s);
     };
-    let count = |path: &str, v: u64| -> Result<usize, SceneError> {
-        if (1..=100_000_000).contains(&v) {
+    let count = |path: &str, v: u64, max: usize| -> Result<usize, SceneError> {
+        if (1..=max as u64).contains(&v) {
             Ok(v as usize)
         } else {
-            Err(invalid(path, v, "an integer, 1 <= value <= 100000000"))
+            Err(invalid(path, v, format!("an integer, 1 <= value <= {max}")))
         }
     };
     s.ds = c.ds.unwrap_or(s.ds);
     s.ds_min = c.ds_min.unwrap_or(s.ds_min);
     s.ds_max = c.ds_max.unwrap_or(s.ds_max);
     if let Some(v) = c.max_steps {
-        s.max_steps = count("continuation.max_steps", v)?;
+        s.max_steps = count("continuation.max_steps", v, MAX_VALUES)?;
     }
     s.newton_tolerance = c.newton_tolerance.unwrap_or(s.newton_tolerance);
     s.newton_step_tolerance = c.newton_step_tolerance.unwrap_or(s.newton_step_tolerance);
     if let Some(v) = c.max_newton_iterations {
-        s.max_newton_iterations = count("continuation.max_newton_iterations", v)?;
+        s.max_newton_iterations = count("continuation.max_newton_iterations", v, 1000)?;
     }
     s.max_angle = c.max_angle.unwrap_or(s.max_angle);
     s.event_tolerance = c.event_tolerance.unwrap_or(s.event_tolerance);
@@ -236,9 +359,55 @@ fn settings(c: &Option<ContinuationFile>) -> Result<Settings, SceneError> {
 
 type Range = (Option<f64>, Option<f64>, Option<u64>, Option<Spacing>);
 
+/// The sphere and liquid inside [`limits`] (the JSON paths of `c`'s fields).
+fn physical(c: &Conditions) -> Result<(), SceneError> {
+    bounded("sphere.radius", c.sphere.radius, limits::RADIUS, " m")?;
+    bounded(
+        "sphere.youngs_modulus",
+        c.sphere.youngs_modulus,
+        limits::YOUNGS_MODULUS,
+        " Pa",
+    )?;
+    bounded(
+        "liquid.surface_tension",
+        c.liquid.surface_tension,
+        limits::SURFACE_TENSION,
+        " N/m",
+    )?;
+    bounded(
+        "liquid.molecular_volume",
+        c.liquid.molecular_volume,
+        limits::MOLECULAR_VOLUME,
+        " m^3",
+    )?;
+    bounded("temperature", c.temperature, limits::TEMPERATURE, " K")?;
+    Ok(())
+}
+
+/// Every model's own check of its options against the conditions (a film thinner than the
+/// sphere, …), named by the model's JSON path.
+fn models_fit(models: &[ModelRef], c: &Conditions, at: &str) -> Result<(), SceneError> {
+    for (m, model) in models.iter().enumerate() {
+        let path = if m == 0 {
+            "model".to_string()
+        } else {
+            format!("compare[{}]", m - 1)
+        };
+        model.check(c).map_err(|e| {
+            invalid(
+                format!("{path}.{}", e.field),
+                e.value,
+                format!("{}{at}", e.allowed),
+            )
+        })?;
+    }
+    Ok(())
+}
+
 fn locus_study(
     i: usize,
     conditions: &Conditions,
+    models: &[ModelRef],
     humidities: &[f64],
     parameter: Option<SweepFile>,
     (from, to, points, spacing): Range,
@@ -257,7 +426,7 @@ fn locus_study(
         {
             return Err(invalid(
                 p(k),
-                v,
+                num(v),
                 "absent: a humidity locus runs over the scene's relative_humidity",
             ));
         }
@@ -278,40 +447,50 @@ fn locus_study(
     if !(from.is_finite() && to.is_finite() && from < to) {
         return Err(invalid(
             p("from"),
-            from,
-            format!("finite, from < to = {to}"),
+            num(from),
+            format!("finite, from < to = {}", num(to)),
         ));
     }
     let points = match points {
-        Some(n) if (2..=1_000_000).contains(&n) => n as usize,
+        Some(n) if (2..=MAX_VALUES as u64).contains(&n) => n as usize,
         Some(n) => {
             return Err(invalid(
                 p("points"),
                 n,
-                "an integer, 2 <= points <= 1000000",
+                format!("an integer, 2 <= points <= {MAX_VALUES}"),
             ))
         }
         None => return Err(invalid(p("points"), "(missing)", "an integer >= 2")),
     };
     let log = spacing == Some(Spacing::Log);
     if log && !(from > 0.0) {
-        return Err(invalid(p("from"), from, "> 0 for log spacing"));
+        return Err(invalid(p("from"), num(from), "> 0 for log spacing"));
     }
-    let values: Vec<f64> = (0..points)
-        .map(|k| {
-            let f = k as f64 / (points - 1) as f64;
-            if log {
-                (from.ln() + f * (to.ln() - from.ln())).exp()
-            } else {
-                from + f * (to - from)
-            }
-            .clamp(from, to)
-        })
-        .collect();
-    for v in [from, to] {
-        sweep
-            .derive(conditions, v)
-            .map_err(|e| invalid(p(if v == from { "from" } else { "to" }), v, e.allowed))?;
+    for (k, v) in [("from", from), ("to", to)] {
+        let c = sweep.conditions(conditions, v);
+        let at = format!(" (at {} = {})", sweep.name(), num(v));
+        let fits = match sweep {
+            Sweep::YoungsModulus => bounded(&p(k), v, limits::YOUNGS_MODULUS, " Pa"),
+            Sweep::Radius => bounded(&p(k), v, limits::RADIUS, " m"),
+            _ => Ok(v),
+        };
+        fits?;
+        c.derive()
+            .map_err(|e| invalid(p(k), num(v), e.allowed.clone()))?;
+        models_fit(models, &c, &at)?;
+    }
+    let values = spaced(from, to, points, log);
+    if let Some(n) = repeated(&values) {
+        return Err(invalid(
+            p("points"),
+            points,
+            format!(
+                "fewer points: from {} to {} they repeat in double precision (at the {}th)",
+                num(from),
+                num(to),
+                n + 1
+            ),
+        ));
     }
     Ok(Study::PulloffLocus { sweep, values })
 }
@@ -327,7 +506,7 @@ fn path_settings(c: &Option<ContinuationFile>) -> Result<Settings, SceneError> {
 
 pub(super) fn validate(f: SceneFile) -> Result<Scene, SceneError> {
     let name_ok = !f.name.is_empty()
-        && f.name.len() <= 100
+        && f.name.len() <= MAX_NAME
         && !f.name.starts_with('.')
         && f.name
             .chars()
@@ -336,9 +515,19 @@ pub(super) fn validate(f: SceneFile) -> Result<Scene, SceneError> {
         return Err(invalid(
             "name",
             format!("{:?}", f.name),
-            "1 to 100 letters, digits, '-', '_' or '.', not starting with '.'",
+            format!("1 to {MAX_NAME} letters, digits, '-', '_' or '.', not starting with '.'"),
         ));
     }
+    if let Some(d) = &f.description {
+        text("description", d, MAX_TEXT, false)?;
+    }
+    list_len("notes", f.notes.len(), MAX_ITEMS)?;
+    for (i, n) in f.notes.iter().enumerate() {
+        text(&format!("notes[{i}]"), n, MAX_TEXT, false)?;
+    }
+    list_len("compare", f.compare.len(), MAX_ITEMS)?;
+    list_len("studies", f.studies.len(), MAX_ITEMS)?;
+    list_len("plots", f.plots.len(), MAX_ITEMS)?;
     let water = Liquid::water();
     let sphere = Sphere {
         radius: positive("sphere.radius", f.sphere.radius)?,
@@ -350,7 +539,7 @@ pub(super) fn validate(f: SceneFile) -> Result<Scene, SceneError> {
             } else {
                 return Err(invalid(
                     "sphere.poisson_ratio",
-                    nu,
+                    num(nu),
                     "-1 < poisson_ratio <= 0.5",
                 ));
             }
@@ -370,34 +559,27 @@ pub(super) fn validate(f: SceneFile) -> Result<Scene, SceneError> {
             Some(v) => {
                 return Err(invalid(
                     "liquid.contact_angle_deg",
-                    v,
+                    num(v),
                     "0 <= contact_angle_deg < 90",
                 ))
             }
             None => water.contact_angle_deg,
         },
     };
+    let is_water = f.liquid.surface_tension.is_none() && f.liquid.molecular_volume.is_none();
     let temperature = match f.temperature {
         Some(t) => positive("temperature", t)?,
         None => ROOM_TEMPERATURE,
     };
     let humidities = humidities(&f.relative_humidity)?;
-    for (i, rh) in humidities.iter().enumerate() {
-        if humidities[..i].contains(rh) {
-            return Err(invalid(
-                format!("relative_humidity[{i}]"),
-                rh,
-                "each humidity listed once",
-            ));
-        }
-    }
     let conditions = Conditions {
         sphere,
         liquid,
         temperature,
         relative_humidity: humidities[0],
     };
-    // Every humidity must give finite derived quantities (e.g. no overflow of λ).
+    physical(&conditions)?;
+    // Every humidity must give finite derived quantities (linear: one derivation each).
     for (i, &rh) in humidities.iter().enumerate() {
         let c = Conditions {
             relative_humidity: rh,
@@ -416,18 +598,26 @@ pub(super) fn validate(f: SceneFile) -> Result<Scene, SceneError> {
     for (i, m) in f.compare.iter().enumerate() {
         models.push(model(&format!("compare[{i}]"), m)?);
     }
+    models_fit(&models, &conditions, "")?;
     if f.studies.is_empty() {
         return Err(invalid("studies", "[]", "at least one study"));
     }
     let mut studies = Vec::new();
     for (i, s) in f.studies.iter().enumerate() {
         let p = |k: &str| format!("studies[{i}].{k}");
+        let force = |k: &str, v: Option<f64>| -> Result<f64, SceneError> {
+            let v = v.unwrap_or(0.0);
+            if !v.is_finite() {
+                return Err(invalid(p(k), num(v), "a finite number"));
+            }
+            limits::force(&conditions, v).map_err(|allowed| invalid(p(k), num(v), allowed))
+        };
         studies.push(match s {
             StudyFile::Path { start_force } => Study::Path {
-                start_force: finite(&p("start_force"), start_force.unwrap_or(0.0))?,
+                start_force: force("start_force", *start_force)?,
             },
             StudyFile::Pulloff { start_force } => Study::Pulloff {
-                start_force: finite(&p("start_force"), start_force.unwrap_or(0.0))?,
+                start_force: force("start_force", *start_force)?,
             },
             StudyFile::PulloffLocus {
                 parameter,
@@ -438,25 +628,35 @@ pub(super) fn validate(f: SceneFile) -> Result<Scene, SceneError> {
             } => locus_study(
                 i,
                 &conditions,
+                &models,
                 &humidities,
                 *parameter,
                 (*from, *to, *points, *spacing),
             )?,
             StudyFile::Profile {
-                force,
+                force: f,
                 r_max,
                 points,
             } => Study::Profile {
-                force: finite(&p("force"), force.unwrap_or(0.0))?,
-                r_max: r_max.map(|r| positive(&p("r_max"), r)).transpose()?,
+                force: force("force", *f)?,
+                r_max: r_max
+                    .map(|r| {
+                        bounded(
+                            &p("r_max"),
+                            positive(&p("r_max"), r)?,
+                            (0.0, sphere.radius),
+                            " m (the sphere's radius: beyond it there is no sphere)",
+                        )
+                    })
+                    .transpose()?,
                 points: match points {
                     None => 400,
-                    Some(n) if (2..=1_000_000).contains(n) => *n as usize,
+                    Some(n) if (2..=MAX_VALUES as u64).contains(n) => *n as usize,
                     Some(n) => {
                         return Err(invalid(
                             p("points"),
                             n,
-                            "an integer, 2 <= points <= 1000000",
+                            format!("an integer, 2 <= points <= {MAX_VALUES}"),
                         ))
                     }
                 },
@@ -482,18 +682,27 @@ pub(super) fn validate(f: SceneFile) -> Result<Scene, SceneError> {
                 ))
             }
         };
+        let title = |t: &Option<String>| -> Result<String, SceneError> {
+            let t = t.clone().unwrap_or_default();
+            text(&p("title"), &t, MAX_TITLE, true)?;
+            Ok(t)
+        };
+        let film = |k: &str, v: Option<f64>| -> Result<Option<f64>, SceneError> {
+            v.map(|t| bounded(&p(k), t, limits::FILM, " m")).transpose()
+        };
         plots.push(match plot {
             PlotFile::Path {
                 x,
                 y,
                 file,
-                title,
+                title: t,
                 loci,
                 locus_points,
                 x_range,
                 y_range,
             } => {
                 needs("path")?;
+                list_len(&p("loci"), loci.len(), MAX_ITEMS)?;
                 let (x, y) = (quantity(*x), quantity(*y));
                 Plot::Path {
                     x,
@@ -503,17 +712,17 @@ pub(super) fn validate(f: SceneFile) -> Result<Scene, SceneError> {
                         file.as_ref(),
                         format!("{}_vs_{}.svg", quantity_name(y), quantity_name(x)),
                     )?,
-                    title: title.clone().unwrap_or_default(),
+                    title: title(t)?,
                     fixed_load_locus: loci.contains(&LocusFile::FixedLoad),
                     fixed_grips_locus: loci.contains(&LocusFile::FixedGrips),
                     locus_points: match locus_points {
                         None => 60,
-                        Some(n) if (2..=100_000).contains(n) => *n as usize,
+                        Some(n) if (2..=MAX_LOCUS_POINTS as u64).contains(n) => *n as usize,
                         Some(n) => {
                             return Err(invalid(
                                 p("locus_points"),
                                 n,
-                                "an integer, 2 <= locus_points <= 100000",
+                                format!("an integer, 2 <= locus_points <= {MAX_LOCUS_POINTS}"),
                             ))
                         }
                     },
@@ -523,61 +732,70 @@ pub(super) fn validate(f: SceneFile) -> Result<Scene, SceneError> {
             }
             PlotFile::Pulloff {
                 file,
-                title,
+                title: t,
                 panels,
                 film_threshold,
             } => {
                 needs("pulloff")?;
+                list_len(&p("panels"), panels.len(), MAX_ITEMS)?;
                 Plot::Pulloff {
                     file: file_name(&p("file"), file.as_ref(), "pulloff_vs_humidity.svg".into())?,
-                    title: title.clone().unwrap_or_default(),
+                    title: title(t)?,
                     panels: if panels.is_empty() {
                         vec![PanelFile::Force]
                     } else {
                         panels.clone()
                     },
-                    film_threshold: film_threshold
-                        .map(|t| positive(&p("film_threshold"), t))
-                        .transpose()?,
+                    film_threshold: film("film_threshold", *film_threshold)?,
                 }
             }
             PlotFile::Profile {
                 file,
-                title,
+                title: t,
                 film_line,
                 y_range,
             } => {
                 needs("profile")?;
                 Plot::Profile {
                     file: file_name(&p("file"), file.as_ref(), "profile.svg".into())?,
-                    title: title.clone().unwrap_or_default(),
-                    film_line: film_line
-                        .map(|t| positive(&p("film_line"), t))
-                        .transpose()?,
+                    title: title(t)?,
+                    film_line: film("film_line", *film_line)?,
                     y_range: range(&p("y_range"), *y_range)?,
                 }
             }
         });
     }
+    // Unique file names, also where case does not count (macOS, Windows): linear, by hash.
+    let mut files = std::collections::HashSet::new();
     for (i, plot) in plots.iter().enumerate() {
-        if plots[..i].iter().any(|q| q.file() == plot.file()) {
+        if !files.insert(plot.file().to_ascii_lowercase()) {
             return Err(invalid(
                 format!("plots[{i}].file"),
                 format!("{:?}", plot.file()),
-                "a file name no other plot of the scene uses",
+                "a file name no other plot of the scene uses (letter case aside)",
             ));
         }
     }
-    Ok(Scene {
+    let scene = Scene {
         name: f.name,
         description: f.description,
         notes: f.notes,
         conditions,
+        water: is_water,
         humidities,
         models,
         studies,
         plots,
         path_settings: path_settings(&f.continuation)?,
         settings: settings(&f.continuation)?,
-    })
+    };
+    let runs = super::run::run_count(&scene);
+    if runs > MAX_RUNS {
+        return Err(invalid(
+            "studies",
+            format!("{runs} runs"),
+            format!("at most {MAX_RUNS} runs (studies x models x humidities): split the scene"),
+        ));
+    }
+    Ok(scene)
 }

@@ -251,7 +251,7 @@ impl PathModel<4, 5> for MeniscusWithFilm {
         .map_err(|source| ModelError::Branch { force, source })?;
         let (pf, u, um) = self.contact_state(a).ok_or_else(|| ModelError::Start {
             force,
-            reason: format!("no meniscus edge at A = {a}"),
+            reason: format!("no meniscus edge at A = {a:?}"),
         })?;
         Ok(Start {
             chart: FilmChart::Contact,

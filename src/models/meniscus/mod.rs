@@ -97,6 +97,10 @@ pub struct MeniscusModel {
     pub film: Option<MolecularFilm>,
 }
 
+/// The thicknesses a molecular film may have (m): below an atom there is no film, above a
+/// micrometre no molecular one. It must also be thinner than the sphere ([`Model::check`]).
+pub const FILM_THICKNESS: (f64, f64) = (1e-12, 1e-6);
+
 impl ModelFamily for MeniscusModel {
     const KIND: &'static str = "meniscus";
     const SUMMARY: &'static str =
@@ -104,11 +108,12 @@ impl ModelFamily for MeniscusModel {
     type Options = MeniscusOptions;
     fn build(options: MeniscusOptions) -> Result<ModelRef, InputError> {
         if let Some(f) = options.molecular_film {
-            if !(f.thickness.is_finite() && f.thickness > 0.0) {
+            let (lo, hi) = FILM_THICKNESS;
+            if !(f.thickness >= lo && f.thickness <= hi) {
                 return Err(InputError::new(
                     "molecular_film.thickness",
-                    f.thickness,
-                    "a finite number > 0",
+                    format!("{:?}", f.thickness),
+                    format!("{lo:e} <= thickness <= {hi:e} m (a molecular film)"),
                 ));
             }
         }
@@ -186,6 +191,20 @@ impl MeniscusModel {
 impl Model for MeniscusModel {
     fn kind(&self) -> &'static str {
         MeniscusModel::KIND
+    }
+
+    fn check(&self, conditions: &Conditions) -> Result<(), InputError> {
+        match self.film {
+            Some(f) if f.thickness >= conditions.sphere.radius => Err(InputError::new(
+                "molecular_film.thickness",
+                format!("{:?}", f.thickness),
+                format!(
+                    "a film thinner than the sphere's radius R = {:?} m",
+                    conditions.sphere.radius
+                ),
+            )),
+            _ => Ok(()),
+        }
     }
 
     fn tag(&self) -> String {

@@ -155,25 +155,26 @@ impl Params {
     /// bracketing search if Newton strays off the stable side.
     pub fn stable_contact(&self, force: f64, guess: f64) -> Result<f64, BranchError> {
         let last_u = std::cell::Cell::new(None);
+        // P(A) itself and its slope; the residual P − force is formed where it is used (the
+        // bracketing fallback needs P to full precision even when |force| is huge, and
+        // (P − force) + force would lose it).
         let at = |a: f64| -> Option<(f64, f64)> {
             let u = self.edge_from(a, 1.0, last_u.get())?;
             last_u.set(Some(u));
             let g = self.shape.contact_gap(a, u);
             let pf = a * a * a - 0.5 * PI * self.lambda * u * u;
-            Some((
-                pf - force,
-                3.0 * a * a + PI * self.lambda * u * g.d_a / g.d_u,
-            ))
+            Some((pf, 3.0 * a * a + PI * self.lambda * u * g.d_a / g.d_u))
         };
+        let residual = |a: f64| at(a).map(|(pf, slope)| (pf - force, slope));
         let newton = || -> Option<f64> {
             let mut a = guess;
-            let (mut value, mut slope) = at(a)?;
+            let (mut value, mut slope) = residual(a)?;
             for _ in 0..40 {
                 if value > 0.0 && slope > 0.0 {
                     break;
                 }
                 a *= 1.5;
-                (value, slope) = at(a)?;
+                (value, slope) = residual(a)?;
             }
             for _ in 0..60 {
                 if !(slope > 0.0) {
@@ -187,13 +188,13 @@ impl Params {
                     return Some(next);
                 }
                 a = next;
-                (value, slope) = at(a)?;
+                (value, slope) = residual(a)?;
             }
             None
         };
         match newton() {
             Some(a) => Ok(a),
-            None => stable_root(force, |a| at(a).map(|v| v.0 + force), guess),
+            None => stable_root(force, |a| at(a).map(|v| v.0), guess),
         }
     }
 

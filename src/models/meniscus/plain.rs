@@ -287,7 +287,7 @@ impl PathModel<3, 4> for Meniscus {
                 .map_err(|source| ModelError::Branch { force, source })?;
             let u = self.p.edge(a, 1.0).ok_or_else(|| ModelError::Start {
                 force,
-                reason: format!("no meniscus edge at A = {a}"),
+                reason: format!("no meniscus edge at A = {a:?}"),
             })?;
             (a, u)
         };
