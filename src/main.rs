@@ -7,7 +7,9 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use pulloff::report::{output_set, OutputError, OutputSet, WriteError};
+use std::ops::ControlFlow;
+
+use pulloff::report::{output_set, OutputError, OutputSet, SetWriter, WriteError};
 use pulloff::{report, scene};
 
 mod cli;
@@ -123,8 +125,35 @@ fn bench(quick: bool, out: Option<PathBuf>) -> ExitCode {
     ExitCode::SUCCESS
 }
 
+/// A progress bar on stderr when it is a terminal (hidden otherwise).
+fn bar(len: Option<u64>, template: &str, message: String) -> ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = match len {
+        Some(n) => ProgressBar::new(n),
+        None => {
+            let b = ProgressBar::new_spinner();
+            b.enable_steady_tick(std::time::Duration::from_millis(120));
+            b
+        }
+    };
+    if let Ok(style) = ProgressStyle::with_template(template) {
+        bar.set_style(style);
+    }
+    bar.set_message(message);
+    bar
+}
+
 fn run(path: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
-    let scene = match scene::load(path) {
+    let checking = bar(
+        None,
+        "{spinner} {msg} {elapsed}",
+        format!("validating {}", path.display()),
+    );
+    let loaded = scene::load(path);
+    checking.finish_and_clear();
+    let scene = match loaded {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");
@@ -143,46 +172,56 @@ fn run(path: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
             return output_exit(&e);
         }
     };
-    let bar = if std::io::stderr().is_terminal() {
-        let bar = ProgressBar::new(scene::run_count(&scene) as u64);
-        if let Ok(style) =
-            ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} runs {elapsed}")
-        {
-            bar.set_style(style);
+    let progress = bar(
+        Some(scene::run_count(&scene) as u64),
+        "{msg} [{bar:40}] {pos}/{len} runs {elapsed}",
+        scene.name.clone(),
+    );
+    // Each run is written as it comes; a signal or a failed write stops the runs.
+    let written = (|| -> Result<report::Summary, WriteError> {
+        let mut writer = SetWriter::new(&staging, &scene)?;
+        let mut failed = None;
+        let flow = scene::run_each(&scene, &mut |record| {
+            progress.inc(1);
+            if let Err(e) = writer.accept(record) {
+                failed = Some(e);
+                return ControlFlow::Break(());
+            }
+            match output_set::interrupted() {
+                Some(_) => ControlFlow::Break(()),
+                None => ControlFlow::Continue(()),
+            }
+        });
+        if let Some(e) = failed {
+            return Err(e);
         }
-        bar.set_message(scene.name.clone());
-        bar
-    } else {
-        ProgressBar::hidden()
-    };
-    let mut staging = Some(staging);
-    // The interruption check between runs: a signal ends the process after the run in progress.
-    let records = report::collect(&scene, &mut || {
-        bar.inc(1);
-        if let Some(signal) = output_set::interrupted() {
-            bar.finish_and_clear();
-            // The staging folder goes now: `exit` runs no destructors.
-            drop(staging.take());
-            eprintln!("{}", interrupted_message(signal, &dir));
-            std::process::exit(128 + signal);
+        if let (ControlFlow::Break(()), Some(signal)) = (flow, output_set::interrupted()) {
+            return Err(OutputError::Interrupted { signal }.into());
         }
+        progress.set_message(format!("{}: drawing the plots", scene.name));
+        writer.finish()
+    })();
+    progress.finish_and_clear();
+    let committed = written.and_then(|summary| {
+        let syncing = bar(
+            Some(0),
+            "{msg} [{bar:40}] {pos}/{len} files",
+            format!("{}: syncing", scene.name),
+        );
+        let set = staging.commit_with(&mut |done, total| {
+            syncing.set_length(total as u64);
+            syncing.set_position(done as u64);
+        });
+        syncing.finish_and_clear();
+        Ok((summary, set?))
     });
-    bar.finish_and_clear();
-    let Some(staging) = staging else {
-        return ExitCode::from(1);
-    };
-    let runs = records.iter().filter(|r| r.study.is_some()).count();
-    let written = report::write_set(&staging, &scene, &records)
-        .and_then(|()| staging.commit().map_err(WriteError::from));
-    match written {
-        Ok(set) => {
+    let summary = match committed {
+        Ok((summary, set)) => {
             println!(
-                "{}: {} runs, {} files in {}",
-                scene.name,
-                runs,
-                set.files.len(),
-                set.dir.display()
+                "{}",
+                report::summary_line(&scene.name, &summary, set.files.len(), &set.dir)
             );
+            summary
         }
         Err(WriteError::Output(OutputError::Interrupted { signal })) => {
             eprintln!("{}", interrupted_message(signal, &dir));
@@ -196,19 +235,18 @@ fn run(path: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
             eprintln!("error: writing outputs: {e}");
             return ExitCode::from(1);
         }
-    }
-    let failures: Vec<&String> = records
-        .iter()
-        .filter_map(|r| r.result.as_ref().err())
-        .collect();
-    if !failures.is_empty() {
-        for e in &failures {
+    };
+    if summary.failed > 0 {
+        for e in &summary.failures {
             eprintln!("error: {e}");
+        }
+        let more = summary.failed - summary.failures.len();
+        if more > 0 {
+            eprintln!("... and {more} more (each in results.json)");
         }
         eprintln!(
             "{} of {} runs failed (the others are written)",
-            failures.len(),
-            runs
+            summary.failed, summary.runs
         );
         return ExitCode::from(1);
     }

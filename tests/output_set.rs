@@ -128,7 +128,7 @@ fn a_rerun_with_fewer_humidities_leaves_only_the_new_files() {
     let three = scene(&root, "shrink", "[0.05, 0.35, 0.65]", "");
     run_ok(&three, &out);
     let before = whole_set(&out);
-    let csvs = |s: &Set| s.files.keys().filter(|n| n.ends_with(".csv")).count();
+    let csvs = |s: &Set| s.files.keys().filter(|n| n.starts_with("path_")).count();
     assert_eq!(csvs(&before), 3);
     let one = scene(&root, "shrink", "[0.35]", "");
     let o = run(&one, &out);
@@ -143,7 +143,11 @@ fn a_rerun_with_fewer_humidities_leaves_only_the_new_files() {
     assert_eq!(after.runs, 2);
     assert_eq!(
         after.files.keys().collect::<Vec<_>>(),
-        ["contact_radius_vs_force.svg", "path_meniscus_rh0.35.csv"],
+        [
+            "contact_radius_vs_force.svg",
+            "path_meniscus_rh0.35.csv",
+            "pulloff.csv"
+        ],
         "no stale CSV"
     );
     assert_eq!(leftovers(&out), Vec::<String>::new());
@@ -200,7 +204,8 @@ fn folders_pulloff_did_not_write_are_refused_and_untouched() {
 }
 
 /// Where the run `pid` into `out` is, from its staging folder: none yet (or no longer),
-/// empty (computing), files (writing), or the manifest (committing: syncing, swapping).
+/// no manifest (computing, each run written as it comes), or the manifest (committing:
+/// syncing, swapping).
 fn phase(out: &Path, pid: u32) -> &'static str {
     let prefix = format!(
         ".{}.pulloff-staging-{pid}-",
@@ -217,12 +222,10 @@ fn phase(out: &Path, pid: u32) -> &'static str {
                 .flatten()
                 .map(|e| e.file_name().to_string_lossy().into_owned())
                 .collect();
-            if names.is_empty() {
-                "computing"
-            } else if names.iter().any(|n| n == MANIFEST) {
+            if names.iter().any(|n| n == MANIFEST) {
                 "committing"
             } else {
-                "writing"
+                "computing"
             }
         }
     }
@@ -356,8 +359,8 @@ fn killed_at_any_moment_the_folder_holds_one_whole_set() {
     let duration = durations[1];
     let mut all: Vec<_> = latencies.iter().map(|l| l.1).collect();
     all.sort();
-    // While computing nothing is staged yet: the latency is the wait for the next check,
-    // between two runs, and the exit.
+    // While computing (each run written as it comes): the latency is the wait for the next
+    // check, between two runs, and the exit.
     let computing = latencies
         .iter()
         .filter(|l| l.0 == "computing")

@@ -1,8 +1,6 @@
 //! CSV tables: a header and rows of numbers, each finite (checked by the caller); a value that
 //! does not exist (a pull-off beyond its fold's end) is an empty cell, never NaN.
 
-use std::fmt::Write;
-
 /// A CSV table of named columns.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Table {
@@ -24,29 +22,67 @@ impl Table {
 
     /// The CSV text.
     pub fn render(&self) -> String {
-        let mut out = String::new();
-        let mut header: Vec<&str> = self.label.into_iter().collect();
-        header.extend(self.columns.iter());
-        out.push_str(&header.join(","));
-        out.push('\n');
+        let mut out = Vec::new();
+        self.render_into(&mut out);
+        // Only ASCII goes in: labels are the program's own names, numbers digits.
+        String::from_utf8(out).unwrap_or_default()
+    }
+
+    /// The CSV text, appended to `out`.
+    pub fn render_into(&self, out: &mut Vec<u8>) {
+        header(out, self.label.iter().chain(self.columns.iter()).copied());
+        let mut numbers = Numbers::default();
         for (label, row) in &self.rows {
             let mut first = true;
             if self.label.is_some() {
-                out.push_str(label);
+                out.extend_from_slice(label.as_bytes());
                 first = false;
             }
             for v in row {
                 if !first {
-                    out.push(',');
+                    out.push(b',');
                 }
                 first = false;
                 if let Some(v) = v {
-                    let _ = write!(out, "{v:e}");
+                    numbers.push(out, *v);
                 }
             }
-            out.push('\n');
+            out.push(b'\n');
         }
-        out
+    }
+}
+
+/// A header line of column names.
+pub fn header<'a>(out: &mut Vec<u8>, names: impl Iterator<Item = &'a str>) {
+    for (i, name) in names.enumerate() {
+        if i > 0 {
+            out.push(b',');
+        }
+        out.extend_from_slice(name.as_bytes());
+    }
+    out.push(b'\n');
+}
+
+/// Numbers written as CSV cells: the shortest decimal that reads back to the same double
+/// (zmij, as serde_json writes them), so that CSV and results.json agree digit for digit.
+#[derive(Default)]
+pub struct Numbers(zmij::Buffer);
+
+impl Numbers {
+    /// Appends `v` (finite; a non-finite value, which the runner never lets through, is
+    /// written as an empty cell).
+    pub fn push(&mut self, out: &mut Vec<u8>, v: f64) {
+        if v.is_finite() {
+            out.extend_from_slice(self.0.format_finite(v).as_bytes());
+        }
+    }
+
+    /// Appends `,v` (an empty cell for `None`).
+    pub fn cell(&mut self, out: &mut Vec<u8>, v: Option<f64>) {
+        out.push(b',');
+        if let Some(v) = v {
+            self.push(out, v);
+        }
     }
 }
 
@@ -68,6 +104,16 @@ mod tests {
             t.render(),
             "chart,force_N,approach_m\ncontact,-1.5e-8,2e-10\nbridge,,-1e-9\n"
         );
+        // Shortest round trip: every number reads back to itself.
+        let v = [0.1 + 0.2, 1e-300, -5e-324, 1.7976931348623157e308, 123456.0];
+        let t = Table {
+            columns: vec!["x"],
+            label: None,
+            rows: v.iter().map(|&x| (String::new(), vec![Some(x)])).collect(),
+        };
+        let text = t.render();
+        let back: Vec<f64> = text.lines().skip(1).map(|l| l.parse().unwrap()).collect();
+        assert_eq!(back, v, "{text}");
         assert!(t.is_finite());
     }
 }

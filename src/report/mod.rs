@@ -12,6 +12,9 @@ mod write;
 pub use figures::{percent, PulloffRecord, View};
 pub use output_set::{Committed, OutputError, OutputSet, Staging};
 pub use write::write_atomic;
+pub use writer::{summary_line, SetWriter, Summary};
+
+mod writer;
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -20,12 +23,13 @@ use crate::models::{Locus, Run, SiPoint};
 use crate::scene::{ProfileRun, RunData, RunRecord, Scene, Study};
 use csv::Table;
 use results::{
-    LandmarkJson, LocusEntryJson, LocusEventJson, ProfileJson, PulloffJson, ResultsJson, RunJson,
-    StateJson, StatsJson,
+    LandmarkJson, LocusEntryJson, LocusEventJson, ProfileJson, PulloffJson, RunJson, StateJson,
+    StatsJson,
 };
 
 /// Runs every study of `scene` and keeps the records (see [`crate::scene::execute`]); `tick`
-/// is called after each run.
+/// is called after each run. Everything is kept in memory: for large scenes stream the runs
+/// into a [`SetWriter`] instead.
 pub fn collect(scene: &Scene, tick: &mut dyn FnMut()) -> Vec<RunRecord> {
     let mut records = Vec::new();
     crate::scene::execute(scene, &mut |r| {
@@ -238,31 +242,6 @@ pub fn render_plots(
         .collect()
 }
 
-/// results.json of a scene (the plot loci for path plots are not runs of their own).
-pub fn results(
-    scene: &Scene,
-    records: &[RunRecord],
-    csv: &[Option<String>],
-    plots: &[String],
-) -> ResultsJson {
-    let runs: Vec<RunJson> = records
-        .iter()
-        .zip(csv)
-        .filter(|(r, _)| r.study.is_some())
-        .map(|(r, c)| run_json(scene, r, c.clone()))
-        .collect();
-    let failures = runs.iter().filter(|r| r.error.is_some()).count();
-    ResultsJson {
-        scene: scene.name.clone(),
-        description: scene.description.clone(),
-        notes: scene.notes.clone(),
-        units: "SI: forces in N, lengths in m (compressive force positive)",
-        runs,
-        plots: plots.to_vec(),
-        failures,
-    }
-}
-
 /// Why a scene's outputs were not written.
 #[derive(Debug, thiserror::Error)]
 pub enum WriteError {
@@ -274,33 +253,19 @@ pub enum WriteError {
     Plot(#[from] plot::PlotError),
 }
 
-/// Writes results.json (streamed), the CSVs and the SVGs of a scene into a staged set (see
-/// [`output_set`]); nothing reaches the target before [`Staging::commit`].
+/// Writes results.json, the CSVs and the SVGs of `records` into a staged set (see
+/// [`output_set`]); nothing reaches the target before [`Staging::commit`]. The same files as
+/// streaming the records through a [`SetWriter`].
 pub fn write_set(
     staging: &Staging,
     scene: &Scene,
     records: &[RunRecord],
-) -> Result<(), WriteError> {
-    if let Some(signal) = output_set::interrupted() {
-        return Err(OutputError::Interrupted { signal }.into());
+) -> Result<Summary, WriteError> {
+    let mut writer = SetWriter::new(staging, scene)?;
+    for r in records {
+        writer.write(r)?;
     }
-    let plots = render_plots(scene, records)?;
-    let names = names::csv_names(scene, records);
-    for (record, name) in records.iter().zip(&names) {
-        if let (Some(name), Some(t)) = (name, table(scene, record)) {
-            staging.write(name, t.render().as_bytes())?;
-        }
-    }
-    for (name, svg) in &plots {
-        staging.write(name, svg.as_bytes())?;
-    }
-    let plot_names: Vec<String> = plots.iter().map(|p| p.0.clone()).collect();
-    let name = "results.json";
-    let mut file = staging.create(name)?;
-    serde_json::to_writer_pretty(&mut file, &results(scene, records, &names, &plot_names))
-        .map_err(|e| OutputError::io(&staging.dir().join(name), e.into()))?;
-    file.finish()?;
-    Ok(())
+    writer.finish_with_plots_of(records)
 }
 
 /// Writes results.json, the CSVs and the SVGs into `dir` as one output set that replaces the

@@ -30,20 +30,54 @@ pub fn short_number(v: f64) -> String {
 
 /// The CSV file name of each record (`None` for runs without a table), unique in the scene.
 pub fn csv_names(scene: &Scene, records: &[RunRecord]) -> Vec<Option<String>> {
-    let mut taken = HashSet::new();
-    records
+    let mut names = CsvNames::default();
+    records.iter().map(|r| names.next(scene, r)).collect()
+}
+
+/// File names handed out one run at a time (as the runs stream in), each unique among those
+/// handed out before and the names reserved: what [`csv_names`] gives for the whole list.
+#[derive(Debug, Default)]
+pub struct CsvNames {
+    taken: HashSet<String>,
+}
+
+impl CsvNames {
+    /// Reserves `name` (a table of the whole study, say): no run's file will be called so.
+    pub fn reserve(&mut self, name: &str) -> bool {
+        self.taken.insert(name.to_string())
+    }
+
+    /// A name `base.csv`, or `base_2.csv`, `base_3.csv`, … where taken.
+    pub fn unique(&mut self, base: &str) -> String {
+        let mut name = format!("{base}.csv");
+        let mut k = 2;
+        while !self.taken.insert(name.clone()) {
+            name = format!("{base}_{k}.csv");
+            k += 1;
+        }
+        name
+    }
+
+    /// The CSV file name of `record`, if it has a table.
+    pub fn next(&mut self, scene: &Scene, record: &RunRecord) -> Option<String> {
+        let base = csv_base(scene, record)?;
+        Some(self.unique(&base))
+    }
+}
+
+/// The base name (without `.csv`) of the one table of pull-off study `index`: `pulloff`, or
+/// `pulloff<index>` when the scene has several pull-off studies.
+pub fn pulloff_table_base(scene: &Scene, index: usize) -> String {
+    let same_kind = scene
+        .studies
         .iter()
-        .map(|r| {
-            let base = csv_base(scene, r)?;
-            let mut name = format!("{base}.csv");
-            let mut k = 2;
-            while !taken.insert(name.clone()) {
-                name = format!("{base}_{k}.csv");
-                k += 1;
-            }
-            Some(name)
-        })
-        .collect()
+        .filter(|s| matches!(s, Study::Pulloff { .. }))
+        .count();
+    if same_kind > 1 {
+        format!("pulloff{index}")
+    } else {
+        "pulloff".to_string()
+    }
 }
 
 fn csv_base(scene: &Scene, r: &RunRecord) -> Option<String> {

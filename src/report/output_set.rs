@@ -39,6 +39,7 @@
 
 use std::cell::RefCell;
 use std::collections::hash_map::RandomState;
+use std::collections::HashSet;
 use std::fmt;
 use std::fs::{self, File};
 use std::hash::{BuildHasher, Hasher};
@@ -306,6 +307,7 @@ impl OutputSet {
                         name,
                         dir,
                         files: RefCell::new(Vec::new()),
+                        names: RefCell::new(HashSet::new()),
                         armed: true,
                     })
                 }
@@ -333,6 +335,9 @@ pub struct Staging {
     name: String,
     dir: PathBuf,
     files: RefCell<Vec<Entry>>,
+    /// The names of `files`, for a duplicate check in constant time (a path sweep stages a
+    /// million files).
+    names: RefCell<HashSet<String>>,
     armed: bool,
 }
 
@@ -365,7 +370,7 @@ impl Staging {
             return Err(OutputError::InvalidName { name: name.into() });
         }
         let mut files = self.files.borrow_mut();
-        if files.iter().any(|e| e.name == name) {
+        if !self.names.borrow_mut().insert(name.to_string()) {
             return Err(OutputError::Duplicate { name: name.into() });
         }
         let path = self.dir.join(name);
@@ -397,7 +402,16 @@ impl Staging {
     /// parent once each, and puts the set in the target's place; the replaced set is deleted.
     /// Fails, leaving the target as it was, if a file is unfinished, a signal was received, or
     /// the target became a folder that is not a pulloff set meanwhile.
-    pub fn commit(mut self) -> Result<Committed, OutputError> {
+    pub fn commit(self) -> Result<Committed, OutputError> {
+        self.commit_with(&mut |_, _| {})
+    }
+
+    /// [`Staging::commit`], calling `progress(done, total)` as the files are synced (a set of a
+    /// million files takes a while).
+    pub fn commit_with(
+        mut self,
+        progress: &mut dyn FnMut(usize, usize),
+    ) -> Result<Committed, OutputError> {
         check_interrupt()?;
         let mut files = Vec::new();
         for e in self.files.borrow().iter() {
@@ -419,8 +433,17 @@ impl Staging {
             serde_json::to_vec_pretty(&manifest).map_err(|e| OutputError::io(&path, e.into()))?;
         fs::write(&path, json).map_err(io_at(&path))?;
         // The one fsync pass: the files, then the folder that names them.
-        for name in files.iter().map(String::as_str).chain([MANIFEST]) {
+        let total = files.len() + 1;
+        for (done, name) in files
+            .iter()
+            .map(String::as_str)
+            .chain([MANIFEST])
+            .enumerate()
+        {
             check_interrupt()?;
+            if done % 256 == 0 {
+                progress(done, total);
+            }
             let p = self.dir.join(name);
             File::open(&p)
                 .and_then(|f| f.sync_all())

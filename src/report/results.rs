@@ -1,6 +1,7 @@
 //! The records of results.json (SI units). Pull-offs that do not exist are `null`, with a warning
 //! saying why; no number in a record is ever NaN or infinite (the runner checks).
 
+use serde::ser::{SerializeMap, Serializer};
 use serde::Serialize;
 
 use crate::continuation::Stats;
@@ -50,16 +51,38 @@ pub struct PulloffJson {
     pub fixed_grips: Option<StateJson>,
 }
 
-/// A landmark.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+/// A landmark: its name, description and state in one object (`{"name", "description",
+/// "force", …}`).
+#[derive(Clone, Debug, PartialEq)]
 pub struct LandmarkJson {
     /// Its label.
     pub name: String,
     /// What it is.
     pub description: String,
     /// Its state.
-    #[serde(flatten)]
     pub state: StateJson,
+}
+
+/// The fields of a state, written into an open map (instead of `#[serde(flatten)]`, which goes
+/// through a buffering serializer at several times the cost).
+fn state_entries<M: SerializeMap>(map: &mut M, s: &StateJson) -> Result<(), M::Error> {
+    map.serialize_entry("force", &s.force)?;
+    map.serialize_entry("contact_radius", &s.contact_radius)?;
+    map.serialize_entry("approach", &s.approach)?;
+    if let Some(m) = s.meniscus_radius {
+        map.serialize_entry("meniscus_radius", &m)?;
+    }
+    Ok(())
+}
+
+impl Serialize for LandmarkJson {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let mut map = serializer.serialize_map(None)?;
+        map.serialize_entry("name", &self.name)?;
+        map.serialize_entry("description", &self.description)?;
+        state_entries(&mut map, &self.state)?;
+        map.end()
+    }
 }
 
 impl From<&SiLandmark> for LandmarkJson {
@@ -177,10 +200,9 @@ pub struct ProfileJson {
 
 /// A point of a pull-off locus: the parameter's value (keyed by its name), both pull-offs, and
 /// whether the continuation landed there or the scene asked for it.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct LocusEntryJson {
-    /// The parameter's value, keyed by its name.
-    #[serde(flatten)]
+    /// The parameter's value, keyed by its name (written as fields of the entry).
     pub parameter: std::collections::BTreeMap<&'static str, f64>,
     /// Under fixed load.
     pub fixed_load: Option<StateJson>,
@@ -190,18 +212,43 @@ pub struct LocusEntryJson {
     pub source: &'static str,
 }
 
+impl Serialize for LocusEntryJson {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let mut map = serializer.serialize_map(None)?;
+        for (k, v) in &self.parameter {
+            map.serialize_entry(k, v)?;
+        }
+        map.serialize_entry("fixed_load", &self.fixed_load)?;
+        map.serialize_entry("fixed_grips", &self.fixed_grips)?;
+        map.serialize_entry("source", self.source)?;
+        map.end()
+    }
+}
+
 /// An event on a fold curve (a cusp, or the fold leaving the model's domain).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct LocusEventJson {
     /// The event.
     pub name: &'static str,
     /// Which pull-off's curve.
     pub pulloff: &'static str,
-    /// The parameter (and λ) there.
-    #[serde(flatten)]
+    /// The parameter (and λ) there (written as fields of the event).
     pub parameter: std::collections::BTreeMap<&'static str, f64>,
     /// The state.
     pub state: StateJson,
+}
+
+impl Serialize for LocusEventJson {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let mut map = serializer.serialize_map(None)?;
+        map.serialize_entry("name", self.name)?;
+        map.serialize_entry("pulloff", self.pulloff)?;
+        for (k, v) in &self.parameter {
+            map.serialize_entry(k, v)?;
+        }
+        map.serialize_entry("state", &self.state)?;
+        map.end()
+    }
 }
 
 /// One run: one study, one model, one humidity (or one locus over a parameter).
@@ -304,22 +351,45 @@ impl RunJson {
     }
 }
 
-/// results.json.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct ResultsJson {
-    /// The scene's name.
-    pub scene: String,
-    /// Its description.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub description: Option<String>,
-    /// Its notes.
-    pub notes: Vec<String>,
-    /// The units of every number.
-    pub units: &'static str,
-    /// The runs, in order.
-    pub runs: Vec<RunJson>,
-    /// The SVG plots written.
-    pub plots: Vec<String>,
-    /// Runs that failed.
-    pub failures: usize,
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hand_written_records_match_what_flatten_wrote() {
+        let state = StateJson {
+            force: -1.5e-8,
+            contact_radius: 2e-9,
+            approach: 1e-10,
+            meniscus_radius: Some(3e-9),
+        };
+        let l = LandmarkJson {
+            name: "C".into(),
+            description: "fold".into(),
+            state: state.clone(),
+        };
+        assert_eq!(
+            serde_json::to_string(&l).unwrap(),
+            r#"{"name":"C","description":"fold","force":-1.5e-8,"contact_radius":2e-9,"approach":1e-10,"meniscus_radius":3e-9}"#
+        );
+        let e = LocusEntryJson {
+            parameter: std::collections::BTreeMap::from([("radius", 5e-8)]),
+            fixed_load: Some(state.clone()),
+            fixed_grips: None,
+            source: "requested",
+        };
+        let v: serde_json::Value = serde_json::to_value(&e).unwrap();
+        assert_eq!(v["radius"], 5e-8);
+        assert!(v["fixed_grips"].is_null());
+        assert_eq!(v["source"], "requested");
+        let ev = LocusEventJson {
+            name: "cusp",
+            pulloff: "fixed_load",
+            parameter: std::collections::BTreeMap::from([("lambda", 0.9), ("radius", 1e-7)]),
+            state,
+        };
+        let v: serde_json::Value = serde_json::to_value(&ev).unwrap();
+        assert_eq!(v["lambda"], 0.9);
+        assert_eq!(v["state"]["force"], -1.5e-8);
+    }
 }

@@ -1,0 +1,462 @@
+//! Streaming a scene's runs into an output set as they are computed: each run's record is
+//! appended to results.json and its CSV written as soon as the run is handed over, a pull-off
+//! study's one table grows a row per run, and only what the plots need is kept (thinned to what
+//! a plot can show). Memory stays flat in the number of runs; nothing holds the whole scene.
+//!
+//! results.json is written as
+//!
+//! ```text
+//! {
+//!   "scene": …, "description": …, "notes": […], "units": …,
+//!   "runs": [
+//!     {one run, on one line},
+//!     …
+//!   ],
+//!   "plots": [file, …], "tables": [file, …], "failures": n, "runs_with_warnings": n
+//! }
+//! ```
+//!
+//! one run a line, so that a file of a million runs can also be read line by line.
+
+use std::io::Write;
+
+use crate::models::locus::LocusEntry;
+use crate::scene::{RunData, RunRecord, Scene, Study};
+
+use super::csv::{header, Numbers};
+use super::names::{pulloff_table_base, CsvNames};
+use super::output_set::{OutputError, StagedFile, Staging};
+use super::{run_json, table, WriteError};
+
+/// Most path or profile curves of one model kept for plots (evenly over the humidities).
+pub const MAX_PLOT_CURVES: usize = 100;
+/// Most points of one curve kept for plots (evenly along it), and most pull-off values of one
+/// model and study.
+pub const MAX_PLOT_POINTS: usize = 4000;
+/// Failure messages kept for the summary (the rest are counted, and all are in results.json).
+pub const MAX_REPORTED_FAILURES: usize = 20;
+
+/// The columns of a pull-off study's table, after `model,status`.
+const PULLOFF_COLUMNS: [&str; 8] = [
+    "relative_humidity",
+    "fixed_load_force_N",
+    "fixed_load_contact_radius_m",
+    "fixed_load_approach_m",
+    "fixed_grips_force_N",
+    "fixed_grips_contact_radius_m",
+    "fixed_grips_approach_m",
+    "warnings",
+];
+
+/// What a written set holds and what happened, for the summary line.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Summary {
+    /// Runs written (the pull-off loci drawn on path plots are not runs).
+    pub runs: usize,
+    /// Runs that carry at least one warning.
+    pub warned: usize,
+    /// The first warning, with its run ("path / meniscus / RH = 0.05: …").
+    pub first_warning: Option<String>,
+    /// Runs that failed.
+    pub failed: usize,
+    /// The first [`MAX_REPORTED_FAILURES`] failures' messages.
+    pub failures: Vec<String>,
+}
+
+/// "1 run" or "2 runs".
+fn count(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
+/// The line `pulloff run` ends with: runs, warnings (how many runs carry one, and the first),
+/// failures, and where the files are.
+///
+/// ```
+/// use pulloff::report::{summary_line, Summary};
+/// let s = Summary { runs: 1, warned: 1, first_warning: Some("path / jkr / RH = 0.5: w".into()),
+///                   ..Summary::default() };
+/// assert_eq!(summary_line("x", &s, 2, std::path::Path::new("out")),
+///            "x: 1 run, 1 with a warning (the first: path / jkr / RH = 0.5: w), no failures; \
+///             2 files in out");
+/// ```
+pub fn summary_line(scene: &str, s: &Summary, files: usize, dir: &std::path::Path) -> String {
+    let warned = match (s.warned, &s.first_warning) {
+        (0, _) | (_, None) => "no warnings".to_string(),
+        (1, Some(w)) => format!("1 with a warning (the first: {w})"),
+        (n, Some(w)) => format!("{n} with warnings (the first: {w})"),
+    };
+    let failed = match s.failed {
+        0 => "no failures".to_string(),
+        n => count(n, "failure", "failures"),
+    };
+    format!(
+        "{scene}: {}, {warned}, {failed}; {} in {}",
+        count(s.runs, "run", "runs"),
+        count(files, "file", "files"),
+        dir.display()
+    )
+}
+
+/// Which runs the scene's plots read.
+#[derive(Clone, Copy, Default)]
+struct Needs {
+    paths: bool,
+    pulloffs: bool,
+    profiles: bool,
+}
+
+/// Streams a scene's runs into a staged output set: [`SetWriter::accept`] each run as it
+/// comes (in the order [`crate::scene::run_each`] hands them over), then
+/// [`SetWriter::finish`]; commit the staging afterwards.
+pub struct SetWriter<'a> {
+    staging: &'a Staging,
+    scene: &'a Scene,
+    results: StagedFile<'a>,
+    buf: Vec<u8>,
+    numbers: Numbers,
+    names: CsvNames,
+    /// Per study: the pull-off table's name and file.
+    tables: Vec<Option<(String, StagedFile<'a>)>>,
+    needs: Needs,
+    /// Runs seen so far per (study, model), for the even choice of plotted runs.
+    seen: Vec<usize>,
+    kept: Vec<RunRecord>,
+    summary: Summary,
+    first: bool,
+}
+
+fn io(staging: &Staging, name: &str) -> impl Fn(std::io::Error) -> OutputError {
+    let path = staging.dir().join(name);
+    move |e| OutputError::io(&path, e)
+}
+
+/// Every `stride`-th item and the last.
+fn thin<T>(items: &mut Vec<T>, max: usize) {
+    let n = items.len();
+    if n <= max || max < 2 {
+        return;
+    }
+    let stride = n.div_ceil(max - 1);
+    let mut i = 0;
+    items.retain(|_| {
+        let keep = i % stride == 0 || i == n - 1;
+        i += 1;
+        keep
+    });
+}
+
+impl<'a> SetWriter<'a> {
+    /// Starts results.json (its header) and the pull-off tables in `staging`.
+    pub fn new(staging: &'a Staging, scene: &'a Scene) -> Result<Self, WriteError> {
+        let mut names = CsvNames::default();
+        let mut tables = Vec::with_capacity(scene.studies.len());
+        for (i, study) in scene.studies.iter().enumerate() {
+            tables.push(match study {
+                Study::Pulloff { .. } => {
+                    let name = names.unique(&pulloff_table_base(scene, i));
+                    let mut file = staging.create(&name)?;
+                    let mut line = Vec::new();
+                    header(
+                        &mut line,
+                        ["model", "status"].into_iter().chain(PULLOFF_COLUMNS),
+                    );
+                    file.write_all(&line).map_err(io(staging, &name))?;
+                    Some((name, file))
+                }
+                _ => None,
+            });
+        }
+        let needs = scene.plots.iter().fold(Needs::default(), |n, p| match p {
+            crate::scene::Plot::Path { .. } => Needs { paths: true, ..n },
+            crate::scene::Plot::Pulloff { .. } => Needs {
+                pulloffs: true,
+                ..n
+            },
+            crate::scene::Plot::Profile { .. } => Needs {
+                profiles: true,
+                ..n
+            },
+        });
+        let mut results = staging.create("results.json")?;
+        let mut head = Vec::new();
+        head.extend_from_slice(b"{\n  \"scene\": ");
+        head.extend_from_slice(json(&scene.name).as_bytes());
+        if let Some(d) = &scene.description {
+            head.extend_from_slice(b",\n  \"description\": ");
+            head.extend_from_slice(json(d).as_bytes());
+        }
+        head.extend_from_slice(b",\n  \"notes\": ");
+        head.extend_from_slice(json(&scene.notes).as_bytes());
+        head.extend_from_slice(
+            b",\n  \"units\": \"SI: forces in N, lengths in m (compressive force positive)\",\n  \
+              \"runs\": [",
+        );
+        results
+            .write_all(&head)
+            .map_err(io(staging, "results.json"))?;
+        Ok(Self {
+            staging,
+            scene,
+            results,
+            buf: Vec::with_capacity(1 << 14),
+            numbers: Numbers::default(),
+            names,
+            tables,
+            needs,
+            seen: vec![0; scene.studies.len() * scene.models.len()],
+            kept: Vec::new(),
+            summary: Summary::default(),
+            first: true,
+        })
+    }
+
+    /// Writes `record` (its results.json record, its CSV, its row of a pull-off table) and
+    /// keeps what the plots need of it.
+    pub fn accept(&mut self, record: RunRecord) -> Result<(), WriteError> {
+        if self.write(&record)? {
+            self.kept.push(thinned(record));
+        }
+        Ok(())
+    }
+
+    /// Writes `record` as [`SetWriter::accept`] does; returns whether the plots need it (the
+    /// caller keeps it).
+    pub fn write(&mut self, record: &RunRecord) -> Result<bool, WriteError> {
+        let scene = self.scene;
+        let Some(index) = record.study else {
+            // The pull-off loci of path plots: for the plots only.
+            return Ok(true);
+        };
+        let study = &scene.studies[index];
+        let slot = index * scene.models.len() + record.model;
+        let nth = self.seen.get(slot).copied().unwrap_or(0);
+        if let Some(n) = self.seen.get_mut(slot) {
+            *n += 1;
+        }
+        // The run's CSV.
+        let csv = match self.names.next(scene, record) {
+            Some(name) => {
+                self.buf.clear();
+                match (&record.result, study) {
+                    (Ok(RunData::Trace(run)), Study::Path { .. }) => {
+                        write_path_csv(&mut self.buf, &mut self.numbers, &run.points)
+                    }
+                    _ => {
+                        if let Some(t) = table(scene, record) {
+                            t.render_into(&mut self.buf);
+                        }
+                    }
+                }
+                self.staging.write(&name, &self.buf)?;
+                Some(name)
+            }
+            None => None,
+        };
+        // Its record in results.json, on one line.
+        self.buf.clear();
+        self.buf
+            .extend_from_slice(if self.first { b"\n    " } else { b",\n    " });
+        self.first = false;
+        let json = run_json(scene, record, csv);
+        serde_json::to_writer(&mut self.buf, &json)
+            .map_err(|e| OutputError::io(&self.staging.dir().join("results.json"), e.into()))?;
+        self.results
+            .write_all(&self.buf)
+            .map_err(io(self.staging, "results.json"))?;
+        // Its row of the pull-off table.
+        if let Some(Some((name, file))) = self.tables.get_mut(index) {
+            self.buf.clear();
+            pulloff_row(
+                &mut self.buf,
+                &mut self.numbers,
+                &json.model,
+                record,
+                json.warnings.len(),
+            );
+            file.write_all(&self.buf).map_err(io(self.staging, name))?;
+        }
+        // The summary.
+        self.summary.runs += 1;
+        if let Err(e) = &record.result {
+            self.summary.failed += 1;
+            if self.summary.failures.len() < MAX_REPORTED_FAILURES {
+                self.summary.failures.push(e.clone());
+            }
+        }
+        if let Some(w) = json.warnings.first() {
+            self.summary.warned += 1;
+            if self.summary.first_warning.is_none() {
+                let at = match record.relative_humidity {
+                    Some(rh) => format!(" / RH = {rh:?}"),
+                    None => String::new(),
+                };
+                self.summary.first_warning =
+                    Some(format!("{} / {}{at}: {w}", json.study, json.model));
+            }
+        }
+        // Whether the plots read it: every stride-th run of its study and model.
+        let n = scene.humidities.len();
+        let keep = match study {
+            Study::Path { .. } => {
+                self.needs.paths && (nth % n.div_ceil(MAX_PLOT_CURVES) == 0 || nth + 1 == n)
+            }
+            Study::Pulloff { .. } => {
+                self.needs.pulloffs && (nth % n.div_ceil(MAX_PLOT_POINTS) == 0 || nth + 1 == n)
+            }
+            Study::PulloffLocus { .. } => self.needs.pulloffs,
+            Study::Profile { .. } => {
+                self.needs.profiles && (nth % n.div_ceil(MAX_PLOT_CURVES) == 0 || nth + 1 == n)
+            }
+        };
+        Ok(keep && record.result.is_ok())
+    }
+
+    /// Renders the plots from the runs kept, writes them, closes results.json and the tables.
+    pub fn finish(mut self) -> Result<Summary, WriteError> {
+        let kept = std::mem::take(&mut self.kept);
+        self.finish_with_plots_of(&kept)
+    }
+
+    /// [`SetWriter::finish`], with the plots drawn from `records` (all of a scene's runs, held
+    /// by the caller) instead of the runs kept.
+    pub fn finish_with_plots_of(self, records: &[RunRecord]) -> Result<Summary, WriteError> {
+        if let Some(signal) = super::output_set::interrupted() {
+            return Err(OutputError::Interrupted { signal }.into());
+        }
+        let plots = super::render_plots(self.scene, records)?;
+        for (name, svg) in &plots {
+            self.staging.write(name, svg.as_bytes())?;
+        }
+        let mut tables = Vec::new();
+        for (name, file) in self.tables.into_iter().flatten() {
+            file.finish()?;
+            tables.push(name);
+        }
+        let plot_names: Vec<&str> = plots.iter().map(|p| p.0.as_str()).collect();
+        let mut tail = Vec::new();
+        tail.extend_from_slice(if self.first { b"],\n" } else { b"\n  ],\n" });
+        tail.extend_from_slice(format!("  \"plots\": {},\n", json(&plot_names)).as_bytes());
+        tail.extend_from_slice(format!("  \"tables\": {},\n", json(&tables)).as_bytes());
+        tail.extend_from_slice(
+            format!(
+                "  \"failures\": {},\n  \"runs_with_warnings\": {}\n}}\n",
+                self.summary.failed, self.summary.warned
+            )
+            .as_bytes(),
+        );
+        let mut results = self.results;
+        results
+            .write_all(&tail)
+            .map_err(io(self.staging, "results.json"))?;
+        results.finish()?;
+        Ok(self.summary)
+    }
+}
+
+/// What the plots read of a run, and no more: points thinned to [`MAX_PLOT_POINTS`], and a
+/// pull-off run without its landmarks and warnings.
+fn thinned(mut record: RunRecord) -> RunRecord {
+    match &mut record.result {
+        Ok(RunData::Trace(run)) => {
+            if run.points.is_empty() {
+                run.warnings = Vec::new();
+            }
+            thin(&mut run.points, MAX_PLOT_POINTS);
+        }
+        Ok(RunData::Profile(p)) => thin(&mut p.points, MAX_PLOT_POINTS),
+        Ok(RunData::Locus(l)) => {
+            let entries: &mut Vec<LocusEntry> = &mut l.entries;
+            thin(entries, MAX_PLOT_POINTS);
+        }
+        Err(_) => {}
+    }
+    record
+}
+
+/// The CSV of a path's points: `chart,force_N,contact_radius_m,approach_m,meniscus_radius_m`
+/// (what [`super::path_table`] renders, without building the table).
+pub fn write_path_csv(out: &mut Vec<u8>, numbers: &mut Numbers, points: &[crate::models::SiPoint]) {
+    out.extend_from_slice(b"chart,force_N,contact_radius_m,approach_m,meniscus_radius_m\n");
+    for p in points {
+        out.extend_from_slice(p.chart.as_bytes());
+        let s = &p.state;
+        numbers.cell(out, Some(s.force));
+        numbers.cell(out, Some(s.contact_radius));
+        numbers.cell(out, Some(s.approach));
+        numbers.cell(out, s.meniscus_radius);
+        out.push(b'\n');
+    }
+}
+
+/// A row of a pull-off table: the model's tag, "ok", "warned" or "failed", the humidity, both
+/// pull-offs (empty cells where one does not exist or the run failed), the warnings' count.
+fn pulloff_row(
+    out: &mut Vec<u8>,
+    numbers: &mut Numbers,
+    model: &str,
+    record: &RunRecord,
+    warnings: usize,
+) {
+    out.extend_from_slice(model.as_bytes());
+    let run = record.trace();
+    let status = match (run, warnings) {
+        (None, _) => ",failed",
+        (Some(_), 0) => ",ok",
+        (Some(_), _) => ",warned",
+    };
+    out.extend_from_slice(status.as_bytes());
+    numbers.cell(out, record.relative_humidity);
+    for s in [
+        run.and_then(|r| r.pulloffs.fixed_load),
+        run.and_then(|r| r.pulloffs.fixed_grips),
+    ] {
+        numbers.cell(out, s.map(|s| s.force));
+        numbers.cell(out, s.map(|s| s.contact_radius));
+        numbers.cell(out, s.map(|s| s.approach));
+    }
+    let _ = writeln!(out, ",{warnings}");
+}
+
+/// JSON text of a value that cannot fail to serialise (strings and lists of them).
+fn json<T: serde::Serialize + ?Sized>(v: &T) -> String {
+    serde_json::to_string(v).unwrap_or_else(|_| "null".into())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thinning_keeps_the_ends_and_at_most_max() {
+        for n in [0, 1, 5, 4000, 4001, 10_000, 1_000_003] {
+            let mut v: Vec<usize> = (0..n).collect();
+            thin(&mut v, MAX_PLOT_POINTS);
+            assert!(v.len() <= MAX_PLOT_POINTS, "{n}: {}", v.len());
+            if n > 0 {
+                assert_eq!(v[0], 0);
+                assert_eq!(*v.last().unwrap(), n - 1);
+            }
+        }
+    }
+
+    #[test]
+    fn the_summary_counts_with_grammar_for_one() {
+        let dir = std::path::Path::new("o");
+        let none = Summary::default();
+        assert_eq!(
+            summary_line("s", &none, 0, dir),
+            "s: 0 runs, no warnings, no failures; 0 files in o"
+        );
+        let many = Summary {
+            runs: 3,
+            warned: 2,
+            first_warning: Some("a".into()),
+            failed: 1,
+            failures: vec!["f".into()],
+        };
+        assert_eq!(
+            summary_line("s", &many, 1, dir),
+            "s: 3 runs, 2 with warnings (the first: a), 1 failure; 1 file in o"
+        );
+    }
+}
