@@ -181,8 +181,11 @@ fn run(path: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
     let written = (|| -> Result<report::Summary, WriteError> {
         let mut writer = SetWriter::new(&staging, &scene)?;
         let mut failed = None;
+        let visible = !progress.is_hidden();
         let flow = scene::run_each(&scene, &mut |record| {
-            progress.inc(1);
+            if visible {
+                progress.inc(1);
+            }
             if let Err(e) = writer.accept(record) {
                 failed = Some(e);
                 return ControlFlow::Break(());

@@ -415,7 +415,7 @@ impl Run {
             })
             .collect();
         for l in &landmarks {
-            geometry_warnings(r, &format!("landmark {}", l.label), &l.state, &mut warnings);
+            geometry_warnings(r, ("landmark ", l.label), &l.state, &mut warnings);
         }
         Run {
             derived: *derived,
@@ -441,27 +441,71 @@ impl Run {
 }
 
 /// The validity warnings of docs/physics.md ("Validity") for a state (SI) on a sphere of radius
-/// `radius`, said to be `at` ("landmark C", "the profile's equilibrium"): Hertz needs a << R
-/// (a/R above 0.1), the meniscus a₁ << R (above 0.5), and a contact beyond the sphere's radius
-/// is said as such.
-pub fn geometry_warnings(radius: f64, at: &str, state: &SiState, warnings: &mut Vec<String>) {
+/// `radius`, said to be at `at.0` `at.1` ("landmark " "C", "the profile's " "equilibrium"):
+/// Hertz needs a << R (a/R above 0.1), the meniscus a₁ << R (above 0.5), and a contact beyond
+/// the sphere's radius is said as such. (Strings pushed, not `format!`ed: these are written
+/// for many runs.)
+pub fn geometry_warnings(
+    radius: f64,
+    at: (&str, &str),
+    state: &SiState,
+    warnings: &mut Vec<String>,
+) {
+    let sentence = |head: &str, v: f64, tail: &str| {
+        let mut s = String::with_capacity(head.len() + 12 + at.0.len() + at.1.len() + tail.len());
+        s.push_str(head);
+        push_fixed3(&mut s, v);
+        s.push_str(" at ");
+        s.push_str(at.0);
+        s.push_str(at.1);
+        s.push_str(tail);
+        s
+    };
     let a = state.contact_radius / radius;
     if a > 1.0 {
         warnings.push(format!(
-            "the contact radius exceeds the sphere's: a/R = {a:.3e} at {at}, the result has no \
-             physical meaning"
+            "the contact radius exceeds the sphere's: a/R = {a:.3e} at {}{}, the result has no \
+             physical meaning",
+            at.0, at.1
         ));
     } else if a > 0.1 {
-        warnings.push(format!(
-            "Hertz needs a << R: a/R = {a:.3} at {at} (above 0.1)"
-        ));
+        warnings.push(sentence("Hertz needs a << R: a/R = ", a, " (above 0.1)"));
     }
     if let Some(a1) = state.meniscus_radius.map(|m| m / radius) {
         if a1 > 0.5 {
-            warnings.push(format!(
-                "the meniscus needs a1 << R: a1/R = {a1:.3} at {at} (above 0.5)"
+            warnings.push(sentence(
+                "the meniscus needs a1 << R: a1/R = ",
+                a1,
+                " (above 0.5)",
             ));
         }
+    }
+}
+
+/// `v` (0 <= v < 1e6) with three decimals pushed onto `s`, as `{:.3}` writes it but by integer
+/// arithmetic (a fifth of the cost: these warnings are written for many runs).
+fn push_fixed3(s: &mut String, v: f64) {
+    if !(0.0..1e6).contains(&v) {
+        s.push_str(&format!("{v:.3}"));
+        return;
+    }
+    let thousandths = (v * 1000.0).round() as u64;
+    let mut digits = [0u8; 12];
+    let mut n = thousandths;
+    let mut i = digits.len();
+    loop {
+        i -= 1;
+        digits[i] = b'0' + (n % 10) as u8;
+        n /= 10;
+        if n == 0 && i <= digits.len() - 4 {
+            break;
+        }
+    }
+    for (k, &d) in digits[i..].iter().enumerate() {
+        if k == digits.len() - i - 3 {
+            s.push('.');
+        }
+        s.push(char::from(d));
     }
 }
 
@@ -625,6 +669,13 @@ mod tests {
             matches!(e, BranchError::BelowPulloff { minimum, .. } if (minimum + 1.5).abs() < 1e-12),
             "{e}"
         );
+        for v in [
+            0.0, 0.1005, 0.284, 0.9999, 0.5, 123.4567, 0.012, 0.0004, 2.0,
+        ] {
+            let mut s = String::new();
+            push_fixed3(&mut s, v);
+            assert_eq!(s, format!("{v:.3}"), "{v}");
+        }
         // Exactly on the fold: the start is the fold itself, not an error that quotes
         // "-1.5 is below -1.500000".
         let a = stable_root(-1.5, jkr, 1.0).unwrap();

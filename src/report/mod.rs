@@ -14,7 +14,7 @@ pub use output_set::{Committed, OutputError, OutputSet, Staging};
 pub use write::write_atomic;
 pub use writer::{summary_line, SetWriter, Summary};
 
-mod writer;
+pub mod writer;
 
 use std::collections::BTreeMap;
 use std::path::Path;

@@ -83,6 +83,9 @@ pub fn pulloff_table_base(scene: &Scene, index: usize) -> String {
 fn csv_base(scene: &Scene, r: &RunRecord) -> Option<String> {
     let study = &scene.studies[r.study?];
     let index = r.study?;
+    if matches!(study, Study::Pulloff { .. }) {
+        return None;
+    }
     let same_kind = scene
         .studies
         .iter()

@@ -51,14 +51,13 @@ pub struct PulloffJson {
     pub fixed_grips: Option<StateJson>,
 }
 
-/// A landmark: its name, description and state in one object (`{"name", "description",
-/// "force", …}`).
+/// A landmark: its name and state in one object (`{"name", "force", …}`). What each landmark
+/// of a model is, is said once for the whole file (results.json's `landmark_descriptions`),
+/// not in each of a million runs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LandmarkJson {
     /// Its label.
     pub name: String,
-    /// What it is.
-    pub description: String,
     /// Its state.
     pub state: StateJson,
 }
@@ -79,7 +78,6 @@ impl Serialize for LandmarkJson {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
         let mut map = serializer.serialize_map(None)?;
         map.serialize_entry("name", &self.name)?;
-        map.serialize_entry("description", &self.description)?;
         state_entries(&mut map, &self.state)?;
         map.end()
     }
@@ -89,7 +87,6 @@ impl From<&SiLandmark> for LandmarkJson {
     fn from(l: &SiLandmark) -> Self {
         Self {
             name: l.label.to_string(),
-            description: l.description.to_string(),
             state: (&l.state).into(),
         }
     }
@@ -365,12 +362,11 @@ mod tests {
         };
         let l = LandmarkJson {
             name: "C".into(),
-            description: "fold".into(),
             state: state.clone(),
         };
         assert_eq!(
             serde_json::to_string(&l).unwrap(),
-            r#"{"name":"C","description":"fold","force":-1.5e-8,"contact_radius":2e-9,"approach":1e-10,"meniscus_radius":3e-9}"#
+            r#"{"name":"C","force":-1.5e-8,"contact_radius":2e-9,"approach":1e-10,"meniscus_radius":3e-9}"#
         );
         let e = LocusEntryJson {
             parameter: std::collections::BTreeMap::from([("radius", 5e-8)]),
@@ -391,5 +387,440 @@ mod tests {
         let v: serde_json::Value = serde_json::to_value(&ev).unwrap();
         assert_eq!(v["lambda"], 0.9);
         assert_eq!(v["state"]["force"], -1.5e-8);
+    }
+}
+
+/// JSON written by hand for the records of results.json, a run at a time: byte for byte what
+/// serde_json writes for them (compact), at a third of the cost (no key escaping, no
+/// serializer plumbing per field). A test checks the two agree on a record with every field set;
+/// a field added to a record must be added to its `write_json` too (that test's struct literals
+/// stop compiling until it is).
+pub mod fast {
+    use super::*;
+
+    /// Whether any of the 8 bytes of `x` is below 0x20, a quote or a backslash (the bytes JSON
+    /// escapes), by word arithmetic instead of a test per byte.
+    #[inline]
+    fn needs_escape(x: u64) -> bool {
+        const ONES: u64 = 0x0101_0101_0101_0101;
+        const HIGH: u64 = 0x8080_8080_8080_8080;
+        let below = |v: u64, n: u64| v.wrapping_sub(ONES * n) & !v & HIGH;
+        let zero = |v: u64| below(v, 1);
+        (below(x, 0x20) | zero(x ^ (ONES * b'"' as u64)) | zero(x ^ (ONES * b'\\' as u64))) != 0
+    }
+
+    /// A JSON string, escaped as serde_json escapes it.
+    #[inline]
+    pub fn string(out: &mut Vec<u8>, s: &str) {
+        out.push(b'"');
+        let bytes = s.as_bytes();
+        // The common case: whole words with nothing to escape are copied as they are.
+        let mut clean = 0;
+        while clean + 8 <= bytes.len() {
+            let mut word = [0u8; 8];
+            word.copy_from_slice(&bytes[clean..clean + 8]);
+            if needs_escape(u64::from_le_bytes(word)) {
+                break;
+            }
+            clean += 8;
+        }
+        out.extend_from_slice(&bytes[..clean]);
+        let mut start = clean;
+        for (i, &b) in bytes.iter().enumerate().skip(clean) {
+            let escape: &[u8] = match b {
+                b'"' => b"\\\"",
+                b'\\' => b"\\\\",
+                0x08 => b"\\b",
+                0x0c => b"\\f",
+                b'\n' => b"\\n",
+                b'\r' => b"\\r",
+                b'\t' => b"\\t",
+                0x00..=0x1f => b"",
+                _ => continue,
+            };
+            out.extend_from_slice(&bytes[start..i]);
+            if escape.is_empty() {
+                const HEX: &[u8; 16] = b"0123456789abcdef";
+                out.extend_from_slice(b"\\u00");
+                out.push(HEX[(b >> 4) as usize]);
+                out.push(HEX[(b & 0xf) as usize]);
+            } else {
+                out.extend_from_slice(escape);
+            }
+            start = i + 1;
+        }
+        out.extend_from_slice(&bytes[start..]);
+        out.push(b'"');
+    }
+
+    /// A number: the shortest decimal that reads back (zmij, as serde_json), `null` if not
+    /// finite.
+    #[inline]
+    pub fn number(out: &mut Vec<u8>, v: f64) {
+        if v.is_finite() {
+            out.extend_from_slice(zmij::Buffer::new().format_finite(v).as_bytes());
+        } else {
+            out.extend_from_slice(b"null");
+        }
+    }
+
+    /// An unsigned integer.
+    #[inline]
+    pub fn integer(out: &mut Vec<u8>, mut n: usize) {
+        let mut digits = [0u8; 20];
+        let mut i = digits.len();
+        loop {
+            i -= 1;
+            digits[i] = b'0' + (n % 10) as u8;
+            n /= 10;
+            if n == 0 {
+                break;
+            }
+        }
+        out.extend_from_slice(&digits[i..]);
+    }
+
+    /// An object being written: [`Object::key`] puts the comma and the key.
+    pub struct Object<'a> {
+        out: &'a mut Vec<u8>,
+        first: bool,
+    }
+
+    impl<'a> Object<'a> {
+        /// Opens `{`.
+        #[inline]
+        pub fn new(out: &'a mut Vec<u8>) -> Self {
+            out.push(b'{');
+            Self { out, first: true }
+        }
+        /// `"key":` (keys are the program's own names: nothing to escape), and the output for
+        /// its value.
+        #[inline]
+        pub fn key(&mut self, key: &str) -> &mut Vec<u8> {
+            if !self.first {
+                self.out.push(b',');
+            }
+            self.first = false;
+            self.out.push(b'"');
+            self.out.extend_from_slice(key.as_bytes());
+            self.out.extend_from_slice(b"\":");
+            self.out
+        }
+        /// A number field.
+        #[inline]
+        pub fn number(&mut self, key: &str, v: f64) {
+            number(self.key(key), v);
+        }
+        /// A string field.
+        #[inline]
+        pub fn string(&mut self, key: &str, s: &str) {
+            string(self.key(key), s);
+        }
+        /// An integer field.
+        #[inline]
+        pub fn integer(&mut self, key: &str, n: usize) {
+            integer(self.key(key), n);
+        }
+        /// Closes `}`.
+        #[inline]
+        pub fn end(self) {
+            self.out.push(b'}');
+        }
+    }
+
+    /// `[item, …]`.
+    pub fn list<T>(out: &mut Vec<u8>, items: &[T], mut each: impl FnMut(&mut Vec<u8>, &T)) {
+        out.push(b'[');
+        for (i, item) in items.iter().enumerate() {
+            if i > 0 {
+                out.push(b',');
+            }
+            each(out, item);
+        }
+        out.push(b']');
+    }
+
+    #[inline]
+    fn state_fields(o: &mut Object<'_>, s: &StateJson) {
+        o.number("force", s.force);
+        o.number("contact_radius", s.contact_radius);
+        o.number("approach", s.approach);
+        if let Some(m) = s.meniscus_radius {
+            o.number("meniscus_radius", m);
+        }
+    }
+
+    fn state(out: &mut Vec<u8>, s: &StateJson) {
+        let mut o = Object::new(out);
+        state_fields(&mut o, s);
+        o.end();
+    }
+
+    #[inline]
+    fn optional_state(out: &mut Vec<u8>, s: &Option<StateJson>) {
+        match s {
+            Some(s) => state(out, s),
+            None => out.extend_from_slice(b"null"),
+        }
+    }
+
+    /// The record of a path or pull-off run (what `RunJson::write_json` writes for
+    /// [`crate::report::run_json`] of it), written straight from the run: no record is built,
+    /// so no string is copied (a test checks the two agree).
+    #[allow(clippy::too_many_arguments)]
+    pub fn trace_record(
+        out: &mut Vec<u8>,
+        study: &str,
+        model: &str,
+        relative_humidity: Option<f64>,
+        run: &crate::models::Run,
+        csv: Option<&str>,
+        seconds: f64,
+    ) {
+        out.reserve(4096);
+        let mut o = Object::new(out);
+        o.string("study", study);
+        o.string("model", model);
+        if let Some(rh) = relative_humidity {
+            o.number("relative_humidity", rh);
+        }
+        let si = |s: &Option<crate::models::SiState>| s.as_ref().map(StateJson::from);
+        let mut po = Object::new(o.key("pulloff"));
+        optional_state(po.key("fixed_load"), &si(&run.pulloffs.fixed_load));
+        optional_state(po.key("fixed_grips"), &si(&run.pulloffs.fixed_grips));
+        po.end();
+        list(o.key("landmarks"), &run.landmarks, |out, l| {
+            let mut o = Object::new(out);
+            o.string("name", l.label);
+            state_fields(&mut o, &(&l.state).into());
+            o.end();
+        });
+        if let Some(csv) = csv {
+            o.string("csv", csv);
+        }
+        list(o.key("warnings"), &run.warnings, |out, w| string(out, w));
+        derived(o.key("derived"), &(&run.derived).into());
+        let mut stats = StatsJson::new(&run.stats, seconds);
+        stats.method = Some(run.method.name());
+        write_stats(o.key("stats"), &stats);
+        o.end();
+    }
+
+    fn derived(out: &mut Vec<u8>, d: &DerivedJson) {
+        let mut d_o = Object::new(out);
+        d_o.number("lambda", d.lambda);
+        d_o.number("kelvin_radius", d.kelvin_radius);
+        d_o.number("laplace_pressure", d.laplace_pressure);
+        d_o.number("meniscus_height", d.meniscus_height);
+        d_o.number("work_of_adhesion", d.work_of_adhesion);
+        d_o.number("reduced_modulus", d.reduced_modulus);
+        d_o.number("maugis_length", d.maugis_length);
+        d_o.number("point_contact_force", d.point_contact_force);
+        d_o.end();
+    }
+
+    fn write_stats(out: &mut Vec<u8>, s: &StatsJson) {
+        let mut so = Object::new(out);
+        so.integer("steps", s.steps);
+        so.integer("rejected_steps", s.rejected_steps);
+        so.integer("residual_evaluations", s.residual_evaluations);
+        so.integer("jacobian_evaluations", s.jacobian_evaluations);
+        so.integer("newton_iterations", s.newton_iterations);
+        if let Some(m) = s.method {
+            so.string("method", m);
+        }
+        so.number("seconds", s.seconds);
+        so.end();
+    }
+
+    impl RunJson {
+        /// This record as compact JSON, appended to `out` (what `serde_json::to_writer`
+        /// writes).
+        pub fn write_json(&self, out: &mut Vec<u8>) {
+            // Room for a typical record, so that the pushes below rarely grow the buffer.
+            out.reserve(4096);
+            let mut o = Object::new(out);
+            o.string("study", self.study);
+            o.string("model", &self.model);
+            if let Some(rh) = self.relative_humidity {
+                o.number("relative_humidity", rh);
+            }
+            if let Some(p) = self.parameter {
+                o.string("parameter", p);
+            }
+            if let Some(locus) = &self.locus {
+                list(o.key("locus"), locus, |out, e| {
+                    let mut o = Object::new(out);
+                    for (k, v) in &e.parameter {
+                        o.number(k, *v);
+                    }
+                    optional_state(o.key("fixed_load"), &e.fixed_load);
+                    optional_state(o.key("fixed_grips"), &e.fixed_grips);
+                    o.string("source", e.source);
+                    o.end();
+                });
+            }
+            if let Some(events) = &self.locus_events {
+                list(o.key("locus_events"), events, |out, e| {
+                    let mut o = Object::new(out);
+                    o.string("name", e.name);
+                    o.string("pulloff", e.pulloff);
+                    for (k, v) in &e.parameter {
+                        o.number(k, *v);
+                    }
+                    state(o.key("state"), &e.state);
+                    o.end();
+                });
+            }
+            if let Some(p) = &self.pulloff {
+                let mut po = Object::new(o.key("pulloff"));
+                optional_state(po.key("fixed_load"), &p.fixed_load);
+                optional_state(po.key("fixed_grips"), &p.fixed_grips);
+                po.end();
+            }
+            list(o.key("landmarks"), &self.landmarks, |out, l| {
+                let mut o = Object::new(out);
+                o.string("name", &l.name);
+                state_fields(&mut o, &l.state);
+                o.end();
+            });
+            if let Some(p) = &self.profile {
+                let mut po = Object::new(o.key("profile"));
+                po.number("force", p.force);
+                po.number("contact_radius", p.contact_radius);
+                if let Some(z) = p.zone_radius {
+                    po.number("zone_radius", z);
+                }
+                po.integer("points", p.points);
+                po.end();
+            }
+            if let Some(csv) = &self.csv {
+                o.string("csv", csv);
+            }
+            list(o.key("warnings"), &self.warnings, |out, w| string(out, w));
+            if let Some(e) = &self.error {
+                o.string("error", e);
+            }
+            if let Some(d) = &self.derived {
+                derived(o.key("derived"), d);
+            }
+            write_stats(o.key("stats"), &self.stats);
+            o.end();
+        }
+    }
+
+    #[cfg(test)]
+    mod tests {
+        use super::*;
+        use std::collections::BTreeMap;
+
+        fn state(k: f64) -> StateJson {
+            StateJson {
+                force: -1.5e-8 * k,
+                contact_radius: 2e-9 * k,
+                approach: 0.1 + 0.2 * k,
+                meniscus_radius: (k > 1.0).then_some(3e-300 * k),
+            }
+        }
+
+        /// A record with every field set (struct literals, so that a new field must be added
+        /// here, and to `write_json`).
+        fn full() -> RunJson {
+            RunJson {
+                study: "pulloff_locus",
+                model: "meniscus-film-exclude-8.4e-10".into(),
+                relative_humidity: Some(0.30000000000000004),
+                parameter: Some("radius"),
+                locus: Some(vec![LocusEntryJson {
+                    parameter: BTreeMap::from([("radius", 5e-8)]),
+                    fixed_load: Some(state(1.0)),
+                    fixed_grips: None,
+                    source: "requested",
+                }]),
+                locus_events: Some(vec![LocusEventJson {
+                    name: "cusp",
+                    pulloff: "fixed_grips",
+                    parameter: BTreeMap::from([("lambda", 0.937947), ("radius", 1e-7)]),
+                    state: state(2.0),
+                }]),
+                pulloff: Some(PulloffJson {
+                    fixed_load: Some(state(3.0)),
+                    fixed_grips: None,
+                }),
+                landmarks: vec![LandmarkJson {
+                    name: "quote \" backslash \\ tab \t nl \n bell \u{7} del \u{7f} é".into(),
+                    state: state(4.0),
+                }],
+                profile: Some(ProfileJson {
+                    force: 1e21,
+                    contact_radius: 1e-5,
+                    zone_radius: Some(123456.0),
+                    points: 400,
+                }),
+                csv: Some("path_meniscus_rh0.3.csv".into()),
+                warnings: vec!["w1".into(), "ü \u{1f}".into()],
+                error: Some("run failed".into()),
+                derived: Some(DerivedJson {
+                    lambda: 3.077,
+                    kelvin_radius: 1.741e-10,
+                    laplace_pressure: 4.1e8,
+                    meniscus_height: 3.48e-10,
+                    work_of_adhesion: 0.144,
+                    reduced_modulus: 1.0989e9,
+                    maugis_length: 9.1e-9,
+                    point_contact_force: 4.5e-8,
+                }),
+                stats: StatsJson {
+                    steps: 94,
+                    rejected_steps: 0,
+                    residual_evaluations: usize::MAX,
+                    jacobian_evaluations: 10,
+                    newton_iterations: 250,
+                    method: Some("traced"),
+                    seconds: 1.3e-4,
+                },
+            }
+        }
+
+        #[test]
+        fn strings_are_escaped_wherever_the_byte_is() {
+            let mut text = String::from("0123456789abcdefghij");
+            for special in ['"', '\\', '\n', '\u{1}', '\u{1f}', ' ', '\u{7f}', 'é'] {
+                for at in 0..text.len() {
+                    let mut t = text.clone();
+                    if !t.is_char_boundary(at) {
+                        continue;
+                    }
+                    t.insert(at, special);
+                    let mut out = Vec::new();
+                    string(&mut out, &t);
+                    assert_eq!(
+                        String::from_utf8(out).unwrap(),
+                        serde_json::to_string(&t).unwrap(),
+                        "{t:?}"
+                    );
+                }
+            }
+            text.clear();
+            let mut out = Vec::new();
+            string(&mut out, &text);
+            assert_eq!(out, b"\"\"");
+        }
+
+        #[test]
+        fn hand_written_json_is_serde_json_byte_for_byte() {
+            let mut records = vec![full(), RunJson::new("path", "jkr".into(), None)];
+            let mut nan = full();
+            nan.stats.seconds = f64::NAN;
+            records.push(nan);
+            for r in records {
+                let mut out = Vec::new();
+                r.write_json(&mut out);
+                assert_eq!(
+                    String::from_utf8(out).unwrap(),
+                    serde_json::to_string(&r).unwrap()
+                );
+            }
+        }
     }
 }

@@ -12,7 +12,9 @@
 //!     {one run, on one line},
 //!     …
 //!   ],
-//!   "plots": [file, …], "tables": [file, …], "failures": n, "runs_with_warnings": n
+//!   "plots": [file, …], "tables": [file, …],
+//!   "landmark_descriptions": {model: {landmark: what it is, …}, …},
+//!   "failures": n, "runs_with_warnings": n
 //! }
 //! ```
 //!
@@ -121,13 +123,17 @@ pub struct SetWriter<'a> {
     /// Runs seen so far per (study, model), for the even choice of plotted runs.
     seen: Vec<usize>,
     kept: Vec<RunRecord>,
+    /// The warnings of the last run that is not a path or pull-off run.
+    other_warnings: Vec<String>,
+    /// Per model: its tag, and the landmarks met so far with what each is.
+    landmarks: Vec<(String, Vec<(&'static str, &'static str)>)>,
     summary: Summary,
     first: bool,
 }
 
-fn io(staging: &Staging, name: &str) -> impl Fn(std::io::Error) -> OutputError {
-    let path = staging.dir().join(name);
-    move |e| OutputError::io(&path, e)
+/// The error of a failed write of `name` (the path is only built when there is one).
+fn io<'s>(staging: &'s Staging, name: &'s str) -> impl Fn(std::io::Error) -> OutputError + 's {
+    move |e| OutputError::io(&staging.dir().join(name), e)
 }
 
 /// Every `stride`-th item and the last.
@@ -205,6 +211,8 @@ impl<'a> SetWriter<'a> {
             needs,
             seen: vec![0; scene.studies.len() * scene.models.len()],
             kept: Vec::new(),
+            other_warnings: Vec::new(),
+            landmarks: scene.models.iter().map(|m| (m.tag(), Vec::new())).collect(),
             summary: Summary::default(),
             first: true,
         })
@@ -257,21 +265,54 @@ impl<'a> SetWriter<'a> {
         self.buf
             .extend_from_slice(if self.first { b"\n    " } else { b",\n    " });
         self.first = false;
-        let json = run_json(scene, record, csv);
-        serde_json::to_writer(&mut self.buf, &json)
-            .map_err(|e| OutputError::io(&self.staging.dir().join("results.json"), e.into()))?;
+        let tag = &self.landmarks[record.model].0;
+        let warnings = match &record.result {
+            Ok(RunData::Trace(run)) => {
+                super::results::fast::trace_record(
+                    &mut self.buf,
+                    study.name(),
+                    tag,
+                    record.relative_humidity,
+                    run,
+                    csv.as_deref(),
+                    record.seconds,
+                );
+                &run.warnings[..]
+            }
+            _ => {
+                let json = run_json(scene, record, csv);
+                json.write_json(&mut self.buf);
+                self.other_warnings = json.warnings;
+                &self.other_warnings[..]
+            }
+        };
+        let warning_count = warnings.len();
+        let first_warning = match self.summary.first_warning {
+            None => warnings.first().cloned(),
+            Some(_) => None,
+        };
         self.results
             .write_all(&self.buf)
             .map_err(io(self.staging, "results.json"))?;
+        // What its landmarks are, once per model for the file.
+        if let (Some(run), Some((_, known))) =
+            (record.trace(), self.landmarks.get_mut(record.model))
+        {
+            for l in &run.landmarks {
+                if !known.iter().any(|k| k.0 == l.label) {
+                    known.push((l.label, l.description));
+                }
+            }
+        }
         // Its row of the pull-off table.
         if let Some(Some((name, file))) = self.tables.get_mut(index) {
             self.buf.clear();
             pulloff_row(
                 &mut self.buf,
                 &mut self.numbers,
-                &json.model,
+                &self.landmarks[record.model].0,
                 record,
-                json.warnings.len(),
+                warning_count,
             );
             file.write_all(&self.buf).map_err(io(self.staging, name))?;
         }
@@ -283,16 +324,19 @@ impl<'a> SetWriter<'a> {
                 self.summary.failures.push(e.clone());
             }
         }
-        if let Some(w) = json.warnings.first() {
+        if warning_count > 0 {
             self.summary.warned += 1;
-            if self.summary.first_warning.is_none() {
-                let at = match record.relative_humidity {
-                    Some(rh) => format!(" / RH = {rh:?}"),
-                    None => String::new(),
-                };
-                self.summary.first_warning =
-                    Some(format!("{} / {}{at}: {w}", json.study, json.model));
-            }
+        }
+        if let Some(w) = first_warning {
+            let at = match record.relative_humidity {
+                Some(rh) => format!(" / RH = {rh:?}"),
+                None => String::new(),
+            };
+            self.summary.first_warning = Some(format!(
+                "{} / {}{at}: {w}",
+                study.name(),
+                self.landmarks[record.model].0
+            ));
         }
         // Whether the plots read it: every stride-th run of its study and model.
         let n = scene.humidities.len();
@@ -337,6 +381,21 @@ impl<'a> SetWriter<'a> {
         tail.extend_from_slice(if self.first { b"],\n" } else { b"\n  ],\n" });
         tail.extend_from_slice(format!("  \"plots\": {},\n", json(&plot_names)).as_bytes());
         tail.extend_from_slice(format!("  \"tables\": {},\n", json(&tables)).as_bytes());
+        let descriptions: serde_json::Map<String, serde_json::Value> = self
+            .landmarks
+            .iter()
+            .filter(|(_, l)| !l.is_empty())
+            .map(|(tag, l)| {
+                let each = l
+                    .iter()
+                    .map(|(k, v)| (k.to_string(), serde_json::Value::from(*v)))
+                    .collect();
+                (tag.clone(), serde_json::Value::Object(each))
+            })
+            .collect();
+        tail.extend_from_slice(
+            format!("  \"landmark_descriptions\": {},\n", json(&descriptions)).as_bytes(),
+        );
         tail.extend_from_slice(
             format!(
                 "  \"failures\": {},\n  \"runs_with_warnings\": {}\n}}\n",

@@ -120,8 +120,10 @@ pub fn keyed_input_warnings(
     water: bool,
 ) -> Vec<(&'static str, String)> {
     let mut out = Vec::new();
-    let molecule = c.liquid.molecular_volume.cbrt();
-    if d.meniscus_height < molecule {
+    // z* below v_m^(1/3), compared as z*³ < v_m (no cube root for the runs that pass).
+    let z = d.meniscus_height;
+    if z * z * z < c.liquid.molecular_volume {
+        let molecule = c.liquid.molecular_volume.cbrt();
         out.push((
             "molecule",
             format!(

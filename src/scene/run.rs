@@ -371,7 +371,7 @@ fn profile_runs(
             };
             geometry_warnings(
                 profile.derived.radius,
-                "the profile's equilibrium",
+                ("the profile's ", "equilibrium"),
                 &state,
                 &mut profile.warnings,
             );

@@ -579,10 +579,20 @@ pub(super) fn validate(f: SceneFile) -> Result<Scene, SceneError> {
         relative_humidity: humidities[0],
     };
     physical(&conditions)?;
-    // Every humidity must give finite derived quantities (linear: one derivation each).
+    // Every humidity must give finite derived quantities. Each of them is monotone in RH, so
+    // the driest and the wettest humidity decide for all (one pass to find them).
+    let (mut driest, mut wettest) = (0, 0);
     for (i, &rh) in humidities.iter().enumerate() {
+        if rh < humidities[driest] {
+            driest = i;
+        }
+        if rh > humidities[wettest] {
+            wettest = i;
+        }
+    }
+    for i in [driest, wettest] {
         let c = Conditions {
-            relative_humidity: rh,
+            relative_humidity: humidities[i],
             ..conditions
         };
         c.derive().map_err(|e| {
