@@ -85,3 +85,65 @@ fn every_plot_shows_its_series() {
     }
     assert!(checked >= 7, "{checked} plots checked");
 }
+
+/// Any finite data and range is drawn, and quickly: no overflow of a width, a pad or a tick
+/// (a range of 1e300 once hung at 100 % CPU), whatever validation lets through.
+#[test]
+fn any_finite_range_or_data_is_drawn_without_a_hang() {
+    use pulloff::report::plot::{render_svg, Figure, Panel, Series};
+    let (send, receive) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let big = f64::MAX;
+        let datas = [
+            vec![(0.0, 0.0), (1.0, 1.0)],
+            vec![(1e-300, 1e-300), (2e-300, 3e-300)],
+            vec![(big, big), (-big, -big)],
+            vec![(1.0, 1.0), (1.0 + 1e-15, 1.0)],
+            vec![(5e-324, 1e300), (1e300, 5e-324)],
+            vec![(f64::NAN, 1.0), (f64::INFINITY, 2.0), (3.0, 4.0)],
+        ];
+        let ranges = [
+            None,
+            Some((0.0, 1e300)),
+            Some((-big, big)),
+            Some((1.0, 1.0 + 1e-15)),
+            Some((0.0, 1e-300)),
+            Some((1e24, 1e24 * (1.0 + 1e-9))),
+            Some((2.0, 1.0)),
+        ];
+        for data in &datas {
+            for range in ranges {
+                for log in [false, true] {
+                    let figure = Figure {
+                        file: "t.svg".into(),
+                        title: "t".into(),
+                        panels: vec![Panel {
+                            x_label: "x".into(),
+                            y_label: "y".into(),
+                            series: vec![Series {
+                                label: Some("s".into()),
+                                points: data.clone(),
+                                color: plotters::style::RGBColor(0, 0, 0),
+                                dashed: log,
+                                width: 2,
+                            }],
+                            x_range: range,
+                            y_range: range,
+                            log_x: log,
+                            log_y: log,
+                            ..Panel::default()
+                        }],
+                        width: 600,
+                        panel_height: 400,
+                    };
+                    let svg = render_svg(&figure).unwrap();
+                    assert!(svg.trim_end().ends_with("</svg>"));
+                }
+            }
+        }
+        send.send(()).unwrap();
+    });
+    receive
+        .recv_timeout(std::time::Duration::from_secs(60))
+        .expect("every figure drawn within a minute (a hang otherwise)");
+}

@@ -152,31 +152,53 @@ fn transform(p: (f64, f64), log_x: bool, log_y: bool) -> Option<(f64, f64)> {
     (x.is_finite() && y.is_finite()).then_some((x, y))
 }
 
+/// Display values beyond this are drawn at it (so that no width or padding overflows).
+const DRAW_LIMIT: f64 = 1e300;
+
+/// The visible range of an axis: `fixed` if given, else the data's with a margin; always finite,
+/// ordered and wide enough for the tick code (any finite input, however large or narrow).
 fn span(values: impl Iterator<Item = f64>, fixed: Option<(f64, f64)>, log: bool) -> (f64, f64) {
-    if let Some((lo, hi)) = fixed {
-        return if log {
-            (
-                lo.max(f64::MIN_POSITIVE).log10(),
-                hi.max(f64::MIN_POSITIVE).log10(),
-            )
-        } else {
-            (lo, hi)
-        };
-    }
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for v in values {
-        lo = lo.min(v);
-        hi = hi.max(v);
-    }
-    if !lo.is_finite() {
+    let clamp = |v: f64| v.clamp(-DRAW_LIMIT, DRAW_LIMIT);
+    let (lo, hi) = match fixed {
+        Some((lo, hi)) if log => (
+            lo.max(f64::MIN_POSITIVE).log10(),
+            hi.max(f64::MIN_POSITIVE).log10(),
+        ),
+        Some((lo, hi)) => (clamp(lo), clamp(hi)),
+        None => {
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for v in values.filter(|v| v.is_finite()).map(clamp) {
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+            if !lo.is_finite() {
+                return (0.0, 1.0);
+            }
+            if hi - lo <= 1e-12 * (hi.abs() + lo.abs()).max(1e-300) {
+                let pad = if lo == 0.0 { 1.0 } else { 0.05 * lo.abs() };
+                (lo - pad, hi + pad)
+            } else {
+                let pad = 0.04 * (hi - lo);
+                (lo - pad, hi + pad)
+            }
+        }
+    };
+    widen(lo, hi)
+}
+
+/// `(lo, hi)` made finite, ordered and at least 1e-9 of its magnitude wide (plotters' ticks
+/// need distinct values; a NaN or reversed range becomes (0, 1)).
+fn widen(lo: f64, hi: f64) -> (f64, f64) {
+    if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
         return (0.0, 1.0);
     }
-    if hi - lo <= 1e-12 * (hi.abs() + lo.abs()).max(1e-300) {
-        let pad = if lo == 0.0 { 1.0 } else { 0.05 * lo.abs() };
-        return (lo - pad, hi + pad);
+    let big = lo.abs().max(hi.abs());
+    let least = (1e-9 * big).max(1e-300);
+    if hi - lo >= least {
+        return (lo, hi);
     }
-    let pad = 0.04 * (hi - lo);
-    (lo - pad, hi + pad)
+    let mid = 0.5 * lo + 0.5 * hi;
+    (mid - least, mid + least)
 }
 
 /// The texts of an SVG's `<text>` elements, trimmed (for checks of what a plot shows).

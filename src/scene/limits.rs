@@ -127,9 +127,8 @@ pub fn keyed_input_warnings(
         out.push((
             "molecule",
             format!(
-                "RH = {:?}: the meniscus height z* = {:.3e} m is below one molecular diameter \
-             (v_m^(1/3) = {:.3e} m): the Kelvin equation and a continuum meniscus do not apply",
-                c.relative_humidity, d.meniscus_height, molecule
+                "the meniscus height z* = {z:.3e} m is below one molecular diameter (v_m^(1/3) = \
+                 {molecule:.3e} m): the Kelvin equation and a continuum meniscus do not apply"
             ),
         ));
     }
@@ -137,9 +136,9 @@ pub fn keyed_input_warnings(
         out.push((
             "pressure",
             format!(
-                "RH = {:?}: the Laplace pressure p* = {:.3e} Pa exceeds the reduced modulus E* = \
-             {:.3e} Pa: strains are not small, linear elasticity does not apply",
-                c.relative_humidity, d.laplace_pressure, d.reduced_modulus
+                "the Laplace pressure p* = {:.3e} Pa exceeds the reduced modulus E* = {:.3e} Pa: \
+                 strains are not small, linear elasticity does not apply",
+                d.laplace_pressure, d.reduced_modulus
             ),
         ));
     }
@@ -147,10 +146,10 @@ pub fn keyed_input_warnings(
         out.push((
             "temperature",
             format!(
-            "T = {:?} K: water is not liquid at this temperature ({} to {} K), and the default \
-             liquid is water",
-            c.temperature, WATER_LIQUID.0, WATER_LIQUID.1
-        ),
+                "T = {:?} K: water is not liquid at this temperature ({} to {} K), and the \
+                 default liquid is water",
+                c.temperature, WATER_LIQUID.0, WATER_LIQUID.1
+            ),
         ));
     }
     out

@@ -159,13 +159,13 @@ fn locus_input_warnings(scene: &Scene, sweep: Sweep, locus: &mut Locus) {
         for (kind, w) in limits::keyed_input_warnings(&c, &e.derived, scene.water) {
             match first.iter_mut().find(|f| f.0 == kind) {
                 Some(slot) => slot.2 += 1,
-                None => first.push((kind, w, 1)),
+                None => first.push((kind, format!("{} = {:?}: {w}", sweep.name(), e.value), 1)),
             }
         }
     }
     let mut own: Vec<String> = first
         .into_iter()
-        .map(|(_, w, n)| format!("{n} of {requested} values, the first: {w}"))
+        .map(|(_, w, n)| format!("{n} of {requested} values; at the first, {w}"))
         .collect();
     own.append(&mut locus.warnings);
     locus.warnings = own;
