@@ -441,14 +441,13 @@ impl Staging {
             .enumerate()
         {
             check_interrupt()?;
-            if done % 256 == 0 {
-                progress(done, total);
-            }
+            progress(done, total);
             let p = self.dir.join(name);
             File::open(&p)
                 .and_then(|f| f.sync_all())
                 .map_err(io_at(&p))?;
         }
+        progress(total, total);
         sync_dir(&self.dir)?;
         // The last moment a signal cancels the run: once swapped, the new set stands.
         check_interrupt()?;

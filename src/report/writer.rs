@@ -339,7 +339,7 @@ impl<'a> SetWriter<'a> {
             ));
         }
         // Whether the plots read it: every stride-th run of its study and model.
-        let n = scene.humidities.len();
+        let n = crate::scene::runs_per_model(scene, study);
         let keep = match study {
             Study::Path { .. } => {
                 self.needs.paths && (nth % n.div_ceil(MAX_PLOT_CURVES) == 0 || nth + 1 == n)

@@ -7,7 +7,7 @@ pub mod limits;
 mod run;
 mod validate;
 
-pub use run::{execute, run_count, run_each, ProfileRun, RunData, RunRecord};
+pub use run::{execute, run_count, run_each, runs_per_model, ProfileRun, RunData, RunRecord};
 
 use std::path::Path;
 

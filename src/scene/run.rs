@@ -90,18 +90,23 @@ fn finite_locus(l: &Locus) -> bool {
             .all(|e| e.value.is_finite() && finite_state(&e.state))
 }
 
-/// How many runs [`execute`] makes (for a progress bar).
+/// How many runs [`execute`] makes (for a progress bar, and validation's cap).
 pub fn run_count(scene: &Scene) -> usize {
-    let per = scene.models.len() * scene.humidities.len();
     let runs: usize = scene
         .studies
         .iter()
-        .map(|s| match s {
-            Study::PulloffLocus { .. } => scene.models.len(),
-            _ => per,
-        })
+        .map(|s| scene.models.len() * runs_per_model(scene, s))
         .sum();
     runs + usize::from(locus_points(scene) > 0)
+}
+
+/// How many runs `study` makes for each model, in the order [`run_each`] hands them over: one
+/// per humidity, or one for a locus (the report spreads its plotted runs evenly over them).
+pub fn runs_per_model(scene: &Scene, study: &Study) -> usize {
+    match study {
+        Study::PulloffLocus { .. } => 1,
+        _ => scene.humidities.len(),
+    }
 }
 
 /// Humidities of the pull-off loci drawn on path plots (the most any plot asks for).
@@ -325,75 +330,103 @@ fn profile_runs(
     points: usize,
     sink: &mut dyn FnMut(RunRecord) -> ControlFlow<()>,
 ) -> ControlFlow<()> {
-    // First every equilibrium, so that all profiles share one r axis.
-    let mut states = Vec::new();
+    // All profiles share one r axis: unless the scene sets it, a first pass finds the largest
+    // zone (the equilibria are cheap, and recomputing them keeps memory flat in the number of
+    // runs), the second computes each again and hands it over.
+    let extent = |p: &Profile| {
+        p.derived
+            .units
+            .length_si(p.zone_radius.unwrap_or(0.0).max(p.contact_radius))
+    };
+    let r_max = r_max.unwrap_or_else(|| {
+        let mut widest: f64 = 0.0;
+        for model in &scene.models {
+            for &rh in &scene.humidities {
+                if let Ok(p) = model.profile(&scene.at(rh), force) {
+                    widest = widest.max(extent(&p));
+                }
+            }
+        }
+        2.5 * widest
+    });
     for (m, model) in scene.models.iter().enumerate() {
         for &rh in &scene.humidities {
             let clock = Instant::now();
-            match model.profile(&scene.at(rh), force) {
-                Ok(p) => states.push((m, rh, p, clock.elapsed().as_secs_f64())),
-                Err(e) => sink(RunRecord {
-                    study: Some(index),
-                    model: m,
-                    relative_humidity: Some(rh),
-                    result: Err(failure(scene, "profile", m, rh, &e)),
-                    seconds: clock.elapsed().as_secs_f64(),
-                })?,
-            }
+            let profile = match model.profile(&scene.at(rh), force) {
+                Ok(p) => p,
+                Err(e) => {
+                    sink(RunRecord {
+                        study: Some(index),
+                        model: m,
+                        relative_humidity: Some(rh),
+                        result: Err(failure(scene, "profile", m, rh, &e)),
+                        seconds: clock.elapsed().as_secs_f64(),
+                    })?;
+                    continue;
+                }
+            };
+            profile_run(
+                scene, index, m, rh, force, r_max, points, profile, clock, sink,
+            )?;
         }
     }
-    let r_max = r_max.unwrap_or_else(|| {
-        2.5 * states
-            .iter()
-            .map(|(_, _, p, _)| {
-                p.derived
-                    .units
-                    .length_si(p.zone_radius.unwrap_or(0.0).max(p.contact_radius))
-            })
-            .fold(0.0, f64::max)
-    });
-    for (m, rh, mut profile, seconds) in states {
-        let pts: Vec<(f64, f64)> = (0..points)
-            .map(|i| {
-                let r = r_max * i as f64 / (points - 1) as f64;
-                (r, profile.gap_si(r))
-            })
-            .collect();
-        let finite = pts.iter().all(|(r, z)| r.is_finite() && z.is_finite());
-        let result = if finite {
-            // The validity warnings the other runs carry, at the profile's equilibrium.
-            let u = profile.derived.units;
-            let state = SiState {
-                force,
-                contact_radius: u.length_si(profile.contact_radius),
-                approach: 0.0,
-                meniscus_radius: profile.zone_radius.map(|z| u.length_si(z)),
-            };
-            geometry_warnings(
-                profile.derived.radius,
-                ("the profile's ", "equilibrium"),
-                &state,
-                &mut profile.warnings,
-            );
-            let derived = profile.derived;
-            with_input_warnings(scene, rh, &derived, &mut profile.warnings);
-            Ok(RunData::Profile(ProfileRun {
-                profile,
-                points: pts,
-            }))
-        } else {
-            Err(format!(
-                "run profile / {} / RH = {rh:?}: a gap value is not finite",
-                scene.models[m].tag()
-            ))
-        };
-        sink(RunRecord {
-            study: Some(index),
-            model: m,
-            relative_humidity: Some(rh),
-            result,
-            seconds,
-        })?;
-    }
     ControlFlow::Continue(())
+}
+
+/// The record of one profile: its samples out to `r_max`, with the validity warnings.
+#[allow(clippy::too_many_arguments)]
+fn profile_run(
+    scene: &Scene,
+    index: usize,
+    m: usize,
+    rh: f64,
+    force: f64,
+    r_max: f64,
+    points: usize,
+    mut profile: Profile,
+    clock: Instant,
+    sink: &mut dyn FnMut(RunRecord) -> ControlFlow<()>,
+) -> ControlFlow<()> {
+    let seconds = clock.elapsed().as_secs_f64();
+    let pts: Vec<(f64, f64)> = (0..points)
+        .map(|i| {
+            let r = r_max * i as f64 / (points - 1) as f64;
+            (r, profile.gap_si(r))
+        })
+        .collect();
+    let finite = pts.iter().all(|(r, z)| r.is_finite() && z.is_finite());
+    let result = if finite {
+        // The validity warnings the other runs carry, at the profile's equilibrium.
+        let u = profile.derived.units;
+        let state = SiState {
+            force,
+            contact_radius: u.length_si(profile.contact_radius),
+            approach: 0.0,
+            meniscus_radius: profile.zone_radius.map(|z| u.length_si(z)),
+        };
+        geometry_warnings(
+            profile.derived.radius,
+            ("the profile's ", "equilibrium"),
+            &state,
+            &mut profile.warnings,
+        );
+        let derived = profile.derived;
+        with_input_warnings(scene, rh, &derived, &mut profile.warnings);
+        Ok(RunData::Profile(ProfileRun {
+            profile,
+            points: pts,
+        }))
+    } else {
+        Err(format!(
+            "run profile / {} / RH = {rh:?}: a gap value is not finite",
+            scene.models[m].tag()
+        ))
+    };
+    sink(RunRecord {
+        study: Some(index),
+        model: m,
+        relative_humidity: Some(rh),
+        result,
+        seconds,
+    })
 }
