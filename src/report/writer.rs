@@ -485,6 +485,43 @@ fn json<T: serde::Serialize + ?Sized>(v: &T) -> String {
 mod tests {
     use super::*;
 
+    /// The record written straight from a run is the record `run_json` builds, byte for byte
+    /// (so a field added to `RunJson` and filled by `run_json` shows up here until
+    /// `trace_record` writes it too).
+    #[test]
+    fn records_written_from_the_run_are_run_json_byte_for_byte() {
+        let scene = crate::scene::parse(
+            r#"{"name": "t", "sphere": {"radius": 5e-8, "youngs_modulus": 1e9, "poisson_ratio": 0.3},
+                "relative_humidity": [1e-15, 0.05, 0.6], "model": {"kind": "meniscus"},
+                "compare": [{"kind": "jkr"}, {"kind": "grobelny"},
+                            {"kind": "meniscus", "molecular_film": {"thickness": 8.4e-10, "mode": "exclude"}}],
+                "studies": [{"kind": "path"}, {"kind": "pulloff", "start_force": 1e-9}]}"#,
+        )
+        .unwrap();
+        let mut checked = 0;
+        crate::scene::execute(&scene, &mut |record| {
+            let Ok(RunData::Trace(run)) = &record.result else {
+                return;
+            };
+            let study = &scene.studies[record.study.unwrap()];
+            let csv = matches!(study, Study::Path { .. }).then(|| "x.csv".to_string());
+            let mut direct = Vec::new();
+            crate::report::results::fast::trace_record(
+                &mut direct,
+                study.name(),
+                &scene.models[record.model].tag(),
+                record.relative_humidity,
+                run,
+                csv.as_deref(),
+                record.seconds,
+            );
+            let built = serde_json::to_string(&run_json(&scene, &record, csv)).unwrap();
+            assert_eq!(String::from_utf8(direct).unwrap(), built);
+            checked += 1;
+        });
+        assert_eq!(checked, 24);
+    }
+
     #[test]
     fn thinning_keeps_the_ends_and_at_most_max() {
         for n in [0, 1, 5, 4000, 4001, 10_000, 1_000_003] {
