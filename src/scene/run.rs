@@ -2,14 +2,18 @@
 //! runner produces domain results ([`RunRecord`]) and hands each to a sink as soon as it is done;
 //! only the report layer knows JSON, CSV and SVG.
 
+use std::ops::ControlFlow;
 use std::time::Instant;
 
 use crate::continuation::{Record, Settings};
 use crate::models::fit::{self, FitResult, FitSpec};
+use crate::models::path::geometry_warnings;
 use crate::models::path::recording;
-use crate::models::{Locus, ModelError, PathRequest, Profile, Pulloffs, Run, SiState, Sweep};
+use crate::models::{
+    Derived, Locus, ModelError, PathRequest, Profile, Pulloffs, Run, SiState, Sweep,
+};
 
-use super::{Plot, Scene, Study};
+use super::{limits, Plot, Scene, Study};
 
 /// A gap profile and its samples.
 #[derive(Debug)]
@@ -99,18 +103,23 @@ fn finite_locus(l: &Locus) -> bool {
             .all(|e| e.value.is_finite() && finite_state(&e.state))
 }
 
-/// How many runs [`execute`] makes (for a progress bar).
+/// How many runs [`execute`] makes (for a progress bar, and validation's cap).
 pub fn run_count(scene: &Scene) -> usize {
-    let per = scene.models.len() * scene.humidities.len();
     let runs: usize = scene
         .studies
         .iter()
-        .map(|s| match s {
-            Study::PulloffLocus { .. } | Study::Fit(_) => scene.models.len(),
-            _ => per,
-        })
+        .map(|s| scene.models.len() * runs_per_model(scene, s))
         .sum();
     runs + usize::from(locus_points(scene) > 0)
+}
+
+/// How many runs `study` makes for each model, in the order [`run_each`] hands them over: one
+/// per humidity, or one for a locus (the report spreads its plotted runs evenly over them).
+pub fn runs_per_model(scene: &Scene, study: &Study) -> usize {
+    match study {
+        Study::PulloffLocus { .. } | Study::Fit(_) => 1,
+        _ => scene.humidities.len(),
+    }
 }
 
 /// Humidities of the pull-off loci drawn on path plots (the most any plot asks for).
@@ -140,13 +149,60 @@ fn failure(scene: &Scene, study: &str, model: usize, rh: f64, e: &ModelError) ->
              force in pi w R = {:.4e} N]",
             d.units.length, d.units.approach, d.units.force
         ),
+        (ModelError::Branch { .. } | ModelError::Start { .. }, Ok(d)) => format!(
+            " [forces in Maugis units of pi w R = {:.4e} N, radii of l = {:.4e} m]",
+            d.units.force, d.units.length
+        ),
         _ => String::new(),
     };
-    format!("run {study} / {} / RH = {rh}: {e}{units}", m.tag())
+    format!("run {study} / {} / RH = {rh:?}: {e}{units}", m.tag())
+}
+
+/// Warnings a run carries for its inputs (see [`limits::input_warnings`]), said first.
+fn with_input_warnings(scene: &Scene, rh: f64, derived: &Derived, warnings: &mut Vec<String>) {
+    let own = limits::input_warnings(&scene.at(rh), derived, scene.water);
+    if !own.is_empty() {
+        warnings.splice(0..0, own);
+    }
+}
+
+/// The warnings of a locus's requested values, once for the run: how many values carry each
+/// kind of input warning, and the first such value's.
+fn locus_input_warnings(scene: &Scene, sweep: Sweep, locus: &mut Locus) {
+    let mut first: Vec<(&'static str, String, usize)> = Vec::new();
+    let mut requested = 0;
+    for e in locus.entries.iter().filter(|e| e.requested) {
+        requested += 1;
+        let c = sweep.conditions(&scene.conditions, e.value);
+        for (kind, w) in limits::keyed_input_warnings(&c, &e.derived, scene.water) {
+            match first.iter_mut().find(|f| f.0 == kind) {
+                Some(slot) => slot.2 += 1,
+                None => first.push((kind, format!("{} = {:?}: {w}", sweep.name(), e.value), 1)),
+            }
+        }
+    }
+    let mut own: Vec<String> = first
+        .into_iter()
+        .map(|(_, w, n)| format!("{n} of {requested} values; at the first, {w}"))
+        .collect();
+    own.append(&mut locus.warnings);
+    locus.warnings = own;
 }
 
 /// Runs every study of `scene`, handing each run to `sink` as it is done.
 pub fn execute(scene: &Scene, sink: &mut dyn FnMut(RunRecord)) {
+    let _ = run_each(scene, &mut |r| {
+        sink(r);
+        ControlFlow::Continue(())
+    });
+}
+
+/// Runs the studies of `scene` in order, handing each run to `sink` as it is done, until `sink`
+/// breaks (an interruption, a failed write); returns whether it did.
+pub fn run_each(
+    scene: &Scene,
+    sink: &mut dyn FnMut(RunRecord) -> ControlFlow<()>,
+) -> ControlFlow<()> {
     for (index, study) in scene.studies.iter().enumerate() {
         match study {
             Study::Path {
@@ -179,12 +235,14 @@ pub fn execute(scene: &Scene, sink: &mut dyn FnMut(RunRecord)) {
                         };
                         let result = result
                             .map_err(|e| failure(scene, study.name(), m, rh, &e))
-                            .and_then(|r| {
+                            .and_then(|mut r| {
                                 if finite_run(&r) {
+                                    with_input_warnings(scene, rh, &r.derived, &mut r.warnings);
                                     Ok(RunData::Trace(r))
                                 } else {
                                     Err(format!(
-                                        "run {} / {} / RH = {rh}: a computed value is not finite",
+                                        "run {} / {} / RH = {rh:?}: a computed value is not \
+                                         finite",
                                         study.name(),
                                         model.tag()
                                     ))
@@ -196,7 +254,7 @@ pub fn execute(scene: &Scene, sink: &mut dyn FnMut(RunRecord)) {
                             relative_humidity: Some(rh),
                             result,
                             seconds: clock.elapsed().as_secs_f64(),
-                        });
+                        })?;
                     }
                 }
             }
@@ -204,8 +262,8 @@ pub fn execute(scene: &Scene, sink: &mut dyn FnMut(RunRecord)) {
                 force,
                 r_max,
                 points,
-            } => profile_runs(scene, index, *force, *r_max, *points, sink),
-            Study::Fit(study) => fit_runs(scene, index, study, sink),
+            } => profile_runs(scene, index, *force, *r_max, *points, sink)?,
+            Study::Fit(study) => fit_runs(scene, index, study, sink)?,
             Study::PulloffLocus { sweep, values } => {
                 for (m, model) in scene.models.iter().enumerate() {
                     let clock = Instant::now();
@@ -219,8 +277,9 @@ pub fn execute(scene: &Scene, sink: &mut dyn FnMut(RunRecord)) {
                     let result = model
                         .locus(&scene.conditions, *sweep, values, &scene.settings)
                         .map_err(|e| why(&e))
-                        .and_then(|l| {
+                        .and_then(|mut l| {
                             if finite_locus(&l) {
+                                locus_input_warnings(scene, *sweep, &mut l);
                                 Ok(RunData::Locus(l))
                             } else {
                                 Err(why(&"a computed value is not finite"))
@@ -232,19 +291,24 @@ pub fn execute(scene: &Scene, sink: &mut dyn FnMut(RunRecord)) {
                         relative_humidity: None,
                         result,
                         seconds: clock.elapsed().as_secs_f64(),
-                    });
+                    })?;
                 }
             }
         }
     }
     let n = locus_points(scene);
     if n > 0 {
-        plot_locus(scene, n, sink);
+        plot_locus(scene, n, sink)?;
     }
+    ControlFlow::Continue(())
 }
 
 /// The main model's pull-off locus across the scene's humidity range, for path plots.
-fn plot_locus(scene: &Scene, n: usize, sink: &mut dyn FnMut(RunRecord)) {
+fn plot_locus(
+    scene: &Scene,
+    n: usize,
+    sink: &mut dyn FnMut(RunRecord) -> ControlFlow<()>,
+) -> ControlFlow<()> {
     let clock = Instant::now();
     let lo = scene
         .humidities
@@ -277,7 +341,7 @@ fn plot_locus(scene: &Scene, n: usize, sink: &mut dyn FnMut(RunRecord)) {
         relative_humidity: None,
         result,
         seconds: clock.elapsed().as_secs_f64(),
-    });
+    })
 }
 
 fn profile_runs(
@@ -286,62 +350,107 @@ fn profile_runs(
     force: f64,
     r_max: Option<f64>,
     points: usize,
-    sink: &mut dyn FnMut(RunRecord),
-) {
-    // First every equilibrium, so that all profiles share one r axis.
-    let mut states = Vec::new();
+    sink: &mut dyn FnMut(RunRecord) -> ControlFlow<()>,
+) -> ControlFlow<()> {
+    // All profiles share one r axis: unless the scene sets it, a first pass finds the largest
+    // zone (the equilibria are cheap, and recomputing them keeps memory flat in the number of
+    // runs), the second computes each again and hands it over.
+    let extent = |p: &Profile| {
+        p.derived
+            .units
+            .length_si(p.zone_radius.unwrap_or(0.0).max(p.contact_radius))
+    };
+    let r_max = r_max.unwrap_or_else(|| {
+        let mut widest: f64 = 0.0;
+        for model in &scene.models {
+            for &rh in &scene.humidities {
+                if let Ok(p) = model.profile(&scene.at(rh), force) {
+                    widest = widest.max(extent(&p));
+                }
+            }
+        }
+        2.5 * widest
+    });
     for (m, model) in scene.models.iter().enumerate() {
         for &rh in &scene.humidities {
             let clock = Instant::now();
-            match model.profile(&scene.at(rh), force) {
-                Ok(p) => states.push((m, rh, p, clock.elapsed().as_secs_f64())),
-                Err(e) => sink(RunRecord {
-                    study: Some(index),
-                    model: m,
-                    relative_humidity: Some(rh),
-                    result: Err(failure(scene, "profile", m, rh, &e)),
-                    seconds: clock.elapsed().as_secs_f64(),
-                }),
-            }
+            let profile = match model.profile(&scene.at(rh), force) {
+                Ok(p) => p,
+                Err(e) => {
+                    sink(RunRecord {
+                        study: Some(index),
+                        model: m,
+                        relative_humidity: Some(rh),
+                        result: Err(failure(scene, "profile", m, rh, &e)),
+                        seconds: clock.elapsed().as_secs_f64(),
+                    })?;
+                    continue;
+                }
+            };
+            profile_run(
+                scene, index, m, rh, force, r_max, points, profile, clock, sink,
+            )?;
         }
     }
-    let r_max = r_max.unwrap_or_else(|| {
-        2.5 * states
-            .iter()
-            .map(|(_, _, p, _)| {
-                p.derived
-                    .units
-                    .length_si(p.zone_radius.unwrap_or(0.0).max(p.contact_radius))
-            })
-            .fold(0.0, f64::max)
-    });
-    for (m, rh, profile, seconds) in states {
-        let pts: Vec<(f64, f64)> = (0..points)
-            .map(|i| {
-                let r = r_max * i as f64 / (points - 1) as f64;
-                (r, profile.gap_si(r))
-            })
-            .collect();
-        let finite = pts.iter().all(|(r, z)| r.is_finite() && z.is_finite());
-        let result = if finite {
-            Ok(RunData::Profile(ProfileRun {
-                profile,
-                points: pts,
-            }))
-        } else {
-            Err(format!(
-                "run profile / {} / RH = {rh}: a gap value is not finite",
-                scene.models[m].tag()
-            ))
+    ControlFlow::Continue(())
+}
+
+/// The record of one profile: its samples out to `r_max`, with the validity warnings.
+#[allow(clippy::too_many_arguments)]
+fn profile_run(
+    scene: &Scene,
+    index: usize,
+    m: usize,
+    rh: f64,
+    force: f64,
+    r_max: f64,
+    points: usize,
+    mut profile: Profile,
+    clock: Instant,
+    sink: &mut dyn FnMut(RunRecord) -> ControlFlow<()>,
+) -> ControlFlow<()> {
+    let seconds = clock.elapsed().as_secs_f64();
+    let pts: Vec<(f64, f64)> = (0..points)
+        .map(|i| {
+            let r = r_max * i as f64 / (points - 1) as f64;
+            (r, profile.gap_si(r))
+        })
+        .collect();
+    let finite = pts.iter().all(|(r, z)| r.is_finite() && z.is_finite());
+    let result = if finite {
+        // The validity warnings the other runs carry, at the profile's equilibrium.
+        let u = profile.derived.units;
+        let state = SiState {
+            force,
+            contact_radius: u.length_si(profile.contact_radius),
+            approach: 0.0,
+            meniscus_radius: profile.zone_radius.map(|z| u.length_si(z)),
         };
-        sink(RunRecord {
-            study: Some(index),
-            model: m,
-            relative_humidity: Some(rh),
-            result,
-            seconds,
-        });
-    }
+        geometry_warnings(
+            profile.derived.radius,
+            ("the profile's ", "equilibrium"),
+            &state,
+            &mut profile.warnings,
+        );
+        let derived = profile.derived;
+        with_input_warnings(scene, rh, &derived, &mut profile.warnings);
+        Ok(RunData::Profile(ProfileRun {
+            profile,
+            points: pts,
+        }))
+    } else {
+        Err(format!(
+            "run profile / {} / RH = {rh:?}: a gap value is not finite",
+            scene.models[m].tag()
+        ))
+    };
+    sink(RunRecord {
+        study: Some(index),
+        model: m,
+        relative_humidity: Some(rh),
+        result,
+        seconds,
+    })
 }
 
 /// Fits every model to the study's data; samples the fitted curve when a plot draws it.
@@ -349,8 +458,8 @@ fn fit_runs(
     scene: &Scene,
     index: usize,
     study: &super::fit::FitStudy,
-    sink: &mut dyn FnMut(RunRecord),
-) {
+    sink: &mut dyn FnMut(RunRecord) -> ControlFlow<()>,
+) -> ControlFlow<()> {
     let plotted = scene
         .plots
         .iter()
@@ -382,8 +491,9 @@ fn fit_runs(
             relative_humidity: None,
             result,
             seconds: clock.elapsed().as_secs_f64(),
-        });
+        })?;
     }
+    ControlFlow::Continue(())
 }
 
 /// The fitted model at `study.curve_points` values spanning the data (geometric spacing when
