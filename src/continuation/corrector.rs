@@ -4,7 +4,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::error::CorrectorFailure;
-use super::linalg::{lu_solve_arrays, solve_bordered};
+use super::linalg::{lu_solve_arrays, solve_bordered, tangent};
 use super::problem::Problem;
 use super::settings::Settings;
 
@@ -87,10 +87,135 @@ pub(crate) struct Corrected<const M: usize, const N: usize> {
     /// dG/dy at `y`.
     pub jac: SMatrix<f64, M, N>,
     pub iterations: usize,
+    /// The unit tangent at `y` (scaled, either orientation) where the problem gave the curve's
+    /// direction.
+    pub direction: Option<SVector<f64, N>>,
+    /// Whether the point is the problem's own ([`Problem::hyperplane_point`]).
+    pub own: bool,
+}
+
+impl<const M: usize, const N: usize> Corrected<M, N> {
+    /// The unit tangent at the point oriented so that borderᵀτ > 0: the problem's direction
+    /// where it gave one, else the null vector of [J; borderᵀ].
+    pub fn tangent(&self, border: &SVector<f64, N>) -> Option<SVector<f64, N>> {
+        match self.direction {
+            Some(d) => {
+                let side = d.dot(border);
+                (side != 0.0).then(|| if side > 0.0 { d } else { -d })
+            }
+            None => tangent(&self.jac, border),
+        }
+    }
+}
+
+impl<P: Problem<M, N>, const M: usize, const N: usize> ScaledChart<'_, P, M, N> {
+    /// The problem's own point on the hyperplane borderᵀ(y − anchor) = target
+    /// ([`Problem::hyperplane_point`]), if it answers with a point on the curve and the
+    /// hyperplane to the Newton tolerance.
+    fn hyperplane_point(
+        &self,
+        settings: &Settings,
+        stats: &mut Stats,
+        y0: &SVector<f64, N>,
+        anchor: &SVector<f64, N>,
+        border: &SVector<f64, N>,
+        target: f64,
+    ) -> Option<Corrected<M, N>> {
+        // borderᵀ(x/scale − anchor) = target  ⇔  normalᵀx = offset.
+        let normal = border.component_div(&self.scale);
+        let offset = target + border.dot(anchor);
+        let own = self
+            .problem
+            .hyperplane_point(self.chart, &normal, offset, &self.unscale(y0))?;
+        stats.residual_evaluations += 1;
+        stats.jacobian_evaluations += 1;
+        let y = own.x.component_div(&self.scale);
+        let off = (target - border.dot(&(y - anchor))).abs();
+        let mut size = 0.0;
+        for &v in own.residual.iter() {
+            size = f64::max(size, v.abs());
+        }
+        if !(size <= settings.newton_tolerance && off <= settings.newton_tolerance) {
+            return None;
+        }
+        let mut jac = own.jacobian;
+        let mut sum = 0.0;
+        for c in 0..N {
+            let s = self.scale[c];
+            for i in 0..M {
+                jac[(i, c)] *= s;
+                sum += jac[(i, c)];
+            }
+        }
+        // NaN or infinity anywhere makes the sum so (the point was checked above).
+        if !sum.is_finite() {
+            return None;
+        }
+        let direction = own.direction.and_then(|d| {
+            let t = d.component_div(&self.scale);
+            let norm = t.norm();
+            let t = t / norm;
+            // On the curve's tangent: J·τ vanishes to rounding of J's rows.
+            let off = jac * t;
+            let ok = norm > 0.0
+                && (0..M).all(|i| {
+                    let row: f64 = (0..N).map(|c| jac[(i, c)].abs()).sum();
+                    off[i].abs() <= 1e-10 * row
+                });
+            ok.then_some(t)
+        });
+        Some(Corrected {
+            y,
+            jac,
+            iterations: 0,
+            direction,
+            own: true,
+        })
+    }
+}
+
+/// The problem's own point of the curve where coordinate `coordinate` equals `value` (problem
+/// units), near `y0`; `None` where it has none ([`Problem::hyperplane_point`]).
+pub(crate) fn correct_on_hyperplane<P: Problem<M, N>, const M: usize, const N: usize>(
+    chart: &ScaledChart<'_, P, M, N>,
+    settings: &Settings,
+    stats: &mut Stats,
+    y0: &SVector<f64, N>,
+    coordinate: usize,
+    value: f64,
+) -> Option<Corrected<M, N>> {
+    let mut border = SVector::<f64, N>::zeros();
+    border[coordinate] = 1.0;
+    let anchor = SVector::<f64, N>::zeros();
+    chart.hyperplane_point(
+        settings,
+        stats,
+        y0,
+        &anchor,
+        &border,
+        value / chart.scale[coordinate],
+    )
+}
+
+/// Newton from `y0` onto G = 0 ∩ {borderᵀ (y − anchor) = target} (the problem's own point on
+/// that hyperplane where it has one).
+pub(crate) fn correct<P: Problem<M, N>, const M: usize, const N: usize>(
+    chart: &ScaledChart<'_, P, M, N>,
+    settings: &Settings,
+    stats: &mut Stats,
+    y0: SVector<f64, N>,
+    anchor: &SVector<f64, N>,
+    border: &SVector<f64, N>,
+    target: f64,
+) -> Result<Corrected<M, N>, CorrectorFailure> {
+    if let Some(c) = chart.hyperplane_point(settings, stats, &y0, anchor, border, target) {
+        return Ok(c);
+    }
+    newton(chart, settings, stats, y0, anchor, border, target)
 }
 
 /// Newton from `y0` onto G = 0 ∩ {borderᵀ (y − anchor) = target}.
-pub(crate) fn correct<P: Problem<M, N>, const M: usize, const N: usize>(
+pub(crate) fn newton<P: Problem<M, N>, const M: usize, const N: usize>(
     chart: &ScaledChart<'_, P, M, N>,
     settings: &Settings,
     stats: &mut Stats,
@@ -121,6 +246,8 @@ pub(crate) fn correct<P: Problem<M, N>, const M: usize, const N: usize>(
                 y,
                 jac,
                 iterations: iteration,
+                direction: None,
+                own: false,
             });
         }
         if iteration == 0 {
@@ -168,6 +295,8 @@ pub(crate) fn polish<P: Problem<M, N>, const M: usize, const N: usize>(
         y,
         jac,
         iterations: 0,
+        direction: None,
+        own: false,
     };
     for _ in 0..2 {
         let mut rhs = SVector::<f64, N>::zeros();
@@ -191,6 +320,8 @@ pub(crate) fn polish<P: Problem<M, N>, const M: usize, const N: usize>(
             y,
             jac,
             iterations: best.iterations + 1,
+            direction: None,
+            own: false,
         };
         g = g_new;
     }
@@ -199,8 +330,9 @@ pub(crate) fn polish<P: Problem<M, N>, const M: usize, const N: usize>(
 
 /// Newton on the square system [G(y); φ(y)] = 0 from `y0`, φ's gradient from `gradient` where
 /// it answers, else by forward differences (exact for a coordinate): the located event to rounding level, whatever the arclength scale
-/// of the step that bracketed it. Returns the best point and its residual max-norm (of G and
-/// φ together); `None` if no point could be evaluated.
+/// of the step that bracketed it. Returns the best point, its residual max-norm (of G and
+/// φ together) and whether Newton settled (its update fell to rounding level or stopped
+/// improving the residual) before `iterations` ran out; `None` if no point could be evaluated.
 // The condition, its gradient and how to difference it are three views of one φ: kept apart so
 // that each event kind passes only what it has.
 #[allow(clippy::too_many_arguments)]
@@ -213,7 +345,7 @@ pub(crate) fn refine<P: Problem<M, N>, const M: usize, const N: usize>(
     gradient: &dyn Fn(&SVector<f64, N>) -> Option<SVector<f64, N>>,
     coordinate: Option<usize>,
     needs_jacobian: bool,
-) -> Option<(Corrected<M, N>, f64)> {
+) -> Option<(Corrected<M, N>, f64, bool)> {
     let sqrt_eps = f64::EPSILON.sqrt();
     let mut y = y0;
     let mut best: Option<(f64, Corrected<M, N>)> = None;
@@ -222,11 +354,11 @@ pub(crate) fn refine<P: Problem<M, N>, const M: usize, const N: usize>(
         let value = phi(&y, &jac);
         let norm = max_abs(g.as_slice()).max(value.abs());
         if !norm.is_finite() {
-            return best.map(|b| (b.1, b.0));
+            return best.map(|b| (b.1, b.0, false));
         }
         if best.as_ref().is_some_and(|b| norm >= b.0) && iteration > 1 {
             // No longer improving: rounding level reached.
-            return best.map(|b| (b.1, b.0));
+            return best.map(|b| (b.1, b.0, true));
         }
         best = Some((
             norm,
@@ -234,10 +366,12 @@ pub(crate) fn refine<P: Problem<M, N>, const M: usize, const N: usize>(
                 y,
                 jac,
                 iterations: iteration,
+                direction: None,
+                own: false,
             },
         ));
         if norm == 0.0 {
-            break;
+            return best.map(|b| (b.1, b.0, true));
         }
         let mut a = [[0.0; N]; N];
         let mut rhs = [0.0; N];
@@ -274,10 +408,15 @@ pub(crate) fn refine<P: Problem<M, N>, const M: usize, const N: usize>(
         let Some(delta) = lu_solve_arrays(a, rhs) else {
             break;
         };
+        // An update below rounding in every coordinate: y is the root to working precision,
+        // and another evaluation could not improve it.
+        if (0..N).all(|j| delta[j] == 0.0 || delta[j].abs() <= 4.0 * f64::EPSILON * y[j].abs()) {
+            return best.map(|b| (b.1, b.0, true));
+        }
         stats.newton_iterations += 1;
         for j in 0..N {
             y[j] += delta[j];
         }
     }
-    best.map(|b| (b.1, b.0))
+    best.map(|b| (b.1, b.0, false))
 }

@@ -33,7 +33,7 @@ pub use fold::{
 };
 pub use problem::{
     finite_difference_jacobian, Chart, ChartEntry, Direction, Event, EventAction, EventKind,
-    Heading, IndicatorId, Linear, NoIndicator, OneChart, Problem,
+    Heading, HyperplanePoint, IndicatorId, Linear, NoIndicator, OneChart, Problem,
 };
 pub use settings::{CoordinateBound, Record, Settings, Watch, WatchKind};
 pub use tracer::{

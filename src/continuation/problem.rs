@@ -325,6 +325,37 @@ pub trait Problem<const M: usize, const N: usize> {
         None
     }
 
+    /// The point of `chart`'s curve on the hyperplane `normal`ᵀx = `offset` (problem units)
+    /// nearest `guess`, with G and dG/dx there as [`Problem::evaluate`] gives them (and the
+    /// curve's direction, if known), where the problem can solve for it itself: a chart it
+    /// knows in closed form or in a parametrisation of its own. The engine asks this before
+    /// each Newton correction (a step's predictor, a crossing, a chart's first point) and takes
+    /// the answer if G is within the Newton tolerance there and the point on the hyperplane;
+    /// `None` (the default) lets it correct by Newton.
+    fn hyperplane_point(
+        &self,
+        _chart: Self::Chart,
+        _normal: &SVector<f64, N>,
+        _offset: f64,
+        _guess: &SVector<f64, N>,
+    ) -> Option<HyperplanePoint<M, N>> {
+        None
+    }
+
+    /// Indicator `id` at `x` read off the Jacobian `jacobian` there (problem units), where the
+    /// problem can (its indicator a function of dG/dx, as a slope along the curve is); `None`
+    /// (the default) has the engine call [`Problem::indicator`]. It must agree with that to
+    /// rounding.
+    fn indicator_from_jacobian(
+        &self,
+        _chart: Self::Chart,
+        _id: Self::Indicator,
+        _x: &SVector<f64, N>,
+        _jacobian: &SMatrix<f64, M, N>,
+    ) -> Option<f64> {
+        None
+    }
+
     /// Maps a located switching event on chart `from` to the start point on chart `to`.
     fn enter_chart(
         &self,
@@ -337,6 +368,20 @@ pub trait Problem<const M: usize, const N: usize> {
             heading: None,
         }
     }
+}
+
+/// A point a problem found on a hyperplane itself ([`Problem::hyperplane_point`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HyperplanePoint<const M: usize, const N: usize> {
+    /// The point (problem units).
+    pub x: SVector<f64, N>,
+    /// G there.
+    pub residual: SVector<f64, M>,
+    /// dG/dx there.
+    pub jacobian: SMatrix<f64, M, N>,
+    /// dx along the curve there, of any length and either orientation, where the problem
+    /// knows it (the engine then solves nothing for the tangent; it checks J·direction ≈ 0).
+    pub direction: Option<SVector<f64, N>>,
 }
 
 /// Central-difference Jacobian of `f` at `x`, steps relative to `scale` (error O(h²) ≈ 1e-11).

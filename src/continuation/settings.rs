@@ -170,91 +170,84 @@ impl Settings {
     pub fn validate(&self) -> Result<(), ContinuationError> {
         let pos = |v: f64| v.is_finite() && v > 0.0;
         let unit = |v: f64| pos(v) && v < 1.0;
-        let checks: [(&'static str, f64, bool, &'static str); 14] = [
-            ("ds_min", self.ds_min, pos(self.ds_min), "finite, > 0"),
-            (
-                "ds_max",
-                self.ds_max,
-                pos(self.ds_max) && self.ds_max >= self.ds_min,
-                "finite, >= ds_min",
-            ),
-            (
-                "ds",
-                self.ds,
-                pos(self.ds) && self.ds >= self.ds_min && self.ds <= self.ds_max,
-                "ds_min <= ds <= ds_max",
-            ),
-            (
+        // One test per field; a message is formatted only for a field that fails.
+        if !(pos(self.ds_min)) {
+            return Err(bad("ds_min", self.ds_min, "finite, > 0"));
+        }
+        if !(pos(self.ds_max) && self.ds_max >= self.ds_min) {
+            return Err(bad("ds_max", self.ds_max, "finite, >= ds_min"));
+        }
+        if !(pos(self.ds) && self.ds >= self.ds_min && self.ds <= self.ds_max) {
+            return Err(bad("ds", self.ds, "ds_min <= ds <= ds_max"));
+        }
+        if !(unit(self.newton_tolerance)) {
+            return Err(bad(
                 "newton_tolerance",
                 self.newton_tolerance,
-                unit(self.newton_tolerance),
                 "0 < tolerance < 1",
-            ),
-            (
+            ));
+        }
+        if !(unit(self.newton_step_tolerance)) {
+            return Err(bad(
                 "newton_step_tolerance",
                 self.newton_step_tolerance,
-                unit(self.newton_step_tolerance),
                 "0 < tolerance < 1",
-            ),
-            (
-                "max_angle",
-                self.max_angle,
-                pos(self.max_angle) && self.max_angle < std::f64::consts::FRAC_PI_2,
-                "0 < max_angle < pi/2",
-            ),
-            (
+            ));
+        }
+        if !(pos(self.max_angle) && self.max_angle < std::f64::consts::FRAC_PI_2) {
+            return Err(bad("max_angle", self.max_angle, "0 < max_angle < pi/2"));
+        }
+        if !(unit(self.event_tolerance)) {
+            return Err(bad(
                 "event_tolerance",
                 self.event_tolerance,
-                unit(self.event_tolerance),
                 "0 < tolerance < 1",
-            ),
-            (
+            ));
+        }
+        if !(self.max_arclength > 0.0) {
+            return Err(bad(
                 "max_arclength",
                 self.max_arclength,
-                self.max_arclength > 0.0,
                 "> 0 (may be infinite)",
-            ),
-            (
+            ));
+        }
+        if !(pos(self.divergence_factor) && self.divergence_factor > 1.0) {
+            return Err(bad(
                 "divergence_factor",
                 self.divergence_factor,
-                pos(self.divergence_factor) && self.divergence_factor > 1.0,
                 "finite, > 1",
-            ),
-            (
+            ));
+        }
+        if !(pos(self.max_corrector_drift)) {
+            return Err(bad(
                 "max_corrector_drift",
                 self.max_corrector_drift,
-                pos(self.max_corrector_drift),
                 "finite, > 0",
-            ),
-            (
+            ));
+        }
+        if !(unit(self.orientation_tolerance)) {
+            return Err(bad(
                 "orientation_tolerance",
                 self.orientation_tolerance,
-                unit(self.orientation_tolerance),
                 "0 < tolerance < 1",
-            ),
-            (
+            ));
+        }
+        if !(unit(self.rank_tolerance)) {
+            return Err(bad(
                 "rank_tolerance",
                 self.rank_tolerance,
-                unit(self.rank_tolerance),
                 "0 < tolerance < 1",
-            ),
-            (
-                "event_slack",
-                self.event_slack,
-                self.event_slack >= 0.0 && self.event_slack < 1.0,
-                "0 <= slack < 1",
-            ),
-            (
+            ));
+        }
+        if !(self.event_slack >= 0.0 && self.event_slack < 1.0) {
+            return Err(bad("event_slack", self.event_slack, "0 <= slack < 1"));
+        }
+        if !(unit(self.event_bracket_fraction)) {
+            return Err(bad(
                 "event_bracket_fraction",
                 self.event_bracket_fraction,
-                unit(self.event_bracket_fraction),
                 "0 < fraction < 1",
-            ),
-        ];
-        for (field, value, ok, allowed) in checks {
-            if !ok {
-                return Err(bad(field, value, allowed));
-            }
+            ));
         }
         if !(self.chart_start_margin >= 0.0 && self.chart_start_margin.is_finite()) {
             return Err(bad(

@@ -7,9 +7,12 @@ use nalgebra::SVector;
 use super::{unit, Found, Head, Outcome, StepError, Tracer, Visit, Watched};
 use crate::continuation::branch::{EventSource, EventStatus, LocatedEvent, Termination};
 use crate::continuation::brent::brent_root;
-use crate::continuation::corrector::{correct, polish, refine, Corrected, Stats};
+use crate::continuation::corrector::{
+    correct, correct_on_hyperplane, polish, refine, Corrected, Stats,
+};
 use crate::continuation::error::{ContinuationError, CorrectorFailure, StepFailure};
-use crate::continuation::linalg::{fold_condition, tangent};
+use crate::continuation::fold::FoldCondition;
+use crate::continuation::linalg::fold_condition;
 use crate::continuation::problem::{EventAction, EventKind, Linear, Problem};
 use crate::continuation::settings::WatchKind;
 
@@ -39,7 +42,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
                     failure,
                 },
             )?;
-            let Some(tau) = tangent(&c.jac, &a.tau) else {
+            let Some(tau) = c.tangent(&a.tau) else {
                 return Err(StepFailure::NoTangent);
             };
             let h = Head {
@@ -55,12 +58,184 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         Ok(None)
     }
 
-    /// The point on the step from `a` where the value of `w` vanishes: Brent's method on the
-    /// pseudo-arclength t ∈ [0, step] (each value a corrected point, not an interpolant) to a
-    /// loose bracket, then Newton on [G; condition] to rounding level. If that fails, Brent to
-    /// the full `event_tolerance` and the refinement again; failing that, Brent's point polished
-    /// (status [`EventStatus::Bracketed`]).
+    /// The point on the step from `a` where the value of `w` vanishes. First the problem's own
+    /// solution where it has one ([`Problem::fold_point`] for a fold or an indicator), then
+    /// Newton on [G; condition] from the step's cubic at the root of the values' secant; only if
+    /// neither lands on the step, Brent's method on the pseudo-arclength t ∈ [0, step] (each
+    /// value a corrected point, not an interpolant) to a loose bracket, then the same Newton to
+    /// rounding level. If that fails, Brent to the full `event_tolerance` and the refinement
+    /// again; failing that, Brent's point polished (status [`EventStatus::Bracketed`]).
     fn locate(
+        &mut self,
+        w: &Watched<P::Chart, P::Indicator>,
+        a: &Head<N>,
+        b: &Head<N>,
+        g0: f64,
+        g1: f64,
+    ) -> Result<(Head<N>, EventStatus), StepFailure> {
+        let step = b.s - a.s;
+        let fraction = if g0 != g1 {
+            (g0 / (g0 - g1)).clamp(0.0, 1.0)
+        } else {
+            0.5
+        };
+        let guess = hermite(a, b, fraction, step);
+        if let Some(h) = self.locate_direct(&w.kind, a, b, &guess) {
+            return Ok((h, EventStatus::Converged));
+        }
+        self.stats.event_corrections += 1;
+        let mut stats = self.stats;
+        let refined = self.refine_on_step(&w.kind, a, b, guess, true, &mut stats);
+        self.stats = stats;
+        if let Some(h) = refined {
+            return Ok((h, EventStatus::Converged));
+        }
+        self.locate_bracketed(w, a, b, g0, g1)
+    }
+
+    /// The event of `kind` on the step from `a` to `b` by the problem's own solution, where it
+    /// has one: [`Problem::fold_point`] for a fold or an indicator. Accepted on the curve to the
+    /// Newton tolerance, within the step and near its cubic.
+    fn locate_direct(
+        &mut self,
+        kind: &EventKind<P::Indicator>,
+        a: &Head<N>,
+        b: &Head<N>,
+        guess: &SVector<f64, N>,
+    ) -> Option<Head<N>> {
+        let condition = match *kind {
+            EventKind::Fold(l) => FoldCondition::Tangent(l),
+            EventKind::Indicator(id) => FoldCondition::Indicator(id),
+            EventKind::Crossing { coordinate, value } => {
+                // The hyperplane x_k = value, if the problem solves for it itself.
+                let sc = self.scaled(self.chart);
+                let c = correct_on_hyperplane(
+                    &sc,
+                    self.settings,
+                    &mut self.stats,
+                    guess,
+                    coordinate,
+                    value,
+                )?;
+                return self.on_step(a, b, &c);
+            }
+        };
+        let x =
+            self.problem
+                .fold_point(self.chart, condition, &guess.component_mul(&self.scale))?;
+        let y = x.component_div(&self.scale);
+        let sc = self.scaled(self.chart);
+        if !y.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let (g, jac) = sc.evaluate(&y, &mut self.stats);
+        if !(g.amax() <= self.settings.newton_tolerance) {
+            return None;
+        }
+        let c = Corrected {
+            y,
+            jac,
+            iterations: 0,
+            direction: None,
+            own: false,
+        };
+        self.on_step(a, b, &c)
+    }
+
+    /// The head at a located point `y` of the curve (dG/dy there `jac`) if it lies within the
+    /// step from `a` to `b` (up to `event_slack`) and near the step's cubic.
+    fn on_step(&self, a: &Head<N>, b: &Head<N>, c: &Corrected<M, N>) -> Option<Head<N>> {
+        let y = &c.y;
+        let settings = self.settings;
+        let step = b.s - a.s;
+        let t = a.tau.dot(&(y - a.y));
+        let slack = settings.event_slack * step + settings.event_tolerance;
+        if !(t >= -slack && t <= step + slack) {
+            return None;
+        }
+        // On this piece of the curve, not on another that crosses the step's slab.
+        let cubic = hermite(a, b, (t / step).clamp(0.0, 1.0), step);
+        if !((y - cubic).amax() <= settings.max_corrector_drift * step) {
+            return None;
+        }
+        let tau = c.tangent(&a.tau)?;
+        Some(Head {
+            y: *y,
+            tau,
+            s: a.s + t,
+        })
+    }
+
+    /// Newton on [G; condition] from `y0` for the event of `kind`: the head there if it
+    /// converges to the Newton tolerance on the step from `a` to `b` (and, if `settled`, before
+    /// its iterations ran out: a start far from the root gets Brent's bracket instead).
+    fn refine_on_step(
+        &self,
+        kind: &EventKind<P::Indicator>,
+        a: &Head<N>,
+        b: &Head<N>,
+        y0: SVector<f64, N>,
+        settled: bool,
+        stats: &mut Stats,
+    ) -> Option<Head<N>> {
+        let chart = self.chart;
+        let sc = self.scaled(chart);
+        let problem = self.problem;
+        let scale = self.scale;
+        let iterations = self.settings.refine_iterations;
+        let refined = match *kind {
+            EventKind::Crossing { coordinate, value } => {
+                let v = value / scale[coordinate];
+                refine(
+                    &sc,
+                    iterations,
+                    stats,
+                    y0,
+                    &|y, _| y[coordinate] - v,
+                    &|_| None,
+                    Some(coordinate),
+                    false,
+                )
+            }
+            EventKind::Fold(l) => {
+                let c = scaled_combination(&l, &scale);
+                refine(
+                    &sc,
+                    iterations,
+                    stats,
+                    y0,
+                    &|_, j| fold_condition(j, &c),
+                    &|_| None,
+                    None,
+                    true,
+                )
+            }
+            EventKind::Indicator(id) => refine(
+                &sc,
+                iterations,
+                stats,
+                y0,
+                &|y, _| problem.indicator(chart, id, &y.component_mul(&scale)),
+                // ∂φ/∂y = ∂φ/∂x · scale.
+                &|y| {
+                    problem
+                        .indicator_gradient(chart, id, &y.component_mul(&scale))
+                        .map(|g| g.component_mul(&scale))
+                },
+                None,
+                false,
+            ),
+        };
+        let (c, residual, done) = refined?;
+        if !(residual <= self.settings.newton_tolerance && (done || !settled)) {
+            return None;
+        }
+        self.on_step(a, b, &c)
+    }
+
+    /// Brent's method on the pseudo-arclength of the step, then Newton on [G; condition]: the
+    /// fallback of [`Tracer::locate`].
+    fn locate_bracketed(
         &mut self,
         w: &Watched<P::Chart, P::Indicator>,
         a: &Head<N>,
@@ -80,8 +255,9 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
             let guess = hermite(a, b, t / step, step);
             stats.event_corrections += 1;
             let c = correct(&sc, settings, stats, guess, &a.y, &a.tau, t)?;
-            let tau =
-                tangent(&c.jac, &a.tau).ok_or(CorrectorFailure::SingularSystem { iteration: 0 })?;
+            let tau = c
+                .tangent(&a.tau)
+                .ok_or(CorrectorFailure::SingularSystem { iteration: 0 })?;
             Ok(Head {
                 y: c.y,
                 tau,
@@ -125,68 +301,9 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
             // Newton on [G; φ] sets the event to rounding level in every coordinate (Brent's
             // tolerance is absolute in scaled arclength: a fold at A ≈ 1e-6 would keep only
             // seven digits).
-            let iterations = settings.refine_iterations;
-            let refined = match kind {
-                EventKind::Crossing { coordinate, value } => {
-                    let v = value / scale[coordinate];
-                    refine(
-                        &sc,
-                        iterations,
-                        &mut stats,
-                        h.y,
-                        &|y, _| y[coordinate] - v,
-                        &|_| None,
-                        Some(coordinate),
-                        false,
-                    )
-                }
-                EventKind::Fold(l) => {
-                    let c = scaled_combination(&l, &scale);
-                    refine(
-                        &sc,
-                        iterations,
-                        &mut stats,
-                        h.y,
-                        &|_, j| fold_condition(j, &c),
-                        &|_| None,
-                        None,
-                        true,
-                    )
-                }
-                EventKind::Indicator(id) => refine(
-                    &sc,
-                    iterations,
-                    &mut stats,
-                    h.y,
-                    &|y, _| problem.indicator(chart, id, &y.component_mul(&scale)),
-                    // ∂φ/∂y = ∂φ/∂x · scale.
-                    &|y| {
-                        problem
-                            .indicator_gradient(chart, id, &y.component_mul(&scale))
-                            .map(|g| g.component_mul(&scale))
-                    },
-                    None,
-                    false,
-                ),
-            };
-            // Accepted if it stays on the step and on the curve to the Newton tolerance.
-            let within = |(c, residual): &(Corrected<M, N>, f64)| {
-                let t = a.tau.dot(&(c.y - a.y));
-                let slack = settings.event_slack * step + settings.event_tolerance;
-                t >= -slack && t <= step + slack && *residual <= settings.newton_tolerance
-            };
-            if let Some((c, _)) = refined.filter(within) {
-                if let Some(tau) = tangent(&c.jac, &a.tau) {
-                    result = Ok((
-                        Head {
-                            y: c.y,
-                            tau,
-                            s: a.s + a.tau.dot(&(c.y - a.y)),
-                        },
-                        EventStatus::Converged,
-                    ));
-                    break;
-                }
+            if let Some(head) = self.refine_on_step(&kind, a, b, h.y, false, &mut stats) {
+                result = Ok((head, EventStatus::Converged));
+                break;
             }
             if last_try {
                 let c = polish(&sc, &mut stats, h.y, &a.y, &a.tau, h.s - a.s);
@@ -194,7 +311,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
                     from: h.s - xtol,
                     to: h.s + xtol,
                 };
-                result = Ok(match tangent(&c.jac, &a.tau) {
+                result = Ok(match c.tangent(&a.tau) {
                     Some(tau) => (
                         Head {
                             y: c.y,

@@ -4,14 +4,14 @@
 
 use std::ops::ControlFlow;
 
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 
 use super::branch::{
     hermite_point, Branch, EventSource, EventStatus, LocatedEvent, PathPoint, Start, Termination,
 };
-use super::corrector::{correct, Corrected, ScaledChart, Stats};
+use super::corrector::{correct, newton, Corrected, ScaledChart, Stats};
 use super::error::{ContinuationError, CorrectorFailure, Location, StepFailure};
-use super::linalg::{null_vector, tangent};
+use super::linalg::null_vector;
 use super::problem::{Chart, Direction, EventAction, EventKind, Heading, Problem};
 use super::settings::{Record, Settings, WatchKind};
 
@@ -126,6 +126,8 @@ pub struct Tracer<'a, P: Problem<M, N>, const M: usize, const N: usize> {
     /// The head before the last accepted step on this chart (dense output, the root guard).
     previous: Option<Head<N>>,
     ds: f64,
+    /// sin(max_angle / 2): the half chord between unit tangents at the largest angle.
+    half_chord_limit: f64,
     halvings: usize,
     at_chart_start: bool,
     curvature: Option<SVector<f64, N>>,
@@ -208,9 +210,17 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         let scale = check_inputs(problem, settings, &point.x, 0)?;
         let mut tracer = Self::empty(problem, settings, scale, point.chart);
         let tau = point.tangent.component_div(&scale);
+        // A unit tangent is kept as it is: dividing by a norm one ulp off 1 would move the
+        // resumed steps by rounding.
+        let norm = tau.norm();
+        let tau = if (norm - 1.0).abs() <= 4.0 * f64::EPSILON {
+            tau
+        } else {
+            tau / norm
+        };
         tracer.head = Head {
             y: point.x.component_div(&scale),
-            tau: tau / tau.norm(),
+            tau,
             s: point.arclength,
         };
         tracer.ds = checkpoint.ds.clamp(settings.ds_min, settings.ds_max);
@@ -241,6 +251,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
             },
             previous: None,
             ds: settings.ds,
+            half_chord_limit: (0.5 * settings.max_angle).sin(),
             halvings: 0,
             at_chart_start: true,
             curvature: None,
@@ -306,7 +317,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
             s - a.s,
         )
         .ok()?;
-        let tau = tangent(&c.jac, &a.tau)?;
+        let tau = c.tangent(&a.tau)?;
         Some(self.point(self.chart, &Head { y: c.y, tau, s }))
     }
 
@@ -458,6 +469,31 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         event_value(self.problem, chart, &self.scale, kind, h)
     }
 
+    /// As [`Tracer::value`], an indicator read off the Jacobian `jac` (scaled) at the head
+    /// where the problem can ([`Problem::indicator_from_jacobian`]).
+    fn value_with(
+        &self,
+        chart: P::Chart,
+        kind: &EventKind<P::Indicator>,
+        h: &Head<N>,
+        jac: &SMatrix<f64, M, N>,
+    ) -> f64 {
+        if let EventKind::Indicator(id) = kind {
+            let x = h.y.component_mul(&self.scale);
+            let mut j = *jac;
+            for c in 0..N {
+                let s = self.scale[c];
+                for i in 0..M {
+                    j[(i, c)] /= s;
+                }
+            }
+            if let Some(v) = self.problem.indicator_from_jacobian(chart, *id, &x, &j) {
+                return v;
+            }
+        }
+        self.value(chart, kind, h)
+    }
+
     /// Builds the current chart's event list and its values at the head (a new chart, a
     /// resumed run).
     fn enter_values(&mut self) {
@@ -493,22 +529,25 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
             }
             let step = self.ds.min(remaining);
             let head = self.head;
-            let (next, iterations) = match self.try_step(&head, step) {
+            let (next, iterations, jac) = match self.try_step(&head, step) {
                 Ok(ok) => ok,
                 Err(failure) => {
                     self.reject(failure)?;
                     continue;
                 }
             };
-            let angle = head.tau.dot(&next.tau).clamp(-1.0, 1.0).acos();
-            if angle > settings.max_angle && step > settings.ds_min {
+            // The angle between the unit tangents from their chord, 2 asin(|Δτ|/2) (no acos,
+            // and no loss of digits for small angles).
+            let half_chord = 0.5 * (next.tau - head.tau).norm();
+            if half_chord > self.half_chord_limit && step > settings.ds_min {
+                let angle = 2.0 * half_chord.min(1.0).asin();
                 self.reject(StepFailure::Angle { angle })?;
                 continue;
             }
             let mut next_values = std::mem::take(&mut self.next_values);
             next_values.clear();
             for w in &self.list {
-                next_values.push(self.value(self.chart, &w.kind, &next));
+                next_values.push(self.value_with(self.chart, &w.kind, &next, &jac));
             }
             if let Some(event) = self.two_roots(&next, &next_values, step) {
                 self.next_values = next_values;
@@ -560,7 +599,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
                     self.next_values = std::mem::replace(&mut self.previous_values, previous);
                     let p = self.current();
                     self.visits.push(Visit::Point(p));
-                    self.ds = self.adapt(step, iterations, angle);
+                    self.ds = self.adapt(step, iterations, small_asin(half_chord));
                 }
             }
             return Ok(());
@@ -602,13 +641,18 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
 
     /// Predictor–corrector step of scaled length `step` from `head`: the tangent predictor, with
     /// the second-order term ½ step² κ where the curvature κ of the last step is known.
-    fn try_step(&mut self, head: &Head<N>, step: f64) -> Result<(Head<N>, usize), StepFailure> {
+    #[allow(clippy::type_complexity)]
+    fn try_step(
+        &mut self,
+        head: &Head<N>,
+        step: f64,
+    ) -> Result<(Head<N>, usize, SMatrix<f64, M, N>), StepFailure> {
         let sc = self.scaled(self.chart);
         let mut predictor = head.y + head.tau * step;
         if let Some(k) = &self.curvature {
             predictor += k * (0.5 * step * step);
         }
-        let c = correct(
+        let mut c = correct(
             &sc,
             self.settings,
             &mut self.stats,
@@ -619,11 +663,25 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         )?;
         // A corrector that lands far from its predictor has jumped to another part of the
         // curve that crosses the same hyperplane: a shorter step stays on this one.
-        let moved = (c.y - predictor).norm();
+        let mut moved = (c.y - predictor).norm();
+        if moved > self.settings.max_corrector_drift * step && c.own {
+            // The problem's own point is another crossing of the hyperplane: Newton from the
+            // predictor stays on this one.
+            c = newton(
+                &sc,
+                self.settings,
+                &mut self.stats,
+                predictor,
+                &head.y,
+                &head.tau,
+                step,
+            )?;
+            moved = (c.y - predictor).norm();
+        }
         if moved > self.settings.max_corrector_drift * step {
             return Err(StepFailure::Drift { moved, step });
         }
-        let tau = tangent(&c.jac, &head.tau).ok_or(StepFailure::NoTangent)?;
+        let tau = c.tangent(&head.tau).ok_or(StepFailure::NoTangent)?;
         Ok((
             Head {
                 y: c.y,
@@ -631,6 +689,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
                 s: head.s + step,
             },
             c.iterations,
+            c.jac,
         ))
     }
 }
@@ -688,7 +747,9 @@ pub fn point_between<P: Problem<M, N>, const M: usize, const N: usize>(
         &tau_a,
         s - a.arclength,
     )?;
-    let tau = tangent(&c.jac, &tau_a).ok_or(CorrectorFailure::SingularSystem { iteration: 0 })?;
+    let tau = c
+        .tangent(&tau_a)
+        .ok_or(CorrectorFailure::SingularSystem { iteration: 0 })?;
     Ok(PathPoint {
         arclength: s,
         chart: a.chart,
@@ -750,6 +811,21 @@ fn check_inputs<P: Problem<M, N>, const M: usize, const N: usize>(
         });
     }
     Ok(scale)
+}
+
+/// 2 asin(x), the angle between two unit vectors whose chord is 2x: its series below 1/4 (the
+/// term left out is below 1e-9 of the sum there), the library's above.
+fn small_asin(x: f64) -> f64 {
+    if x <= 0.25 {
+        let y = x * x;
+        2.0 * x
+            * (1.0
+                + y * (1.0 / 6.0
+                    + y * (3.0 / 40.0
+                        + y * (15.0 / 336.0 + y * (105.0 / 3456.0 + y * 945.0 / 42240.0)))))
+    } else {
+        2.0 * x.min(1.0).asin()
+    }
 }
 
 fn unit<const N: usize>(k: usize) -> SVector<f64, N> {
@@ -824,7 +900,12 @@ pub fn continuation_with<P: Problem<M, N>, const M: usize, const N: usize>(
             x: start.point,
             tangent: SVector::zeros(),
         },
-        points: Vec::new(),
+        // A path keeps a few dozen points as a rule: one allocation for them.
+        points: Vec::with_capacity(if settings.record == Record::Points {
+            32
+        } else {
+            0
+        }),
         events: Vec::new(),
         termination: Termination::Failed,
         stats: Stats::default(),

@@ -293,6 +293,192 @@ pub(super) fn zero_load(lambda: f64, iterations: &mut usize) -> Option<(f64, f64
     (a.is_finite() && u.is_finite() && a > 0.0 && u > 0.0).then_some((a, u))
 }
 
+/// A point of the paraboloid's contact chart at angle θ (docs/physics.md (32)–(35) in the
+/// angle): x = (P, A, Δ, u) and dx/dθ, with a = θ − sin θ cos θ, b = θ + sin θ cos θ and
+/// h = f/ρ², θ itself. θ runs past π/2 (A < 0, the chart's analytic continuation beyond the
+/// point contact, through which a step reaches D).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct ChartPoint {
+    pub x: [f64; 4],
+    pub dx: [f64; 4],
+    pub a: f64,
+    pub b: f64,
+    pub h: f64,
+}
+
+/// θ by its small variable as in [`Angle`], with the complement allowed below 0 (θ > π/2).
+#[derive(Clone, Copy, Debug)]
+struct ChartAngle {
+    x: f64,
+    s: f64,
+    c: f64,
+    complement: bool,
+}
+
+impl ChartAngle {
+    fn new(x: f64, complement: bool) -> Option<Self> {
+        let (x, complement) = if x > FRAC_PI_4 {
+            (FRAC_PI_2 - x, !complement)
+        } else {
+            (x, complement)
+        };
+        // Direct: 0 < θ ≤ π/4; complement: π/4 ≤ θ < 3π/4.
+        if !(x.is_finite() && x >= -FRAC_PI_4 && (complement || x > 0.0)) {
+            return None;
+        }
+        let (s, c) = sin_cos_quarter(x);
+        Some(Self {
+            x,
+            s,
+            c,
+            complement,
+        })
+    }
+
+    /// θ moved by `d_theta`: sine and cosine rotated for moves up to 0.05 (series of sin d
+    /// and cos d whose first term left out is below 1e-16 of them there).
+    fn shift(self, d_theta: f64) -> Option<Self> {
+        let d = if self.complement { -d_theta } else { d_theta };
+        let x = self.x + d;
+        if d.abs() <= 0.05 && (x <= FRAC_PI_4) && (self.complement || x > 0.0) {
+            let d2 = d * d;
+            let sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)));
+            let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
+            return Some(Self {
+                x,
+                s: self.s * cd + self.c * sd,
+                c: self.c * cd - self.s * sd,
+                complement: self.complement,
+            });
+        }
+        // θ stays positive: a direct variable that would cross 0 goes a quarter of the way.
+        let x = if !self.complement && x <= 0.0 {
+            0.25 * self.x
+        } else {
+            x
+        };
+        Self::new(x, self.complement)
+    }
+
+    fn theta(&self) -> f64 {
+        if self.complement {
+            FRAC_PI_2 - self.x
+        } else {
+            self.x
+        }
+    }
+
+    /// The chart's point here.
+    fn point(&self, lambda: f64) -> Option<ChartPoint> {
+        let (st, ct) = if self.complement {
+            (self.c, self.s)
+        } else {
+            (self.s, self.c)
+        };
+        let p = Angle {
+            x: self.x,
+            s: self.s,
+            c: self.c,
+            complement: self.complement,
+        }
+        .parts();
+        let (theta, h) = (p.theta, p.h);
+        if !(h > 0.0) {
+            return None;
+        }
+        let rho = (2.0 / (lambda * h)).sqrt();
+        let (a, u) = (rho * ct, rho * st);
+        // ρ'/ρ = −h'/(2h), h' = 4θ sin θ cos θ.
+        let q = 2.0 * theta * st * ct / h;
+        let da = -rho * (q * ct + st);
+        let du = rho * (ct - q * st);
+        let k = 0.5 * PI * lambda;
+        Some(ChartPoint {
+            x: [a * a * a - k * u * u, a, a * a, u],
+            dx: [3.0 * a * a * da - 2.0 * k * u * du, da, 2.0 * a * da, du],
+            a: p.a,
+            b: p.b,
+            h,
+        })
+    }
+}
+
+/// atan r for |r| ≤ 1 by its Padé form r(15 + 4r²)/(15 + 9r²): within 6.3e-3 at r = 1 and
+/// of relative error O(r⁴) near 0, a first guess Newton corrects.
+fn rough_atan(r: f64) -> f64 {
+    let r2 = r * r;
+    r * (15.0 + 4.0 * r2) / (15.0 + 9.0 * r2)
+}
+
+/// The point of the paraboloid's contact chart at λ on the hyperplane nᵀx = offset nearest
+/// the guess (A, u): Newton in θ from the guess's angle (sine and cosine rotated per update);
+/// `None` where it does not converge or leaves 0 < θ < 3π/4.
+pub(super) fn contact_on_plane(
+    lambda: f64,
+    normal: &[f64; 4],
+    offset: f64,
+    guess: (f64, f64),
+) -> Option<ChartPoint> {
+    let (ag, ug) = guess;
+    if !(ug > 0.0 && ag.is_finite() && ug.is_finite()) {
+        return None;
+    }
+    let mut angle = if ug >= ag.abs() {
+        ChartAngle::new(rough_atan(ag / ug), true)?
+    } else if ag > 0.0 {
+        ChartAngle::new(rough_atan(ug / ag), false)?
+    } else {
+        return None;
+    };
+    let dot = |v: &[f64; 4]| {
+        normal[0] * v[0] + normal[1] * v[1] + normal[2] * v[2] + normal[3] * v[3]
+    };
+    for _ in 0..24 {
+        let p = angle.point(lambda)?;
+        let d = (offset - dot(&p.x)) / dot(&p.dx);
+        if !d.is_finite() {
+            return None;
+        }
+        if d.abs() <= 1e-9 * angle.x.abs().max(1e-8) {
+            // Quadratic convergence: the update is the last one that matters (the next would
+            // be below 1e-18 of θ's small variable), so the point moves along its tangent
+            // (x, and a' = 2 sin²θ, b' = 2 cos²θ, h' = 2θ sin 2θ, to first order).
+            let (st, ct) = if angle.complement {
+                (angle.c, angle.s)
+            } else {
+                (angle.s, angle.c)
+            };
+            let theta = angle.theta();
+            let mut x = p.x;
+            for (v, dv) in x.iter_mut().zip(&p.dx) {
+                *v += dv * d;
+            }
+            // Δ = A² and P = A³ − (πλ/2)u² exactly at the moved A and u.
+            let (a, u) = (x[1], x[3]);
+            x[2] = a * a;
+            x[0] = a * a * a - 0.5 * PI * lambda * u * u;
+            let q = ChartPoint {
+                x,
+                dx: p.dx,
+                a: p.a + 2.0 * st * st * d,
+                b: p.b + 2.0 * ct * ct * d,
+                h: p.h + 4.0 * theta * st * ct * d,
+            };
+            return q.x.iter().chain(&q.dx).all(|v| v.is_finite()).then_some(q);
+        }
+        // At most half of a small direct θ per update (the chart's size goes as θ^(−3/2)
+        // there), at most 0.3 elsewhere.
+        let limit = if angle.complement {
+            0.3
+        } else {
+            (0.5 * angle.x).min(0.3)
+        };
+        angle = angle.shift(d.clamp(-limit, limit))?;
+    }
+    None
+}
+
+
 #[cfg(test)]
 mod tests {
     use super::*;

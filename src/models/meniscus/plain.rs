@@ -10,10 +10,10 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
-use nalgebra::{vector, SMatrix, SVector};
+use nalgebra::{matrix, vector, SMatrix, SVector};
 
 use crate::continuation::{
-    lens, solve_at, Chart, ChartEntry, Direction,
+    lens, solve_at, Chart, ChartEntry, Direction, HyperplanePoint,
     Event, EventAction, FnLens, FoldCondition, FoldCurve, Heading, Problem, Settings,
     Start, Stats,
 };
@@ -262,6 +262,26 @@ impl Problem<3, 4> for Meniscus {
         self.p.fold_indicator(x[RADIUS], &[(x[WIDTH], 1.0)])
     }
 
+    /// dP/dΔ from the edge row's partials: u f_A/(A f_u) is λ f_A/A over λ f_u (`None` at
+    /// A = 0, where f_A/A is a limit).
+    fn indicator_from_jacobian(
+        &self,
+        chart: MeniscusChart,
+        _: Slope,
+        x: &SVector<f64, 4>,
+        jacobian: &SMatrix<f64, 3, 4>,
+    ) -> Option<f64> {
+        let (a, u) = (x[RADIUS], x[WIDTH]);
+        let (ea, eu) = (jacobian[(0, RADIUS)], jacobian[(0, WIDTH)]);
+        if chart != MeniscusChart::Contact || a == 0.0 || eu == 0.0 {
+            return None;
+        }
+        let slope = 1.5 * a + 0.5 * PI * self.p.lambda * u * (ea / a) / eu;
+        let b = PI * self.p.lambda / 3.0;
+        let v = slope / (1.5 * (a * a + b * b).sqrt());
+        v.is_finite().then_some(v)
+    }
+
     fn indicator_gradient(
         &self,
         chart: MeniscusChart,
@@ -298,6 +318,85 @@ impl Problem<3, 4> for Meniscus {
                 Some(vector![0.0, 0.0, -self.p.zbar, 0.0])
             }
             _ => None,
+        }
+    }
+
+    /// The paraboloid's charts in closed form: the contact chart by Newton in θ = atan2(u, A)
+    /// (A = ρ cos θ, u = ρ sin θ, ρ² = 2/(λ h(θ)): no arctangent per iteration), the bridge as
+    /// the parabola it is (a quadratic in u).
+    fn hyperplane_point(
+        &self,
+        chart: MeniscusChart,
+        normal: &SVector<f64, 4>,
+        offset: f64,
+        guess: &SVector<f64, 4>,
+    ) -> Option<HyperplanePoint<3, 4>> {
+        if self.p.shape.sphere_slenderness.is_some() {
+            return None;
+        }
+        let lambda = self.p.lambda;
+        let k = 0.5 * PI * lambda;
+        match chart {
+            MeniscusChart::Contact => {
+                let n = [normal[0], normal[1], normal[2], normal[3]];
+                let c = super::angle::contact_on_plane(
+                    lambda,
+                    &n,
+                    offset,
+                    (guess[RADIUS], guess[WIDTH]),
+                )?;
+                let [pf, a, d, u] = c.x;
+                // f = ρ² h, f_A = −2A(θ − sin θ cos θ), f_u = 2u(θ + sin θ cos θ).
+                let g = vector![
+                    lambda * (a * a + u * u) * c.h - 2.0,
+                    pf - a * a * a + k * u * u,
+                    d - a * a
+                ];
+                let j = matrix![
+                    0.0, -2.0 * lambda * a * c.a, 0.0, 2.0 * lambda * u * c.b;
+                    1.0, -3.0 * a * a, 0.0, 2.0 * k * u;
+                    0.0, -2.0 * a, 1.0, 0.0
+                ];
+                Some(HyperplanePoint {
+                    x: vector![pf, a, d, u],
+                    residual: g,
+                    jacobian: j,
+                    direction: Some(SVector::from(c.dx)),
+                })
+            }
+            MeniscusChart::Bridge => {
+                // P = −k u², Δ = u²/2 − z̄* (A = 0): nᵀx = offset is α u² + n_u u + β = 0.
+                let alpha = -normal[FORCE] * k + 0.5 * normal[APPROACH];
+                let beta = -normal[APPROACH] * self.p.zbar - offset;
+                let nu = normal[WIDTH];
+                let target = guess[WIDTH];
+                let u = if alpha == 0.0 {
+                    -beta / nu
+                } else {
+                    let disc = nu * nu - 4.0 * alpha * beta;
+                    if !(disc >= 0.0) {
+                        return None;
+                    }
+                    let q = -0.5 * (nu + disc.sqrt().copysign(nu));
+                    let r1 = q / alpha;
+                    let r2 = if q != 0.0 { beta / q } else { r1 };
+                    if (r1 - target).abs() <= (r2 - target).abs() {
+                        r1
+                    } else {
+                        r2
+                    }
+                };
+                if !u.is_finite() {
+                    return None;
+                }
+                let x = vector![-k * u * u, 0.0, 0.5 * u * u - self.p.zbar, u];
+                Some(HyperplanePoint {
+                    x,
+                    residual: self.p.bridge_residual(&x),
+                    jacobian: self.p.bridge_jacobian(&x),
+                    direction: Some(vector![-2.0 * k * u, 0.0, u, 1.0]),
+                })
+            }
         }
     }
 
