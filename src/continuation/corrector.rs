@@ -139,31 +139,25 @@ impl<P: Problem<M, N>, const M: usize, const N: usize> ScaledChart<'_, P, M, N> 
             return None;
         }
         let mut jac = own.jacobian;
-        let mut sum = 0.0;
+        let mut size = 0.0f64;
         for c in 0..N {
             let s = self.scale[c];
             for i in 0..M {
                 jac[(i, c)] *= s;
-                sum += jac[(i, c)];
+                size = size.max(jac[(i, c)].abs());
             }
-        }
-        // NaN or infinity anywhere makes the sum so (the point was checked above).
-        if !sum.is_finite() {
-            return None;
         }
         let direction = own.direction.and_then(|d| {
             let t = d.component_div(&self.scale);
-            let norm = t.norm();
-            let t = t / norm;
-            // On the curve's tangent: J·τ vanishes to rounding of J's rows.
+            let t = t / t.norm();
+            // On the curve's tangent: J·τ vanishes to rounding of J (NaN anywhere fails).
             let off = jac * t;
-            let ok = norm > 0.0
-                && (0..M).all(|i| {
-                    let row: f64 = (0..N).map(|c| jac[(i, c)].abs()).sum();
-                    off[i].abs() <= 1e-10 * row
-                });
-            ok.then_some(t)
+            (0..M).all(|i| off[i].abs() <= 1e-10 * size).then_some(t)
         });
+        // NaN or infinity in J (the point itself was checked above).
+        if !(size.is_finite() && jac.iter().all(|v| !v.is_nan())) {
+            return None;
+        }
         Some(Corrected {
             y,
             jac,

@@ -324,6 +324,16 @@ impl<'a, P: Problem<M, N>, L: Lens<P>, const M: usize, const N: usize> FoldCurve
     pub fn parameter_derivative(&self, x: &SVector<f64, N>, p: f64) -> Option<SVector<f64, N>> {
         let q = self.at(p);
         let (a, _, _) = self.fold_system(&q, x);
+        if let Some((gp, phip)) =
+            q.parameter_partials(self.chart, self.lens.name(), self.condition, x)
+        {
+            let mut rhs = [0.0; N];
+            for i in 0..M {
+                rhs[i] = -gp[i];
+            }
+            rhs[M] = -phip;
+            return lu_solve_arrays(a, rhs).map(SVector::from);
+        }
         let h = f64::EPSILON.cbrt() * p.abs().max(self.parameter_scale);
         let (up, down) = (self.at(p + h), self.at(p - h));
         let width = (p + h) - (p - h);
@@ -355,16 +365,42 @@ impl<'a, P: Problem<M, N>, L: Lens<P>, const M: usize, const N: usize> FoldCurve
         &self,
         y: &SVector<f64, N1>,
     ) -> SMatrix<f64, M1, N1> {
+        self.extended_evaluate(y).1
+    }
+
+    /// [G; φ] and its Jacobian in (x, p) together, from one problem at p: ∂/∂p from the
+    /// problem's [`Problem::parameter_partials`] where it has them, else central differences
+    /// through the lens; φ's gradient in x from the problem where it knows it, else central
+    /// differences.
+    fn extended_evaluate<const M1: usize, const N1: usize>(
+        &self,
+        y: &SVector<f64, N1>,
+    ) -> (SVector<f64, M1>, SMatrix<f64, M1, N1>) {
         const { assert!(N1 == N + 1 && M1 == M + 1, "one more equation and unknown") };
         let (x, p) = split_parameter(y);
         let q = self.at(p);
-        let gx = q.jacobian(self.chart, &x);
-        let scales = q.scales();
+        let (g, gx) = q.evaluate(self.chart, &x);
+        let phi = match self.condition {
+            FoldCondition::Indicator(id) => q
+                .indicator_from_jacobian(self.chart, id, &x, &gx)
+                .unwrap_or_else(|| q.indicator(self.chart, id, &x)),
+            FoldCondition::Tangent(l) => combination_fold_condition(&gx, &q.scales(), &l),
+        };
         let cbrt_eps = f64::EPSILON.cbrt();
-        let hp = cbrt_eps * p.abs().max(self.parameter_scale);
-        let (qu, qd) = (self.at(p + hp), self.at(p - hp));
-        let gp =
-            (qu.residual(self.chart, &x) - qd.residual(self.chart, &x)) / ((p + hp) - (p - hp));
+        let (gp, phip) =
+            match q.parameter_partials(self.chart, self.lens.name(), self.condition, &x) {
+                Some(partials) => partials,
+                None => {
+                    let hp = cbrt_eps * p.abs().max(self.parameter_scale);
+                    let (qu, qd) = (self.at(p + hp), self.at(p - hp));
+                    let width = (p + hp) - (p - hp);
+                    (
+                        (qu.residual(self.chart, &x) - qd.residual(self.chart, &x)) / width,
+                        (self.condition_value(&qu, &x) - self.condition_value(&qd, &x)) / width,
+                    )
+                }
+            };
+        let scales = q.scales();
         let mut out = SMatrix::<f64, M1, N1>::zeros();
         for i in 0..M {
             for j in 0..N {
@@ -386,9 +422,9 @@ impl<'a, P: Problem<M, N>, L: Lens<P>, const M: usize, const N: usize> FoldCurve
                 }
             };
         }
-        out[(M, N)] =
-            (self.condition_value(&qu, &x) - self.condition_value(&qd, &x)) / ((p + hp) - (p - hp));
-        out
+        out[(M, N)] = phip;
+        let residual = SVector::from_fn(|i, _| if i < M { g[i] } else { phi });
+        (residual, out)
     }
 
     fn extended_names<const N1: usize>(&self) -> [&'static str; N1] {
@@ -414,6 +450,13 @@ macro_rules! fold_curve_problem {
             }
             fn jacobian(&self, _: OneChart, y: &SVector<f64, $n1>) -> SMatrix<f64, $m1, $n1> {
                 self.extended_jacobian(y)
+            }
+            fn evaluate(
+                &self,
+                _: OneChart,
+                y: &SVector<f64, $n1>,
+            ) -> (SVector<f64, $m1>, SMatrix<f64, $m1, $n1>) {
+                self.extended_evaluate(y)
             }
             fn scales(&self) -> SVector<f64, $n1> {
                 self.extended_scales()

@@ -356,6 +356,20 @@ pub trait Problem<const M: usize, const N: usize> {
         None
     }
 
+    /// ∂G/∂p and ∂φ/∂p at `x` on `chart`, where p is the parameter a lens named `parameter`
+    /// sets (see [`Lens::name`](super::Lens::name)) and φ the fold `condition`, where the
+    /// problem knows them; `None` (the default) has a fold curve difference them through the
+    /// lens.
+    fn parameter_partials(
+        &self,
+        _chart: Self::Chart,
+        _parameter: &'static str,
+        _condition: FoldCondition<Self::Indicator>,
+        _x: &SVector<f64, N>,
+    ) -> Option<(SVector<f64, M>, f64)> {
+        None
+    }
+
     /// Maps a located switching event on chart `from` to the start point on chart `to`.
     fn enter_chart(
         &self,

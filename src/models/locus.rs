@@ -251,18 +251,35 @@ where
     L: Lens<Mo>,
     for<'c> FoldCurve<'c, Mo, L, M, N>: Problem<M1, N1, Chart = OneChart, Indicator = NoIndicator>,
 {
-    let quiet = recording(settings, Record::EventsOnly);
-    let path = continuation(model, &model.start(0.0)?, &quiet)?;
-    let fold = path
-        .events_named(spec.landmark)
-        .next()
-        .ok_or_else(|| ModelError::Unsupported(model.missing_pulloff(false)))?;
-    let chart = fold.chart;
+    // The fold at the model's own parameter: its own solution where it has one on the chart
+    // the path starts on, else the landmark of a traced path.
+    let start = model.start(0.0)?;
+    let own = model
+        .fold_point(start.chart, spec.condition, &start.point)
+        .filter(|x| x.iter().all(|v| v.is_finite()));
+    let (chart, fold_x, mut stats) = match own {
+        Some(x) => (
+            start.chart,
+            x,
+            Stats {
+                residual_evaluations: 1,
+                ..Stats::default()
+            },
+        ),
+        None => {
+            let quiet = recording(settings, Record::EventsOnly);
+            let path = continuation(model, &start, &quiet)?;
+            let fold = path
+                .events_named(spec.landmark)
+                .next()
+                .ok_or_else(|| ModelError::Unsupported(model.missing_pulloff(false)))?;
+            (fold.chart, fold.x, path.stats)
+        }
+    };
     let p0 = lens.get(model);
     let curve = FoldCurve::new(model, lens, chart, spec.condition, 1.0, spec.ends.clone());
     let (lo, hi) = (lo.min(p0), hi.max(p0));
-    let start_point: SVector<f64, N1> = with_parameter(&fold.x, p0);
-    let mut stats = path.stats;
+    let start_point: SVector<f64, N1> = with_parameter(&fold_x, p0);
     let mut accepted: Vec<SVector<f64, N1>> = Vec::new();
     let mut events = Vec::new();
     for increasing in [false, true] {

@@ -481,7 +481,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         // events beyond it are not on this chart.
         let mut end: Option<Found<P::Chart, P::Indicator, N>> = None;
         for i in 0..self.list.len() {
-            let w = self.list[i];
+            let w = &self.list[i];
             if matches!(w.action, EventAction::Report) {
                 continue;
             }
@@ -490,7 +490,8 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
                 None => (*b, b_values[i]),
                 Some((_, h, _)) => (*h, self.value(chart, &w.kind, h)),
             };
-            if changes(&w, g0, g1) {
+            if changes(w, g0, g1) {
+                let w = *w;
                 let (at, status) = self.locate(&w, a, &limit, g0, g1)?;
                 end = Some((w, at, status));
             }
@@ -499,10 +500,10 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         // Allocates only on a step that holds a reported event.
         let mut found: Vec<Found<P::Chart, P::Indicator, N>> = Vec::new();
         for i in 0..self.list.len() {
-            let w = self.list[i];
-            if !matches!(w.action, EventAction::Report) {
+            if !matches!(self.list[i].action, EventAction::Report) {
                 continue;
             }
+            let w = self.list[i];
             let g0 = self.values[i];
             let g1 = if end.is_some() {
                 self.value(chart, &w.kind, &limit)

@@ -377,11 +377,16 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         event: &'static str,
         s: f64,
     ) -> Result<SVector<f64, N>, ContinuationError> {
-        let tau = null_vector(&c.jac, self.settings.rank_tolerance).ok_or_else(|| {
-            ContinuationError::NoTangent {
-                location: self.location(chart, &c.y, s),
-            }
-        })?;
+        // The problem's own direction where it gave one (checked against J), else the
+        // Jacobian's null vector.
+        let tau = match c.direction {
+            Some(d) => d,
+            None => null_vector(&c.jac, self.settings.rank_tolerance).ok_or_else(|| {
+                ContinuationError::NoTangent {
+                    location: self.location(chart, &c.y, s),
+                }
+            })?,
+        };
         let ambiguous = || ContinuationError::AmbiguousSwitch {
             event,
             location: self.location(chart, &c.y, s),

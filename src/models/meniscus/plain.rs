@@ -282,6 +282,34 @@ impl Problem<3, 4> for Meniscus {
         v.is_finite().then_some(v)
     }
 
+    /// In ln λ on the contact chart with the fold indicator: λ∂G/∂λ = (λf, (πλ/2)u², 0) (the
+    /// gap does not depend on λ) and, with s = dP/dΔ = 1.5A + (πλ/2)u f_A/(A f_u) and the
+    /// indicator s/(1.5√(A² + b²)), b = πλ/3: λ∂s/∂λ = s − 1.5A, λ∂√(A² + b²)/∂λ = b²/√(A² + b²).
+    fn parameter_partials(
+        &self,
+        chart: MeniscusChart,
+        parameter: &'static str,
+        condition: FoldCondition<Slope>,
+        x: &SVector<f64, 4>,
+    ) -> Option<(SVector<f64, 3>, f64)> {
+        if parameter != "ln_lambda"
+            || chart != MeniscusChart::Contact
+            || condition != FoldCondition::Indicator(Slope::Load)
+        {
+            return None;
+        }
+        let (a, u) = (x[RADIUS], x[WIDTH]);
+        let lambda = self.p.lambda;
+        let g = self.p.shape.contact_gap(a, u);
+        let k = 0.5 * PI * lambda;
+        let slope = 1.5 * a + k * u * g.d_a_over_a / g.d_u;
+        let b = PI * lambda / 3.0;
+        let r = (a * a + b * b).sqrt();
+        let d_phi = (slope - 1.5 * a) / (1.5 * r) - slope * b * b / (1.5 * r * r * r);
+        let d_g = vector![lambda * g.value, k * u * u, 0.0];
+        (d_phi.is_finite() && d_g.iter().all(|v| v.is_finite())).then_some((d_g, d_phi))
+    }
+
     fn indicator_gradient(
         &self,
         chart: MeniscusChart,
