@@ -249,12 +249,9 @@ impl<'a> SetWriter<'a> {
             Some(name) => {
                 self.buf.clear();
                 match (&record.result, study) {
-                    (Ok(RunData::Trace(run)), Study::Path { stiffness, .. }) => write_path_csv(
-                        &mut self.buf,
-                        &mut self.numbers,
-                        &run.points,
-                        stiffness,
-                    ),
+                    (Ok(RunData::Trace(run)), Study::Path { stiffness, .. }) => {
+                        write_path_csv(&mut self.buf, &mut self.numbers, &run.points, stiffness)
+                    }
                     _ => {
                         if let Some(t) = table(scene, record) {
                             t.render_into(&mut self.buf);

@@ -512,11 +512,9 @@ fn locus_study(
         let fits = match sweep {
             Sweep::YoungsModulus => bounded(&p(k), v, limits::YOUNGS_MODULUS, " Pa"),
             Sweep::Radius => bounded(&p(k), v, limits::RADIUS, " m"),
-            Sweep::Stiffness if !(v > 0.0 && v <= 1e12) => Err(invalid(
-                p(k),
-                num(v),
-                "a stiffness in N/m, 0 < k <= 1e12",
-            )),
+            Sweep::Stiffness if !(v > 0.0 && v <= 1e12) => {
+                Err(invalid(p(k), num(v), "a stiffness in N/m, 0 < k <= 1e12"))
+            }
             _ => Ok(v),
         };
         fits?;
