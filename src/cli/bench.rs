@@ -158,6 +158,8 @@ pub struct Report {
     pub baseline: Vec<(String, usize, f64, f64)>,
     /// Per case: the locus of 1,000 humidities against 1,000 pull-off runs, same tolerance.
     pub locus_vs_sweep: Vec<(String, f64, f64, f64, f64)>,
+    /// Fits to measured pull-offs.
+    pub fits: Vec<super::fit_bench::FitRow>,
 }
 
 fn conditions(rh: f64) -> Conditions {
@@ -435,6 +437,8 @@ pub fn run(quick: bool, mut progress: impl FnMut(&str)) -> Report {
             sweep_err,
         ));
     }
+    progress("fits to 20 pull-offs");
+    report.fits = super::fit_bench::run(if quick { 5 } else { 15 });
     report
 }
 
@@ -525,6 +529,9 @@ pub fn targets(report: &Report) -> String {
             r.seconds / LOCUS_TARGET
         ));
     }
+    if let Some(line) = super::fit_bench::target(&report.fits) {
+        md.push_str(&line);
+    }
     md
 }
 
@@ -559,6 +566,7 @@ pub fn markdown(report: &Report, header: &str) -> String {
             ss / ls
         ));
     }
+    md.push_str(&super::fit_bench::markdown(&report.fits));
     md
 }
 
@@ -588,6 +596,16 @@ pub fn table(report: &Report) -> Table {
                 (
                     format!("meniscus/{case}/grid {n}"),
                     vec![None, Some(*s), e.is_finite().then_some(*e)],
+                )
+            }))
+            .chain(report.fits.iter().map(|f| {
+                (
+                    format!("{}/fit {} points", f.case.replace(',', ";"), f.points),
+                    vec![
+                        None,
+                        Some(f.seconds),
+                        f.error.is_finite().then_some(f.error),
+                    ],
                 )
             }))
             .collect(),

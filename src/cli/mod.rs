@@ -2,5 +2,6 @@
 //! it (and the tests) measure against.
 
 pub mod bench;
+pub mod fit_bench;
 pub mod reference;
 pub mod synth;

@@ -1,0 +1,210 @@
+//! The fit's part of `pulloff bench`: the median time of fitting the meniscus model to 20
+//! pull-off forces under fixed load (20 humidities from 5 % to 95 %, R = 50 nm, E = 1 GPa,
+//! θ = 20°), for one parameter (θ from 40°) and two (θ from 40° and R from 80 nm), on noise-free
+//! data and on data with 2 % seeded Gaussian noise. Noise-free data come from the independent
+//! Brent reference (src/cli/reference.rs), so the error column measures the whole fit, forward
+//! model included; the noisy rows report how far the estimate lies from the truth in standard
+//! errors.
+
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+use pulloff::continuation::Settings;
+use pulloff::models::fit::{fit, Bounds, DataPoint, FitParameter, FitSpec, Noise, Observable};
+use pulloff::models::meniscus::{Meniscus, MeniscusModel};
+use pulloff::models::{Conditions, Liquid, ModelRef, Sweep};
+
+use super::bench::median_seconds;
+use super::reference;
+
+/// One fit measured.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FitRow {
+    /// What was fitted to what.
+    pub case: String,
+    /// Data points.
+    pub points: usize,
+    /// Median seconds per fit (model set-up, every evaluation and the standard errors).
+    pub seconds: f64,
+    /// Model evaluations of the fit.
+    pub evaluations: usize,
+    /// Noise-free rows: the largest relative error of the fitted parameters against the truth;
+    /// noisy rows: the largest |estimate − truth| / standard error.
+    pub error: f64,
+    /// Whether `error` is in standard errors (noisy data) rather than relative.
+    pub in_standard_errors: bool,
+}
+
+/// The target of issue 12: a one-parameter fit to 20 points within 5 ms.
+pub const ONE_PARAMETER_TARGET: f64 = 5e-3;
+
+const POINTS: usize = 20;
+const THETA: f64 = 20.0;
+const RADIUS: f64 = 50e-9;
+
+fn truth() -> Conditions {
+    Conditions {
+        liquid: Liquid {
+            contact_angle_deg: THETA,
+            ..Liquid::water()
+        },
+        ..Conditions::paper_sphere(0.5)
+    }
+}
+
+/// The fixed-load pull-off (N) at `rh` for the truth, by the reference: λ and πwR written out
+/// from the symbol table, the fold by a Brent solve of dP/dA = 0.
+fn reference_force(rh: f64) -> Option<f64> {
+    let (nu, vm, kt, gamma, e) = (0.3, 3.0e-29, 1.380_649e-23 * 300.0, 0.072, 1e9);
+    let k = 4.0 * e / (3.0 * (1.0 - nu * nu));
+    let p_star = kt * (1.0 / rh).ln() / vm;
+    let w = 2.0 * gamma * THETA.to_radians().cos();
+    let lambda = 2.0 * p_star * (RADIUS / (PI * w * k * k)).cbrt();
+    let m = Meniscus::with_lambda(lambda).ok()?;
+    let (_, p) = reference::meniscus_fold(&m, 4.0 + 2.0 * lambda).ok()?;
+    Some(p * PI * w * RADIUS)
+}
+
+fn humidities() -> Vec<f64> {
+    (0..POINTS)
+        .map(|i| 0.05 + 0.9 * i as f64 / (POINTS - 1) as f64)
+        .collect()
+}
+
+/// Noise-free data, or with relative noise `noise` (σ recorded) from seed 1.
+fn data(noise: f64) -> Option<Vec<DataPoint>> {
+    let mut rng = Noise::new(1);
+    humidities()
+        .into_iter()
+        .map(|rh| {
+            let f = reference_force(rh)?;
+            let sigma = (noise > 0.0).then(|| noise * f.abs());
+            Some(DataPoint {
+                sweep: Sweep::RelativeHumidity,
+                at: rh,
+                value: f + sigma.map_or(0.0, |s| s * rng.normal()),
+                sigma,
+            })
+        })
+        .collect()
+}
+
+/// Runs the fit rows; `batches` timing batches each.
+pub fn run(batches: usize) -> Vec<FitRow> {
+    let model: ModelRef = Arc::new(MeniscusModel::default());
+    let settings = Settings::default();
+    let theta = (
+        FitParameter::ContactAngle,
+        Bounds {
+            initial: 40.0,
+            min: 0.0,
+            max: 89.0,
+        },
+    );
+    let radius = (
+        FitParameter::Radius,
+        Bounds {
+            initial: 80e-9,
+            min: 1e-9,
+            max: 1e-6,
+        },
+    );
+    let cases = [
+        ("theta, noise-free", vec![theta], 0.0),
+        ("theta, 2 % noise", vec![theta], 0.02),
+        ("theta and R, noise-free", vec![theta, radius], 0.0),
+        ("theta and R, 2 % noise", vec![theta, radius], 0.02),
+    ];
+    let base = truth();
+    let mut rows = Vec::new();
+    for (name, parameters, noise) in cases {
+        let Some(data) = data(noise) else {
+            continue;
+        };
+        let spec = FitSpec {
+            observable: Observable::FixedLoad,
+            data,
+            parameters,
+        };
+        let Ok(result) = fit(&model, &base, &spec, &settings) else {
+            continue;
+        };
+        let truth_of = |p: FitParameter| match p {
+            FitParameter::Radius => RADIUS,
+            _ => THETA,
+        };
+        let error = result
+            .parameters
+            .iter()
+            .map(|f| {
+                let t = truth_of(f.parameter);
+                if noise > 0.0 {
+                    (f.value - t).abs() / f.standard_error
+                } else {
+                    (f.value - t).abs() / t
+                }
+            })
+            .fold(0.0, f64::max);
+        let seconds = median_seconds(
+            || {
+                std::hint::black_box(fit(&model, &base, &spec, &settings).ok());
+            },
+            batches,
+        );
+        rows.push(FitRow {
+            case: format!("meniscus, fixed load: {name}"),
+            points: spec.data.len(),
+            seconds,
+            evaluations: result.evaluations,
+            error,
+            in_standard_errors: noise > 0.0,
+        });
+    }
+    rows
+}
+
+/// The rows as a Markdown table.
+pub fn markdown(rows: &[FitRow]) -> String {
+    let mut md = String::from(
+        "\nFits to measured pull-offs (data from the Brent reference; the noisy rows' error is |estimate - truth| in standard errors):\n\n| case | points | median (ms) | evaluations | error |\n|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let error = if r.in_standard_errors {
+            format!("{:.2} SE", r.error)
+        } else {
+            format!("{:.1e}", r.error)
+        };
+        md.push_str(&format!(
+            "| {} | {} | {:.3} | {} | {error} |\n",
+            r.case,
+            r.points,
+            r.seconds * 1e3,
+            r.evaluations
+        ));
+    }
+    md
+}
+
+/// The target line: the slowest one-parameter fit against 5 ms.
+pub fn target(rows: &[FitRow]) -> Option<String> {
+    let worst = rows
+        .iter()
+        .filter(|r| r.case.contains(": theta,"))
+        .max_by(|a, b| a.seconds.total_cmp(&b.seconds))?;
+    let verdict = if worst.seconds <= ONE_PARAMETER_TARGET {
+        "met"
+    } else {
+        "missed"
+    };
+    Some(format!(
+        "| one-parameter fit to 20 points: <= 5 ms | {} | {:.3} ms | {} | {verdict} ({:.2}x the target) |\n",
+        worst.case,
+        worst.seconds * 1e3,
+        if worst.in_standard_errors {
+            format!("{:.2} SE", worst.error)
+        } else {
+            format!("{:.1e}", worst.error)
+        },
+        worst.seconds / ONE_PARAMETER_TARGET
+    ))
+}
