@@ -389,3 +389,85 @@ fn an_engine_failure_says_where_on_the_path() {
     assert!(!text.contains("NaN") && !text.contains("null,\n      \"contact_radius\""));
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// The pull-off table carries each spring's jump beside results.json's record of it, cell for
+/// cell; the humidities of a linear range are the decimals meant (0.15, not 0.15000000000000002).
+#[test]
+fn the_pulloff_table_holds_each_springs_jump_and_tidy_humidities() {
+    let dir = scratch("spring-table");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("springs.json");
+    std::fs::write(
+        &scene,
+        r#"{"name": "springs", "sphere": {"radius": 5e-8, "youngs_modulus": 1e9, "poisson_ratio": 0.3},
+  "relative_humidity": {"from": 0.05, "to": 0.65, "points": 13}, "model": {"kind": "meniscus"},
+  "studies": [{"kind": "pulloff", "stiffness": [1, 100, 1000]}]}"#,
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let o = pulloff(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let results = std::fs::read_to_string(out.join("results.json")).unwrap();
+    let results: Value = serde_json::from_str(&results).unwrap();
+    let table = std::fs::read_to_string(out.join(results["tables"][0].as_str().unwrap())).unwrap();
+    let mut lines = table.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let column = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("no column {name} in {header:?}"))
+    };
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let runs = results["runs"].as_array().unwrap();
+    assert_eq!(rows.len(), 13);
+    // Written as typed: 0.05 + 0.05 i, the shortest decimal of each.
+    let meant = [
+        "0.05", "0.1", "0.15", "0.2", "0.25", "0.3", "0.35", "0.4", "0.45", "0.5", "0.55", "0.6",
+        "0.65",
+    ];
+    let mut at_seen = Vec::new();
+    for ((row, run), rh) in rows.iter().zip(runs).zip(meant) {
+        assert_eq!(row[column("relative_humidity")], rh);
+        assert_eq!(run["relative_humidity"].to_string(), rh);
+        for spring in run["pulloff"]["spring"].as_array().unwrap() {
+            let k = match num(&spring["stiffness"]) {
+                k if k == 1.0 => "k1",
+                k if k == 100.0 => "k100",
+                _ => "k1000",
+            };
+            let cell = |q: &str| row[column(&format!("{k}_{q}"))];
+            let same = |q: &str, v: &Value| {
+                let c: f64 = cell(q).parse().unwrap();
+                assert_eq!(c.to_bits(), num(v).to_bits(), "{k}_{q} at RH {rh}");
+            };
+            same("jump_force_N", &spring["force"]);
+            same("jump_approach_m", &spring["approach"]);
+            same("piezo_m", &spring["piezo"]);
+            same("force_drop_N", &spring["force_drop"]);
+            same("jump_distance_m", &spring["jump_distance"]);
+            same("energy_dissipated_J", &spring["energy_dissipated"]);
+            same("min_force_N", &spring["min_force"]);
+            assert_eq!(cell("at"), spring["at"].as_str().unwrap());
+            at_seen.push((rh, k, cell("at").to_string()));
+        }
+    }
+    // At RH = 5 % (docs/physics.md, "Loading through a spring"): k = 1 N/m jumps inside C-D,
+    // 100 N/m at the corner D (65 to 130 N/m), 1000 N/m follows the bridge to H.
+    let at_5 = |k: &str| {
+        at_seen
+            .iter()
+            .find(|(rh, kk, _)| *rh == "0.05" && *kk == k)
+            .map(|t| t.2.as_str())
+    };
+    assert_eq!(
+        (at_5("k1"), at_5("k100"), at_5("k1000")),
+        (Some("C-D"), Some("D"), Some("H"))
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -159,13 +159,17 @@ impl<'a> SetWriter<'a> {
         let mut tables = Vec::with_capacity(scene.studies.len());
         for (i, study) in scene.studies.iter().enumerate() {
             tables.push(match study {
-                Study::Pulloff { .. } => {
+                Study::Pulloff { stiffness, .. } => {
                     let name = names.unique(&pulloff_table_base(scene, i));
                     let mut file = staging.create(&name)?;
                     let mut line = Vec::new();
+                    let spring_columns = spring_columns(stiffness);
                     header(
                         &mut line,
-                        ["model", "status"].into_iter().chain(PULLOFF_COLUMNS),
+                        ["model", "status"]
+                            .into_iter()
+                            .chain(PULLOFF_COLUMNS)
+                            .chain(spring_columns.iter().map(String::as_str)),
                     );
                     file.write_all(&line).map_err(io(staging, &name))?;
                     Some((name, file))
@@ -316,6 +320,7 @@ impl<'a> SetWriter<'a> {
                 &self.landmarks[record.model].0,
                 record,
                 warning_count,
+                study_springs(self.scene.studies.get(index)),
             );
             file.write_all(&self.buf).map_err(io(self.staging, name))?;
         }
@@ -482,6 +487,7 @@ fn pulloff_row(
     model: &str,
     record: &RunRecord,
     warnings: usize,
+    springs_asked: usize,
 ) {
     out.extend_from_slice(model.as_bytes());
     let run = record.trace();
@@ -500,7 +506,54 @@ fn pulloff_row(
         numbers.cell(out, s.map(|s| s.contact_radius));
         numbers.cell(out, s.map(|s| s.approach));
     }
-    let _ = writeln!(out, ",{warnings}");
+    let _ = write!(out, ",{warnings}");
+    let springs = run.map_or(&[][..], |r| &r.springs[..]);
+    for i in 0..springs_asked {
+        let k = springs.get(i);
+        numbers.cell(out, k.and_then(|k| k.jump.map(|s| s.force)));
+        numbers.cell(out, k.and_then(|k| k.jump.map(|s| s.approach)));
+        numbers.cell(out, k.and_then(|k| k.piezo));
+        out.push(b',');
+        if let Some(at) = k.and_then(|k| k.at.as_deref()) {
+            out.extend_from_slice(at.as_bytes());
+        }
+        numbers.cell(out, k.and_then(|k| k.force_drop));
+        numbers.cell(out, k.and_then(|k| k.jump_distance));
+        numbers.cell(out, k.and_then(|k| k.energy_dissipated));
+        numbers.cell(out, k.and_then(|k| k.min_force));
+    }
+    out.push(b'\n');
+}
+
+/// The spring columns of a pull-off table, per stiffness k: the jump (force, approach, piezo
+/// position, where it lies), the force drop, how far the sphere jumps, the energy dissipated and
+/// the most tensile force on the part of the path stable under that spring.
+fn spring_columns(stiffness: &[f64]) -> Vec<String> {
+    let quantities = [
+        "jump_force_N",
+        "jump_approach_m",
+        "piezo_m",
+        "at",
+        "force_drop_N",
+        "jump_distance_m",
+        "energy_dissipated_J",
+        "min_force_N",
+    ];
+    stiffness
+        .iter()
+        .flat_map(|&k| {
+            let k = super::names::short_number(k);
+            quantities.iter().map(move |q| format!("k{k}_{q}"))
+        })
+        .collect()
+}
+
+/// How many springs a study asked for (a failed run still fills their cells).
+fn study_springs(study: Option<&Study>) -> usize {
+    match study {
+        Some(Study::Pulloff { stiffness, .. }) => stiffness.len(),
+        _ => 0,
+    }
 }
 
 /// JSON text of a value that cannot fail to serialise (strings and lists of them).

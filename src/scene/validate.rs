@@ -132,14 +132,24 @@ fn spaced(from: f64, to: f64, points: usize, log: bool) -> Vec<f64> {
                 return to;
             }
             let f = i as f64 / (points - 1) as f64;
-            if log {
+            tidy(if log {
                 (from.ln() + f * (to.ln() - from.ln())).exp()
             } else {
                 from + f * (to - from)
-            }
+            })
             .clamp(from, to)
         })
         .collect()
+}
+
+/// The shortest decimal within 4 ulp of `v` (0.15 for 0.1 + 0.05 = 0.15000000000000002), so
+/// that file names, tables and summaries show the value a user meant; `v` itself when no
+/// decimal of up to 15 digits is that close (log spacing's irrational steps).
+fn tidy(v: f64) -> f64 {
+    (1..=15)
+        .filter_map(|digits| format!("{v:.*e}", digits - 1).parse::<f64>().ok())
+        .find(|r| (r - v).abs() <= 4.0 * f64::EPSILON * v.abs())
+        .unwrap_or(v)
 }
 
 /// The first value of `values` (ascending from a range) that is not above the one before.
