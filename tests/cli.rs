@@ -436,10 +436,13 @@ fn the_pulloff_table_holds_each_springs_jump_and_tidy_humidities() {
         assert_eq!(row[column("relative_humidity")], rh);
         assert_eq!(run["relative_humidity"].to_string(), rh);
         for spring in run["pulloff"]["spring"].as_array().unwrap() {
-            let k = match num(&spring["stiffness"]) {
-                k if k == 1.0 => "k1",
-                k if k == 100.0 => "k100",
-                _ => "k1000",
+            let k = num(&spring["stiffness"]);
+            let k = if k == 1.0 {
+                "k1"
+            } else if k == 100.0 {
+                "k100"
+            } else {
+                "k1000"
             };
             let cell = |q: &str| row[column(&format!("{k}_{q}"))];
             let same = |q: &str, v: &Value| {
