@@ -34,7 +34,7 @@ measure() { # study points -> "total engine"
   local pattern
   case $1 in
     pulloff) pattern='Meniscus::from_params|Meniscus::direct_landmarks' ;;
-    path) pattern='Meniscus::from_params|models/path.rs:pulloff::models::path::trace' ;;
+    path) pattern='Meniscus::from_params|models/path.rs:pulloff::models::path::trace_branch' ;;
   esac
   engine=$(callgrind_annotate --inclusive=yes --threshold=100 "$out" 2>/dev/null |
     grep -v "'" | grep -E "^ *[0-9,]+ .*($pattern) \[" |

@@ -142,13 +142,18 @@ fn spaced(from: f64, to: f64, points: usize, log: bool) -> Vec<f64> {
         .collect()
 }
 
-/// The shortest decimal within 4 ulp of `v` (0.15 for 0.1 + 0.05 = 0.15000000000000002), so
-/// that file names, tables and summaries show the value a user meant; `v` itself when no
-/// decimal of up to 15 digits is that close (log spacing's irrational steps).
+/// `v` rounded to 15 significant digits when that lies within 4 ulp of it (0.15 for
+/// 0.1 + 0.05 = 0.15000000000000002), so that file names, tables and summaries show the decimal
+/// a user meant; `v` itself otherwise (log spacing's irrational steps).
 fn tidy(v: f64) -> f64 {
-    (1..=15)
-        .filter_map(|digits| format!("{v:.*e}", digits - 1).parse::<f64>().ok())
-        .find(|r| (r - v).abs() <= 4.0 * f64::EPSILON * v.abs())
+    let mut digits = [0u8; 32];
+    let mut cursor = std::io::Cursor::new(&mut digits[..]);
+    let _ = std::io::Write::write_fmt(&mut cursor, format_args!("{v:.14e}"));
+    let len = cursor.position() as usize;
+    std::str::from_utf8(&digits[..len])
+        .ok()
+        .and_then(|t| t.parse::<f64>().ok())
+        .filter(|r| (r - v).abs() <= 4.0 * f64::EPSILON * v.abs())
         .unwrap_or(v)
 }
 
