@@ -6,7 +6,9 @@
 //! AGM to 1e-67 and against the integrands by differentiation; 3,000 random (φ, m) with
 //! φ ∈ (0, π/2), m ∈ (0, 1) down to 1 − m = 1e-12, and 3,000 arguments as `dugdale_gap` forms
 //! them; errors relative, in ε = 2.2e-16):
-//! - `ellip` needs Rust 1.88 (through its dependency num-lazy-proc 0.3); pulloff supports 1.82.
+//! - `ellip` needed Rust 1.88 (through its dependency num-lazy-proc 0.3) when pulloff supported
+//!   1.82; since nalgebra 0.35 raised pulloff's own minimum to 1.89 that reason is gone, and the
+//!   accuracy below decides.
 //! - `ellip`'s E(φ|m) is off by up to 1.9e7 ε near m → 1, φ → π/2 (4e6 times what the
 //!   conditioning explains): E(1.5707 | 1 − 1e-9) comes out 1.000000000199, above 1 (exact
 //!   0.99999999982447; this code: 25 ε). And `dugdale_gap`'s differences E(m) − E(φ|m) and
