@@ -209,7 +209,20 @@ fn bad_data_are_refused_naming_the_row() {
         "nan",
         &format!("{ok}0.6,NaN,1e-9\n"),
         THETA,
-        &["line 4 column value", "NaN", "finite force < 0"],
+        &["line 4 column value", "NaN", "-1e4 <= F < 0"],
+    );
+    // A force no sphere within the input limits exerts, a sigma below double precision.
+    refused(
+        "huge",
+        &format!("{ok}0.6,-5e300,1e-9\n"),
+        THETA,
+        &["line 4 column value = -5e300", "-1e4 <= F < 0"],
+    );
+    refused(
+        "precise",
+        &format!("{ok}0.6,-5e-8,1e-30\n"),
+        THETA,
+        &["line 4 column sigma = 1e-30", ">= 5e-23 (1e-15 x |value|)"],
     );
     refused(
         "inf",
@@ -259,7 +272,10 @@ fn bad_data_are_refused_naming_the_row() {
         "unknown",
         "humidity,force\n0.2,-5e-8\n",
         THETA,
-        &["column humidity", "relative_humidity, youngs_modulus"],
+        &[
+            "line 1 (the header) column 1 = \"humidity\"",
+            "relative_humidity, youngs_modulus",
+        ],
     );
     refused(
         "twice",
@@ -383,6 +399,6 @@ fn bad_observables_are_refused() {
         r#""fixed_grips""#,
         ok,
         THETA,
-        &["column force", "distance (or value)"],
+        &["column 2 = \"force\"", "distance (or value)"],
     );
 }

@@ -180,7 +180,7 @@ fn sweep_value(at: &str, sweep: Sweep, v: f64) -> Result<f64, SceneError> {
     } else {
         Err(invalid(
             at,
-            v,
+            num(v),
             match sweep {
                 Sweep::RelativeHumidity => "a relative humidity, 0 < RH < 1",
                 Sweep::ContactAngle => "an angle in degrees, 0 <= θ < 90",
@@ -193,30 +193,55 @@ fn sweep_value(at: &str, sweep: Sweep, v: f64) -> Result<f64, SceneError> {
 /// The measured value, checked against the observable's sign convention.
 fn measured(at: &str, observable: Observable, v: f64) -> Result<f64, SceneError> {
     if observable.is_force() {
-        if !(v.is_finite() && v < 0.0) {
+        if !(-MAX_FORCE..0.0).contains(&v) {
             return Err(invalid(
                 at,
-                v,
-                "a finite force < 0 (N): pull-off forces are tensile, and tension is negative \
-                 here (give −|F| if the data list magnitudes)",
+                num(v),
+                format!(
+                    "a force -{MAX_FORCE:e} <= F < 0 (N): pull-off forces are tensile, and \
+                     tension is negative here (give −|F| if the data list magnitudes); no \
+                     sphere within the input limits pulls harder"
+                ),
             ));
         }
-    } else if !(v.is_finite() && v > 0.0) {
-        return Err(invalid(at, v, "a finite distance > 0 (m)"));
+    } else if !(v.is_finite() && v > 0.0 && v <= MAX_DISTANCE) {
+        return Err(invalid(
+            at,
+            num(v),
+            format!("a distance 0 < d <= {MAX_DISTANCE:e} m"),
+        ));
     }
     Ok(v)
 }
 
-fn sigma(at: &str, v: f64) -> Result<f64, SceneError> {
-    if v.is_finite() && v > 0.0 {
+/// The largest tension a sphere within the input limits can exert: 100 × 4πRγ at R = 1 m,
+/// γ = 3 N/m is 3.8e3 N.
+const MAX_FORCE: f64 = 1e4;
+/// Distances beyond the largest radius allowed are not a sphere's.
+const MAX_DISTANCE: f64 = 1.0;
+/// No measurement is known to better than double precision: σ below this fraction of its value
+/// would only make χ² overflow.
+const MIN_RELATIVE_SIGMA: f64 = 1e-15;
+
+fn sigma(at: &str, v: f64, value: f64) -> Result<f64, SceneError> {
+    if v.is_finite() && v >= MIN_RELATIVE_SIGMA * value.abs() && v > 0.0 {
         Ok(v)
     } else {
         Err(invalid(
             at,
-            v,
-            "a finite standard deviation > 0 (same units as value)",
+            num(v),
+            format!(
+                "a finite standard deviation >= {:?} ({MIN_RELATIVE_SIGMA:e} x |value|) and > 0, \
+                 in the units of the value",
+                MIN_RELATIVE_SIGMA * value.abs()
+            ),
         ))
     }
+}
+
+/// A number as Rust's shortest round-trip form (1e-9, not 0.000000001).
+fn num(v: f64) -> String {
+    format!("{v:?}")
 }
 
 fn observable(path: &str, o: &ObservableFile) -> Result<Observable, SceneError> {
@@ -228,7 +253,7 @@ fn observable(path: &str, o: &ObservableFile) -> Result<Observable, SceneError> 
             if !(k.is_finite() && k > 0.0 && k <= 1e12) {
                 return Err(invalid(
                     format!("{path}.stiffness"),
-                    k,
+                    num(k),
                     "a stiffness in N/m, 0 < k <= 1e12",
                 ));
             }
@@ -275,7 +300,7 @@ fn row(
                 if value.is_some() {
                     return Err(invalid(
                         at(name),
-                        v,
+                        num(v),
                         format!("one measured value per row ({value_name} or value)"),
                     ));
                 }
@@ -287,11 +312,17 @@ fn row(
                 Some(_) => {
                     return Err(invalid(
                         at(name),
-                        v,
+                        num(v),
                         "one variable per data set (a second one is given)",
                     ))
                 }
-                None => return Err(invalid(at(name), v, format!("a column among {allowed}"))),
+                None => {
+                    return Err(invalid(
+                        at(name),
+                        num(v),
+                        format!("a column among {allowed}"),
+                    ))
+                }
             },
         }
     }
@@ -306,7 +337,7 @@ fn row(
         Some(prev) if *prev != s => {
             return Err(invalid(
                 at(s.name()),
-                x,
+                num(x),
                 format!(
                     "the same variable on every row ({} on the first)",
                     prev.name()
@@ -326,7 +357,7 @@ fn row(
         (Some(true), None) | (Some(false), Some(_)) => {
             return Err(invalid(
                 at("sigma"),
-                sd.map_or("missing".to_string(), |s| s.to_string()),
+                sd.map_or("missing".to_string(), num),
                 format!("sigma on every row or on none ({})", first()),
             ))
         }
@@ -336,7 +367,7 @@ fn row(
         sweep: s,
         at: sweep_value(&at(s.name()), s, x)?,
         value: measured(&at(value_column), observable, v)?,
-        sigma: sd.map(|v| sigma(&at("sigma"), v)).transpose()?,
+        sigma: sd.map(|sd| sigma(&at("sigma"), sd, v)).transpose()?,
     })
 }
 
@@ -362,12 +393,28 @@ pub fn read_csv(
         .split(',')
         .map(|c| c.trim().trim_matches('"').to_string())
         .collect();
+    let value_name = if observable.is_force() {
+        "force"
+    } else {
+        "distance"
+    };
     for (j, c) in columns.iter().enumerate() {
         if columns[..j].contains(c) {
             return Err(invalid(
                 format!("{file} line {header_line}"),
                 c,
                 "each column once",
+            ));
+        }
+        let known = c == "value" || c == value_name || c == "sigma" || sweep_named(c).is_some();
+        if !known {
+            return Err(invalid(
+                format!("{file} line {header_line} (the header) column {}", j + 1),
+                format!("{c:?}"),
+                format!(
+                    "a column name among relative_humidity, youngs_modulus, radius, \
+                     contact_angle_deg, {value_name} (or value) and sigma"
+                ),
             ));
         }
     }
@@ -543,7 +590,7 @@ pub fn fit_study(
             } else {
                 Err(invalid(
                     at(field),
-                    v,
+                    num(v),
                     if angle {
                         "an angle in degrees, 0 <= θ < 90"
                     } else {
@@ -560,8 +607,8 @@ pub fn fit_study(
         if !(min < max) {
             return Err(invalid(
                 at(".max"),
-                max,
-                format!("a bound above min = {min}"),
+                num(max),
+                format!("a bound above min = {min:?}"),
             ));
         }
         // A start taken from the scene (not given) that sits on a bound, such as θ = 0, moves
