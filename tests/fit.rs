@@ -478,3 +478,47 @@ fn spring_jump_forces_give_back_the_angle() {
     );
     assert!(rel(theta, 20.0) < 1e-6, "{theta}");
 }
+
+/// The fitted curve comes from the pull-off locus (the fold continued in RH): it holds every
+/// requested humidity, with the value a separate pull-off run gives there, and the points where
+/// the continuation landed in between, in order.
+#[test]
+fn the_fitted_curve_follows_the_locus_and_matches_single_runs() {
+    use pulloff::models::fit::curve;
+    let model = meniscus();
+    let settings = Settings::default();
+    let xs: Vec<f64> = (0..30).map(|i| 0.05 + 0.03 * i as f64).collect();
+    let values = [
+        (FitParameter::ContactAngle, 25.0),
+        (FitParameter::Radius, 60e-9),
+    ];
+    for observable in [Observable::FixedLoad, Observable::FixedGrips] {
+        let c = curve(
+            &model,
+            &base(),
+            observable,
+            Sweep::RelativeHumidity,
+            &xs,
+            &values,
+            &settings,
+        )
+        .unwrap();
+        let points: Vec<(Sweep, f64)> = xs.iter().map(|&x| (Sweep::RelativeHumidity, x)).collect();
+        let single = predict(&model, &base(), observable, &points, &values, &settings).unwrap();
+        let mut worst: f64 = 0.0;
+        for (&x, &y) in xs.iter().zip(&single) {
+            let on = c
+                .iter()
+                .find(|p| p.0 == x)
+                .unwrap_or_else(|| panic!("{x} missing"));
+            worst = worst.max(rel(on.1, y));
+        }
+        eprintln!(
+            "{observable:?}: {} curve points for {} requested, worst {worst:e}",
+            c.len(),
+            xs.len()
+        );
+        assert!(worst < 1e-14, "{observable:?}: {worst:e}");
+        assert!(c.windows(2).all(|w| w[0].0 < w[1].0));
+    }
+}

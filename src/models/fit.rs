@@ -990,6 +990,51 @@ pub fn predict(
         .collect()
 }
 
+/// The fitted curve of `observable` against `sweep` at `xs` (ascending), parameters `values`:
+/// for the fixed-load and fixed-grips pull-offs the model's pull-off locus (its folds continued
+/// in the sweep where the model can, so the curve also holds the points where the continuation
+/// landed, and follows the fold exactly between the requested values), else one evaluation per
+/// value. Points where the model has no value are left out.
+pub fn curve(
+    model: &ModelRef,
+    base: &Conditions,
+    observable: Observable,
+    sweep: Sweep,
+    xs: &[f64],
+    values: &[(FitParameter, f64)],
+    settings: &Settings,
+) -> Result<Vec<(f64, f64)>, FitError> {
+    let mut c = *base;
+    let mut m = model.clone();
+    for &(p, v) in values {
+        p.apply(&mut c, &mut m, v)?;
+    }
+    let settings = recording(settings, Record::EventsOnly);
+    let at_fold = |e: &super::LocusEntry| match observable {
+        Observable::FixedLoad => e.pulloffs.fixed_load.map(|s| s.force),
+        _ => e.pulloffs.fixed_grips.map(|s| -s.approach),
+    };
+    let from_locus = matches!(observable, Observable::FixedLoad | Observable::FixedGrips)
+        && sweep != Sweep::Stiffness;
+    if from_locus {
+        if let Ok(locus) = m.locus(&c, sweep, xs, &settings) {
+            return Ok(locus
+                .entries
+                .iter()
+                .filter_map(|e| at_fold(e).map(|y| (e.value, y)))
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .collect());
+        }
+    }
+    Ok(xs
+        .iter()
+        .filter_map(|&x| {
+            let y = value_of(&m, &sweep.conditions(&c, x), observable, &settings).ok()?;
+            y.is_finite().then_some((x, y))
+        })
+        .collect())
+}
+
 /// The derivatives ∂f/∂β of `observable` at one point, by the fold system where the model gives
 /// it (`None` elsewhere): for tests and diagnostics.
 pub fn gradient(

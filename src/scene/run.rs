@@ -528,18 +528,14 @@ fn fitted_curve(
         .iter()
         .map(|p| (p.parameter, p.value))
         .collect();
-    xs.into_iter()
-        .filter_map(|x| {
-            let y = fit::predict(
-                model,
-                &scene.conditions,
-                study.observable,
-                &[(study.sweep, x)],
-                &values,
-                settings,
-            )
-            .ok()?[0];
-            y.is_finite().then_some((x, y))
-        })
-        .collect()
+    fit::curve(
+        model,
+        &scene.conditions,
+        study.observable,
+        study.sweep,
+        &xs,
+        &values,
+        settings,
+    )
+    .unwrap_or_default()
 }
