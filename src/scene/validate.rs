@@ -547,6 +547,126 @@ fn path_settings(c: &Option<ContinuationFile>) -> Result<Settings, SceneError> {
     Ok(s)
 }
 
+/// The sphere, liquid and temperature of a scene with their defaults, each value checked (its
+/// sign and kind; the physical ranges are [`physical`]'s), and whether the liquid is the default
+/// water.
+fn sphere_and_liquid(
+    sphere: &SphereFile,
+    liquid: &LiquidFile,
+    temperature: Option<f64>,
+) -> Result<(Sphere, Liquid, f64, bool), SceneError> {
+    let water = Liquid::water();
+    let checked = Sphere {
+        radius: positive("sphere.radius", sphere.radius)?,
+        youngs_modulus: positive("sphere.youngs_modulus", sphere.youngs_modulus)?,
+        poisson_ratio: {
+            let nu = sphere.poisson_ratio;
+            if nu > -1.0 && nu <= 0.5 {
+                nu
+            } else {
+                return Err(invalid(
+                    "sphere.poisson_ratio",
+                    num(nu),
+                    "-1 < poisson_ratio <= 0.5",
+                ));
+            }
+        },
+    };
+    let fluid = Liquid {
+        surface_tension: match liquid.surface_tension {
+            Some(v) => positive("liquid.surface_tension", v)?,
+            None => water.surface_tension,
+        },
+        molecular_volume: match liquid.molecular_volume {
+            Some(v) => positive("liquid.molecular_volume", v)?,
+            None => water.molecular_volume,
+        },
+        contact_angle_deg: match liquid.contact_angle_deg {
+            Some(v) if (0.0..90.0).contains(&v) => v,
+            Some(v) => {
+                return Err(invalid(
+                    "liquid.contact_angle_deg",
+                    num(v),
+                    "0 <= contact_angle_deg < 90",
+                ))
+            }
+            None => water.contact_angle_deg,
+        },
+    };
+    let is_water = liquid.surface_tension.is_none() && liquid.molecular_volume.is_none();
+    let temperature = match temperature {
+        Some(t) => positive("temperature", t)?,
+        None => ROOM_TEMPERATURE,
+    };
+    Ok((checked, fluid, temperature, is_water))
+}
+
+/// The derived quantities at humidity `rh` (the scene's `i`-th), an error named by the JSON path
+/// of that humidity.
+fn derived_at(
+    conditions: &Conditions,
+    rh: f64,
+    i: usize,
+) -> Result<crate::models::Derived, SceneError> {
+    let c = Conditions {
+        relative_humidity: rh,
+        ..*conditions
+    };
+    c.derive().map_err(|e| {
+        let path = if e.field == "relative_humidity" {
+            format!("relative_humidity[{i}]")
+        } else {
+            e.field.clone()
+        };
+        invalid(path, e.value, e.allowed)
+    })
+}
+
+/// One sphere, liquid, temperature and humidity checked as [`super::parse`] checks a scene that
+/// gives them (with `relative_humidity` one number), in the same order and with the same
+/// messages, against `models` (each model's own check, named `model` for the first and
+/// `compare[i]` for the others): for callers that have no scene text, such as bindings that
+/// take these inputs one set at a time. Returns the conditions and whether the liquid is the
+/// default water (neither `surface_tension` nor `molecular_volume` given).
+///
+/// ```
+/// use pulloff::scene::file::{LiquidFile, SphereFile};
+/// let sphere = SphereFile { radius: -1.0, youngs_modulus: 1e9, poisson_ratio: 0.3 };
+/// let e = pulloff::scene::check_conditions(&sphere, &LiquidFile::default(), None, 0.5, &[])
+///     .unwrap_err();
+/// assert_eq!(e.to_string(), "invalid scene: sphere.radius = -1.0: allowed a finite number > 0");
+/// ```
+pub fn check_conditions(
+    sphere: &SphereFile,
+    liquid: &LiquidFile,
+    temperature: Option<f64>,
+    relative_humidity: f64,
+    models: &[ModelRef],
+) -> Result<(Conditions, bool), SceneError> {
+    let (sphere, liquid, temperature, is_water) = sphere_and_liquid(sphere, liquid, temperature)?;
+    let conditions = Conditions {
+        sphere,
+        liquid,
+        temperature,
+        relative_humidity: humidity("relative_humidity", relative_humidity)?,
+    };
+    physical(&conditions)?;
+    derived_at(&conditions, relative_humidity, 0)?;
+    models_fit(models, &conditions, "")?;
+    Ok((conditions, is_water))
+}
+
+/// A scene's model object (`{"kind": …, options…}`) as validation reads it, its errors named
+/// from the JSON path `path` ("model", "compare[0]").
+pub fn parse_model(path: &str, value: &serde_json::Value) -> Result<ModelRef, SceneError> {
+    model(path, value)
+}
+
+/// One spring stiffness (N/m) checked as a study's `stiffness` is, named `path`.
+pub fn check_stiffness(path: &str, stiffness: f64) -> Result<f64, SceneError> {
+    stiffnesses(path, Some(&StiffnessFile::One(stiffness))).map(|k| k[0])
+}
+
 pub(super) fn validate(f: SceneFile, dir: Option<&std::path::Path>) -> Result<Scene, SceneError> {
     let name_ok = !f.name.is_empty()
         && f.name.len() <= MAX_NAME
@@ -571,49 +691,8 @@ pub(super) fn validate(f: SceneFile, dir: Option<&std::path::Path>) -> Result<Sc
     list_len("compare", f.compare.len(), MAX_ITEMS)?;
     list_len("studies", f.studies.len(), MAX_ITEMS)?;
     list_len("plots", f.plots.len(), MAX_ITEMS)?;
-    let water = Liquid::water();
-    let sphere = Sphere {
-        radius: positive("sphere.radius", f.sphere.radius)?,
-        youngs_modulus: positive("sphere.youngs_modulus", f.sphere.youngs_modulus)?,
-        poisson_ratio: {
-            let nu = f.sphere.poisson_ratio;
-            if nu > -1.0 && nu <= 0.5 {
-                nu
-            } else {
-                return Err(invalid(
-                    "sphere.poisson_ratio",
-                    num(nu),
-                    "-1 < poisson_ratio <= 0.5",
-                ));
-            }
-        },
-    };
-    let liquid = Liquid {
-        surface_tension: match f.liquid.surface_tension {
-            Some(v) => positive("liquid.surface_tension", v)?,
-            None => water.surface_tension,
-        },
-        molecular_volume: match f.liquid.molecular_volume {
-            Some(v) => positive("liquid.molecular_volume", v)?,
-            None => water.molecular_volume,
-        },
-        contact_angle_deg: match f.liquid.contact_angle_deg {
-            Some(v) if (0.0..90.0).contains(&v) => v,
-            Some(v) => {
-                return Err(invalid(
-                    "liquid.contact_angle_deg",
-                    num(v),
-                    "0 <= contact_angle_deg < 90",
-                ))
-            }
-            None => water.contact_angle_deg,
-        },
-    };
-    let is_water = f.liquid.surface_tension.is_none() && f.liquid.molecular_volume.is_none();
-    let temperature = match f.temperature {
-        Some(t) => positive("temperature", t)?,
-        None => ROOM_TEMPERATURE,
-    };
+    let (sphere, liquid, temperature, is_water) =
+        sphere_and_liquid(&f.sphere, &f.liquid, f.temperature)?;
     let humidities = humidities(&f.relative_humidity)?;
     let conditions = Conditions {
         sphere,
@@ -634,18 +713,7 @@ pub(super) fn validate(f: SceneFile, dir: Option<&std::path::Path>) -> Result<Sc
         }
     }
     for i in [driest, wettest] {
-        let c = Conditions {
-            relative_humidity: humidities[i],
-            ..conditions
-        };
-        c.derive().map_err(|e| {
-            let path = if e.field == "relative_humidity" {
-                format!("relative_humidity[{i}]")
-            } else {
-                e.field.clone()
-            };
-            invalid(path, e.value, e.allowed)
-        })?;
+        derived_at(&conditions, humidities[i], i)?;
     }
     let mut models = vec![model("model", &f.model)?];
     for (i, m) in f.compare.iter().enumerate() {
