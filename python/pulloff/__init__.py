@@ -72,7 +72,7 @@ def _model_json(model: Model, molecular_film: Film, geometry: Optional[str]) -> 
         if isinstance(molecular_film, Mapping):
             obj["molecular_film"] = dict(molecular_film)
         elif isinstance(molecular_film, (int, float)) and not isinstance(molecular_film, bool):
-            obj["molecular_film"] = {"thickness": float(molecular_film)}
+            obj["molecular_film"] = {"thickness": float(molecular_film), "mode": "validity"}
         else:
             raise TypeError(
                 "molecular_film: expected None, a thickness in m, or "
@@ -164,7 +164,8 @@ def pulloff(
         model: a model kind (``"meniscus"``, ``"jkr"``, ``"dmt"``, ``"bradley"``,
             ``"maugis_dugdale"``, ``"grobelny"``, ``"lennard_jones"``) or a scene model object
             with its options, e.g. ``{"kind": "lennard_jones", "equilibrium_separation": 3e-10}``.
-        molecular_film: the meniscus model's molecular water film: a thickness (m), or
+        molecular_film: the meniscus model's molecular water film: a thickness (m, as a validity
+            check: mode "validity"), or
             ``{"thickness": 8.4e-10, "mode": "validity" | "exclude"}``.
         geometry: ``"paraboloid"`` or ``"sphere"`` (meniscus, Bradley, Grobelny).
         stiffness: the spring (cantilever) the sphere is pulled through, N/m; broadcast with

@@ -20,8 +20,8 @@ use pyo3::types::{PyDict, PyList};
 use pulloff::continuation::{Record, Settings};
 use pulloff::models::path::recording;
 use pulloff::models::{
-    Conditions, Control, ModelError, ModelRef, PathRequest, Pulloffs, Run, SiState,
-    SpringPulloff, Sweep,
+    Conditions, Control, ModelError, ModelRef, PathRequest, Pulloffs, Run, SiState, SpringPulloff,
+    Sweep,
 };
 use pulloff::report::{OutputSet, SetWriter};
 use pulloff::scene::file::{LiquidFile, SphereFile};
@@ -172,7 +172,8 @@ impl StateColumns {
     fn push(&mut self, s: Option<&SiState>) {
         let nan = f64::NAN;
         self.force.push(s.map_or(nan, |s| s.force));
-        self.contact_radius.push(s.map_or(nan, |s| s.contact_radius));
+        self.contact_radius
+            .push(s.map_or(nan, |s| s.contact_radius));
         self.approach.push(s.map_or(nan, |s| s.approach));
         self.meniscus_radius
             .push(s.and_then(|s| s.meniscus_radius).unwrap_or(nan));
@@ -181,7 +182,10 @@ impl StateColumns {
     fn into_dict(self, py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
         let d = PyDict::new(py);
         d.set_item("force", PyArray1::from_vec(py, self.force))?;
-        d.set_item("contact_radius", PyArray1::from_vec(py, self.contact_radius))?;
+        d.set_item(
+            "contact_radius",
+            PyArray1::from_vec(py, self.contact_radius),
+        )?;
         d.set_item("approach", PyArray1::from_vec(py, self.approach))?;
         d.set_item(
             "meniscus_radius",
@@ -217,7 +221,8 @@ impl SpringColumns {
             .push(s.and_then(|s| s.jump_distance).unwrap_or(nan));
         self.energy_dissipated
             .push(s.and_then(|s| s.energy_dissipated).unwrap_or(nan));
-        self.min_force.push(s.and_then(|s| s.min_force).unwrap_or(nan));
+        self.min_force
+            .push(s.and_then(|s| s.min_force).unwrap_or(nan));
     }
 
     fn into_dict(self, py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
@@ -292,22 +297,23 @@ fn pulloff_many<'py>(
         temperature: cols[7][i],
     };
     // Every element checked before any runs: a bad value is reported at once.
-    let checked: Vec<(Conditions, bool)> = py.detach(|| {
-        let mut out = Vec::with_capacity(n);
-        for i in 0..n {
-            let c = inputs(i)
-                .check(&model)
-                .map_err(|e| Failure::Input(format!("{}{}", input_message(&e), at(&shape, i))))?;
-            if let Some(k) = &springs {
-                scene::check_stiffness("studies[0].stiffness", k[i]).map_err(|e| {
+    let checked: Vec<(Conditions, bool)> = py
+        .detach(|| {
+            let mut out = Vec::with_capacity(n);
+            for i in 0..n {
+                let c = inputs(i).check(&model).map_err(|e| {
                     Failure::Input(format!("{}{}", input_message(&e), at(&shape, i)))
                 })?;
+                if let Some(k) = &springs {
+                    scene::check_stiffness("studies[0].stiffness", k[i]).map_err(|e| {
+                        Failure::Input(format!("{}{}", input_message(&e), at(&shape, i)))
+                    })?;
+                }
+                out.push(c);
             }
-            out.push(c);
-        }
-        Ok(out)
-    })
-    .map_err(Failure::into_py)?;
+            Ok(out)
+        })
+        .map_err(Failure::into_py)?;
     let settings = recording(&Settings::default(), Record::EventsOnly);
     let mut fixed_load = StateColumns::with_capacity(n);
     let mut fixed_grips = StateColumns::with_capacity(n);
@@ -389,7 +395,10 @@ fn state_dict<'py>(py: Python<'py>, s: &SiState) -> PyResult<Bound<'py, PyDict>>
     Ok(d)
 }
 
-fn derived_dict<'py>(py: Python<'py>, d: &pulloff::models::Derived) -> PyResult<Bound<'py, PyDict>> {
+fn derived_dict<'py>(
+    py: Python<'py>,
+    d: &pulloff::models::Derived,
+) -> PyResult<Bound<'py, PyDict>> {
     let out = PyDict::new(py);
     out.set_item("lambda", d.lambda)?;
     out.set_item("kelvin_radius", d.kelvin_radius)?;
@@ -537,7 +546,10 @@ fn path_one<'py>(
         d.set_item("jump", s.jump.map(|j| state_dict(py, &j)).transpose()?)?;
         d.set_item("piezo", s.piezo)?;
         d.set_item("at", s.at.clone())?;
-        d.set_item("landing", s.landing.map(|j| state_dict(py, &j)).transpose()?)?;
+        d.set_item(
+            "landing",
+            s.landing.map(|j| state_dict(py, &j)).transpose()?,
+        )?;
         d.set_item("landing_on", s.landing_on)?;
         d.set_item("force_drop", s.force_drop)?;
         d.set_item("jump_distance", s.jump_distance)?;
@@ -770,7 +782,7 @@ fn run_scene(
                 return ControlFlow::Break(());
             }
             count += 1;
-            if count % 256 == 0 {
+            if count.is_multiple_of(256) {
                 if let Err(e) = Python::attach(|py| py.check_signals()) {
                     interrupted = Some(e);
                     return ControlFlow::Break(());
@@ -799,9 +811,9 @@ fn run_scene(
     });
     result.map_err(|e| match e {
         RunFailure::Scene(m) => PyValueError::new_err(m),
-        RunFailure::Output(m) => pyo3::exceptions::PyOSError::new_err(format!(
-            "writing outputs: {m}"
-        )),
+        RunFailure::Output(m) => {
+            pyo3::exceptions::PyOSError::new_err(format!("writing outputs: {m}"))
+        }
         RunFailure::Interrupted(e) => e,
     })
 }
