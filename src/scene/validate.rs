@@ -657,7 +657,7 @@ pub fn check_conditions(
 }
 
 /// A scene's model object (`{"kind": …, options…}`) as validation reads it, its errors named
-/// from the JSON path `path` ("model", "compare[0]").
+/// from the JSON path `path` (`"model"`, `"compare[0]"`).
 pub fn parse_model(path: &str, value: &serde_json::Value) -> Result<ModelRef, SceneError> {
     model(path, value)
 }
