@@ -296,24 +296,22 @@ fn pulloff_many<'py>(
         molecular_volume: cols[6][i],
         temperature: cols[7][i],
     };
-    // Every element checked before any runs: a bad value is reported at once.
-    let checked: Vec<(Conditions, bool)> = py
-        .detach(|| {
-            let mut out = Vec::with_capacity(n);
-            for i in 0..n {
-                let c = inputs(i).check(&model).map_err(|e| {
-                    Failure::Input(format!("{}{}", input_message(&e), at(&shape, i)))
-                })?;
-                if let Some(k) = &springs {
-                    scene::check_stiffness("studies[0].stiffness", k[i]).map_err(|e| {
-                        Failure::Input(format!("{}{}", input_message(&e), at(&shape, i)))
-                    })?;
-                }
-                out.push(c);
+    // Every element checked before any runs, so that a bad value is reported at once (the
+    // checks are repeated for each run below, which costs less than keeping their results).
+    let message = |e: &SceneError, i: usize| format!("{}{}", input_message(e), at(&shape, i));
+    py.detach(|| {
+        for i in 0..n {
+            inputs(i)
+                .check(&model)
+                .map_err(|e| Failure::Input(message(&e, i)))?;
+            if let Some(k) = &springs {
+                scene::check_stiffness("studies[0].stiffness", k[i])
+                    .map_err(|e| Failure::Input(message(&e, i)))?;
             }
-            Ok(out)
-        })
-        .map_err(Failure::into_py)?;
+        }
+        Ok(())
+    })
+    .map_err(Failure::into_py)?;
     let settings = recording(&Settings::default(), Record::EventsOnly);
     let mut fixed_load = StateColumns::with_capacity(n);
     let mut fixed_grips = StateColumns::with_capacity(n);
@@ -325,7 +323,9 @@ fn pulloff_many<'py>(
         let end = (start + CHUNK).min(n);
         py.detach(|| -> Result<(), Failure> {
             for i in start..end {
-                let (c, water) = &checked[i];
+                let (c, water) = &inputs(i)
+                    .check(&model)
+                    .map_err(|e| Failure::Input(message(&e, i)))?;
                 let request = PathRequest {
                     settings: settings.clone(),
                     start_force: 0.0,
@@ -628,7 +628,9 @@ fn locus_one<'py>(
     let value_error = |e: SceneError, i: usize| {
         PyValueError::new_err(format!("{} (values[{i}])", input_message(&e)))
     };
-    let (conditions, water) = base.check(&model).map_err(|e| value_error(e, 0))?;
+    let (conditions, water) = base
+        .check(&model)
+        .map_err(|e| PyValueError::new_err(input_message(&e)))?;
     let mut seen = std::collections::HashSet::with_capacity(values.len());
     for (i, &v) in values.iter().enumerate() {
         let mut one = base;
