@@ -172,7 +172,8 @@ def pulloff(
             the rest. Adds the ``"spring"`` entry.
 
     Returns:
-        ``{"fixed_load": {...}, "fixed_grips": {...}, "lambda": λ, "warnings": [...]}`` and,
+        ``{"fixed_load": {...}, "fixed_grips": {...}, "lambda": λ, "warnings": [...],
+        "warnings_at": [...]}`` and,
         with ``stiffness``, ``"spring": {...}``. Each pull-off is a dict of arrays shaped like
         the broadcast inputs: ``force`` (N, negative in tension), ``contact_radius`` (m),
         ``approach`` (m), ``meniscus_radius`` (m). A value is NaN only where that pull-off does
@@ -181,8 +182,11 @@ def pulloff(
         the jump (``force``, ``contact_radius``, ``approach``, ``meniscus_radius``) and
         ``stiffness``, ``piezo`` (Z = δ + F/k at the jump), ``landing`` (a state dict),
         ``force_drop``, ``jump_distance``, ``energy_dissipated``, ``min_force``. ``lambda`` is
-        the Maugis parameter of each element. ``warnings`` are strings, each led by its
-        element's index (``"[3]: Hertz needs a << R: ..."``) unless the inputs are all scalars.
+        the Maugis parameter of each element. ``warnings`` are strings, each text once, led
+        by the elements that carry it (``"[3]: Hertz needs a << R: ..."``, ``"[0], [1], [2]
+        and 997 more (1000 elements): ..."``; no lead when the inputs are all scalars), and
+        ``warnings_at[i]`` indexes the elements of ``warnings[i]`` (a tuple of index arrays,
+        as ``numpy.nonzero`` gives: ``force[r["warnings_at"][i]]``).
         When every input is a scalar, each value is a ``numpy.float64`` (a float subclass)
         rather than a 0-d array.
 
@@ -218,8 +222,12 @@ def pulloff(
     springs = flat[8] if stiffness is not None else None
     raw = _pulloff.pulloff_many(model_json, list(shape), *flat[:8], springs)
     warnings = raw.pop("warnings")
+    at = raw.pop("warnings_at")
     out = _shaped(raw, shape)
     out["warnings"] = warnings
+    out["warnings_at"] = [
+        () if shape == () else np.unravel_index(a.astype(np.intp), shape) for a in at
+    ]
     return out
 
 

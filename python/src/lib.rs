@@ -317,7 +317,7 @@ fn pulloff_many<'py>(
     let mut fixed_grips = StateColumns::with_capacity(n);
     let mut lambda = Vec::with_capacity(n);
     let mut spring = SpringColumns::default();
-    let mut warnings: Vec<String> = Vec::new();
+    let mut warnings = Warnings::default();
     let mut start = 0;
     while start < n {
         let end = (start + CHUNK).min(n);
@@ -358,14 +358,11 @@ fn pulloff_many<'py>(
                 if let Some(k) = &springs {
                     spring.push(k[i], run.springs.first());
                 }
-                let own = limits::input_warnings(c, &run.derived, *water);
-                let lead = if shape.is_empty() {
-                    String::new()
-                } else {
-                    format!("{}: ", index(&shape, i))
-                };
-                for w in own.iter().chain(run.warnings.iter()) {
-                    warnings.push(format!("{lead}{w}"));
+                for w in limits::input_warnings(c, &run.derived, *water) {
+                    warnings.add(w, i);
+                }
+                for w in run.warnings {
+                    warnings.add(w, i);
                 }
             }
             Ok(())
@@ -381,8 +378,65 @@ fn pulloff_many<'py>(
         out.set_item("spring", spring.into_dict(py)?)?;
     }
     out.set_item("lambda", PyArray1::from_vec(py, lambda))?;
-    out.set_item("warnings", PyList::new(py, warnings)?)?;
+    let (texts, at) = warnings.finish(&shape);
+    out.set_item("warnings", PyList::new(py, texts)?)?;
+    let at: Vec<Bound<'py, PyArray1<usize>>> =
+        at.into_iter().map(|a| PyArray1::from_vec(py, a)).collect();
+    out.set_item("warnings_at", PyList::new(py, at)?)?;
     Ok(out)
+}
+
+/// The warnings of many elements, each text once with the elements that carry it (a million
+/// elements with the same warning make one entry, not a million strings).
+#[derive(Default)]
+struct Warnings {
+    texts: Vec<String>,
+    at: Vec<Vec<usize>>,
+    position: std::collections::HashMap<String, usize>,
+}
+
+impl Warnings {
+    fn add(&mut self, text: String, element: usize) {
+        match self.position.get(text.as_str()) {
+            Some(&k) => {
+                if self.at[k].last() != Some(&element) {
+                    self.at[k].push(element);
+                }
+            }
+            None => {
+                self.position.insert(text.clone(), self.texts.len());
+                self.texts.push(text);
+                self.at.push(vec![element]);
+            }
+        }
+    }
+
+    /// Each text led by where it applies ("[3]: …", "[0], [1], [2] and 997 more (1000
+    /// elements): …"; nothing for 0-d inputs), and the flat indices of those elements.
+    fn finish(self, shape: &[usize]) -> (Vec<String>, Vec<Vec<usize>>) {
+        let texts = self
+            .texts
+            .into_iter()
+            .zip(self.at.iter())
+            .map(|(text, at)| {
+                if shape.is_empty() {
+                    return text;
+                }
+                let first: Vec<String> = at.iter().take(3).map(|&i| index(shape, i)).collect();
+                let more = at.len().saturating_sub(3);
+                if more == 0 {
+                    format!("{}: {text}", first.join(", "))
+                } else {
+                    format!(
+                        "{} and {more} more ({} elements): {text}",
+                        first.join(", "),
+                        at.len()
+                    )
+                }
+            })
+            .collect();
+        (texts, self.at)
+    }
 }
 
 /// A state as a dict of floats (meniscus_radius None where the model has none).

@@ -3,6 +3,7 @@ broadcasting, errors and their messages, a 100,000-humidity call, threads."""
 
 import json
 import math
+import re
 import os
 import shutil
 import subprocess
@@ -162,9 +163,23 @@ def test_bit_for_bit_with_the_command(cli_results, m):
             v = spring[0].get(q)
             want.append(float("nan") if v is None else v)
         assert hexes(py["spring"][q]) == hexes(want), ("spring", q)
-    # The same warnings, each led by its element.
-    want = [f"[{i}]: {w}" for i, r in enumerate(runs) for w in r.get("warnings", [])]
-    assert py["warnings"] == want
+    # The same warnings: each text once, with the elements that carry it.
+    assert per_element(py, len(runs)) == [sorted(r.get("warnings", [])) for r in runs]
+
+
+LEAD = re.compile(r"^\[[0-9, ]*\](, \[[0-9, ]*\])*( and [0-9]+ more \([0-9]+ elements\))?: ")
+
+
+def per_element(r, n):
+    """The warnings of each of the `n` elements of a 1-D call, sorted, without their leads."""
+    out = [[] for _ in range(n)]
+    assert len(r["warnings"]) == len(r["warnings_at"])
+    for text, (at,) in zip(r["warnings"], r["warnings_at"]):
+        lead = LEAD.match(text)
+        assert lead, text
+        for i in at:
+            out[i].append(text[lead.end():])
+    return [sorted(w) for w in out]
 
 
 def test_run_returns_what_results_json_holds():
@@ -237,6 +252,18 @@ def test_scalars_give_numpy_floats():
     assert all(not w.startswith("[") for w in r["warnings"])
     r0 = pulloff.pulloff(R, E, NU, np.array(0.3))
     assert r0["fixed_load"]["force"] == f
+
+
+def test_warnings_are_grouped_by_text():
+    rh = np.full((300, 2), 0.4)
+    r = pulloff.pulloff(R, E, NU, rh, model="dmt")
+    assert len(r["warnings"]) < 10
+    note = [i for i, w in enumerate(r["warnings"]) if "constant-force branch" in w]
+    assert len(note) == 1
+    text = r["warnings"][note[0]]
+    assert text.startswith("[0, 0], [0, 1], [1, 0] and 597 more (600 elements): dmt: ")
+    rows, cols = r["warnings_at"][note[0]]
+    assert len(rows) == 600 and r["fixed_grips"]["force"][rows, cols].shape == (600,)
 
 
 def test_empty_arrays():
