@@ -537,3 +537,18 @@ def test_ctrl_c_stops_a_long_call():
     finally:
         timer.cancel()
         signal.signal(signal.SIGINT, old)
+
+
+def test_the_gil_is_released_while_computing():
+    # While another thread computes 300,000 pull-offs, this one keeps running Python code.
+    import time
+
+    rh = np.linspace(0.01, 0.99, 300_000)
+    worker = threading.Thread(target=pulloff.pulloff, args=(R, E, NU, rh))
+    ticks = 0
+    worker.start()
+    while worker.is_alive():
+        ticks += 1
+        time.sleep(0.001)
+    worker.join()
+    assert ticks > 20
