@@ -17,7 +17,9 @@ use nalgebra::{SMatrix, SVector};
 use super::corrector::{correct, polish, ScaledChart, Stats};
 use super::error::{ContinuationError, CorrectorFailure, Location};
 use super::linalg::{coordinate_fold_condition, fold_condition, lu_solve_arrays};
-use super::problem::{Chart, Event, EventAction, Linear, NoIndicator, OneChart, Problem};
+use super::problem::{
+    Chart, Event, EventAction, HyperplanePoint, Linear, NoIndicator, OneChart, Problem,
+};
 use super::settings::Settings;
 
 /// A scalar parameter of a problem chosen by a lens: how to read it and how to make the same
@@ -432,6 +434,89 @@ impl<'a, P: Problem<M, N>, L: Lens<P>, const M: usize, const N: usize> FoldCurve
         (residual, out)
     }
 
+    /// The fold curve's point on the hyperplane nᵀ(x, p) = `offset` near `guess`, from the
+    /// problem's own fold points ([`Problem::fold_point`]): every x(p) it gives is a fold to
+    /// rounding, so only p is solved for, by the secant method on f(p) = nᵀ(x(p), p) − offset
+    /// from the guess's p.
+    /// The curve's direction (dx/dp, 1) comes from the Jacobian at the point. `None` where the
+    /// problem has no fold point there or the secant does not settle (the engine then corrects
+    /// by Newton).
+    fn extended_hyperplane_point<const M1: usize, const N1: usize>(
+        &self,
+        normal: &SVector<f64, N1>,
+        offset: f64,
+        guess: &SVector<f64, N1>,
+    ) -> Option<HyperplanePoint<M1, N1>> {
+        const { assert!(N1 == N + 1 && M1 == M + 1, "one more equation and unknown") };
+        let (x_guess, mut p) = split_parameter::<N, N1>(guess);
+        let (nx, np) = split_parameter::<N, N1>(normal);
+        let fold = |p: f64| {
+            let x = self
+                .at(p)
+                .fold_point(self.chart, self.condition, &x_guess)?;
+            x.iter().all(|v| v.is_finite()).then_some(x)
+        };
+        let value = |x: &SVector<f64, N>, p: f64| nx.dot(x) + np * p - offset;
+        let mut x = fold(p)?;
+        let mut f = value(&x, p);
+        // The first slope: a pseudo-arclength hyperplane's normal is the last tangent τ over the
+        // scales, along which f' = 1/(τ_p s_p) = 1/(n_p s_p²) (the secant corrects the change of
+        // tangent over the step); p = const has slope n_p; other hyperplanes ask for dx/dp.
+        let sp = self.parameter_scale;
+        let mut slope = if nx.iter().all(|v| *v == 0.0) {
+            np
+        } else if np != 0.0 {
+            1.0 / (np * sp * sp)
+        } else {
+            let d = self.parameter_derivative(&x, p)?;
+            nx.dot(&d) + np
+        };
+        let size = p.abs().max(self.parameter_scale);
+        let mut settled = f == 0.0;
+        for _ in 0..16 {
+            if settled {
+                break;
+            }
+            if !(slope.is_finite() && slope != 0.0) {
+                return None;
+            }
+            let step = -f / slope;
+            let p_new = p + step;
+            if p_new == p {
+                break;
+            }
+            let x_new = fold(p_new)?;
+            let f_new = value(&x_new, p_new);
+            slope = (f_new - f) / (p_new - p);
+            // Superlinear: after a step this small the point is on the hyperplane to rounding.
+            settled = step.abs() <= 1e-10 * size || f_new == 0.0;
+            (x, p, f) = (x_new, p_new, f_new);
+        }
+        if !settled {
+            return None;
+        }
+        let y = with_parameter::<N, N1>(&x, p);
+        let (residual, jacobian) = self.extended_evaluate::<M1, N1>(&y);
+        // J (dx, 1) = 0: [∂G/∂x; ∂φ/∂x] dx = −[∂G/∂p; ∂φ/∂p].
+        let mut a = [[0.0; N]; N];
+        let mut rhs = [0.0; N];
+        for (j, col) in a.iter_mut().enumerate() {
+            for (i, v) in col.iter_mut().enumerate() {
+                *v = jacobian[(i, j)];
+            }
+        }
+        for (i, r) in rhs.iter_mut().enumerate() {
+            *r = -jacobian[(i, N)];
+        }
+        let direction = lu_solve_arrays(a, rhs).map(|dx| with_parameter(&SVector::from(dx), 1.0));
+        Some(HyperplanePoint {
+            x: y,
+            residual,
+            jacobian,
+            direction,
+        })
+    }
+
     fn extended_names<const N1: usize>(&self) -> [&'static str; N1] {
         let inner = self.problem.coordinate_names();
         std::array::from_fn(|i| if i < N { inner[i] } else { self.lens.name() })
@@ -468,6 +553,15 @@ macro_rules! fold_curve_problem {
             }
             fn events(&self, _: OneChart) -> &[Event<OneChart, NoIndicator>] {
                 &self.events
+            }
+            fn hyperplane_point(
+                &self,
+                _: OneChart,
+                normal: &SVector<f64, $n1>,
+                offset: f64,
+                guess: &SVector<f64, $n1>,
+            ) -> Option<HyperplanePoint<$m1, $n1>> {
+                self.extended_hyperplane_point(normal, offset, guess)
             }
         }
     };
