@@ -112,7 +112,7 @@ impl<P: Problem<M, N>, const M: usize, const N: usize> ScaledChart<'_, P, M, N> 
     /// The problem's own point on the hyperplane borderᵀ(y − anchor) = target
     /// ([`Problem::hyperplane_point`]), if it answers with a point on the curve and the
     /// hyperplane to the Newton tolerance.
-    fn hyperplane_point(
+    pub(crate) fn hyperplane_point(
         &self,
         settings: &Settings,
         stats: &mut Stats,

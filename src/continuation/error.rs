@@ -56,6 +56,11 @@ pub enum StepFailure {
         /// The step (scaled arclength).
         step: f64,
     },
+    /// The problem, which solves its chart on a hyperplane itself
+    /// ([`Problem::hyperplane_complete`](super::Problem::hyperplane_complete)), has no point on
+    /// the step's.
+    #[error("no point of the chart on the step's hyperplane")]
+    NoPoint,
     /// No tangent at the corrected point.
     #[error("singular bordered system for the tangent")]
     NoTangent,

@@ -342,6 +342,15 @@ pub trait Problem<const M: usize, const N: usize> {
         None
     }
 
+    /// Whether [`Problem::hyperplane_point`] finds the points of `chart` on a hyperplane near
+    /// its guess as a rule (a chart the problem knows in closed form): where it answers `None`
+    /// to a step's first predictor the step most likely reaches past the chart's end, and it is
+    /// shortened before Newton is tried (Newton corrects the shorter steps' predictors where the
+    /// problem answers `None` again). `false` (the default): Newton from the first predictor.
+    fn hyperplane_complete(&self, _chart: Self::Chart) -> bool {
+        false
+    }
+
     /// Indicator `id` at `x` read off the Jacobian `jacobian` there (problem units), where the
     /// problem can (its indicator a function of dG/dx, as a slope along the curve is); `None`
     /// (the default) has the engine call [`Problem::indicator`]. It must agree with that to

@@ -657,15 +657,30 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         if let Some(k) = &self.curvature {
             predictor += k * (0.5 * step * step);
         }
-        let mut c = correct(
-            &sc,
+        let own = sc.hyperplane_point(
             self.settings,
             &mut self.stats,
-            predictor,
+            &predictor,
             &head.y,
             &head.tau,
             step,
-        )?;
+        );
+        let mut c = match own {
+            Some(c) => c,
+            // A step not yet shortened from this head, on a chart the problem solves itself.
+            None if self.halvings == 0 && self.problem.hyperplane_complete(self.chart) => {
+                return Err(StepFailure::NoPoint)
+            }
+            None => newton(
+                &sc,
+                self.settings,
+                &mut self.stats,
+                predictor,
+                &head.y,
+                &head.tau,
+                step,
+            )?,
+        };
         // A corrector that lands far from its predictor has jumped to another part of the
         // curve that crosses the same hyperplane: a shorter step stays on this one.
         let mut moved = (c.y - predictor).norm();

@@ -236,8 +236,9 @@ fn guess(fit: &Fit, ell: f64) -> Angle {
     Angle::new(x, complement)
 }
 
-/// Newton on `cond` at λ from the fitted guess; `None` if it does not converge.
-fn solve(cond: Condition, lambda: f64, iterations: &mut usize) -> Option<Parts> {
+/// Newton on `cond` at λ (its logarithm `ln_lambda`) from the fitted guess; `None` if it does
+/// not converge.
+fn solve(cond: Condition, lambda: f64, ln_lambda: f64, iterations: &mut usize) -> Option<Parts> {
     let lambda3 = lambda * lambda * lambda;
     if !(lambda3.is_finite() && lambda3 > 0.0) {
         return None;
@@ -246,7 +247,7 @@ fn solve(cond: Condition, lambda: f64, iterations: &mut usize) -> Option<Parts> 
         Condition::Fold => &FOLD,
         Condition::ZeroLoad => &ZERO_LOAD,
     };
-    let mut angle = guess(fit, lambda.ln());
+    let mut angle = guess(fit, ln_lambda);
     for _ in 0..60 {
         let p = angle.parts();
         let (e, de) = equation(cond, &p, lambda3);
@@ -276,17 +277,23 @@ fn solve(cond: Condition, lambda: f64, iterations: &mut usize) -> Option<Parts> 
     None
 }
 
-/// The fold C of the paraboloid meniscus at λ: (A, u), or `None` where Newton fails.
-pub(super) fn fold(lambda: f64, iterations: &mut usize) -> Option<(f64, f64)> {
-    let p = solve(Condition::Fold, lambda, iterations)?;
+/// The fold C of the paraboloid meniscus at λ (its logarithm `ln_lambda`): (A, u), or `None`
+/// where Newton fails.
+pub(super) fn fold(lambda: f64, ln_lambda: f64, iterations: &mut usize) -> Option<(f64, f64)> {
+    let p = solve(Condition::Fold, lambda, ln_lambda, iterations)?;
     let a = PI * lambda * p.a / (3.0 * p.b);
     let u = a * p.st / p.ct;
     (a.is_finite() && u.is_finite() && a > 0.0 && u > 0.0).then_some((a, u))
 }
 
-/// The zero-load point A of the paraboloid meniscus at λ: (A, u), or `None` where Newton fails.
-pub(super) fn zero_load(lambda: f64, iterations: &mut usize) -> Option<(f64, f64)> {
-    let p = solve(Condition::ZeroLoad, lambda, iterations)?;
+/// The zero-load point A of the paraboloid meniscus at λ (its logarithm `ln_lambda`): (A, u),
+/// or `None` where Newton fails.
+pub(super) fn zero_load(
+    lambda: f64,
+    ln_lambda: f64,
+    iterations: &mut usize,
+) -> Option<(f64, f64)> {
+    let p = solve(Condition::ZeroLoad, lambda, ln_lambda, iterations)?;
     let tan = p.st / p.ct;
     let a = 0.5 * PI * lambda * tan * tan;
     let u = a * tan;
@@ -490,13 +497,13 @@ mod tests {
         let mut lambda = 1e-9;
         while lambda < 1e9 {
             let mut n = 0;
-            let (a, u) = fold(lambda, &mut n).unwrap();
+            let (a, u) = fold(lambda, lambda.ln(), &mut n).unwrap();
             let g = hertz_gap(a, u);
             assert!((lambda * g.value - 2.0).abs() < 1e-13, "edge at C, lambda {lambda}");
             let slope = 3.0 * a * a + PI * lambda * u * g.d_a / g.d_u;
             let size = 3.0 * a * a;
             assert!(slope.abs() < 1e-13 * size, "fold at lambda {lambda}: {slope}");
-            let (a0, u0) = zero_load(lambda, &mut n).unwrap();
+            let (a0, u0) = zero_load(lambda, lambda.ln(), &mut n).unwrap();
             let g = hertz_gap(a0, u0);
             assert!((lambda * g.value - 2.0).abs() < 1e-13, "edge at A, lambda {lambda}");
             let p = a0 * a0 * a0 - 0.5 * PI * lambda * u0 * u0;
@@ -520,8 +527,8 @@ mod tests {
     fn far_outside_the_fit_newton_still_converges() {
         for lambda in [1e-14, 1e-12, 1e12, 1e15] {
             let mut n = 0;
-            assert!(fold(lambda, &mut n).is_some(), "lambda {lambda}");
-            assert!(zero_load(lambda, &mut n).is_some(), "lambda {lambda}");
+            assert!(fold(lambda, lambda.ln(), &mut n).is_some(), "lambda {lambda}");
+            assert!(zero_load(lambda, lambda.ln(), &mut n).is_some(), "lambda {lambda}");
         }
     }
 }

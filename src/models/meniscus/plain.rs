@@ -56,6 +56,9 @@ impl crate::continuation::IndicatorId for Slope {}
 #[derive(Clone, Copy, Debug)]
 pub struct Meniscus {
     pub(super) p: Params,
+    /// ln λ, as the lens of ln λ set it (the closed forms' fitted guesses are in ln λ: no
+    /// logarithm of the λ just made from it).
+    ln_lambda: f64,
     /// The contact radius and meniscus width at zero load (point A).
     pub(super) zero_load: (f64, f64),
     scales: SVector<f64, 4>,
@@ -129,7 +132,8 @@ impl Meniscus {
     }
 
     fn from_params(p: Params) -> Result<Self, ModelError> {
-        let (a0, u0) = zero_load_contact(&p).ok_or_else(|| ModelError::Start {
+        let ln_lambda = p.lambda.ln();
+        let (a0, u0) = zero_load_contact(&p, ln_lambda).ok_or_else(|| ModelError::Start {
             force: 0.0,
             reason: "no contact state at zero load".into(),
         })?;
@@ -137,6 +141,7 @@ impl Meniscus {
         let scales = vector![2.0, a0, (a0 * a0).max(p.zbar), u0.max(u_d)];
         Ok(Self {
             p,
+            ln_lambda,
             zero_load: (a0, u0),
             scales,
         })
@@ -149,8 +154,18 @@ impl Meniscus {
 
     /// The same model at another λ (zero-load state and scales kept: for fold curves).
     pub fn at_lambda(&self, lambda: f64) -> Self {
+        self.at(lambda, lambda.ln())
+    }
+
+    /// The same model at λ = e^`ln_lambda` (zero-load state and scales kept).
+    fn at_ln_lambda(&self, ln_lambda: f64) -> Self {
+        self.at(ln_lambda.exp(), ln_lambda)
+    }
+
+    fn at(&self, lambda: f64, ln_lambda: f64) -> Self {
         Self {
             p: self.p.with_lambda(lambda),
+            ln_lambda,
             ..*self
         }
     }
@@ -159,8 +174,8 @@ impl Meniscus {
     pub fn ln_lambda() -> LnLambda {
         lens(
             "ln_lambda",
-            (|m: &Meniscus| m.p.lambda.ln()) as fn(&Meniscus) -> f64,
-            (|m: &Meniscus, v: f64| m.at_lambda(v.exp())) as fn(&Meniscus, f64) -> Meniscus,
+            (|m: &Meniscus| m.ln_lambda) as fn(&Meniscus) -> f64,
+            (|m: &Meniscus, v: f64| m.at_ln_lambda(v)) as fn(&Meniscus, f64) -> Meniscus,
         )
     }
 
@@ -197,8 +212,8 @@ impl Meniscus {
 
 /// The contact radius and meniscus width at zero load (point A): for the paraboloid the closed
 /// form in θ, else Newton on the branch from it (or from the asymptotes' guess).
-fn zero_load_contact(p: &Params) -> Option<(f64, f64)> {
-    let paraboloid = super::angle::zero_load(p.lambda, &mut 0);
+fn zero_load_contact(p: &Params, ln_lambda: f64) -> Option<(f64, f64)> {
+    let paraboloid = super::angle::zero_load(p.lambda, ln_lambda, &mut 0);
     if p.shape.sphere_slenderness.is_none() && paraboloid.is_some() {
         return paraboloid;
     }
@@ -336,7 +351,7 @@ impl Problem<3, 4> for Meniscus {
         }
         match (chart, condition) {
             (MeniscusChart::Contact, FoldCondition::Indicator(Slope::Load)) => {
-                let (a, u) = super::angle::fold(self.p.lambda, &mut 0)?;
+                let (a, u) = super::angle::fold(self.p.lambda, self.ln_lambda, &mut 0)?;
                 let pf = a * a * a - 0.5 * PI * self.p.lambda * u * u;
                 Some(vector![pf, a, a * a, u])
             }
@@ -428,6 +443,13 @@ impl Problem<3, 4> for Meniscus {
         }
     }
 
+    /// The paraboloid's charts are solved on a hyperplane in closed form (the contact chart
+    /// over 0 < θ < 3π/4, the bridge's quadratic): no point there is, as a rule, a step past
+    /// the point contact.
+    fn hyperplane_complete(&self, _chart: MeniscusChart) -> bool {
+        self.p.shape.sphere_slenderness.is_none()
+    }
+
     fn enter_chart(
         &self,
         _from: MeniscusChart,
@@ -508,7 +530,7 @@ impl Meniscus {
     /// paraboloid's fold at the same λ. `None` where that fails or lands off the stable branch.
     fn fold_c(&self, settings: &Settings, stats: &mut Stats) -> Option<SVector<f64, 4>> {
         let mut iterations = 0;
-        let (a, u) = super::angle::fold(self.p.lambda, &mut iterations)?;
+        let (a, u) = super::angle::fold(self.p.lambda, self.ln_lambda, &mut iterations)?;
         stats.newton_iterations += iterations;
         stats.residual_evaluations += iterations;
         let pl = PI * self.p.lambda;
