@@ -345,15 +345,30 @@ where
     };
     // The curve covers [first, last] of the accepted parameters (an end event may cut it).
     let covered = (accepted[0][N], accepted[accepted.len() - 1][N]);
+    // The bracket of the last requested value, then its neighbours (requests come in order as a
+    // rule, either way), before a binary search.
+    let brackets = |k: usize, p: f64| {
+        k >= 1 && k < accepted.len() && accepted[k - 1][N] < p && accepted[k][N] >= p
+    };
+    let mut hint = 1;
     let sampled = requested
         .iter()
         .map(|&p| {
             if p < covered.0 - 1e-12 || p > covered.1 + 1e-12 {
                 return Ok(None);
             }
-            let k = accepted
-                .partition_point(|y| y[N] < p)
-                .clamp(1, accepted.len().max(2) - 1);
+            let k = if brackets(hint, p) {
+                hint
+            } else if brackets(hint + 1, p) {
+                hint + 1
+            } else if brackets(hint - 1, p) {
+                hint - 1
+            } else {
+                accepted
+                    .partition_point(|y| y[N] < p)
+                    .clamp(1, accepted.len().max(2) - 1)
+            };
+            hint = k;
             let guess = if accepted.len() == 1 {
                 accepted[0]
             } else {

@@ -937,25 +937,41 @@ pub fn continuation_with<P: Problem<M, N>, const M: usize, const N: usize>(
     branch.start = tracer.current();
     let keep_points = settings.record == Record::Points;
     let mut error = None;
-    for visit in tracer.by_ref() {
-        match visit {
-            Ok(v) => {
-                match &v {
-                    Visit::Point(p) if keep_points => branch.points.push(*p),
-                    Visit::Point(_) => {}
-                    Visit::Event(e) => branch.events.push(*e),
-                }
-                if observer(&v).is_break() {
-                    branch.termination = Termination::Stopped;
-                    branch.stats = tracer.stats();
-                    return (branch, None);
+    // The visits step by step, read in place (no copy of each through the iterator's
+    // `Result`); the start point first, as the iterator gives it before the first step.
+    let mut keep = |v: &Visit<P::Chart, P::Indicator, N>, branch: &mut Branch<_, _, N>| {
+        match v {
+            Visit::Point(p) if keep_points => branch.points.push(*p),
+            Visit::Point(_) => {}
+            Visit::Event(e) => branch.events.push(*e),
+        }
+        observer(v).is_break()
+    };
+    let start = Visit::Point(branch.start);
+    let mut stopped = keep(&start, &mut branch);
+    tracer.visits.clear();
+    tracer.start_pending = false;
+    while !stopped {
+        match tracer.step() {
+            Ok(Some(visits)) => {
+                for v in visits {
+                    if keep(v, &mut branch) {
+                        stopped = true;
+                        break;
+                    }
                 }
             }
+            Ok(None) => break,
             Err(e) => {
                 error = Some(e);
                 break;
             }
         }
+    }
+    if stopped {
+        branch.termination = Termination::Stopped;
+        branch.stats = tracer.stats();
+        return (branch, None);
     }
     branch.stats = tracer.stats();
     branch.termination = tracer.termination().unwrap_or(Termination::Failed);
