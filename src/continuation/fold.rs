@@ -641,6 +641,90 @@ mod tests {
         }
     }
 
+    /// The cusp problem with its folds in closed form (x = ±√(p/3) for p > 0).
+    #[derive(Clone, Copy)]
+    struct ClosedCusp {
+        p: f64,
+    }
+
+    impl Problem<1, 2> for ClosedCusp {
+        type Chart = OneChart;
+        type Indicator = NoIndicator;
+        fn coordinate_names(&self) -> [&'static str; 2] {
+            ["x", "lambda"]
+        }
+        fn residual(&self, _: OneChart, x: &SVector<f64, 2>) -> SVector<f64, 1> {
+            Cusp { p: self.p }.residual(OneChart, x)
+        }
+        fn jacobian(&self, _: OneChart, x: &SVector<f64, 2>) -> SMatrix<f64, 1, 2> {
+            Cusp { p: self.p }.jacobian(OneChart, x)
+        }
+        fn fold_point(
+            &self,
+            _: OneChart,
+            condition: FoldCondition<NoIndicator>,
+            guess: &SVector<f64, 2>,
+        ) -> Option<SVector<f64, 2>> {
+            if condition != FoldCondition::coordinate(1) || !(self.p > 0.0) {
+                return None;
+            }
+            let x = (self.p / 3.0).sqrt().copysign(guess[0]);
+            Some(vector![x, x * x * x - self.p * x])
+        }
+    }
+
+    /// A fold curve whose problem has its folds in closed form is traced from them alone (no
+    /// Newton iteration), every point a fold to rounding, its tangent (dx/dp, 1).
+    #[test]
+    fn a_fold_curve_of_closed_form_folds_needs_no_newton() {
+        let problem = ClosedCusp { p: 1.0 };
+        let p_lens = lens(
+            "p",
+            |c: &ClosedCusp| c.p,
+            |_: &ClosedCusp, p| ClosedCusp { p },
+        );
+        let curve = FoldCurve::new(
+            &problem,
+            p_lens,
+            OneChart,
+            FoldCondition::coordinate(1),
+            1.0,
+            vec![],
+        );
+        let x0 = (1.0f64 / 3.0).sqrt();
+        let start = Start {
+            chart: OneChart,
+            point: vector![x0, x0.powi(3) - x0, 1.0],
+            fixed: 2,
+            heading: Heading::decreasing(2),
+        };
+        let settings = Settings {
+            max_arclength: 0.8,
+            ..Settings::default()
+        };
+        let b = continuation(&curve, &start, &settings).unwrap();
+        assert!(b.points.len() > 3);
+        assert_eq!(b.stats.newton_iterations, 0, "{:?}", b.stats);
+        for pt in &b.points {
+            let (x, lambda, p) = (pt.x[0], pt.x[1], pt.x[2]);
+            assert!(
+                (3.0 * x * x - p).abs() <= 4.0 * f64::EPSILON * p,
+                "on the fold: {}",
+                pt.x
+            );
+            let exact = -(2.0 / 3.0) * (p / 3.0).sqrt() * p;
+            assert!(
+                (lambda - exact).abs() <= 4.0 * f64::EPSILON,
+                "{lambda} vs {exact}"
+            );
+            // Along (dx/dp, dλ/dp, 1) = (1/(2√(3p)), −√(p/3), 1) (∂G/∂p differenced through
+            // the lens: to about 1e-10).
+            let t = pt.tangent / pt.tangent[2];
+            assert!((t[0] - 1.0 / (2.0 * (3.0 * p).sqrt())).abs() < 1e-8, "{t}");
+            assert!((t[1] + (p / 3.0).sqrt()).abs() < 1e-8, "{t}");
+        }
+    }
+
     #[test]
     fn the_fold_curve_of_the_cusp_is_traced_and_its_cusp_found() {
         let problem = Cusp { p: 1.0 };
