@@ -400,11 +400,15 @@ impl Problem<3, 4> for Meniscus {
                     1.0, -3.0 * a * a, 0.0, 2.0 * k * u;
                     0.0, -2.0 * a, 1.0, 0.0
                 ];
+                // The curve's direction from the edge row at the point itself (f_A dA + f_u du
+                // = 0: (dA, du) ∝ (u b, A a)), not dx/dθ of the last iterate, one update away.
+                let (da, du) = (u * c.b, a * c.a);
+                let direction = vector![3.0 * a * a * da - 2.0 * k * u * du, da, 2.0 * a * da, du];
                 Some(HyperplanePoint {
                     x: vector![pf, a, d, u],
                     residual: g,
                     jacobian: j,
-                    direction: Some(SVector::from(c.dx)),
+                    direction: Some(direction),
                 })
             }
             MeniscusChart::Bridge => {
