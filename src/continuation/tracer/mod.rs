@@ -657,15 +657,30 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         if let Some(k) = &self.curvature {
             predictor += k * (0.5 * step * step);
         }
-        let mut c = correct(
-            &sc,
+        let own = sc.hyperplane_point(
             self.settings,
             &mut self.stats,
-            predictor,
+            &predictor,
             &head.y,
             &head.tau,
             step,
-        )?;
+        );
+        let mut c = match own {
+            Some(c) => c,
+            // A step not yet shortened from this head, on a chart the problem solves itself.
+            None if self.halvings == 0 && self.problem.hyperplane_complete(self.chart) => {
+                return Err(StepFailure::NoPoint)
+            }
+            None => newton(
+                &sc,
+                self.settings,
+                &mut self.stats,
+                predictor,
+                &head.y,
+                &head.tau,
+                step,
+            )?,
+        };
         // A corrector that lands far from its predictor has jumped to another part of the
         // curve that crosses the same hyperplane: a shorter step stays on this one.
         let mut moved = (c.y - predictor).norm();
@@ -922,25 +937,41 @@ pub fn continuation_with<P: Problem<M, N>, const M: usize, const N: usize>(
     branch.start = tracer.current();
     let keep_points = settings.record == Record::Points;
     let mut error = None;
-    for visit in tracer.by_ref() {
-        match visit {
-            Ok(v) => {
-                match &v {
-                    Visit::Point(p) if keep_points => branch.points.push(*p),
-                    Visit::Point(_) => {}
-                    Visit::Event(e) => branch.events.push(*e),
-                }
-                if observer(&v).is_break() {
-                    branch.termination = Termination::Stopped;
-                    branch.stats = tracer.stats();
-                    return (branch, None);
+    // The visits step by step, read in place (no copy of each through the iterator's
+    // `Result`); the start point first, as the iterator gives it before the first step.
+    let mut keep = |v: &Visit<P::Chart, P::Indicator, N>, branch: &mut Branch<_, _, N>| {
+        match v {
+            Visit::Point(p) if keep_points => branch.points.push(*p),
+            Visit::Point(_) => {}
+            Visit::Event(e) => branch.events.push(*e),
+        }
+        observer(v).is_break()
+    };
+    let start = Visit::Point(branch.start);
+    let mut stopped = keep(&start, &mut branch);
+    tracer.visits.clear();
+    tracer.start_pending = false;
+    while !stopped {
+        match tracer.step() {
+            Ok(Some(visits)) => {
+                for v in visits {
+                    if keep(v, &mut branch) {
+                        stopped = true;
+                        break;
+                    }
                 }
             }
+            Ok(None) => break,
             Err(e) => {
                 error = Some(e);
                 break;
             }
         }
+    }
+    if stopped {
+        branch.termination = Termination::Stopped;
+        branch.stats = tracer.stats();
+        return (branch, None);
     }
     branch.stats = tracer.stats();
     branch.termination = tracer.termination().unwrap_or(Termination::Failed);
