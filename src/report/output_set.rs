@@ -394,7 +394,12 @@ impl Staging {
     /// Writes the whole file `name`.
     pub fn write(&self, name: &str, contents: &[u8]) -> Result<(), OutputError> {
         let mut f = self.create(name)?;
-        f.write_all(contents).map_err(io_at(&f.path))?;
+        // Straight to the file: the buffer is empty, and copying a whole file through it first
+        // would only cost a memcpy.
+        f.out
+            .get_mut()
+            .write_all(contents)
+            .map_err(io_at(&f.path))?;
         f.finish()
     }
 

@@ -461,6 +461,8 @@ pub fn write_path_csv(
         out.extend_from_slice(super::names::short_number(*k).as_bytes());
     }
     out.push(b'\n');
+    // A row is at most the chart's name, five numbers of up to 24 characters and the flags.
+    out.reserve(points.len() * (8 + 5 * 25 + 2 * (2 + stiffness.len()) + 1));
     let flag = |out: &mut Vec<u8>, b: bool| out.extend_from_slice(if b { b",1" } else { b",0" });
     for p in points {
         out.extend_from_slice(p.chart.as_bytes());

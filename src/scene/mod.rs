@@ -238,8 +238,10 @@ pub struct Scene {
     pub plots: Vec<Plot>,
     /// Engine settings of pull-off, profile and locus studies.
     pub settings: Settings,
-    /// The settings of `path` studies: as `settings`, but with steps short enough for smooth
-    /// curves (ds_max ≤ 0.04) unless the scene sets ds_max itself.
+    /// The settings of `path` studies: as `settings`, but with points spaced for smooth curves
+    /// by the turning of the tangent (max_angle ≤ 0.15 rad, so about 4° a step where the path
+    /// bends, and the straight parts not oversampled) unless the scene sets max_angle or ds_max
+    /// itself.
     pub path_settings: Settings,
 }
 

@@ -553,11 +553,16 @@ fn locus_study(
     Ok(Study::PulloffLocus { sweep, values })
 }
 
+/// The largest angle (rad) between successive tangents of a path study's points by default.
+const PATH_MAX_ANGLE: f64 = 0.15;
+
 fn path_settings(c: &Option<ContinuationFile>) -> Result<Settings, SceneError> {
     let mut s = settings(c)?;
-    if c.as_ref().and_then(|c| c.ds_max).is_none() {
-        s.ds_max = s.ds_max.min(0.04);
-        s.ds = s.ds.min(s.ds_max);
+    let given = |f: fn(&ContinuationFile) -> Option<f64>| c.as_ref().and_then(f).is_some();
+    if !given(|c| c.ds_max) && !given(|c| c.max_angle) {
+        // Points spaced by the tangent's turning: the engine aims at half of max_angle a step,
+        // so curves are smooth where they bend (C, D) while straight parts take long steps.
+        s.max_angle = s.max_angle.min(PATH_MAX_ANGLE);
     }
     Ok(s)
 }
