@@ -7,8 +7,9 @@
 //! included): never files of two runs side by side, and never a file that a re-run with fewer
 //! humidities no longer writes.
 //!
-//! - **One fsync pass per set.** Files are written without syncing; at commit every file is
-//!   fsynced once, then the staging folder, and after the swap the parent folder.
+//! - **One sync per set.** Files are written without syncing; at commit one syncfs(2) of the
+//!   staging folder makes all of them and their names durable (on systems without it, every
+//!   file is fsynced once, then the folder), and after the swap the parent folder is fsynced.
 //! - **The swap.** On Linux `renameat2(RENAME_EXCHANGE)` exchanges the staging folder and the
 //!   target in one step; the old set is then under the staging name and is deleted. A target that
 //!   does not exist yet is a plain rename. Where the exchange is not supported (another OS, or a
@@ -403,8 +404,8 @@ impl Staging {
         f.finish()
     }
 
-    /// Writes the manifest, fsyncs the files, the staging folder and (after the swap) the
-    /// parent once each, and puts the set in the target's place; the replaced set is deleted.
+    /// Writes the manifest, syncs the set (one syncfs), puts it in the target's place and
+    /// fsyncs the parent; the replaced set is deleted.
     /// Fails, leaving the target as it was, if a file is unfinished, a signal was received, or
     /// the target became a folder that is not a pulloff set meanwhile.
     pub fn commit(self) -> Result<Committed, OutputError> {
@@ -437,23 +438,12 @@ impl Staging {
         let json =
             serde_json::to_vec_pretty(&manifest).map_err(|e| OutputError::io(&path, e.into()))?;
         fs::write(&path, json).map_err(io_at(&path))?;
-        // The one fsync pass: the files, then the folder that names them.
+        // One sync for the whole set: its files and the folder that names them.
         let total = files.len() + 1;
-        for (done, name) in files
-            .iter()
-            .map(String::as_str)
-            .chain([MANIFEST])
-            .enumerate()
-        {
-            check_interrupt()?;
-            progress(done, total);
-            let p = self.dir.join(name);
-            File::open(&p)
-                .and_then(|f| f.sync_all())
-                .map_err(io_at(&p))?;
-        }
+        check_interrupt()?;
+        progress(0, total);
+        sync_set(&self.dir, &files)?;
         progress(total, total);
-        sync_dir(&self.dir)?;
         // The last moment a signal cancels the run: once swapped, the new set stands.
         check_interrupt()?;
         self.swap(true, &|| {})?;
@@ -908,6 +898,35 @@ fn random() -> u64 {
     );
     h.write_u32(std::process::id());
     h.finish()
+}
+
+/// Makes the staged set durable with one call where the system has one: Linux's syncfs(2) on
+/// the staging folder flushes the data and names of every file in it at once (and whatever else
+/// waits on that file system); elsewhere each file and the folder are fsynced in turn.
+fn sync_set(dir: &Path, files: &[String]) -> Result<(), OutputError> {
+    #[cfg(target_os = "linux")]
+    {
+        let _ = files;
+        let d = File::open(dir).map_err(io_at(dir))?;
+        // SAFETY: syncfs takes a file descriptor, which `d` keeps open for the call.
+        let rc = unsafe { libc::syncfs(std::os::fd::AsRawFd::as_raw_fd(&d)) };
+        if rc == 0 {
+            Ok(())
+        } else {
+            Err(io_at(dir)(io::Error::last_os_error()))
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        for name in files.iter().map(String::as_str).chain([MANIFEST]) {
+            check_interrupt()?;
+            let p = dir.join(name);
+            File::open(&p)
+                .and_then(|f| f.sync_all())
+                .map_err(io_at(&p))?;
+        }
+        sync_dir(dir)
+    }
 }
 
 #[cfg(test)]
