@@ -146,6 +146,19 @@ fn spaced(from: f64, to: f64, points: usize, log: bool) -> Vec<f64> {
 /// 0.1 + 0.05 = 0.15000000000000002), so that file names, tables and summaries show the decimal
 /// a user meant; `v` itself otherwise (log spacing's irrational steps).
 fn tidy(v: f64) -> f64 {
+    let close = |r: f64| (r - v).abs() <= 4.0 * f64::EPSILON * v.abs();
+    if v == 0.0 || !v.is_finite() {
+        return v;
+    }
+    // 15 digits as an integer k = v 10^m; k / 10^m is then the double nearest that decimal
+    // (10^m exact up to 1e22). Where v lies within 4 ulp of a 15-digit decimal, v 10^m is far
+    // from a half-integer, so rounding it finds that decimal's k.
+    let m = 14 - v.abs().log10().floor() as i32;
+    if (0..=22).contains(&m) {
+        let scale = 10f64.powi(m);
+        let r = (v * scale).round() / scale;
+        return if close(r) { r } else { v };
+    }
     let mut digits = [0u8; 32];
     let mut cursor = std::io::Cursor::new(&mut digits[..]);
     let _ = std::io::Write::write_fmt(&mut cursor, format_args!("{v:.14e}"));
@@ -153,7 +166,7 @@ fn tidy(v: f64) -> f64 {
     std::str::from_utf8(&digits[..len])
         .ok()
         .and_then(|t| t.parse::<f64>().ok())
-        .filter(|r| (r - v).abs() <= 4.0 * f64::EPSILON * v.abs())
+        .filter(|&r| close(r))
         .unwrap_or(v)
 }
 
@@ -1032,4 +1045,37 @@ pub(super) fn validate(f: SceneFile, dir: Option<&std::path::Path>) -> Result<Sc
         ));
     }
     Ok(scene)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tidy;
+
+    #[test]
+    fn tidy_gives_the_decimal_meant_and_leaves_other_values() {
+        // 0.1 + 0.05 and friends: the double of the decimal, by either route (m <= 22 or not).
+        assert_eq!(tidy(0.1 + 0.05), 0.15);
+        assert_eq!(tidy(0.1 + 0.2), 0.3);
+        assert_eq!(tidy(3e-9 + 1e-9 * 0.3), 3.3e-9);
+        assert_eq!(tidy(1e-20 * 3.0 + 1e-21 * 3.0), 3.3e-20);
+        assert_eq!(tidy(1e17 + 3e16), 1.3e17);
+        // Values far from any 15-digit decimal, zero and non-finite ones are kept.
+        for v in [
+            std::f64::consts::PI,
+            10f64.powf(0.125),
+            0.0,
+            -0.0,
+            f64::INFINITY,
+        ] {
+            assert_eq!(tidy(v).to_bits(), v.to_bits(), "{v}");
+        }
+        assert!(tidy(f64::NAN).is_nan());
+        // Never more than 4 ulp away.
+        let mut x = 0.01;
+        for _ in 0..10_000 {
+            x += 0.000_097;
+            let t = tidy(x);
+            assert!((t - x).abs() <= 4.0 * f64::EPSILON * x, "{x} -> {t}");
+        }
+    }
 }
