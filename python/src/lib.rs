@@ -466,8 +466,8 @@ fn derived_dict<'py>(
     Ok(out)
 }
 
-/// The whole path of one model at one set of inputs (the scene's `path` study: steps of at most
-/// ds_max = 0.04).
+/// The whole path of one model at one set of inputs (the settings of the scene's `path` study:
+/// points spaced by the tangent's turning).
 #[pyfunction]
 #[pyo3(signature = (model_json, radius, youngs_modulus, poisson_ratio, relative_humidity, contact_angle_deg, surface_tension, molecular_volume, temperature, stiffness, start_force))]
 #[allow(clippy::too_many_arguments)]
@@ -524,10 +524,8 @@ fn path_one<'py>(
             model.kind()
         )));
     }
-    // The path study's settings: as the defaults, with steps short enough for smooth curves.
-    let mut settings = Settings::default();
-    settings.ds_max = settings.ds_max.min(0.04);
-    settings.ds = settings.ds.min(settings.ds_max);
+    // The path study's settings, as a scene without a `continuation` object has them.
+    let settings = scene::default_path_settings();
     let request = PathRequest {
         settings: recording(&settings, Record::Points),
         start_force,

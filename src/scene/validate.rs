@@ -569,6 +569,12 @@ fn locus_study(
 /// The largest angle (rad) between successive tangents of a path study's points by default.
 const PATH_MAX_ANGLE: f64 = 0.15;
 
+/// The engine settings a scene's `path` study uses when the scene sets none (its points spaced
+/// for smooth curves): what the Python package's `path` uses too.
+pub fn default_path_settings() -> Settings {
+    path_settings(&None).unwrap_or_default()
+}
+
 fn path_settings(c: &Option<ContinuationFile>) -> Result<Settings, SceneError> {
     let mut s = settings(c)?;
     let given = |f: fn(&ContinuationFile) -> Option<f64>| c.as_ref().and_then(f).is_some();
