@@ -46,25 +46,12 @@ const HUMIDITIES: [f64; 9] = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9];
 
 /// (λ, πwR, ℓ) at `rh` for radius `r`, modulus `e`, angle `theta` (degrees), tension `gamma`.
 fn groups(rh: f64, r: f64, e: f64, theta: f64, gamma: f64) -> (f64, f64, f64) {
-    let (nu, vm, kt) = (0.3, 3.0e-29, 1.380_649e-23 * 300.0);
-    let k = 4.0 * e / (3.0 * (1.0 - nu * nu));
-    let p_star = kt * (1.0 / rh).ln() / vm;
-    let w = 2.0 * gamma * theta.to_radians().cos();
-    let lambda = 2.0 * p_star * (r / (PI * w * k * k)).cbrt();
-    let ell = (PI * w * r * r / k).cbrt();
-    (lambda, PI * w * r, ell)
-}
-
-/// (A, P) at the fold C for λ.
-fn fold(lambda: f64) -> (f64, f64) {
-    let m = Meniscus::with_lambda(lambda).unwrap();
-    reference::meniscus_fold(&m, 4.0 + 2.0 * lambda).unwrap()
+    reference::meniscus_groups(rh, r, e, theta, gamma)
 }
 
 /// The fixed-load pull-off force (N) by the reference.
 fn reference_force(rh: f64, r: f64, theta: f64) -> f64 {
-    let (lambda, unit, _) = groups(rh, r, 1e9, theta, 0.072);
-    fold(lambda).1 * unit
+    reference::meniscus_fixed_load_force(rh, r, theta).unwrap()
 }
 
 fn data(values: &[(f64, f64)], sigma: Option<f64>) -> Vec<DataPoint> {
@@ -142,7 +129,8 @@ fn implicit_derivatives_match_differences_and_the_closed_form() {
 
     // dP_c/dλ by (81) at the reference fold, through (83) for θ: an independent closed form.
     let (lambda, unit, _) = groups(0.3, 50e-9, 1e9, 20.0, 0.072);
-    let (a, p) = fold(lambda);
+    let m = Meniscus::with_lambda(lambda).unwrap();
+    let (a, p) = reference::meniscus_fold(&m, 4.0 + 2.0 * lambda).unwrap();
     // T from λ A² H(T) = 2 by bisection on the closed form of H (12).
     let hh = |t: f64| t - (1.0 - t * t) * t.atan();
     let (mut lo, mut hi) = (0.0, 1e3);

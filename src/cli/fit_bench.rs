@@ -6,12 +6,11 @@
 //! model included; the noisy rows report how far the estimate lies from the truth in standard
 //! errors.
 
-use std::f64::consts::PI;
 use std::sync::Arc;
 
 use pulloff::continuation::Settings;
 use pulloff::models::fit::{fit, Bounds, DataPoint, FitParameter, FitSpec, Noise, Observable};
-use pulloff::models::meniscus::{Meniscus, MeniscusModel};
+use pulloff::models::meniscus::MeniscusModel;
 use pulloff::models::{Conditions, Liquid, ModelRef, Sweep};
 
 use super::bench::median_seconds;
@@ -55,14 +54,7 @@ fn truth() -> Conditions {
 /// The fixed-load pull-off (N) at `rh` for the truth, by the reference: λ and πwR written out
 /// from the symbol table, the fold by a Brent solve of dP/dA = 0.
 fn reference_force(rh: f64) -> Option<f64> {
-    let (nu, vm, kt, gamma, e) = (0.3, 3.0e-29, 1.380_649e-23 * 300.0, 0.072, 1e9);
-    let k = 4.0 * e / (3.0 * (1.0 - nu * nu));
-    let p_star = kt * (1.0 / rh).ln() / vm;
-    let w = 2.0 * gamma * THETA.to_radians().cos();
-    let lambda = 2.0 * p_star * (RADIUS / (PI * w * k * k)).cbrt();
-    let m = Meniscus::with_lambda(lambda).ok()?;
-    let (_, p) = reference::meniscus_fold(&m, 4.0 + 2.0 * lambda).ok()?;
-    Some(p * PI * w * RADIUS)
+    reference::meniscus_fixed_load_force(rh, RADIUS, THETA).ok()
 }
 
 fn humidities() -> Vec<f64> {

@@ -41,6 +41,29 @@ pub fn argmin_root(
         .ok_or_else(|| "argmin returned no root".to_string())
 }
 
+/// (λ, πwR, ℓ) of the paraboloid meniscus written out from the symbol table of docs/physics.md
+/// (ν = 0.3, v_m = 3e-29 m³, T = 300 K): at `rh` for radius `r`, modulus `e`, contact angle
+/// `theta` (degrees) and surface tension `gamma`.
+pub fn meniscus_groups(rh: f64, r: f64, e: f64, theta: f64, gamma: f64) -> (f64, f64, f64) {
+    use std::f64::consts::PI;
+    let (nu, vm, kt) = (0.3, 3.0e-29, 1.380_649e-23 * 300.0);
+    let k = 4.0 * e / (3.0 * (1.0 - nu * nu));
+    let p_star = kt * (1.0 / rh).ln() / vm;
+    let w = 2.0 * gamma * theta.to_radians().cos();
+    let lambda = 2.0 * p_star * (r / (PI * w * k * k)).cbrt();
+    let ell = (PI * w * r * r / k).cbrt();
+    (lambda, PI * w * r, ell)
+}
+
+/// The fixed-load pull-off force (N) of the paraboloid meniscus at `rh` for radius `r`, modulus
+/// 1 GPa, angle `theta` (degrees), γ = 0.072 N/m: [`meniscus_groups`], then the fold C by
+/// [`meniscus_fold`].
+pub fn meniscus_fixed_load_force(rh: f64, r: f64, theta: f64) -> Result<f64, String> {
+    let (lambda, unit, _) = meniscus_groups(rh, r, 1e9, theta, 0.072);
+    let m = Meniscus::with_lambda(lambda).map_err(|e| e.to_string())?;
+    Ok(meniscus_fold(&m, 4.0 + 2.0 * lambda)?.1 * unit)
+}
+
 /// The meniscus fold C by Brent on dP/dA = 0 (analytic slope, u(A) solved per A).
 /// Brackets the root by scanning A downward from the zero-load radius.
 pub fn meniscus_fold(model: &Meniscus, a_start: f64) -> Result<(f64, f64), String> {

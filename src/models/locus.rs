@@ -157,19 +157,11 @@ pub fn point_by_point<Mo: Model + ?Sized>(
             let r = model.pulloff(base, &springs)?;
             locus.stats += r.stats;
             for (i, &k) in batch.iter().enumerate() {
-                let spring = r.springs.get(i).cloned().unwrap_or(super::SpringPulloff {
-                    stiffness: k,
-                    jump: None,
-                    piezo: None,
-                    at: None,
-                    landing: None,
-                    landing_on: None,
-                    force_drop: None,
-                    jump_distance: None,
-                    energy_dissipated: None,
-                    min_force: None,
-                    converged: false,
-                });
+                let spring = r
+                    .springs
+                    .get(i)
+                    .cloned()
+                    .unwrap_or_else(|| super::SpringPulloff::unknown(k));
                 locus.entries.push(LocusEntry {
                     value: k,
                     derived: d,
@@ -369,17 +361,7 @@ where
                     .clamp(1, accepted.len().max(2) - 1)
             };
             hint = k;
-            let guess = if accepted.len() == 1 {
-                accepted[0]
-            } else {
-                let (a, b) = (&accepted[k - 1], &accepted[k]);
-                let f = if b[N] != a[N] {
-                    (p - a[N]) / (b[N] - a[N])
-                } else {
-                    0.0
-                };
-                a + (b - a) * f
-            };
+            let guess = between_samples(&accepted, k, p);
             // Newton on the fold system at this parameter (the curve's own tangent direction is
             // not needed once it is fixed).
             let (x0, _) = split_parameter::<N, N1>(&guess);
@@ -519,4 +501,25 @@ impl LambdaFamily<'_> {
             continued: true,
         })
     }
+}
+
+/// The start for Newton at parameter `p` (the last coordinate) from the fold-curve samples
+/// `accepted`, ordered by it: linear between `accepted[k − 1]` and `accepted[k]`, or the one
+/// sample there is.
+pub(super) fn between_samples<const N1: usize>(
+    accepted: &[SVector<f64, N1>],
+    k: usize,
+    p: f64,
+) -> SVector<f64, N1> {
+    if accepted.len() == 1 {
+        return accepted[0];
+    }
+    let (a, b) = (&accepted[k - 1], &accepted[k]);
+    let last = N1 - 1;
+    let f = if b[last] != a[last] {
+        (p - a[last]) / (b[last] - a[last])
+    } else {
+        0.0
+    };
+    a + (b - a) * f
 }

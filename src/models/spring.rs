@@ -127,6 +127,25 @@ pub struct SpringPulloff {
     pub converged: bool,
 }
 
+impl SpringPulloff {
+    /// Spring `stiffness` with nothing known of its jump (the run found none or failed).
+    pub fn unknown(stiffness: f64) -> Self {
+        Self {
+            stiffness,
+            jump: None,
+            piezo: None,
+            at: None,
+            landing: None,
+            landing_on: None,
+            force_drop: None,
+            jump_distance: None,
+            energy_dissipated: None,
+            min_force: None,
+            converged: false,
+        }
+    }
+}
+
 /// k̄ = k ℓ²/(πwR²) for k in N/m (units' force πwR and approach ℓ²/R).
 pub fn kbar(stiffness: f64, units: &MaugisUnits) -> f64 {
     stiffness * units.approach / units.force
@@ -639,17 +658,7 @@ where
             let kk = accepted
                 .partition_point(|y| y[N] < p)
                 .clamp(1, accepted.len().max(2) - 1);
-            let guess = if accepted.len() == 1 {
-                accepted[0]
-            } else {
-                let (a, b) = (&accepted[kk - 1], &accepted[kk]);
-                let f = if b[N] != a[N] {
-                    (p - a[N]) / (b[N] - a[N])
-                } else {
-                    0.0
-                };
-                a + (b - a) * f
-            };
+            let guess = super::locus::between_samples(&accepted, kk, p);
             let (x0, _) = split_parameter::<N, N1>(&guess);
             let x = curve.fold_at(&x0, p, settings, &mut locus.stats)?;
             let state = model.state(e.chart, &x);
@@ -742,17 +751,11 @@ fn continued_entry(
         pulloffs: Pulloffs::default(),
         requested,
         spring: Some(SpringPulloff {
-            stiffness: k,
             jump: Some(si),
             piezo: Some(si.approach + si.force / k),
             at: Some(at.to_string()),
-            landing: None,
-            landing_on: None,
-            force_drop: None,
-            jump_distance: None,
-            energy_dissipated: None,
-            min_force: None,
             converged: true,
+            ..SpringPulloff::unknown(k)
         }),
     }
 }

@@ -142,6 +142,16 @@ pub fn spring_locus_table(locus: &Locus) -> Table {
     }
 }
 
+/// The columns of both pull-offs' states in the pull-off and locus tables.
+pub(crate) const PULLOFF_STATE_COLUMNS: [&str; 6] = [
+    "fixed_load_force_N",
+    "fixed_load_contact_radius_m",
+    "fixed_load_approach_m",
+    "fixed_grips_force_N",
+    "fixed_grips_contact_radius_m",
+    "fixed_grips_approach_m",
+];
+
 /// The table of a pull-off locus.
 pub fn locus_table(parameter: &'static str, locus: &Locus) -> Table {
     let cells = |s: &Option<crate::models::SiState>| match s {
@@ -149,18 +159,10 @@ pub fn locus_table(parameter: &'static str, locus: &Locus) -> Table {
         None => [None; 3],
     };
     Table {
-        columns: [
-            parameter,
-            "fixed_load_force_N",
-            "fixed_load_contact_radius_m",
-            "fixed_load_approach_m",
-            "fixed_grips_force_N",
-            "fixed_grips_contact_radius_m",
-            "fixed_grips_approach_m",
-        ]
-        .into_iter()
-        .map(Into::into)
-        .collect(),
+        columns: std::iter::once(parameter)
+            .chain(PULLOFF_STATE_COLUMNS)
+            .map(Into::into)
+            .collect(),
         label: Some("source"),
         rows: locus
             .entries

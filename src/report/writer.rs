@@ -38,18 +38,6 @@ pub const MAX_PLOT_POINTS: usize = 4000;
 /// Failure messages kept for the summary (the rest are counted, and all are in results.json).
 pub const MAX_REPORTED_FAILURES: usize = 20;
 
-/// The columns of a pull-off study's table, after `model,status`.
-const PULLOFF_COLUMNS: [&str; 8] = [
-    "relative_humidity",
-    "fixed_load_force_N",
-    "fixed_load_contact_radius_m",
-    "fixed_load_approach_m",
-    "fixed_grips_force_N",
-    "fixed_grips_contact_radius_m",
-    "fixed_grips_approach_m",
-    "warnings",
-];
-
 /// What a written set holds and what happened, for the summary line.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Summary {
@@ -166,9 +154,10 @@ impl<'a> SetWriter<'a> {
                     let spring_columns = spring_columns(stiffness);
                     header(
                         &mut line,
-                        ["model", "status"]
+                        ["model", "status", "relative_humidity"]
                             .into_iter()
-                            .chain(PULLOFF_COLUMNS)
+                            .chain(super::PULLOFF_STATE_COLUMNS)
+                            .chain(["warnings"])
                             .chain(spring_columns.iter().map(String::as_str)),
                     );
                     file.write_all(&line).map_err(io(staging, &name))?;
