@@ -1014,6 +1014,7 @@ pub fn curve(
         Observable::FixedLoad => e.pulloffs.fixed_load.map(|s| s.force),
         _ => e.pulloffs.fixed_grips.map(|s| -s.approach),
     };
+    // A locus over the stiffness holds the jumps, not the pull-offs: those come one by one.
     let from_locus = matches!(observable, Observable::FixedLoad | Observable::FixedGrips)
         && sweep != Sweep::Stiffness;
     if from_locus {

@@ -23,6 +23,7 @@ use serde::Deserialize;
 use crate::models::fit::{Bounds, DataPoint, FitParameter, Observable, SpringQuantity};
 use crate::models::{Conditions, ModelRef, Sweep};
 
+use super::validate::num;
 use super::{invalid, SceneError};
 
 /// The most data rows a fit takes (inline or from a file).
@@ -237,11 +238,6 @@ fn sigma(at: &str, v: f64, value: f64) -> Result<f64, SceneError> {
             ),
         ))
     }
-}
-
-/// A number as Rust's shortest round-trip form (1e-9, not 0.000000001).
-fn num(v: f64) -> String {
-    format!("{v:?}")
 }
 
 fn observable(path: &str, o: &ObservableFile) -> Result<Observable, SceneError> {
