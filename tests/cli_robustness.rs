@@ -479,6 +479,46 @@ fn everything_known_before_computing_is_refused_before_it() {
         ),
         &["plots[1].file"],
     );
+    // Springs below the documented limit (k̄ would underflow in the jump watch), on every route.
+    for (name, study, at) in [
+        (
+            "k-pulloff",
+            r#"{"kind": "pulloff", "stiffness": [1, 1e-160]}"#,
+            "studies[0].stiffness[1] = 1e-160",
+        ),
+        (
+            "k-path",
+            r#"{"kind": "path", "stiffness": 1e-310}"#,
+            "studies[0].stiffness = 1e-310",
+        ),
+        (
+            "k-locus",
+            r#"{"kind": "pulloff_locus", "parameter": "stiffness", "from": 1e-200, "to": 1, "points": 3}"#,
+            "studies[0].from = 1e-200",
+        ),
+    ] {
+        refused(
+            name,
+            &base(&format!(r#""studies": [{study}]"#)),
+            &[at, "1e-12 <= k <= 1e12"],
+        );
+    }
+    refused(
+        "k-twice",
+        &base(r#""studies": [{"kind": "pulloff", "stiffness": [1, 2, 1.0000000000001]}]"#),
+        &[
+            "studies[0].stiffness[2] = 1.0000000000001",
+            "each stiffness listed once",
+            "[0] = 1.0",
+        ],
+    );
+    refused(
+        "k-plot",
+        &base(
+            r#""studies": [{"kind": "path"}], "plots": [{"kind": "force_curve", "stiffness": 1e-13}]"#,
+        ),
+        &["plots[0].stiffness = 1e-13", "1e-12 <= k <= 1e12"],
+    );
     refused(
         "max-steps",
         &base(r#""studies": [{"kind": "path"}], "continuation": {"max_steps": 100000000}"#),

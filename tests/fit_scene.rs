@@ -374,7 +374,18 @@ fn bad_observables_are_refused() {
         r#"{"stiffness": 0, "quantity": "jump_force"}"#,
         ok,
         THETA,
-        &["studies[0].observable.stiffness = 0", "0 < k <= 1e12"],
+        &["studies[0].observable.stiffness = 0", "1e-12 <= k <= 1e12"],
+    );
+    // Far below the limit k̄ underflowed once and the fit read "jump at H, force 0".
+    refused_measuring(
+        "soft",
+        r#"{"stiffness": 1e-160, "quantity": "jump_force"}"#,
+        ok,
+        THETA,
+        &[
+            "studies[0].observable.stiffness = 1e-160",
+            "1e-12 <= k <= 1e12",
+        ],
     );
     refused_measuring(
         "what",

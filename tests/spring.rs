@@ -390,3 +390,63 @@ fn the_locus_over_stiffness_is_monotone_and_agrees_with_one_parameter_runs() {
         assert_eq!(e.spring.as_ref().unwrap().at, s.at);
     }
 }
+
+#[test]
+fn the_softest_allowed_spring_reads_the_fixed_load_pull_off_on_every_sphere() {
+    // k = 1e-12 N/m (the lower limit) on the spheres at the corners of the input limits: k̄ spans
+    // about 1e-21 to 1e-6, and the jump must be C (k → 0) to rounding, never the underflowed
+    // "jump at H with force 0" that k̄ = 0 in the watch's weights (1, 1/k̄) would give.
+    let (k_min, _) = pulloff::models::spring::STIFFNESS;
+    for (radius, modulus) in [
+        (1e-10, 1e3),
+        (1e-10, 1e13),
+        (1.0, 1e3),
+        (1.0, 1e13),
+        (5e-8, 1e9),
+    ] {
+        for rh in [0.05, 0.6] {
+            let mut c = conditions(rh, 0.0);
+            c.sphere.radius = radius;
+            c.sphere.youngs_modulus = modulus;
+            let run = MeniscusModel::default()
+                .pulloff(&c, &with_springs(&[k_min]))
+                .unwrap();
+            let cc = run.pulloffs.fixed_load.unwrap();
+            let s = &run.springs[0];
+            let j = s.jump.unwrap();
+            let e = rel(j.force, cc.force);
+            assert!(e < 1e-12, "R {radius}, E {modulus}, RH {rh}: {e:e} {s:?}");
+            assert!(s.piezo.unwrap().is_finite() && s.energy_dissipated.unwrap().is_finite());
+        }
+    }
+}
+
+#[test]
+fn springs_outside_the_limits_are_refused_by_the_library_naming_the_spring() {
+    let c = conditions(0.05, 0.0);
+    let (k_min, k_max) = pulloff::models::spring::STIFFNESS;
+    for k in [
+        -1.0,
+        0.0,
+        1e-153,
+        f64::MIN_POSITIVE,
+        k_min * (1.0 - f64::EPSILON),
+        k_max * (1.0 + f64::EPSILON),
+        f64::INFINITY,
+        f64::NAN,
+    ] {
+        for model in [&MeniscusModel::default() as &dyn Model, &JkrModel] {
+            let err = model.pulloff(&c, &with_springs(&[1.0, k])).unwrap_err();
+            let text = err.to_string();
+            assert!(
+                text.starts_with(&format!("springs[1] = {k:?} is out of range"))
+                    && text.contains("1e-12 <= k <= 1e12"),
+                "k = {k:e}: {text}"
+            );
+            assert!(model.path(&c, &with_springs(&[k])).is_err());
+            assert!(model
+                .locus(&c, Sweep::Stiffness, &[1.0, k], &Default::default())
+                .is_err());
+        }
+    }
+}

@@ -319,7 +319,7 @@ BAD = [
     ({"temperature": 5000.0}, None),
     ({"surface_tension": -0.1}, None),
     ({"molecular_volume": 1.0}, None),
-    ({"stiffness": -1.0}, "studies[0].stiffness = -1.0: allowed a stiffness in N/m, 0 < k <= 1e12"),
+    ({"stiffness": -1.0}, "studies[0].stiffness = -1.0: allowed a stiffness in N/m, 1e-12 <= k <= 1e12"),
     ({"model": "hertz"}, None),
     ({"model": "jkr", "geometry": "sphere"}, None),
     ({"molecular_film": 1e-3}, None),

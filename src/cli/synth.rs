@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 
 use pulloff::models::fit::{synthesize, Observable, SpringQuantity};
-use pulloff::models::Sweep;
+use pulloff::models::{spring, Sweep};
 use pulloff::scene::Scene;
 
 /// What the synthetic data measure (the command's `--observable`).
@@ -35,13 +35,13 @@ pub fn csv(
     }
     let spring = |quantity| -> Result<Observable, String> {
         match stiffness {
-            Some(k) if k.is_finite() && k > 0.0 && k <= 1e12 => Ok(Observable::Spring {
-                stiffness: k,
-                quantity,
-            }),
-            Some(k) => Err(format!(
-                "--stiffness = {k}: allowed a stiffness in N/m, 0 < k <= 1e12"
-            )),
+            Some(k) => match spring::check_stiffness("--stiffness", k) {
+                Ok(k) => Ok(Observable::Spring {
+                    stiffness: k,
+                    quantity,
+                }),
+                Err(e) => Err(format!("--stiffness = {k:?}: allowed {}", e.allowed)),
+            },
             None => Err("--stiffness: required for a spring observable (N/m)".into()),
         }
     };

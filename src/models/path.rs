@@ -97,7 +97,7 @@ pub struct PathRequest {
     pub settings: Settings,
     /// The load at the start of the path (N); 0 is the paper's point A.
     pub start_force: f64,
-    /// Stiffnesses (N/m, finite and > 0) of the springs the sphere is pulled through: each gets
+    /// Stiffnesses (N/m, within [`spring::STIFFNESS`]) of the springs the sphere is pulled through: each gets
     /// its jump, landing and dissipated energy (docs/physics.md, "Loading through a spring").
     pub springs: Vec<f64>,
 }
@@ -654,6 +654,9 @@ pub fn path_run<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     record: Record,
     warnings: Vec<String>,
 ) -> Result<Run, ModelError> {
+    for (i, &k) in request.springs.iter().enumerate() {
+        spring::check_stiffness(&format!("springs[{i}]"), k)?;
+    }
     let p0 = request.start_force / derived.units.force;
     let keep = record == Record::Points;
     if request.springs.is_empty() && !keep {

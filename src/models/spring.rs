@@ -31,7 +31,26 @@ use super::path::{
     path_run, recording, trace, Landmark, PathModel, PathRequest, Pulloffs, Trace, TracePoint,
     APPROACH, FORCE, MAX_SPRINGS,
 };
-use super::{Derived, MaugisUnits, ModelError, SiState, State};
+use super::{Derived, InputError, MaugisUnits, ModelError, SiState, State};
+
+/// The stiffnesses a spring may have (N/m): from the softest optical or magnetic trap
+/// (1e-12 N/m) to a machine frame (1e12 N/m). The bounds keep k̄ = kℓ²/(πwR²) and 1/k̄ far
+/// from underflow and overflow for every sphere within the input limits (k̄ stays between
+/// about 1e-21 and 1e17), so the jump watch's weights (1, 1/k̄) are always finite; a softer
+/// spring would read as k = 0 (fixed load) in one place and as no spring in another.
+pub const STIFFNESS: (f64, f64) = (1e-12, 1e12);
+
+/// What [`check_stiffness`] allows, as its messages say it.
+pub const STIFFNESS_ALLOWED: &str = "a stiffness in N/m, 1e-12 <= k <= 1e12";
+
+/// `k` if it is a stiffness within [`STIFFNESS`], else the error naming `field`.
+pub fn check_stiffness(field: &str, k: f64) -> Result<f64, InputError> {
+    if k >= STIFFNESS.0 && k <= STIFFNESS.1 {
+        Ok(k)
+    } else {
+        Err(InputError::new(field, format!("{k:?}"), STIFFNESS_ALLOWED))
+    }
+}
 
 /// A located fold of Z on the traced path (the engine's watch of spring `index`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -548,6 +567,9 @@ where
         stats: Stats::default(),
         continued: true,
     };
+    for (i, &k) in stiffness.iter().enumerate() {
+        check_stiffness(&format!("stiffness[{i}]"), k)?;
+    }
     let Some(&k_min) = stiffness.iter().min_by(|a, b| a.total_cmp(b)) else {
         return Ok(empty);
     };

@@ -135,7 +135,7 @@ pub enum StudyFile {
         /// Load at the start of the path (N); 0 (the paper's point A) by default.
         #[serde(default)]
         start_force: Option<f64>,
-        /// Springs the sphere is pulled through (N/m, finite and > 0): a number or a list; each
+        /// Springs the sphere is pulled through (N/m, 1e-12 <= k <= 1e12): a number or a list; each
         /// gets its jump, landing and dissipated energy, and a stability column in the CSV.
         #[serde(default)]
         stiffness: Option<StiffnessFile>,
@@ -145,7 +145,7 @@ pub enum StudyFile {
         /// Load at the start of the path (N); 0 by default.
         #[serde(default)]
         start_force: Option<f64>,
-        /// Springs the sphere is pulled through (N/m, finite and > 0): a number or a list.
+        /// Springs the sphere is pulled through (N/m, 1e-12 <= k <= 1e12): a number or a list.
         #[serde(default)]
         stiffness: Option<StiffnessFile>,
     },

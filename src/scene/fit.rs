@@ -21,7 +21,7 @@ use schemars::JsonSchema;
 use serde::Deserialize;
 
 use crate::models::fit::{Bounds, DataPoint, FitParameter, Observable, SpringQuantity};
-use crate::models::{Conditions, ModelRef, Sweep};
+use crate::models::{spring, Conditions, ModelRef, Sweep};
 
 use super::validate::num;
 use super::{invalid, SceneError};
@@ -246,13 +246,8 @@ fn observable(path: &str, o: &ObservableFile) -> Result<Observable, SceneError> 
         ObservableFile::Control(ControlFile::FixedGrips) => Observable::FixedGrips,
         ObservableFile::Spring(s) => {
             let k = s.stiffness;
-            if !(k.is_finite() && k > 0.0 && k <= 1e12) {
-                return Err(invalid(
-                    format!("{path}.stiffness"),
-                    num(k),
-                    "a stiffness in N/m, 0 < k <= 1e12",
-                ));
-            }
+            let at = format!("{path}.stiffness");
+            spring::check_stiffness(&at, k).map_err(|e| invalid(at, num(k), e.allowed))?;
             Observable::Spring {
                 stiffness: k,
                 quantity: match s.quantity {

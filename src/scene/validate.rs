@@ -4,6 +4,7 @@
 use crate::continuation::Settings;
 use crate::models::conditions::ROOM_TEMPERATURE;
 use crate::models::path::MAX_SPRINGS;
+use crate::models::spring;
 use crate::models::Control;
 use crate::models::{Conditions, Liquid, ModelRef, Sphere, Sweep};
 
@@ -71,8 +72,18 @@ fn stiffnesses(path: &str, s: Option<&StiffnessFile>) -> Result<Vec<f64>, SceneE
             Some(StiffnessFile::List(_)) => format!("{path}[{i}]"),
             _ => path.to_string(),
         };
-        if !(k.is_finite() && k > 0.0 && k <= 1e12) {
-            return Err(invalid(at, num(k), "a stiffness in N/m, 0 < k <= 1e12"));
+        spring::check_stiffness(&at, k).map_err(|e| invalid(&at, num(k), e.allowed))?;
+        // Tables name a spring's columns by k to 12 significant digits: each spring once.
+        let digits = |k: f64| format!("{k:.11e}");
+        if let Some(j) = list[..i].iter().position(|&q| digits(q) == digits(k)) {
+            return Err(invalid(
+                at,
+                num(k),
+                format!(
+                    "each stiffness listed once: [{j}] = {} is the same to 12 significant digits",
+                    num(list[j])
+                ),
+            ));
         }
     }
     Ok(list)
@@ -540,8 +551,8 @@ fn locus_study(
         let fits = match sweep {
             Sweep::YoungsModulus => bounded(&p(k), v, limits::YOUNGS_MODULUS, " Pa"),
             Sweep::Radius => bounded(&p(k), v, limits::RADIUS, " m"),
-            Sweep::Stiffness if !(v > 0.0 && v <= 1e12) => {
-                Err(invalid(p(k), num(v), "a stiffness in N/m, 0 < k <= 1e12"))
+            Sweep::Stiffness => {
+                spring::check_stiffness(&p(k), v).map_err(|e| invalid(p(k), num(v), e.allowed))
             }
             _ => Ok(v),
         };
