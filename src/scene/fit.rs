@@ -454,6 +454,70 @@ pub fn read_csv(
     Ok(points)
 }
 
+/// The text of the data file `file`, read only if it is a regular file (not a FIFO, which would
+/// block for ever, nor a device such as /dev/zero, which never ends) and of at most `max`
+/// bytes; at most `max + 1` bytes are read whatever the file does meanwhile. The error is what
+/// is allowed, with the reason.
+fn read_data_file(file: &Path, max: u64) -> Result<String, String> {
+    use std::io::Read;
+    let regular = |m: &std::fs::Metadata, what: &str| {
+        if m.is_file() {
+            Ok(())
+        } else {
+            Err(format!("a regular CSV file ({what} is a {})", kind_of(m)))
+        }
+    };
+    let meta = std::fs::metadata(file).map_err(|e| format!("a readable CSV file ({e})"))?;
+    regular(&meta, "this")?;
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    // Non-blocking open: were the file replaced by a FIFO since, open(2) would wait for a writer.
+    #[cfg(unix)]
+    std::os::unix::fs::OpenOptionsExt::custom_flags(&mut options, libc::O_NONBLOCK);
+    let handle = options
+        .open(file)
+        .map_err(|e| format!("a readable CSV file ({e})"))?;
+    let meta = handle
+        .metadata()
+        .map_err(|e| format!("a readable CSV file ({e})"))?;
+    regular(&meta, "the opened file")?;
+    let mut bytes = Vec::new();
+    handle
+        .take(max + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| format!("a readable CSV file ({e})"))?;
+    if bytes.len() as u64 > max {
+        return Err(format!("a file of at most {max} bytes"));
+    }
+    String::from_utf8(bytes).map_err(|e| format!("a readable UTF-8 CSV file ({e})"))
+}
+
+/// What kind of file `m` describes, for a message.
+fn kind_of(m: &std::fs::Metadata) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        let t = m.file_type();
+        if t.is_fifo() {
+            return "FIFO";
+        }
+        if t.is_char_device() {
+            return "character device";
+        }
+        if t.is_block_device() {
+            return "block device";
+        }
+        if t.is_socket() {
+            return "socket";
+        }
+    }
+    if m.is_dir() {
+        "directory"
+    } else {
+        "special file"
+    }
+}
+
 /// The fit study at JSON path `path` of a scene whose file lies in `dir` (the data file is read
 /// from there), with the scene's `conditions` and `models`.
 pub fn fit_study(
@@ -471,18 +535,8 @@ pub fn fit_study(
                 None => PathBuf::from(name),
             };
             let label = format!("{path}.data ({})", file.display());
-            let size = std::fs::metadata(&file)
-                .map_err(|e| invalid(&label, name, format!("a readable CSV file ({e})")))?
-                .len();
-            if size > MAX_FILE_BYTES {
-                return Err(invalid(
-                    &label,
-                    format!("{size} bytes"),
-                    format!("a file of at most {MAX_FILE_BYTES} bytes"),
-                ));
-            }
-            let text = std::fs::read_to_string(&file)
-                .map_err(|e| invalid(&label, name, format!("a readable UTF-8 CSV file ({e})")))?;
+            let text = read_data_file(&file, MAX_FILE_BYTES)
+                .map_err(|allowed| invalid(&label, name, allowed))?;
             (
                 read_csv(&text, &file.display().to_string(), observable)?,
                 name.clone(),
