@@ -380,6 +380,88 @@ fn bounds_hold_and_a_bound_reached_is_said() {
         "{:?}",
         result.warnings
     );
+    // At a bound no curvature describes the uncertainty: no standard error (it was ± 291.7 nm
+    // for an R pinned at 1000 nm, ± 1.03e9 degrees for a θ pinned at 0).
+    assert!(result.parameters[0].standard_error.is_nan());
+}
+
+/// −δ†† = z* = 2 r_k cos θ with r_k = γ v_m/(kT ln(1/RH)) (docs/physics.md): the fixed-grips
+/// observable, independent of R and E.
+fn rupture_distance(rh: f64, theta: f64) -> f64 {
+    let kt = 1.380_649e-23 * 300.0;
+    2.0 * 0.072 * 3.0e-29 / (kt * (1.0 / rh).ln()) * theta.to_radians().cos()
+}
+
+#[test]
+fn parameters_that_do_not_enter_the_observable_get_a_warning_and_no_standard_error() {
+    let model = meniscus();
+    let settings = Settings::default();
+    let values: Vec<(f64, f64)> = HUMIDITIES
+        .iter()
+        .map(|&rh| (rh, rupture_distance(rh, 20.0)))
+        .collect();
+    // With and without σ, alone and beside θ (which the data do determine).
+    for sigma in [Some(0.02), None] {
+        for (parameter, b) in [
+            (FitParameter::Radius, bounds(40e-9, 1e-9, 1e-6)),
+            (FitParameter::YoungsModulus, bounds(2e9, 1e7, 1e12)),
+        ] {
+            for with_theta in [false, true] {
+                let mut parameters = vec![(parameter, b)];
+                if with_theta {
+                    parameters.push((FitParameter::ContactAngle, bounds(40.0, 0.0, 89.0)));
+                }
+                let spec = FitSpec {
+                    observable: Observable::FixedGrips,
+                    data: data(&values, sigma),
+                    parameters,
+                };
+                let r = fit(&model, &base(), &spec, &settings).unwrap();
+                let label = format!("{parameter:?}, σ {sigma:?}, with θ {with_theta}");
+                assert!(r.parameters[0].standard_error.is_nan(), "{label}: {r:?}");
+                assert!(
+                    r.warnings.iter().any(|w| w.starts_with(&format!(
+                        "{} is not determined by these data",
+                        parameter.name()
+                    ))),
+                    "{label}: {:?}",
+                    r.warnings
+                );
+                if with_theta {
+                    // θ itself is recovered and keeps its standard error (noise-free data: the
+                    // fit is exact, and without σ the error is at rounding level).
+                    let t = r.parameters[1];
+                    assert!(rel(t.value, 20.0) < 1e-9, "{label}: {t:?}");
+                    assert!(t.standard_error.is_finite(), "{label}: {t:?}");
+                    assert!(r.correlation[0][1].is_nan(), "{label}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn a_fit_far_outside_the_datas_sigma_is_warned() {
+    // Data made at θ = 20° with 0.1 % σ, fitted by JKR, whose pull-off does not depend on RH.
+    let values = clean(50e-9, 20.0);
+    let spec = FitSpec {
+        observable: Observable::FixedLoad,
+        data: data(&values, Some(0.001)),
+        parameters: vec![(FitParameter::ContactAngle, bounds(40.0, 0.0, 89.0))],
+    };
+    let jkr: ModelRef = Arc::new(JkrModel);
+    let r = fit(&jkr, &base(), &spec, &Settings::default()).unwrap();
+    assert!(r.reduced_chi_square > 100.0, "{}", r.reduced_chi_square);
+    assert!(
+        r.warnings
+            .iter()
+            .any(|w| w.contains("does not describe the data")),
+        "{:?}",
+        r.warnings
+    );
+    // The meniscus model that made them is not warned.
+    let r = fit(&meniscus(), &base(), &spec, &Settings::default()).unwrap();
+    assert!(r.warnings.is_empty(), "{:?}", r.warnings);
 }
 
 #[test]

@@ -412,6 +412,11 @@ fn number(v: f64) -> String {
     }
 }
 
+/// [`number`] rounded to three significant digits, for diagnostics.
+fn three_digits(v: f64) -> String {
+    number(format!("{v:.2e}").parse().unwrap_or(v))
+}
+
 fn logistic(q: f64) -> f64 {
     if q >= 0.0 {
         1.0 / (1.0 + (-q).exp())
@@ -834,20 +839,6 @@ pub fn fit(
         f64::NAN
     };
     let mut warnings = Vec::new();
-    // Covariance (JᵀJ)⁻¹, scaled by χ²/dof without σ; columns scaled to size 1 first so that
-    // the condition number says how well the data determine the parameters, whatever their
-    // units.
-    let norms: Vec<f64> = (0..p)
-        .map(|j| jac.column(j).norm().max(f64::MIN_POSITIVE))
-        .collect();
-    let mut scaled = jac.clone();
-    for (j, &nj) in norms.iter().enumerate() {
-        scaled.column_mut(j).unscale_mut(nj);
-    }
-    let jtj = scaled.transpose() * &scaled;
-    let svd = jtj.clone().svd(false, false);
-    let (smax, smin) = (svd.singular_values.max(), svd.singular_values.min());
-    let factor = if weighted { 1.0 } else { reduced };
     let mut parameters: Vec<Fitted> = values
         .iter()
         .map(|&(parameter, value)| Fitted {
@@ -857,76 +848,23 @@ pub fn fit(
         })
         .collect();
     let mut correlation = vec![vec![f64::NAN; p]; p];
-    let inverse = (smin > 1e-12 * smax)
-        .then(|| jtj.clone().try_inverse())
-        .flatten();
-    match &inverse {
-        Some(inv) => {
-            for j in 0..p {
-                let var = inv[(j, j)] * factor / (norms[j] * norms[j]);
-                if var >= 0.0 {
-                    parameters[j].standard_error = var.sqrt();
-                }
-                for k in 0..p {
-                    correlation[j][k] = inv[(j, k)] / (inv[(j, j)] * inv[(k, k)]).sqrt();
-                }
-            }
-            for j in 0..p {
-                for k in j + 1..p {
-                    if correlation[j][k].abs() > 0.99 {
-                        warnings.push(format!(
-                            "{} and {} are correlated at {:.4}: the data determine a \
-                             combination of them better than each",
-                            values[j].0.name(),
-                            values[k].0.name(),
-                            correlation[j][k]
-                        ));
-                    }
-                }
-            }
-        }
-        None => {
-            warnings.push(format!(
-                "the data cannot determine the parameters independently: JᵀJ is singular to \
-                 working precision (condition number {:.1e}); no standard errors or \
-                 correlations are given",
-                smax / smin.max(f64::MIN_POSITIVE)
-            ));
-            // Which parameters act alike: the cosines between the Jacobian's columns.
-            for j in 0..p {
-                if jac.column(j).norm() == 0.0 {
-                    warnings.push(format!(
-                        "{} does not change the model's values at these data",
-                        values[j].0.name()
-                    ));
-                }
-                for k in j + 1..p {
-                    let cosine = jtj[(j, k)];
-                    if cosine.abs() > 0.99 {
-                        warnings.push(format!(
-                            "{} and {} change the model's values alike (cosine {:.6} between \
-                             their effects): only a combination of them is determined",
-                            values[j].0.name(),
-                            values[k].0.name(),
-                            cosine
-                        ));
-                    }
-                }
-            }
-        }
-    }
-    for (&(param, b), fitted) in spec.parameters.iter().zip(&parameters) {
-        let room = (b.max - b.min) * 1e-6;
-        if fitted.value - b.min <= room || b.max - fitted.value <= room {
-            warnings.push(format!(
-                "{} = {} sits at a bound of [{}, {}]: the best fit lies outside, its standard \
-                 error is not meaningful",
-                param.name(),
-                number(fitted.value),
-                number(b.min),
-                number(b.max)
-            ));
-        }
+    let noise = if weighted { 1.0 } else { reduced.sqrt() };
+    let free = identifiable(spec, &values, &jac, &f, noise, &mut warnings);
+    covariance(
+        &jac,
+        &free,
+        if weighted { 1.0 } else { reduced },
+        &mut parameters,
+        &mut correlation,
+        &mut warnings,
+    );
+    if weighted && dof > 0 && reduced > 1.0 + 3.0 * (2.0 / dof as f64).sqrt() {
+        warnings.push(format!(
+            "χ²/dof = {} with {dof} degrees of freedom, more than 3 standard deviations of χ² \
+             above 1: the model does not describe the data within their sigma, and the \
+             standard errors, which assume it does, are too small",
+            three_digits(reduced)
+        ));
     }
     if !converged {
         warnings.push(format!(
@@ -1094,7 +1032,10 @@ impl Noise {
 
 /// Synthetic measurements: the model's values of `observable` at `points` (the other inputs
 /// from `base`), each with Gaussian noise of relative size `noise` (σᵢ = noise·|fᵢ|, recorded
-/// with the point; none when `noise` is 0) from a [`Noise`] seeded by `seed`.
+/// with the point; none when `noise` is 0) from a [`Noise`] seeded by `seed`. The noise never
+/// changes a value's sign (a draw that would is drawn again: `noise` < 1 keeps that rare), and
+/// a point where the model's value is not one a fit takes (a jump force of 0 at the bridge's
+/// rupture) is an error, [`FitError::NoValue`], rather than a row its own fit would refuse.
 pub fn synthesize(
     model: &ModelRef,
     base: &Conditions,
@@ -1106,17 +1047,190 @@ pub fn synthesize(
 ) -> Result<Vec<DataPoint>, FitError> {
     let values = predict(model, base, observable, points, &[], settings)?;
     let mut rng = Noise::new(seed);
-    Ok(points
-        .iter()
-        .zip(values)
-        .map(|(&(sweep, at), f)| {
-            let sigma = (noise > 0.0).then(|| noise * f.abs());
-            DataPoint {
-                sweep,
+    let mut data = Vec::with_capacity(points.len());
+    for (&(sweep, at), f) in points.iter().zip(values) {
+        // A fit takes tensile (negative) forces and positive distances only: a jump at the
+        // bridge's rupture (F = 0, δ = Z) gives neither, and would be a row the fit refuses.
+        let usable = if observable.is_force() {
+            f < 0.0
+        } else {
+            f > 0.0
+        };
+        if !usable {
+            return Err(FitError::NoValue {
+                model: model.tag(),
+                what: if observable.is_force() {
+                    "tensile value of the observable (the jump is where the force vanishes: \
+                     choose a softer spring, or snap_off_distance)"
+                } else {
+                    "positive value of the observable"
+                },
+                sweep: sweep.name(),
                 at,
-                value: f + sigma.map_or(0.0, |s| s * rng.normal()),
-                sigma,
+            });
+        }
+        let sigma = (noise > 0.0).then(|| noise * f.abs());
+        // The noise keeps the value's sign (a normal truncated at zero, redrawn): a pull-off
+        // made positive by noise is no measurement anyone would record.
+        let value = match sigma {
+            None => f,
+            Some(s) => loop {
+                let v = f + s * rng.normal();
+                if v.signum() == f.signum() && v != 0.0 {
+                    break v;
+                }
+            },
+        };
+        data.push(DataPoint {
+            sweep,
+            at,
+            value,
+            sigma,
+        });
+    }
+    Ok(data)
+}
+
+/// The parameters the data can determine (the others get a warning and no standard error):
+/// not at a bound (the best fit lies outside, so no curvature there describes its uncertainty),
+/// and able to move the model by more than the data's noise (`noise`: 1 in units of σ, or the
+/// residuals' own scatter without σ) and by more than the model's computing precision when moved
+/// across their whole allowed range. The Jacobian `jac` is in residual units (divided by σ).
+fn identifiable(
+    spec: &FitSpec,
+    values: &[(FitParameter, f64)],
+    jac: &DMatrix<f64>,
+    predicted: &[f64],
+    noise: f64,
+    warnings: &mut Vec<String>,
+) -> Vec<usize> {
+    // The model's values are located to about 1e-13 of themselves: an effect below 1e-10 of
+    // them is rounding, not a dependence.
+    let scale: f64 = predicted
+        .iter()
+        .zip(&spec.data)
+        .map(|(f, d)| (f / d.sigma.unwrap_or(1.0)).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let mut free = Vec::new();
+    for (j, (&(param, b), &(_, value))) in spec.parameters.iter().zip(values).enumerate() {
+        let room = (b.max - b.min) * 1e-6;
+        if value - b.min <= room || b.max - value <= room {
+            warnings.push(format!(
+                "{} = {} sits at a bound of [{}, {}]: the best fit lies outside, so no \
+                 standard error is given",
+                param.name(),
+                number(value),
+                number(b.min),
+                number(b.max)
+            ));
+            continue;
+        }
+        // The largest change of the model, in noise units, across the whole allowed range.
+        let effect = jac.column(j).norm() * (b.max - b.min);
+        if !(effect > noise && effect > 1e-10 * scale) {
+            warnings.push(format!(
+                "{} is not determined by these data: across its whole range [{}, {}] it moves \
+                 the model by {} of the data's noise{}, so no standard error is given",
+                param.name(),
+                number(b.min),
+                number(b.max),
+                three_digits(effect / noise),
+                if effect > 1e-10 * scale {
+                    ""
+                } else {
+                    " (below the model's computing precision: it does not enter this observable)"
+                }
+            ));
+            continue;
+        }
+        free.push(j);
+    }
+    free
+}
+
+/// Standard errors and correlations of the parameters `free` (columns of `jac`, the others held
+/// at their values) from (JᵀJ)⁻¹ × `factor`, computed with the columns scaled to size 1 so that
+/// the condition number says how well the data determine them whatever their units. Where that
+/// is singular, warnings say which act alike and nothing is given.
+fn covariance(
+    jac: &DMatrix<f64>,
+    free: &[usize],
+    factor: f64,
+    parameters: &mut [Fitted],
+    correlation: &mut [Vec<f64>],
+    warnings: &mut Vec<String>,
+) {
+    let q = free.len();
+    if q == 0 {
+        return;
+    }
+    let norms: Vec<f64> = free.iter().map(|&j| jac.column(j).norm()).collect();
+    let mut scaled = DMatrix::zeros(jac.nrows(), q);
+    for (c, (&j, &nj)) in free.iter().zip(&norms).enumerate() {
+        scaled.set_column(c, &(jac.column(j) / nj));
+    }
+    let jtj = scaled.transpose() * &scaled;
+    let singular = jtj.clone().svd(false, false).singular_values;
+    let (smax, smin) = (singular.max(), singular.min());
+    let inverse = (smin > 1e-12 * smax)
+        .then(|| jtj.clone().try_inverse())
+        .flatten();
+    let names: Vec<&str> = free
+        .iter()
+        .map(|&j| parameters[j].parameter.name())
+        .collect();
+    let name = |c: usize| names[c];
+    let Some(inv) = inverse else {
+        warnings.push(format!(
+            "the data cannot determine {} independently: JᵀJ is singular to working precision \
+             (its smallest singular value is {} of its largest); no standard errors or \
+             correlations are given",
+            free.iter()
+                .map(|&j| parameters[j].parameter.name())
+                .collect::<Vec<_>>()
+                .join(", "),
+            three_digits(smin / smax)
+        ));
+        // Which parameters act alike: the cosines between the Jacobian's columns.
+        for a in 0..q {
+            for b in a + 1..q {
+                let cosine = jtj[(a, b)];
+                if cosine.abs() > 0.99 {
+                    warnings.push(format!(
+                        "{} and {} change the model's values alike (cosine {:.6} between their \
+                         effects): only a combination of them is determined",
+                        name(a),
+                        name(b),
+                        cosine
+                    ));
+                }
             }
-        })
-        .collect())
+        }
+        return;
+    };
+    for a in 0..q {
+        let var = inv[(a, a)] * factor / (norms[a] * norms[a]);
+        if var >= 0.0 {
+            parameters[free[a]].standard_error = var.sqrt();
+        }
+        for b in 0..q {
+            correlation[free[a]][free[b]] = inv[(a, b)] / (inv[(a, a)] * inv[(b, b)]).sqrt();
+        }
+    }
+    for a in 0..q {
+        for b in a + 1..q {
+            let r = correlation[free[a]][free[b]];
+            if r.abs() > 0.99 {
+                warnings.push(format!(
+                    "{} and {} are correlated at {:.4}: the data determine a combination of \
+                     them better than each; their standard errors are marginal (each with the \
+                     other free) and overstate how well that combination is known",
+                    name(a),
+                    name(b),
+                    r
+                ));
+            }
+        }
+    }
 }
