@@ -148,6 +148,13 @@ fn synth(
             print!("{text}");
             ExitCode::SUCCESS
         }
+        Some(file) if file.is_dir() => {
+            eprintln!(
+                "error: --out = {}: a folder; allowed a file name (the CSV to write)",
+                file.display()
+            );
+            ExitCode::from(2)
+        }
         Some(file) => {
             let dir = match file.parent() {
                 Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
@@ -262,11 +269,13 @@ fn run(path: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
         scene.name.clone(),
     );
     // Each run is written as it comes; a signal or a failed write stops the runs.
+    let mut done = 0usize;
     let written = (|| -> Result<report::Summary, WriteError> {
         let mut writer = SetWriter::new(&staging, &scene)?;
         let mut failed = None;
         let visible = !progress.is_hidden();
         let flow = scene::run_each(&scene, &mut |record| {
+            done += 1;
             if visible {
                 progress.inc(1);
             }
@@ -311,7 +320,8 @@ fn run(path: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
             summary
         }
         Err(WriteError::Output(OutputError::Interrupted { signal })) => {
-            eprintln!("{}", interrupted_message(signal, &dir));
+            let total = scene::run_count(&scene);
+            eprintln!("{}", interrupted_message(signal, done, total, &dir));
             return exit_code(128 + signal);
         }
         Err(WriteError::Output(e)) => {
@@ -340,9 +350,12 @@ fn run(path: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-fn interrupted_message(signal: i32, dir: &std::path::Path) -> String {
+/// What an interrupted run says: the signal, how many of the scene's runs were computed
+/// before it stopped, and that the output folder is as it was.
+fn interrupted_message(signal: i32, done: usize, total: usize, dir: &std::path::Path) -> String {
     format!(
-        "interrupted by signal {signal}: nothing written, {} left as it was",
+        "interrupted by signal {signal} after {done} of {total} runs: nothing written, {} left \
+         as it was",
         dir.display()
     )
 }

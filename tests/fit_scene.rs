@@ -2,7 +2,7 @@
 //! figure, `pulloff synth`, and bad data refused with exit code 2, naming the row, before
 //! anything runs or is written.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use serde_json::Value;
@@ -16,7 +16,9 @@ fn pulloff(args: &[&str]) -> Output {
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("pulloff-fit-{}-{name}", std::process::id()));
+    // Under the target folder: nothing left in the system's temporary folder.
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("pulloff-fit-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
@@ -143,6 +145,13 @@ fn synth_is_reproducible_and_its_data_fit_back() {
         &["--noise", "NaN"][..],
         &["--observable", "jump-force"][..],
         &["--observable", "jump-force", "--stiffness", "0"][..],
+        // A spring with the pull-offs that take none.
+        &["--stiffness", "1"][..],
+        // Stiffer than 2πRp* at every humidity: the jump is the bridge's rupture, F = 0, a row
+        // the fit would refuse.
+        &["--observable", "jump-force", "--stiffness", "1e6"][..],
+        // A folder is not a file to write.
+        &["--out", "configs"][..],
     ] {
         let mut all = vec!["synth", "configs/fit_truth.json"];
         all.extend_from_slice(args);
@@ -153,6 +162,25 @@ fn synth_is_reproducible_and_its_data_fit_back() {
             "{args:?}"
         );
     }
+    // Noise of 90 %: every pull-off still tensile (the noise never flips a sign), so the fit
+    // reads every row.
+    let o = pulloff(&[
+        "synth",
+        "configs/fit_truth.json",
+        "--noise",
+        "0.9",
+        "--seed",
+        "3",
+    ]);
+    assert!(o.status.success());
+    let text = String::from_utf8(o.stdout).unwrap();
+    let forces: Vec<f64> = text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("relative"))
+        .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(forces.len(), 9);
+    assert!(forces.iter().all(|&f| f < 0.0), "{forces:?}");
 }
 
 /// A scene with a fit study on `data` (written to data.csv if it is not inline JSON) and

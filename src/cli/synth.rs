@@ -20,7 +20,9 @@ pub enum ObservableArg {
     SnapOffDistance,
 }
 
-/// The CSV text of synthetic data at the scene's humidities, from its main model.
+/// The CSV text of synthetic data at the scene's humidities, from its main model. An error that
+/// starts with the option it blames (`--…`) is invalid input (exit 2), any other a numerical
+/// failure (exit 1).
 pub fn csv(
     scene: &Scene,
     observable: ObservableArg,
@@ -46,6 +48,13 @@ pub fn csv(
         }
     };
     let observable = match observable {
+        ObservableArg::FixedLoad | ObservableArg::FixedGrips if stiffness.is_some() => {
+            return Err(
+                "--stiffness: allowed only with --observable jump-force or snap-off-distance \
+                 (the pull-offs under fixed load and fixed grips take no spring)"
+                    .into(),
+            )
+        }
         ObservableArg::FixedLoad => Observable::FixedLoad,
         ObservableArg::FixedGrips => Observable::FixedGrips,
         ObservableArg::JumpForce => spring(SpringQuantity::JumpForce)?,
@@ -66,7 +75,13 @@ pub fn csv(
         seed,
         &scene.settings,
     )
-    .map_err(|e| e.to_string())?;
+    .map_err(|e| match e {
+        // The scene and the options ask for data no fit could take: refused as invalid input.
+        pulloff::models::fit::FitError::NoValue { .. } => {
+            format!("--observable: {e}: no usable data to write")
+        }
+        e => e.to_string(),
+    })?;
     let c = &scene.conditions;
     let mut out = String::new();
     let _ = writeln!(
