@@ -15,7 +15,8 @@ fn pulloff(args: &[&str]) -> Output {
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("pulloff-cli-{}-{name}", std::process::id()));
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("pulloff-cli-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     dir
 }
@@ -473,4 +474,50 @@ fn the_pulloff_table_holds_each_springs_jump_and_tidy_humidities() {
         (Some("C-D"), Some("D"), Some("H"))
     );
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_locus_over_another_parameter_says_its_humidity_and_carries_both_pull_offs() {
+    let dir = scratch("locus-rh");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = r#"{"name": "k", "sphere": {"radius": 5e-8, "youngs_modulus": 1e9, "poisson_ratio": 0.3},
+        "relative_humidity": [0.05, 0.5], "model": {"kind": "meniscus"}, "compare": [{"kind": "jkr"}],
+        "studies": [{"kind": "pulloff_locus", "parameter": "stiffness", "from": 1, "to": 1000, "points": 4, "spacing": "log"},
+                    {"kind": "pulloff_locus", "parameter": "radius", "from": 2e-8, "to": 8e-8, "points": 3},
+                    {"kind": "pulloff_locus"},
+                    {"kind": "pulloff"}]}"#;
+    std::fs::write(dir.join("k.json"), scene).unwrap();
+    let out = dir.join("out");
+    let o = pulloff(&[
+        "run",
+        dir.join("k.json").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let results: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let runs = results["runs"].as_array().unwrap();
+    // The pull-offs at RH 5 % (the scene's first humidity), from the pull-off study.
+    let at_first = |model: &str| {
+        runs.iter()
+            .find(|r| {
+                r["study"] == "pulloff" && r["model"] == model && r["relative_humidity"] == 0.05
+            })
+            .unwrap()["pulloff"]["fixed_load"]["force"]
+            .clone()
+    };
+    for r in runs.iter().filter(|r| r["study"] == "pulloff_locus") {
+        match r["parameter"].as_str().unwrap() {
+            "relative_humidity" => assert!(r.get("relative_humidity").is_none(), "{r}"),
+            other => assert_eq!(r["relative_humidity"], 0.05, "{other}: {r}"),
+        }
+        if r["parameter"] == "stiffness" {
+            let expected = at_first(r["model"].as_str().unwrap());
+            for e in r["locus"].as_array().unwrap() {
+                // F_C does not depend on the spring: every entry carries it, bit for bit.
+                assert_eq!(e["fixed_load"]["force"], expected, "{e}");
+            }
+        }
+    }
 }

@@ -108,3 +108,50 @@ fn a_directory_and_a_file_over_the_cap_are_refused() {
     refused("big", &big, &["studies[0].data", "at most 67108864 bytes"]);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A fit scene in `dir` reading `data.csv` there.
+fn scene_reading_csv(dir: &Path, bom: bool) -> PathBuf {
+    let scene = format!(
+        r#"{}{{"name": "csv", "sphere": {{"radius": 5e-8, "youngs_modulus": 1e9, "poisson_ratio": 0.3}},
+        "relative_humidity": 0.5, "model": {{"kind": "meniscus"}},
+        "studies": [{{"kind": "fit", "observable": "fixed_load", "data": "data.csv",
+        "parameters": {{"contact_angle_deg": {{"min": 0, "max": 89}}}}}}]}}"#,
+        if bom { "\u{feff}" } else { "" }
+    );
+    let file = dir.join("scene.json");
+    std::fs::write(&file, scene).unwrap();
+    file
+}
+
+#[test]
+fn byte_order_marks_and_quoted_numbers_are_read_and_foreign_files_never_echoed() {
+    let dir = scratch("csv-forms");
+    // A spreadsheet's export: BOM, quoted header and quoted numbers; the scene with a BOM too.
+    std::fs::write(
+        dir.join("data.csv"),
+        "\u{feff}\"relative_humidity\",\"force\"\n\"0.2\",\"-5.1e-8\"\n0.4,\"-4.7e-8\"\n",
+    )
+    .unwrap();
+    let scene = scene_reading_csv(&dir, true);
+    let o = pulloff_within(
+        &["check", scene.to_str().unwrap()],
+        Duration::from_secs(120),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // A file that is no CSV (a password file): refused, its contents never quoted.
+    std::fs::write(
+        dir.join("data.csv"),
+        "root:x:0:0:root:/root:/bin/bash\ndaemon:x:1:1:daemon:/usr/sbin:/usr/sbin/nologin\n",
+    )
+    .unwrap();
+    let scene = scene_reading_csv(&dir, false);
+    let o = pulloff_within(
+        &["check", scene.to_str().unwrap()],
+        Duration::from_secs(120),
+    );
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("line 1 (the header) column 1"), "{e}");
+    assert!(!e.contains("root") && !e.contains("/bin"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -450,3 +450,45 @@ fn springs_outside_the_limits_are_refused_by_the_library_naming_the_spring() {
         }
     }
 }
+
+#[test]
+fn a_path_cut_short_before_the_jump_says_so_and_reports_no_reading() {
+    let c = conditions(0.05, 0.0);
+    for (name, settings) in [
+        (
+            "max_steps",
+            pulloff::continuation::Settings {
+                max_steps: 2,
+                ..Default::default()
+            },
+        ),
+        (
+            "max_arclength",
+            pulloff::continuation::Settings {
+                max_arclength: 0.05,
+                ..Default::default()
+            },
+        ),
+    ] {
+        let request = PathRequest {
+            settings,
+            springs: vec![1.0],
+            ..PathRequest::default()
+        };
+        let run = MeniscusModel::default().pulloff(&c, &request).unwrap();
+        let s = &run.springs[0];
+        assert!(s.jump.is_none() && s.min_force.is_none(), "{name}: {s:?}");
+        assert!(
+            run.warnings
+                .iter()
+                .any(|w| w.contains(&format!("before the path was cut short by {name}"))),
+            "{name}: {:?}",
+            run.warnings
+        );
+        assert!(
+            !run.warnings.iter().any(|w| w.contains("never separates")),
+            "{name}: {:?}",
+            run.warnings
+        );
+    }
+}

@@ -23,7 +23,7 @@ use crate::continuation::{
     combination_fold_condition, continuation, lens, split_parameter, with_parameter,
     CoordinateBound, Direction, Event, EventAction, EventKind, EventSource, EventStatus, FnLens,
     FoldCondition, FoldCurve, Heading, IndicatorId, Linear, NoIndicator, OneChart, Problem, Record,
-    Settings, Start, Stats, Watch, WatchKind,
+    Settings, Start, Stats, Termination, Watch, WatchKind,
 };
 
 use super::locus::{Locus, LocusEntry, LocusEvent};
@@ -306,6 +306,15 @@ pub fn hermite_area(points: &[TracePoint], w: usize, end: Option<f64>, kbar: f64
     }
 }
 
+/// The setting that cut the path short before its natural end, if one did.
+fn cut_short(trace: &Trace) -> Option<&'static str> {
+    match trace.termination {
+        Termination::MaxSteps => Some("max_steps"),
+        Termination::MaxArclength => Some("max_arclength"),
+        _ => None,
+    }
+}
+
 /// The spring `index` of stiffness k̄ on a traced path with its points; `area` integrates the
 /// dissipated energy over a step.
 pub fn analyse(trace: &Trace, kbar: f64, index: usize, area: &StepArea<'_>) -> SpringRun {
@@ -334,36 +343,48 @@ pub fn analyse(trace: &Trace, kbar: f64, index: usize, area: &StepArea<'_>) -> S
             arclength: e.arclength,
         }),
         _ => {
-            warnings.push(
-                "no jump under this spring: the path is stable under it to its end (the sphere \
-                 never separates in this model)"
+            warnings.push(match cut_short(trace) {
+                Some(setting) => format!(
+                    "no jump under this spring before the path was cut short by {setting}: its \
+                     jump, landing and most tensile force are unknown (raise {setting})"
+                ),
+                None => "no jump under this spring: the path is stable under it to its end (the \
+                         sphere never separates in this model)"
                     .to_string(),
-            );
+            });
             None
         }
     };
-    let min_force = {
-        let limit = jump.as_ref().map_or(f64::INFINITY, |j| j.arclength);
-        points
-            .iter()
-            .filter(|p| p.arclength <= limit)
-            .map(|p| p.state)
-            .chain(
-                trace
-                    .landmarks
-                    .iter()
-                    .filter(|l| l.arclength <= limit)
-                    .map(|l| l.state),
-            )
-            .min_by(|a, b| a.force.total_cmp(&b.force))
-    };
+    // A path cut short before the jump does not show what the cantilever would read.
+    let min_force = (jump.is_some() || cut_short(trace).is_none())
+        .then(|| {
+            let limit = jump.as_ref().map_or(f64::INFINITY, |j| j.arclength);
+            points
+                .iter()
+                .filter(|p| p.arclength <= limit)
+                .map(|p| p.state)
+                .chain(
+                    trace
+                        .landmarks
+                        .iter()
+                        .filter(|l| l.arclength <= limit)
+                        .map(|l| l.state),
+                )
+                .min_by(|a, b| a.force.total_cmp(&b.force))
+        })
+        .flatten();
     let jump = jump.map(|mut j| {
         let (landing, energy) = land(points, kbar, &j, area);
         if landing.is_none() {
-            warnings.push(
-                "the jump has no stable landing within the traced path (Z is not beyond its end)"
+            warnings.push(match cut_short(trace) {
+                Some(setting) => format!(
+                    "the jump has no stable landing within the traced path, which was cut short \
+                     by {setting} (raise {setting})"
+                ),
+                None => "the jump has no stable landing within the traced path (Z is not beyond \
+                         its end)"
                     .to_string(),
-            );
+            });
         }
         j.landing = landing;
         j.energy = energy;
@@ -722,6 +743,8 @@ where
         };
         let run = path_run(model, derived, &request, Record::EventsOnly, Vec::new())?;
         locus.stats += run.stats;
+        // Why a spring has no jump or no landing, said once per spring.
+        locus.warnings.extend(run.warnings);
         for s in run.springs {
             locus.entries.push(LocusEntry {
                 value: s.stiffness,
@@ -738,6 +761,22 @@ where
              every stiffness by a traced run"
                 .into(),
         );
+    }
+    // Both pull-offs do not depend on the spring: one run gives every entry's.
+    let plain = path_run(
+        model,
+        derived,
+        &PathRequest {
+            settings: settings.clone(),
+            start_force: 0.0,
+            springs: Vec::new(),
+        },
+        Record::EventsOnly,
+        Vec::new(),
+    )?;
+    locus.stats += plain.stats;
+    for e in &mut locus.entries {
+        e.pulloffs = plain.pulloffs;
     }
     locus.entries.sort_by(|a, b| a.value.total_cmp(&b.value));
     Ok(locus)

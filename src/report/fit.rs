@@ -231,6 +231,41 @@ pub fn fit_table(study: &FitStudy, r: &FitResult) -> Table {
     }
 }
 
+/// Most data points a fit figure draws (markers and bars each); beyond, the points that bound
+/// each of half as many x-bins.
+const MAX_DRAWN_POINTS: usize = 2000;
+
+/// The indices of `points` (x in [0, 1] across the plot, y) to draw: all of them up to
+/// [`MAX_DRAWN_POINTS`], else in each of `MAX_DRAWN_POINTS / 2` bins of x the lowest and the
+/// highest, in their order.
+fn drawn(points: impl ExactSizeIterator<Item = (f64, f64)>) -> Vec<usize> {
+    let n = points.len();
+    if n <= MAX_DRAWN_POINTS {
+        return (0..n).collect();
+    }
+    let bins = MAX_DRAWN_POINTS / 2;
+    // (index of the lowest, index of the highest, their y) per bin.
+    let mut ends: Vec<Option<(usize, f64, usize, f64)>> = vec![None; bins];
+    for (i, (x, y)) in points.enumerate() {
+        let b = ((x * bins as f64) as usize).min(bins - 1);
+        let e = ends[b].get_or_insert((i, y, i, y));
+        if y < e.1 {
+            (e.0, e.1) = (i, y);
+        }
+        if y > e.3 {
+            (e.2, e.3) = (i, y);
+        }
+    }
+    let mut keep: Vec<usize> = ends
+        .into_iter()
+        .flatten()
+        .flat_map(|(a, _, b, _)| [a, b])
+        .collect();
+    keep.sort_unstable();
+    keep.dedup();
+    keep
+}
+
 /// The figure of a fit plot: data with error bars and each model's fitted curve above, the
 /// weighted residuals below. Forces in nN (tension up: −F), distances in nm.
 pub fn fit_figure(
@@ -296,8 +331,22 @@ pub fn fit_figure(
     } else {
         0.006 * (hi - lo).max(hi.abs() * 1e-3).max(1e-300)
     };
-    // The data with ±σ bars.
-    for d in &study.data {
+    // The data with ±σ bars (of a large data set, those that bound each sliver of x: what a
+    // reader can see; every point stays in the CSV).
+    let bin = |x: f64| {
+        if log_x && lo > 0.0 {
+            (x.ln() - lo.ln()) / (hi.ln() - lo.ln()).max(f64::MIN_POSITIVE)
+        } else {
+            (x - lo) / (hi - lo).max(f64::MIN_POSITIVE)
+        }
+    };
+    let shown = drawn(
+        study
+            .data
+            .iter()
+            .map(|d| (bin(d.at * x_scale), d.value * y_scale)),
+    );
+    for d in shown.iter().map(|&i| &study.data[i]) {
         let (x, y) = (d.at * x_scale, d.value * y_scale);
         if let Some(s) = d.sigma {
             let s = s * y_scale.abs();
@@ -329,7 +378,15 @@ pub fn fit_figure(
         });
     }
     top.series.push(Series {
-        label: Some(format!("data ({} points)", study.data.len())),
+        label: Some(if shown.len() < study.data.len() {
+            format!(
+                "data ({} points; the {} that bound each x-bin drawn)",
+                study.data.len(),
+                shown.len()
+            )
+        } else {
+            format!("data ({} points)", study.data.len())
+        }),
         points: Vec::new(),
         color: ink,
         dashed: false,
@@ -378,7 +435,15 @@ pub fn fit_figure(
             dashed: false,
             width: 2,
         });
-        for (d, &res) in study.data.iter().zip(&result.residuals) {
+        let residuals = drawn(
+            study
+                .data
+                .iter()
+                .zip(&result.residuals)
+                .map(|(d, &r)| (bin(d.at * x_scale), r)),
+        );
+        for i in residuals {
+            let (d, res) = (&study.data[i], result.residuals[i]);
             bottom.markers.push(Marker {
                 x: d.at * x_scale,
                 y: res * residual_scale,
@@ -406,4 +471,36 @@ pub fn fit_figure(
         width: 900,
         panel_height: 380,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn large_data_sets_draw_each_bins_extremes_only() {
+        // Few points: all of them, in order.
+        let few: Vec<(f64, f64)> = (0..10).map(|i| (i as f64 / 9.0, i as f64)).collect();
+        assert_eq!(drawn(few.into_iter()), (0..10).collect::<Vec<_>>());
+        // 100,000 points on a sine with one outlier: at most MAX_DRAWN_POINTS drawn, the global
+        // extremes and the outlier among them.
+        let n = 100_000;
+        let mut many: Vec<(f64, f64)> = (0..n)
+            .map(|i| {
+                let x = i as f64 / (n - 1) as f64;
+                (x, (40.0 * x).sin())
+            })
+            .collect();
+        many[51_234].1 = 7.0;
+        let kept = drawn(many.clone().into_iter());
+        assert!(kept.len() <= MAX_DRAWN_POINTS && kept.len() > MAX_DRAWN_POINTS / 2);
+        assert!(kept.windows(2).all(|w| w[0] < w[1]));
+        assert!(kept.contains(&51_234));
+        let (lo, hi) = kept
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &i| {
+                (a.min(many[i].1), b.max(many[i].1))
+            });
+        assert!(lo < -0.9999 && hi == 7.0, "{lo} {hi}");
+    }
 }

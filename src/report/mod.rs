@@ -215,7 +215,7 @@ fn trace_json(study: &'static str, model: String, rh: Option<f64>, run: &Run) ->
     }
 }
 
-fn locus_json(model: String, parameter: &'static str, locus: &Locus) -> RunJson {
+fn locus_json(model: String, parameter: &'static str, rh: Option<f64>, locus: &Locus) -> RunJson {
     let key = |v: f64| BTreeMap::from([(parameter, v)]);
     let mut stats = StatsJson::new(&locus.stats, 0.0);
     stats.method = Some(if locus.continued {
@@ -252,7 +252,7 @@ fn locus_json(model: String, parameter: &'static str, locus: &Locus) -> RunJson 
         ),
         warnings: locus.warnings.clone(),
         stats,
-        ..RunJson::new("pulloff_locus", model, None)
+        ..RunJson::new("pulloff_locus", model, rh)
     }
 }
 
@@ -295,7 +295,7 @@ pub fn run_json(scene: &Scene, record: &RunRecord, csv: Option<String>) -> RunJs
                 Some(Study::PulloffLocus { sweep, .. }) => sweep.name(),
                 _ => "relative_humidity",
             };
-            locus_json(model, parameter, l)
+            locus_json(model, parameter, rh, l)
         }
     };
     json.csv = csv;

@@ -227,15 +227,23 @@ extern "C" fn record_signal(signal: libc::c_int) {
     SIGNAL.store(signal, Ordering::SeqCst);
 }
 
-/// Installs handlers for SIGINT and SIGTERM that only record the signal (read it with
-/// [`interrupted`]). Each handler is one-shot (SA_RESETHAND): a second signal of the same kind
+/// Installs handlers for SIGINT, SIGTERM and SIGHUP (a closed terminal) that only record the
+/// signal (read it with [`interrupted`]); SIGHUP only where it is not ignored (under `nohup` it
+/// stays ignored). Each handler is one-shot (SA_RESETHAND): a second signal of the same kind
 /// ends the process at once, and the staging folder it leaves is removed by the next `begin`.
 pub fn catch_interrupts() -> Result<(), OutputError> {
     #[cfg(unix)]
-    for signal in [libc::SIGINT, libc::SIGTERM] {
+    for signal in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
         // SAFETY: a zeroed sigaction is a valid value (no handler, empty flags) that is then
         // filled in; the handler only performs an atomic store, which is async-signal-safe.
         let status = unsafe {
+            let mut current: libc::sigaction = std::mem::zeroed();
+            if signal == libc::SIGHUP
+                && libc::sigaction(signal, std::ptr::null(), &mut current) == 0
+                && current.sa_sigaction == libc::SIG_IGN
+            {
+                continue;
+            }
             let mut action: libc::sigaction = std::mem::zeroed();
             action.sa_sigaction = record_signal as extern "C" fn(libc::c_int) as libc::sighandler_t;
             action.sa_flags = libc::SA_RESETHAND | libc::SA_RESTART;

@@ -239,6 +239,9 @@ pub fn render_svg(figure: &Figure) -> Result<String, PlotError> {
     Ok(svg)
 }
 
+/// Most entries a panel's legend lists (the last of them counts the rest).
+const MAX_LEGEND: usize = 20;
+
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     panel: &Panel,
@@ -298,6 +301,10 @@ fn draw_panel<DB: DrawingBackend>(
         .draw()?;
     let inside = |p: &(f64, f64)| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1;
     let mut labelled = false;
+    // A legend the panel can hold: the first MAX_LEGEND − 1 entries, then one that counts the
+    // rest (each is still in the CSV and results.json).
+    let entries = series.iter().filter(|(s, _)| s.label.is_some()).count();
+    let mut entry = 0;
     for (s, pts) in &series {
         let style = ShapeStyle {
             color: s.color.to_rgba(),
@@ -312,12 +319,36 @@ fn draw_panel<DB: DrawingBackend>(
             chart.draw_series(LineSeries::new(pts, style))?
         };
         if let Some(label) = &s.label {
-            labelled = true;
-            let dashed = s.dashed;
-            annotation.label(label.as_str()).legend(move |(x, y)| {
-                let w = if dashed { 9 } else { 22 };
-                PathElement::new(vec![(x, y), (x + w, y)], style)
-            });
+            entry += 1;
+            let text = if entries <= MAX_LEGEND || entry < MAX_LEGEND {
+                Some(label.clone())
+            } else if entry == MAX_LEGEND {
+                Some(format!(
+                    "… and {} more curves (in the CSV files)",
+                    entries - MAX_LEGEND + 1
+                ))
+            } else {
+                None
+            };
+            if let Some(text) = text {
+                labelled = true;
+                let dashed = s.dashed;
+                // A dashed curve's entry is dashed too: three dashes of 5 px.
+                annotation.label(text).legend(move |(x, y)| {
+                    let dash = |a: i32, b: i32| PathElement::new(vec![(a, 0), (b, 0)], style);
+                    // Three pieces either way (one type): apart for a dashed curve, overlapping
+                    // into one line for a solid one.
+                    let ends = if dashed {
+                        [(0, 5), (8, 13), (16, 21)]
+                    } else {
+                        [(0, 8), (7, 15), (14, 22)]
+                    };
+                    EmptyElement::at((x, y))
+                        + dash(ends[0].0, ends[0].1)
+                        + dash(ends[1].0, ends[1].1)
+                        + dash(ends[2].0, ends[2].1)
+                });
+            }
         }
     }
     for (m, p) in markers.iter().filter(|(_, p)| inside(p)) {

@@ -24,7 +24,7 @@ use crate::models::fit::{Bounds, DataPoint, FitParameter, Observable, SpringQuan
 use crate::models::{spring, Conditions, ModelRef, Sweep};
 
 use super::validate::num;
-use super::{invalid, SceneError};
+use super::{invalid, limits, SceneError};
 
 /// The most data rows a fit takes (inline or from a file).
 pub const MAX_ROWS: usize = 1_000_000;
@@ -170,24 +170,39 @@ fn sweep_named(name: &str) -> Option<Sweep> {
 
 /// A value of the sweep variable, checked against its range.
 fn sweep_value(at: &str, sweep: Sweep, v: f64) -> Result<f64, SceneError> {
-    let ok = v.is_finite()
-        && match sweep {
-            Sweep::RelativeHumidity => v > 0.0 && v < 1.0,
-            Sweep::ContactAngle => (0.0..90.0).contains(&v),
-            _ => v > 0.0,
-        };
-    if ok {
+    match sweep {
+        Sweep::RelativeHumidity if v > 0.0 && v < 1.0 => Ok(v),
+        Sweep::RelativeHumidity => Err(invalid(at, num(v), "a relative humidity, 0 < RH < 1")),
+        Sweep::YoungsModulus => limited(at, v, limits::YOUNGS_MODULUS, " Pa"),
+        Sweep::Radius => limited(at, v, limits::RADIUS, " m"),
+        _ => angle(at, v),
+    }
+}
+
+/// `v` if it lies in `[lo, hi]` (the scene's input limits), else the error naming `at`.
+fn limited(at: &str, v: f64, range: (f64, f64), unit: &str) -> Result<f64, SceneError> {
+    limits::within(v, range, unit).map_err(|allowed| invalid(at, num(v), allowed))
+}
+
+/// A contact angle in degrees, 0 <= θ < 90.
+fn angle(at: &str, v: f64) -> Result<f64, SceneError> {
+    if (0.0..90.0).contains(&v) {
         Ok(v)
     } else {
-        Err(invalid(
-            at,
-            num(v),
-            match sweep {
-                Sweep::RelativeHumidity => "a relative humidity, 0 < RH < 1",
-                Sweep::ContactAngle => "an angle in degrees, 0 <= θ < 90",
-                _ => "a finite number > 0",
-            },
-        ))
+        Err(invalid(at, num(v), "an angle in degrees, 0 <= θ < 90"))
+    }
+}
+
+/// A start or bound of fitted parameter `p`, held to the input limits a scene's own value of
+/// it has (README, "Validation and limits").
+fn parameter_value(at: &str, p: FitParameter, v: f64) -> Result<f64, SceneError> {
+    match p {
+        FitParameter::ContactAngle => angle(at, v),
+        FitParameter::Radius => limited(at, v, limits::RADIUS, " m"),
+        FitParameter::YoungsModulus => limited(at, v, limits::YOUNGS_MODULUS, " Pa"),
+        FitParameter::SurfaceTension => limited(at, v, limits::SURFACE_TENSION, " N/m"),
+        FitParameter::MolecularVolume => limited(at, v, limits::MOLECULAR_VOLUME, " m^3"),
+        FitParameter::FilmThickness => limited(at, v, limits::FILM, " m"),
     }
 }
 
@@ -368,6 +383,8 @@ pub fn read_csv(
     file: &str,
     observable: Observable,
 ) -> Result<Vec<DataPoint>, SceneError> {
+    // A byte-order mark (spreadsheets write one) is not part of the header.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text
         .lines()
         .enumerate()
@@ -382,7 +399,7 @@ pub fn read_csv(
     };
     let columns: Vec<String> = header
         .split(',')
-        .map(|c| c.trim().trim_matches('"').to_string())
+        .map(|c| unquoted(c.trim()).to_string())
         .collect();
     let value_name = if observable.is_force() {
         "force"
@@ -401,7 +418,7 @@ pub fn read_csv(
         if !known {
             return Err(invalid(
                 format!("{file} line {header_line} (the header) column {}", j + 1),
-                format!("{c:?}"),
+                quoted_cell(c),
                 format!(
                     "a column name among relative_humidity, youngs_modulus, radius, \
                      contact_angle_deg, {value_name} (or value) and sigma"
@@ -435,9 +452,10 @@ pub fn read_csv(
         let at = |c: &str| format!("{file} line {line} column {c}");
         let mut cells = Vec::with_capacity(fields.len());
         for (c, f) in columns.iter().zip(&fields) {
-            let v: f64 = f
+            // Quoted like the header may be ("0.5"): the quotes are not part of the number.
+            let v: f64 = unquoted(f)
                 .parse()
-                .map_err(|_| invalid(at(c), format!("{f:?}"), "a number"))?;
+                .map_err(|_| invalid(at(c), quoted_cell(f), "a number"))?;
             cells.push((c.as_str(), v));
         }
         let first_line = *first_row.get_or_insert(line);
@@ -452,6 +470,41 @@ pub fn read_csv(
         )?);
     }
     Ok(points)
+}
+
+/// A number in a message as a person writes it: plain between 1e-3 and 1e5 (20, not 20.0), in
+/// exponent form outside (1e-300, never its 301 digits).
+fn plain(v: f64) -> String {
+    if v == 0.0 || (1e-3..1e5).contains(&v.abs()) {
+        v.to_string()
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// A CSV cell without the one pair of double quotes around it, if it has them.
+fn unquoted(cell: &str) -> &str {
+    cell.strip_prefix('"')
+        .and_then(|c| c.strip_suffix('"'))
+        .unwrap_or(cell)
+}
+
+/// A cell as an error message quotes it: in quotes if it is a short plain word or number (a
+/// mistyped column name or value), else only its length: a file that is not a CSV (a password
+/// file, a binary) is never echoed.
+fn quoted_cell(cell: &str) -> String {
+    let plain = cell.len() <= 40
+        && cell
+            .chars()
+            .all(|ch| ch.is_ascii_alphanumeric() || " _-+.".contains(ch) || ch == '"');
+    if plain {
+        format!("{cell:?}")
+    } else {
+        format!(
+            "a cell of {} characters that is no column name or number",
+            cell.chars().count()
+        )
+    }
 }
 
 /// The text of the data file `file`, read only if it is a regular file (not a FIFO, which would
@@ -570,7 +623,6 @@ pub fn fit_study(
     };
     let sweep = data.first().map_or(Sweep::RelativeHumidity, |d| d.sweep);
     // The parameters, each with its start and bounds.
-    let main = &models[0];
     let mut parameters = Vec::new();
     for (name, b) in &f.parameters {
         let at = |field: &str| format!("{path}.parameters.{name}{field}");
@@ -596,21 +648,30 @@ pub fn fit_study(
                 // The film's thickness may start from 8.4 Å when no model sets it.
                 (p == FitParameter::FilmThickness).then_some(8.4e-10)
             });
-        if p == FitParameter::FilmThickness
-            && !models.iter().any(|m| m.option("film_thickness").is_some())
-        {
-            return Err(invalid(
-                at(""),
-                name,
-                format!(
-                    "a parameter of the scene's models ({} has no molecular film: set \
-                     \"molecular_film\" on the meniscus model)",
-                    main.tag()
-                ),
-            ));
+        // Every model of the scene is fitted: each must have the parameter.
+        if p == FitParameter::FilmThickness {
+            if let Some(i) = models
+                .iter()
+                .position(|m| m.option("film_thickness").is_none())
+            {
+                let which = if i == 0 {
+                    "model".to_string()
+                } else {
+                    format!("compare[{}]", i - 1)
+                };
+                return Err(invalid(
+                    at(""),
+                    name,
+                    format!(
+                        "a parameter of every model the scene fits ({which}, {}, has no \
+                         molecular film: set \"molecular_film\" on a meniscus model, or fit \
+                         the models apart)",
+                        models[i].tag()
+                    ),
+                ));
+            }
         }
         let initial = b.initial.or(own).unwrap_or(f64::NAN);
-        let angle = p == FitParameter::ContactAngle;
         // Required, checked here so that the message names the parameter (inside a study,
         // serde's own would name only the study).
         let required = |field: &str, v: Option<f64>| {
@@ -623,27 +684,7 @@ pub fn fit_study(
             })
         };
         let (min, max) = (required(".min", b.min)?, required(".max", b.max)?);
-        let check = |field: &str, v: f64| -> Result<f64, SceneError> {
-            let ok = v.is_finite()
-                && if angle {
-                    (0.0..90.0).contains(&v)
-                } else {
-                    v > 0.0
-                };
-            if ok {
-                Ok(v)
-            } else {
-                Err(invalid(
-                    at(field),
-                    num(v),
-                    if angle {
-                        "an angle in degrees, 0 <= θ < 90"
-                    } else {
-                        "a finite number > 0"
-                    },
-                ))
-            }
-        };
+        let check = |field: &str, v: f64| parameter_value(&at(field), p, v);
         let (initial, min, max) = (
             check(".initial", initial)?,
             check(".min", min)?,
@@ -668,7 +709,11 @@ pub fn fit_study(
             return Err(invalid(
                 at(".initial"),
                 initial,
-                format!("a start strictly inside the bounds ({min}, {max})"),
+                format!(
+                    "a start strictly inside the bounds ({}, {})",
+                    plain(min),
+                    plain(max)
+                ),
             ));
         }
         parameters.push((p, Bounds { initial, min, max }));

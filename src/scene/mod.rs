@@ -60,9 +60,28 @@ fn invalid(
 ) -> SceneError {
     SceneError::Invalid {
         path: path.into(),
-        value: value.to_string(),
+        value: shown(value.to_string()),
         allowed: allowed.into(),
     }
+}
+
+/// The longest offending value a message quotes whole (characters).
+const MAX_SHOWN: usize = 120;
+
+/// An offending value as a message shows it: a number in its shortest form (`1e-300`, not the
+/// 301 digits of f64's Display), a long value cut with its length said.
+fn shown(value: String) -> String {
+    if value.len() > 24 && !value.contains(['e', 'E']) {
+        if let Ok(v) = value.parse::<f64>() {
+            return format!("{v:?}");
+        }
+    }
+    let count = value.chars().count();
+    if count > MAX_SHOWN {
+        let head: String = value.chars().take(MAX_SHOWN).collect();
+        return format!("{head}… ({count} characters)");
+    }
+    value
 }
 
 /// What a study computes.
@@ -306,6 +325,8 @@ pub fn parse(text: &str) -> Result<Scene, SceneError> {
 /// Parses and validates scene JSON whose relative file names (a fit's data) are in `dir` (the
 /// current folder if `None`).
 pub fn parse_in(text: &str, dir: Option<&Path>) -> Result<Scene, SceneError> {
+    // A byte-order mark (some editors write one) is not JSON, and not part of the scene.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     if text.len() as u64 > limits::MAX_SCENE_BYTES {
         return Err(SceneError::Parse {
             path: "(top level)".into(),
@@ -344,6 +365,20 @@ pub fn parse_in(text: &str, dir: Option<&Path>) -> Result<Scene, SceneError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn offending_values_are_shown_short() {
+        assert_eq!(shown(format!("{}", 1e-300)), "1e-300");
+        assert_eq!(shown(format!("{}", 1.5e300)), "1.5e300");
+        assert_eq!(shown("0.1".into()), "0.1");
+        assert_eq!(shown("\"short text\"".into()), "\"short text\"");
+        let long = "x".repeat(1000);
+        let s = shown(long);
+        assert!(
+            s.ends_with("… (1000 characters)") && s.chars().count() < 150,
+            "{s}"
+        );
+    }
 
     const MINIMAL: &str = r#"{
         "name": "rh05",

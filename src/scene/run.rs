@@ -288,7 +288,9 @@ pub fn run_each(
                     sink(RunRecord {
                         study: Some(index),
                         model: m,
-                        relative_humidity: None,
+                        // A sweep of another parameter runs at the scene's first humidity: said.
+                        relative_humidity: (*sweep != Sweep::RelativeHumidity)
+                            .then_some(scene.conditions.relative_humidity),
                         result,
                         seconds: clock.elapsed().as_secs_f64(),
                     })?;

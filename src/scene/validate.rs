@@ -339,7 +339,7 @@ fn file_name(path: &str, name: Option<&String>, default: String) -> Result<Strin
             path,
             format!("{name:?}"),
             format!(
-                "a file name ending in .svg, of 1 to {MAX_NAME} letters, digits, '-', '_' and '.' \
+                "a file name ending in .svg, of 1 to {MAX_NAME} ASCII letters, digits, '-', '_' and '.' \
                  before it, not starting with '.'"
             ),
         ))
@@ -728,7 +728,7 @@ pub(super) fn validate(f: SceneFile, dir: Option<&std::path::Path>) -> Result<Sc
         return Err(invalid(
             "name",
             format!("{:?}", f.name),
-            format!("1 to {MAX_NAME} letters, digits, '-', '_' or '.', not starting with '.'"),
+            format!("1 to {MAX_NAME} ASCII letters (a-z, A-Z: no accents), digits, '-', '_' or '.', not starting with '.'"),
         ));
     }
     if let Some(d) = &f.description {
