@@ -504,6 +504,23 @@ fn everything_known_before_computing_is_refused_before_it() {
         );
     }
     refused(
+        "data-number",
+        &base(
+            r#""studies": [{"kind": "fit", "observable": "fixed_load", "data": 5, "parameters": {"contact_angle_deg": {"min": 0, "max": 89}}}]"#,
+        ),
+        &["data = 5: allowed a CSV file name (relative to the scene) or a list of rows"],
+    );
+    refused(
+        "film-mode",
+        &base(r#""studies": [{"kind": "pulloff"}]"#).replace(
+            r#"{"kind": "meniscus"}"#,
+            r#"{"kind": "meniscus", "molecular_film": {"thickness": 8e-10}}"#,
+        ),
+        &[
+            r#"model.molecular_film = {"thickness":8e-10}: allowed an object with its field `mode` (missing)"#,
+        ],
+    );
+    refused(
         "k-twice",
         &base(r#""studies": [{"kind": "pulloff", "stiffness": [1, 2, 1.0000000000001]}]"#),
         &[
@@ -1057,4 +1074,52 @@ fn far_below_the_pulloff_the_models_quote_it_right() {
             }
         }
     }
+}
+
+#[test]
+fn an_output_folder_below_a_file_or_behind_a_dangling_link_is_refused_naming_it() {
+    let dir = scratch("out-paths");
+    let scene = write_scene(
+        &dir,
+        &scene_text(
+            r#""relative_humidity": 0.3, "model": {"kind": "meniscus"}, "studies": [{"kind": "pulloff"}]"#,
+        ),
+    );
+    let file = dir.join("a-file");
+    std::fs::write(&file, "not a folder").unwrap();
+    let link = dir.join("dangling");
+    std::os::unix::fs::symlink(dir.join("nowhere/at/all"), &link).unwrap();
+    for (out, expected) in [
+        (
+            file.join("sub"),
+            format!("{}: exists and is not a folder", file.display()),
+        ),
+        (
+            link.clone(),
+            format!(
+                "{}: a symbolic link to {}",
+                link.display(),
+                dir.join("nowhere/at/all").display()
+            ),
+        ),
+    ] {
+        let o = pulloff(&[
+            "run",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{e}");
+        assert!(e.contains(&expected), "{e:?} should say {expected:?}");
+    }
+    // Nothing was made at the link's far end, and no staging folder was left anywhere.
+    assert!(!dir.join("nowhere").exists());
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -52,7 +52,19 @@ fn parse_with<F: ModelFamily>(
             } else {
                 format!("{path}.{inner}")
             };
-            InputError::new(field, "(as given)", e.into_inner().to_string())
+            // serde's own message says what is wrong ("missing field `mode`", "unknown field
+            // `x`, expected one of …"); the value is the option object as written.
+            let value = match object.get(inner.split('.').next().unwrap_or("")) {
+                Some(v) if inner != "." => v.to_string(),
+                _ => Value::Object(object.clone()).to_string(),
+            };
+            let why = e.into_inner().to_string();
+            // Said as what is allowed: "allowed an object with its field `mode` (missing)".
+            let allowed = match why.strip_prefix("missing field ") {
+                Some(name) => format!("an object with its field {name} (missing)"),
+                None => format!("what `pulloff schema` describes ({why})"),
+            };
+            InputError::new(field, value, allowed)
         })?;
     F::build(options).map_err(|e| InputError {
         field: format!("{path}.{}", e.field),

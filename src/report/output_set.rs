@@ -98,6 +98,19 @@ pub enum OutputError {
         /// The path.
         path: PathBuf,
     },
+    /// The target is a symbolic link to nothing.
+    #[error(
+        "{}: a symbolic link to {}, which does not exist: remove the link or choose another \
+         output folder",
+        .path.display(),
+        .to.display()
+    )]
+    DanglingLink {
+        /// The link.
+        path: PathBuf,
+        /// Where it points.
+        to: PathBuf,
+    },
     /// The target has no name of its own (`.`, `/`).
     #[error("{}: not a usable output folder (it needs a name of its own)", .path.display())]
     InvalidTarget {
@@ -186,6 +199,7 @@ impl OutputError {
             OutputError::NotAnOutputSet { .. }
                 | OutputError::ForeignFiles { .. }
                 | OutputError::NotADirectory { .. }
+                | OutputError::DanglingLink { .. }
                 | OutputError::InvalidTarget { .. }
         )
     }
@@ -619,7 +633,14 @@ fn resolve(target: &Path) -> Result<(PathBuf, String), OutputError> {
     let invalid = || OutputError::InvalidTarget {
         path: target.to_path_buf(),
     };
-    let full = if fs::symlink_metadata(target).is_ok() {
+    let full = if let Ok(meta) = fs::symlink_metadata(target) {
+        // A link to nothing is no folder to write into (nor one to create at its far end).
+        if meta.file_type().is_symlink() && fs::metadata(target).is_err() {
+            return Err(OutputError::DanglingLink {
+                path: target.to_path_buf(),
+                to: fs::read_link(target).unwrap_or_default(),
+            });
+        }
         // Existing (a link is followed, `.` and `..` resolved).
         fs::canonicalize(target).map_err(io_at(target))?
     } else {
@@ -628,6 +649,15 @@ fn resolve(target: &Path) -> Result<(PathBuf, String), OutputError> {
             Some(p) if !p.as_os_str().is_empty() => p,
             _ => Path::new("."),
         };
+        // A folder cannot be made below a file: name the file.
+        if let Some(file) = parent
+            .ancestors()
+            .find(|a| fs::metadata(a).is_ok_and(|m| !m.is_dir()))
+        {
+            return Err(OutputError::NotADirectory {
+                path: file.to_path_buf(),
+            });
+        }
         fs::create_dir_all(parent).map_err(io_at(parent))?;
         fs::canonicalize(parent).map_err(io_at(parent))?.join(name)
     };

@@ -115,13 +115,45 @@ pub enum SpringQuantityFile {
 }
 
 /// Rows or a file.
-#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[derive(Debug, Clone, JsonSchema)]
 #[serde(untagged)]
 pub enum DataFile {
     /// A CSV file (relative to the scene file's folder).
     File(String),
     /// Rows such as {"relative_humidity": 0.3, "force": -9.1e-9, "sigma": 2e-10}.
     Rows(Vec<BTreeMap<String, f64>>),
+}
+
+// By hand, for a message that says what is allowed (an untagged enum's says only that nothing
+// matched it, naming the Rust type).
+impl<'de> Deserialize<'de> for DataFile {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = serde_json::Value::deserialize(d)?;
+        let allowed = "a CSV file name (relative to the scene) or a list of rows such as \
+                       {\"relative_humidity\": 0.3, \"force\": -9.1e-9, \"sigma\": 2e-10}";
+        let shown = || {
+            let text = v.to_string();
+            match text.char_indices().nth(60) {
+                Some((i, _)) => format!("{}…", &text[..i]),
+                None => text,
+            }
+        };
+        match &v {
+            serde_json::Value::String(name) => Ok(DataFile::File(name.clone())),
+            serde_json::Value::Array(_) => Vec::<BTreeMap<String, f64>>::deserialize(&v)
+                .map(DataFile::Rows)
+                .map_err(|e| {
+                    serde::de::Error::custom(format!(
+                        "data = {}: {e}; allowed {allowed} (each value a number)",
+                        shown()
+                    ))
+                }),
+            _ => Err(serde::de::Error::custom(format!(
+                "data = {}: allowed {allowed}",
+                shown()
+            ))),
+        }
+    }
 }
 
 /// Start and bounds of a fitted parameter (its units: degrees, m, Pa, N/m, m³).
