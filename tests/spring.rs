@@ -492,3 +492,33 @@ fn a_path_cut_short_before_the_jump_says_so_and_reports_no_reading() {
         );
     }
 }
+
+#[test]
+fn a_finite_range_force_separates_continuously_and_grobelny_says_it_has_no_jump() {
+    use pulloff::models::grobelny::GrobelnyModel;
+    use pulloff::models::lennard_jones::LennardJonesModel;
+    use pulloff::models::ModelFamily;
+    let c = conditions(0.3, 0.0);
+    let lj = LennardJonesModel::build(serde_json::from_str("{}").unwrap()).unwrap();
+    let run = lj.pulloff(&c, &with_springs(&[1000.0])).unwrap();
+    assert!(run.springs[0].jump.is_none());
+    assert!(
+        run.warnings
+            .iter()
+            .any(|w| w.contains("separates continuously, without a jump")),
+        "{:?}",
+        run.warnings
+    );
+    let g = GrobelnyModel::build(serde_json::from_str("{}").unwrap()).unwrap();
+    let run = g.pulloff(&c, &with_springs(&[1.0, 10.0])).unwrap();
+    assert_eq!(run.springs.len(), 2);
+    assert!(run.springs.iter().all(|s| s.jump.is_none()));
+    assert!(
+        run.warnings
+            .iter()
+            .any(|w| w.contains("no jump under a spring")),
+        "{:?}",
+        run.warnings
+    );
+    assert!(g.pulloff(&c, &with_springs(&[0.0])).is_err());
+}

@@ -65,7 +65,10 @@ impl Model for GrobelnyModel {
     fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
         self.pulloff(conditions, request)
     }
-    fn pulloff(&self, conditions: &Conditions, _: &PathRequest) -> Result<Run, ModelError> {
+    fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        for (i, &k) in request.springs.iter().enumerate() {
+            super::spring::check_stiffness(&format!("springs[{i}]"), k)?;
+        }
         let d = conditions.derive()?;
         let state = Meniscus::new(&d, self.geometry)?.grobelny_pulloff();
         let trace = Trace {
@@ -90,7 +93,19 @@ impl Model for GrobelnyModel {
             method: Method::Direct,
             hits: Vec::new(),
         };
-        Ok(Run::from_trace(&d, trace, Vec::new()))
+        let mut run = Run::from_trace(&d, trace, Vec::new());
+        // No path, so no jump under a spring: each spring is reported unknown, and said so.
+        run.springs = request
+            .springs
+            .iter()
+            .map(|&k| super::SpringPulloff::unknown(k))
+            .collect();
+        if !request.springs.is_empty() {
+            run.warnings.push(
+                "grobelny: a pull-off value, not a path: it has no jump under a spring".into(),
+            );
+        }
+        Ok(run)
     }
     fn profile(&self, _: &Conditions, _: f64) -> Result<Profile, ModelError> {
         Err(ModelError::Unsupported(

@@ -306,6 +306,16 @@ pub fn hermite_area(points: &[TracePoint], w: usize, end: Option<f64>, kbar: f64
     }
 }
 
+/// The most tensile force on the traced path (Maugis units), if it has points or landmarks.
+fn min_tension(trace: &Trace) -> Option<f64> {
+    trace
+        .points
+        .iter()
+        .map(|p| p.state.force)
+        .chain(trace.landmarks.iter().map(|l| l.state.force))
+        .reduce(f64::min)
+}
+
 /// The setting that cut the path short before its natural end, if one did.
 fn cut_short(trace: &Trace) -> Option<&'static str> {
     match trace.termination {
@@ -348,9 +358,19 @@ pub fn analyse(trace: &Trace, kbar: f64, index: usize, area: &StepArea<'_>) -> S
                     "no jump under this spring before the path was cut short by {setting}: its \
                      jump, landing and most tensile force are unknown (raise {setting})"
                 ),
-                None => "no jump under this spring: the path is stable under it to its end (the \
-                         sphere never separates in this model)"
-                    .to_string(),
+                None => match (end, min_tension(trace)) {
+                    // The force has decayed to nothing along the path (a surface force of
+                    // finite range): the sphere leaves, but continuously.
+                    (Some(e), Some(m)) if e.state.force.abs() <= 1e-2 * m.abs() => {
+                        "no jump under this spring: the path is stable under it to its end, where \
+                         the force has fallen below 1 % of its most tensile (the sphere \
+                         separates continuously, without a jump)"
+                            .to_string()
+                    }
+                    _ => "no jump under this spring: the path is stable under it to its end (the \
+                          sphere never separates in this model)"
+                        .to_string(),
+                },
             });
             None
         }
