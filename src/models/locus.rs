@@ -244,10 +244,12 @@ where
     for<'c> FoldCurve<'c, Mo, L, M, N>: Problem<M1, N1, Chart = OneChart, Indicator = NoIndicator>,
 {
     // The fold at the model's own parameter: its own solution where it has one on the chart
-    // the path starts on, else the landmark of a traced path.
+    // the path starts on (a fold point, or the model's direct solve), else the landmark of a
+    // traced path.
     let start = model.start(0.0)?;
     let own = model
         .fold_point(start.chart, spec.condition, &start.point)
+        .or_else(|| model.fold_guess(spec.condition))
         .filter(|x| x.iter().all(|v| v.is_finite()));
     let (chart, fold_x, mut stats) = match own {
         Some(x) => (

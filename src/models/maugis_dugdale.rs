@@ -5,6 +5,11 @@
 //! Hertz part of the gap reaches h₀), so one function serves both. Coordinates (P, A, Δ, u), one
 //! chart ending at A = 0. P and Δ both turn in A there, so the folds are located as zeros of
 //! (dP/dA)/A and (dΔ/dA)/A along the branch, which stay finite and nonzero at A = 0.
+//!
+//! A pull-off run traces nothing (docs/physics.md, "Direct fold solves"): on each ray
+//! (A, u) = ρ (cos φ, sin φ) the zone equation is a quadratic in ρ, so the branch is an explicit
+//! curve in φ, and each fold is a one-dimensional root of its slope in φ, found by Brent's method
+//! in u/A (thin zones) or A/u (wide zones, near A = 0), whichever keeps its digits there.
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -14,13 +19,15 @@ use serde::Deserialize;
 
 use crate::continuation::{
     brent_root, lens, Direction, Event, EventAction, FnLens, FoldCondition, Heading, IndicatorId,
-    OneChart, Problem, Record, Settings, Start,
+    OneChart, Problem, Record, Settings, Start, Stats,
 };
 
 use super::elliptic::{ellip_e, ellip_e_inc, ellip_f, ellip_k};
-use super::gap::{dugdale_g, dugdale_k, hertz_gap};
+use super::gap::{dugdale_g, dugdale_k, h as hertz_h, hertz_gap};
 use super::locus::{fold_locus, FoldSpec, LambdaFamily};
-use super::path::{path_run, stable_root, LandmarkSpec, PathModel, PathRequest, Roles, Run};
+use super::path::{
+    direct_trace, path_run, stable_root, LandmarkSpec, PathModel, PathRequest, Roles, Run, Trace,
+};
 use super::spring;
 use super::{
     Conditions, Family, InputError, Locus, Model, ModelError, ModelFamily, ModelRef, Profile, Rgb,
@@ -163,6 +170,464 @@ impl MaugisDugdale {
         let qb = 4.0 * l * l / 3.0 * (FRAC_PI_2 - 1.0);
         2.0 / (qb + (qb * qb + 4.0 * qa).sqrt())
     }
+
+    /// d²Δ/dA² at the A = 0 end of the branch, docs/physics.md (54): negative where the
+    /// fixed-grips fold G exists (λ > λ*), positive where the branch reaches A = 0 still stable
+    /// under fixed grips.
+    pub fn end_curvature(&self) -> f64 {
+        let l = self.lambda;
+        let u0 = self.end_width();
+        let u2 = (0.5 * PI * l + 4.0 * l * l / (3.0 * u0))
+            / (0.5 * PI * l * u0 + 4.0 * l * l / 3.0 * (FRAC_PI_2 - 1.0));
+        2.0 - 4.0 / 3.0 * l * u2
+    }
+}
+
+/// A direction of the (A, u) plane: (cos φ, sin φ) and φ = atan2(u, A).
+#[derive(Clone, Copy, Debug)]
+struct Ray {
+    cos: f64,
+    sin: f64,
+    angle: f64,
+}
+
+/// The ratio a direct solve iterates in: u/A where the zone is thin (A > u, the JKR side),
+/// A/u where it is wide (the DMT side and A = 0 itself, A/u = 0), so that the small one of A and
+/// u keeps its relative digits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Ratio {
+    /// r = u/A.
+    Thin,
+    /// r = A/u.
+    Wide,
+}
+
+impl Ratio {
+    fn ray(self, r: f64) -> Ray {
+        let n = 1.0 / (1.0 + r * r).sqrt();
+        match self {
+            Ratio::Thin => Ray {
+                cos: n,
+                sin: r * n,
+                angle: r.atan(),
+            },
+            Ratio::Wide => Ray {
+                cos: r * n,
+                sin: n,
+                angle: FRAC_PI_2 - r.atan(),
+            },
+        }
+    }
+
+    /// The ratio at τ = ln(u/A) (+∞ is A = 0).
+    fn at(self, tau: f64) -> f64 {
+        match self {
+            Ratio::Thin => tau.exp(),
+            Ratio::Wide => (-tau).exp(),
+        }
+    }
+}
+
+/// The ray at τ = ln(u/A).
+fn ray_at(tau: f64) -> Ray {
+    if tau <= 0.0 {
+        Ratio::Thin.ray(tau.exp())
+    } else {
+        Ratio::Wide.ray((-tau).exp())
+    }
+}
+
+/// The contact branch on a ray, whose radius ρ = √(A² + u²) solves the zone equation (51), on
+/// the ray (λ/2) f₁ ρ² + (4λ²/3) g₁ ρ = 1 (f = ρ² f₁, g = ρ g₁, q = ρ² q₁ are homogeneous): its
+/// force P, and the slopes −(dP/dφ)/cos φ and −(dΔ/dφ)/cos φ: positive on the stable side, zero at
+/// the folds C and G, and finite at A = 0, where dP/dφ and dΔ/dφ vanish with cos φ. Each with
+/// its φ-derivative, for Newton's method.
+#[derive(Clone, Copy, Debug)]
+struct OnRay {
+    force: f64,
+    /// dP/dφ.
+    force_rate: f64,
+    /// −(dP/dφ)/cos φ and its φ-derivative.
+    load: (f64, f64),
+    /// −(dΔ/dφ)/cos φ and its φ-derivative.
+    approach: (f64, f64),
+}
+
+/// ρ on ray `r` (the stable root of the quadratic), with f₁ and g₁ there.
+fn ray_radius(l: f64, r: Ray) -> (f64, f64, f64) {
+    let (c, s, phi) = (r.cos, r.sin, r.angle);
+    // f₁ = f(cos φ, sin φ) of `gap::hertz_gap`, its series where the closed form cancels.
+    let f1 = if s < 0.4 * c {
+        c * c * hertz_h(s / c)
+    } else {
+        c * s + (s * s - c * c) * phi
+    };
+    let g1 = s * phi - s * s / (1.0 + c);
+    let qb = 4.0 * l * l / 3.0 * g1;
+    (2.0 / (qb + (qb * qb + 2.0 * l * f1).sqrt()), f1, g1)
+}
+
+fn on_ray(l: f64, r: Ray) -> OnRay {
+    let (c, s, phi) = (r.cos, r.sin, r.angle);
+    let k = 4.0 * l * l / 3.0;
+    let (rho, f1, g1) = ray_radius(l, r);
+    // The rates f₁′ = 4φ sin φ cos φ, g₁′ = φ cos φ, q₁′ = 2 cos² φ.
+    let q1 = c * s + phi;
+    let (f1_rate, g1_rate) = (4.0 * phi * s * c, phi * c);
+    let qb = k * g1;
+    let rho2 = rho * rho;
+    // dρ/dφ = cos φ · r1 (the zone equation differentiated), and r1′.
+    let den = l * f1 * rho + qb;
+    let num = 2.0 * l * phi * s * rho2 + k * phi * rho;
+    let r1 = -num / den;
+    let rho_rate = c * r1;
+    let num_rate = 2.0 * l * (s + phi * c) * rho2
+        + 4.0 * l * phi * s * rho * rho_rate
+        + k * (rho + phi * rho_rate);
+    let den_rate = l * f1_rate * rho + l * f1 * rho_rate + k * g1_rate;
+    let r1_rate = -(num_rate + r1 * den_rate) / den;
+    let (c2, c3) = (c * c, c * c * c);
+    // P = ρ³c³ − λρ²q₁: (dP/dφ)/c and its rate.
+    let p1 = 3.0 * rho2 * r1 * c3 - 3.0 * rho2 * rho * c * s - 2.0 * l * rho * r1 * q1 - 2.0 * l * rho2 * c;
+    let p1_rate = 6.0 * rho * rho_rate * r1 * c3 + 3.0 * rho2 * r1_rate * c3
+        - 9.0 * rho2 * r1 * c2 * s
+        - 9.0 * rho2 * rho_rate * c * s
+        - 3.0 * rho2 * rho * (c2 - s * s)
+        - 2.0 * l * (rho_rate * r1 * q1 + rho * r1_rate * q1 + 2.0 * rho * r1 * c2)
+        - 2.0 * l * (2.0 * rho * rho_rate * c - rho2 * s);
+    // Δ = ρ²c² − (4/3)λρs: (dΔ/dφ)/c and its rate.
+    let d1 = 2.0 * rho * r1 * c2 - 2.0 * rho2 * s - 4.0 / 3.0 * l * (r1 * s + rho);
+    let d1_rate = 2.0 * rho_rate * r1 * c2 + 2.0 * rho * r1_rate * c2
+        - 4.0 * rho * r1 * c * s
+        - 4.0 * rho * rho_rate * s
+        - 2.0 * rho2 * c
+        - 4.0 / 3.0 * l * (r1_rate * s + r1 * c + rho_rate);
+    OnRay {
+        force: rho2 * (rho * c3 - l * q1),
+        force_rate: c * p1,
+        load: (-p1, -p1_rate),
+        approach: (-d1, -d1_rate),
+    }
+}
+
+/// Newton's method in the ratio of the ray (switching ratios where it passes 1) for the zero of
+/// `f`, which gives a value and its φ-derivative, from τ = ln(u/A) = `guess`, kept on the
+/// large-A side of the ray whose u/A is `bound` (if any). Its derivative is exact, so a step
+/// below 1e-9 of the ratio leaves one of order 1e-18 to take: it is taken without another
+/// evaluation. `None` if it does not settle within 40 iterations.
+fn branch_newton(
+    f: impl Fn(Ray) -> (f64, f64),
+    guess: f64,
+    bound: Option<f64>,
+    evaluations: &mut usize,
+) -> Option<Ray> {
+    let (mut ratio, mut r) = if guess <= 0.0 {
+        (Ratio::Thin, guess.exp())
+    } else {
+        (Ratio::Wide, (-guess).exp())
+    };
+    // u/A of a ratio.
+    let u_over_a = |ratio: Ratio, r: f64| match ratio {
+        Ratio::Thin => r,
+        Ratio::Wide => 1.0 / r,
+    };
+    if let Some(bound) = bound {
+        if u_over_a(ratio, r) >= bound {
+            let inside = bound / 1.001;
+            (ratio, r) = if inside <= 1.0 {
+                (Ratio::Thin, inside)
+            } else {
+                (Ratio::Wide, 1.0 / inside)
+            };
+        }
+    }
+    for _ in 0..40 {
+        *evaluations += 1;
+        let (v, rate) = f(ratio.ray(r));
+        // dφ/dr = ±1/(1 + r²).
+        let d_r = match ratio {
+            Ratio::Thin => rate,
+            Ratio::Wide => -rate,
+        } / (1.0 + r * r);
+        let mut next = if v == 0.0 { r } else { r - v / d_r };
+        if !next.is_finite() {
+            return None;
+        }
+        if next <= 0.0 {
+            next = 0.5 * r;
+        }
+        if let Some(bound) = bound {
+            if u_over_a(ratio, next) >= bound {
+                // Halfway (in ln(u/A)) to the bound, not across it.
+                let mid = (u_over_a(ratio, r) * bound).sqrt();
+                next = match ratio {
+                    Ratio::Thin => mid,
+                    Ratio::Wide => 1.0 / mid,
+                };
+            }
+        }
+        if (next - r).abs() <= 1e-9 * r {
+            return Some(ratio.ray(next));
+        }
+        if next > 1.0 {
+            ratio = match ratio {
+                Ratio::Thin => Ratio::Wide,
+                Ratio::Wide => Ratio::Thin,
+            };
+            next = 1.0 / next;
+        }
+        r = next;
+    }
+    None
+}
+
+/// λ* of docs/physics.md (53)–(54), where the fixed-grips fold reaches A = 0 (a guess's pole
+/// only: whether G exists is decided by the slope at A = 0).
+const LAMBDA_STAR: f64 = 0.937_947;
+
+/// The larger of `a` and `b`, rounded off over about `w` (a hyperbola joining two limits of
+/// a guess).
+fn smooth_max(a: f64, b: f64, w: f64) -> f64 {
+    0.5 * (a + b) + (0.25 * (a - b) * (a - b) + w * w).sqrt()
+}
+
+/// τ = ln(u/A) beyond which a search takes A = 0 itself.
+const TAU_POINT_CONTACT: f64 = 40.0;
+
+/// The root in τ = ln(u/A) of `f` (of the ray), positive on the stable side (small τ) and
+/// negative beyond, searched out from `guess`, up to `end` where its value `f_end` (≤ 0) is
+/// known: a bracket in τ, then Brent's method in the ratio that keeps the digits there. `None`
+/// if no bracket is found (a value not finite, say). Counts the evaluations in `evaluations`.
+fn branch_root(
+    f: impl Fn(Ray) -> f64,
+    guess: f64,
+    (end, f_end): (f64, f64),
+    evaluations: &mut usize,
+) -> Option<Ray> {
+    let mut count = 0;
+    let mut at = |tau: f64| {
+        count += 1;
+        if tau >= end {
+            f_end
+        } else {
+            f(ray_at(tau))
+        }
+    };
+    let mut step = 0.125;
+    let (mut lo, mut hi) = ((guess - step).min(end), (guess + step).min(end));
+    let (mut f_lo, mut f_hi) = (at(lo), at(hi));
+    let mut tries = 0;
+    while !(f_lo > 0.0) {
+        tries += 1;
+        if tries > 64 || !f_lo.is_finite() && tries > 8 {
+            return None;
+        }
+        if f_lo < 0.0 {
+            (hi, f_hi) = (lo, f_lo);
+        }
+        step *= 2.0;
+        lo -= step;
+        f_lo = at(lo);
+    }
+    while !(f_hi <= 0.0) {
+        tries += 1;
+        if tries > 64 {
+            return None;
+        }
+        if f_hi > 0.0 {
+            (lo, f_lo) = (hi, f_hi);
+        }
+        step *= 2.0;
+        hi = if hi + step >= TAU_POINT_CONTACT {
+            end
+        } else {
+            (hi + step).min(end)
+        };
+        f_hi = at(hi);
+    }
+    *evaluations += count;
+    let ratio = if hi == f64::INFINITY || lo + hi > 0.0 {
+        Ratio::Wide
+    } else {
+        Ratio::Thin
+    };
+    if f_hi == 0.0 {
+        return Some(ray_at(hi));
+    }
+    let (r_lo, r_hi) = (ratio.at(lo), if hi == f64::INFINITY { 0.0 } else { ratio.at(hi) });
+    let (r, _) = brent_root::<()>(
+        |r| {
+            *evaluations += 1;
+            Ok(f(ratio.ray(r)))
+        },
+        r_lo,
+        r_hi,
+        f_lo,
+        f_hi,
+        0.0,
+        200,
+    )
+    .ok()?;
+    Some(ratio.ray(r))
+}
+
+impl MaugisDugdale {
+    /// The model at λ without the scales a continuation needs: for the direct solves only.
+    fn unscaled(lambda: f64) -> Option<Self> {
+        (lambda.is_finite() && lambda > 0.0).then_some(Self {
+            lambda,
+            scales: vector![2.0, 1.0, 1.0, 1.0],
+        })
+    }
+
+    /// The branch point (P, A, Δ, u) on ray `r`, P and Δ by (51) from A = ρ cos φ, u = ρ sin φ.
+    fn point_on(&self, r: Ray) -> SVector<f64, 4> {
+        let l = self.lambda;
+        let rho = ray_radius(l, r).0;
+        let (a, u) = (rho * r.cos, rho * r.sin);
+        vector![
+            a * a * a - l * dugdale_k(a, u).value,
+            a,
+            a * a - 4.0 / 3.0 * l * u,
+            u
+        ]
+    }
+
+    /// The fold `id` (C for [`MdSlope::Load`], G for [`MdSlope::Approach`]) as (P, A, Δ, u),
+    /// solved directly (module documentation), with the number of branch evaluations; `None`
+    /// where the branch has no such fold (G below λ* = 0.937947: the slope of Δ is still
+    /// positive at A = 0).
+    pub fn fold_solved(&self, id: MdSlope) -> Option<(SVector<f64, 4>, usize)> {
+        self.fold_at(id, self.lambda.ln())
+    }
+
+    /// [`MaugisDugdale::fold_solved`] with ln λ given.
+    fn fold_at(&self, id: MdSlope, ln_l: f64) -> Option<(SVector<f64, 4>, usize)> {
+        let l = self.lambda;
+        let slope = move |r: Ray| {
+            let b = on_ray(l, r);
+            match id {
+                MdSlope::Load => b.load,
+                MdSlope::Approach => b.approach,
+            }
+        };
+        let mut evaluations = 0;
+        // G exists only where Δ is past its fold at A = 0 (λ > λ*): d²Δ/dA² < 0 there.
+        if id == MdSlope::Approach && !(self.end_curvature() < 0.0) {
+            return None;
+        }
+        // The folds' limits as guesses for τ = ln(u/A): C at A ≈ (2π/3)λ, u ≈ 2/√(πλ) as λ → 0
+        // (DMT), both folds at the JKR radii A³ = 3/2 and 1/6 with u ≈ √(3A/2)/λ as λ → ∞, G
+        // running off to A = 0 as λ falls to λ*; joined, and their constants nudged, to within
+        // 0.04 (C) and 0.1 (G) of the folds' τ over λ from 1e-8 to 1e5.
+        let guess = match id {
+            MdSlope::Load => smooth_max(-0.588 - 1.5 * ln_l, 0.095 - ln_l, 0.09),
+            MdSlope::Approach => {
+                let near = LAMBDA_STAR / l;
+                0.501 - ln_l - 0.69 * (1.0 - near).max(1e-300).ln() - 0.36 * near
+            }
+        };
+        let newton = branch_newton(slope, guess, None, &mut evaluations);
+        let ray = match newton {
+            Some(ray) => ray,
+            None => {
+                evaluations += 1;
+                let f_end = slope(Ratio::Wide.ray(0.0)).0;
+                if !(f_end < 0.0) {
+                    return None;
+                }
+                branch_root(
+                    |r| slope(r).0,
+                    guess,
+                    (f64::INFINITY, f_end),
+                    &mut evaluations,
+                )?
+            }
+        };
+        evaluations += 1;
+        Some((self.point_on(ray), evaluations))
+    }
+
+    /// The fold `id` as (P, A, Δ, u), solved directly: see [`MaugisDugdale::fold_solved`].
+    pub fn fold(&self, id: MdSlope) -> Option<SVector<f64, 4>> {
+        self.fold_solved(id).map(|(x, _)| x)
+    }
+
+    /// The state on the stable branch at force `force` (Maugis units), solved directly on the
+    /// rays between the fold C (`fold`, as [`MaugisDugdale::fold_solved`] gives it) and large A;
+    /// `None` below the fold's force (no such state) or if no bracket is found.
+    fn start_solved(
+        &self,
+        force: f64,
+        fold: &SVector<f64, 4>,
+        ln_l: f64,
+        evaluations: &mut usize,
+    ) -> Option<SVector<f64, 4>> {
+        let l = self.lambda;
+        let below = fold[0] - force;
+        if !(below <= 0.0) {
+            return None;
+        }
+        // The zero-load limits, A³ = 2, u ≈ 2/√(πλ) (DMT) and A³ = 6, u ≈ √(3A/2)/λ (JKR), joined
+        // to within 0.02 of its τ over λ from 1e-8 to 1e5 (another force starts from there too).
+        let guess = -smooth_max(0.10 + 0.5 * ln_l, 0.066 + ln_l, 0.24);
+        let newton = branch_newton(
+            |r| {
+                let b = on_ray(l, r);
+                (b.force - force, b.force_rate)
+            },
+            guess,
+            Some(fold[3] / fold[1]),
+            evaluations,
+        );
+        let r = match newton {
+            Some(r) => r,
+            None => {
+                let tau_c = (fold[3] / fold[1]).ln();
+                branch_root(
+                    |r| on_ray(l, r).force - force,
+                    guess.min(tau_c),
+                    (tau_c, below),
+                    evaluations,
+                )?
+            }
+        };
+        *evaluations += 1;
+        Some(self.point_on(r))
+    }
+
+    /// The landmarks without the path: the start at `start_force` (Maugis units), C, G (where
+    /// it exists) and the end at A = 0 (its closed form, [`MaugisDugdale::end_width`]), each
+    /// solved directly (module documentation). `None` where a solve finds no bracket or the
+    /// start is below the pull-off: the traced route then says why.
+    pub fn direct_landmarks(&self, start_force: f64) -> Option<Trace> {
+        let ln_l = self.lambda.ln();
+        let (c, mut evaluations) = self.fold_at(MdSlope::Load, ln_l)?;
+        let start = self.start_solved(start_force, &c, ln_l, &mut evaluations)?;
+        let g = self.fold_at(MdSlope::Approach, ln_l);
+        let u_end = self.end_width();
+        let l = self.lambda;
+        let end = vector![-l * dugdale_k(0.0, u_end).value, 0.0, -4.0 / 3.0 * l * u_end, u_end];
+        let state = |x: &SVector<f64, 4>| self.state(OneChart, x);
+        let (c, end) = (("C", state(&c)), ("end", state(&end)));
+        let both;
+        let located: &[(&'static str, State)] = match g {
+            Some((g, n)) => {
+                evaluations += n;
+                both = [c, ("G", state(&g)), end];
+                &both
+            }
+            None => {
+                evaluations += 1;
+                &[c, end]
+            }
+        };
+        let stats = Stats {
+            residual_evaluations: evaluations + 1,
+            ..Stats::default()
+        };
+        Some(direct_trace(self, state(&start), located, stats))
+    }
 }
 
 impl Problem<3, 4> for MaugisDugdale {
@@ -292,6 +757,14 @@ impl PathModel<3, 4> for MaugisDugdale {
         &LANDMARKS
     }
 
+    /// C and G solved directly ([`MaugisDugdale::fold`]).
+    fn fold_guess(&self, condition: FoldCondition<MdSlope>) -> Option<SVector<f64, 4>> {
+        match condition {
+            FoldCondition::Indicator(id) => self.fold(id),
+            FoldCondition::Tangent(_) => None,
+        }
+    }
+
     fn missing_pulloff(&self, fixed_grips: bool) -> String {
         if fixed_grips {
             format!(
@@ -369,8 +842,18 @@ impl Model for MaugisDugdaleModel {
         let d = conditions.derive()?;
         path_run(&MaugisDugdale::new(d.lambda)?, &d, request, Record::Points, Vec::new())
     }
+    /// The folds solved directly ([`MaugisDugdale::direct_landmarks`]): no path is traced,
+    /// unless springs need it (their jumps), or a direct solve found nothing (the traced route
+    /// then says why, as before).
     fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
         let d = conditions.derive()?;
+        if request.springs.is_empty() {
+            let direct = MaugisDugdale::unscaled(d.lambda)
+                .and_then(|m| m.direct_landmarks(request.start_force / d.units.force));
+            if let Some(t) = direct {
+                return Ok(Run::from_trace(&d, t, Vec::new()));
+            }
+        }
         let model = MaugisDugdale::new(d.lambda)?;
         path_run(&model, &d, request, Record::EventsOnly, Vec::new())
     }
@@ -401,14 +884,18 @@ impl Model for MaugisDugdaleModel {
                 Which::FixedLoad => ("C", MdSlope::Load),
                 Which::FixedGrips => ("G", MdSlope::Approach),
             };
-            // The fold's guess from the path.
-            let quiet = crate::models::path::recording(settings, Record::EventsOnly);
-            let path = crate::continuation::continuation(&m, &m.start(0.0)?, &quiet)?;
-            let guess = path
-                .events_named(name)
-                .next()
-                .map(|e| e.x)
-                .ok_or_else(|| ModelError::Unsupported(m.missing_pulloff(which == Which::FixedGrips)))?;
+            // The fold's guess solved directly, else from the path.
+            let guess = match m.fold(id) {
+                Some(x) => x,
+                None => {
+                    let quiet = crate::models::path::recording(settings, Record::EventsOnly);
+                    let path = crate::continuation::continuation(&m, &m.start(0.0)?, &quiet)?;
+                    let fold = path.events_named(name).next().map(|e| e.x);
+                    fold.ok_or_else(|| {
+                        ModelError::Unsupported(m.missing_pulloff(which == Which::FixedGrips))
+                    })?
+                }
+            };
             let (x, dx) = super::fold_sensitivity(
                 &m,
                 MaugisDugdale::ln_lambda(),

@@ -76,6 +76,16 @@ pub trait PathModel<const M: usize, const N: usize>: Problem<M, N> {
     /// The landmarks located along the path.
     fn landmarks(&self) -> &[LandmarkSpec];
 
+    /// The fold `condition` on the chart the path starts on, solved without tracing the path
+    /// (a start for a fold curve); `None` (the default) where the model has no such solve (the
+    /// path is then traced to its landmark).
+    fn fold_guess(
+        &self,
+        _condition: crate::continuation::FoldCondition<Self::Indicator>,
+    ) -> Option<SVector<f64, N>> {
+        None
+    }
+
     /// Why a pull-off is absent when its landmark was not met (said as a warning).
     fn missing_pulloff(&self, fixed_grips: bool) -> String {
         format!(
