@@ -10,7 +10,7 @@ use schemars::JsonSchema;
 use serde::Deserialize;
 
 use crate::continuation::{
-    Chart, ChartEntry, Event, EventAction, Heading, NoIndicator, Problem, Record, Start,
+    Chart, ChartEntry, Event, EventAction, Heading, NoIndicator, Problem, Record, Start, Stats,
 };
 
 use super::meniscus::{Geometry, Params};
@@ -18,7 +18,10 @@ use super::locus::point_by_point;
 use super::spring;
 use super::{Locus, Sweep};
 use crate::continuation::Settings;
-use super::path::{path_run, LandmarkSpec, PathModel, PathRequest, Roles, Run, APPROACH, FORCE};
+use super::path::{
+    direct_trace, path_run, LandmarkSpec, PathModel, PathRequest, Roles, Run, Trace, APPROACH,
+    FORCE,
+};
 use super::{
     Conditions, Derived, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile,
     Rgb, State,
@@ -77,6 +80,31 @@ impl Bradley {
                 EventAction::SwitchChart(BradleyChart::Bridge),
             )],
         }
+    }
+}
+
+impl Bradley {
+    /// The landmarks without the path, from their closed forms: the start at `start_force`
+    /// (Maugis units) on the rigid contact, D where the contact lets go at P = −(πλ/2) u_D²
+    /// (−4πRγ cos θ for the paraboloid, δ = 0), and H where the bridge (10) ruptures: the fold of
+    /// Δ = h(u²) − z̄* at u = 0 (h′ > 0 for either geometry), so Δ = −z̄*, P = 0.
+    pub fn direct_landmarks(&self, start_force: f64) -> Result<Trace, ModelError> {
+        let start = self.start(start_force)?;
+        let d = vector![self.contact_force, 0.0, 0.0, self.u_contact];
+        let h = vector![0.0, 0.0, -self.p.zbar, 0.0];
+        let stats = Stats {
+            residual_evaluations: 3,
+            ..Stats::default()
+        };
+        Ok(direct_trace(
+            self,
+            self.state(BradleyChart::Contact, &start.point),
+            &[
+                ("D", self.state(BradleyChart::Contact, &d)),
+                ("H", self.state(BradleyChart::Bridge, &h)),
+            ],
+            stats,
+        ))
     }
 }
 
@@ -217,10 +245,18 @@ impl Model for BradleyModel {
         let d = conditions.derive()?;
         path_run(&Bradley::new(&d, self.geometry), &d, request, Record::Points, Vec::new())
     }
+    /// The closed forms ([`Bradley::direct_landmarks`]): no path is traced, unless springs need
+    /// it (their jumps).
     fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
         let d = conditions.derive()?;
         let model = Bradley::new(&d, self.geometry);
-        path_run(&model, &d, request, Record::EventsOnly, Vec::new())
+        // Springs need the path; so does a bridge of no width at D (the exact sphere's meniscus
+        // past its equator), which the traced route refuses, and says why.
+        if !request.springs.is_empty() || !(model.u_contact > 0.0) {
+            return path_run(&model, &d, request, Record::EventsOnly, Vec::new());
+        }
+        let t = model.direct_landmarks(request.start_force / d.units.force)?;
+        Ok(Run::from_trace(&d, t, Vec::new()))
     }
     fn profile(&self, conditions: &Conditions, force: f64) -> Result<Profile, ModelError> {
         let d = conditions.derive()?;

@@ -8,7 +8,7 @@ use schemars::JsonSchema;
 use serde::Deserialize;
 
 use crate::continuation::{
-    Chart, ChartEntry, Event, EventAction, Heading, NoIndicator, Problem, Record, Start,
+    Chart, ChartEntry, Event, EventAction, Heading, NoIndicator, Problem, Record, Start, Stats,
 };
 
 use super::gap::Shape;
@@ -16,7 +16,9 @@ use super::locus::point_by_point;
 use super::spring;
 use super::{Locus, Sweep};
 use crate::continuation::Settings;
-use super::path::{path_run, LandmarkSpec, PathModel, PathRequest, Roles, Run, APPROACH};
+use super::path::{
+    direct_trace, path_run, LandmarkSpec, PathModel, PathRequest, Roles, Run, Trace, APPROACH,
+};
 use super::{
     Conditions, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile, Rgb, State,
 };
@@ -69,6 +71,26 @@ impl Dmt {
                 EventAction::Terminate,
             )],
         }
+    }
+}
+
+impl Dmt {
+    /// The landmarks without the path, from their closed forms (docs/physics.md (46)): the start
+    /// at `start_force` (Maugis units, above −2) on the contact branch, A³ = P + 2, Δ = A², and
+    /// the pull-off D at A = 0, Δ = 0, P = −2 under either control.
+    pub fn direct_landmarks(&self, start_force: f64) -> Result<Trace, ModelError> {
+        let start = self.start(start_force)?;
+        let d = vector![-2.0, 0.0, 0.0];
+        let stats = Stats {
+            residual_evaluations: 2,
+            ..Stats::default()
+        };
+        Ok(direct_trace(
+            self,
+            self.state(DmtChart::Contact, &start.point),
+            &[("D", self.state(DmtChart::Contact, &d))],
+            stats,
+        ))
     }
 }
 
@@ -204,8 +226,16 @@ impl Model for DmtModel {
     fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
         Self::run(conditions, request, Record::Points)
     }
+    /// The closed forms ([`Dmt::direct_landmarks`]): no path is traced, unless springs need it
+    /// (their jumps).
     fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
-        Self::run(conditions, request, Record::EventsOnly)
+        if !request.springs.is_empty() {
+            return Self::run(conditions, request, Record::EventsOnly);
+        }
+        let d = conditions.derive()?;
+        let t = Dmt::new(d.meniscus_height_maugis())
+            .direct_landmarks(request.start_force / d.units.force)?;
+        Ok(Run::from_trace(&d, t, vec![INFINITE_RANGE.into()]))
     }
     fn profile(&self, conditions: &Conditions, force: f64) -> Result<Profile, ModelError> {
         let d = conditions.derive()?;

@@ -24,9 +24,12 @@ use schemars::JsonSchema;
 use serde::Deserialize;
 
 use crate::continuation::{brent_root, Event, EventAction, Heading, NoIndicator, OneChart, Problem};
-use crate::continuation::{Record, Start};
+use crate::continuation::{Record, Start, Stats};
 
-use super::path::{path_run, LandmarkSpec, PathModel, PathRequest, Roles, Run, APPROACH, FORCE};
+use super::path::{
+    direct_trace, path_run, LandmarkSpec, PathModel, PathRequest, Roles, Run, Trace, APPROACH,
+    FORCE,
+};
 use super::locus::point_by_point;
 use super::spring;
 use super::{Locus, Sweep};
@@ -77,6 +80,27 @@ impl LennardJones {
 
     fn approach(&self, zeta: f64) -> f64 {
         self.spacing * (1.0 - 1.0 / zeta)
+    }
+
+    /// The landmarks without the path, from their closed forms: the start at `start_force`
+    /// (Maugis units, above −2), C at ζ = 1 (P = −2, δ = 0) and the end of the traced path at
+    /// h = 20 z₀.
+    pub fn direct_landmarks(&self, start_force: f64) -> Result<Trace, ModelError> {
+        let start = self.start(start_force)?;
+        let at = |zeta: f64| vector![Self::force(zeta), zeta, self.approach(zeta)];
+        let stats = Stats {
+            residual_evaluations: 2,
+            ..Stats::default()
+        };
+        Ok(direct_trace(
+            self,
+            self.state(OneChart, &start.point),
+            &[
+                ("C", self.state(OneChart, &at(1.0))),
+                ("far", self.state(OneChart, &at(FAR))),
+            ],
+            stats,
+        ))
     }
 }
 
@@ -242,8 +266,18 @@ impl Model for LennardJonesModel {
     fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
         self.run(conditions, request, Record::Points)
     }
+    /// The closed forms ([`LennardJones::direct_landmarks`]): no path is traced, unless springs
+    /// need it (their jumps).
     fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
-        self.run(conditions, request, Record::EventsOnly)
+        if !request.springs.is_empty() {
+            return self.run(conditions, request, Record::EventsOnly);
+        }
+        let d = conditions.derive()?;
+        let model = LennardJones {
+            spacing: self.equilibrium_separation / d.units.approach,
+        };
+        let t = model.direct_landmarks(request.start_force / d.units.force)?;
+        Ok(Run::from_trace(&d, t, Vec::new()))
     }
     fn profile(&self, conditions: &Conditions, force: f64) -> Result<Profile, ModelError> {
         let d = conditions.derive()?;
