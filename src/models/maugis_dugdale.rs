@@ -8,8 +8,9 @@
 //!
 //! A pull-off run traces nothing (docs/physics.md, "Direct fold solves"): on each ray
 //! (A, u) = ρ (cos φ, sin φ) the zone equation is a quadratic in ρ, so the branch is an explicit
-//! curve in φ, and each fold is a one-dimensional root of its slope in φ, found by Brent's method
-//! in u/A (thin zones) or A/u (wide zones, near A = 0), whichever keeps its digits there.
+//! curve in φ, and each fold is a one-dimensional root of its slope in φ, found by Newton's
+//! method with the exact derivative (Brent's on a bracket as the fallback) in u/A (thin zones)
+//! or A/u (wide zones, near A = 0), whichever keeps its digits there.
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
