@@ -330,6 +330,7 @@ fn pulloff_many<'py>(
                     settings: settings.clone(),
                     start_force: 0.0,
                     springs: springs.as_ref().map(|k| vec![k[i]]).unwrap_or_default(),
+                    cycle: false,
                 };
                 let run: Run = model.pulloff(c, &request).map_err(|e| {
                     model_failure(
@@ -530,6 +531,7 @@ fn path_one<'py>(
         settings: recording(&settings, Record::Points),
         start_force,
         springs: stiffness.clone(),
+        cycle: false,
     };
     let run = py
         .detach(|| model.path(&conditions, &request))

@@ -9,6 +9,7 @@
 //! scenes and how its options are read).
 
 pub mod conditions;
+pub mod cycle;
 pub mod elliptic;
 pub mod fit;
 pub mod gap;
@@ -20,6 +21,7 @@ mod registry;
 pub mod spring;
 
 pub use conditions::{Conditions, Derived, InputError, Liquid, MaugisUnits, Sphere};
+pub use cycle::ForceCurve;
 pub use locus::{Locus, LocusEntry, LocusEvent, Sweep};
 pub use path::{
     Control, Landmark, LandmarkSpec, PathModel, PathRequest, Pulloffs, Roles, Run, SiLandmark,
@@ -166,6 +168,52 @@ pub trait Model: Debug + Send + Sync {
     /// The pull-offs and landmarks only (no points): the cheapest route the model has.
     fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError>;
 
+    /// The force-curve cycle under each spring of `springs` (N/m): approach from out of reach,
+    /// snap-in, loading to `trigger_force` (N; by default twice the fixed-load pull-off's
+    /// tension), retract, snap-off (docs/physics.md, "The whole force-curve cycle"), on the
+    /// path traced with `settings`. The run carries the pull-offs and spring jumps too, but no
+    /// points (the cycles hold their own).
+    fn force_curve(
+        &self,
+        conditions: &Conditions,
+        springs: &[f64],
+        trigger_force: Option<f64>,
+        settings: &Settings,
+    ) -> Result<Run, ModelError> {
+        if !self.traces_path() {
+            return Err(ModelError::Unsupported(format!(
+                "{} has no path, so no force curve",
+                self.label()
+            )));
+        }
+        let trigger = match trigger_force {
+            Some(f) => f,
+            None => default_trigger_force(self, conditions, settings)?,
+        };
+        let mut run = self.pulloff(
+            conditions,
+            &PathRequest {
+                settings: settings.clone(),
+                start_force: trigger,
+                springs: springs.to_vec(),
+                cycle: true,
+            },
+        )?;
+        if run.force_curves.len() != springs.len() {
+            return Err(ModelError::Unsupported(format!(
+                "{} gives no force curve at these conditions (no traced path)",
+                self.label()
+            )));
+        }
+        run.warnings.extend(self.force_curve_warnings());
+        Ok(run)
+    }
+
+    /// What a force curve of this model leaves out, said with each run (nothing by default).
+    fn force_curve_warnings(&self) -> Vec<String> {
+        Vec::new()
+    }
+
     /// The equilibrium at load `force` (N) and the gap around it.
     fn profile(&self, conditions: &Conditions, force: f64) -> Result<Profile, ModelError>;
 
@@ -210,6 +258,28 @@ pub trait Model: Debug + Send + Sync {
     ) -> Result<Locus, ModelError> {
         locus::point_by_point(self, base, sweep, values, settings)
     }
+}
+
+/// The default trigger force of a force curve (N): twice the tension of the model's fixed-load
+/// pull-off, or of 4πRγ cos θ where it has none. Every snap-in lands in tension (at Z ≤ 0 on a
+/// state of δ ≥ 0), so any compressive trigger lies above the landing.
+pub fn default_trigger_force<Mo: Model + ?Sized>(
+    model: &Mo,
+    conditions: &Conditions,
+    settings: &Settings,
+) -> Result<f64, ModelError> {
+    let run = model.pulloff(
+        conditions,
+        &PathRequest {
+            settings: path::recording(settings, crate::continuation::Record::EventsOnly),
+            ..PathRequest::default()
+        },
+    )?;
+    let tension = match run.pulloffs.fixed_load {
+        Some(c) if c.force < 0.0 => -c.force,
+        _ => run.derived.point_contact_force(),
+    };
+    Ok(2.0 * tension)
 }
 
 /// A shared handle to a configured model.

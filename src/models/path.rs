@@ -7,6 +7,7 @@ use crate::continuation::{
     Problem, Record, Settings, Start, Stats, Termination, Watch, WatchKind,
 };
 
+use super::cycle::{self, ForceCurve};
 use super::spring::{self, SpringPulloff, WatchHit};
 use super::{Derived, ModelError, SiState, State};
 
@@ -100,6 +101,9 @@ pub struct PathRequest {
     /// Stiffnesses (N/m, finite and > 0) of the springs the sphere is pulled through: each gets
     /// its jump, landing and dissipated energy (docs/physics.md, "Loading through a spring").
     pub springs: Vec<f64>,
+    /// Whether each spring also gets its whole force-curve cycle, approach and retract, with
+    /// `start_force` as the trigger force (docs/physics.md, "The whole force-curve cycle").
+    pub cycle: bool,
 }
 
 impl Default for PathRequest {
@@ -108,6 +112,7 @@ impl Default for PathRequest {
             settings: Settings::default(),
             start_force: 0.0,
             springs: Vec::new(),
+            cycle: false,
         }
     }
 }
@@ -326,6 +331,13 @@ fn corrected_area<Mo: PathModel<M, N>, const M: usize, const N: usize>(
         y / y.norm()
     };
     let tau_a = unit(&a.tangent);
+    // A whole step ends at b itself: at its pseudo-arclength along τ_a, which differs from the
+    // stored arclength difference where a is a located event (b was stepped from the point
+    // before it, on that point's hyperplane).
+    let h = match end {
+        None => tau_a.dot(&(b.x - a.x).component_div(&scale)),
+        Some(_) => h,
+    };
     // Two Gauss panels a step: an error of ~1e-8 relative on the 0.2-long steps of pull-off
     // runs, below 1e-12 on the 0.04-long ones of paths.
     let panels = [(0.0, 0.5), (0.5, 0.5)];
@@ -512,6 +524,8 @@ pub struct Run {
     pub method: Method,
     /// Each spring of the request: its jump, landing and dissipated energy.
     pub springs: Vec<SpringPulloff>,
+    /// Each spring's force-curve cycle, where the request asks for them.
+    pub force_curves: Vec<ForceCurve>,
 }
 
 impl Run {
@@ -526,6 +540,7 @@ impl Run {
             stats: Stats::default(),
             method: Method::Direct,
             springs: Vec::new(),
+            force_curves: Vec::new(),
         }
     }
 
@@ -571,6 +586,7 @@ impl Run {
             stats: trace.stats,
             method: trace.method,
             springs: Vec::new(),
+            force_curves: Vec::new(),
         }
     }
 }
@@ -674,6 +690,15 @@ pub fn path_run<Mo: PathModel<M, N>, const M: usize, const N: usize>(
         terminate: false,
         direction: Direction::Rising,
     }));
+    if request.cycle {
+        // The snap-ins: Z̄'s rate turning back from positive to negative (index n + i).
+        settings.watches.extend(kbars.iter().map(|&kb| Watch {
+            name: "snap-in",
+            kind: WatchKind::Fold(Linear::plus(APPROACH, FORCE, 1.0 / kb)),
+            terminate: false,
+            direction: Direction::Falling,
+        }));
+    }
     let (t, engine_points) = trace_branch(model, &settings, p0)?;
     let area = |w: usize, end: Option<f64>, kb: f64, z: f64| {
         corrected_area(model, &settings, &engine_points, w, end, kb, z)
@@ -683,6 +708,24 @@ pub fn path_run<Mo: PathModel<M, N>, const M: usize, const N: usize>(
         .enumerate()
         .map(|(i, &kb)| spring::analyse(&t, kb, i, &area))
         .collect();
+    let locate = |w: usize, s: f64| {
+        let (a, b) = (engine_points.get(w)?, engine_points.get(w + 1)?);
+        let p = crate::continuation::point_between(model, &settings, a, b, s).ok()?;
+        Some(model.state(p.chart, &p.x))
+    };
+    let mut cycles = Vec::new();
+    if request.cycle {
+        let n = kbars.len();
+        for (i, r) in runs.iter().enumerate() {
+            let falling: Vec<WatchHit> = t
+                .hits
+                .iter()
+                .filter(|h| h.index == n + i)
+                .copied()
+                .collect();
+            cycles.push(cycle::cycle(&t, r, &falling, (&area, &locate))?);
+        }
+    }
     let mut warnings = warnings;
     for (r, &k) in runs.iter().zip(&request.springs) {
         warnings.extend(
@@ -702,6 +745,14 @@ pub fn path_run<Mo: PathModel<M, N>, const M: usize, const N: usize>(
         .zip(&request.springs)
         .map(|(r, &k)| r.si(k, &derived.units))
         .collect();
+    for (c, &k) in cycles.iter().zip(&request.springs) {
+        run.warnings.extend(
+            c.warnings
+                .iter()
+                .map(|w| format!("force curve, spring k = {k} N/m: {w}")),
+        );
+        run.force_curves.push(c.si(k, &derived.units));
+    }
     if keep {
         for (p, m) in run.points.iter_mut().zip(masks) {
             p.stable = m;

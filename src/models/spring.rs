@@ -85,6 +85,8 @@ pub struct Jump {
     pub converged: bool,
     /// Scaled arclength of the jump on the path.
     pub arclength: f64,
+    /// Scaled arclength of the landing where it is on the path.
+    pub landing_arclength: Option<f64>,
 }
 
 /// The outcome of one spring (Maugis units).
@@ -211,7 +213,7 @@ fn step_area(a: &TracePoint, b: &TracePoint, kbar: f64, z: f64) -> f64 {
 }
 
 /// The point of the path at arclength `s`, on the Hermite interpolant of the step around it.
-fn point_at(points: &[TracePoint], s: f64) -> Option<State> {
+pub(crate) fn point_at(points: &[TracePoint], s: f64) -> Option<State> {
     let k = points.partition_point(|p| p.arclength < s);
     let (a, b) = (points.get(k.checked_sub(1)?)?, points.get(k)?);
     let h = b.arclength - a.arclength;
@@ -242,7 +244,7 @@ fn point_at(points: &[TracePoint], s: f64) -> Option<State> {
 
 /// The label of where arclength `s` lies: a landmark there, else the segment between the
 /// landmarks around it on the first chart, else the chart's name.
-fn place(trace: &Trace, s: f64, chart: &'static str) -> String {
+pub(crate) fn place(trace: &Trace, s: f64, chart: &'static str) -> String {
     let first_chart = trace.points.first().map(|p| p.chart);
     let near = |l: &&Landmark| (l.arclength - s).abs() <= 1e-12 * (1.0 + s.abs());
     if let Some(l) = trace.landmarks.iter().skip(1).find(near) {
@@ -304,6 +306,7 @@ pub fn analyse(trace: &Trace, kbar: f64, index: usize, area: &StepArea<'_>) -> S
             energy: None,
             converged: h.converged || h.at_switch,
             arclength: h.arclength,
+            landing_arclength: None,
         }),
         (None, Some(e)) if e.state.force.abs() <= 1e-9 => Some(Jump {
             state: e.state,
@@ -313,6 +316,7 @@ pub fn analyse(trace: &Trace, kbar: f64, index: usize, area: &StepArea<'_>) -> S
             energy: None,
             converged: true,
             arclength: e.arclength,
+            landing_arclength: None,
         }),
         _ => {
             warnings.push(
@@ -339,7 +343,7 @@ pub fn analyse(trace: &Trace, kbar: f64, index: usize, area: &StepArea<'_>) -> S
             .min_by(|a, b| a.force.total_cmp(&b.force))
     };
     let jump = jump.map(|mut j| {
-        let (landing, energy) = land(points, kbar, &j, area);
+        let (landing, energy, landing_arclength) = land(points, kbar, &j, area);
         if landing.is_none() {
             warnings.push(
                 "the jump has no stable landing within the traced path (Z is not beyond its end)"
@@ -348,6 +352,7 @@ pub fn analyse(trace: &Trace, kbar: f64, index: usize, area: &StepArea<'_>) -> S
         }
         j.landing = landing;
         j.energy = energy;
+        j.landing_arclength = landing_arclength;
         j
     });
     SpringRun {
@@ -358,13 +363,32 @@ pub fn analyse(trace: &Trace, kbar: f64, index: usize, area: &StepArea<'_>) -> S
     }
 }
 
-/// Where the jump `j` lands and the energy it dissipates.
+/// Where Z̄ = Δ + P/k̄ equals `z` inside the step from stored point `w` to the next (which
+/// brackets it): bisection on the step's interpolant; the arclength and the state there.
+pub(crate) fn crossing(points: &[TracePoint], w: usize, kbar: f64, z: f64) -> (f64, State) {
+    let (a, b) = (&points[w], &points[w + 1]);
+    let za = a.state.approach + a.state.force / kbar;
+    let (mut lo, mut hi) = (a.arclength, b.arclength);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        let s = point_at(points, mid).map_or(za, |s| s.approach + s.force / kbar);
+        if (s - z) * (za - z) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    (hi, point_at(points, hi).unwrap_or(b.state))
+}
+
+/// Where the jump `j` lands, the energy it dissipates, and the landing's arclength where it is
+/// on the path.
 fn land(
     points: &[TracePoint],
     kbar: f64,
     j: &Jump,
     step_area: &StepArea<'_>,
-) -> (Option<Landing>, Option<f64>) {
+) -> (Option<Landing>, Option<f64>, Option<f64>) {
     let z = j.piezo;
     let start = points.partition_point(|p| p.arclength < j.arclength);
     let mut area = 0.0;
@@ -378,20 +402,9 @@ fn land(
         );
         let crosses = (za - z) * (zb - z) < 0.0 || (zb == z && b.arclength > j.arclength);
         if crosses && w > start && stable(kbar, a.rates) && stable(kbar, b.rates) {
-            // Landing on the path: bisection on the interpolant for Z = Z_jump.
-            let (mut lo, mut hi) = (a.arclength, b.arclength);
-            for _ in 0..60 {
-                let mid = 0.5 * (lo + hi);
-                let s = point_at(points, mid).map_or(za, |s| s.approach + s.force / kbar);
-                if (s - z) * (za - z) > 0.0 {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
-            let state = point_at(points, hi).unwrap_or(b.state);
+            let (hi, state) = crossing(points, w, kbar, z);
             area += step_area(w, Some(hi), kbar, z);
-            return (Some(Landing::Path(state)), Some(area));
+            return (Some(Landing::Path(state)), Some(area), Some(hi));
         }
         area += step_area(w, None, kbar, z);
     }
@@ -407,9 +420,9 @@ fn land(
                 approach: z,
                 meniscus_radius: None,
             };
-            (Some(Landing::Free(state)), Some(area))
+            (Some(Landing::Free(state)), Some(area), None)
         }
-        _ => (None, None),
+        _ => (None, None, None),
     }
 }
 
@@ -697,6 +710,7 @@ where
             settings: settings.clone(),
             start_force: 0.0,
             springs: batch.to_vec(),
+            cycle: false,
         };
         let run = path_run(model, derived, &request, Record::EventsOnly, Vec::new())?;
         locus.stats += run.stats;

@@ -223,6 +223,7 @@ pub fn run_each(
                     settings: recording(base, record),
                     start_force: *start_force,
                     springs: stiffness.clone(),
+                    cycle: false,
                 };
                 for (m, model) in scene.models.iter().enumerate() {
                     for &rh in &scene.humidities {

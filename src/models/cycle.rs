@@ -1,0 +1,536 @@
+//! The whole force-curve cycle under a spring (docs/physics.md, "The whole force-curve cycle"):
+//! approach from out of reach, snap-in, loading to the trigger force, retract, snap-off, and
+//! back to the start.
+//!
+//! The cycle is read off one traced path, from the trigger force to the path's end where the
+//! force vanishes (the meniscus's H, JKR's a = 0): the retract runs it forwards and is today's
+//! spring jump ([`super::spring::analyse`]); the approach runs it backwards from the end, jumps
+//! where stability under the spring is lost first from that side (the end itself, or the last
+//! fold of Z̄ = Δ + P/k̄ on the path, watched by the engine) and lands at the first stable state
+//! of the same Z̄ towards the trigger. Out of reach the force is zero (δ = Z). Each jump
+//! dissipates the area between the path and the spring line; the loop ∮ F dZ is integrated
+//! separately, over the parts of the path only one of the two branches runs along (the rest
+//! cancels), as ∫ F dZ = ∫ P dΔ + ΔP²/(2k̄).
+
+use super::path::{Trace, TracePoint};
+use super::spring::{self, Landing, SpringRun, StepArea, WatchHit};
+use super::{MaugisUnits, ModelError, SiState, State};
+
+/// A point of a force curve (Maugis units): the piezo position Z̄ = Δ + P/k̄ and the state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CurvePoint {
+    /// Z̄.
+    pub piezo: f64,
+    /// The state.
+    pub state: State,
+    /// Where it lies: the path's chart ("contact", "bridge"), or "free" out of reach.
+    pub branch: &'static str,
+}
+
+/// A jump of a force curve at fixed Z̄ (Maugis units).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CycleJump {
+    /// Z̄ of the jump.
+    pub piezo: f64,
+    /// The state just before it.
+    pub state: State,
+    /// Where it lies: a landmark's label ("H", "D") or the segment ("C-D").
+    pub at: String,
+    /// The state it lands in.
+    pub landing: State,
+    /// What it lands on: "contact", "bridge" or "free".
+    pub landing_on: &'static str,
+    /// The energy it dissipates (units πwℓ²), ≥ 0.
+    pub energy: f64,
+}
+
+/// One force-curve cycle under a spring of stiffness k̄ (Maugis units).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Cycle {
+    /// k̄.
+    pub kbar: f64,
+    /// The trigger force P where loading stops (the path's start).
+    pub trigger: f64,
+    /// The approach, from out of reach to the trigger, the snap-in as two points at one Z̄.
+    pub approach: Vec<CurvePoint>,
+    /// The retract, from the trigger back to out of reach, the snap-off as two points at one Z̄.
+    pub retract: Vec<CurvePoint>,
+    /// The snap-in (`None`: the approach is stable all the way).
+    pub approach_jump: Option<CycleJump>,
+    /// The snap-off (`None`: the sphere never separates).
+    pub retract_jump: Option<CycleJump>,
+    /// The most tensile force on the retract.
+    pub adhesion: f64,
+    /// The loop area ∮ P dZ̄ (units πwℓ²), where the cycle closes.
+    pub loop_area: Option<f64>,
+    /// Why something is missing.
+    pub warnings: Vec<String>,
+}
+
+/// Z̄ = Δ + P/k̄ of a state.
+fn piezo(state: &State, kbar: f64) -> f64 {
+    state.approach + state.force / kbar
+}
+
+/// The free state at Z̄ = `z`: no force, no contact, δ = Z.
+fn free(z: f64) -> CurvePoint {
+    CurvePoint {
+        piezo: z,
+        state: State {
+            force: 0.0,
+            contact_radius: 0.0,
+            approach: z,
+            meniscus_radius: None,
+        },
+        branch: "free",
+    }
+}
+
+fn on(p: &TracePoint, kbar: f64) -> CurvePoint {
+    CurvePoint {
+        piezo: piezo(&p.state, kbar),
+        state: p.state,
+        branch: p.chart,
+    }
+}
+
+/// What a landing is on, by the chart it lands on.
+fn landing_on(chart: &'static str) -> &'static str {
+    if chart == "bridge" {
+        "bridge"
+    } else {
+        "contact"
+    }
+}
+
+/// The chart of the path at arclength `s` (the step's that holds it).
+fn chart_at(points: &[TracePoint], s: f64) -> &'static str {
+    let k = points.partition_point(|p| p.arclength < s);
+    points
+        .get(k.saturating_sub(1))
+        .or(points.last())
+        .map_or("contact", |p| p.chart)
+}
+
+/// ∫ [P − k̄(Z̄ − Δ)] (−dΔ) along the path from arclength `s1` to `s2` ≥ `s1`, by the steps'
+/// own quadrature `area` (partial steps at either end).
+fn path_area(
+    points: &[TracePoint],
+    area: &StepArea<'_>,
+    (s1, s2): (f64, f64),
+    kbar: f64,
+    z: f64,
+) -> f64 {
+    let mut sum = 0.0;
+    for w in 0..points.len().saturating_sub(1) {
+        let (a, b) = (points[w].arclength, points[w + 1].arclength);
+        if b <= s1 || a >= s2 {
+            continue;
+        }
+        let upper = if b <= s2 {
+            area(w, None, kbar, z)
+        } else {
+            area(w, Some(s2), kbar, z)
+        };
+        let lower = if a < s1 {
+            area(w, Some(s1), kbar, z)
+        } else {
+            0.0
+        };
+        sum += upper - lower;
+    }
+    sum
+}
+
+/// Where stability under k̄ is lost first going back from the path's end: the end itself when
+/// its last step is unstable (the secant: at a turning point of δ, as the meniscus's H, the
+/// end's own tangent has no δ-rate), else the last fold of Z̄ on the path (`falling`: the
+/// arclengths of the engine's hits of Z̄'s rate turning from positive to negative), else none.
+fn snap_in_at(points: &[TracePoint], kbar: f64, falling: &[WatchHit]) -> Option<(f64, State)> {
+    let n = points.len();
+    let (prev, end) = (points.get(n.checked_sub(2)?)?, points.get(n - 1)?);
+    let secant =
+        kbar * (end.state.approach - prev.state.approach) + (end.state.force - prev.state.force);
+    if secant > 0.0 {
+        return Some((end.arclength, end.state));
+    }
+    falling
+        .iter()
+        .max_by(|a, b| a.arclength.total_cmp(&b.arclength))
+        .map(|h| (h.arclength, h.state))
+}
+
+/// The snap-in at arclength `s_jump` of state `state`: the first stable state of the same Z̄
+/// towards the start, its arclength, and the energy dissipated.
+fn approach_landing(
+    points: &[TracePoint],
+    kbar: f64,
+    s_jump: f64,
+    state: &State,
+    (area, locate): (&StepArea<'_>, &Locate<'_>),
+) -> Option<(f64, State, &'static str, f64)> {
+    let z = piezo(state, kbar);
+    // The stored point at the jump (events and the end are stored points).
+    let k0 = points
+        .partition_point(|p| p.arclength < s_jump)
+        .min(points.len() - 1);
+    for w in (0..k0).rev() {
+        let (a, b) = (&points[w], &points[w + 1]);
+        let (za, zb) = (piezo(&a.state, kbar), piezo(&b.state, kbar));
+        let crosses = (za - z) * (zb - z) < 0.0 || za == z;
+        if crosses && w + 1 < k0 && spring::stable(kbar, a.rates) && spring::stable(kbar, b.rates) {
+            let (s, landing) = on_curve(points, w, kbar, z, locate)
+                .unwrap_or_else(|| spring::crossing(points, w, kbar, z));
+            // The tip moves towards the surface, δ rising: the area is −∫ g dΔ along s.
+            let energy = -path_area(points, area, (s, s_jump), kbar, z);
+            return Some((s, landing, a.chart, energy));
+        }
+    }
+    None
+}
+
+/// The state on the curve (Newton-corrected, not the step's interpolant) at arclength `s` of the
+/// step from stored point `w`; `None` where Newton does not land.
+pub type Locate<'a> = dyn Fn(usize, f64) -> Option<State> + 'a;
+
+/// Where Z̄ = `z` inside the step from stored point `w` (which brackets it) on the curve itself:
+/// Brent on Z̄ of the corrected points, to rounding; `None` where a correction fails.
+fn on_curve(
+    points: &[TracePoint],
+    w: usize,
+    kbar: f64,
+    z: f64,
+    locate: &Locate<'_>,
+) -> Option<(f64, State)> {
+    let (a, b) = (&points[w], &points[w + 1]);
+    let f = |s: f64| locate(w, s).map(|st| piezo(&st, kbar) - z).ok_or(());
+    let (fa, fb) = (piezo(&a.state, kbar) - z, piezo(&b.state, kbar) - z);
+    let (s, _) =
+        crate::continuation::brent_root(f, a.arclength, b.arclength, fa, fb, 0.0, 100).ok()?;
+    Some((s, locate(w, s)?))
+}
+
+/// ∫ P dZ̄ along the path from `s1` to `s2` (forces `p1`, `p2` there): ∫ P dΔ + (p2² − p1²)/2k̄.
+fn work(points: &[TracePoint], area: &StepArea<'_>, s: (f64, f64), p: (f64, f64), k: f64) -> f64 {
+    -path_area(points, area, s, 0.0, 0.0) + (p.1 * p.1 - p.0 * p.0) / (2.0 * k)
+}
+
+/// The force-curve cycle under spring `index` (`run`, its retract jump) on the traced path
+/// `trace`, which starts at the trigger force; `falling` are the engine's hits of Z̄'s rate
+/// turning from positive to negative for this spring; `area` integrates a step and `locate`
+/// corrects a point onto the curve. Errors when the snap-in has no stable landing before the trigger.
+pub fn cycle(
+    trace: &Trace,
+    run: &SpringRun,
+    falling: &[WatchHit],
+    (area, locate): (&StepArea<'_>, &Locate<'_>),
+) -> Result<Cycle, ModelError> {
+    let points = &trace.points;
+    let kbar = run.kbar;
+    let mut warnings = Vec::new();
+    let (Some(first), Some(end)) = (points.first(), points.last()) else {
+        return Err(ModelError::Unsupported(
+            "a force curve needs the traced path, and this run has none".into(),
+        ));
+    };
+    let trigger = first.state.force;
+    let s_end = end.arclength;
+    // The retract: the path forwards to the spring jump, the jump, and on.
+    let mut retract: Vec<CurvePoint> = Vec::with_capacity(points.len() + 4);
+    let jump = run.jump.as_ref();
+    let s_off = jump.map_or(s_end, |j| j.arclength);
+    retract.extend(
+        points
+            .iter()
+            .filter(|p| p.arclength <= s_off)
+            .map(|p| on(p, kbar)),
+    );
+    let mut retract_jump = None;
+    let mut closes = end.state.force.abs() <= 1e-9;
+    // Where the retract runs along the path: [0, s_off] and, after a landing on it, [s, end].
+    let mut retract_runs = vec![(
+        0.0,
+        s_off,
+        trigger,
+        jump.map_or(end.state.force, |j| j.state.force),
+    )];
+    if let Some(j) = jump {
+        if retract.last().map(|p| p.state) != Some(j.state) {
+            retract.push(CurvePoint {
+                piezo: j.piezo,
+                state: j.state,
+                branch: chart_at(points, j.arclength),
+            });
+        }
+        match (j.landing, j.energy) {
+            (Some(Landing::Free(state)), Some(energy)) => {
+                retract.push(free(state.approach));
+                retract_jump = Some(CycleJump {
+                    piezo: j.piezo,
+                    state: j.state,
+                    at: j.at.clone(),
+                    landing: state,
+                    landing_on: "free",
+                    energy,
+                });
+            }
+            (Some(Landing::Path(state)), Some(energy)) => {
+                let s = j.landing_arclength.unwrap_or(s_end);
+                let chart = chart_at(points, s);
+                retract.push(CurvePoint {
+                    piezo: j.piezo,
+                    state,
+                    branch: chart,
+                });
+                retract.extend(
+                    points
+                        .iter()
+                        .filter(|p| p.arclength > s)
+                        .map(|p| on(p, kbar)),
+                );
+                retract_runs.push((s, s_end, state.force, end.state.force));
+                retract_jump = Some(CycleJump {
+                    piezo: j.piezo,
+                    state: j.state,
+                    at: j.at.clone(),
+                    landing: state,
+                    landing_on: landing_on(chart),
+                    energy,
+                });
+            }
+            _ => {
+                closes = false;
+                warnings.push(
+                    "the snap-off has no landing on the traced path: the retract stops at it"
+                        .to_string(),
+                );
+            }
+        }
+    }
+    let adhesion = retract
+        .iter()
+        .map(|p| p.state.force)
+        .chain(run.min_force.map(|s| s.force))
+        .fold(f64::INFINITY, f64::min);
+    // The approach: out of reach up to the path's end, then the path backwards.
+    let mut approach: Vec<CurvePoint> = Vec::with_capacity(points.len() + 4);
+    let mut approach_jump = None;
+    let mut approach_runs = Vec::new();
+    if closes {
+        let snap_in = snap_in_at(points, kbar, falling);
+        let s_stable = snap_in.map_or(0.0, |(s, _)| s);
+        approach.extend(
+            points
+                .iter()
+                .rev()
+                .filter(|p| p.arclength >= s_stable)
+                .map(|p| on(p, kbar)),
+        );
+        let p_stable = snap_in.map_or(trigger, |(_, state)| state.force);
+        approach_runs.push((s_stable, s_end, p_stable, end.state.force));
+        if let Some((s_in, state)) = snap_in {
+            let at = points
+                .iter()
+                .rfind(|p| p.arclength <= s_in)
+                .map_or(end, |p| p);
+            let Some((s, landing, chart, energy)) =
+                approach_landing(points, kbar, s_in, &state, (area, locate))
+            else {
+                return Err(ModelError::Unsupported(format!(
+                    "the snap-in at Z = Δ + P/k̄ = {:.6e} (Maugis units) has no stable landing \
+                     between it and the trigger force P = {trigger:.6e}: a larger trigger_force \
+                     is needed",
+                    piezo(&state, kbar)
+                )));
+            };
+            approach_runs.push((0.0, s, trigger, landing.force));
+            approach.push(CurvePoint {
+                piezo: piezo(&state, kbar),
+                state: landing,
+                branch: chart,
+            });
+            approach.extend(
+                points
+                    .iter()
+                    .rev()
+                    .filter(|p| p.arclength < s)
+                    .map(|p| on(p, kbar)),
+            );
+            approach_jump = Some(CycleJump {
+                piezo: piezo(&state, kbar),
+                state,
+                at: spring::place(trace, s_in, at.chart),
+                landing,
+                landing_on: landing_on(chart),
+                energy,
+            });
+        }
+    } else {
+        warnings.push(
+            "the model has no force-free state at the end of its path (out of reach): the \
+             approach is not computed"
+                .to_string(),
+        );
+    }
+    // Out of reach on both sides, a tenth of the cycle's span beyond its farthest point.
+    let mut loop_area = None;
+    if closes {
+        let zs = approach.iter().chain(&retract).map(|p| p.piezo);
+        let (lo, hi) = zs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), z| {
+            (a.min(z), b.max(z))
+        });
+        let far = lo - 0.1 * (hi - lo).max(f64::MIN_POSITIVE);
+        approach.insert(0, free(far));
+        retract.push(free(far));
+        loop_area = Some(loop_integral(
+            points,
+            area,
+            kbar,
+            &retract_runs,
+            &approach_runs,
+        ));
+    }
+    Ok(Cycle {
+        kbar,
+        trigger,
+        approach,
+        retract,
+        approach_jump,
+        retract_jump,
+        adhesion,
+        loop_area,
+        warnings,
+    })
+}
+
+/// ∮ P dZ̄ over the cycle: the path pieces the retract runs along (forwards, +) and the approach
+/// (backwards, −), each piece (s₁, s₂, P₁, P₂); the common parts cancel, so only the pieces
+/// between them are integrated.
+fn loop_integral(
+    points: &[TracePoint],
+    area: &StepArea<'_>,
+    kbar: f64,
+    retract: &[(f64, f64, f64, f64)],
+    approach: &[(f64, f64, f64, f64)],
+) -> f64 {
+    let mut cuts: Vec<f64> = retract
+        .iter()
+        .chain(approach)
+        .flat_map(|r| [r.0, r.1])
+        .collect();
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup();
+    let inside = |runs: &[(f64, f64, f64, f64)], s: f64| runs.iter().any(|r| r.0 < s && s < r.1);
+    let force_at = |s: f64| {
+        retract
+            .iter()
+            .chain(approach)
+            .find_map(|r| {
+                if r.0 == s {
+                    Some(r.2)
+                } else if r.1 == s {
+                    Some(r.3)
+                } else {
+                    None
+                }
+            })
+            .or_else(|| spring::point_at(points, s).map(|p| p.force))
+            .unwrap_or(0.0)
+    };
+    cuts.windows(2)
+        .map(|c| {
+            let mid = 0.5 * (c[0] + c[1]);
+            let times = i32::from(inside(retract, mid)) - i32::from(inside(approach, mid));
+            if times == 0 {
+                return 0.0;
+            }
+            f64::from(times)
+                * work(
+                    points,
+                    area,
+                    (c[0], c[1]),
+                    (force_at(c[0]), force_at(c[1])),
+                    kbar,
+                )
+        })
+        .sum()
+}
+
+/// A force-curve point in SI.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SiCurvePoint {
+    /// Z (m).
+    pub piezo: f64,
+    /// The state.
+    pub state: SiState,
+    /// "contact", "bridge" or "free".
+    pub branch: &'static str,
+}
+
+/// A jump of a force curve in SI.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SiCycleJump {
+    /// Z (m).
+    pub piezo: f64,
+    /// The state just before it.
+    pub state: SiState,
+    /// Where it lies: a landmark's label or a segment's name.
+    pub at: String,
+    /// The state it lands in.
+    pub landing: SiState,
+    /// "contact", "bridge" or "free".
+    pub landing_on: &'static str,
+    /// The energy it dissipates (J).
+    pub energy_dissipated: f64,
+}
+
+/// The force-curve cycle under one spring, in SI.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ForceCurve {
+    /// k (N/m).
+    pub stiffness: f64,
+    /// The trigger force (N, compressive): where loading stops and the retract begins.
+    pub trigger_force: f64,
+    /// The snap-in (`None`: none).
+    pub approach_jump: Option<SiCycleJump>,
+    /// The snap-off (`None`: none).
+    pub retract_jump: Option<SiCycleJump>,
+    /// The most tensile force on the retract (N).
+    pub adhesion_force: f64,
+    /// The loop area ∮ F dZ (J), where the cycle closes.
+    pub hysteresis_energy: Option<f64>,
+    /// The approach, out of reach to the trigger.
+    pub approach: Vec<SiCurvePoint>,
+    /// The retract, the trigger to out of reach.
+    pub retract: Vec<SiCurvePoint>,
+}
+
+impl Cycle {
+    /// In SI, for the spring of stiffness `stiffness` (N/m).
+    pub fn si(&self, stiffness: f64, units: &MaugisUnits) -> ForceCurve {
+        let energy = units.force * units.approach;
+        let point = |p: &CurvePoint| SiCurvePoint {
+            piezo: units.approach_si(p.piezo),
+            state: p.state.si(units),
+            branch: p.branch,
+        };
+        let jump = |j: &CycleJump| SiCycleJump {
+            piezo: units.approach_si(j.piezo),
+            state: j.state.si(units),
+            at: j.at.clone(),
+            landing: j.landing.si(units),
+            landing_on: j.landing_on,
+            energy_dissipated: j.energy * energy,
+        };
+        ForceCurve {
+            stiffness,
+            trigger_force: units.force_si(self.trigger),
+            approach_jump: self.approach_jump.as_ref().map(jump),
+            retract_jump: self.retract_jump.as_ref().map(jump),
+            adhesion_force: units.force_si(self.adhesion),
+            hysteresis_energy: self.loop_area.map(|a| a * energy),
+            approach: self.approach.iter().map(point).collect(),
+            retract: self.retract.iter().map(point).collect(),
+        }
+    }
+}
