@@ -67,6 +67,8 @@ pub struct PulloffRecord {
 pub struct View<'a> {
     /// (model, RH, run, study index) of the path studies' successful runs.
     pub paths: Vec<(usize, f64, &'a crate::models::Run, usize)>,
+    /// (model, RH, cycle) of the force-curve studies' successful runs, one per spring.
+    pub force_curves: Vec<(usize, f64, &'a crate::models::ForceCurve)>,
     /// Pull-off values of pull-off and locus studies.
     pub pulloffs: Vec<PulloffRecord>,
     /// The main model's pull-off loci for path plots.
@@ -88,6 +90,13 @@ impl<'a> View<'a> {
                 (Some(Study::Path { .. }), RunData::Trace(run)) => {
                     if let (Some(rh), Some(i)) = (r.relative_humidity, r.study) {
                         v.paths.push((r.model, rh, run, i));
+                    }
+                }
+                (Some(Study::ForceCurve { .. }), RunData::Trace(run)) => {
+                    if let Some(rh) = r.relative_humidity {
+                        for f in &run.force_curves {
+                            v.force_curves.push((r.model, rh, f));
+                        }
                     }
                 }
                 (Some(Study::Pulloff { .. }), RunData::Trace(run)) => {
@@ -613,7 +622,9 @@ fn fmt_k(k: f64) -> String {
     }
 }
 
-/// The figure of a force-curve plot: F against Z = δ + F/k, one panel per stiffness.
+/// The figure of a force-curve plot: F against Z = δ + F/k, one panel per stiffness, each
+/// model's cycle of the `force_curve` study: the approach dashed, the retract solid, the
+/// snap-in and snap-off marked (the main model's labelled), the loop's energy in the legend.
 pub fn force_curve_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Figure> {
     let Plot::ForceCurve {
         file,
@@ -631,68 +642,56 @@ pub fn force_curve_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option
             y_label: "force on the cantilever F (nN)".into(),
             ..Panel::default()
         };
-        for &(m, rh, run, study) in &view.paths {
-            if rh != *relative_humidity {
+        for &(m, rh, curve) in &view.force_curves {
+            if rh != *relative_humidity || curve.stiffness != k {
                 continue;
             }
-            let Study::Path { stiffness: ks, .. } = &scene.studies[study] else {
-                continue;
-            };
-            let Some(j) = ks.iter().position(|&x| x == k) else {
-                continue;
-            };
-            let Some(spring) = run.springs.get(j) else {
-                continue;
-            };
             let model = &scene.models[m];
             let color = if m == 0 {
                 plot::family_color(0, 1)
             } else {
                 rgb(model.colour())
             };
-            let z = |s: &SiState| (s.approach + s.force / k) * NANO;
-            let label = format!(
-                "{}, k = {} N/m, RH = {}",
-                model.label(),
-                fmt_k(k),
-                percent(rh)
-            );
-            for (n, (stable, segment)) in segments(&run.points, Some(Control::Spring(j)))
-                .into_iter()
-                .enumerate()
-            {
+            let loop_energy = match curve.hysteresis_energy {
+                Some(e) => format!("loop ∮F dZ = {e:.3e} J"),
+                None => "no closed loop".to_string(),
+            };
+            let points = |pts: &[crate::models::cycle::SiCurvePoint]| {
+                pts.iter()
+                    .map(|p| (p.piezo * NANO, p.state.force * NANO))
+                    .collect::<Vec<_>>()
+            };
+            panel.series.push(Series {
+                label: Some(format!(
+                    "{}, k = {} N/m, RH = {}: retract; {loop_energy}",
+                    model.label(),
+                    fmt_k(k),
+                    percent(rh)
+                )),
+                points: points(&curve.retract),
+                color,
+                dashed: false,
+                width: 2,
+            });
+            if !curve.approach.is_empty() {
                 panel.series.push(Series {
-                    label: (n == 0).then(|| label.clone()),
-                    points: segment
-                        .iter()
-                        .map(|q| (z(&q.state), q.state.force * NANO))
-                        .collect(),
+                    label: Some(format!("{}: approach", model.label())),
+                    points: points(&curve.approach),
                     color,
-                    dashed: !stable,
-                    width: if stable { 2 } else { 1 },
+                    dashed: true,
+                    width: 1,
                 });
             }
-            if let (Some(jump), Some(zj)) = (spring.jump, spring.piezo) {
-                let (zj, fj) = (zj * NANO, jump.force * NANO);
-                let fl = spring.landing.map_or(0.0, |l| l.force * NANO);
-                // The jump at fixed Z, then on along the landing branch (free: F = 0).
-                let span = run
-                    .points
-                    .iter()
-                    .map(|q| z(&q.state))
-                    .fold(0.0f64, |a, v| a.max((v - zj).abs()));
-                panel.series.push(Series {
-                    label: None,
-                    points: vec![(zj, fj), (zj, fl), (zj - 0.25 * span, fl)],
-                    color,
-                    dashed: false,
-                    width: 2,
-                });
+            for (name, jump) in [
+                ("snap-in", &curve.approach_jump),
+                ("snap-off", &curve.retract_jump),
+            ] {
+                let Some(j) = jump else { continue };
                 panel.markers.push(Marker {
-                    x: zj,
-                    y: fj,
+                    x: j.piezo * NANO,
+                    y: j.state.force * NANO,
                     label: if m == 0 {
-                        format!("jump ({})", spring.at.as_deref().unwrap_or("?"))
+                        format!("{name} ({})", j.at)
                     } else {
                         String::new()
                     },

@@ -202,6 +202,12 @@ fn trace_json(study: &'static str, model: String, rh: Option<f64>, run: &Run) ->
     let mut stats = StatsJson::new(&run.stats, 0.0);
     stats.method = Some(run.method.name());
     RunJson {
+        force_curve: (study == "force_curve").then(|| {
+            run.force_curves
+                .iter()
+                .map(results::ForceCurveJson::from)
+                .collect()
+        }),
         pulloff: Some(PulloffJson {
             fixed_load: run.pulloffs.fixed_load.as_ref().map(StateJson::from),
             fixed_grips: run.pulloffs.fixed_grips.as_ref().map(StateJson::from),

@@ -83,7 +83,7 @@ pub fn pulloff_table_base(scene: &Scene, index: usize) -> String {
 fn csv_base(scene: &Scene, r: &RunRecord) -> Option<String> {
     let study = &scene.studies[r.study?];
     let index = r.study?;
-    if matches!(study, Study::Pulloff { .. }) {
+    if matches!(study, Study::Pulloff { .. } | Study::ForceCurve { .. }) {
         return None;
     }
     let same_kind = scene
@@ -96,7 +96,7 @@ fn csv_base(scene: &Scene, r: &RunRecord) -> Option<String> {
         Study::Profile { .. } => "profile",
         Study::PulloffLocus { .. } => "locus",
         Study::Fit(_) => "fit",
-        Study::Pulloff { .. } => return None,
+        Study::Pulloff { .. } | Study::ForceCurve { .. } => return None,
     };
     let ok = match &r.result {
         Ok(crate::scene::RunData::Trace(run)) => !run.points.is_empty(),
@@ -124,6 +124,30 @@ fn csv_base(scene: &Scene, r: &RunRecord) -> Option<String> {
         }
         _ => {}
     }
+    Some(base)
+}
+
+/// The base name (without `.csv`) of a force-curve run's CSV under the spring `stiffness`:
+/// `force_curve_<model>_rh<RH>_k<k>` (`force_curve<index>_…` when the scene has several).
+pub fn force_curve_base(scene: &Scene, r: &RunRecord, stiffness: f64) -> Option<String> {
+    let index = r.study?;
+    let same_kind = scene
+        .studies
+        .iter()
+        .filter(|s| matches!(s, Study::ForceCurve { .. }))
+        .count();
+    let mut base = if same_kind > 1 {
+        format!("force_curve{index}_")
+    } else {
+        "force_curve_".to_string()
+    };
+    base.push_str(&scene.models[r.model].tag());
+    if let Some(rh) = r.relative_humidity {
+        base.push_str("_rh");
+        base.push_str(&short_number(rh));
+    }
+    base.push_str("_k");
+    base.push_str(&short_number(stiffness));
     Some(base)
 }
 

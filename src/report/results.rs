@@ -144,6 +144,130 @@ impl SpringJson {
     }
 }
 
+/// Where a force curve's jump lands.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CycleLandingJson {
+    /// "contact", "bridge" or "free".
+    pub on: &'static str,
+    /// F (N).
+    pub force: f64,
+    /// δ (m).
+    pub approach: f64,
+    /// a (m).
+    pub contact_radius: f64,
+    /// a₁ (m), where the model has one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub meniscus_radius: Option<f64>,
+}
+
+/// A jump of a force curve (snap-in or snap-off) at fixed Z.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CycleJumpJson {
+    /// Z (m).
+    pub piezo: f64,
+    /// F just before the jump (N).
+    pub force: f64,
+    /// δ there (m).
+    pub approach: f64,
+    /// a there (m).
+    pub contact_radius: f64,
+    /// a₁ there (m), where the model has one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub meniscus_radius: Option<f64>,
+    /// Where it lies: a landmark ("H", "D", "O") or a segment ("C-D").
+    pub at: String,
+    /// Where it lands.
+    pub landing: CycleLandingJson,
+    /// The energy it dissipates (J).
+    pub energy_dissipated: f64,
+}
+
+impl From<&crate::models::cycle::SiCycleJump> for CycleJumpJson {
+    fn from(j: &crate::models::cycle::SiCycleJump) -> Self {
+        Self {
+            piezo: j.piezo,
+            force: j.state.force,
+            approach: j.state.approach,
+            contact_radius: j.state.contact_radius,
+            meniscus_radius: j.state.meniscus_radius,
+            at: j.at.clone(),
+            landing: CycleLandingJson {
+                on: j.landing_on,
+                force: j.landing.force,
+                approach: j.landing.approach,
+                contact_radius: j.landing.contact_radius,
+                meniscus_radius: j.landing.meniscus_radius,
+            },
+            energy_dissipated: j.energy_dissipated,
+        }
+    }
+}
+
+/// The force-curve cycle under one spring (SI); its points are in its CSV.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ForceCurveJson {
+    /// k (N/m).
+    pub stiffness: f64,
+    /// Where loading stopped (N, compressive).
+    pub trigger_force: f64,
+    /// The snap-in on the approach; `null`: none (the approach is stable all the way).
+    pub approach_jump: Option<CycleJumpJson>,
+    /// The snap-off on the retract; `null`: none (the sphere never separates).
+    pub retract_jump: Option<CycleJumpJson>,
+    /// The most tensile force on the retract (N): what an AFM reads as the adhesion.
+    pub adhesion_force: f64,
+    /// The loop area ∮ F dZ (J), the energy one cycle dissipates; `null` where the cycle does
+    /// not close (the model has no force-free state out of reach).
+    pub hysteresis_energy: Option<f64>,
+    /// The CSV of its points.
+    pub csv: Option<String>,
+}
+
+impl From<&crate::models::ForceCurve> for ForceCurveJson {
+    fn from(f: &crate::models::ForceCurve) -> Self {
+        Self {
+            stiffness: f.stiffness,
+            trigger_force: f.trigger_force,
+            approach_jump: f.approach_jump.as_ref().map(Into::into),
+            retract_jump: f.retract_jump.as_ref().map(Into::into),
+            adhesion_force: f.adhesion_force,
+            hysteresis_energy: f.hysteresis_energy,
+            csv: None,
+        }
+    }
+}
+
+impl ForceCurveJson {
+    /// Every number finite?
+    pub fn is_finite(&self) -> bool {
+        let jump = |j: &CycleJumpJson| {
+            [
+                j.piezo,
+                j.force,
+                j.approach,
+                j.contact_radius,
+                j.energy_dissipated,
+                j.landing.force,
+                j.landing.approach,
+                j.landing.contact_radius,
+            ]
+            .iter()
+            .chain(j.meniscus_radius.iter())
+            .chain(j.landing.meniscus_radius.iter())
+            .all(|v| v.is_finite())
+        };
+        [self.stiffness, self.trigger_force, self.adhesion_force]
+            .iter()
+            .chain(self.hysteresis_energy.iter())
+            .all(|v| v.is_finite())
+            && self
+                .approach_jump
+                .iter()
+                .chain(self.retract_jump.iter())
+                .all(jump)
+    }
+}
+
 /// A landmark: its name and state in one object (`{"name", "force", …}`). What each landmark
 /// of a model is, is said once for the whole file (results.json's `landmark_descriptions`),
 /// not in each of a million runs.
@@ -368,6 +492,9 @@ pub struct RunJson {
     /// The pull-offs.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub pulloff: Option<PulloffJson>,
+    /// A force-curve run: the cycle under each spring.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub force_curve: Option<Vec<ForceCurveJson>>,
     /// The landmarks (A first).
     pub landmarks: Vec<LandmarkJson>,
     /// A profile's summary.
@@ -402,6 +529,7 @@ impl RunJson {
             locus: None,
             locus_events: None,
             pulloff: None,
+            force_curve: None,
             landmarks: Vec::new(),
             profile: None,
             fit: None,
@@ -442,6 +570,11 @@ impl RunJson {
             .flatten()
             .all(|e| e.parameter.values().all(|v| v.is_finite()) && e.state.is_finite());
         self.relative_humidity.is_none_or(f64::is_finite)
+            && self
+                .force_curve
+                .iter()
+                .flatten()
+                .all(ForceCurveJson::is_finite)
             && locus
             && events
             && pulloff
@@ -801,6 +934,9 @@ pub mod fast {
                 }
                 po.end();
             }
+            if let Some(f) = &self.force_curve {
+                serialized(o.key("force_curve"), f);
+            }
             list(o.key("landmarks"), &self.landmarks, |out, l| {
                 let mut o = Object::new(out);
                 o.string("name", &l.name);
@@ -897,6 +1033,30 @@ pub mod fast {
                     fixed_grips: None,
                     spring: vec![spring(0.1), spring(1e3)],
                 }),
+                force_curve: Some(vec![ForceCurveJson {
+                    stiffness: 10.0,
+                    trigger_force: 2e-8,
+                    approach_jump: Some(CycleJumpJson {
+                        piezo: -3e-10,
+                        force: 0.0,
+                        approach: -3e-10,
+                        contact_radius: 0.0,
+                        meniscus_radius: Some(0.0),
+                        at: "H".into(),
+                        landing: CycleLandingJson {
+                            on: "contact",
+                            force: -3e-8,
+                            approach: 3e-9,
+                            contact_radius: 1e-8,
+                            meniscus_radius: None,
+                        },
+                        energy_dissipated: 1e-16,
+                    }),
+                    retract_jump: None,
+                    adhesion_force: -5.9e-8,
+                    hysteresis_energy: Some(2.4e-16),
+                    csv: Some("force_curve_meniscus_rh0.05_k10.csv".into()),
+                }]),
                 landmarks: vec![LandmarkJson {
                     name: "quote \" backslash \\ tab \t nl \n bell \u{7} del \u{7f} é".into(),
                     state: state(4.0),

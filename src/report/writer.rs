@@ -94,6 +94,7 @@ struct Needs {
     pulloffs: bool,
     profiles: bool,
     fits: bool,
+    force_curves: bool,
 }
 
 /// Streams a scene's runs into a staged output set: [`SetWriter::accept`] each run as it
@@ -176,7 +177,10 @@ impl<'a> SetWriter<'a> {
                 profiles: true,
                 ..n
             },
-            crate::scene::Plot::ForceCurve { .. } => Needs { paths: true, ..n },
+            crate::scene::Plot::ForceCurve { .. } => Needs {
+                force_curves: true,
+                ..n
+            },
             crate::scene::Plot::Fit { .. } => Needs { fits: true, ..n },
         });
         let mut results = staging.create("results.json")?;
@@ -256,6 +260,20 @@ impl<'a> SetWriter<'a> {
             }
             None => None,
         };
+        // A force curve's CSVs, one per spring.
+        let mut curve_csvs = Vec::new();
+        if let (Ok(RunData::Trace(run)), Study::ForceCurve { .. }) = (&record.result, study) {
+            for f in &run.force_curves {
+                let Some(base) = super::names::force_curve_base(scene, record, f.stiffness) else {
+                    continue;
+                };
+                let name = self.names.unique(&base);
+                self.buf.clear();
+                write_force_curve_csv(&mut self.buf, &mut self.numbers, f);
+                self.staging.write(&name, &self.buf)?;
+                curve_csvs.push(name);
+            }
+        }
         // Its record in results.json, on one line.
         self.buf.clear();
         self.buf
@@ -263,7 +281,7 @@ impl<'a> SetWriter<'a> {
         self.first = false;
         let tag = &self.landmarks[record.model].0;
         let warnings = match &record.result {
-            Ok(RunData::Trace(run)) => {
+            Ok(RunData::Trace(run)) if !matches!(study, Study::ForceCurve { .. }) => {
                 super::results::fast::trace_record(
                     &mut self.buf,
                     study.name(),
@@ -276,7 +294,10 @@ impl<'a> SetWriter<'a> {
                 &run.warnings[..]
             }
             _ => {
-                let json = run_json(scene, record, csv);
+                let mut json = run_json(scene, record, csv);
+                for (f, name) in json.force_curve.iter_mut().flatten().zip(curve_csvs) {
+                    f.csv = Some(name);
+                }
                 json.write_json(&mut self.buf);
                 self.other_warnings = json.warnings;
                 &self.other_warnings[..]
@@ -349,6 +370,14 @@ impl<'a> SetWriter<'a> {
                 self.needs.profiles && (nth % n.div_ceil(MAX_PLOT_CURVES) == 0 || nth + 1 == n)
             }
             Study::Fit(_) => self.needs.fits,
+            // The humidity a force-curve plot draws.
+            Study::ForceCurve { .. } => {
+                self.needs.force_curves
+                    && scene.plots.iter().any(|p| {
+                        matches!(p, crate::scene::Plot::ForceCurve { relative_humidity, .. }
+                            if Some(*relative_humidity) == record.relative_humidity)
+                    })
+            }
         };
         Ok(keep && record.result.is_ok())
     }
@@ -467,6 +496,31 @@ pub fn write_path_csv(
             flag(out, p.stable_under(crate::models::Control::Spring(i)));
         }
         out.push(b'\n');
+    }
+}
+
+/// The CSV of a force curve: approach then retract, each jump as two rows at one Z (`segment`
+/// "approach" or "retract", `branch` "contact", "bridge" or "free").
+pub fn write_force_curve_csv(
+    out: &mut Vec<u8>,
+    numbers: &mut Numbers,
+    curve: &crate::models::ForceCurve,
+) {
+    out.extend_from_slice(
+        b"segment,piezo_m,force_N,approach_m,contact_radius_m,meniscus_radius_m,branch\n",
+    );
+    for (segment, points) in [("approach", &curve.approach), ("retract", &curve.retract)] {
+        for p in points {
+            out.extend_from_slice(segment.as_bytes());
+            numbers.cell(out, Some(p.piezo));
+            numbers.cell(out, Some(p.state.force));
+            numbers.cell(out, Some(p.state.approach));
+            numbers.cell(out, Some(p.state.contact_radius));
+            numbers.cell(out, p.state.meniscus_radius);
+            out.push(b',');
+            out.extend_from_slice(p.branch.as_bytes());
+            out.push(b'\n');
+        }
     }
 }
 

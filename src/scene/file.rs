@@ -149,6 +149,16 @@ pub enum StudyFile {
         #[serde(default)]
         stiffness: Option<StiffnessFile>,
     },
+    /// The whole force curve an AFM records under each spring: approach from out of reach,
+    /// snap-in, loading to the trigger force, retract, snap-off (one CSV per run and spring).
+    ForceCurve {
+        /// Springs (N/m, finite and > 0): a number or a list.
+        stiffness: StiffnessFile,
+        /// Where loading stops (N, compressive, 0 <= F < 4E*R²/3); by default twice the
+        /// tension of each model's fixed-load pull-off.
+        #[serde(default)]
+        trigger_force: Option<f64>,
+    },
     /// Pull-off values as a function of one parameter, by continuing the folds themselves in
     /// that parameter (one run per model); over the scene's humidities by default.
     PulloffLocus {
@@ -339,9 +349,10 @@ pub enum PlotFile {
         #[serde(default)]
         log_x: Option<bool>,
     },
-    /// The force curve an AFM records: F against the piezo position Z = δ + F/k under a spring of
-    /// stiffness k, the jump drawn as a vertical drop at fixed Z; one panel per stiffness, each
-    /// model of the `path` study (which must list the stiffness).
+    /// The force curves an AFM records: F against the piezo position Z = δ + F/k under a spring
+    /// of stiffness k, approach and retract, the snap-in and snap-off drawn as vertical jumps at
+    /// fixed Z and the loop's energy in the legend; one panel per stiffness, each model of the
+    /// `force_curve` study (which must list the stiffness).
     ForceCurve {
         /// The spring (N/m): a number or a list (one panel each).
         stiffness: StiffnessFile,

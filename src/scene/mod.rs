@@ -91,6 +91,13 @@ pub enum Study {
         /// Points along r.
         points: usize,
     },
+    /// The force-curve cycle under each spring.
+    ForceCurve {
+        /// Stiffnesses of the springs (N/m).
+        stiffness: Vec<f64>,
+        /// Where loading stops (N); `None`: twice each model's fixed-load pull-off tension.
+        trigger_force: Option<f64>,
+    },
     /// Pull-offs against a parameter, by fold continuation where possible.
     PulloffLocus {
         /// The parameter.
@@ -108,6 +115,7 @@ impl Study {
         match self {
             Study::Path { .. } => "path",
             Study::Pulloff { .. } => "pulloff",
+            Study::ForceCurve { .. } => "force_curve",
             Study::Profile { .. } => "profile",
             Study::PulloffLocus { .. } => "pulloff_locus",
             Study::Fit(_) => "fit",
@@ -154,13 +162,14 @@ pub enum Plot {
         /// Draw the main model dashed where it is unstable under this control (`None`: solid).
         unstable: Option<crate::models::Control>,
     },
-    /// The force curve an AFM records under springs, one panel per stiffness.
+    /// The force curves an AFM records under springs (approach and retract), one panel per
+    /// stiffness.
     ForceCurve {
         /// Output file name.
         file: String,
         /// Title.
         title: String,
-        /// The springs (N/m), each listed by a path study.
+        /// The springs (N/m), each listed by a force_curve study.
         stiffness: Vec<f64>,
         /// The humidity of the curves.
         relative_humidity: f64,

@@ -92,6 +92,28 @@ fn finite_run(r: &Run) -> bool {
         && r.points.iter().all(|p| finite_state(&p.state))
         && r.landmarks.iter().all(|l| finite_state(&l.state))
         && r.derived.lambda.is_finite()
+        && r.force_curves.iter().all(finite_force_curve)
+}
+
+fn finite_force_curve(f: &crate::models::ForceCurve) -> bool {
+    let jump = |j: &crate::models::cycle::SiCycleJump| {
+        j.piezo.is_finite()
+            && j.energy_dissipated.is_finite()
+            && finite_state(&j.state)
+            && finite_state(&j.landing)
+    };
+    [f.trigger_force, f.adhesion_force]
+        .iter()
+        .chain(f.hysteresis_energy.iter())
+        .all(|v| v.is_finite())
+        && f.approach_jump
+            .iter()
+            .chain(f.retract_jump.iter())
+            .all(jump)
+        && f.approach
+            .iter()
+            .chain(&f.retract)
+            .all(|p| p.piezo.is_finite() && finite_state(&p.state))
 }
 
 fn finite_locus(l: &Locus) -> bool {
@@ -245,6 +267,39 @@ pub fn run_each(
                                         "run {} / {} / RH = {rh:?}: a computed value is not \
                                          finite",
                                         study.name(),
+                                        model.tag()
+                                    ))
+                                }
+                            });
+                        sink(RunRecord {
+                            study: Some(index),
+                            model: m,
+                            relative_humidity: Some(rh),
+                            result,
+                            seconds: clock.elapsed().as_secs_f64(),
+                        })?;
+                    }
+                }
+            }
+            Study::ForceCurve {
+                stiffness,
+                trigger_force,
+            } => {
+                for (m, model) in scene.models.iter().enumerate() {
+                    for &rh in &scene.humidities {
+                        let clock = Instant::now();
+                        let c = scene.at(rh);
+                        let result = model
+                            .force_curve(&c, stiffness, *trigger_force, &scene.path_settings)
+                            .map_err(|e| failure(scene, study.name(), m, rh, &e))
+                            .and_then(|mut r| {
+                                if finite_run(&r) {
+                                    with_input_warnings(scene, rh, &r.derived, &mut r.warnings);
+                                    Ok(RunData::Trace(r))
+                                } else {
+                                    Err(format!(
+                                        "run force_curve / {} / RH = {rh:?}: a computed value is \
+                                         not finite",
                                         model.tag()
                                     ))
                                 }

@@ -78,6 +78,25 @@ fn stiffnesses(path: &str, s: Option<&StiffnessFile>) -> Result<Vec<f64>, SceneE
     Ok(list)
 }
 
+/// A force curve's trigger force (N): compressive or zero, below the Hertz limit 4E*R²/3. Every
+/// snap-in lands in tension (at Z <= 0 on a state of δ >= 0), so this keeps the trigger above
+/// the landing whatever the model and the spring.
+fn trigger(path: &str, c: &Conditions, f: f64) -> Result<f64, SceneError> {
+    let max = limits::max_compression(c);
+    if f.is_finite() && f >= 0.0 && f < max {
+        Ok(f)
+    } else {
+        Err(invalid(
+            path,
+            num(f),
+            format!(
+                "a compressive force in N, 0 <= trigger_force < 4E*R^2/3 = {max:e} (every \
+                 snap-in lands in tension, so a trigger below 0 could lie below the landing)"
+            ),
+        ))
+    }
+}
+
 /// Free text of at most `max` characters; `line` also refuses every control character (text
 /// drawn into an SVG), else only those JSON-escaped text should not carry (all but tab and
 /// newline).
@@ -787,6 +806,16 @@ pub(super) fn validate(f: SceneFile, dir: Option<&std::path::Path>) -> Result<Sc
                 start_force: force("start_force", *start_force)?,
                 stiffness: stiffnesses(&p("stiffness"), stiffness.as_ref())?,
             },
+            StudyFile::ForceCurve {
+                stiffness,
+                trigger_force,
+            } => Study::ForceCurve {
+                stiffness: stiffnesses(&p("stiffness"), Some(stiffness))?,
+                trigger_force: match trigger_force {
+                    None => None,
+                    Some(f) => Some(trigger(&p("trigger_force"), &conditions, *f)?),
+                },
+            },
             StudyFile::PulloffLocus {
                 parameter,
                 from,
@@ -917,13 +946,13 @@ pub(super) fn validate(f: SceneFile, dir: Option<&std::path::Path>) -> Result<Sc
                 file,
                 title,
             } => {
-                needs("path")?;
+                needs("force_curve")?;
                 let ks = stiffnesses(&p("stiffness"), Some(stiffness))?;
-                // Each must be a spring of a path study.
+                // Each must be a spring of a force_curve study.
                 for (j, k) in ks.iter().enumerate() {
-                    let listed = studies.iter().any(
-                        |s| matches!(s, Study::Path { stiffness, .. } if stiffness.contains(k)),
-                    );
+                    let listed = studies.iter().any(|s| {
+                        matches!(s, Study::ForceCurve { stiffness, .. } if stiffness.contains(k))
+                    });
                     if !listed {
                         return Err(invalid(
                             if ks.len() > 1 {
@@ -932,7 +961,7 @@ pub(super) fn validate(f: SceneFile, dir: Option<&std::path::Path>) -> Result<Sc
                                 p("stiffness")
                             },
                             k,
-                            "a stiffness listed by a path study's \"stiffness\"",
+                            "a stiffness listed by a force_curve study's \"stiffness\"",
                         ));
                     }
                 }
