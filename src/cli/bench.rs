@@ -1,6 +1,6 @@
 //! `pulloff bench`: speed against error. For each model case and each tolerance of a ladder it
 //! measures, side by side in one run, the median time of a full path with its landmarks, of a
-//! pull-off-only run, and of a pull-off locus of 1,000 humidities, with the error of each against
+//! pull-off-only run, of the whole force-curve cycle under one spring, and of a pull-off locus of 1,000 humidities, with the error of each against
 //! an independent reference; and the baseline a user would write (a grid over the contact
 //! radius, a solve per point, the extreme refined by a parabola).
 
@@ -11,8 +11,8 @@ use pulloff::models::jkr::Jkr;
 use pulloff::models::locus::{fold_locus, FoldSpec};
 use pulloff::models::maugis_dugdale::{MaugisDugdale, MdSlope};
 use pulloff::models::meniscus::{Meniscus, Slope};
-use pulloff::models::path::trace;
-use pulloff::models::{Conditions, State, Sweep, Trace};
+use pulloff::models::path::{path_run, trace};
+use pulloff::models::{Conditions, PathRequest, State, Sweep, Trace};
 use pulloff::report::csv::Table;
 use pulloff::report::plot::{self, Figure, Panel, Series};
 
@@ -212,6 +212,42 @@ pub fn run(quick: bool, mut progress: impl FnMut(&str)) -> Report {
                     model: "meniscus",
                     case: case.clone(),
                     task,
+                    tolerance: tol,
+                    seconds,
+                    error: err,
+                });
+            }
+        }
+        // The whole force-curve cycle under one spring of a tenth of the bridge's slope 2πRp*
+        // (a snap-in at H and a snap-off inside C-D), from the default trigger 2|F_C|, beside
+        // the path: its error is the adhesion force (the retract's most tensile) against C.
+        if let Ok(d) = conditions(rh).derive() {
+            let k = [0.1 * 2.0 * std::f64::consts::PI * d.radius * d.laplace_pressure];
+            let trigger = 2.0 * c_ref.1.abs() * d.units.force;
+            for &tol in tolerances {
+                let request = PathRequest {
+                    settings: settings_for(tol, true),
+                    start_force: trigger,
+                    springs: k.to_vec(),
+                    cycle: true,
+                };
+                let cycle = || path_run(&m, &d, &request, Record::EventsOnly, Vec::new());
+                let err = match cycle() {
+                    Ok(run) => run.force_curves.first().map_or(f64::INFINITY, |f| {
+                        rel(f.adhesion_force / d.units.force, c_ref.1)
+                    }),
+                    Err(_) => f64::INFINITY,
+                };
+                let seconds = median_seconds(
+                    || {
+                        let _ = std::hint::black_box(cycle());
+                    },
+                    batches,
+                );
+                report.rows.push(Row {
+                    model: "meniscus",
+                    case: case.clone(),
+                    task: "cycle",
                     tolerance: tol,
                     seconds,
                     error: err,

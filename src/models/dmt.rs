@@ -195,6 +195,14 @@ impl Model for DmtModel {
     fn kind(&self) -> &'static str {
         DmtModel::KIND
     }
+    fn force_curve_warnings(&self) -> Vec<String> {
+        vec![
+            "dmt: the force is -2 pi w R for every delta <= 0 (infinite range), so the approach \
+             carries that force from the start: there is no force-free state to approach from \
+             and no snap-in; the force curve has its retract only"
+                .into(),
+        ]
+    }
     fn label(&self) -> String {
         "DMT".into()
     }
