@@ -10,6 +10,8 @@ Functions:
 - :func:`pulloff` — pull-off forces (fixed load and fixed grips, and under springs) over numpy
   arrays of inputs, broadcast together.
 - :func:`path` — the whole equilibrium path at one set of inputs, with landmarks and stability.
+- :func:`force_curve` — the whole force curve an AFM records under springs: approach, snap-in,
+  loading, retract, snap-off, and the energy the loop dissipates.
 - :func:`locus` — pull-offs against one parameter by continuing the folds themselves.
 - :func:`run` — a scene (dict or JSON file) as ``pulloff run`` runs it: returns what
   results.json holds.
@@ -35,6 +37,7 @@ __all__ = [
     "ContinuationError",
     "pulloff",
     "path",
+    "force_curve",
     "locus",
     "run",
     "fit",
@@ -286,6 +289,66 @@ def path(
         springs = [float(v) for v in np.atleast_1d(k)]
     out = _pulloff.path_one(model_json, *args, springs, _one("start_force", start_force))
     out["chart"] = np.array(out["chart"], dtype=str)
+    return out
+
+
+def force_curve(
+    radius: float,
+    youngs_modulus: float,
+    poisson_ratio: float,
+    relative_humidity: float,
+    *,
+    stiffness: Union[float, Sequence[float]],
+    trigger_force: Optional[float] = None,
+    contact_angle_deg: float = 0.0,
+    surface_tension: float = 0.072,
+    molecular_volume: float = 3.0e-29,
+    temperature: float = 300.0,
+    model: Model = "meniscus",
+    molecular_film: Film = None,
+    geometry: str = "paraboloid",
+) -> Dict[str, Any]:
+    """The whole force curve an AFM records under each spring (a scene's ``force_curve`` study).
+
+    The piezo moves the spring's base in from out of reach, the tip snaps in, is pressed to
+    ``trigger_force`` (N, compressive, 0 <= F < 4E*R²/3; by default twice the tension of the
+    model's fixed-load pull-off), is pulled back, snaps off, and returns. Same inputs as
+    :func:`path`, each one number; ``stiffness`` a number or a list of springs (N/m).
+
+    Returns:
+        ``force_curve``: one dict per spring, as results.json holds it — ``stiffness``,
+        ``trigger_force``, ``approach_jump`` and ``retract_jump`` (None where there is none,
+        else the state just before the jump, ``piezo``, ``at``, ``landing`` with ``on``:
+        ``"contact"``, ``"bridge"`` or ``"free"``, and ``energy_dissipated`` in J),
+        ``adhesion_force`` (the most tensile force on the retract), ``hysteresis_energy`` (the
+        loop ∮F dZ, J; None where the cycle does not close) — and the two segments ``approach``
+        and ``retract`` as dicts of 1-D arrays (``piezo``, ``force``, ``contact_radius``,
+        ``approach``, ``meniscus_radius`` with NaN where a model has none, ``branch``), each
+        jump as two points at one Z; plus ``derived`` and ``warnings``.
+
+    Raises:
+        ValueError, TypeError, ContinuationError: as :func:`pulloff`.
+    """
+    model_json = _model_json(model, molecular_film, geometry)
+    args = [
+        _one("radius", radius),
+        _one("youngs_modulus", youngs_modulus),
+        _one("poisson_ratio", poisson_ratio),
+        _one("relative_humidity", relative_humidity),
+        _one("contact_angle_deg", contact_angle_deg),
+        _one("surface_tension", surface_tension),
+        _one("molecular_volume", molecular_volume),
+        _one("temperature", temperature),
+    ]
+    k = _floats("stiffness", stiffness)
+    if k.ndim > 1:
+        raise ValueError(f"stiffness: expected a number or a 1-D list, got shape {k.shape}")
+    springs = [float(v) for v in np.atleast_1d(k)]
+    trigger = None if trigger_force is None else _one("trigger_force", trigger_force)
+    out = _pulloff.force_curve_one(model_json, *args, springs, trigger)
+    for curve in out["force_curve"]:
+        for segment in ("approach", "retract"):
+            curve[segment]["branch"] = np.array(curve[segment]["branch"], dtype=str)
     return out
 
 

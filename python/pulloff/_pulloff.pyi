@@ -43,6 +43,21 @@ def path_one(
 ) -> Dict[str, Any]:
     """The whole path at one set of inputs (see :func:`pulloff.path`)."""
 
+def force_curve_one(
+    model_json: str,
+    radius: float,
+    youngs_modulus: float,
+    poisson_ratio: float,
+    relative_humidity: float,
+    contact_angle_deg: float,
+    surface_tension: float,
+    molecular_volume: float,
+    temperature: float,
+    stiffness: List[float],
+    trigger_force: Optional[float],
+) -> Dict[str, Any]:
+    """The force-curve cycle under each spring at one set of inputs (see :func:`pulloff.force_curve`)."""
+
 def locus_one(
     model_json: str,
     parameter: str,

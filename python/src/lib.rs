@@ -618,6 +618,137 @@ fn path_one<'py>(
     Ok(out)
 }
 
+/// A force curve's points as columns: Z, the state (NaN where a model has no meniscus), the
+/// branch of each point.
+fn curve_dict<'py>(
+    py: Python<'py>,
+    points: &[pulloff::models::cycle::SiCurvePoint],
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut states = StateColumns::with_capacity(points.len());
+    for p in points {
+        states.push(Some(&p.state));
+    }
+    let d = states.into_dict(py)?;
+    d.set_item(
+        "piezo",
+        PyArray1::from_vec(py, points.iter().map(|p| p.piezo).collect()),
+    )?;
+    d.set_item("branch", PyList::new(py, points.iter().map(|p| p.branch))?)?;
+    Ok(d)
+}
+
+/// A force curve's jump as results.json has it, or None.
+fn cycle_jump_dict<'py>(
+    py: Python<'py>,
+    jump: Option<&pulloff::models::cycle::SiCycleJump>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let Some(j) = jump else {
+        return Ok(py.None().into_bound(py));
+    };
+    let d = state_dict(py, &j.state)?;
+    d.set_item("piezo", j.piezo)?;
+    d.set_item("at", j.at.clone())?;
+    let landing = state_dict(py, &j.landing)?;
+    landing.set_item("on", j.landing_on)?;
+    d.set_item("landing", landing)?;
+    d.set_item("energy_dissipated", j.energy_dissipated)?;
+    Ok(d.into_any())
+}
+
+/// The force-curve cycle under each spring at one set of inputs (the scene's `force_curve`
+/// study).
+#[pyfunction]
+#[pyo3(signature = (model_json, radius, youngs_modulus, poisson_ratio, relative_humidity, contact_angle_deg, surface_tension, molecular_volume, temperature, stiffness, trigger_force))]
+#[allow(clippy::too_many_arguments)]
+fn force_curve_one<'py>(
+    py: Python<'py>,
+    model_json: &str,
+    radius: f64,
+    youngs_modulus: f64,
+    poisson_ratio: f64,
+    relative_humidity: f64,
+    contact_angle_deg: f64,
+    surface_tension: f64,
+    molecular_volume: f64,
+    temperature: f64,
+    stiffness: Vec<f64>,
+    trigger_force: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let model = model_of(model_json)?;
+    let inputs = Inputs {
+        radius,
+        youngs_modulus,
+        poisson_ratio,
+        relative_humidity,
+        contact_angle_deg,
+        surface_tension,
+        molecular_volume,
+        temperature,
+    };
+    let value_error = |e: SceneError| PyValueError::new_err(input_message(&e));
+    let (conditions, water) = inputs.check(&model).map_err(value_error)?;
+    if stiffness.is_empty() || stiffness.len() > pulloff::models::path::MAX_SPRINGS {
+        return Err(PyValueError::new_err(format!(
+            "studies[0].stiffness = a list of {}: allowed 1 to {} stiffnesses",
+            stiffness.len(),
+            pulloff::models::path::MAX_SPRINGS
+        )));
+    }
+    for (i, &k) in stiffness.iter().enumerate() {
+        scene::check_stiffness(&format!("studies[0].stiffness[{i}]"), k).map_err(value_error)?;
+    }
+    if let Some(f) = trigger_force {
+        scene::check_trigger_force("studies[0].trigger_force", &conditions, f)
+            .map_err(value_error)?;
+    }
+    if !model.traces_path() {
+        return Err(PyValueError::new_err(format!(
+            "model {}: has no path (a pull-off value only), so no force curve",
+            model.kind()
+        )));
+    }
+    // The force_curve study's settings, as a scene without a `continuation` object has them.
+    let settings = scene::default_path_settings();
+    let run = py
+        .detach(|| model.force_curve(&conditions, &stiffness, trigger_force, &settings))
+        .map_err(|e| {
+            model_failure(
+                &e,
+                format!(
+                    "force_curve / {} at RH = {relative_humidity:?}",
+                    model.tag()
+                ),
+            )
+            .into_py()
+        })?;
+    let mut warnings = limits::input_warnings(&conditions, &run.derived, water);
+    warnings.extend(run.warnings.iter().cloned());
+    let curves = PyList::empty(py);
+    for f in &run.force_curves {
+        let d = PyDict::new(py);
+        d.set_item("stiffness", f.stiffness)?;
+        d.set_item("trigger_force", f.trigger_force)?;
+        d.set_item(
+            "approach_jump",
+            cycle_jump_dict(py, f.approach_jump.as_ref())?,
+        )?;
+        d.set_item(
+            "retract_jump",
+            cycle_jump_dict(py, f.retract_jump.as_ref())?,
+        )?;
+        d.set_item("adhesion_force", f.adhesion_force)?;
+        d.set_item("hysteresis_energy", f.hysteresis_energy)?;
+        d.set_item("approach", curve_dict(py, &f.approach)?)?;
+        d.set_item("retract", curve_dict(py, &f.retract)?)?;
+        curves.append(d)?;
+    }
+    let out = PyDict::new(py);
+    out.set_item("force_curve", curves)?;
+    out.set_item("derived", derived_dict(py, &run.derived)?)?;
+    out.set_item("warnings", PyList::new(py, warnings)?)?;
+    Ok(out)
+}
+
 /// The sweep called `name` in scenes.
 fn sweep_of(name: &str) -> PyResult<Sweep> {
     Ok(match name {
@@ -889,6 +1020,7 @@ fn _pulloff(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ContinuationError", m.py().get_type::<ContinuationError>())?;
     m.add_function(wrap_pyfunction!(pulloff_many, m)?)?;
     m.add_function(wrap_pyfunction!(path_one, m)?)?;
+    m.add_function(wrap_pyfunction!(force_curve_one, m)?)?;
     m.add_function(wrap_pyfunction!(locus_one, m)?)?;
     m.add_function(wrap_pyfunction!(run_scene, m)?)?;
     m.add_function(wrap_pyfunction!(models, m)?)?;

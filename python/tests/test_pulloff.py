@@ -440,6 +440,61 @@ def test_path_is_the_commands_csv():
     assert [r[6] == "1" for r in rows] == list(p["stable_fixed_load"])
 
 
+def test_force_curve_is_the_commands_record_and_csv():
+    exe = cli()
+    ks = [1.0, 100.0, 200.0]
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "scene.json")
+        with open(path, "w") as f:
+            json.dump(scene_of(0.05, compare=[{"kind": "jkr"}],
+                               studies=[{"kind": "force_curve", "stiffness": ks}]), f)
+        subprocess.run([exe, "run", path, "--out", os.path.join(d, "out")], check=True,
+                       capture_output=True)
+        with open(os.path.join(d, "out", "results.json")) as f:
+            runs = json.load(f)["runs"]
+        csvs = {}
+        for r in runs:
+            for c in r["force_curve"]:
+                with open(os.path.join(d, "out", c["csv"])) as f:
+                    csvs[c["csv"]] = [line.rstrip("\n").split(",") for line in f][1:]
+    for r, model in zip(runs, ["meniscus", "jkr"]):
+        py = pulloff.force_curve(R, E, NU, 0.05, stiffness=ks, model=model)
+        assert len(py["force_curve"]) == len(r["force_curve"]) == 3
+        for mine, theirs in zip(py["force_curve"], r["force_curve"]):
+            for key in ["stiffness", "trigger_force", "adhesion_force", "hysteresis_energy"]:
+                assert mine[key] == theirs[key], key
+            for key in ["approach_jump", "retract_jump"]:
+                if theirs[key] is None:
+                    assert mine[key] is None
+                    continue
+                for field in ["piezo", "force", "approach", "contact_radius", "energy_dissipated"]:
+                    assert mine[key][field] == theirs[key][field], (key, field)
+                assert mine[key]["at"] == theirs[key]["at"]
+                assert mine[key]["landing"]["on"] == theirs[key]["landing"]["on"]
+                assert mine[key]["landing"]["force"] == theirs[key]["landing"]["force"]
+            rows = csvs[theirs["csv"]]
+            approach = [row for row in rows if row[0] == "approach"]
+            retract = [row for row in rows if row[0] == "retract"]
+            for segment, table in [("approach", approach), ("retract", retract)]:
+                assert hexes([float(row[1]) for row in table]) == hexes(mine[segment]["piezo"])
+                assert hexes([float(row[2]) for row in table]) == hexes(mine[segment]["force"])
+                assert [row[6] for row in table] == list(mine[segment]["branch"])
+    # The meniscus model's snap-in at H (Z = -z*) under k = 1 N/m, none under 200 N/m.
+    m = pulloff.force_curve(R, E, NU, 0.05, stiffness=ks)
+    z_star = m["derived"]["meniscus_height"]
+    assert m["force_curve"][0]["approach_jump"]["piezo"] == pytest.approx(-z_star, rel=1e-12)
+    assert m["force_curve"][2]["approach_jump"] is None
+
+
+def test_force_curve_refuses_bad_input():
+    with pytest.raises(ValueError, match=r"studies\[0\]\.trigger_force = -1e-9: allowed .*0 <= trigger_force"):
+        pulloff.force_curve(R, E, NU, 0.05, stiffness=1.0, trigger_force=-1e-9)
+    with pytest.raises(ValueError, match=r"studies\[0\]\.stiffness\[0\] = 0.0"):
+        pulloff.force_curve(R, E, NU, 0.05, stiffness=0.0)
+    with pytest.raises(ValueError, match="grobelny"):
+        pulloff.force_curve(R, E, NU, 0.05, stiffness=1.0, model="grobelny")
+
+
 def test_path_of_a_value_model_is_refused():
     with pytest.raises(ValueError, match="grobelny"):
         pulloff.path(R, E, NU, 0.3, model="grobelny")

@@ -8,7 +8,9 @@ pub mod limits;
 mod run;
 mod validate;
 
-pub use validate::{check_conditions, check_stiffness, default_path_settings, parse_model};
+pub use validate::{
+    check_conditions, check_stiffness, check_trigger_force, default_path_settings, parse_model,
+};
 
 pub use run::{
     execute, run_count, run_each, runs_per_model, FitRun, ProfileRun, RunData, RunRecord,

@@ -720,6 +720,11 @@ pub fn parse_model(path: &str, value: &serde_json::Value) -> Result<ModelRef, Sc
     model(path, value)
 }
 
+/// A force curve's trigger force (N) checked as a `force_curve` study's is, named `path`.
+pub fn check_trigger_force(path: &str, c: &Conditions, force: f64) -> Result<f64, SceneError> {
+    trigger(path, c, force)
+}
+
 /// One spring stiffness (N/m) checked as a study's `stiffness` is, named `path`.
 pub fn check_stiffness(path: &str, stiffness: f64) -> Result<f64, SceneError> {
     stiffnesses(path, Some(&StiffnessFile::One(stiffness))).map(|k| k[0])
