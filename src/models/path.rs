@@ -299,31 +299,73 @@ fn trace_branch<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     ))
 }
 
+/// The quadrature nodes of a step on points corrected onto the curve: (weight × σ-length, P, Δ,
+/// dΔ/dσ) at each node, six a step.
+type StepNodes = [[f64; 4]; 6];
+
+/// Whole steps' nodes, kept as the first spring's energy computes them: every later integral over
+/// the same step (another spring's, a force curve's, the loop's) reuses them, no Newton again.
+type NodeCache = std::cell::RefCell<Vec<Option<StepNodes>>>;
+
 /// The area ∫ [P − k̄(Z̄ − Δ)] (−dΔ) over the step from stored point `w` (to arclength `end`, or
 /// the next point), by three-point Gauss–Legendre in the step's pseudo-arclength σ on points
-/// corrected onto the curve (dΔ/dσ = (dΔ/ds)/(τ_w·τ)): the dissipated energy to ~h⁶.
+/// corrected onto the curve (dΔ/dσ = (dΔ/ds)/(τ_w·τ)): the dissipated energy to ~h⁶. A whole
+/// step's nodes come from `cache` when an earlier integral computed them.
 #[allow(clippy::too_many_arguments)]
 fn corrected_area<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     model: &Mo,
     settings: &Settings,
     points: &[PathPoint<Mo::Chart, N>],
+    cache: &NodeCache,
     w: usize,
     end: Option<f64>,
     kbar: f64,
     z: f64,
 ) -> f64 {
+    let cached = if end.is_none() {
+        cache.borrow().get(w).copied().flatten()
+    } else {
+        None
+    };
+    let nodes = match cached {
+        Some(n) => n,
+        None => {
+            let Some(n) = step_nodes(model, settings, points, w, end) else {
+                return 0.0;
+            };
+            if end.is_none() {
+                if let Some(slot) = cache.borrow_mut().get_mut(w) {
+                    *slot = Some(n);
+                }
+            }
+            n
+        }
+    };
+    nodes
+        .iter()
+        .map(|&[wh, pf, delta, d_delta]| wh * (pf - kbar * (z - delta)) * (-d_delta))
+        .sum()
+}
+
+/// The nodes of [`corrected_area`] on the step from stored point `w` (to arclength `end`, or the
+/// next point); `None` for an empty step or one across charts.
+fn step_nodes<Mo: PathModel<M, N>, const M: usize, const N: usize>(
+    model: &Mo,
+    settings: &Settings,
+    points: &[PathPoint<Mo::Chart, N>],
+    w: usize,
+    end: Option<f64>,
+) -> Option<StepNodes> {
     const GAUSS: [(f64, f64); 3] = [
         (0.112_701_665_379_258_3, 5.0 / 18.0),
         (0.5, 8.0 / 18.0),
         (0.887_298_334_620_741_7, 5.0 / 18.0),
     ];
-    let (Some(a), Some(b)) = (points.get(w), points.get(w + 1)) else {
-        return 0.0;
-    };
+    let (a, b) = (points.get(w)?, points.get(w + 1)?);
     let s_end = end.unwrap_or(b.arclength);
     let h = s_end - a.arclength;
     if !(h > 0.0) || a.chart != b.chart {
-        return 0.0;
+        return None;
     }
     let scale = model.scales();
     let unit = |t: &SVector<f64, N>| {
@@ -340,25 +382,27 @@ fn corrected_area<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     };
     // Two Gauss panels a step: an error of ~1e-8 relative on the 0.2-long steps of pull-off
     // runs, below 1e-12 on the 0.04-long ones of paths.
+    let mut nodes = [[0.0; 4]; 6];
     let panels = [(0.0, 0.5), (0.5, 0.5)];
-    panels
-        .iter()
-        .flat_map(|&(offset, width)| {
-            GAUSS
-                .iter()
-                .map(move |&(t, w)| (offset + width * t, width * w))
-        })
-        .map(|(t, weight)| {
-            let s = a.arclength + t * h;
-            // Where Newton cannot land, the step's interpolant.
-            let p = crate::continuation::point_between(model, settings, a, b, s)
-                .unwrap_or_else(|_| crate::continuation::hermite_point(a, b, s));
-            let cos = tau_a.dot(&unit(&p.tangent)).max(1e-12);
-            let d_delta = p.tangent[APPROACH] / cos;
-            let (pf, delta) = (p.x[FORCE], p.x[APPROACH]);
-            weight * h * (pf - kbar * (z - delta)) * (-d_delta)
-        })
-        .sum()
+    let at = panels.iter().flat_map(|&(offset, width)| {
+        GAUSS
+            .iter()
+            .map(move |&(t, w)| (offset + width * t, width * w))
+    });
+    for (node, (t, weight)) in nodes.iter_mut().zip(at) {
+        let s = a.arclength + t * h;
+        // Where Newton cannot land, the step's interpolant.
+        let p = crate::continuation::point_between(model, settings, a, b, s)
+            .unwrap_or_else(|_| crate::continuation::hermite_point(a, b, s));
+        let cos = tau_a.dot(&unit(&p.tangent)).max(1e-12);
+        *node = [
+            weight * h,
+            p.x[FORCE],
+            p.x[APPROACH],
+            p.tangent[APPROACH] / cos,
+        ];
+    }
+    Some(nodes)
 }
 
 /// The settings of a run that keeps points (`Record::Points`) or not.
@@ -700,8 +744,9 @@ pub fn path_run<Mo: PathModel<M, N>, const M: usize, const N: usize>(
         }));
     }
     let (t, engine_points) = trace_branch(model, &settings, p0)?;
+    let cache: NodeCache = std::cell::RefCell::new(vec![None; engine_points.len()]);
     let area = |w: usize, end: Option<f64>, kb: f64, z: f64| {
-        corrected_area(model, &settings, &engine_points, w, end, kb, z)
+        corrected_area(model, &settings, &engine_points, &cache, w, end, kb, z)
     };
     let runs: Vec<spring::SpringRun> = kbars
         .iter()
