@@ -74,17 +74,23 @@ fn every_plot_shows_its_series() {
                     relative_humidity,
                     ..
                 } => {
-                    // Each model's curve under each spring, and the main model's jump.
+                    // Each model's retract under each spring with its loop energy, the main
+                    // model's approach, and its snap-off marked.
                     for k in stiffness {
                         for m in &s.models {
-                            expected.push(format!(
-                                "{}, k = {k} N/m, RH = {}",
+                            let retract = format!(
+                                "{}, k = {k} N/m, RH = {}: retract; ",
                                 m.label(),
                                 report::percent(*relative_humidity)
-                            ));
+                            );
+                            assert!(
+                                texts.iter().any(|t| t.starts_with(&retract)),
+                                "{file}: no {retract:?} in {texts:?}"
+                            );
                         }
                     }
-                    assert!(texts.iter().any(|t| t.starts_with("jump (")), "{file}");
+                    expected.push(format!("{main}: approach"));
+                    assert!(texts.iter().any(|t| t.starts_with("snap-off (")), "{file}");
                     expected.push("piezo position Z = δ + F/k (nm)".into());
                 }
                 Plot::Profile { film_line, .. } => {
