@@ -7,6 +7,7 @@ use crate::continuation::{
     Problem, Record, Settings, Start, Stats, Termination, Watch, WatchKind,
 };
 
+use super::cycle::{self, ForceCurve};
 use super::spring::{self, SpringPulloff, WatchHit};
 use super::{Derived, ModelError, SiState, State};
 
@@ -110,6 +111,9 @@ pub struct PathRequest {
     /// Stiffnesses (N/m, within [`spring::STIFFNESS`]) of the springs the sphere is pulled through: each gets
     /// its jump, landing and dissipated energy (docs/physics.md, "Loading through a spring").
     pub springs: Vec<f64>,
+    /// Whether each spring also gets its whole force-curve cycle, approach and retract, with
+    /// `start_force` as the trigger force (docs/physics.md, "The whole force-curve cycle").
+    pub cycle: bool,
 }
 
 impl Default for PathRequest {
@@ -118,6 +122,7 @@ impl Default for PathRequest {
             settings: Settings::default(),
             start_force: 0.0,
             springs: Vec::new(),
+            cycle: false,
         }
     }
 }
@@ -304,31 +309,73 @@ fn trace_branch<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     ))
 }
 
+/// The quadrature nodes of a step on points corrected onto the curve: (weight × σ-length, P, Δ,
+/// dΔ/dσ) at each node, six a step.
+type StepNodes = [[f64; 4]; 6];
+
+/// Whole steps' nodes, kept as the first spring's energy computes them: every later integral over
+/// the same step (another spring's, a force curve's, the loop's) reuses them, no Newton again.
+type NodeCache = std::cell::RefCell<Vec<Option<StepNodes>>>;
+
 /// The area ∫ [P − k̄(Z̄ − Δ)] (−dΔ) over the step from stored point `w` (to arclength `end`, or
 /// the next point), by three-point Gauss–Legendre in the step's pseudo-arclength σ on points
-/// corrected onto the curve (dΔ/dσ = (dΔ/ds)/(τ_w·τ)): the dissipated energy to ~h⁶.
+/// corrected onto the curve (dΔ/dσ = (dΔ/ds)/(τ_w·τ)): the dissipated energy to ~h⁶. A whole
+/// step's nodes come from `cache` when an earlier integral computed them.
 #[allow(clippy::too_many_arguments)]
 fn corrected_area<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     model: &Mo,
     settings: &Settings,
     points: &[PathPoint<Mo::Chart, N>],
+    cache: &NodeCache,
     w: usize,
     end: Option<f64>,
     kbar: f64,
     z: f64,
 ) -> f64 {
+    let cached = if end.is_none() {
+        cache.borrow().get(w).copied().flatten()
+    } else {
+        None
+    };
+    let nodes = match cached {
+        Some(n) => n,
+        None => {
+            let Some(n) = step_nodes(model, settings, points, w, end) else {
+                return 0.0;
+            };
+            if end.is_none() {
+                if let Some(slot) = cache.borrow_mut().get_mut(w) {
+                    *slot = Some(n);
+                }
+            }
+            n
+        }
+    };
+    nodes
+        .iter()
+        .map(|&[wh, pf, delta, d_delta]| wh * (pf - kbar * (z - delta)) * (-d_delta))
+        .sum()
+}
+
+/// The nodes of [`corrected_area`] on the step from stored point `w` (to arclength `end`, or the
+/// next point); `None` for an empty step or one across charts.
+fn step_nodes<Mo: PathModel<M, N>, const M: usize, const N: usize>(
+    model: &Mo,
+    settings: &Settings,
+    points: &[PathPoint<Mo::Chart, N>],
+    w: usize,
+    end: Option<f64>,
+) -> Option<StepNodes> {
     const GAUSS: [(f64, f64); 3] = [
         (0.112_701_665_379_258_3, 5.0 / 18.0),
         (0.5, 8.0 / 18.0),
         (0.887_298_334_620_741_7, 5.0 / 18.0),
     ];
-    let (Some(a), Some(b)) = (points.get(w), points.get(w + 1)) else {
-        return 0.0;
-    };
+    let (a, b) = (points.get(w)?, points.get(w + 1)?);
     let s_end = end.unwrap_or(b.arclength);
     let h = s_end - a.arclength;
     if !(h > 0.0) || a.chart != b.chart {
-        return 0.0;
+        return None;
     }
     let scale = model.scales();
     let unit = |t: &SVector<f64, N>| {
@@ -336,27 +383,36 @@ fn corrected_area<Mo: PathModel<M, N>, const M: usize, const N: usize>(
         y / y.norm()
     };
     let tau_a = unit(&a.tangent);
+    // A whole step ends at b itself: at its pseudo-arclength along τ_a, which differs from the
+    // stored arclength difference where a is a located event (b was stepped from the point
+    // before it, on that point's hyperplane).
+    let h = match end {
+        None => tau_a.dot(&(b.x - a.x).component_div(&scale)),
+        Some(_) => h,
+    };
     // Two Gauss panels a step: an error of ~1e-8 relative on the 0.2-long steps of pull-off
     // runs, below 1e-12 on the 0.04-long ones of paths.
+    let mut nodes = [[0.0; 4]; 6];
     let panels = [(0.0, 0.5), (0.5, 0.5)];
-    panels
-        .iter()
-        .flat_map(|&(offset, width)| {
-            GAUSS
-                .iter()
-                .map(move |&(t, w)| (offset + width * t, width * w))
-        })
-        .map(|(t, weight)| {
-            let s = a.arclength + t * h;
-            // Where Newton cannot land, the step's interpolant.
-            let p = crate::continuation::point_between(model, settings, a, b, s)
-                .unwrap_or_else(|_| crate::continuation::hermite_point(a, b, s));
-            let cos = tau_a.dot(&unit(&p.tangent)).max(1e-12);
-            let d_delta = p.tangent[APPROACH] / cos;
-            let (pf, delta) = (p.x[FORCE], p.x[APPROACH]);
-            weight * h * (pf - kbar * (z - delta)) * (-d_delta)
-        })
-        .sum()
+    let at = panels.iter().flat_map(|&(offset, width)| {
+        GAUSS
+            .iter()
+            .map(move |&(t, w)| (offset + width * t, width * w))
+    });
+    for (node, (t, weight)) in nodes.iter_mut().zip(at) {
+        let s = a.arclength + t * h;
+        // Where Newton cannot land, the step's interpolant.
+        let p = crate::continuation::point_between(model, settings, a, b, s)
+            .unwrap_or_else(|_| crate::continuation::hermite_point(a, b, s));
+        let cos = tau_a.dot(&unit(&p.tangent)).max(1e-12);
+        *node = [
+            weight * h,
+            p.x[FORCE],
+            p.x[APPROACH],
+            p.tangent[APPROACH] / cos,
+        ];
+    }
+    Some(nodes)
 }
 
 /// The settings of a run that keeps points (`Record::Points`) or not.
@@ -522,6 +578,8 @@ pub struct Run {
     pub method: Method,
     /// Each spring of the request: its jump, landing and dissipated energy.
     pub springs: Vec<SpringPulloff>,
+    /// Each spring's force-curve cycle, where the request asks for them.
+    pub force_curves: Vec<ForceCurve>,
 }
 
 impl Run {
@@ -536,6 +594,7 @@ impl Run {
             stats: Stats::default(),
             method: Method::Direct,
             springs: Vec::new(),
+            force_curves: Vec::new(),
         }
     }
 
@@ -581,6 +640,7 @@ impl Run {
             stats: trace.stats,
             method: trace.method,
             springs: Vec::new(),
+            force_curves: Vec::new(),
         }
     }
 }
@@ -687,15 +747,43 @@ pub fn path_run<Mo: PathModel<M, N>, const M: usize, const N: usize>(
         terminate: false,
         direction: Direction::Rising,
     }));
+    if request.cycle {
+        // The snap-ins: Z̄'s rate turning back from positive to negative (index n + i).
+        settings.watches.extend(kbars.iter().map(|&kb| Watch {
+            name: "snap-in",
+            kind: WatchKind::Fold(Linear::plus(APPROACH, FORCE, 1.0 / kb)),
+            terminate: false,
+            direction: Direction::Falling,
+        }));
+    }
     let (t, engine_points) = trace_branch(model, &settings, p0)?;
+    let cache: NodeCache = std::cell::RefCell::new(vec![None; engine_points.len()]);
     let area = |w: usize, end: Option<f64>, kb: f64, z: f64| {
-        corrected_area(model, &settings, &engine_points, w, end, kb, z)
+        corrected_area(model, &settings, &engine_points, &cache, w, end, kb, z)
     };
     let runs: Vec<spring::SpringRun> = kbars
         .iter()
         .enumerate()
         .map(|(i, &kb)| spring::analyse(&t, kb, i, &area))
         .collect();
+    let locate = |w: usize, s: f64| {
+        let (a, b) = (engine_points.get(w)?, engine_points.get(w + 1)?);
+        let p = crate::continuation::point_between(model, &settings, a, b, s).ok()?;
+        Some(model.state(p.chart, &p.x))
+    };
+    let mut cycles = Vec::new();
+    if request.cycle {
+        let n = kbars.len();
+        for (i, r) in runs.iter().enumerate() {
+            let falling: Vec<WatchHit> = t
+                .hits
+                .iter()
+                .filter(|h| h.index == n + i)
+                .copied()
+                .collect();
+            cycles.push(cycle::cycle(&t, r, &falling, (&area, &locate))?);
+        }
+    }
     let mut warnings = warnings;
     for (r, &k) in runs.iter().zip(&request.springs) {
         warnings.extend(
@@ -715,6 +803,14 @@ pub fn path_run<Mo: PathModel<M, N>, const M: usize, const N: usize>(
         .zip(&request.springs)
         .map(|(r, &k)| r.si(k, &derived.units))
         .collect();
+    for (c, &k) in cycles.iter().zip(&request.springs) {
+        run.warnings.extend(
+            c.warnings
+                .iter()
+                .map(|w| format!("force curve, spring k = {k} N/m: {w}")),
+        );
+        run.force_curves.push(c.si(k, &derived.units));
+    }
     if keep {
         for (p, m) in run.points.iter_mut().zip(masks) {
             p.stable = m;
