@@ -802,8 +802,7 @@ where
         derived,
         &PathRequest {
             settings: settings.clone(),
-            start_force: 0.0,
-            springs: Vec::new(),
+            ..PathRequest::default()
         },
         Record::EventsOnly,
         Vec::new(),
