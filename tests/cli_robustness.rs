@@ -532,7 +532,7 @@ fn everything_known_before_computing_is_refused_before_it() {
     refused(
         "k-plot",
         &base(
-            r#""studies": [{"kind": "path"}], "plots": [{"kind": "force_curve", "stiffness": 1e-13}]"#,
+            r#""studies": [{"kind": "force_curve", "stiffness": 1}], "plots": [{"kind": "force_curve", "stiffness": 1e-13}]"#,
         ),
         &["plots[0].stiffness = 1e-13", "1e-12 <= k <= 1e12"],
     );

@@ -204,12 +204,12 @@ fn bad_force_curve_input_is_refused_naming_the_field() {
     refused(
         "zero-k",
         &study(r#"{"kind": "force_curve", "stiffness": [1, 0]}"#),
-        &["studies[0].stiffness[1]", "0.0", "0 < k"],
+        &["studies[0].stiffness[1]", "0.0", "1e-12 <= k <= 1e12"],
     );
     refused(
         "negative-k",
         &study(r#"{"kind": "force_curve", "stiffness": -3}"#),
-        &["studies[0].stiffness", "-3.0", "0 < k"],
+        &["studies[0].stiffness", "-3.0", "1e-12 <= k <= 1e12"],
     );
     refused(
         "no-k",

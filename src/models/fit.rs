@@ -403,8 +403,9 @@ fn value_of(
     }
 }
 
-/// A number in messages: plain between 1e-3 and 1e5, else in exponent form (shortest digits).
-fn number(v: f64) -> String {
+/// A number in messages: plain between 1e-3 and 1e5 (20, 0.1), else in exponent form with the
+/// shortest digits (1e-12, never 0.000000000001 nor the 301 digits of 1e-300).
+pub(crate) fn number(v: f64) -> String {
     if v == 0.0 || (1e-3..1e5).contains(&v.abs()) {
         v.to_string()
     } else {
@@ -1114,7 +1115,9 @@ fn identifiable(
         .sqrt();
     let mut free = Vec::new();
     for (j, (&(param, b), &(_, value))) in spec.parameters.iter().zip(values).enumerate() {
-        let room = (b.max - b.min) * 1e-6;
+        // The logistic map reaches a bound only asymptotically: within 1e-5 of the range is
+        // at it.
+        let room = (b.max - b.min) * 1e-5;
         if value - b.min <= room || b.max - value <= room {
             warnings.push(format!(
                 "{} = {} sits at a bound of [{}, {}]: the best fit lies outside, so no \
@@ -1130,8 +1133,9 @@ fn identifiable(
         let effect = jac.column(j).norm() * (b.max - b.min);
         if !(effect > noise && effect > 1e-10 * scale) {
             warnings.push(format!(
-                "{} is not determined by these data: across its whole range [{}, {}] it moves \
-                 the model by {} of the data's noise{}, so no standard error is given",
+                "{} is not determined by these data: at its fitted value, its effect on the \
+                 model, taken across its whole range [{}, {}], is {} of the data's noise{}, so \
+                 no standard error is given",
                 param.name(),
                 number(b.min),
                 number(b.max),
@@ -1139,7 +1143,8 @@ fn identifiable(
                 if effect > 1e-10 * scale {
                     ""
                 } else {
-                    " (below the model's computing precision: it does not enter this observable)"
+                    " (below the model's computing precision: the observable does not depend on \
+                     it there)"
                 }
             ));
             continue;

@@ -789,7 +789,7 @@ pub fn path_run<Mo: PathModel<M, N>, const M: usize, const N: usize>(
         warnings.extend(
             r.warnings
                 .iter()
-                .map(|w| format!("spring k = {k} N/m: {w}")),
+                .map(|w| format!("spring k = {} N/m: {w}", super::fit::number(k))),
         );
     }
     let masks = if keep {
@@ -807,7 +807,7 @@ pub fn path_run<Mo: PathModel<M, N>, const M: usize, const N: usize>(
         run.warnings.extend(
             c.warnings
                 .iter()
-                .map(|w| format!("force curve, spring k = {k} N/m: {w}")),
+                .map(|w| format!("force curve, spring k = {} N/m: {w}", super::fit::number(k))),
         );
         run.force_curves.push(c.si(k, &derived.units));
     }

@@ -504,16 +504,6 @@ pub fn read_csv(
     Ok(points)
 }
 
-/// A number in a message as a person writes it: plain between 1e-3 and 1e5 (20, not 20.0), in
-/// exponent form outside (1e-300, never its 301 digits).
-fn plain(v: f64) -> String {
-    if v == 0.0 || (1e-3..1e5).contains(&v.abs()) {
-        v.to_string()
-    } else {
-        format!("{v:e}")
-    }
-}
-
 /// A CSV cell without the one pair of double quotes around it, if it has them.
 fn unquoted(cell: &str) -> &str {
     cell.strip_prefix('"')
@@ -743,8 +733,8 @@ pub fn fit_study(
                 initial,
                 format!(
                     "a start strictly inside the bounds ({}, {})",
-                    plain(min),
-                    plain(max)
+                    crate::models::fit::number(min),
+                    crate::models::fit::number(max)
                 ),
             ));
         }
