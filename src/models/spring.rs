@@ -36,7 +36,7 @@ use super::{Derived, InputError, MaugisUnits, ModelError, SiState, State};
 /// The stiffnesses a spring may have (N/m): from the softest optical or magnetic trap
 /// (1e-12 N/m) to a machine frame (1e12 N/m). The bounds keep k̄ = kℓ²/(πwR²) and 1/k̄ far
 /// from underflow and overflow for every sphere within the input limits (k̄ stays between
-/// about 1e-21 and 1e17), so the jump watch's weights (1, 1/k̄) are always finite; a softer
+/// about 1e-21 and 1e20), so the jump watch's weights (1, 1/k̄) are always finite; a softer
 /// spring would read as k = 0 (fixed load) in one place and as no spring in another.
 pub const STIFFNESS: (f64, f64) = (1e-12, 1e12);
 
