@@ -469,3 +469,64 @@ fn concurrent_runs_end_with_one_whole_set() {
     eprintln!("last set standing per round: {winners:?}");
     std::fs::remove_dir_all(&root).unwrap();
 }
+
+#[test]
+fn a_read_only_old_set_is_replaced_and_no_hidden_folder_is_left() {
+    use std::os::unix::fs::PermissionsExt;
+    // Permissions bind only a user who is not root: as root the runs go through `runuser` as
+    // nobody (CI runs as root), else as the user running the tests.
+    let root_user = unsafe { libc::geteuid() } == 0;
+    let dir = scratch("read-only");
+    std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o777)).unwrap();
+    let scene = scene(&dir, "ro", "[0.2, 0.4]", "");
+    std::fs::set_permissions(&scene, std::fs::Permissions::from_mode(0o644)).unwrap();
+    let out = dir.join("set");
+    let pulloff = |args: &[&str]| {
+        let mut c = if root_user {
+            let mut c = Command::new("runuser");
+            c.args(["-u", "nobody", "--", env!("CARGO_BIN_EXE_pulloff")]);
+            c
+        } else {
+            Command::new(env!("CARGO_BIN_EXE_pulloff"))
+        };
+        c.args(args).output().unwrap()
+    };
+    let (s, o) = (scene.to_str().unwrap(), out.to_str().unwrap());
+    let first = pulloff(&["run", s, "--out", o]);
+    if root_user && !first.status.success() && !out.exists() {
+        // No user `nobody` able to reach the target folder here: nothing to check.
+        eprintln!("skipped: {}", String::from_utf8_lossy(&first.stderr));
+        return;
+    }
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    // The set made read-only by its owner, as `chmod a-w` would.
+    let mode = std::fs::metadata(&out).unwrap().permissions().mode();
+    let chmod = if root_user {
+        Command::new("runuser")
+            .args(["-u", "nobody", "--", "chmod", "a-w", o])
+            .status()
+            .unwrap()
+    } else {
+        std::fs::set_permissions(&out, std::fs::Permissions::from_mode(mode & !0o222)).unwrap();
+        std::process::ExitStatus::default()
+    };
+    assert!(chmod.success());
+    let second = pulloff(&["run", s, "--out", o]);
+    assert!(
+        second.status.success(),
+        "{}",
+        String::from_utf8_lossy(&second.stderr)
+    );
+    let left: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    assert!(left.is_empty(), "hidden folders left: {left:?}");
+    assert!(out.join(".pulloff-manifest.json").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

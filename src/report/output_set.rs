@@ -773,6 +773,16 @@ fn check_moved(moved: &Path, target: &Path) -> Result<(), OutputError> {
 /// (never a file it does not list; a folder left is removed by a later `begin`). Killed midway,
 /// it leaves a smaller set that is still recognised as pulloff's.
 fn remove_set(dir: &Path) {
+    // A set made read-only (chmod a-w) is still pulloff's to delete: make its folder writable
+    // for its owner first (which fails harmlessly for another user's).
+    #[cfg(unix)]
+    if let Ok(meta) = fs::metadata(dir) {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = meta.permissions().mode();
+        if mode & 0o200 == 0 {
+            let _ = fs::set_permissions(dir, fs::Permissions::from_mode(mode | 0o700));
+        }
+    }
     if let Some(m) = read_manifest(dir) {
         for name in &m.files {
             if valid_name(name) {
@@ -781,7 +791,23 @@ fn remove_set(dir: &Path) {
         }
         let _ = fs::remove_file(dir.join(MANIFEST));
     }
-    let _ = fs::remove_dir(dir);
+    if fs::remove_dir(dir).is_ok() {
+        return;
+    }
+    // Still there (another user's files, a read-only file system): never a hidden folder for
+    // ever, but the old set under a visible name beside the new one.
+    let hidden = dir
+        .file_name()
+        .and_then(|n| n.to_str())
+        .is_some_and(|n| n.starts_with('.'));
+    if let (true, Some(parent), Some(name)) = (
+        hidden,
+        dir.parent(),
+        dir.file_name().and_then(|n| n.to_str()),
+    ) {
+        let visible = name.trim_start_matches('.');
+        let _ = fs::rename(dir, parent.join(format!("{visible}.pulloff-undeletable")));
+    }
 }
 
 /// A rename failed because the destination is a folder that is not empty.
