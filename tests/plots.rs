@@ -191,3 +191,268 @@ fn any_finite_range_or_data_is_drawn_without_a_hang() {
         .recv_timeout(std::time::Duration::from_secs(60))
         .expect("every figure drawn within a minute (a hang otherwise)");
 }
+
+/// The stroke colours of an SVG's polylines, in drawing order, with their point counts.
+fn polylines(svg: &str) -> Vec<(String, usize)> {
+    svg.split("<polyline")
+        .skip(1)
+        .filter_map(|p| {
+            let tag = &p[..p.find("/>")?];
+            let stroke = tag
+                .split("stroke=\"")
+                .nth(1)?
+                .split('"')
+                .next()?
+                .to_string();
+            let points = tag.split("points=\"").nth(1)?.split('"').next()?;
+            Some((stroke, points.split_whitespace().count()))
+        })
+        .collect()
+}
+
+/// The (text, x, y) of an SVG's `<text>` elements.
+fn text_positions(svg: &str) -> Vec<(String, i32, i32)> {
+    svg.split("<text")
+        .skip(1)
+        .filter_map(|t| {
+            let attr = |name: &str| -> Option<i32> {
+                t.split(&format!(" {name}=\""))
+                    .nth(1)?
+                    .split('"')
+                    .next()?
+                    .parse()
+                    .ok()
+            };
+            let body = &t[t.find('>')? + 1..];
+            let text = body[..body.find("</text>")?].trim().to_string();
+            Some((text, attr("x")?, attr("y")?))
+        })
+        .collect()
+}
+
+fn one_panel(series: Vec<pulloff::report::plot::Series>) -> pulloff::report::plot::Figure {
+    use pulloff::report::plot::{Figure, Panel};
+    Figure {
+        file: "t.svg".into(),
+        title: "t".into(),
+        panels: vec![Panel {
+            x_label: "x".into(),
+            y_label: "y".into(),
+            series,
+            ..Panel::default()
+        }],
+        width: 800,
+        panel_height: 500,
+    }
+}
+
+/// Issue 24.1: every curve of a plot its own colour, however many (40 springs: 40 colours).
+#[test]
+fn forty_curves_get_forty_colours() {
+    use pulloff::report::plot::{distinct_color, render_svg, Series};
+    let series = (0..40)
+        .map(|i| Series {
+            label: Some(format!("k = {i} N/m")),
+            points: (0..20).map(|j| (j as f64, (i * j) as f64)).collect(),
+            color: distinct_color(i),
+            dashed: false,
+            width: 2,
+        })
+        .collect();
+    let svg = render_svg(&one_panel(series)).unwrap();
+    let mut colours: Vec<String> = polylines(&svg)
+        .into_iter()
+        .filter(|(_, n)| *n == 20)
+        .map(|(c, _)| c)
+        .collect();
+    assert_eq!(colours.len(), 40);
+    colours.sort();
+    colours.dedup();
+    assert_eq!(colours.len(), 40, "{colours:?}");
+    // And well apart, not merely different in a last bit: each pair at least 35 apart in RGB,
+    // none too light to see on white.
+    let rgb = |i| {
+        let c = distinct_color(i);
+        [c.0 as f64, c.1 as f64, c.2 as f64]
+    };
+    for i in 0..40 {
+        for j in 0..i {
+            let d = (0..3)
+                .map(|k| (rgb(i)[k] - rgb(j)[k]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            assert!(d >= 35.0, "colours {i} and {j} are {d:.1} apart");
+        }
+        let c = rgb(i);
+        assert!(0.299 * c[0] + 0.587 * c[1] + 0.114 * c[2] <= 200.0, "{c:?}");
+    }
+}
+
+/// Issue 24.2: a humidity family of 17 curves, neighbours clearly apart (not 17 greys).
+#[test]
+fn a_family_of_seventeen_is_distinguishable() {
+    use pulloff::report::plot::family_color;
+    let n = 17;
+    let c: Vec<[f64; 3]> = (0..n)
+        .map(|i| {
+            let c = family_color(i, n);
+            [c.0 as f64, c.1 as f64, c.2 as f64]
+        })
+        .collect();
+    // CIELAB (D65) for a distance that follows what the eye sees.
+    let lab = |c: &[f64; 3]| {
+        let lin = |u: f64| {
+            let u = u / 255.0;
+            if u <= 0.04045 {
+                u / 12.92
+            } else {
+                ((u + 0.055) / 1.055).powf(2.4)
+            }
+        };
+        let (r, g, b) = (lin(c[0]), lin(c[1]), lin(c[2]));
+        let x = (0.4124 * r + 0.3576 * g + 0.1805 * b) / 0.95047;
+        let y = 0.2126 * r + 0.7152 * g + 0.0722 * b;
+        let z = (0.0193 * r + 0.1192 * g + 0.9505 * b) / 1.08883;
+        let f = |t: f64| {
+            if t > 0.008856 {
+                t.cbrt()
+            } else {
+                7.787 * t + 16.0 / 116.0
+            }
+        };
+        [
+            116.0 * f(y) - 16.0,
+            500.0 * (f(x) - f(y)),
+            200.0 * (f(y) - f(z)),
+        ]
+    };
+    // Neighbours at least ΔE = 6 apart (the old greys were 3.3 apart; 2.3 is barely visible).
+    for w in c.windows(2) {
+        let (a, b) = (lab(&w[0]), lab(&w[1]));
+        let d = (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt();
+        assert!(
+            d >= 6.0,
+            "neighbours {:?} and {:?} are ΔE {d:.1} apart",
+            w[0],
+            w[1]
+        );
+    }
+    // None so light it vanishes on white, none a grey (the channels differ).
+    for x in &c {
+        let luma = 0.299 * x[0] + 0.587 * x[1] + 0.114 * x[2];
+        assert!(luma < 200.0, "{x:?}");
+        let spread =
+            x.iter().copied().fold(0.0, f64::max) - x.iter().copied().fold(255.0, f64::min);
+        assert!(spread > 60.0, "{x:?} is a grey");
+    }
+}
+
+/// Issue 24.4: a missing value breaks the polyline: two pieces, none across the gap.
+#[test]
+fn a_missing_value_breaks_the_line() {
+    use pulloff::report::plot::{render_svg, Series};
+    let nan = f64::NAN;
+    let series = vec![Series {
+        label: None,
+        points: vec![
+            (0.0, 0.0),
+            (1.0, 1.0),
+            (2.0, 2.0),
+            (nan, nan),
+            (3.0, 0.0),
+            (4.0, 1.0),
+        ],
+        color: plotters::style::RGBColor(200, 0, 0),
+        dashed: false,
+        width: 2,
+    }];
+    let svg = render_svg(&one_panel(series)).unwrap();
+    let mut pieces: Vec<usize> = polylines(&svg)
+        .into_iter()
+        .filter(|(c, _)| c == "#C80000")
+        .map(|(_, n)| n)
+        .collect();
+    pieces.sort();
+    assert_eq!(pieces, vec![2, 3]);
+}
+
+/// Issue 24.5: marker labels at (nearly) the same pixel are moved apart, and the same label
+/// twice at one place is written once.
+#[test]
+fn labels_at_one_place_do_not_overlap() {
+    use pulloff::report::plot::{render_svg, Marker};
+    let mut figure = one_panel(vec![pulloff::report::plot::Series {
+        label: None,
+        points: vec![(-10.0, -10.0), (10.0, 10.0)],
+        color: plotters::style::RGBColor(0, 0, 0),
+        dashed: false,
+        width: 1,
+    }]);
+    let marker = |x: f64, label: &str| Marker {
+        x,
+        y: 0.0,
+        label: label.into(),
+        color: plotters::style::RGBColor(0, 0, 0),
+        ring: false,
+    };
+    figure.panels[0].markers = vec![
+        marker(0.0, "A"),
+        marker(0.001, "D"),
+        marker(0.0, "H"),
+        marker(0.002, "D"),
+    ];
+    let svg = render_svg(&figure).unwrap();
+    let labels: Vec<_> = text_positions(&svg)
+        .into_iter()
+        .filter(|(t, _, _)| ["A", "D", "H"].contains(&t.as_str()))
+        .collect();
+    assert_eq!(labels.len(), 3, "{labels:?}");
+    for (i, a) in labels.iter().enumerate() {
+        for b in &labels[..i] {
+            // One-letter labels of 14 px: apart by a letter's width or a line's height.
+            assert!(
+                (a.1 - b.1).abs() >= 10 || (a.2 - b.2).abs() >= 16,
+                "{a:?} overlaps {b:?}"
+            );
+        }
+    }
+}
+
+/// Issue 24.3: in Fig. 5 the meniscus model's curves are drawn over the compared models'
+/// (Maugis–Dugdale and DMT coincide with it at high humidity), which are wider so that they
+/// show beside it.
+#[test]
+fn the_main_model_is_drawn_on_top_of_the_pulloff_plot() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/fig5.json");
+    let s = scene::load(&path).unwrap();
+    let records = report::collect(&s, &mut || {});
+    let view = report::View::new(&s, &records);
+    let figure = report::figures::figure(&s, &s.plots[0], &view).unwrap();
+    let panel = &figure.panels[0];
+    let main = s.models[0].label();
+    let mains = panel
+        .series
+        .iter()
+        .take_while(|x| x.label.as_deref().is_some_and(|l| l.starts_with(&main)))
+        .count();
+    assert_eq!(mains, 2, "solid and dashed parts");
+    assert_eq!(panel.on_top, mains);
+    for x in &panel.series[mains..] {
+        assert!(x.width > panel.series[0].width, "{:?}", x.label);
+    }
+    // In the SVG: the solid main curve (one long polyline) comes again after every dash of
+    // the compared models' curves that is not in the legend (drawn last, 3 dashes each).
+    let (_, svg) = &report::render_plots(&s, &records).unwrap()[0];
+    let lines = polylines(svg);
+    let ink = "#14141E";
+    let last_main = lines
+        .iter()
+        .rposition(|(c, n)| c == ink && *n > 10)
+        .unwrap();
+    let legend_start = lines.len() - 3 * panel.series.len();
+    let last_compare = lines[..legend_start]
+        .iter()
+        .rposition(|(c, _)| c != ink && c != "#000000")
+        .unwrap();
+    assert!(last_main > last_compare, "{last_main} ≤ {last_compare}");
+}

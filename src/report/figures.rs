@@ -11,6 +11,9 @@ use super::plot::{self, Figure, Marker, Panel, Series};
 
 const NANO: f64 = 1e9;
 
+/// A missing point: the plot breaks its polyline there.
+const GAP: (f64, f64) = (f64::NAN, f64::NAN);
+
 pub(super) fn rgb(c: Rgb) -> RGBColor {
     RGBColor(c.0, c.1, c.2)
 }
@@ -237,7 +240,12 @@ pub fn path_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Figure
     }
     let locus = |pick: fn(&PulloffRecord) -> Option<SiState>, label: &str| Series {
         label: Some(label.to_string()),
-        points: view.loci.iter().filter_map(|r| point(&pick(r)?)).collect(),
+        // Broken where the pull-off does not exist (a NaN point: no line across the gap).
+        points: view
+            .loci
+            .iter()
+            .map(|r| pick(r).and_then(|s| point(&s)).unwrap_or(GAP))
+            .collect(),
         color: plot::LOCUS_GREY,
         dashed: false,
         width: 3,
@@ -343,10 +351,13 @@ pub fn pulloff_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Fig
                 .collect();
             rows.sort_by(|a, b| a.value.total_cmp(&b.value));
             let color = if is_main {
-                plot::family_color(0, 1)
+                plot::MAIN_INK
             } else {
                 rgb(model.colour())
             };
+            // Compared models a little wider, so that where the main model's curve (drawn on
+            // top) coincides with theirs both still show.
+            let compare_width = if is_main { 2 } else { 3 };
             let curves: Vec<(String, bool, Pick)> = match panel_kind {
                 PanelFile::Force => {
                     vec![(String::new(), false, |r| Some(-r.fixed_load?.force * NANO))]
@@ -388,18 +399,19 @@ pub fn pulloff_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Fig
                 // One curve per spring of the study, in its order.
                 let count = rows.iter().map(|r| r.springs.len()).max().unwrap_or(0);
                 for j in 0..count {
+                    // A gap where the spring has no jump.
                     let pts: Vec<(f64, f64)> = rows
                         .iter()
-                        .filter_map(|r| {
-                            let s = r.springs.get(j)?;
-                            Some((x_of(r.value), -s.jump?.force * NANO))
+                        .map(|r| {
+                            let jump = r.springs.get(j).and_then(|s| s.jump);
+                            jump.map_or(GAP, |s| (x_of(r.value), -s.force * NANO))
                         })
                         .collect();
                     let k = rows
                         .iter()
                         .find_map(|r| r.springs.get(j))
                         .map(|s| s.stiffness);
-                    if let (false, Some(k)) = (pts.is_empty(), k) {
+                    if let (true, Some(k)) = (pts.iter().any(|p| p.0.is_finite()), k) {
                         let label = if sweep == Sweep::Stiffness {
                             format!("{}, under the spring", model.label())
                         } else {
@@ -414,33 +426,31 @@ pub fn pulloff_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Fig
                                 color
                             },
                             dashed: !is_main,
-                            width: 2,
+                            width: compare_width,
                         });
                     }
                 }
             }
             for (suffix, dashed, value) in curves {
+                // (x, value, z* ≥ h_m), the value NaN where it does not exist (a gap).
                 let pts: Vec<(f64, f64, bool)> = rows
                     .iter()
-                    .filter_map(|r| {
+                    .map(|r| {
                         let valid = film_threshold.is_none_or(|h| r.meniscus_height >= h);
-                        Some((x_of(r.value), value(r)?, valid))
+                        (x_of(r.value), value(r).unwrap_or(f64::NAN), valid)
                     })
                     .collect();
-                if pts.is_empty() {
+                if pts.iter().all(|p| p.1.is_nan()) {
                     continue;
                 }
                 let label = format!("{}{suffix}", model.label());
                 let split = is_main && film_threshold.is_some();
                 if split {
-                    // Solid where a meniscus can form (z* ≥ h_m), dashed below, joined.
-                    let below: Vec<_> = pts.iter().filter(|p| !p.2).map(|p| (p.0, p.1)).collect();
-                    let mut above: Vec<_> =
-                        pts.iter().filter(|p| p.2).map(|p| (p.0, p.1)).collect();
-                    if let (Some(b), false) = (below.last(), above.is_empty()) {
-                        above.insert(0, *b);
-                    }
-                    if !above.is_empty() {
+                    // Solid where a meniscus can form (z* ≥ h_m), dashed below, meeting at each
+                    // change (the solid piece starts or ends at its neighbour below); each of
+                    // them broken where the other is drawn.
+                    let (above, below) = film_split(&pts);
+                    if above.iter().any(|p| p.0.is_finite()) {
                         panel.series.push(Series {
                             label: Some(format!("{label} (z* ≥ h_m)")),
                             points: above,
@@ -449,7 +459,7 @@ pub fn pulloff_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Fig
                             width: 2,
                         });
                     }
-                    if !below.is_empty() {
+                    if below.iter().any(|p| p.0.is_finite()) {
                         panel.series.push(Series {
                             label: Some(format!("{label} (z* < h_m: no meniscus)")),
                             points: below,
@@ -464,9 +474,14 @@ pub fn pulloff_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Fig
                         points: pts.iter().map(|p| (p.0, p.1)).collect(),
                         color,
                         dashed: dashed || !is_main,
-                        width: 2,
+                        width: compare_width,
                     });
                 }
+            }
+            if is_main {
+                // The main model's curves are drawn again over the compared models' (which
+                // may coincide with them, e.g. DMT and Maugis–Dugdale at high humidity).
+                panel.on_top = panel.series.len();
             }
         }
         let xs: Vec<f64> = panel
@@ -497,6 +512,40 @@ pub fn pulloff_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Fig
         width: 1000,
         panel_height: 460,
     })
+}
+
+/// A curve's points in display units.
+type Polyline = Vec<(f64, f64)>;
+
+/// A curve's points (x, y, z* ≥ h_m) as the solid part (z* ≥ h_m) and the dashed part
+/// (below), each NaN where the other is drawn, sharing a point at each change so that the
+/// curve stays continuous. Missing values (NaN y) stay gaps in both.
+fn film_split(pts: &[(f64, f64, bool)]) -> (Polyline, Polyline) {
+    let ok = |i: usize| pts.get(i).is_some_and(|p| p.1.is_finite());
+    let above = (0..pts.len())
+        .map(|i| {
+            let p = pts[i];
+            // A point below joins the solid part where its neighbour is above.
+            let joins = |j: Option<usize>| j.is_some_and(|j| ok(j) && pts[j].2);
+            let keep = p.2 || joins(i.checked_sub(1)) || joins(Some(i + 1));
+            if keep && ok(i) {
+                (p.0, p.1)
+            } else {
+                GAP
+            }
+        })
+        .collect();
+    let below = pts
+        .iter()
+        .map(|p| {
+            if !p.2 && p.1.is_finite() {
+                (p.0, p.1)
+            } else {
+                GAP
+            }
+        })
+        .collect();
+    (above, below)
 }
 
 /// The figure of a profile plot.
@@ -648,7 +697,7 @@ pub fn force_curve_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option
             }
             let model = &scene.models[m];
             let color = if m == 0 {
-                plot::family_color(0, 1)
+                plot::MAIN_INK
             } else {
                 rgb(model.colour())
             };
@@ -709,4 +758,52 @@ pub fn force_curve_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option
         width: 1000,
         panel_height: 520,
     })
+}
+
+#[cfg(test)]
+mod film_tests {
+    use super::*;
+
+    /// Solid where z* ≥ h_m, dashed below, meeting at each change, each broken where the
+    /// other is drawn; a missing value is a gap in both (no line across it).
+    #[test]
+    fn the_film_split_breaks_instead_of_joining_across() {
+        let pts = [
+            (1.0, 10.0, false),
+            (2.0, 11.0, false),
+            (3.0, 12.0, true),
+            (4.0, 13.0, true),
+            (5.0, 14.0, false),
+            (6.0, f64::NAN, false),
+            (7.0, 16.0, false),
+        ];
+        let (above, below) = film_split(&pts);
+        let shown = |v: &[(f64, f64)]| -> Vec<Option<f64>> {
+            v.iter().map(|p| p.0.is_finite().then_some(p.1)).collect()
+        };
+        assert_eq!(
+            shown(&above),
+            [
+                None,
+                Some(11.0),
+                Some(12.0),
+                Some(13.0),
+                Some(14.0),
+                None,
+                None
+            ]
+        );
+        assert_eq!(
+            shown(&below),
+            [
+                Some(10.0),
+                Some(11.0),
+                None,
+                None,
+                Some(14.0),
+                None,
+                Some(16.0)
+            ]
+        );
+    }
 }

@@ -16,7 +16,8 @@ pub struct PlotError {
     pub message: String,
 }
 
-/// A polyline.
+/// A polyline, broken wherever a point is not finite (a value missing between regimes: a NaN
+/// point there leaves a gap instead of a line straight across).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Series {
     /// Legend text; `None` keeps it out of the legend (e.g. the second of a family).
@@ -65,6 +66,9 @@ pub struct Panel {
     pub log_x: bool,
     /// Logarithmic y axis.
     pub log_y: bool,
+    /// How many of the first series are drawn again over all the others (the main model's
+    /// curves, on top of compared models that may coincide with them), legend unchanged.
+    pub on_top: usize,
 }
 
 /// A figure: a title and panels top to bottom.
@@ -82,19 +86,64 @@ pub struct Figure {
     pub panel_height: u32,
 }
 
-/// A sequence of distinguishable dark-to-light colours for a family of curves.
+/// Viridis (matplotlib's perceptually uniform colormap) at eleven evenly spaced stops.
+const VIRIDIS: [(f64, f64, f64); 11] = [
+    (68.0, 1.0, 84.0),
+    (72.0, 36.0, 117.0),
+    (65.0, 68.0, 135.0),
+    (53.0, 95.0, 141.0),
+    (42.0, 120.0, 142.0),
+    (33.0, 145.0, 140.0),
+    (34.0, 168.0, 132.0),
+    (68.0, 191.0, 112.0),
+    (122.0, 209.0, 81.0),
+    (189.0, 223.0, 38.0),
+    (253.0, 231.0, 37.0),
+];
+
+/// The sequential colour `i` of a family of `n` curves (e.g. one per humidity): viridis from
+/// dark purple through teal to green, sampled evenly at `n` points and stopping short of its
+/// yellow end (which would vanish on white). Neighbours differ in hue and lightness even for
+/// 17 or more curves.
 pub fn family_color(i: usize, n: usize) -> RGBColor {
     let f = if n <= 1 {
         0.0
     } else {
-        i as f64 / (n - 1) as f64
+        i.min(n - 1) as f64 / (n - 1) as f64
     };
-    // From near-black through dark blue-grey to a light grey-blue.
-    let lerp = |a: f64, b: f64| (a + f * (b - a)).round() as u8;
-    RGBColor(lerp(20.0, 150.0), lerp(20.0, 160.0), lerp(30.0, 185.0))
+    // The used part of the map: 0 … 0.85 of it.
+    let t = f * 0.85 * (VIRIDIS.len() - 1) as f64;
+    let k = (t.floor() as usize).min(VIRIDIS.len() - 2);
+    let w = t - k as f64;
+    let (a, b) = (VIRIDIS[k], VIRIDIS[k + 1]);
+    let lerp = |x: f64, y: f64| (x + w * (y - x)).round().clamp(0.0, 255.0) as u8;
+    RGBColor(lerp(a.0, b.0), lerp(a.1, b.1), lerp(a.2, b.2))
 }
 
-/// Ten well-separated hues (matplotlib's tab10) for unrelated series.
+/// The main model's ink in plots that compare models (near-black).
+pub const MAIN_INK: RGBColor = RGBColor(20, 20, 30);
+
+/// A colour from hue (degrees), saturation and lightness (0–1).
+fn hsl(h: f64, s: f64, l: f64) -> RGBColor {
+    let c = (1.0 - (2.0 * l - 1.0).abs()) * s;
+    let hp = h.rem_euclid(360.0) / 60.0;
+    let x = c * (1.0 - (hp % 2.0 - 1.0).abs());
+    let (r, g, b) = match hp as u32 {
+        0 => (c, x, 0.0),
+        1 => (x, c, 0.0),
+        2 => (0.0, c, x),
+        3 => (0.0, x, c),
+        4 => (x, 0.0, c),
+        _ => (c, 0.0, x),
+    };
+    let m = l - c / 2.0;
+    let v = |u: f64| ((u + m) * 255.0).round().clamp(0.0, 255.0) as u8;
+    RGBColor(v(r), v(g), v(b))
+}
+
+/// Well-separated colours for unrelated series, a different one for every `i`: matplotlib's
+/// tab10 first, then hues spaced by the golden angle (137.5°) at four alternating lightnesses,
+/// so that 40 springs get 40 colours.
 pub fn distinct_color(i: usize) -> RGBColor {
     const TAB10: [(u8, u8, u8); 10] = [
         (31, 119, 180),
@@ -108,8 +157,15 @@ pub fn distinct_color(i: usize) -> RGBColor {
         (188, 189, 34),
         (23, 190, 207),
     ];
-    let (r, g, b) = TAB10[i % 10];
-    RGBColor(r, g, b)
+    if let Some(&(r, g, b)) = TAB10.get(i) {
+        return RGBColor(r, g, b);
+    }
+    let j = i - 10;
+    // Full saturation, lightness cycling 0.3, 0.5, 0.4, 0.6 (none too light for white); the
+    // hue offset chosen so that the first 40 colours stay at least 40 apart in RGB.
+    let hue = 115.0 + 137.508 * j as f64;
+    let lightness = [0.3, 0.5, 0.4, 0.6][j % 4];
+    hsl(hue, 1.0, lightness)
 }
 
 /// Pull-off loci.
@@ -247,17 +303,12 @@ fn draw_panel<DB: DrawingBackend>(
     panel: &Panel,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let (lx, ly) = (panel.log_x, panel.log_y);
-    let series: Vec<(&Series, Vec<(f64, f64)>)> = panel
+    // Each series as its drawable pieces: broken at points that are missing (not finite, or
+    // not positive on a log axis).
+    let series: Vec<(&Series, Pieces)> = panel
         .series
         .iter()
-        .map(|s| {
-            let pts = s
-                .points
-                .iter()
-                .filter_map(|&p| transform(p, lx, ly))
-                .collect();
-            (s, pts)
-        })
+        .map(|s| (s, pieces(&s.points, lx, ly)))
         .collect();
     let markers: Vec<(&Marker, (f64, f64))> = panel
         .markers
@@ -267,7 +318,7 @@ fn draw_panel<DB: DrawingBackend>(
     let all = || {
         series
             .iter()
-            .flat_map(|(_, p)| p.iter().copied())
+            .flat_map(|(_, p)| p.iter().flatten().copied())
             .chain(markers.iter().map(|(_, p)| *p))
     };
     let (x0, x1) = span(all().map(|p| p.0), panel.x_range, lx);
@@ -311,12 +362,25 @@ fn draw_panel<DB: DrawingBackend>(
             filled: false,
             stroke_width: s.width,
         };
-        // Clip to the visible window so that fixed ranges cut curves cleanly.
-        let pts = clip(pts, x0, x1, y0, y1);
+        // Clip to the visible window so that fixed ranges cut curves cleanly; each piece its
+        // own polyline, the first carrying the legend entry.
+        let all_pieces = pieces_or_empty(pts);
+        let (first, rest) = all_pieces
+            .split_first()
+            .map_or((&[][..], &[][..]), |(f, r)| (*f, r));
+        for piece in rest {
+            let piece = clip(piece, x0, x1, y0, y1);
+            if s.dashed {
+                chart.draw_series(DashedLineSeries::new(piece, 7, 5, style))?;
+            } else {
+                chart.draw_series(LineSeries::new(piece, style))?;
+            }
+        }
+        let first = clip(first, x0, x1, y0, y1);
         let annotation = if s.dashed {
-            chart.draw_series(DashedLineSeries::new(pts, 7, 5, style))?
+            chart.draw_series(DashedLineSeries::new(first, 7, 5, style))?
         } else {
-            chart.draw_series(LineSeries::new(pts, style))?
+            chart.draw_series(LineSeries::new(first, style))?
         };
         if let Some(label) = &s.label {
             entry += 1;
@@ -351,17 +415,40 @@ fn draw_panel<DB: DrawingBackend>(
             }
         }
     }
+    // The first `on_top` series again, over the rest (no legend entries).
+    for (s, pts) in series.iter().take(panel.on_top) {
+        let style = ShapeStyle {
+            color: s.color.to_rgba(),
+            filled: false,
+            stroke_width: s.width,
+        };
+        for piece in pts {
+            let piece = clip(piece, x0, x1, y0, y1);
+            if s.dashed {
+                chart.draw_series(DashedLineSeries::new(piece, 7, 5, style))?;
+            } else {
+                chart.draw_series(LineSeries::new(piece, style))?;
+            }
+        }
+    }
+    // Labels that would overlap one already placed move to another side of their marker, or
+    // are dropped (the same text at the same place, or no free side).
+    let mut placed: Vec<LabelBox> = Vec::new();
     for (m, p) in markers.iter().filter(|(_, p)| inside(p)) {
         let style = ShapeStyle {
             color: m.color.to_rgba(),
             filled: !m.ring,
             stroke_width: 2,
         };
-        chart.draw_series(std::iter::once(
-            EmptyElement::at(*p)
-                + Circle::new((0, 0), if m.ring { 6 } else { 4 }, style)
-                + Text::new(m.label.clone(), (7, -16), ("sans-serif", 14)),
-        ))?;
+        let at = chart.backend_coord(p);
+        let offset = place_label(&m.label, at, &mut placed);
+        let dot = EmptyElement::at(*p) + Circle::new((0, 0), if m.ring { 6 } else { 4 }, style);
+        match offset {
+            Some(offset) => chart.draw_series(std::iter::once(
+                dot + Text::new(m.label.clone(), offset, ("sans-serif", 14)),
+            ))?,
+            None => chart.draw_series(std::iter::once(dot))?,
+        };
     }
     if labelled {
         let corner = emptiest_corner(all(), (x0, x1), (y0, y1));
@@ -374,6 +461,93 @@ fn draw_panel<DB: DrawingBackend>(
             .draw()?;
     }
     Ok(())
+}
+
+/// A polyline's drawable pieces in the transformed coordinates: runs of consecutive points
+/// that can be drawn, broken at each that cannot (not finite, or not positive on a log axis).
+fn pieces(points: &[(f64, f64)], log_x: bool, log_y: bool) -> Pieces {
+    let mut out: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+    for &p in points {
+        match transform(p, log_x, log_y) {
+            Some(q) => out.last_mut().into_iter().for_each(|piece| piece.push(q)),
+            None if out.last().is_some_and(|piece| !piece.is_empty()) => out.push(Vec::new()),
+            None => {}
+        }
+    }
+    out.retain(|piece| !piece.is_empty());
+    out
+}
+
+/// The pieces, or one empty piece when there are none (so that the legend still lists it).
+fn pieces_or_empty(pieces: &[Vec<(f64, f64)>]) -> Vec<&[(f64, f64)]> {
+    if pieces.is_empty() {
+        vec![&[]]
+    } else {
+        pieces.iter().map(Vec::as_slice).collect()
+    }
+}
+
+/// A polyline's drawable pieces.
+type Pieces = Vec<Vec<(f64, f64)>>;
+
+/// A placed label: its text and its box in pixels (left, top, right, bottom).
+struct LabelBox {
+    text: String,
+    anchor: (i32, i32),
+    rect: (i32, i32, i32, i32),
+}
+
+/// Closer than this (px), two labels are taken to overlap.
+const LABEL_GAP: i32 = 3;
+
+/// Where the label `text` of a marker at pixel `at` goes (its offset from the marker), clear of
+/// the labels already `placed` (to which it is added); `None` to leave it out: an empty text,
+/// the same text already at (nearly) the same place, or no free side.
+fn place_label(text: &str, at: (i32, i32), placed: &mut Vec<LabelBox>) -> Option<(i32, i32)> {
+    if text.is_empty() {
+        return None;
+    }
+    let near = |a: (i32, i32), b: (i32, i32)| {
+        (a.0 - b.0).abs() <= 2 * LABEL_GAP && (a.1 - b.1).abs() <= 2 * LABEL_GAP
+    };
+    if placed.iter().any(|b| b.text == text && near(b.anchor, at)) {
+        return None;
+    }
+    // A 14 px sans-serif font: about 8 px a character, 16 px a line (the text's top-left is
+    // at the offset).
+    let w = 8 * text.chars().count() as i32;
+    let h = 16;
+    let candidates = [
+        (7, -16),
+        (7, 4),
+        (-7 - w, -16),
+        (-7 - w, 4),
+        (7, -34),
+        (7, 22),
+        (-7 - w, -34),
+        (-7 - w, 22),
+    ];
+    let overlaps = |r: (i32, i32, i32, i32)| {
+        placed.iter().any(|b| {
+            r.0 < b.rect.2 + LABEL_GAP
+                && b.rect.0 < r.2 + LABEL_GAP
+                && r.1 < b.rect.3 + LABEL_GAP
+                && b.rect.1 < r.3 + LABEL_GAP
+        })
+    };
+    let (offset, rect) = candidates
+        .iter()
+        .map(|&(dx, dy)| {
+            let (x, y) = (at.0 + dx, at.1 + dy);
+            ((dx, dy), (x, y, x + w, y + h))
+        })
+        .find(|&(_, r)| !overlaps(r))?;
+    placed.push(LabelBox {
+        text: text.to_string(),
+        anchor: at,
+        rect,
+    });
+    Some(offset)
 }
 
 /// The corner of the window (a box of 45 % × 40 %) that the fewest data points fall in: where
@@ -511,5 +685,44 @@ mod tests {
         let c = clip(&pts, 0.5, 2.5, 0.0, 10.0);
         assert!((c[0].0 - 0.5).abs() < 1e-9 && (c.last().unwrap().0 - 2.5).abs() < 1e-9);
         assert_eq!(c.len(), 4);
+    }
+
+    #[test]
+    fn on_top_series_are_drawn_last() {
+        let mut f = figure(false);
+        for s in &mut f.panels[0].series {
+            s.label = None;
+            s.dashed = false;
+        }
+        f.panels[0].series[1].color = RED;
+        f.panels[0].on_top = 1;
+        let svg = render_svg(&f).unwrap();
+        let last = svg.rsplit("<polyline").next().unwrap();
+        assert!(last.contains("stroke=\"#000000\""), "{last}");
+        // The black curve (49 points) twice, the red once, between them.
+        let lines: Vec<&str> = svg.split("<polyline").skip(1).collect();
+        let black: Vec<usize> = (0..lines.len())
+            .filter(|&i| lines[i].contains("#000000") && lines[i].matches(',').count() == 49)
+            .collect();
+        let red: Vec<usize> = (0..lines.len())
+            .filter(|&i| lines[i].contains("#FF0000"))
+            .collect();
+        assert_eq!(red.len(), 1);
+        assert_eq!(black.len(), 2);
+        assert!(black[0] < red[0] && red[0] < black[1]);
+    }
+
+    #[test]
+    fn labels_move_aside_or_are_dropped() {
+        let mut placed = Vec::new();
+        assert_eq!(place_label("A", (100, 100), &mut placed), Some((7, -16)));
+        // The same text at the same place: once.
+        assert_eq!(place_label("A", (101, 100), &mut placed), None);
+        // Another text there: below it.
+        assert_eq!(place_label("D", (100, 100), &mut placed), Some((7, 4)));
+        assert_eq!(place_label("H", (100, 100), &mut placed), Some((-15, -16)));
+        assert_eq!(place_label("", (300, 300), &mut placed), None);
+        // Far away: where it always goes.
+        assert_eq!(place_label("C", (300, 300), &mut placed), Some((7, -16)));
     }
 }
