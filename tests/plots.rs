@@ -456,3 +456,33 @@ fn the_main_model_is_drawn_on_top_of_the_pulloff_plot() {
         .unwrap();
     assert!(last_main > last_compare, "{last_main} ≤ {last_compare}");
 }
+
+/// Issue 24.3: in the AFM force curves Maugis–Dugdale's retract coincides with the meniscus
+/// model's in three of the four panels; the meniscus model's is drawn over it, and the
+/// compared retracts are wider so that both show.
+#[test]
+fn the_main_model_is_drawn_on_top_of_the_force_curves() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/afm.json");
+    let s = scene::load(&path).unwrap();
+    let records = report::collect(&s, &mut || {});
+    let view = report::View::new(&s, &records);
+    let plot = s
+        .plots
+        .iter()
+        .find(|p| matches!(p, Plot::ForceCurve { .. }))
+        .unwrap();
+    let figure = report::figures::figure(&s, plot, &view).unwrap();
+    let main = s.models[0].label();
+    assert_eq!(figure.panels.len(), 4);
+    for panel in &figure.panels {
+        let is_main = |x: &pulloff::report::plot::Series| {
+            x.label.as_deref().is_some_and(|l| l.starts_with(&main))
+        };
+        assert_eq!(panel.on_top, 2, "retract and approach");
+        assert!(panel.series[..2].iter().all(is_main));
+        assert!(!panel.series[2..].iter().any(is_main));
+        for x in panel.series[2..].iter().filter(|x| !x.dashed) {
+            assert!(x.width > panel.series[0].width, "{:?}", x.label);
+        }
+    }
+}

@@ -691,6 +691,7 @@ pub fn force_curve_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option
             y_label: "force on the cantilever F (nN)".into(),
             ..Panel::default()
         };
+        let (mut mains, mut compared) = (Vec::new(), Vec::new());
         for &(m, rh, curve) in &view.force_curves {
             if rh != *relative_humidity || curve.stiffness != k {
                 continue;
@@ -710,7 +711,7 @@ pub fn force_curve_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option
                     .map(|p| (p.piezo * NANO, p.state.force * NANO))
                     .collect::<Vec<_>>()
             };
-            panel.series.push(Series {
+            (if m == 0 { &mut mains } else { &mut compared }).push(Series {
                 label: Some(format!(
                     "{}, k = {} N/m, RH = {}: retract; {loop_energy}",
                     model.label(),
@@ -720,10 +721,10 @@ pub fn force_curve_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option
                 points: points(&curve.retract),
                 color,
                 dashed: false,
-                width: 2,
+                width: if m == 0 { 2 } else { 3 },
             });
             if !curve.approach.is_empty() {
-                panel.series.push(Series {
+                (if m == 0 { &mut mains } else { &mut compared }).push(Series {
                     label: Some(format!("{}: approach", model.label())),
                     points: points(&curve.approach),
                     color,
@@ -749,6 +750,11 @@ pub fn force_curve_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option
                 });
             }
         }
+        // The main model's curves first and drawn again on top: the compared models' retracts
+        // (a little wider) often coincide with its own.
+        panel.on_top = mains.len();
+        panel.series = mains;
+        panel.series.append(&mut compared);
         panels.push(panel);
     }
     Some(Figure {
