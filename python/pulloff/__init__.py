@@ -96,6 +96,11 @@ def _floats(name: str, value: Any) -> np.ndarray:
         raise TypeError(f"{name}: expected a number or an array of numbers, got None")
     if isinstance(value, (str, bytes)):
         raise TypeError(f"{name}: expected a number or an array of numbers, got {value!r}")
+    if isinstance(value, np.ma.MaskedArray) and np.ma.is_masked(value):
+        raise ValueError(
+            f"{name}: a masked array with {int(np.ma.count_masked(value))} masked values: "
+            "fill them or drop them first (a mask is not a value)"
+        )
     try:
         a = np.asarray(value)
     except ValueError as e:  # ragged nested lists
@@ -106,6 +111,8 @@ def _floats(name: str, value: Any) -> np.ndarray:
         )
     if a.dtype.kind == "c":
         raise TypeError(f"{name}: expected real numbers, got complex")
+    if a.dtype.kind == "b":
+        raise TypeError(f"{name}: expected numbers, got booleans")
     return a.astype(np.float64, copy=False)
 
 
@@ -494,7 +501,10 @@ def fit(
     if isinstance(data, (str, os.PathLike)):
         rows: Any = os.path.abspath(os.fspath(data))
     elif isinstance(data, Mapping):
-        columns = {k: np.atleast_1d(_floats(k, v)) for k, v in data.items()}
+        columns = {k: np.atleast_1d(_floats(f"data[{k!r}]", v)) for k, v in data.items()}
+        for k, c in columns.items():
+            if c.ndim != 1:
+                raise ValueError(f"data[{k!r}]: a column is 1-D, got an array of shape {c.shape}")
         lengths = {len(c) for c in columns.values()}
         if len(lengths) > 1:
             raise ValueError(
@@ -504,7 +514,30 @@ def fit(
         n = lengths.pop() if lengths else 0
         rows = [{k: float(c[i]) for k, c in columns.items()} for i in range(n)]
     else:
-        rows = [dict(r) for r in data]
+        rows = []
+        for i, r in enumerate(data):
+            if not isinstance(r, Mapping):
+                raise TypeError(
+                    f"data[{i}]: a row is a dict of column names to numbers, got "
+                    f"{type(r).__name__}"
+                )
+            rows.append({k: _one(f"data[{i}][{k!r}]", v) for k, v in r.items()})
+    # JSON has no NaN: a non-finite value is named here, by its row and column.
+    for i, r in enumerate(rows if isinstance(rows, list) else []):
+        for k, v in r.items():
+            if not np.isfinite(v):
+                raise ValueError(f"data[{i}][{k!r}] = {v}: allowed a finite number")
+    if not isinstance(parameters, Mapping):
+        raise TypeError(
+            "parameters: expected a dict such as {\"radius\": {\"min\": 1e-9, \"max\": 1e-6}}, "
+            f"got {type(parameters).__name__}"
+        )
+    for k, v in parameters.items():
+        if not isinstance(v, Mapping):
+            raise TypeError(
+                f"parameters[{k!r}]: expected a dict of min, max and an optional initial, got "
+                f"{type(v).__name__}"
+            )
     liquid = {"contact_angle_deg": _one("contact_angle_deg", contact_angle_deg)}
     g, vm = _one("surface_tension", surface_tension), _one("molecular_volume", molecular_volume)
     if g != 0.072:

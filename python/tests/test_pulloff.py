@@ -607,3 +607,43 @@ def test_the_gil_is_released_while_computing():
         time.sleep(0.001)
     worker.join()
     assert ticks > 20
+
+
+# Arguments that are not what they seem: named, never silently converted.
+
+
+def test_booleans_and_masked_arrays_are_refused():
+    with pytest.raises(TypeError, match="relative_humidity: expected numbers, got booleans"):
+        pulloff.pulloff(R, E, NU, np.array([True, False]))
+    masked = np.ma.masked_array([0.2, 0.5, 0.7], mask=[False, True, False])
+    with pytest.raises(ValueError, match="relative_humidity: a masked array with 1 masked values"):
+        pulloff.pulloff(R, E, NU, masked)
+    # A masked array with nothing masked is just its values.
+    plain = np.ma.masked_array([0.2, 0.5], mask=[False, False])
+    assert hexes(pulloff.pulloff(R, E, NU, plain)["fixed_load"]["force"]) == hexes(
+        pulloff.pulloff(R, E, NU, [0.2, 0.5])["fixed_load"]["force"])
+
+
+def test_bad_fit_data_and_parameters_name_the_argument():
+    theta = {"contact_angle_deg": {"min": 0, "max": 89}}
+    rh = [0.2, 0.4, 0.6]
+    force = [-5.3e-8, -4.9e-8, -4.7e-8]
+    with pytest.raises(ValueError, match=r"data\['force'\]: a column is 1-D, got an array of shape \(3, 1\)"):
+        pulloff.fit(R, E, NU, 0.5, data={"relative_humidity": rh,
+                                         "force": np.array(force)[:, None]}, parameters=theta)
+    with pytest.raises(TypeError, match=r"data\[1\]: a row is a dict of column names to numbers, got int"):
+        pulloff.fit(R, E, NU, 0.5, data=[{"relative_humidity": 0.2, "force": -5e-8}, 3],
+                    parameters=theta)
+    with pytest.raises(ValueError, match=r"data\[1\]\['force'\] = nan: allowed a finite number"):
+        pulloff.fit(R, E, NU, 0.5, data={"relative_humidity": rh,
+                                         "force": [force[0], float("nan"), force[2]]},
+                    parameters=theta)
+    with pytest.raises(TypeError, match=r"data\[0\]\['force'\]: expected numbers, got booleans"):
+        pulloff.fit(R, E, NU, 0.5, data=[{"relative_humidity": 0.2, "force": True}],
+                    parameters=theta)
+    with pytest.raises(TypeError, match="parameters: expected a dict"):
+        pulloff.fit(R, E, NU, 0.5, data={"relative_humidity": rh, "force": force},
+                    parameters=["contact_angle_deg"])
+    with pytest.raises(TypeError, match=r"parameters\['radius'\]: expected a dict of min, max"):
+        pulloff.fit(R, E, NU, 0.5, data={"relative_humidity": rh, "force": force},
+                    parameters={"radius": 5e-8})
