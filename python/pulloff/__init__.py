@@ -448,7 +448,14 @@ def run(scene: Union[Mapping[str, Any], str, "os.PathLike[str]"], out: Union[Non
         try:
             text = json.dumps(scene, allow_nan=False)
         except ValueError as e:
-            raise ValueError(f"invalid scene: (text): {e} (JSON has no NaN or infinity)") from None
+            # json.dumps says "Circular reference detected" for a dict that contains itself, and
+            # "Out of range float values …" for NaN and infinities: each told as what it is.
+            why = (
+                "a dict or list that contains itself (JSON is a tree)"
+                if "ircular" in str(e)
+                else "a NaN or infinite number (JSON has neither)"
+            )
+            raise ValueError(f"invalid scene: (text): {why}: {e}") from None
         except TypeError as e:
             raise TypeError(f"scene: not JSON: {e}") from None
         return json.loads(_pulloff.run_scene(text, None, target))

@@ -647,3 +647,14 @@ def test_bad_fit_data_and_parameters_name_the_argument():
     with pytest.raises(TypeError, match=r"parameters\['radius'\]: expected a dict of min, max"):
         pulloff.fit(R, E, NU, 0.5, data={"relative_humidity": rh, "force": force},
                     parameters={"radius": 5e-8})
+
+
+def test_a_scene_that_contains_itself_or_nan_says_which():
+    scene = json.loads(open(os.path.join(ROOT, "configs", "default.json")).read())
+    scene["notes"] = [scene]
+    with pytest.raises(ValueError, match="a dict or list that contains itself"):
+        pulloff.run(scene)
+    scene = json.loads(open(os.path.join(ROOT, "configs", "default.json")).read())
+    scene["relative_humidity"] = [0.2, float("nan")]
+    with pytest.raises(ValueError, match="a NaN or infinite number"):
+        pulloff.run(scene)
