@@ -163,6 +163,26 @@ fn locus_points(scene: &Scene) -> usize {
 }
 
 /// The reason a run failed, with the Maugis units its engine coordinates are in.
+/// A path-model run of study `study`, model `model` at `rh` as its record holds it: its input
+/// warnings added, or the failure named (a numerical failure, or a value that is not finite).
+fn checked_trace(
+    scene: &Scene,
+    study: &str,
+    model: usize,
+    rh: f64,
+    result: Result<Run, ModelError>,
+) -> Result<RunData, String> {
+    let mut r = result.map_err(|e| failure(scene, study, model, rh, &e))?;
+    if !finite_run(&r) {
+        return Err(format!(
+            "run {study} / {} / RH = {rh:?}: a computed value is not finite",
+            scene.models[model].tag()
+        ));
+    }
+    with_input_warnings(scene, rh, &r.derived, &mut r.warnings);
+    Ok(RunData::Trace(r))
+}
+
 fn failure(scene: &Scene, study: &str, model: usize, rh: f64, e: &ModelError) -> String {
     let m = &scene.models[model];
     let units = match (e, scene.at(rh).derive()) {
@@ -256,21 +276,7 @@ pub fn run_each(
                         } else {
                             model.pulloff(&c, &request)
                         };
-                        let result = result
-                            .map_err(|e| failure(scene, study.name(), m, rh, &e))
-                            .and_then(|mut r| {
-                                if finite_run(&r) {
-                                    with_input_warnings(scene, rh, &r.derived, &mut r.warnings);
-                                    Ok(RunData::Trace(r))
-                                } else {
-                                    Err(format!(
-                                        "run {} / {} / RH = {rh:?}: a computed value is not \
-                                         finite",
-                                        study.name(),
-                                        model.tag()
-                                    ))
-                                }
-                            });
+                        let result = checked_trace(scene, study.name(), m, rh, result);
                         sink(RunRecord {
                             study: Some(index),
                             model: m,
@@ -289,21 +295,9 @@ pub fn run_each(
                     for &rh in &scene.humidities {
                         let clock = Instant::now();
                         let c = scene.at(rh);
-                        let result = model
-                            .force_curve(&c, stiffness, *trigger_force, &scene.path_settings)
-                            .map_err(|e| failure(scene, study.name(), m, rh, &e))
-                            .and_then(|mut r| {
-                                if finite_run(&r) {
-                                    with_input_warnings(scene, rh, &r.derived, &mut r.warnings);
-                                    Ok(RunData::Trace(r))
-                                } else {
-                                    Err(format!(
-                                        "run force_curve / {} / RH = {rh:?}: a computed value is \
-                                         not finite",
-                                        model.tag()
-                                    ))
-                                }
-                            });
+                        let result =
+                            model.force_curve(&c, stiffness, *trigger_force, &scene.path_settings);
+                        let result = checked_trace(scene, study.name(), m, rh, result);
                         sink(RunRecord {
                             study: Some(index),
                             model: m,
