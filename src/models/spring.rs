@@ -759,7 +759,30 @@ where
                 .push(continued_entry(derived, k, state, &trace_place, false));
         }
     }
-    // The rest by traced runs, a batch of springs each.
+    traced_entries(model, derived, stiffness, covered, settings, &mut locus)?;
+    if chart.is_none() && first.is_some_and(|e| e.status != EventStatus::Converged) {
+        locus.warnings.push(
+            "the softest spring's jump is not inside a chart (a corner or the path's end): \
+             every stiffness by a traced run"
+                .into(),
+        );
+    }
+    with_plain_pulloffs(model, derived, settings, &mut locus)?;
+    locus.entries.sort_by(|a, b| a.value.total_cmp(&b.value));
+    Ok(locus)
+}
+
+/// The locus entries of the springs outside the jump's fold curve (`covered`: its range of
+/// ln k̄), by traced runs of a batch of springs each, with the runs' warnings.
+fn traced_entries<Mo: PathModel<M, N>, const M: usize, const N: usize>(
+    model: &Mo,
+    derived: &Derived,
+    stiffness: &[f64],
+    covered: Option<(f64, f64)>,
+    settings: &Settings,
+    locus: &mut Locus,
+) -> Result<(), ModelError> {
+    let units = &derived.units;
     let rest: Vec<f64> = stiffness
         .iter()
         .copied()
@@ -789,14 +812,17 @@ where
             });
         }
     }
-    if chart.is_none() && first.is_some_and(|e| e.status != EventStatus::Converged) {
-        locus.warnings.push(
-            "the softest spring's jump is not inside a chart (a corner or the path's end): \
-             every stiffness by a traced run"
-                .into(),
-        );
-    }
-    // Both pull-offs do not depend on the spring: one run gives every entry's.
+    Ok(())
+}
+
+/// Both pull-offs in every entry of a stiffness locus: they do not depend on the spring, so one
+/// pull-off run gives them all.
+fn with_plain_pulloffs<Mo: PathModel<M, N>, const M: usize, const N: usize>(
+    model: &Mo,
+    derived: &Derived,
+    settings: &Settings,
+    locus: &mut Locus,
+) -> Result<(), ModelError> {
     let plain = path_run(
         model,
         derived,
@@ -811,8 +837,7 @@ where
     for e in &mut locus.entries {
         e.pulloffs = plain.pulloffs;
     }
-    locus.entries.sort_by(|a, b| a.value.total_cmp(&b.value));
-    Ok(locus)
+    Ok(())
 }
 
 /// Where the softest spring's jump lies on the path ("C-D"), from a traced run.
