@@ -14,6 +14,10 @@
 
 pub use nalgebra;
 
+// `pulloff::` paths name this crate inside it too (src/cli/reference.rs is shared with the tests).
+extern crate self as pulloff;
+
+pub mod cli;
 pub mod continuation;
 pub mod models;
 pub mod report;
