@@ -19,7 +19,7 @@ use pulloff::report::plot::{self, Figure, Panel, Series};
 use super::reference;
 
 /// Median seconds per call of `f`, timed in batches long enough for the clock.
-pub fn median_seconds(mut f: impl FnMut(), batches: usize) -> f64 {
+pub(crate) fn median_seconds(mut f: impl FnMut(), batches: usize) -> f64 {
     let mut per_batch = 1usize;
     loop {
         let t = Instant::now();
@@ -46,7 +46,7 @@ pub fn median_seconds(mut f: impl FnMut(), batches: usize) -> f64 {
 
 /// One measurement.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Row {
+pub(crate) struct Row {
     pub model: &'static str,
     pub case: String,
     pub task: &'static str,
@@ -57,7 +57,7 @@ pub struct Row {
 }
 
 /// Settings for tolerance τ: Newton to τ, events to τ/10 of arclength.
-pub fn settings_for(tolerance: f64, store_points: bool) -> Settings {
+pub(crate) fn settings_for(tolerance: f64, store_points: bool) -> Settings {
     Settings {
         newton_tolerance: tolerance,
         event_tolerance: 0.1 * tolerance,
@@ -126,7 +126,7 @@ fn pulloff_error(load: Option<State>, grips: Option<State>, want: (State, Option
 
 /// The grid baseline on the meniscus: n contact radii on (0, A₀], u solved at each, the smallest
 /// P refined by the parabola through it and its neighbours. Returns (A_c, P_c).
-pub fn grid_baseline(model: &Meniscus, a0: f64, n: usize) -> Option<(f64, f64)> {
+pub(crate) fn grid_baseline(model: &Meniscus, a0: f64, n: usize) -> Option<(f64, f64)> {
     let h = a0 / n as f64;
     let mut best = (f64::INFINITY, 0usize);
     let mut values = Vec::with_capacity(n);
@@ -152,7 +152,7 @@ pub fn grid_baseline(model: &Meniscus, a0: f64, n: usize) -> Option<(f64, f64)> 
 
 /// All measurements of one bench run.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct Report {
+pub(crate) struct Report {
     pub rows: Vec<Row>,
     /// (case, grid points, seconds, error of A_c and P_c)
     pub baseline: Vec<(String, usize, f64, f64)>,
@@ -167,7 +167,7 @@ fn conditions(rh: f64) -> Conditions {
 }
 
 /// Runs the bench; `quick` keeps it under a minute.
-pub fn run(quick: bool, mut progress: impl FnMut(&str)) -> Report {
+pub(crate) fn run(quick: bool, mut progress: impl FnMut(&str)) -> Report {
     let batches = if quick { 7 } else { 31 };
     let tolerances: &[f64] = if quick {
         &[1e-4, 1e-8, 1e-12]
@@ -491,7 +491,7 @@ const LOCUS_TARGET: f64 = 0.1e-3;
 /// The targets against the measurements: for each task the fastest tolerance of the
 /// ladder whose landmarks are within 1e-9, and the grid baseline's time to reach that accuracy
 /// as a multiple of the pull-off run's.
-pub fn targets(report: &Report) -> String {
+pub(crate) fn targets(report: &Report) -> String {
     let at = |model: &str, case: &str, task: &str| {
         report
             .rows
@@ -572,7 +572,7 @@ pub fn targets(report: &Report) -> String {
 }
 
 /// The report as Markdown.
-pub fn markdown(report: &Report, header: &str) -> String {
+pub(crate) fn markdown(report: &Report, header: &str) -> String {
     let mut md = format!(
         "{header}\n\n## Targets\n\n{}\n## All measurements\n\n",
         targets(report)
@@ -607,7 +607,7 @@ pub fn markdown(report: &Report, header: &str) -> String {
 }
 
 /// The report as a CSV table.
-pub fn table(report: &Report) -> Table {
+pub(crate) fn table(report: &Report) -> Table {
     Table {
         columns: vec![
             "tolerance".into(),
@@ -649,7 +649,7 @@ pub fn table(report: &Report) -> Table {
 }
 
 /// The work-precision plot: log error against log time, one series per (model, case, task).
-pub fn figure(report: &Report) -> Figure {
+pub(crate) fn figure(report: &Report) -> Figure {
     let mut panel = Panel {
         x_label: "median time (µs)".into(),
         y_label: "max relative error".into(),
@@ -719,7 +719,7 @@ pub fn figure(report: &Report) -> Figure {
 }
 
 /// Today's date (UTC) as YYYY-MM-DD.
-pub fn today() -> String {
+pub(crate) fn today() -> String {
     let secs = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs()) as i64;
@@ -737,7 +737,7 @@ pub fn today() -> String {
 }
 
 /// The CPU model, from /proc/cpuinfo where there is one.
-pub fn machine() -> String {
+pub(crate) fn machine() -> String {
     std::fs::read_to_string("/proc/cpuinfo")
         .ok()
         .and_then(|s| {

@@ -18,7 +18,7 @@ use super::reference;
 
 /// One fit measured.
 #[derive(Clone, Debug, PartialEq)]
-pub struct FitRow {
+pub(crate) struct FitRow {
     /// What was fitted to what.
     pub case: String,
     /// Data points.
@@ -35,7 +35,7 @@ pub struct FitRow {
 }
 
 /// The target of issue 12: a one-parameter fit to 20 points within 5 ms.
-pub const ONE_PARAMETER_TARGET: f64 = 5e-3;
+pub(crate) const ONE_PARAMETER_TARGET: f64 = 5e-3;
 
 const POINTS: usize = 20;
 const THETA: f64 = 20.0;
@@ -82,7 +82,7 @@ fn data(noise: f64) -> Option<Vec<DataPoint>> {
 }
 
 /// Runs the fit rows; `batches` timing batches each.
-pub fn run(batches: usize) -> Vec<FitRow> {
+pub(crate) fn run(batches: usize) -> Vec<FitRow> {
     let model: ModelRef = Arc::new(MeniscusModel::default());
     let settings = Settings::default();
     let theta = (
@@ -156,7 +156,7 @@ pub fn run(batches: usize) -> Vec<FitRow> {
 }
 
 /// The rows as a Markdown table.
-pub fn markdown(rows: &[FitRow]) -> String {
+pub(crate) fn markdown(rows: &[FitRow]) -> String {
     let mut md = String::from(
         "\nFits to measured pull-offs (data from the Brent reference; the noisy rows' error is |estimate - truth| in standard errors):\n\n| case | points | median (ms) | evaluations | error |\n|---|---|---|---|---|\n",
     );
@@ -178,7 +178,7 @@ pub fn markdown(rows: &[FitRow]) -> String {
 }
 
 /// The target line: the slowest one-parameter fit against 5 ms.
-pub fn target(rows: &[FitRow]) -> Option<String> {
+pub(crate) fn target(rows: &[FitRow]) -> Option<String> {
     let worst = rows
         .iter()
         .filter(|r| r.case.contains(": theta,"))

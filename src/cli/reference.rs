@@ -24,7 +24,7 @@ impl<F: Fn(f64) -> Option<f64>> CostFunction for Scalar<F> {
 }
 
 /// Root of `f` on [lo, hi] by argmin's Brent (relative tolerance `tol`).
-pub fn argmin_root(
+pub(crate) fn argmin_root(
     f: impl Fn(f64) -> Option<f64>,
     lo: f64,
     hi: f64,
@@ -44,7 +44,7 @@ pub fn argmin_root(
 /// (λ, πwR, ℓ) of the paraboloid meniscus written out from the symbol table of docs/physics.md
 /// (ν = 0.3, v_m = 3e-29 m³, T = 300 K): at `rh` for radius `r`, modulus `e`, contact angle
 /// `theta` (degrees) and surface tension `gamma`.
-pub fn meniscus_groups(rh: f64, r: f64, e: f64, theta: f64, gamma: f64) -> (f64, f64, f64) {
+pub(crate) fn meniscus_groups(rh: f64, r: f64, e: f64, theta: f64, gamma: f64) -> (f64, f64, f64) {
     use std::f64::consts::PI;
     let (nu, vm, kt) = (0.3, 3.0e-29, 1.380_649e-23 * 300.0);
     let k = 4.0 * e / (3.0 * (1.0 - nu * nu));
@@ -58,7 +58,7 @@ pub fn meniscus_groups(rh: f64, r: f64, e: f64, theta: f64, gamma: f64) -> (f64,
 /// The fixed-load pull-off force (N) of the paraboloid meniscus at `rh` for radius `r`, modulus
 /// 1 GPa, angle `theta` (degrees), γ = 0.072 N/m: [`meniscus_groups`], then the fold C by
 /// [`meniscus_fold`].
-pub fn meniscus_fixed_load_force(rh: f64, r: f64, theta: f64) -> Result<f64, String> {
+pub(crate) fn meniscus_fixed_load_force(rh: f64, r: f64, theta: f64) -> Result<f64, String> {
     let (lambda, unit, _) = meniscus_groups(rh, r, 1e9, theta, 0.072);
     let m = Meniscus::with_lambda(lambda).map_err(|e| e.to_string())?;
     Ok(meniscus_fold(&m, 4.0 + 2.0 * lambda)?.1 * unit)
@@ -66,7 +66,7 @@ pub fn meniscus_fixed_load_force(rh: f64, r: f64, theta: f64) -> Result<f64, Str
 
 /// The meniscus fold C by Brent on dP/dA = 0 (analytic slope, u(A) solved per A).
 /// Brackets the root by scanning A downward from the zero-load radius.
-pub fn meniscus_fold(model: &Meniscus, a_start: f64) -> Result<(f64, f64), String> {
+pub(crate) fn meniscus_fold(model: &Meniscus, a_start: f64) -> Result<(f64, f64), String> {
     let slope = |a: f64| model.force_slope(a);
     let mut hi = a_start;
     let s_hi = slope(hi).ok_or("no slope at the start")?;
@@ -92,7 +92,7 @@ pub fn meniscus_fold(model: &Meniscus, a_start: f64) -> Result<(f64, f64), Strin
 /// A Maugis–Dugdale fold by Brent on its branch slope: `id` Load the fixed-load fold (dP/dA = 0),
 /// Approach the fixed-grips one (dΔ/dA = 0), scanning A downward from `a_start` for the sign change.
 /// Returns (A, P, Δ), or `None` if the slope keeps its sign down to A = 1e-9·a_start.
-pub fn maugis_dugdale_fold(
+pub(crate) fn maugis_dugdale_fold(
     model: &MaugisDugdale,
     a_start: f64,
     id: MdSlope,

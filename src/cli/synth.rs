@@ -9,7 +9,7 @@ use pulloff::scene::Scene;
 
 /// What the synthetic data measure (the command's `--observable`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum ObservableArg {
+pub(crate) enum ObservableArg {
     /// The fixed-load pull-off force (N).
     FixedLoad,
     /// The fixed-grips rupture distance −δ†† (m).
@@ -23,7 +23,7 @@ pub enum ObservableArg {
 /// The CSV text of synthetic data at the scene's humidities, from its main model. An error that
 /// starts with the option it blames (`--…`) is invalid input (exit 2), any other a numerical
 /// failure (exit 1).
-pub fn csv(
+pub(crate) fn csv(
     scene: &Scene,
     observable: ObservableArg,
     stiffness: Option<f64>,

@@ -98,7 +98,7 @@ pub struct LocatedEvent<C, I, const N: usize> {
 
 impl<C: Chart, I, const N: usize> LocatedEvent<C, I, N> {
     /// The event as a path point.
-    pub fn point(&self) -> PathPoint<C, N> {
+    pub(crate) fn point(&self) -> PathPoint<C, N> {
         PathPoint {
             arclength: self.arclength,
             chart: self.chart,
@@ -148,26 +148,11 @@ impl<C: Chart, I, const N: usize> Branch<C, I, N> {
     ) -> impl Iterator<Item = &'a LocatedEvent<C, I, N>> + 'a {
         self.events.iter().filter(move |e| e.name == name)
     }
-
-    /// The branch at scaled arclength `s` by cubic Hermite interpolation between the stored
-    /// points around it (dense output; not corrected onto the curve: its error is O(h⁴) in the
-    /// step h). `None` outside the stored points, or where `s` falls on a chart switch.
-    pub fn interpolate(&self, s: f64) -> Option<PathPoint<C, N>> {
-        let k = self.points.partition_point(|p| p.arclength < s);
-        if k == 0 {
-            return self.points.first().filter(|p| p.arclength == s).copied();
-        }
-        let (a, b) = (self.points.get(k - 1)?, self.points.get(k)?);
-        if a.chart != b.chart {
-            return None;
-        }
-        Some(hermite_point(a, b, s))
-    }
 }
 
 /// The cubic Hermite interpolant of two points of one chart at arclength `s` between them
 /// (dense output not corrected onto the curve; see [`point_between`](super::point_between)).
-pub fn hermite_point<C: Chart, const N: usize>(
+pub(crate) fn hermite_point<C: Chart, const N: usize>(
     a: &PathPoint<C, N>,
     b: &PathPoint<C, N>,
     s: f64,

@@ -5,7 +5,7 @@
 /// Root of `f` in [a, b] where `fa = f(a)` and `fb = f(b)` have opposite signs (or one is zero).
 /// Stops when the bracket is below `2 eps |x| + xtol / 2` or after `max_evaluations` calls.
 /// Returns the root and the value there.
-pub fn brent_root<E>(
+pub(crate) fn brent_root<E>(
     mut f: impl FnMut(f64) -> Result<f64, E>,
     a: f64,
     b: f64,

@@ -56,7 +56,7 @@ pub(crate) struct ScaledChart<'a, P: Problem<M, N>, const M: usize, const N: usi
 }
 
 impl<P: Problem<M, N>, const M: usize, const N: usize> ScaledChart<'_, P, M, N> {
-    pub fn unscale(&self, y: &SVector<f64, N>) -> SVector<f64, N> {
+    pub(crate) fn unscale(&self, y: &SVector<f64, N>) -> SVector<f64, N> {
         y.component_mul(&self.scale)
     }
 
@@ -97,7 +97,7 @@ pub(crate) struct Corrected<const M: usize, const N: usize> {
 impl<const M: usize, const N: usize> Corrected<M, N> {
     /// The unit tangent at the point oriented so that borderᵀτ > 0: the problem's direction
     /// where it gave one, else the null vector of [J; borderᵀ].
-    pub fn tangent(&self, border: &SVector<f64, N>) -> Option<SVector<f64, N>> {
+    pub(crate) fn tangent(&self, border: &SVector<f64, N>) -> Option<SVector<f64, N>> {
         match self.direction {
             Some(d) => {
                 let side = d.dot(border);

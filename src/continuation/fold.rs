@@ -83,7 +83,7 @@ pub fn with_parameter<const N: usize, const N1: usize>(
 }
 
 /// Splits a point (x, p) of a fold curve into the problem's point and the parameter.
-pub fn split_parameter<const N: usize, const N1: usize>(
+pub(crate) fn split_parameter<const N: usize, const N1: usize>(
     y: &SVector<f64, N1>,
 ) -> (SVector<f64, N>, f64) {
     const { assert!(N1 == N + 1, "a fold curve has one more unknown") };
@@ -94,7 +94,7 @@ pub fn split_parameter<const N: usize, const N1: usize>(
 /// coordinate scales `scales`: zero exactly where the rate of `l` along the curve vanishes
 /// (det([J; cᵀ]) over the row norms, in scaled coordinates; for one coordinate the M×M minor of
 /// J without it). Of natural size 1.
-pub fn combination_fold_condition<const M: usize, const N: usize>(
+pub(crate) fn combination_fold_condition<const M: usize, const N: usize>(
     jac: &SMatrix<f64, M, N>,
     scales: &SVector<f64, N>,
     l: &Linear,
@@ -173,17 +173,12 @@ impl<'a, P: Problem<M, N>, L: Lens<P>, const M: usize, const N: usize> FoldCurve
     }
 
     /// The problem at parameter `p`.
-    pub fn at(&self, p: f64) -> P {
+    pub(crate) fn at(&self, p: f64) -> P {
         self.lens.set(self.problem, p)
     }
 
-    /// The parameter of the problem the curve was built from.
-    pub fn base_parameter(&self) -> f64 {
-        self.lens.get(self.problem)
-    }
-
     /// φ(x) for the problem `q` (at some parameter).
-    pub fn condition_value(&self, q: &P, x: &SVector<f64, N>) -> f64 {
+    pub(crate) fn condition_value(&self, q: &P, x: &SVector<f64, N>) -> f64 {
         match self.condition {
             FoldCondition::Indicator(id) => q.indicator(self.chart, id, x),
             FoldCondition::Tangent(l) => {
@@ -324,7 +319,11 @@ impl<'a, P: Problem<M, N>, L: Lens<P>, const M: usize, const N: usize> FoldCurve
     /// (the problem's own partials where [`Problem::parameter_partials`] knows them, else
     /// Richardson-extrapolated central differences in p through the lens). `None` where the
     /// fold system is singular (a cusp).
-    pub fn parameter_derivative(&self, x: &SVector<f64, N>, p: f64) -> Option<SVector<f64, N>> {
+    pub(crate) fn parameter_derivative(
+        &self,
+        x: &SVector<f64, N>,
+        p: f64,
+    ) -> Option<SVector<f64, N>> {
         let q = self.at(p);
         let (a, _, _) = self.fold_system(&q, x);
         if let Some((gp, phip)) =
@@ -576,7 +575,7 @@ fold_curve_problem!(5, 6, 6, 7);
 /// Newton onto the curve of `problem` with coordinate `coordinate` held at `value`, from `guess`
 /// (natural-parameter correction, then polished): the point of a traced curve at a requested
 /// parameter value.
-pub fn solve_at<P: Problem<M, N>, const M: usize, const N: usize>(
+pub(crate) fn solve_at<P: Problem<M, N>, const M: usize, const N: usize>(
     problem: &P,
     chart: P::Chart,
     guess: &SVector<f64, N>,

@@ -21,22 +21,18 @@ mod problem;
 mod settings;
 mod tracer;
 
-pub use branch::{
-    hermite_point, Branch, EventSource, EventStatus, LocatedEvent, PathPoint, Start, Termination,
-};
-pub use brent::brent_root;
+pub(crate) use branch::{hermite_point, PathPoint};
+pub use branch::{Branch, EventSource, EventStatus, Start, Termination};
+pub(crate) use brent::brent_root;
 pub use corrector::Stats;
-pub use error::{ContinuationError, CorrectorFailure, Location, StepFailure};
-pub use fold::{
-    combination_fold_condition, lens, solve_at, split_parameter, with_parameter, FnLens,
-    FoldCondition, FoldCurve, Lens,
-};
+pub use error::ContinuationError;
+pub(crate) use fold::{combination_fold_condition, solve_at, split_parameter, FnLens, Lens};
+pub use fold::{lens, with_parameter, FoldCondition, FoldCurve};
 pub use problem::{
-    finite_difference_jacobian, Chart, ChartEntry, Direction, Event, EventAction, EventKind,
-    Heading, HyperplanePoint, IndicatorId, Linear, NoIndicator, OneChart, Problem,
+    finite_difference_jacobian, Chart, ChartEntry, Direction, Event, EventAction, Heading,
+    IndicatorId, Linear, NoIndicator, OneChart, Problem,
 };
+pub(crate) use problem::{EventKind, HyperplanePoint};
 pub use settings::{CoordinateBound, Record, Settings, Watch, WatchKind};
-pub use tracer::{
-    continuation, continuation_partial, continuation_with, point_between, Checkpoint, Tracer,
-    Visit, VisitOf,
-};
+pub use tracer::{continuation, continuation_with, Tracer, Visit};
+pub(crate) use tracer::{continuation_partial, point_between};

@@ -48,7 +48,7 @@ pub struct Linear {
 
 impl Linear {
     /// The coordinate `k` alone.
-    pub const fn coordinate(k: usize) -> Self {
+    pub(crate) const fn coordinate(k: usize) -> Self {
         Self {
             coordinates: [k, k],
             weights: [1.0, 0.0],
@@ -63,19 +63,8 @@ impl Linear {
         }
     }
 
-    /// The combination's value at `x` (or its rate along a tangent `x`).
-    pub fn apply<const N: usize>(&self, x: &SVector<f64, N>) -> f64 {
-        let [a, b] = self.coordinates;
-        let [wa, wb] = self.weights;
-        if wb == 0.0 {
-            wa * x[a]
-        } else {
-            wa * x[a] + wb * x[b]
-        }
-    }
-
     /// Whether every coordinate index is below `n`.
-    pub fn fits(&self, n: usize) -> bool {
+    pub(crate) fn fits(&self, n: usize) -> bool {
         self.coordinates.iter().all(|&c| c < n)
     }
 }
@@ -125,7 +114,7 @@ pub enum Direction {
 
 impl Direction {
     /// Whether a change from `before` to `after` (of different signs, or `after` zero) counts.
-    pub fn admits(self, before: f64) -> bool {
+    pub(crate) fn admits(self, before: f64) -> bool {
         match self {
             Direction::Either => true,
             Direction::Falling => before > 0.0,
@@ -184,7 +173,7 @@ impl<C, I> Event<C, I> {
     }
 
     /// The same event, counted only when its value crosses zero in `direction`.
-    pub const fn crossing_only(self, direction: Direction) -> Self
+    pub(crate) const fn crossing_only(self, direction: Direction) -> Self
     where
         C: Copy,
         I: Copy,
@@ -447,8 +436,10 @@ mod tests {
     #[test]
     fn a_linear_combination_weighs_two_coordinates() {
         let x = vector![2.0, -1.0, 5.0];
-        assert_eq!(Linear::coordinate(2).apply(&x), 5.0);
-        assert_eq!(Linear::plus(2, 0, 0.5).apply(&x), 6.0);
+        let apply =
+            |l: Linear| l.weights[0] * x[l.coordinates[0]] + l.weights[1] * x[l.coordinates[1]];
+        assert_eq!(apply(Linear::coordinate(2)), 5.0);
+        assert_eq!(apply(Linear::plus(2, 0, 0.5)), 6.0);
         assert!(!Linear::plus(3, 0, 1.0).fits(3));
     }
 }

@@ -88,7 +88,7 @@ impl Bradley {
     /// (Maugis units) on the rigid contact, D where the contact lets go at P = −(πλ/2) u_D²
     /// (−4πRγ cos θ for the paraboloid, δ = 0), and H where the bridge (10) ruptures: the fold of
     /// Δ = h(u²) − z̄* at u = 0 (h′ > 0 for either geometry), so Δ = −z̄*, P = 0.
-    pub fn direct_landmarks(&self, start_force: f64) -> Result<Trace, ModelError> {
+    pub(crate) fn direct_landmarks(&self, start_force: f64) -> Result<Trace, ModelError> {
         let start = self.start(start_force)?;
         let d = vector![self.contact_force, 0.0, 0.0, self.u_contact];
         let h = vector![0.0, 0.0, -self.p.zbar, 0.0];
@@ -223,7 +223,7 @@ impl ModelFamily for BradleyModel {
 }
 
 /// Its registration.
-pub const FAMILY: Family = Family::of::<BradleyModel>();
+pub(crate) const FAMILY: Family = Family::of::<BradleyModel>();
 
 impl Model for BradleyModel {
     fn kind(&self) -> &'static str {

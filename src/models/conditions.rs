@@ -6,7 +6,7 @@ use std::f64::consts::PI;
 use thiserror::Error;
 
 /// Boltzmann constant (J/K, exact in SI 2019).
-pub const BOLTZMANN: f64 = 1.380_649e-23;
+pub(crate) const BOLTZMANN: f64 = 1.380_649e-23;
 
 /// An input outside its allowed range: names the field, the value and what is allowed.
 #[derive(Clone, Debug, Error, PartialEq)]
@@ -22,7 +22,11 @@ pub struct InputError {
 
 impl InputError {
     /// The error of `field` = `value`, with what is allowed.
-    pub fn new(field: impl Into<String>, value: impl ToString, allowed: impl Into<String>) -> Self {
+    pub(crate) fn new(
+        field: impl Into<String>,
+        value: impl ToString,
+        allowed: impl Into<String>,
+    ) -> Self {
         Self {
             field: field.into(),
             value: value.to_string(),
@@ -71,7 +75,7 @@ impl Default for Liquid {
 }
 
 /// Default temperature (K).
-pub const ROOM_TEMPERATURE: f64 = 300.0;
+pub(crate) const ROOM_TEMPERATURE: f64 = 300.0;
 
 /// Everything a model needs to know about one sphere in one humidity.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -131,7 +135,7 @@ impl MaugisUnits {
         p * self.force
     }
     /// A → a (m).
-    pub fn length_si(&self, a: f64) -> f64 {
+    pub(crate) fn length_si(&self, a: f64) -> f64 {
         a * self.length
     }
     /// Δ → δ (m).

@@ -18,7 +18,7 @@ use super::{MaugisUnits, ModelError, SiState, State};
 
 /// A point of a force curve (Maugis units): the piezo position Z̄ = Δ + P/k̄ and the state.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CurvePoint {
+pub(crate) struct CurvePoint {
     /// Z̄.
     pub piezo: f64,
     /// The state.
@@ -29,7 +29,7 @@ pub struct CurvePoint {
 
 /// A jump of a force curve at fixed Z̄ (Maugis units).
 #[derive(Clone, Debug, PartialEq)]
-pub struct CycleJump {
+pub(crate) struct CycleJump {
     /// Z̄ of the jump.
     pub piezo: f64,
     /// The state just before it.
@@ -46,7 +46,7 @@ pub struct CycleJump {
 
 /// One force-curve cycle under a spring of stiffness k̄ (Maugis units).
 #[derive(Clone, Debug, PartialEq)]
-pub struct Cycle {
+pub(crate) struct Cycle {
     /// k̄.
     pub kbar: f64,
     /// The trigger force P where loading stops (the path's start).
@@ -191,7 +191,7 @@ fn approach_landing(
 
 /// The state on the curve (Newton-corrected, not the step's interpolant) at arclength `s` of the
 /// step from stored point `w`; `None` where Newton does not land.
-pub type Locate<'a> = dyn Fn(usize, f64) -> Option<State> + 'a;
+pub(crate) type Locate<'a> = dyn Fn(usize, f64) -> Option<State> + 'a;
 
 /// Where Z̄ = `z` inside the step from stored point `w` (which brackets it) on the curve itself:
 /// Brent on Z̄ of the corrected points, to rounding; `None` where a correction fails.
@@ -219,7 +219,7 @@ fn work(points: &[TracePoint], area: &StepArea<'_>, s: (f64, f64), p: (f64, f64)
 /// `trace`, which starts at the trigger force; `falling` are the engine's hits of Z̄'s rate
 /// turning from positive to negative for this spring; `area` integrates a step and `locate`
 /// corrects a point onto the curve. Errors when the snap-in has no stable landing before the trigger.
-pub fn cycle(
+pub(crate) fn cycle(
     trace: &Trace,
     run: &SpringRun,
     falling: &[WatchHit],
@@ -507,7 +507,7 @@ pub struct ForceCurve {
 
 impl Cycle {
     /// In SI, for the spring of stiffness `stiffness` (N/m).
-    pub fn si(&self, stiffness: f64, units: &MaugisUnits) -> ForceCurve {
+    pub(crate) fn si(&self, stiffness: f64, units: &MaugisUnits) -> ForceCurve {
         let energy = units.force * units.approach;
         let point = |p: &CurvePoint| SiCurvePoint {
             piezo: units.approach_si(p.piezo),

@@ -78,7 +78,7 @@ impl Dmt {
     /// The landmarks without the path, from their closed forms (docs/physics.md (46)): the start
     /// at `start_force` (Maugis units, above −2) on the contact branch, A³ = P + 2, Δ = A², and
     /// the pull-off D at A = 0, Δ = 0, P = −2 under either control.
-    pub fn direct_landmarks(&self, start_force: f64) -> Result<Trace, ModelError> {
+    pub(crate) fn direct_landmarks(&self, start_force: f64) -> Result<Trace, ModelError> {
         let start = self.start(start_force)?;
         let d = vector![-2.0, 0.0, 0.0];
         let stats = Stats {
@@ -194,7 +194,7 @@ impl ModelFamily for DmtModel {
 }
 
 /// Its registration.
-pub const FAMILY: Family = Family::of::<DmtModel>();
+pub(crate) const FAMILY: Family = Family::of::<DmtModel>();
 
 const INFINITE_RANGE: &str = "dmt: the constant-force branch has infinite range; the \
      fixed-grips value is the force first reached at a = 0, held for every delta <= 0 (the \

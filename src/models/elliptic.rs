@@ -21,7 +21,7 @@
 //! here; `ellip`'s E(m) stays within 3 ε as m → 1, this one within 41 ε.
 
 /// Carlson's R_F(x, y, z), at most one argument zero.
-pub fn carlson_rf(mut x: f64, mut y: f64, mut z: f64) -> f64 {
+pub(crate) fn carlson_rf(mut x: f64, mut y: f64, mut z: f64) -> f64 {
     for _ in 0..60 {
         let (sx, sy, sz) = (x.sqrt(), y.sqrt(), z.sqrt());
         let l = sx * sy + sy * sz + sz * sx;
@@ -43,7 +43,7 @@ pub fn carlson_rf(mut x: f64, mut y: f64, mut z: f64) -> f64 {
 }
 
 /// Carlson's R_D(x, y, z) = R_J(x, y, z, z), z > 0.
-pub fn carlson_rd(mut x: f64, mut y: f64, mut z: f64) -> f64 {
+pub(crate) fn carlson_rd(mut x: f64, mut y: f64, mut z: f64) -> f64 {
     let mut sum = 0.0;
     let mut factor = 1.0;
     for _ in 0..60 {
@@ -74,25 +74,25 @@ pub fn carlson_rd(mut x: f64, mut y: f64, mut z: f64) -> f64 {
 }
 
 /// Incomplete integral of the first kind F(φ|m), 0 ≤ φ ≤ π/2, m sin²φ < 1.
-pub fn ellip_f(phi: f64, m: f64) -> f64 {
+pub(crate) fn ellip_f(phi: f64, m: f64) -> f64 {
     let (s, c) = phi.sin_cos();
     s * carlson_rf(c * c, 1.0 - m * s * s, 1.0)
 }
 
 /// Incomplete integral of the second kind E(φ|m), 0 ≤ φ ≤ π/2, m sin²φ ≤ 1.
-pub fn ellip_e_inc(phi: f64, m: f64) -> f64 {
+pub(crate) fn ellip_e_inc(phi: f64, m: f64) -> f64 {
     let (s, c) = phi.sin_cos();
     let (c2, d) = (c * c, 1.0 - m * s * s);
     s * carlson_rf(c2, d, 1.0) - m / 3.0 * s * s * s * carlson_rd(c2, d, 1.0)
 }
 
 /// Complete integral of the first kind K(m), m < 1.
-pub fn ellip_k(m: f64) -> f64 {
+pub(crate) fn ellip_k(m: f64) -> f64 {
     carlson_rf(0.0, 1.0 - m, 1.0)
 }
 
 /// Complete integral of the second kind E(m), m ≤ 1.
-pub fn ellip_e(m: f64) -> f64 {
+pub(crate) fn ellip_e(m: f64) -> f64 {
     if m == 1.0 {
         return 1.0;
     }

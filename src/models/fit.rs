@@ -54,7 +54,7 @@ pub enum FitParameter {
 
 impl FitParameter {
     /// Every one, in a fixed order.
-    pub const ALL: [FitParameter; 6] = [
+    pub(crate) const ALL: [FitParameter; 6] = [
         FitParameter::ContactAngle,
         FitParameter::Radius,
         FitParameter::YoungsModulus,
@@ -76,7 +76,7 @@ impl FitParameter {
     }
 
     /// The parameter called `name`.
-    pub fn from_name(name: &str) -> Option<Self> {
+    pub(crate) fn from_name(name: &str) -> Option<Self> {
         Self::ALL.iter().copied().find(|p| p.name() == name)
     }
 
@@ -161,7 +161,7 @@ pub enum SpringQuantity {
 
 impl Observable {
     /// Whether it is a force (else a distance).
-    pub fn is_force(&self) -> bool {
+    pub(crate) fn is_force(&self) -> bool {
         matches!(
             self,
             Observable::FixedLoad
@@ -1005,7 +1005,7 @@ impl Noise {
     }
 
     /// The next 64 random bits (SplitMix64).
-    pub fn next_u64(&mut self) -> u64 {
+    pub(crate) fn next_u64(&mut self) -> u64 {
         self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.state;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -1014,7 +1014,7 @@ impl Noise {
     }
 
     /// Uniform on (0, 1), never 0.
-    pub fn uniform(&mut self) -> f64 {
+    pub(crate) fn uniform(&mut self) -> f64 {
         ((self.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64
     }
 
@@ -1037,7 +1037,7 @@ impl Noise {
 /// changes a value's sign (a draw that would is drawn again: `noise` < 1 keeps that rare), and
 /// a point where the model's value is not one a fit takes (a jump force of 0 at the bridge's
 /// rupture) is an error, [`FitError::NoValue`], rather than a row its own fit would refuse.
-pub fn synthesize(
+pub(crate) fn synthesize(
     model: &ModelRef,
     base: &Conditions,
     observable: Observable,

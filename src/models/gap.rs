@@ -10,7 +10,7 @@
 //! closed form cancels (f ≈ 4A²t³/3), so f and its derivatives come from their Taylor series.
 //! The Maugis–Dugdale zone uses the same f and two companions g and k.
 
-use std::f64::consts::{FRAC_PI_2, PI};
+use std::f64::consts::PI;
 
 /// Below this t = u/A the series are used.
 const SERIES_BELOW: f64 = 0.4;
@@ -79,15 +79,6 @@ pub fn h(t: f64) -> f64 {
     }
 }
 
-/// H′(t) = 2t arctan t + 2t²/(1 + t²).
-pub fn h_prime(t: f64) -> f64 {
-    if t < SERIES_BELOW {
-        t * t * alternating(&H_PRIME_SERIES, t * t)
-    } else {
-        2.0 * t * t.atan() + 2.0 * t * t / (1.0 + t * t)
-    }
-}
-
 /// f(A, u) = A² H(u/A) = π × (Hertz gap at radius √(A² + u²)), for u > 0 and any A with
 /// |A| < u when A ≤ 0 (the analytic continuation past the point contact).
 pub fn hertz_gap(a: f64, u: f64) -> Partials {
@@ -117,7 +108,7 @@ pub fn hertz_gap(a: f64, u: f64) -> Partials {
 
 /// g(A, u) = u φ − √(A² + u²) + A = A [t arctan t − √(1+t²) + 1], the second Maugis–Dugdale
 /// integral, written as u φ − u²/(A + c) so that nothing cancels (c = √(A² + u²)).
-pub fn dugdale_g(a: f64, u: f64) -> Partials {
+pub(crate) fn dugdale_g(a: f64, u: f64) -> Partials {
     let phi = u.atan2(a);
     let c = a.hypot(u);
     let apc = a + c;
@@ -131,7 +122,7 @@ pub fn dugdale_g(a: f64, u: f64) -> Partials {
 }
 
 /// k(A, u) = A u + (A² + u²) φ: the Dugdale force integral, P = A³ − λ k.
-pub fn dugdale_k(a: f64, u: f64) -> Partials {
+pub(crate) fn dugdale_k(a: f64, u: f64) -> Partials {
     let phi = u.atan2(a);
     Partials {
         value: a * u + (a * a + u * u) * phi,
@@ -144,7 +135,7 @@ pub fn dugdale_k(a: f64, u: f64) -> Partials {
 /// Exact sphere minus its paraboloid, in Maugis gap units, at ρ² (ε = ℓ/R):
 /// (1/ε²)[1 − √(1 − ε²ρ²) − ε²ρ²/2] = ε² ρ⁴ / (2 (1 + √(1 − ε²ρ²))²); and d/d(ρ²).
 /// `None` when ρ ≥ R (no sphere there).
-pub fn sphere_excess(rho2: f64, slenderness: f64) -> Option<(f64, f64)> {
+pub(crate) fn sphere_excess(rho2: f64, slenderness: f64) -> Option<(f64, f64)> {
     let e2 = slenderness * slenderness;
     let x = e2 * rho2;
     if !(x < 1.0) {
@@ -168,13 +159,13 @@ pub struct Shape {
 
 impl Shape {
     /// The paraboloid r²/2R.
-    pub const PARABOLOID: Shape = Shape {
+    pub(crate) const PARABOLOID: Shape = Shape {
         sphere_slenderness: None,
     };
 
     /// π × the gap at ρ² = A² + u² outside a Hertz contact of radius A (so that the meniscus
     /// edge solves λ·contact_gap = 2), with partials in A and u. NaN beyond the sphere's equator.
-    pub fn contact_gap(&self, a: f64, u: f64) -> Partials {
+    pub(crate) fn contact_gap(&self, a: f64, u: f64) -> Partials {
         let mut p = hertz_gap(a, u);
         if let Some(eps) = self.sphere_slenderness {
             let (v, slope) = sphere_excess(a * a + u * u, eps).unwrap_or((f64::NAN, f64::NAN));
@@ -187,7 +178,7 @@ impl Shape {
     }
 
     /// The undeformed height above the apex at ρ² (Maugis gap units), and its ρ²-derivative.
-    pub fn height(&self, rho2: f64) -> (f64, f64) {
+    pub(crate) fn height(&self, rho2: f64) -> (f64, f64) {
         match self.sphere_slenderness {
             None => (0.5 * rho2, 0.5),
             Some(eps) => match sphere_excess(rho2, eps) {
@@ -198,14 +189,10 @@ impl Shape {
     }
 }
 
-/// The point-contact limit of f: (π/2) u².
-pub fn point_contact_gap(u: f64) -> f64 {
-    FRAC_PI_2 * u * u
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::FRAC_PI_2;
 
     /// H(t) in 40-digit-free form: the series summed in f64 far inside its radius, or the closed
     /// form where it has no cancellation.
@@ -279,7 +266,7 @@ mod tests {
     #[test]
     fn gap_is_continuous_through_the_point_contact() {
         let u = 1.3;
-        assert!((hertz_gap(0.0, u).value - point_contact_gap(u)).abs() < 1e-15);
+        assert!((hertz_gap(0.0, u).value - std::f64::consts::FRAC_PI_2 * u * u).abs() < 1e-15);
         assert!(hertz_gap(0.0, u).d_a.abs() < 1e-15);
         // f is analytic in A at 0: values from both sides agree with the expansion
         // (π/2)(u² − A²) + (4/3)A³/u.

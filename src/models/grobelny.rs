@@ -41,7 +41,7 @@ impl ModelFamily for GrobelnyModel {
 }
 
 /// Its registration.
-pub const FAMILY: Family = Family::of::<GrobelnyModel>();
+pub(crate) const FAMILY: Family = Family::of::<GrobelnyModel>();
 
 impl Model for GrobelnyModel {
     fn kind(&self) -> &'static str {

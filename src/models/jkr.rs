@@ -41,18 +41,18 @@ const EVENTS: [Event<OneChart, NoIndicator>; 3] = [
 
 impl Jkr {
     /// P(A) on the contact branch.
-    pub fn force(a: f64) -> f64 {
+    pub(crate) fn force(a: f64) -> f64 {
         a * a * a - SQRT6 * a.powf(1.5)
     }
 
     /// Δ(A) on the contact branch.
-    pub fn approach(a: f64) -> f64 {
+    pub(crate) fn approach(a: f64) -> f64 {
         a * a - 2.0 / 3.0 * (6.0 * a).sqrt()
     }
 }
 
 /// JKR gap at x = r/a ≥ 1: Hertz (3) plus the punch, (2/3)√(6A)(1 − (2/π) arcsin(1/x)).
-pub fn jkr_gap(a: f64, x: f64) -> f64 {
+pub(crate) fn jkr_gap(a: f64, x: f64) -> f64 {
     let hertz = hertz_gap(a, a * (x * x - 1.0).sqrt()).value / PI;
     hertz + 2.0 / 3.0 * (6.0 * a).sqrt() * (1.0 - FRAC_2_PI * (1.0 / x).asin())
 }
@@ -112,7 +112,7 @@ impl Jkr {
     /// The landmarks without the path, from their closed forms: the fixed-load fold at
     /// A³ = 3/2 (P = −3/2), the fixed-grips fold at A³ = 1/6 (P = −5/6), the end at A = 0; and
     /// the start on the stable branch at `start_force` (Maugis units).
-    pub fn direct_landmarks(&self, start_force: f64) -> Result<Trace, ModelError> {
+    pub(crate) fn direct_landmarks(&self, start_force: f64) -> Result<Trace, ModelError> {
         // The branch equations evaluated: the start's root search, then each landmark.
         let evaluations = std::cell::Cell::new(0);
         let force = |a: f64| {
@@ -186,7 +186,7 @@ impl ModelFamily for JkrModel {
 }
 
 /// Its registration.
-pub const FAMILY: Family = Family::of::<JkrModel>();
+pub(crate) const FAMILY: Family = Family::of::<JkrModel>();
 
 impl Model for JkrModel {
     fn kind(&self) -> &'static str {
@@ -274,7 +274,6 @@ impl Model for JkrModel {
             base,
             sweep,
             values,
-            settings,
         };
         family.locus(&run("fixed load", 0), Some(&run("fixed grips", 2)))
     }

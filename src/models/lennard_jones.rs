@@ -45,7 +45,7 @@ const FAR: f64 = 0.05;
 
 /// The rigid Lennard-Jones sphere's path problem.
 #[derive(Clone, Copy, Debug)]
-pub struct LennardJones {
+pub(crate) struct LennardJones {
     /// z̄₀ = z₀R/ℓ².
     spacing: f64,
 }
@@ -72,7 +72,7 @@ const LANDMARKS: [LandmarkSpec; 2] = [
 
 impl LennardJones {
     /// P(ζ).
-    pub fn force(zeta: f64) -> f64 {
+    pub(crate) fn force(zeta: f64) -> f64 {
         let z2 = zeta * zeta;
         let z8 = z2 * z2 * z2 * z2;
         -8.0 / 3.0 * z2 + 2.0 / 3.0 * z8
@@ -85,7 +85,7 @@ impl LennardJones {
     /// The landmarks without the path, from their closed forms: the start at `start_force`
     /// (Maugis units, above −2), C at ζ = 1 (P = −2, δ = 0) and the end of the traced path at
     /// h = 20 z₀.
-    pub fn direct_landmarks(&self, start_force: f64) -> Result<Trace, ModelError> {
+    pub(crate) fn direct_landmarks(&self, start_force: f64) -> Result<Trace, ModelError> {
         let start = self.start(start_force)?;
         let at = |zeta: f64| vector![Self::force(zeta), zeta, self.approach(zeta)];
         let stats = Stats {
@@ -222,7 +222,7 @@ impl ModelFamily for LennardJonesModel {
 }
 
 /// Its registration.
-pub const FAMILY: Family = Family::of::<LennardJonesModel>();
+pub(crate) const FAMILY: Family = Family::of::<LennardJonesModel>();
 
 impl LennardJonesModel {
     fn run(

@@ -62,7 +62,7 @@ impl Sweep {
     }
 
     /// The parameter value at which λ equals `lambda`, from a reference pair (value, λ).
-    pub fn value_at(self, (value, lambda_ref): (f64, f64), lambda: f64) -> f64 {
+    pub(crate) fn value_at(self, (value, lambda_ref): (f64, f64), lambda: f64) -> f64 {
         let r = lambda / lambda_ref;
         match self {
             Sweep::RelativeHumidity => (value.ln() * r).exp(),
@@ -126,7 +126,7 @@ pub struct Locus {
 
 /// The locus of `model` by one pull-off run per value (for a model whose pull-off is not a fold
 /// that can be continued).
-pub fn point_by_point<Mo: Model + ?Sized>(
+pub(crate) fn point_by_point<Mo: Model + ?Sized>(
     model: &Mo,
     base: &Conditions,
     sweep: Sweep,
@@ -383,25 +383,23 @@ where
 /// the requested values and wherever its continuation landed, the fixed-grips fold (if the
 /// model has one) at all of those. `build(λ)` makes the model at λ (the fixed-load fold is
 /// continued from the model at the first value's λ, the fixed-grips one from `grips_from(λs)`).
-pub struct LambdaFamily<'a> {
+pub(crate) struct LambdaFamily<'a> {
     /// The conditions the sweep starts from.
     pub base: &'a Conditions,
     /// The parameter swept.
     pub sweep: Sweep,
     /// Its requested values.
     pub values: &'a [f64],
-    /// Engine settings.
-    pub settings: &'a Settings,
 }
 
 /// The fold locus of one pull-off, in ln λ, as found by [`fold_locus`] (a closure the model
 /// writes with its own fold specs).
-pub type FoldRun<'f> = dyn Fn(&[f64], (f64, f64)) -> Result<FoldLocus, ModelError> + 'f;
+pub(crate) type FoldRun<'f> = dyn Fn(&[f64], (f64, f64)) -> Result<FoldLocus, ModelError> + 'f;
 
 impl LambdaFamily<'_> {
     /// The locus from the model's two fold runs (fixed grips optional), each taking requested
     /// ln λ values and the ln λ range.
-    pub fn locus(
+    pub(crate) fn locus(
         &self,
         fixed_load: &FoldRun<'_>,
         fixed_grips: Option<&FoldRun<'_>>,

@@ -63,7 +63,7 @@ const EVENTS: [Event<OneChart, MdSlope>; 3] = [
 ];
 
 /// The lens of ln λ on the model.
-pub type LnLambda = FnLens<fn(&MaugisDugdale) -> f64, fn(&MaugisDugdale, f64) -> MaugisDugdale>;
+pub(crate) type LnLambda = FnLens<fn(&MaugisDugdale) -> f64, fn(&MaugisDugdale, f64) -> MaugisDugdale>;
 
 const LANDMARKS: [LandmarkSpec; 3] = [
     LandmarkSpec {
@@ -110,11 +110,6 @@ impl MaugisDugdale {
         Ok(model)
     }
 
-    /// λ.
-    pub fn lambda(&self) -> f64 {
-        self.lambda
-    }
-
     /// The lens of ln λ (scales kept).
     pub fn ln_lambda() -> LnLambda {
         lens(
@@ -132,7 +127,7 @@ impl MaugisDugdale {
     }
 
     /// u of the Dugdale zone at contact radius A.
-    pub fn zone_width(&self, a: f64) -> Option<f64> {
+    pub(crate) fn zone_width(&self, a: f64) -> Option<f64> {
         // Both terms grow with u and g ≥ 0, so (λ/2) f ≤ 1 and f ≥ (π/2)(u² − A²) bound u.
         let hi = (a * a + 4.0 / (PI * self.lambda)).sqrt() * 1.000_001 + 1e-300;
         let g = |u: f64| self.zone_equation(a, u).0;
@@ -146,7 +141,7 @@ impl MaugisDugdale {
     }
 
     /// (P, u) at contact radius A.
-    pub fn contact_state(&self, a: f64) -> Option<(f64, f64)> {
+    pub(crate) fn contact_state(&self, a: f64) -> Option<(f64, f64)> {
         let u = self.zone_width(a)?;
         Some((a * a * a - self.lambda * dugdale_k(a, u).value, u))
     }
@@ -165,7 +160,7 @@ impl MaugisDugdale {
     }
 
     /// The A = 0 end of the contact branch, in closed form: (π λ/4) u² + (4λ²/3)(π/2 − 1) u = 1.
-    pub fn end_width(&self) -> f64 {
+    pub(crate) fn end_width(&self) -> f64 {
         let l = self.lambda;
         let qa = 0.25 * PI * l;
         let qb = 4.0 * l * l / 3.0 * (FRAC_PI_2 - 1.0);
@@ -498,7 +493,7 @@ impl MaugisDugdale {
     /// solved directly (module documentation), with the number of branch evaluations; `None`
     /// where the branch has no such fold (G below λ* = 0.937947: the slope of Δ is still
     /// positive at A = 0).
-    pub fn fold_solved(&self, id: MdSlope) -> Option<(SVector<f64, 4>, usize)> {
+    pub(crate) fn fold_solved(&self, id: MdSlope) -> Option<(SVector<f64, 4>, usize)> {
         self.fold_at(id, self.lambda.ln())
     }
 
@@ -601,7 +596,7 @@ impl MaugisDugdale {
     /// it exists) and the end at A = 0 (its closed form, [`MaugisDugdale::end_width`]), each
     /// solved directly (module documentation). `None` where a solve finds no bracket or the
     /// start is below the pull-off: the traced route then says why.
-    pub fn direct_landmarks(&self, start_force: f64) -> Option<Trace> {
+    pub(crate) fn direct_landmarks(&self, start_force: f64) -> Option<Trace> {
         let ln_l = self.lambda.ln();
         let (c, mut evaluations) = self.fold_at(MdSlope::Load, ln_l)?;
         let start = self.start_solved(start_force, &c, ln_l, &mut evaluations)?;
@@ -785,7 +780,7 @@ impl PathModel<3, 4> for MaugisDugdale {
 
 /// Maugis–Dugdale gap at x = r/a ≥ 1 (docs/physics.md (55)–(58)):
 /// h̄ = (A²/π)[√(x²−1) + (x²−2) arccos(1/x)] + (8λA/(3π))[s arccos(1/x) − I(x)].
-pub fn dugdale_gap(lambda: f64, a: f64, m: f64, x: f64) -> f64 {
+pub(crate) fn dugdale_gap(lambda: f64, a: f64, m: f64, x: f64) -> f64 {
     let s = (m * m - 1.0).sqrt();
     let hertz = hertz_gap(a, a * (x * x - 1.0).sqrt()).value / PI;
     let integral = if x <= m {
@@ -819,7 +814,7 @@ impl ModelFamily for MaugisDugdaleModel {
 }
 
 /// Its registration.
-pub const FAMILY: Family = Family::of::<MaugisDugdaleModel>();
+pub(crate) const FAMILY: Family = Family::of::<MaugisDugdaleModel>();
 
 /// The fixed-grips fold reaching a = 0 (contact radius, coordinate 1) ends its fold curve.
 pub fn fold_reaches_point_contact() -> Event<OneChart, crate::continuation::NoIndicator> {
@@ -971,7 +966,6 @@ impl Model for MaugisDugdaleModel {
             base,
             sweep,
             values,
-            settings,
         };
         family.locus(&load, Some(&grips))
     }

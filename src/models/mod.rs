@@ -20,15 +20,16 @@ pub mod profile;
 mod registry;
 pub mod spring;
 
-pub use conditions::{Conditions, Derived, InputError, Liquid, MaugisUnits, Sphere};
+pub use conditions::{Conditions, Derived, Liquid, Sphere};
+pub(crate) use conditions::{InputError, MaugisUnits};
 pub use cycle::ForceCurve;
-pub use locus::{Locus, LocusEntry, LocusEvent, Sweep};
-pub use path::{
-    Control, Landmark, LandmarkSpec, PathModel, PathRequest, Pulloffs, Roles, Run, SiLandmark,
-    SiPoint, Trace, TracePoint,
-};
+pub use locus::Sweep;
+pub(crate) use locus::{Locus, LocusEntry};
+pub use path::{Control, PathModel, PathRequest, Pulloffs, Run, Trace};
+pub(crate) use path::{SiLandmark, SiPoint};
 pub use profile::Profile;
-pub use registry::{family, Family, ModelFamily};
+pub(crate) use registry::Family;
+pub use registry::{family, ModelFamily};
 pub use spring::SpringPulloff;
 
 use std::fmt::Debug;
@@ -263,7 +264,7 @@ pub trait Model: Debug + Send + Sync {
 /// The default trigger force of a force curve (N): twice the tension of the model's fixed-load
 /// pull-off, or of 4πRγ cos θ where it has none. Every snap-in lands in tension (at Z ≤ 0 on a
 /// state of δ ≥ 0), so any compressive trigger lies above the landing.
-pub fn default_trigger_force<Mo: Model + ?Sized>(
+pub(crate) fn default_trigger_force<Mo: Model + ?Sized>(
     model: &Mo,
     conditions: &Conditions,
     settings: &Settings,
@@ -296,7 +297,7 @@ pub enum Which {
 
 /// The state at a fold and its derivative with respect to the fold curve's parameter: the
 /// fold of `spec` on `chart`, solved at the model's own parameter, then one linear solve.
-pub fn fold_sensitivity<P, L, const M: usize, const N: usize>(
+pub(crate) fn fold_sensitivity<P, L, const M: usize, const N: usize>(
     model: &P,
     lens: L,
     chart: P::Chart,

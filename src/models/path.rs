@@ -12,9 +12,9 @@ use super::spring::{self, SpringPulloff, WatchHit};
 use super::{Derived, ModelError, SiState, State};
 
 /// The coordinate every path model keeps its force P in.
-pub const FORCE: usize = 0;
+pub(crate) const FORCE: usize = 0;
 /// The coordinate every path model keeps its approach Δ in.
-pub const APPROACH: usize = 2;
+pub(crate) const APPROACH: usize = 2;
 
 /// Which pull-off a landmark is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -27,22 +27,22 @@ pub struct Roles {
 
 impl Roles {
     /// Neither pull-off.
-    pub const NONE: Roles = Roles {
+    pub(crate) const NONE: Roles = Roles {
         fixed_load: false,
         fixed_grips: false,
     };
     /// The fixed-load pull-off.
-    pub const FIXED_LOAD: Roles = Roles {
+    pub(crate) const FIXED_LOAD: Roles = Roles {
         fixed_load: true,
         fixed_grips: false,
     };
     /// The fixed-grips pull-off.
-    pub const FIXED_GRIPS: Roles = Roles {
+    pub(crate) const FIXED_GRIPS: Roles = Roles {
         fixed_load: false,
         fixed_grips: true,
     };
     /// Both pull-offs.
-    pub const BOTH: Roles = Roles {
+    pub(crate) const BOTH: Roles = Roles {
         fixed_load: true,
         fixed_grips: true,
     };
@@ -166,7 +166,7 @@ pub enum Method {
 
 impl Method {
     /// Its name in results.
-    pub fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             Method::Traced => "traced",
             Method::Direct => "direct",
@@ -438,7 +438,7 @@ fn missing_warnings<Mo: PathModel<M, N>, const M: usize, const N: usize>(
 
 /// Assembles the trace of a run that found its landmarks without tracing the path: the start
 /// point A, then the model's landmarks (`located`: event name and state) in its own order.
-pub fn direct_trace<Mo: PathModel<M, N>, const M: usize, const N: usize>(
+pub(crate) fn direct_trace<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     model: &Mo,
     start: State,
     located: &[(&'static str, State)],
@@ -584,7 +584,7 @@ pub struct Run {
 
 impl Run {
     /// A run without a path: only the warnings (a model that does not apply here).
-    pub fn empty(derived: &Derived, warnings: Vec<String>) -> Self {
+    pub(crate) fn empty(derived: &Derived, warnings: Vec<String>) -> Self {
         Self {
             derived: *derived,
             points: Vec::new(),
@@ -600,7 +600,7 @@ impl Run {
 
     /// `trace` in SI, with the validity warnings of docs/physics.md ("Validity") for each
     /// landmark and the model's own `warnings` first.
-    pub fn from_trace(derived: &Derived, trace: Trace, mut warnings: Vec<String>) -> Self {
+    pub(crate) fn from_trace(derived: &Derived, trace: Trace, mut warnings: Vec<String>) -> Self {
         let u = &derived.units;
         let r = derived.radius;
         warnings.extend(trace.warnings);
@@ -650,7 +650,7 @@ impl Run {
 /// Hertz needs a << R (a/R above 0.1), the meniscus a₁ << R (above 0.5), and a contact beyond
 /// the sphere's radius is said as such. (Strings pushed, not `format!`ed: these are written
 /// for many runs.)
-pub fn geometry_warnings(
+pub(crate) fn geometry_warnings(
     radius: f64,
     at: (&str, &str),
     state: &SiState,
@@ -717,7 +717,7 @@ fn push_fixed3(s: &mut String, v: f64) {
 /// The path of a path model in SI (points kept when `record` says so), with each spring of the
 /// request analysed on it; `warnings` are the model's own, said first. A run with springs
 /// traces the path even when no point is kept: the jump, its landing and energy need it.
-pub fn path_run<Mo: PathModel<M, N>, const M: usize, const N: usize>(
+pub(crate) fn path_run<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     model: &Mo,
     derived: &Derived,
     request: &PathRequest,
@@ -917,7 +917,7 @@ pub enum BranchError {
 /// The contact radius A on the stable branch (dP/dA > 0) where the graph P(A) equals `force`.
 /// `force_at` is P(A) on the contact branch (`None` where it has no solution); `guess` a typical
 /// contact radius. Errors when `force` is below the branch's minimum (beyond pull-off).
-pub fn stable_root(
+pub(crate) fn stable_root(
     force: f64,
     force_at: impl Fn(f64) -> Option<f64>,
     guess: f64,

@@ -33,7 +33,7 @@ impl std::fmt::Debug for Profile {
 
 impl Profile {
     /// An equilibrium whose gap at radius ρ (Maugis units, ρ > contact radius) is `gap(ρ)`.
-    pub fn new(
+    pub(crate) fn new(
         derived: &Derived,
         force: f64,
         contact_radius: f64,
@@ -52,7 +52,7 @@ impl Profile {
 
     /// A Hertz contact of radius A (the meniscus model and DMT): the gap (3) outside it, with the
     /// exact-sphere excess where `shape` asks for it.
-    pub fn hertz(
+    pub(crate) fn hertz(
         derived: &Derived,
         force: f64,
         contact_radius: f64,
@@ -66,7 +66,7 @@ impl Profile {
     }
 
     /// Gap at radius ρ (Maugis units); 0 inside the contact.
-    pub fn gap(&self, rho: f64) -> f64 {
+    pub(crate) fn gap(&self, rho: f64) -> f64 {
         if rho <= self.contact_radius {
             return 0.0;
         }
@@ -74,7 +74,7 @@ impl Profile {
     }
 
     /// Gap at radius `r` (m), in m.
-    pub fn gap_si(&self, r: f64) -> f64 {
+    pub(crate) fn gap_si(&self, r: f64) -> f64 {
         let u = &self.derived.units;
         u.approach_si(self.gap(r / u.length))
     }

@@ -97,7 +97,7 @@ fn schema_with<F: ModelFamily>(generator: &mut SchemaGenerator) -> Schema {
 
 impl Family {
     /// The registration of the family `F`.
-    pub const fn of<F: ModelFamily>() -> Self {
+    pub(crate) const fn of<F: ModelFamily>() -> Self {
         Self {
             kind: F::KIND,
             summary: F::SUMMARY,
@@ -116,7 +116,7 @@ impl Family {
     }
 
     /// The JSON schema of its scene object.
-    pub fn schema(&self, generator: &mut SchemaGenerator) -> Schema {
+    pub(crate) fn schema(&self, generator: &mut SchemaGenerator) -> Schema {
         (self.schema)(generator)
     }
 }

@@ -41,7 +41,7 @@ use super::{Derived, InputError, MaugisUnits, ModelError, SiState, State};
 pub const STIFFNESS: (f64, f64) = (1e-12, 1e12);
 
 /// What [`check_stiffness`] allows, as its messages say it.
-pub const STIFFNESS_ALLOWED: &str = "a stiffness in N/m, 1e-12 <= k <= 1e12";
+pub(crate) const STIFFNESS_ALLOWED: &str = "a stiffness in N/m, 1e-12 <= k <= 1e12";
 
 /// `k` if it is a stiffness within [`STIFFNESS`], else the error naming `field`.
 pub fn check_stiffness(field: &str, k: f64) -> Result<f64, InputError> {
@@ -71,7 +71,7 @@ pub struct WatchHit {
 
 /// Where a jump lands.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Landing {
+pub(crate) enum Landing {
     /// Out of contact and out of reach of the meniscus: F = 0 at δ = Z.
     Free(State),
     /// On a later part of the path that is stable under the spring (Hermite-interpolated).
@@ -80,7 +80,7 @@ pub enum Landing {
 
 impl Landing {
     /// The landing state.
-    pub fn state(&self) -> State {
+    pub(crate) fn state(&self) -> State {
         match self {
             Landing::Free(s) | Landing::Path(s) => *s,
         }
@@ -89,7 +89,7 @@ impl Landing {
 
 /// The jump under one spring, in Maugis units.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Jump {
+pub(crate) struct Jump {
     /// The state just before the jump.
     pub state: State,
     /// Z̄ = Δ + P/k̄ there.
@@ -110,7 +110,7 @@ pub struct Jump {
 
 /// The outcome of one spring (Maugis units).
 #[derive(Clone, Debug, PartialEq)]
-pub struct SpringRun {
+pub(crate) struct SpringRun {
     /// k̄.
     pub kbar: f64,
     /// The jump, if the sphere ever leaves.
@@ -150,7 +150,7 @@ pub struct SpringPulloff {
 
 impl SpringPulloff {
     /// Spring `stiffness` with nothing known of its jump (the run found none or failed).
-    pub fn unknown(stiffness: f64) -> Self {
+    pub(crate) fn unknown(stiffness: f64) -> Self {
         Self {
             stiffness,
             jump: None,
@@ -168,13 +168,13 @@ impl SpringPulloff {
 }
 
 /// k̄ = k ℓ²/(πwR²) for k in N/m (units' force πwR and approach ℓ²/R).
-pub fn kbar(stiffness: f64, units: &MaugisUnits) -> f64 {
+pub(crate) fn kbar(stiffness: f64, units: &MaugisUnits) -> f64 {
     stiffness * units.approach / units.force
 }
 
 /// The rate of Z̄ along the path (sign only matters): k̄·dΔ/ds + dP/ds; negative where the path
 /// is stable under the spring (k̄ = 0: fixed load, ∞: fixed grips).
-pub fn z_rate(kbar: f64, rates: [f64; 2]) -> f64 {
+pub(crate) fn z_rate(kbar: f64, rates: [f64; 2]) -> f64 {
     if kbar.is_infinite() {
         rates[1]
     } else {
@@ -183,16 +183,9 @@ pub fn z_rate(kbar: f64, rates: [f64; 2]) -> f64 {
 }
 
 /// Whether a point with these rates is strictly stable under k̄ (a zero rate is marginal).
-pub fn stable(kbar: f64, rates: [f64; 2]) -> bool {
+pub(crate) fn stable(kbar: f64, rates: [f64; 2]) -> bool {
     z_rate(kbar, rates) < 0.0
 }
-
-/// Three-point Gauss–Legendre nodes and weights on [0, 1].
-const GAUSS: [(f64, f64); 3] = [
-    (0.112_701_665_379_258_3, 5.0 / 18.0),
-    (0.5, 8.0 / 18.0),
-    (0.887_298_334_620_741_7, 5.0 / 18.0),
-];
 
 /// Cubic Hermite value and derivative of one coordinate on [a, b] at fraction t.
 fn hermite(va: f64, da: f64, vb: f64, db: f64, h: f64, t: f64) -> (f64, f64) {
@@ -205,30 +198,6 @@ fn hermite(va: f64, da: f64, vb: f64, db: f64, h: f64, t: f64) -> (f64, f64) {
         + da * (3.0 * t2 - 4.0 * t + 1.0)
         + db * (3.0 * t2 - 2.0 * t);
     (v, d)
-}
-
-/// ∫ [P − k̄(Z̄ − Δ)] (−dΔ/ds) ds over one step (the area between path and spring line as δ
-/// falls), on the step's cubic Hermite interpolant.
-fn step_area(a: &TracePoint, b: &TracePoint, kbar: f64, z: f64) -> f64 {
-    let h = b.arclength - a.arclength;
-    if !(h > 0.0) || a.chart != b.chart {
-        return 0.0;
-    }
-    GAUSS
-        .iter()
-        .map(|&(t, w)| {
-            let (p, _) = hermite(a.state.force, a.rates[0], b.state.force, b.rates[0], h, t);
-            let (d, dd) = hermite(
-                a.state.approach,
-                a.rates[1],
-                b.state.approach,
-                b.rates[1],
-                h,
-                t,
-            );
-            w * h * (p - kbar * (z - d)) * (-dd)
-        })
-        .sum()
 }
 
 /// The point of the path at arclength `s`, on the Hermite interpolant of the step around it.
@@ -285,28 +254,7 @@ pub(crate) fn place(trace: &Trace, s: f64, chart: &'static str) -> String {
 
 /// The area ∫ [P − k̄(Z̄ − Δ)] (−dΔ) over the step from stored point `w` to the next (or to
 /// arclength `end` inside it), for k̄ and Z̄: what the dissipated energy sums.
-pub type StepArea<'a> = dyn Fn(usize, Option<f64>, f64, f64) -> f64 + 'a;
-
-/// The area over one step on its cubic Hermite interpolant (exact for the interpolant, O(h⁴)):
-/// for a trace without its typed points.
-pub fn hermite_area(points: &[TracePoint], w: usize, end: Option<f64>, kbar: f64, z: f64) -> f64 {
-    let (Some(a), Some(b)) = (points.get(w), points.get(w + 1)) else {
-        return 0.0;
-    };
-    match end.and_then(|s| point_at(points, s).map(|st| (s, st))) {
-        Some((s, state)) => step_area(
-            a,
-            &TracePoint {
-                arclength: s,
-                state,
-                ..*b
-            },
-            kbar,
-            z,
-        ),
-        None => step_area(a, b, kbar, z),
-    }
-}
+pub(crate) type StepArea<'a> = dyn Fn(usize, Option<f64>, f64, f64) -> f64 + 'a;
 
 /// The most tensile force on the traced path (Maugis units), if it has points or landmarks.
 fn min_tension(trace: &Trace) -> Option<f64> {
@@ -329,7 +277,7 @@ fn cut_short(trace: &Trace) -> Option<&'static str> {
 
 /// The spring `index` of stiffness k̄ on a traced path with its points; `area` integrates the
 /// dissipated energy over a step.
-pub fn analyse(trace: &Trace, kbar: f64, index: usize, area: &StepArea<'_>) -> SpringRun {
+pub(crate) fn analyse(trace: &Trace, kbar: f64, index: usize, area: &StepArea<'_>) -> SpringRun {
     let points = &trace.points;
     let mut warnings = Vec::new();
     let hit = trace.hits.iter().find(|h| h.index == index);
@@ -488,7 +436,7 @@ fn land(
 
 impl SpringRun {
     /// In SI, for the spring of stiffness `stiffness` (N/m).
-    pub fn si(&self, stiffness: f64, units: &MaugisUnits) -> SpringPulloff {
+    pub(crate) fn si(&self, stiffness: f64, units: &MaugisUnits) -> SpringPulloff {
         let jump = self.jump.as_ref();
         let state = jump.map(|j| j.state.si(units));
         let landing = jump.and_then(|j| j.landing);
@@ -523,7 +471,7 @@ impl SpringRun {
 /// of Z̄ = Δ + P/k̄ as its indicator, so that the jump can be continued in ln k̄ by a fold curve
 /// like any other fold (the parameter enters only the condition).
 #[derive(Clone, Copy, Debug)]
-pub struct Sprung<Mo> {
+pub(crate) struct Sprung<Mo> {
     /// The model.
     pub model: Mo,
     /// k̄ = k ℓ²/(πwR²).
@@ -532,7 +480,7 @@ pub struct Sprung<Mo> {
 
 /// The indicator of a [`Sprung`] model.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum JumpCondition {
+pub(crate) enum JumpCondition {
     /// The fold condition of Z̄ (zero at the jump).
     Jump,
 }
@@ -571,7 +519,7 @@ impl<Mo: PathModel<M, N>, const M: usize, const N: usize> Problem<M, N> for Spru
 }
 
 /// Z̄ = Δ + P/k̄ as a combination of the path coordinates.
-pub fn z_combination(kbar: f64) -> Linear {
+pub(crate) fn z_combination(kbar: f64) -> Linear {
     Linear::plus(APPROACH, FORCE, 1.0 / kbar)
 }
 
@@ -587,10 +535,10 @@ fn at_ln_kbar<Mo: Clone>(s: &Sprung<Mo>, v: f64) -> Sprung<Mo> {
 }
 
 /// The lens of ln k̄ on a [`Sprung`] model.
-pub type LnKbar<Mo> = FnLens<fn(&Sprung<Mo>) -> f64, fn(&Sprung<Mo>, f64) -> Sprung<Mo>>;
+pub(crate) type LnKbar<Mo> = FnLens<fn(&Sprung<Mo>) -> f64, fn(&Sprung<Mo>, f64) -> Sprung<Mo>>;
 
 /// The lens of ln k̄.
-pub fn ln_kbar_lens<Mo: Clone>() -> LnKbar<Mo> {
+pub(crate) fn ln_kbar_lens<Mo: Clone>() -> LnKbar<Mo> {
     lens(
         "ln_kbar",
         ln_kbar::<Mo> as fn(&Sprung<Mo>) -> f64,
@@ -602,7 +550,7 @@ pub fn ln_kbar_lens<Mo: Clone>() -> LnKbar<Mo> {
 /// a fold curve in ln k̄ from the softest spring while it lies inside a chart, up to where it
 /// reaches the chart's end (the meniscus model's point contact D: reported as a locus event);
 /// the stiffnesses beyond, where the jump sits at a corner or at the path's end, by traced runs.
-pub fn locus<Mo, const M: usize, const N: usize, const M1: usize, const N1: usize>(
+pub(crate) fn locus<Mo, const M: usize, const N: usize, const M1: usize, const N1: usize>(
     model: &Mo,
     derived: &Derived,
     stiffness: &[f64],

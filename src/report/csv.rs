@@ -3,7 +3,7 @@
 
 /// A CSV table of named columns.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Table {
+pub(crate) struct Table {
     /// Names of the number columns.
     pub columns: Vec<std::borrow::Cow<'static, str>>,
     /// A text column first (e.g. the chart), then the numbers.
@@ -13,15 +13,8 @@ pub struct Table {
 }
 
 impl Table {
-    /// Every number finite?
-    pub fn is_finite(&self) -> bool {
-        self.rows
-            .iter()
-            .all(|(_, r)| r.iter().flatten().all(|v| v.is_finite()))
-    }
-
     /// The CSV text.
-    pub fn render(&self) -> String {
+    pub(crate) fn render(&self) -> String {
         let mut out = Vec::new();
         self.render_into(&mut out);
         // Only ASCII goes in: labels are the program's own names, numbers digits.
@@ -29,7 +22,7 @@ impl Table {
     }
 
     /// The CSV text, appended to `out`.
-    pub fn render_into(&self, out: &mut Vec<u8>) {
+    pub(crate) fn render_into(&self, out: &mut Vec<u8>) {
         header(
             out,
             self.label
@@ -63,7 +56,7 @@ impl Table {
 }
 
 /// A header line of column names.
-pub fn header<'a>(out: &mut Vec<u8>, names: impl Iterator<Item = &'a str>) {
+pub(crate) fn header<'a>(out: &mut Vec<u8>, names: impl Iterator<Item = &'a str>) {
     for (i, name) in names.enumerate() {
         if i > 0 {
             out.push(b',');
@@ -76,19 +69,19 @@ pub fn header<'a>(out: &mut Vec<u8>, names: impl Iterator<Item = &'a str>) {
 /// Numbers written as CSV cells: the shortest decimal that reads back to the same double
 /// (zmij, as serde_json writes them), so that CSV and results.json agree digit for digit.
 #[derive(Default)]
-pub struct Numbers(zmij::Buffer);
+pub(crate) struct Numbers(zmij::Buffer);
 
 impl Numbers {
     /// Appends `v` (finite; a non-finite value, which the runner never lets through, is
     /// written as an empty cell).
-    pub fn push(&mut self, out: &mut Vec<u8>, v: f64) {
+    pub(crate) fn push(&mut self, out: &mut Vec<u8>, v: f64) {
         if v.is_finite() {
             out.extend_from_slice(self.0.format_finite(v).as_bytes());
         }
     }
 
     /// Appends `,v` (an empty cell for `None`).
-    pub fn cell(&mut self, out: &mut Vec<u8>, v: Option<f64>) {
+    pub(crate) fn cell(&mut self, out: &mut Vec<u8>, v: Option<f64>) {
         out.push(b',');
         if let Some(v) = v {
             self.push(out, v);
@@ -124,6 +117,5 @@ mod tests {
         let text = t.render();
         let back: Vec<f64> = text.lines().skip(1).map(|l| l.parse().unwrap()).collect();
         assert_eq!(back, v, "{text}");
-        assert!(t.is_finite());
     }
 }

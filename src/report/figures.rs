@@ -157,7 +157,7 @@ impl<'a> View<'a> {
 }
 
 /// The figure of a path plot.
-pub fn path_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Figure> {
+pub(crate) fn path_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Figure> {
     let Plot::Path {
         x,
         y,
@@ -297,7 +297,7 @@ fn segments(points: &[SiPoint], control: Option<Control>) -> Vec<(bool, Vec<&SiP
 type Pick = fn(&PulloffRecord) -> Option<f64>;
 
 /// The figure of a pull-off plot: one panel each against RH.
-pub fn pulloff_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Figure> {
+pub(crate) fn pulloff_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Figure> {
     let Plot::Pulloff {
         file,
         title,
@@ -549,7 +549,7 @@ fn film_split(pts: &[(f64, f64, bool)]) -> (Polyline, Polyline) {
 }
 
 /// The figure of a profile plot.
-pub fn profile_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Figure> {
+pub(crate) fn profile_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Figure> {
     let Plot::Profile {
         file,
         title,
@@ -674,7 +674,7 @@ fn fmt_k(k: f64) -> String {
 /// The figure of a force-curve plot: F against Z = δ + F/k, one panel per stiffness, each
 /// model's cycle of the `force_curve` study: the approach dashed, the retract solid, the
 /// snap-in and snap-off marked (the main model's labelled), the loop's energy in the legend.
-pub fn force_curve_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Figure> {
+pub(crate) fn force_curve_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Figure> {
     let Plot::ForceCurve {
         file,
         title,

@@ -13,7 +13,7 @@ use super::plot::{Figure, Marker, Panel, Series};
 
 /// A fitted parameter.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct FittedJson {
+pub(crate) struct FittedJson {
     /// Its best value.
     pub value: f64,
     /// Its standard error; `null` where the data cannot determine it.
@@ -28,7 +28,7 @@ pub struct FittedJson {
 
 /// A fit's record.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct FitJson {
+pub(crate) struct FitJson {
     /// What the data measure.
     pub observable: String,
     /// The variable that differs between measurements.
@@ -70,7 +70,7 @@ pub struct FitJson {
 
 /// Fitted parameters as a JSON object keyed by name, in a fixed order.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Parameters(pub Vec<(&'static str, FittedJson)>);
+pub(crate) struct Parameters(pub Vec<(&'static str, FittedJson)>);
 
 impl Serialize for Parameters {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
@@ -84,7 +84,7 @@ impl Serialize for Parameters {
 }
 
 /// The name of an observable in outputs.
-pub fn observable_name(o: Observable) -> String {
+pub(crate) fn observable_name(o: Observable) -> String {
     match o {
         Observable::FixedLoad => "fixed_load".into(),
         Observable::FixedGrips => "fixed_grips".into(),
@@ -138,7 +138,7 @@ fn defined(v: f64) -> Option<f64> {
 }
 
 /// The record of a fit.
-pub fn fit_json(study: &FitStudy, r: &FitResult) -> FitJson {
+pub(crate) fn fit_json(study: &FitStudy, r: &FitResult) -> FitJson {
     FitJson {
         observable: observable_name(study.observable),
         sweep: study.sweep.name(),
@@ -182,21 +182,9 @@ pub fn fit_json(study: &FitStudy, r: &FitResult) -> FitJson {
     }
 }
 
-/// Every number of the record finite (the optional ones are `None` when not).
-pub fn is_finite(f: &FitJson) -> bool {
-    f.parameters.0.iter().all(|(_, p)| {
-        [p.value, p.initial, p.min, p.max]
-            .iter()
-            .all(|v| v.is_finite())
-    }) && [f.chi_square, f.aic, f.bic]
-        .iter()
-        .chain(&f.residuals)
-        .all(|v| v.is_finite())
-}
-
 /// The CSV of a fit: each measurement, its σ, the model's value and the residual (weighted,
 /// (y − f)/σ, where the data carry σ; else y − f in SI).
-pub fn fit_table(study: &FitStudy, r: &FitResult) -> Table {
+pub(crate) fn fit_table(study: &FitStudy, r: &FitResult) -> Table {
     let unit = if study.observable.is_force() {
         "N"
     } else {
@@ -268,7 +256,7 @@ fn drawn(points: impl ExactSizeIterator<Item = (f64, f64)>) -> Vec<usize> {
 
 /// The figure of a fit plot: data with error bars and each model's fitted curve above, the
 /// weighted residuals below. Forces in nN (tension up: −F), distances in nm.
-pub fn fit_figure(
+pub(crate) fn fit_figure(
     scene: &Scene,
     fits: &[(usize, usize, &FitRun)],
     study_index: usize,

@@ -10,15 +10,16 @@ pub mod plot;
 pub mod results;
 mod write;
 
-pub use figures::{percent, PulloffRecord, View};
-pub use output_set::{Committed, OutputError, OutputSet, Staging};
+pub use figures::{percent, View};
+pub(crate) use output_set::OutputError;
+pub use output_set::OutputSet;
 pub use write::write_atomic;
-pub use writer::{summary_line, SetWriter, Summary};
+pub use writer::SetWriter;
+pub(crate) use writer::{summary_line, Summary};
 
 pub mod writer;
 
 use std::collections::BTreeMap;
-use std::path::Path;
 
 use crate::models::{Control, Locus, Run};
 use crate::scene::{ProfileRun, RunData, RunRecord, Scene, Study};
@@ -42,7 +43,7 @@ pub fn collect(scene: &Scene, tick: &mut dyn FnMut()) -> Vec<RunRecord> {
 
 /// The table of a path's points: the state, the contact stiffness dF/dδ along the path, and
 /// stability under fixed load, fixed grips and each spring of the study (1 stable, 0 not).
-pub fn path_table(run: &Run, stiffness: &[f64]) -> Table {
+pub(crate) fn path_table(run: &Run, stiffness: &[f64]) -> Table {
     let mut columns: Vec<std::borrow::Cow<'static, str>> = vec![
         "force_N".into(),
         "contact_radius_m".into(),
@@ -84,7 +85,7 @@ pub fn path_table(run: &Run, stiffness: &[f64]) -> Table {
 }
 
 /// The table of a gap profile.
-pub fn profile_table(p: &ProfileRun) -> Table {
+pub(crate) fn profile_table(p: &ProfileRun) -> Table {
     Table {
         columns: vec!["r_m".into(), "gap_m".into()],
         label: None,
@@ -105,7 +106,7 @@ fn source(requested: bool) -> &'static str {
 }
 
 /// The table of the jump under a spring against its stiffness.
-pub fn spring_locus_table(locus: &Locus) -> Table {
+pub(crate) fn spring_locus_table(locus: &Locus) -> Table {
     Table {
         columns: [
             "stiffness_N_per_m",
@@ -153,7 +154,7 @@ pub(crate) const PULLOFF_STATE_COLUMNS: [&str; 6] = [
 ];
 
 /// The table of a pull-off locus.
-pub fn locus_table(parameter: &'static str, locus: &Locus) -> Table {
+pub(crate) fn locus_table(parameter: &'static str, locus: &Locus) -> Table {
     let cells = |s: &Option<crate::models::SiState>| match s {
         Some(s) => [Some(s.force), Some(s.contact_radius), Some(s.approach)],
         None => [None; 3],
@@ -178,7 +179,7 @@ pub fn locus_table(parameter: &'static str, locus: &Locus) -> Table {
 }
 
 /// The CSV table of a record, where it has one.
-pub fn table(scene: &Scene, record: &RunRecord) -> Option<Table> {
+pub(crate) fn table(scene: &Scene, record: &RunRecord) -> Option<Table> {
     match (&record.result, record.study.map(|i| &scene.studies[i])) {
         (Ok(RunData::Trace(run)), Some(Study::Path { stiffness, .. }))
             if !run.points.is_empty() =>
@@ -263,7 +264,7 @@ fn locus_json(model: String, parameter: &'static str, rh: Option<f64>, locus: &L
 }
 
 /// The results.json record of a run, pointing at its CSV file `csv` if it has one.
-pub fn run_json(scene: &Scene, record: &RunRecord, csv: Option<String>) -> RunJson {
+pub(crate) fn run_json(scene: &Scene, record: &RunRecord, csv: Option<String>) -> RunJson {
     let model = scene.models[record.model].tag();
     let study = record.study.map(|i| &scene.studies[i]);
     let name = study.map_or("pulloff_locus", Study::name);
@@ -332,31 +333,4 @@ pub enum WriteError {
     /// A plot could not be drawn.
     #[error(transparent)]
     Plot(#[from] plot::PlotError),
-}
-
-/// Writes results.json, the CSVs and the SVGs of `records` into a staged set (see
-/// [`output_set`]); nothing reaches the target before [`Staging::commit`]. The same files as
-/// streaming the records through a [`SetWriter`].
-pub fn write_set(
-    staging: &Staging,
-    scene: &Scene,
-    records: &[RunRecord],
-) -> Result<Summary, WriteError> {
-    let mut writer = SetWriter::new(staging, scene)?;
-    for r in records {
-        writer.write(r)?;
-    }
-    writer.finish_with_plots_of(records)
-}
-
-/// Writes results.json, the CSVs and the SVGs into `dir` as one output set that replaces the
-/// old one whole (refused if `dir` is a folder pulloff did not write). Returns the set.
-pub fn write_outputs(
-    dir: &Path,
-    scene: &Scene,
-    records: &[RunRecord],
-) -> Result<Committed, WriteError> {
-    let staging = OutputSet::begin(dir)?;
-    write_set(&staging, scene, records)?;
-    Ok(staging.commit()?)
 }

@@ -7,7 +7,7 @@ use crate::scene::{RunRecord, Scene, Study};
 
 /// A number in a file name: at most 12 significant digits, no trailing zeros, plain decimal
 /// between 1e-4 and 1e6 and exponent form outside ("0.3", not "0.30000000000000004").
-pub fn short_number(v: f64) -> String {
+pub(crate) fn short_number(v: f64) -> String {
     if v == 0.0 || !v.is_finite() {
         return format!("{v}");
     }
@@ -28,27 +28,16 @@ pub fn short_number(v: f64) -> String {
     }
 }
 
-/// The CSV file name of each record (`None` for runs without a table), unique in the scene.
-pub fn csv_names(scene: &Scene, records: &[RunRecord]) -> Vec<Option<String>> {
-    let mut names = CsvNames::default();
-    records.iter().map(|r| names.next(scene, r)).collect()
-}
-
 /// File names handed out one run at a time (as the runs stream in), each unique among those
 /// handed out before and the names reserved: what [`csv_names`] gives for the whole list.
 #[derive(Debug, Default)]
-pub struct CsvNames {
+pub(crate) struct CsvNames {
     taken: HashSet<String>,
 }
 
 impl CsvNames {
-    /// Reserves `name` (a table of the whole study, say): no run's file will be called so.
-    pub fn reserve(&mut self, name: &str) -> bool {
-        self.taken.insert(name.to_string())
-    }
-
     /// A name `base.csv`, or `base_2.csv`, `base_3.csv`, … where taken.
-    pub fn unique(&mut self, base: &str) -> String {
+    pub(crate) fn unique(&mut self, base: &str) -> String {
         let mut name = format!("{base}.csv");
         let mut k = 2;
         while !self.taken.insert(name.clone()) {
@@ -59,7 +48,7 @@ impl CsvNames {
     }
 
     /// The CSV file name of `record`, if it has a table.
-    pub fn next(&mut self, scene: &Scene, record: &RunRecord) -> Option<String> {
+    pub(crate) fn next(&mut self, scene: &Scene, record: &RunRecord) -> Option<String> {
         let base = csv_base(scene, record)?;
         Some(self.unique(&base))
     }
@@ -67,7 +56,7 @@ impl CsvNames {
 
 /// The base name (without `.csv`) of the one table of pull-off study `index`: `pulloff`, or
 /// `pulloff<index>` when the scene has several pull-off studies.
-pub fn pulloff_table_base(scene: &Scene, index: usize) -> String {
+pub(crate) fn pulloff_table_base(scene: &Scene, index: usize) -> String {
     let same_kind = scene
         .studies
         .iter()
@@ -129,7 +118,7 @@ fn csv_base(scene: &Scene, r: &RunRecord) -> Option<String> {
 
 /// The base name (without `.csv`) of a force-curve run's CSV under the spring `stiffness`:
 /// `force_curve_<model>_rh<RH>_k<k>` (`force_curve<index>_…` when the scene has several).
-pub fn force_curve_base(scene: &Scene, r: &RunRecord, stiffness: f64) -> Option<String> {
+pub(crate) fn force_curve_base(scene: &Scene, r: &RunRecord, stiffness: f64) -> Option<String> {
     let index = r.study?;
     let same_kind = scene
         .studies

@@ -52,11 +52,11 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 use serde::{Deserialize, Serialize};
 
 /// The manifest of a set: its format marker and the names of its files.
-pub const MANIFEST: &str = ".pulloff-manifest.json";
+pub(crate) const MANIFEST: &str = ".pulloff-manifest.json";
 /// The manifest's format marker.
-pub const FORMAT: &str = "pulloff-output-set";
+pub(crate) const FORMAT: &str = "pulloff-output-set";
 /// The version of the manifest's format.
-pub const VERSION: u32 = 1;
+pub(crate) const VERSION: u32 = 1;
 
 const STAGING: &str = "pulloff-staging";
 const ASIDE: &str = "pulloff-aside";
@@ -182,7 +182,7 @@ pub enum OutputError {
 impl OutputError {
     /// An I/O error on `path`; an error a staged writer raised for an interruption becomes
     /// [`OutputError::Interrupted`].
-    pub fn io(path: &Path, source: io::Error) -> Self {
+    pub(crate) fn io(path: &Path, source: io::Error) -> Self {
         if let Some(Cancelled(signal)) = source.get_ref().and_then(|e| e.downcast_ref()) {
             return OutputError::Interrupted { signal: *signal };
         }
@@ -245,7 +245,7 @@ extern "C" fn record_signal(signal: libc::c_int) {
 /// signal (read it with [`interrupted`]); SIGHUP only where it is not ignored (under `nohup` it
 /// stays ignored). Each handler is one-shot (SA_RESETHAND): a second signal of the same kind
 /// ends the process at once, and the staging folder it leaves is removed by the next `begin`.
-pub fn catch_interrupts() -> Result<(), OutputError> {
+pub(crate) fn catch_interrupts() -> Result<(), OutputError> {
     #[cfg(unix)]
     for signal in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
         // SAFETY: a zeroed sigaction is a valid value (no handler, empty flags) that is then
@@ -274,7 +274,7 @@ pub fn catch_interrupts() -> Result<(), OutputError> {
 }
 
 /// The SIGINT/SIGTERM received since [`catch_interrupts`], if any.
-pub fn interrupted() -> Option<i32> {
+pub(crate) fn interrupted() -> Option<i32> {
     match SIGNAL.load(Ordering::SeqCst) {
         0 => None,
         s => Some(s),
@@ -374,11 +374,6 @@ impl fmt::Debug for Staging {
 }
 
 impl Staging {
-    /// The folder the set will replace (resolved: absolute, links followed).
-    pub fn target(&self) -> &Path {
-        &self.target
-    }
-
     /// The staging folder.
     pub fn dir(&self) -> &Path {
         &self.dir
@@ -387,7 +382,7 @@ impl Staging {
     /// Starts the file `name` (a plain file name, not hidden) and returns a buffered writer
     /// for it; call [`StagedFile::finish`] when it is complete. Several files can be open at
     /// once. Fails with [`OutputError::Interrupted`] once a signal was received.
-    pub fn create(&self, name: &str) -> Result<StagedFile<'_>, OutputError> {
+    pub(crate) fn create(&self, name: &str) -> Result<StagedFile<'_>, OutputError> {
         check_interrupt()?;
         if !valid_name(name) {
             return Err(OutputError::InvalidName { name: name.into() });
@@ -415,7 +410,7 @@ impl Staging {
     }
 
     /// Writes the whole file `name`.
-    pub fn write(&self, name: &str, contents: &[u8]) -> Result<(), OutputError> {
+    pub(crate) fn write(&self, name: &str, contents: &[u8]) -> Result<(), OutputError> {
         let mut f = self.create(name)?;
         // Straight to the file: the buffer is empty, and copying a whole file through it first
         // would only cost a memcpy.
@@ -436,7 +431,7 @@ impl Staging {
 
     /// [`Staging::commit`], calling `progress(done, total)` as the files are synced (a set of a
     /// million files takes a while).
-    pub fn commit_with(
+    pub(crate) fn commit_with(
         mut self,
         progress: &mut dyn FnMut(usize, usize),
     ) -> Result<Committed, OutputError> {
@@ -593,7 +588,7 @@ impl Drop for Staging {
 
 /// A file being written into a [`Staging`] set (buffered). Each write fails once a signal was
 /// received.
-pub struct StagedFile<'a> {
+pub(crate) struct StagedFile<'a> {
     staging: &'a Staging,
     index: usize,
     path: PathBuf,
@@ -602,7 +597,7 @@ pub struct StagedFile<'a> {
 
 impl StagedFile<'_> {
     /// Flushes and closes the file and marks it complete (it is fsynced at commit).
-    pub fn finish(mut self) -> Result<(), OutputError> {
+    pub(crate) fn finish(mut self) -> Result<(), OutputError> {
         self.out.flush().map_err(io_at(&self.path))?;
         let mut files = self.staging.files.borrow_mut();
         if let Some(e) = files.get_mut(self.index) {
@@ -1244,7 +1239,7 @@ mod tests {
                 })
                 .unwrap_err();
             assert!(
-                matches!(&e, OutputError::ForeignFiles { dir, files } if *dir == s.target() && files == &["notes.txt"]),
+                matches!(&e, OutputError::ForeignFiles { dir, files } if *dir == s.target && files == &["notes.txt"]),
                 "{e}"
             );
             drop(s);

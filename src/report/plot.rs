@@ -121,7 +121,7 @@ pub fn family_color(i: usize, n: usize) -> RGBColor {
 }
 
 /// The main model's ink in plots that compare models (near-black).
-pub const MAIN_INK: RGBColor = RGBColor(20, 20, 30);
+pub(crate) const MAIN_INK: RGBColor = RGBColor(20, 20, 30);
 
 /// A colour from hue (degrees), saturation and lightness (0–1).
 fn hsl(h: f64, s: f64, l: f64) -> RGBColor {
@@ -169,17 +169,7 @@ pub fn distinct_color(i: usize) -> RGBColor {
 }
 
 /// Pull-off loci.
-pub const LOCUS_GREY: RGBColor = RGBColor(150, 150, 150);
-/// JKR.
-pub const JKR_BLUE: RGBColor = RGBColor(30, 90, 220);
-/// DMT.
-pub const DMT_RED: RGBColor = RGBColor(210, 40, 40);
-/// Bradley.
-pub const BRADLEY_GREEN: RGBColor = RGBColor(20, 140, 60);
-/// Maugis–Dugdale.
-pub const MD_PURPLE: RGBColor = RGBColor(130, 50, 170);
-/// Grobelny et al.
-pub const GROBELNY_ORANGE: RGBColor = RGBColor(230, 130, 20);
+pub(crate) const LOCUS_GREY: RGBColor = RGBColor(150, 150, 150);
 
 fn tick(v: f64, log: bool) -> String {
     let x = if log { 10f64.powf(v) } else { v };
@@ -638,7 +628,7 @@ mod tests {
                     Series {
                         label: Some("dashed one".into()),
                         points: (1..50).map(|i| (i as f64, i as f64)).collect(),
-                        color: JKR_BLUE,
+                        color: RGBColor(30, 90, 220),
                         dashed: true,
                         width: 2,
                     },

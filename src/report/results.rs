@@ -9,7 +9,7 @@ use crate::models::{Derived, SiLandmark, SiState, SpringPulloff};
 
 /// A state (SI).
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct StateJson {
+pub(crate) struct StateJson {
     /// F (N).
     pub force: f64,
     /// a (m).
@@ -32,19 +32,11 @@ impl From<&SiState> for StateJson {
     }
 }
 
-impl StateJson {
-    /// Every number finite?
-    pub fn is_finite(&self) -> bool {
-        [self.force, self.contact_radius, self.approach]
-            .iter()
-            .chain(self.meniscus_radius.iter())
-            .all(|v| v.is_finite())
-    }
-}
+impl StateJson {}
 
 /// The two pull-offs, and the jump under each spring of the study.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct PulloffJson {
+pub(crate) struct PulloffJson {
     /// Under fixed load.
     pub fixed_load: Option<StateJson>,
     /// Under fixed grips.
@@ -56,7 +48,7 @@ pub struct PulloffJson {
 
 /// Where a jump under a spring lands.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct LandingJson {
+pub(crate) struct LandingJson {
     /// "free" (F = 0 at δ = Z) or "path" (a later part of the path stable under the spring).
     pub on: &'static str,
     /// The landing state.
@@ -66,7 +58,7 @@ pub struct LandingJson {
 
 /// The pull-off under one spring (SI): the state just before the jump and where it lands.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct SpringJson {
+pub(crate) struct SpringJson {
     /// k (N/m).
     pub stiffness: f64,
     /// F just before the jump (N); `null` if the sphere never jumps.
@@ -122,31 +114,11 @@ impl From<&SpringPulloff> for SpringJson {
     }
 }
 
-impl SpringJson {
-    /// Every number finite?
-    pub fn is_finite(&self) -> bool {
-        [
-            Some(self.stiffness),
-            self.force,
-            self.contact_radius,
-            self.approach,
-            self.meniscus_radius,
-            self.piezo,
-            self.force_drop,
-            self.jump_distance,
-            self.energy_dissipated,
-            self.min_force,
-        ]
-        .iter()
-        .flatten()
-        .all(|v| v.is_finite())
-            && self.landing.iter().all(|l| l.state.is_finite())
-    }
-}
+impl SpringJson {}
 
 /// Where a force curve's jump lands.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct CycleLandingJson {
+pub(crate) struct CycleLandingJson {
     /// "contact", "bridge" or "free".
     pub on: &'static str,
     /// F (N).
@@ -162,7 +134,7 @@ pub struct CycleLandingJson {
 
 /// A jump of a force curve (snap-in or snap-off) at fixed Z.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct CycleJumpJson {
+pub(crate) struct CycleJumpJson {
     /// Z (m).
     pub piezo: f64,
     /// F just before the jump (N).
@@ -205,7 +177,7 @@ impl From<&crate::models::cycle::SiCycleJump> for CycleJumpJson {
 
 /// The force-curve cycle under one spring (SI); its points are in its CSV.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct ForceCurveJson {
+pub(crate) struct ForceCurveJson {
     /// k (N/m).
     pub stiffness: f64,
     /// Where loading stopped (N, compressive).
@@ -237,42 +209,13 @@ impl From<&crate::models::ForceCurve> for ForceCurveJson {
     }
 }
 
-impl ForceCurveJson {
-    /// Every number finite?
-    pub fn is_finite(&self) -> bool {
-        let jump = |j: &CycleJumpJson| {
-            [
-                j.piezo,
-                j.force,
-                j.approach,
-                j.contact_radius,
-                j.energy_dissipated,
-                j.landing.force,
-                j.landing.approach,
-                j.landing.contact_radius,
-            ]
-            .iter()
-            .chain(j.meniscus_radius.iter())
-            .chain(j.landing.meniscus_radius.iter())
-            .all(|v| v.is_finite())
-        };
-        [self.stiffness, self.trigger_force, self.adhesion_force]
-            .iter()
-            .chain(self.hysteresis_energy.iter())
-            .all(|v| v.is_finite())
-            && self
-                .approach_jump
-                .iter()
-                .chain(self.retract_jump.iter())
-                .all(jump)
-    }
-}
+impl ForceCurveJson {}
 
 /// A landmark: its name and state in one object (`{"name", "force", …}`). What each landmark
 /// of a model is, is said once for the whole file (results.json's `landmark_descriptions`),
 /// not in each of a million runs.
 #[derive(Clone, Debug, PartialEq)]
-pub struct LandmarkJson {
+pub(crate) struct LandmarkJson {
     /// Its label.
     pub name: String,
     /// Its state.
@@ -311,7 +254,7 @@ impl From<&SiLandmark> for LandmarkJson {
 
 /// The quantities derived from the inputs at this humidity.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct DerivedJson {
+pub(crate) struct DerivedJson {
     /// λ.
     pub lambda: f64,
     /// r_k (m).
@@ -345,27 +288,11 @@ impl From<&Derived> for DerivedJson {
     }
 }
 
-impl DerivedJson {
-    /// Every number finite?
-    pub fn is_finite(&self) -> bool {
-        [
-            self.lambda,
-            self.kelvin_radius,
-            self.laplace_pressure,
-            self.meniscus_height,
-            self.work_of_adhesion,
-            self.reduced_modulus,
-            self.maugis_length,
-            self.point_contact_force,
-        ]
-        .iter()
-        .all(|v| v.is_finite())
-    }
-}
+impl DerivedJson {}
 
 /// Work counters of a run.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
-pub struct StatsJson {
+pub(crate) struct StatsJson {
     /// Accepted continuation steps.
     pub steps: usize,
     /// Rejected (halved) steps.
@@ -385,7 +312,7 @@ pub struct StatsJson {
 
 impl StatsJson {
     /// From the engine's counters.
-    pub fn new(s: &Stats, seconds: f64) -> Self {
+    pub(crate) fn new(s: &Stats, seconds: f64) -> Self {
         Self {
             steps: s.accepted_steps,
             rejected_steps: s.rejected_steps,
@@ -400,7 +327,7 @@ impl StatsJson {
 
 /// A gap profile's summary (the points are in its CSV).
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct ProfileJson {
+pub(crate) struct ProfileJson {
     /// The load (N).
     pub force: f64,
     /// a (m).
@@ -415,7 +342,7 @@ pub struct ProfileJson {
 /// A point of a pull-off locus: the parameter's value (keyed by its name), both pull-offs, and
 /// whether the continuation landed there or the scene asked for it.
 #[derive(Clone, Debug, PartialEq)]
-pub struct LocusEntryJson {
+pub(crate) struct LocusEntryJson {
     /// The parameter's value, keyed by its name (written as fields of the entry).
     pub parameter: std::collections::BTreeMap<&'static str, f64>,
     /// Under fixed load.
@@ -446,7 +373,7 @@ impl Serialize for LocusEntryJson {
 
 /// An event on a fold curve (a cusp, or the fold leaving the model's domain).
 #[derive(Clone, Debug, PartialEq)]
-pub struct LocusEventJson {
+pub(crate) struct LocusEventJson {
     /// The event.
     pub name: &'static str,
     /// Which pull-off's curve.
@@ -472,7 +399,7 @@ impl Serialize for LocusEventJson {
 
 /// One run: one study, one model, one humidity (or one locus over a parameter).
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct RunJson {
+pub(crate) struct RunJson {
     /// The study's kind.
     pub study: &'static str,
     /// The model, with its options ("meniscus-film-exclude-8.4e-10").
@@ -520,7 +447,7 @@ pub struct RunJson {
 
 impl RunJson {
     /// A run with nothing in it yet: the other fields are filled by struct update.
-    pub fn new(study: &'static str, model: String, relative_humidity: Option<f64>) -> Self {
+    pub(crate) fn new(study: &'static str, model: String, relative_humidity: Option<f64>) -> Self {
         Self {
             study,
             model,
@@ -539,50 +466,6 @@ impl RunJson {
             derived: None,
             stats: StatsJson::default(),
         }
-    }
-
-    /// Every number finite?
-    pub fn is_finite(&self) -> bool {
-        let pulloff = self.pulloff.iter().all(|p| {
-            p.fixed_load
-                .iter()
-                .chain(p.fixed_grips.iter())
-                .all(StateJson::is_finite)
-                && p.spring.iter().all(SpringJson::is_finite)
-        });
-        let profile = self.profile.iter().all(|p| {
-            [p.force, p.contact_radius]
-                .iter()
-                .chain(p.zone_radius.iter())
-                .all(|v| v.is_finite())
-        });
-        let locus = self.locus.iter().flatten().all(|e| {
-            e.parameter.values().all(|v| v.is_finite())
-                && e.fixed_load
-                    .iter()
-                    .chain(e.fixed_grips.iter())
-                    .all(StateJson::is_finite)
-                && e.spring.iter().all(SpringJson::is_finite)
-        });
-        let events = self
-            .locus_events
-            .iter()
-            .flatten()
-            .all(|e| e.parameter.values().all(|v| v.is_finite()) && e.state.is_finite());
-        self.relative_humidity.is_none_or(f64::is_finite)
-            && self
-                .force_curve
-                .iter()
-                .flatten()
-                .all(ForceCurveJson::is_finite)
-            && locus
-            && events
-            && pulloff
-            && profile
-            && self.fit.iter().all(super::fit::is_finite)
-            && self.landmarks.iter().all(|l| l.state.is_finite())
-            && self.derived.iter().all(DerivedJson::is_finite)
-            && self.stats.seconds.is_finite()
     }
 }
 
@@ -650,7 +533,7 @@ pub mod fast {
 
     /// A JSON string, escaped as serde_json escapes it.
     #[inline]
-    pub fn string(out: &mut Vec<u8>, s: &str) {
+    pub(crate) fn string(out: &mut Vec<u8>, s: &str) {
         out.push(b'"');
         let bytes = s.as_bytes();
         // The common case: whole words with nothing to escape are copied as they are.
@@ -695,7 +578,7 @@ pub mod fast {
     /// A number: the shortest decimal that reads back (zmij, as serde_json), `null` if not
     /// finite.
     #[inline]
-    pub fn number(out: &mut Vec<u8>, v: f64) {
+    pub(crate) fn number(out: &mut Vec<u8>, v: f64) {
         if v.is_finite() {
             out.extend_from_slice(zmij::Buffer::new().format_finite(v).as_bytes());
         } else {
@@ -705,7 +588,7 @@ pub mod fast {
 
     /// An unsigned integer.
     #[inline]
-    pub fn integer(out: &mut Vec<u8>, mut n: usize) {
+    pub(crate) fn integer(out: &mut Vec<u8>, mut n: usize) {
         let mut digits = [0u8; 20];
         let mut i = digits.len();
         loop {
@@ -720,7 +603,7 @@ pub mod fast {
     }
 
     /// An object being written: [`Object::key`] puts the comma and the key.
-    pub struct Object<'a> {
+    pub(crate) struct Object<'a> {
         out: &'a mut Vec<u8>,
         first: bool,
     }
@@ -728,14 +611,14 @@ pub mod fast {
     impl<'a> Object<'a> {
         /// Opens `{`.
         #[inline]
-        pub fn new(out: &'a mut Vec<u8>) -> Self {
+        pub(crate) fn new(out: &'a mut Vec<u8>) -> Self {
             out.push(b'{');
             Self { out, first: true }
         }
         /// `"key":` (keys are the program's own names: nothing to escape), and the output for
         /// its value.
         #[inline]
-        pub fn key(&mut self, key: &str) -> &mut Vec<u8> {
+        pub(crate) fn key(&mut self, key: &str) -> &mut Vec<u8> {
             if !self.first {
                 self.out.push(b',');
             }
@@ -747,28 +630,28 @@ pub mod fast {
         }
         /// A number field.
         #[inline]
-        pub fn number(&mut self, key: &str, v: f64) {
+        pub(crate) fn number(&mut self, key: &str, v: f64) {
             number(self.key(key), v);
         }
         /// A string field.
         #[inline]
-        pub fn string(&mut self, key: &str, s: &str) {
+        pub(crate) fn string(&mut self, key: &str, s: &str) {
             string(self.key(key), s);
         }
         /// An integer field.
         #[inline]
-        pub fn integer(&mut self, key: &str, n: usize) {
+        pub(crate) fn integer(&mut self, key: &str, n: usize) {
             integer(self.key(key), n);
         }
         /// Closes `}`.
         #[inline]
-        pub fn end(self) {
+        pub(crate) fn end(self) {
             self.out.push(b'}');
         }
     }
 
     /// `[item, …]`.
-    pub fn list<T>(out: &mut Vec<u8>, items: &[T], mut each: impl FnMut(&mut Vec<u8>, &T)) {
+    pub(crate) fn list<T>(out: &mut Vec<u8>, items: &[T], mut each: impl FnMut(&mut Vec<u8>, &T)) {
         out.push(b'[');
         for (i, item) in items.iter().enumerate() {
             if i > 0 {
@@ -807,7 +690,7 @@ pub mod fast {
     /// [`crate::report::run_json`] of it), written straight from the run: no record is built,
     /// so no string is copied (a test checks the two agree).
     #[allow(clippy::too_many_arguments)]
-    pub fn trace_record(
+    pub(crate) fn trace_record(
         out: &mut Vec<u8>,
         study: &str,
         model: &str,
@@ -886,7 +769,7 @@ pub mod fast {
     impl RunJson {
         /// This record as compact JSON, appended to `out` (what `serde_json::to_writer`
         /// writes).
-        pub fn write_json(&self, out: &mut Vec<u8>) {
+        pub(crate) fn write_json(&self, out: &mut Vec<u8>) {
             // Room for a typical record, so that the pushes below rarely grow the buffer.
             out.reserve(4096);
             let mut o = Object::new(out);

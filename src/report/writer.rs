@@ -31,12 +31,12 @@ use super::output_set::{OutputError, StagedFile, Staging};
 use super::{run_json, table, WriteError};
 
 /// Most path or profile curves of one model kept for plots (evenly over the humidities).
-pub const MAX_PLOT_CURVES: usize = 100;
+pub(crate) const MAX_PLOT_CURVES: usize = 100;
 /// Most points of one curve kept for plots (evenly along it), and most pull-off values of one
 /// model and study.
-pub const MAX_PLOT_POINTS: usize = 4000;
+pub(crate) const MAX_PLOT_POINTS: usize = 4000;
 /// Failure messages kept for the summary (the rest are counted, and all are in results.json).
-pub const MAX_REPORTED_FAILURES: usize = 20;
+pub(crate) const MAX_REPORTED_FAILURES: usize = 20;
 
 /// What a written set holds and what happened, for the summary line.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -69,7 +69,12 @@ fn count(n: usize, one: &str, many: &str) -> String {
 ///            "x: 1 run, 1 with a warning (the first: path / jkr / RH = 0.5: w), no failures; \
 ///             2 files in out");
 /// ```
-pub fn summary_line(scene: &str, s: &Summary, files: usize, dir: &std::path::Path) -> String {
+pub(crate) fn summary_line(
+    scene: &str,
+    s: &Summary,
+    files: usize,
+    dir: &std::path::Path,
+) -> String {
     let warned = match (s.warned, &s.first_warning) {
         (0, _) | (_, None) => "no warnings".to_string(),
         (1, Some(w)) => format!("1 with a warning (the first: {w})"),
@@ -229,7 +234,7 @@ impl<'a> SetWriter<'a> {
 
     /// Writes `record` as [`SetWriter::accept`] does; returns whether the plots need it (the
     /// caller keeps it).
-    pub fn write(&mut self, record: &RunRecord) -> Result<bool, WriteError> {
+    pub(crate) fn write(&mut self, record: &RunRecord) -> Result<bool, WriteError> {
         let scene = self.scene;
         let Some(index) = record.study else {
             // The pull-off loci of path plots: for the plots only.
@@ -390,7 +395,7 @@ impl<'a> SetWriter<'a> {
 
     /// [`SetWriter::finish`], with the plots drawn from `records` (all of a scene's runs, held
     /// by the caller) instead of the runs kept.
-    pub fn finish_with_plots_of(self, records: &[RunRecord]) -> Result<Summary, WriteError> {
+    pub(crate) fn finish_with_plots_of(self, records: &[RunRecord]) -> Result<Summary, WriteError> {
         if let Some(signal) = super::output_set::interrupted() {
             return Err(OutputError::Interrupted { signal }.into());
         }
@@ -464,7 +469,7 @@ fn thinned(mut record: RunRecord) -> RunRecord {
 /// The CSV of a path's points (what [`super::path_table`] renders, without building the
 /// table): `chart`, the state, the contact stiffness dF/dδ, and stability under fixed load, fixed
 /// grips and each of the study's springs (1 stable, 0 not).
-pub fn write_path_csv(
+pub(crate) fn write_path_csv(
     out: &mut Vec<u8>,
     numbers: &mut Numbers,
     points: &[crate::models::SiPoint],
@@ -501,7 +506,7 @@ pub fn write_path_csv(
 
 /// The CSV of a force curve: approach then retract, each jump as two rows at one Z (`segment`
 /// "approach" or "retract", `branch` "contact", "bridge" or "free").
-pub fn write_force_curve_csv(
+pub(crate) fn write_force_curve_csv(
     out: &mut Vec<u8>,
     numbers: &mut Numbers,
     curve: &crate::models::ForceCurve,

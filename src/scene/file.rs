@@ -77,7 +77,7 @@ pub struct LiquidFile {
 #[derive(Debug, Clone, Deserialize, JsonSchema)]
 #[serde(untagged)]
 #[allow(dead_code)]
-pub enum HumidityFile {
+pub(crate) enum HumidityFile {
     /// One humidity.
     One(f64),
     /// A list of humidities, each once.
@@ -90,7 +90,7 @@ pub enum HumidityFile {
 #[serde(deny_unknown_fields)]
 #[allow(dead_code)]
 /// Evenly spaced humidities from `from` to `to`.
-pub struct HumidityRange {
+pub(crate) struct HumidityRange {
     /// The first (0 < RH < 1).
     pub from: f64,
     /// The last (0 < RH < 1).

@@ -27,9 +27,9 @@ use super::validate::num;
 use super::{invalid, limits, SceneError};
 
 /// The most data rows a fit takes (inline or from a file).
-pub const MAX_ROWS: usize = 1_000_000;
+pub(crate) const MAX_ROWS: usize = 1_000_000;
 /// The largest data file read (bytes).
-pub const MAX_FILE_BYTES: u64 = 64 << 20;
+pub(crate) const MAX_FILE_BYTES: u64 = 64 << 20;
 
 /// A fit of every model of the scene to measured values.
 #[derive(Debug, Clone, Deserialize, JsonSchema)]
@@ -410,7 +410,7 @@ fn row(
 }
 
 /// Reads a CSV data file: a header line naming the columns, then one row per measurement.
-pub fn read_csv(
+pub(crate) fn read_csv(
     text: &str,
     file: &str,
     observable: Observable,
@@ -595,7 +595,7 @@ fn kind_of(m: &std::fs::Metadata) -> &'static str {
 
 /// The fit study at JSON path `path` of a scene whose file lies in `dir` (the data file is read
 /// from there), with the scene's `conditions` and `models`.
-pub fn fit_study(
+pub(crate) fn fit_study(
     f: &FitFile,
     path: &str,
     dir: Option<&Path>,

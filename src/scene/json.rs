@@ -125,7 +125,7 @@ impl<'de> Visitor<'de> for Check<'_> {
 
 /// Checks `text` for duplicate keys, too many values, and anything after the one JSON value;
 /// `Err` is serde_json's message with line and column.
-pub fn check(text: &str) -> Result<(), serde_json::Error> {
+pub(crate) fn check(text: &str) -> Result<(), serde_json::Error> {
     let mut de = serde_json::Deserializer::from_str(text);
     let mut walk = Walk {
         path: Vec::new(),

@@ -13,58 +13,58 @@
 use crate::models::{Conditions, Derived};
 
 /// Largest scene file (bytes): a million humidities written out take about 20 MB.
-pub const MAX_SCENE_BYTES: u64 = 32 << 20;
+pub(crate) const MAX_SCENE_BYTES: u64 = 32 << 20;
 /// Most JSON values (numbers, strings, objects, …) in a scene: a million humidities and room
 /// for everything else.
-pub const MAX_JSON_VALUES: usize = 2_000_000;
+pub(crate) const MAX_JSON_VALUES: usize = 2_000_000;
 /// Most values of a swept or sampled list: humidities (a list or a range's `points`), a
 /// profile's or a locus's `points`. Lists of numbers added to studies later (stiffnesses) use
 /// it too.
 pub const MAX_VALUES: usize = 1_000_000;
 /// Most entries of every other list: `studies`, `compare`, `plots`, `notes`, a plot's `panels`
 /// and `loci`.
-pub const MAX_ITEMS: usize = 100;
+pub(crate) const MAX_ITEMS: usize = 100;
 /// Most runs of a scene (studies × models × humidities, plus one per locus study and model):
 /// results.json takes about 1.5 kB a run.
-pub const MAX_RUNS: usize = 10_000_000;
+pub(crate) const MAX_RUNS: usize = 10_000_000;
 /// Most humidities on a plot's pull-off locus (`locus_points`).
-pub const MAX_LOCUS_POINTS: usize = 100_000;
+pub(crate) const MAX_LOCUS_POINTS: usize = 100_000;
 /// Longest scene name and plot file name (characters; file names without `.svg`).
-pub const MAX_NAME: usize = 100;
+pub(crate) const MAX_NAME: usize = 100;
 /// Longest plot title (characters).
-pub const MAX_TITLE: usize = 200;
+pub(crate) const MAX_TITLE: usize = 200;
 /// Longest description or note (characters).
-pub const MAX_TEXT: usize = 10_000;
+pub(crate) const MAX_TEXT: usize = 10_000;
 
 /// Sphere radius R (m): an atom to a metre.
-pub const RADIUS: (f64, f64) = (1e-10, 1.0);
+pub(crate) const RADIUS: (f64, f64) = (1e-10, 1.0);
 /// Young's modulus E (Pa): a soft gel to beyond diamond.
-pub const YOUNGS_MODULUS: (f64, f64) = (1e3, 1e13);
+pub(crate) const YOUNGS_MODULUS: (f64, f64) = (1e3, 1e13);
 /// Surface tension γ (N/m): liquid helium to molten metals.
-pub const SURFACE_TENSION: (f64, f64) = (1e-4, 3.0);
+pub(crate) const SURFACE_TENSION: (f64, f64) = (1e-4, 3.0);
 /// Molecular volume v_m (m³): 1 Å³ (smaller than any molecule) to 10 nm³.
-pub const MOLECULAR_VOLUME: (f64, f64) = (1e-30, 1e-26);
+pub(crate) const MOLECULAR_VOLUME: (f64, f64) = (1e-30, 1e-26);
 /// Temperature T (K).
-pub const TEMPERATURE: (f64, f64) = (1.0, 2000.0);
+pub(crate) const TEMPERATURE: (f64, f64) = (1.0, 2000.0);
 /// Thickness of a molecular film (m), also `film_threshold` and `film_line` of plots: below an
 /// atom is no film, above a micrometre no molecular one. A film must also be thinner than the
 /// sphere's radius.
-pub const FILM: (f64, f64) = crate::models::meniscus::FILM_THICKNESS;
+pub(crate) const FILM: (f64, f64) = crate::models::meniscus::FILM_THICKNESS;
 /// Largest |value| of a plot's `x_range`/`y_range` (SI: N or m); the width must be at least
 /// [`MIN_RELATIVE_WIDTH`] of the larger end.
-pub const PLOT_RANGE: f64 = 1e15;
+pub(crate) const PLOT_RANGE: f64 = 1e15;
 /// Smallest width of a plot range relative to its larger end (so that ticks are distinct).
-pub const MIN_RELATIVE_WIDTH: f64 = 1e-9;
+pub(crate) const MIN_RELATIVE_WIDTH: f64 = 1e-9;
 /// Tension limit of start and profile forces, in units of 4πRγ (the meniscus force at point
 /// contact): no model's pull-off comes near it. Compressive forces are limited by the contact
 /// radius: a Hertz contact of radius R (F = 4E*R²/3) is the most a sphere can carry.
-pub const TENSION_LIMIT: f64 = 100.0;
+pub(crate) const TENSION_LIMIT: f64 = 100.0;
 /// The liquid range of water (K), warned outside when the liquid is water: supercooled down to
 /// 240 K, boiling at 373.15 K.
-pub const WATER_LIQUID: (f64, f64) = (240.0, 373.15);
+pub(crate) const WATER_LIQUID: (f64, f64) = (240.0, 373.15);
 
 /// `Ok` if `v` is inside `[lo, hi]`, else what is allowed.
-pub fn within(v: f64, (lo, hi): (f64, f64), unit: &str) -> Result<f64, String> {
+pub(crate) fn within(v: f64, (lo, hi): (f64, f64), unit: &str) -> Result<f64, String> {
     if v >= lo && v <= hi {
         Ok(v)
     } else {
@@ -74,7 +74,7 @@ pub fn within(v: f64, (lo, hi): (f64, f64), unit: &str) -> Result<f64, String> {
 
 /// The largest compressive force (N) a sphere of these conditions can carry: Hertz contact
 /// radius a = (F R / K)^(1/3) reaching R.
-pub fn max_compression(c: &Conditions) -> f64 {
+pub(crate) fn max_compression(c: &Conditions) -> f64 {
     let s = &c.sphere;
     let k = 4.0 / 3.0 * s.youngs_modulus / (1.0 - s.poisson_ratio * s.poisson_ratio);
     k * s.radius * s.radius
@@ -82,7 +82,7 @@ pub fn max_compression(c: &Conditions) -> f64 {
 
 /// The largest tension (N, positive) a start or profile force may have: [`TENSION_LIMIT`]
 /// × 4πRγ.
-pub fn max_tension(c: &Conditions) -> f64 {
+pub(crate) fn max_tension(c: &Conditions) -> f64 {
     TENSION_LIMIT * 4.0 * std::f64::consts::PI * c.sphere.radius * c.liquid.surface_tension
 }
 

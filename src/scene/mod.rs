@@ -8,13 +8,12 @@ pub mod limits;
 mod run;
 mod validate;
 
+pub use run::run_each;
 pub use validate::{
     check_conditions, check_stiffness, check_trigger_force, default_path_settings, parse_model,
 };
 
-pub use run::{
-    execute, run_count, run_each, runs_per_model, FitRun, ProfileRun, RunData, RunRecord,
-};
+pub(crate) use run::{execute, run_count, runs_per_model, FitRun, ProfileRun, RunData, RunRecord};
 
 use std::path::Path;
 
@@ -132,7 +131,7 @@ pub enum Study {
 
 impl Study {
     /// Its kind as in scenes.
-    pub fn name(&self) -> &'static str {
+    pub(crate) fn name(&self) -> &'static str {
         match self {
             Study::Path { .. } => "path",
             Study::Pulloff { .. } => "pulloff",
@@ -277,7 +276,7 @@ pub struct Scene {
 
 impl Scene {
     /// The conditions at one humidity.
-    pub fn at(&self, relative_humidity: f64) -> Conditions {
+    pub(crate) fn at(&self, relative_humidity: f64) -> Conditions {
         Conditions {
             relative_humidity,
             ..self.conditions

@@ -64,7 +64,7 @@ pub struct RunRecord {
 
 impl RunRecord {
     /// The run, if it is a successful path or pull-off run.
-    pub fn trace(&self) -> Option<&Run> {
+    pub(crate) fn trace(&self) -> Option<&Run> {
         match &self.result {
             Ok(RunData::Trace(r)) => Some(r),
             _ => None,
@@ -126,7 +126,7 @@ fn finite_locus(l: &Locus) -> bool {
 }
 
 /// How many runs [`execute`] makes (for a progress bar, and validation's cap).
-pub fn run_count(scene: &Scene) -> usize {
+pub(crate) fn run_count(scene: &Scene) -> usize {
     let runs: usize = scene
         .studies
         .iter()
@@ -137,7 +137,7 @@ pub fn run_count(scene: &Scene) -> usize {
 
 /// How many runs `study` makes for each model, in the order [`run_each`] hands them over: one
 /// per humidity, or one for a locus (the report spreads its plotted runs evenly over them).
-pub fn runs_per_model(scene: &Scene, study: &Study) -> usize {
+pub(crate) fn runs_per_model(scene: &Scene, study: &Study) -> usize {
     match study {
         Study::PulloffLocus { .. } | Study::Fit(_) => 1,
         _ => scene.humidities.len(),
@@ -232,7 +232,7 @@ fn locus_input_warnings(scene: &Scene, sweep: Sweep, locus: &mut Locus) {
 }
 
 /// Runs every study of `scene`, handing each run to `sink` as it is done.
-pub fn execute(scene: &Scene, sink: &mut dyn FnMut(RunRecord)) {
+pub(crate) fn execute(scene: &Scene, sink: &mut dyn FnMut(RunRecord)) {
     let _ = run_each(scene, &mut |r| {
         sink(r);
         ControlFlow::Continue(())

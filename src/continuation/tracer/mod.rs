@@ -67,7 +67,7 @@ struct Watched<C, I> {
 type Found<C, I, const N: usize> = (Watched<C, I>, Head<N>, EventStatus);
 
 /// The visits of a [`Tracer`] of problem `P`.
-pub type VisitOf<P, const M: usize, const N: usize> =
+pub(crate) type VisitOf<P, const M: usize, const N: usize> =
     Visit<<P as Problem<M, N>>::Chart, <P as Problem<M, N>>::Indicator, N>;
 
 enum Outcome<C, const N: usize> {
@@ -740,7 +740,7 @@ impl<P: Problem<M, N>, const M: usize, const N: usize> Iterator for Tracer<'_, P
 /// Dense output of a stored branch corrected onto the curve: the point at scaled arclength `s`
 /// between two consecutive stored points `a` and `b` of one chart, by Newton from their cubic
 /// Hermite interpolant with the pseudo-arclength constraint of `a` held.
-pub fn point_between<P: Problem<M, N>, const M: usize, const N: usize>(
+pub(crate) fn point_between<P: Problem<M, N>, const M: usize, const N: usize>(
     problem: &P,
     settings: &Settings,
     a: &PathPoint<P::Chart, N>,
@@ -897,7 +897,7 @@ pub fn continuation<P: Problem<M, N>, const M: usize, const N: usize>(
 
 /// As [`continuation`], but a failure keeps what was traced before it: the branch up to the last
 /// good point (its termination [`Termination::Failed`]) and the error.
-pub fn continuation_partial<P: Problem<M, N>, const M: usize, const N: usize>(
+pub(crate) fn continuation_partial<P: Problem<M, N>, const M: usize, const N: usize>(
     problem: &P,
     start: &Start<P::Chart, N>,
     settings: &Settings,

@@ -16,7 +16,7 @@ mod plain;
 
 pub use film::{FilmChart, MeniscusWithFilm};
 pub use params::Params;
-pub use plain::{LnLambda, Meniscus, MeniscusChart, Slope};
+pub use plain::{Meniscus, MeniscusChart, Slope};
 
 use schemars::JsonSchema;
 use serde::Deserialize;
@@ -51,7 +51,7 @@ pub enum Geometry {
 
 impl Geometry {
     /// The gap shape at `derived` (the sphere needs ℓ/R).
-    pub fn shape(self, derived: &Derived) -> Shape {
+    pub(crate) fn shape(self, derived: &Derived) -> Shape {
         Shape {
             sphere_slenderness: match self {
                 Geometry::Paraboloid => None,
@@ -104,7 +104,7 @@ pub struct MeniscusModel {
 
 /// The thicknesses a molecular film may have (m): below an atom there is no film, above a
 /// micrometre no molecular one. It must also be thinner than the sphere ([`Model::check`]).
-pub const FILM_THICKNESS: (f64, f64) = (1e-12, 1e-6);
+pub(crate) const FILM_THICKNESS: (f64, f64) = (1e-12, 1e-6);
 
 impl ModelFamily for MeniscusModel {
     const KIND: &'static str = "meniscus";
@@ -130,7 +130,7 @@ impl ModelFamily for MeniscusModel {
 }
 
 /// Its registration.
-pub const FAMILY: Family = Family::of::<MeniscusModel>();
+pub(crate) const FAMILY: Family = Family::of::<MeniscusModel>();
 
 impl MeniscusModel {
     fn excluded_film(&self) -> Option<f64> {
@@ -409,7 +409,6 @@ impl Model for MeniscusModel {
                 base,
                 sweep,
                 values,
-                settings,
             };
             family.locus(&load, Some(&grips))?
         } else {

@@ -25,7 +25,7 @@ pub struct Params {
 
 impl Params {
     /// The parameters at `derived` for `geometry`.
-    pub fn new(derived: &Derived, geometry: Geometry) -> Self {
+    pub(crate) fn new(derived: &Derived, geometry: Geometry) -> Self {
         Self {
             lambda: derived.lambda,
             zbar: 2.0 / (PI * derived.lambda),
@@ -39,14 +39,14 @@ impl Params {
     }
 
     /// u solving λ·gap(A, u) = level·2 (level = h/z* for the film edge, 1 for the meniscus).
-    pub fn edge(&self, a: f64, level: f64) -> Option<f64> {
+    pub(crate) fn edge(&self, a: f64, level: f64) -> Option<f64> {
         self.edge_from(a, level, None)
     }
 
     /// As [`Params::edge`], starting Newton from `guess` where one is known (the u of a nearby
     /// A), else from the better of the thin-annulus estimate (3A·level/(2λ))^(1/3) and the
     /// upper bound.
-    pub fn edge_from(&self, a: f64, level: f64, guess: Option<f64>) -> Option<f64> {
+    pub(crate) fn edge_from(&self, a: f64, level: f64, guess: Option<f64>) -> Option<f64> {
         let target = 2.0 * level;
         // f ≥ (π/2)(u² − A²), so u² ≤ A² + 2·target/(πλ) bounds the root; the exact sphere
         // also ends at its equator, ρ = R.
@@ -114,7 +114,7 @@ impl Params {
     /// (λ·gap(A, u) = 2, A³ − (πλ/2)u² = P) from A = `guess` and its meniscus edge: a few
     /// gap evaluations instead of an edge solve per step. `None` if it does not land on the
     /// stable side (dP/dA > 0), for the caller to fall back on [`Params::stable_contact`].
-    pub fn contact_newton(&self, force: f64, guess: f64) -> Option<(f64, f64)> {
+    pub(crate) fn contact_newton(&self, force: f64, guess: f64) -> Option<(f64, f64)> {
         let (mut a, mut u) = (guess, self.edge(guess, 1.0)?);
         let pl = PI * self.lambda;
         for _ in 0..30 {
@@ -153,7 +153,7 @@ impl Params {
     /// The contact radius on the stable branch where P = `force`: Newton on P(A) with the
     /// analytic slope, from the right of the root (P grows like A³ there), falling back to the
     /// bracketing search if Newton strays off the stable side.
-    pub fn stable_contact(&self, force: f64, guess: f64) -> Result<f64, BranchError> {
+    pub(crate) fn stable_contact(&self, force: f64, guess: f64) -> Result<f64, BranchError> {
         let last_u = std::cell::Cell::new(None);
         // P(A) itself and its slope; the residual P − force is formed where it is used (the
         // bracketing fallback needs P to full precision even when |force| is huge, and
@@ -199,7 +199,7 @@ impl Params {
     }
 
     /// The same model at another λ (the meniscus height z̄* = 2/(πλ) follows).
-    pub fn with_lambda(&self, lambda: f64) -> Self {
+    pub(crate) fn with_lambda(&self, lambda: f64) -> Self {
         Self {
             lambda,
             zbar: 2.0 / (PI * lambda),
@@ -209,7 +209,7 @@ impl Params {
 
     /// G and dG/dx of the contact branch on (P, A, Δ, u), with one evaluation of the gap:
     /// λ·f(A, u) = 2, P = A³ − (πλ/2) u², Δ = A².
-    pub fn contact(&self, x: &SVector<f64, 4>) -> (SVector<f64, 3>, SMatrix<f64, 3, 4>) {
+    pub(crate) fn contact(&self, x: &SVector<f64, 4>) -> (SVector<f64, 3>, SMatrix<f64, 3, 4>) {
         let (pf, a, d, u) = (x[FORCE], x[RADIUS], x[APPROACH], x[WIDTH]);
         let (edge, [ea, eu]) = self.edge_rows(a, u);
         let pl = PI * self.lambda;
@@ -224,7 +224,7 @@ impl Params {
     }
 
     /// The meniscus edge row λ·f(A, u) − 2 and its partials in A and u.
-    pub fn edge_rows(&self, a: f64, u: f64) -> (f64, [f64; 2]) {
+    pub(crate) fn edge_rows(&self, a: f64, u: f64) -> (f64, [f64; 2]) {
         let g = self.shape.contact_gap(a, u);
         (
             self.lambda * g.value - 2.0,
@@ -234,7 +234,7 @@ impl Params {
 
     /// The water bridge of (10) on (P, A, Δ, u): A = 0, height(u²) − Δ = z̄*, P = −(πλ/2)u².
     /// Bradley's model shares it.
-    pub fn bridge_residual(&self, x: &SVector<f64, 4>) -> SVector<f64, 3> {
+    pub(crate) fn bridge_residual(&self, x: &SVector<f64, 4>) -> SVector<f64, 3> {
         let (h, _) = self.shape.height(x[WIDTH] * x[WIDTH]);
         let w = self.bridge_row_scale();
         vector![
@@ -245,7 +245,7 @@ impl Params {
     }
 
     /// dG/dx of the bridge.
-    pub fn bridge_jacobian(&self, x: &SVector<f64, 4>) -> SMatrix<f64, 3, 4> {
+    pub(crate) fn bridge_jacobian(&self, x: &SVector<f64, 4>) -> SMatrix<f64, 3, 4> {
         let u = x[WIDTH];
         let (_, dh) = self.shape.height(u * u);
         let w = self.bridge_row_scale();
@@ -258,13 +258,13 @@ impl Params {
 
     /// The bridge's height row has terms of size z̄* = 2/(πλ) (6e5 at λ = 1e-6): divided by
     /// it, the Newton tolerance stays a relative one there.
-    pub fn bridge_row_scale(&self) -> f64 {
+    pub(crate) fn bridge_row_scale(&self) -> f64 {
         self.zbar.max(1.0)
     }
 
     /// dP/dΔ along the contact branch, P = A³ − (πλ/2) Σ sign·u², each u on its own edge
     /// λ·gap(A, u) = const: 3A²/(2A) + (πλ/2) Σ sign·u (∂_A gap / A) / ∂_u gap. Finite at A = 0.
-    pub fn slope(&self, a: f64, edges: &[(f64, f64)]) -> f64 {
+    pub(crate) fn slope(&self, a: f64, edges: &[(f64, f64)]) -> f64 {
         let mut s = 1.5 * a;
         for &(u, sign) in edges {
             let g = self.shape.contact_gap(a, u);
@@ -276,7 +276,7 @@ impl Params {
     /// The fold indicator: dP/dΔ divided by its natural size 1.5·√(A² + (πλ/3)²), both of
     /// whose terms are O(λ) near the small-λ fold (A ≈ πλ/3), so that a Newton tolerance on
     /// it is a relative one for every λ. Same sign and zeros as the slope.
-    pub fn fold_indicator(&self, a: f64, edges: &[(f64, f64)]) -> f64 {
+    pub(crate) fn fold_indicator(&self, a: f64, edges: &[(f64, f64)]) -> f64 {
         let b = PI * self.lambda / 3.0;
         // √ of the sum: A and λ are far from overflow here, and hypot costs 4x as much.
         self.slope(a, edges) / (1.5 * (a * a + b * b).sqrt())
@@ -286,7 +286,7 @@ impl Params {
     /// paraboloid (`None` for the exact sphere), from f's second derivatives, which need no
     /// second arctangent: with g₁ = f_A/A, g₂ = f_u and c² = A² + u², ∂g₁/∂A = 4u³/c⁴,
     /// ∂g₁/∂u = −4Au²/c⁴, ∂g₂/∂A = −4A²u²/c⁴, ∂g₂/∂u = g₂/u + 4A³u/c⁴.
-    pub fn fold_indicator_gradient(&self, a: f64, u: f64) -> Option<[f64; 2]> {
+    pub(crate) fn fold_indicator_gradient(&self, a: f64, u: f64) -> Option<[f64; 2]> {
         if self.shape.sphere_slenderness.is_some() || !(u > 0.0) {
             return None;
         }
@@ -313,7 +313,7 @@ impl Params {
     }
 
     /// Bridge from the apex height: u such that height(u²) − Δ = level·z̄*.
-    pub fn bridge_width(&self, delta: f64, level: f64) -> f64 {
+    pub(crate) fn bridge_width(&self, delta: f64, level: f64) -> f64 {
         // Paraboloid: u² = 2(Δ + level z̄*); the sphere adds a small excess, solved by Newton.
         let target = delta + level * self.zbar;
         let mut rho2 = 2.0 * target;

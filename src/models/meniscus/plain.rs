@@ -102,7 +102,7 @@ pub(super) const LANDMARKS: [LandmarkSpec; 3] = [
 /// The lens of ln λ on the model: one parameter sets the whole path (docs/physics.md, "Maugis
 /// units and the one parameter λ"); equal steps in ln λ weigh the decades of a humidity sweep
 /// alike. The zero-load state and the scales stay those of the model it is set on.
-pub type LnLambda = FnLens<fn(&Meniscus) -> f64, fn(&Meniscus, f64) -> Meniscus>;
+pub(crate) type LnLambda = FnLens<fn(&Meniscus) -> f64, fn(&Meniscus, f64) -> Meniscus>;
 
 impl Meniscus {
     /// The model at `derived` with `geometry`.
@@ -147,16 +147,6 @@ impl Meniscus {
         })
     }
 
-    /// λ.
-    pub fn lambda(&self) -> f64 {
-        self.p.lambda
-    }
-
-    /// The same model at another λ (zero-load state and scales kept: for fold curves).
-    pub fn at_lambda(&self, lambda: f64) -> Self {
-        self.at(lambda, lambda.ln())
-    }
-
     /// The same model at λ = e^`ln_lambda` (zero-load state and scales kept).
     fn at_ln_lambda(&self, ln_lambda: f64) -> Self {
         self.at(ln_lambda.exp(), ln_lambda)
@@ -199,7 +189,7 @@ impl Meniscus {
 
     /// The Grobelny et al. variant (docs/physics.md (47)): the capillary force at zero applied
     /// load, taken alone as the pull-off force (F_H dropped from (5)), at the zero-load state.
-    pub fn grobelny_pulloff(&self) -> State {
+    pub(crate) fn grobelny_pulloff(&self) -> State {
         let (a0, u0) = self.zero_load;
         State {
             force: -0.5 * PI * self.p.lambda * u0 * u0,
