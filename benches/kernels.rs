@@ -6,7 +6,7 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::vector;
-use pulloff::continuation::{FoldCondition, FoldCurve, Problem, Record, Settings, Stats};
+use pulloff::continuation::{FoldCondition, FoldCurve, Record, Settings, Shortcuts, Stats};
 use pulloff::models::gap::hertz_gap;
 use pulloff::models::meniscus::{Meniscus, MeniscusChart, Slope};
 use pulloff::models::path::trace;
@@ -21,7 +21,7 @@ fn kernels(c: &mut Criterion) {
     let m = Meniscus::with_lambda(0.712).unwrap();
     let x = vector![-2.0, 0.46, 0.21, 1.39];
     c.bench_function("meniscus evaluate (G and J)", |b| {
-        b.iter(|| m.evaluate(MeniscusChart::Contact, black_box(&x)))
+        b.iter(|| Shortcuts::evaluate(&m, MeniscusChart::Contact, black_box(&x)))
     });
     let path = Settings::default();
     c.bench_function("meniscus path A-C-D-H, RH 50 %", |b| {

@@ -31,7 +31,7 @@ impl Problem<1, 2> for Pitchfork {
     }
 }
 
-fn main() {
+pub fn main() {
     let problem = Pitchfork { epsilon: 0.1 };
     let epsilon = lens(
         "epsilon",

@@ -6,7 +6,7 @@
 use pulloff::models::meniscus::MeniscusModel;
 use pulloff::models::{Conditions, Model, PathRequest};
 
-fn main() -> Result<(), pulloff::models::ModelError> {
+pub fn main() -> Result<(), pulloff::models::ModelError> {
     let run =
         MeniscusModel::default().path(&Conditions::paper_sphere(0.05), &PathRequest::default())?;
     println!(

@@ -33,7 +33,7 @@ impl Problem<1, 2> for Pitchfork {
     }
 }
 
-fn main() {
+pub fn main() {
     let problem = Pitchfork { epsilon: 0.1 };
     let x0 = -2.0;
     let start = Start {

@@ -28,7 +28,7 @@ fn every_plot_shows_its_series() {
             );
             let texts = svg_texts(svg);
             let mut expected: Vec<String> = Vec::new();
-            let main = s.models[0].label();
+            let main = s.models[0].name();
             match plot {
                 Plot::Path {
                     fixed_load_locus,
@@ -39,7 +39,7 @@ fn every_plot_shows_its_series() {
                         expected.push(format!("{main}, RH = {}", report::percent(*rh)));
                     }
                     for m in &s.models[1..] {
-                        expected.push(m.label());
+                        expected.push(m.name());
                     }
                     if *fixed_load_locus {
                         expected.push("fixed-load pull-off locus (C)".into());
@@ -55,7 +55,7 @@ fn every_plot_shows_its_series() {
                 } => {
                     assert!(!panels.is_empty());
                     for m in &s.models {
-                        let label = m.label();
+                        let label = m.name();
                         assert!(
                             texts.iter().any(|t| t.starts_with(&label)),
                             "{file}: no series of {label}: {texts:?}"
@@ -80,7 +80,7 @@ fn every_plot_shows_its_series() {
                         for m in &s.models {
                             let retract = format!(
                                 "{}, k = {k} N/m, RH = {}: retract; ",
-                                m.label(),
+                                m.name(),
                                 report::percent(*relative_humidity)
                             );
                             assert!(
@@ -98,7 +98,7 @@ fn every_plot_shows_its_series() {
                         expected.push(format!("{main}, RH = {}", report::percent(*rh)));
                     }
                     for m in &s.models[1..] {
-                        expected.push(format!("{} limit", m.label()));
+                        expected.push(format!("{} limit", m.name()));
                     }
                     if film_line.is_some() {
                         assert!(texts.iter().any(|t| t.starts_with("water film h_m")));
@@ -109,7 +109,7 @@ fn every_plot_shows_its_series() {
                     // The data, each model's fitted curve with its parameters, the residuals.
                     assert!(texts.iter().any(|t| t.starts_with("data (")), "{file}");
                     for m in &s.models {
-                        let label = format!("{}: θ = ", m.label());
+                        let label = format!("{}: θ = ", m.name());
                         assert!(
                             texts.iter().any(|t| t.starts_with(&label)),
                             "{file}: no fit of {label}: {texts:?}"
@@ -429,7 +429,7 @@ fn the_main_model_is_drawn_on_top_of_the_pulloff_plot() {
     let view = report::View::new(&s, &records);
     let figure = report::figures::figure(&s, &s.plots[0], &view).unwrap();
     let panel = &figure.panels[0];
-    let main = s.models[0].label();
+    let main = s.models[0].name();
     let mains = panel
         .series
         .iter()
@@ -472,7 +472,7 @@ fn the_main_model_is_drawn_on_top_of_the_force_curves() {
         .find(|p| matches!(p, Plot::ForceCurve { .. }))
         .unwrap();
     let figure = report::figures::figure(&s, plot, &view).unwrap();
-    let main = s.models[0].label();
+    let main = s.models[0].name();
     assert_eq!(figure.panels.len(), 4);
     for panel in &figure.panels {
         let is_main = |x: &pulloff::report::plot::Series| {

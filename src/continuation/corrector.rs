@@ -5,7 +5,7 @@ use nalgebra::{SMatrix, SVector};
 
 use super::error::CorrectorFailure;
 use super::linalg::{lu_solve_arrays, solve_bordered, tangent};
-use super::problem::Problem;
+use super::problem::{Problem, Solve};
 use super::settings::Settings;
 
 /// Largest absolute value (NaN if any is NaN), without nalgebra's generic SIMD reductions.

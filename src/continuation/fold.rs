@@ -18,7 +18,8 @@ use super::corrector::{correct, polish, ScaledChart, Stats};
 use super::error::{ContinuationError, CorrectorFailure, Location};
 use super::linalg::{coordinate_fold_condition, fold_condition, lu_solve_arrays};
 use super::problem::{
-    Chart, Event, EventAction, HyperplanePoint, Linear, NoIndicator, OneChart, Problem,
+    Chart, Event, EventAction, HyperplanePoint, Linear, NoIndicator, OneChart, Problem, Shortcuts,
+    Solve,
 };
 use super::settings::Settings;
 
@@ -540,18 +541,26 @@ macro_rules! fold_curve_problem {
             fn jacobian(&self, _: OneChart, y: &SVector<f64, $n1>) -> SMatrix<f64, $m1, $n1> {
                 self.extended_jacobian(y)
             }
-            fn evaluate(
-                &self,
-                _: OneChart,
-                y: &SVector<f64, $n1>,
-            ) -> (SVector<f64, $m1>, SMatrix<f64, $m1, $n1>) {
-                self.extended_evaluate(y)
-            }
             fn scales(&self) -> SVector<f64, $n1> {
                 self.extended_scales()
             }
             fn events(&self, _: OneChart) -> &[Event<OneChart, NoIndicator>] {
                 &self.events
+            }
+            fn shortcuts(&self) -> Option<&dyn Shortcuts<$m1, $n1, OneChart, NoIndicator>> {
+                Some(self)
+            }
+        }
+
+        impl<P: Problem<$m, $n>, L: Lens<P>> Shortcuts<$m1, $n1, OneChart, NoIndicator>
+            for FoldCurve<'_, P, L, $m, $n>
+        {
+            fn evaluate(
+                &self,
+                _: OneChart,
+                y: &SVector<f64, $n1>,
+            ) -> Option<(SVector<f64, $m1>, SMatrix<f64, $m1, $n1>)> {
+                Some(self.extended_evaluate(y))
             }
             fn hyperplane_point(
                 &self,
@@ -658,6 +667,12 @@ mod tests {
         fn jacobian(&self, _: OneChart, x: &SVector<f64, 2>) -> SMatrix<f64, 1, 2> {
             Cusp { p: self.p }.jacobian(OneChart, x)
         }
+        fn shortcuts(&self) -> Option<&dyn Shortcuts<1, 2, OneChart, NoIndicator>> {
+            Some(self)
+        }
+    }
+
+    impl Shortcuts<1, 2, OneChart, NoIndicator> for ClosedCusp {
         fn fold_point(
             &self,
             _: OneChart,

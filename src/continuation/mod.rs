@@ -30,9 +30,9 @@ pub(crate) use fold::{combination_fold_condition, solve_at, split_parameter, FnL
 pub use fold::{lens, with_parameter, FoldCondition, FoldCurve};
 pub use problem::{
     finite_difference_jacobian, Chart, ChartEntry, Direction, Event, EventAction, Heading,
-    IndicatorId, Linear, NoIndicator, OneChart, Problem,
+    IndicatorId, Linear, NoIndicator, OneChart, Problem, Shortcuts,
 };
-pub(crate) use problem::{EventKind, HyperplanePoint};
+pub(crate) use problem::{EventKind, HyperplanePoint, Solve};
 pub use settings::{CoordinateBound, Record, Settings, Watch, WatchKind};
 pub use tracer::{continuation, continuation_with, Tracer, Visit};
 pub(crate) use tracer::{continuation_partial, point_between};

@@ -263,16 +263,6 @@ pub trait Problem<const M: usize, const N: usize> {
         finite_difference_jacobian(|y| self.residual(chart, y), x, &self.scales())
     }
 
-    /// G and dG/dx together: models that share work between them (a gap function with its
-    /// partials) override this; the engine calls only this one.
-    fn evaluate(
-        &self,
-        chart: Self::Chart,
-        x: &SVector<f64, N>,
-    ) -> (SVector<f64, M>, SMatrix<f64, M, N>) {
-        (self.residual(chart, x), self.jacobian(chart, x))
-    }
-
     /// Natural size of each coordinate: the engine works in x / scale.
     fn scales(&self) -> SVector<f64, N> {
         SVector::repeat(1.0)
@@ -290,81 +280,10 @@ pub trait Problem<const M: usize, const N: usize> {
         0.0
     }
 
-    /// The gradient of indicator `id` at `x` (problem units), where the problem knows it; `None`
-    /// (the default) lets the engine difference it.
-    fn indicator_gradient(
-        &self,
-        _chart: Self::Chart,
-        _id: Self::Indicator,
-        _x: &SVector<f64, N>,
-    ) -> Option<SVector<f64, N>> {
-        None
-    }
-
-    /// The problem's own solution of the fold `condition` on `chart` (a closed form, or a solve
-    /// built on one), to rounding level, near `guess` where it has several; `None` (the
-    /// default) lets the engine solve the fold system by Newton
-    /// ([`FoldCurve::fold_at`](super::FoldCurve::fold_at) asks this first).
-    fn fold_point(
-        &self,
-        _chart: Self::Chart,
-        _condition: FoldCondition<Self::Indicator>,
-        _guess: &SVector<f64, N>,
-    ) -> Option<SVector<f64, N>> {
-        None
-    }
-
-    /// The point of `chart`'s curve on the hyperplane `normal`ᵀx = `offset` (problem units)
-    /// nearest `guess`, with G and dG/dx there as [`Problem::evaluate`] gives them (and the
-    /// curve's direction, if known), where the problem can solve for it itself: a chart it
-    /// knows in closed form or in a parametrisation of its own. The engine asks this before
-    /// each Newton correction (a step's predictor, a crossing, a chart's first point) and takes
-    /// the answer if G is within the Newton tolerance there and the point on the hyperplane;
-    /// `None` (the default) lets it correct by Newton.
-    fn hyperplane_point(
-        &self,
-        _chart: Self::Chart,
-        _normal: &SVector<f64, N>,
-        _offset: f64,
-        _guess: &SVector<f64, N>,
-    ) -> Option<HyperplanePoint<M, N>> {
-        None
-    }
-
-    /// Whether [`Problem::hyperplane_point`] finds the points of `chart` on a hyperplane near
-    /// its guess as a rule (a chart the problem knows in closed form): where it answers `None`
-    /// to a step's first predictor the step most likely reaches past the chart's end, and it is
-    /// shortened before Newton is tried (Newton corrects the shorter steps' predictors where the
-    /// problem answers `None` again). `false` (the default): Newton from the first predictor.
-    fn hyperplane_complete(&self, _chart: Self::Chart) -> bool {
-        false
-    }
-
-    /// Indicator `id` at `x` read off the Jacobian `jacobian` there (problem units), where the
-    /// problem can (its indicator a function of dG/dx, as a slope along the curve is); `None`
-    /// (the default) has the engine call [`Problem::indicator`]. It must agree with that to
-    /// rounding.
-    fn indicator_from_jacobian(
-        &self,
-        _chart: Self::Chart,
-        _id: Self::Indicator,
-        _x: &SVector<f64, N>,
-        _jacobian: &SMatrix<f64, M, N>,
-    ) -> Option<f64> {
-        None
-    }
-
-    /// ∂G/∂p and ∂φ/∂p at `x` on `chart`, where p is the parameter a lens named `parameter`
-    /// sets (see [`Lens::name`](super::Lens::name)) and φ the fold `condition`, where the
-    /// problem knows them; `None` (the default) has a fold curve difference them through the
-    /// lens.
-    fn parameter_partials(
-        &self,
-        _chart: Self::Chart,
-        _parameter: &'static str,
-        _condition: FoldCondition<Self::Indicator>,
-        _x: &SVector<f64, N>,
-    ) -> Option<(SVector<f64, M>, f64)> {
+    /// The problem's [`Shortcuts`], if it has any: `Some(self)` from a problem that implements
+    /// that trait too; `None` (the default) has the engine compute everything from
+    /// [`Problem::residual`], [`Problem::jacobian`] and [`Problem::indicator`].
+    fn shortcuts(&self) -> Option<&dyn Shortcuts<M, N, Self::Chart, Self::Indicator>> {
         None
     }
 
@@ -381,6 +300,176 @@ pub trait Problem<const M: usize, const N: usize> {
         }
     }
 }
+
+/// The optional speed hooks of a [`Problem`]: work a problem can do faster or more exactly than
+/// the engine's general methods (shared work between G and dG/dx, closed-form folds, its own
+/// solutions on a hyperplane, parameter partials). Every hook may answer `None` (the default),
+/// and the engine then does the general thing; a problem opts in by implementing this trait and
+/// returning `Some(self)` from [`Problem::shortcuts`]. `C` and `I` are the problem's chart and
+/// indicator types.
+pub trait Shortcuts<const M: usize, const N: usize, C, I> {
+    /// G and dG/dx together, where the problem shares work between them (a gap function with its
+    /// partials); `None` (the default) has the engine call the residual and the Jacobian.
+    fn evaluate(
+        &self,
+        _chart: C,
+        _x: &SVector<f64, N>,
+    ) -> Option<(SVector<f64, M>, SMatrix<f64, M, N>)> {
+        None
+    }
+
+    /// The gradient of indicator `id` at `x` (problem units), where the problem knows it; `None`
+    /// (the default) lets the engine difference it.
+    fn indicator_gradient(
+        &self,
+        _chart: C,
+        _id: I,
+        _x: &SVector<f64, N>,
+    ) -> Option<SVector<f64, N>> {
+        None
+    }
+
+    /// The problem's own solution of the fold `condition` on `chart` (a closed form, or a solve
+    /// built on one), to rounding level, near `guess` where it has several; `None` (the
+    /// default) lets the engine solve the fold system by Newton
+    /// ([`FoldCurve::fold_at`](super::FoldCurve::fold_at) asks this first).
+    fn fold_point(
+        &self,
+        _chart: C,
+        _condition: FoldCondition<I>,
+        _guess: &SVector<f64, N>,
+    ) -> Option<SVector<f64, N>> {
+        None
+    }
+
+    /// The point of `chart`'s curve on the hyperplane `normal`ᵀx = `offset` (problem units)
+    /// nearest `guess`, with G and dG/dx there as [`Shortcuts::evaluate`] gives them (and the
+    /// curve's direction, if known), where the problem can solve for it itself: a chart it
+    /// knows in closed form or in a parametrisation of its own. The engine asks this before
+    /// each Newton correction (a step's predictor, a crossing, a chart's first point) and takes
+    /// the answer if G is within the Newton tolerance there and the point on the hyperplane;
+    /// `None` (the default) lets it correct by Newton.
+    fn hyperplane_point(
+        &self,
+        _chart: C,
+        _normal: &SVector<f64, N>,
+        _offset: f64,
+        _guess: &SVector<f64, N>,
+    ) -> Option<HyperplanePoint<M, N>> {
+        None
+    }
+
+    /// Whether [`Shortcuts::hyperplane_point`] finds the points of `chart` on a hyperplane near
+    /// its guess as a rule (a chart the problem knows in closed form): where it answers `None`
+    /// to a step's first predictor the step most likely reaches past the chart's end, and it is
+    /// shortened before Newton is tried (Newton corrects the shorter steps' predictors where the
+    /// problem answers `None` again). `false` (the default): Newton from the first predictor.
+    fn hyperplane_complete(&self, _chart: C) -> bool {
+        false
+    }
+
+    /// Indicator `id` at `x` read off the Jacobian `jacobian` there (problem units), where the
+    /// problem can (its indicator a function of dG/dx, as a slope along the curve is); `None`
+    /// (the default) has the engine call [`Problem::indicator`]. It must agree with that to
+    /// rounding.
+    fn indicator_from_jacobian(
+        &self,
+        _chart: C,
+        _id: I,
+        _x: &SVector<f64, N>,
+        _jacobian: &SMatrix<f64, M, N>,
+    ) -> Option<f64> {
+        None
+    }
+
+    /// ∂G/∂p and ∂φ/∂p at `x` on `chart`, where p is the parameter a lens named `parameter`
+    /// sets (see [`Lens::name`](super::Lens::name)) and φ the fold `condition`, where the
+    /// problem knows them; `None` (the default) has a fold curve difference them through the
+    /// lens.
+    fn parameter_partials(
+        &self,
+        _chart: C,
+        _parameter: &'static str,
+        _condition: FoldCondition<I>,
+        _x: &SVector<f64, N>,
+    ) -> Option<(SVector<f64, M>, f64)> {
+        None
+    }
+}
+
+/// The engine's view of a problem: its [`Shortcuts`] where it has them, the general computation
+/// where not. Implemented for every problem.
+pub(crate) trait Solve<const M: usize, const N: usize>: Problem<M, N> {
+    /// G and dG/dx.
+    fn evaluate(
+        &self,
+        chart: Self::Chart,
+        x: &SVector<f64, N>,
+    ) -> (SVector<f64, M>, SMatrix<f64, M, N>) {
+        match self.shortcuts().and_then(|s| s.evaluate(chart, x)) {
+            Some(gj) => gj,
+            None => (self.residual(chart, x), self.jacobian(chart, x)),
+        }
+    }
+    /// [`Shortcuts::indicator_gradient`].
+    fn indicator_gradient(
+        &self,
+        chart: Self::Chart,
+        id: Self::Indicator,
+        x: &SVector<f64, N>,
+    ) -> Option<SVector<f64, N>> {
+        self.shortcuts()?.indicator_gradient(chart, id, x)
+    }
+    /// [`Shortcuts::fold_point`].
+    fn fold_point(
+        &self,
+        chart: Self::Chart,
+        condition: FoldCondition<Self::Indicator>,
+        guess: &SVector<f64, N>,
+    ) -> Option<SVector<f64, N>> {
+        self.shortcuts()?.fold_point(chart, condition, guess)
+    }
+    /// [`Shortcuts::hyperplane_point`].
+    fn hyperplane_point(
+        &self,
+        chart: Self::Chart,
+        normal: &SVector<f64, N>,
+        offset: f64,
+        guess: &SVector<f64, N>,
+    ) -> Option<HyperplanePoint<M, N>> {
+        self.shortcuts()?
+            .hyperplane_point(chart, normal, offset, guess)
+    }
+    /// [`Shortcuts::hyperplane_complete`].
+    fn hyperplane_complete(&self, chart: Self::Chart) -> bool {
+        self.shortcuts()
+            .is_some_and(|s| s.hyperplane_complete(chart))
+    }
+    /// [`Shortcuts::indicator_from_jacobian`].
+    fn indicator_from_jacobian(
+        &self,
+        chart: Self::Chart,
+        id: Self::Indicator,
+        x: &SVector<f64, N>,
+        jacobian: &SMatrix<f64, M, N>,
+    ) -> Option<f64> {
+        self.shortcuts()?
+            .indicator_from_jacobian(chart, id, x, jacobian)
+    }
+    /// [`Shortcuts::parameter_partials`].
+    fn parameter_partials(
+        &self,
+        chart: Self::Chart,
+        parameter: &'static str,
+        condition: FoldCondition<Self::Indicator>,
+        x: &SVector<f64, N>,
+    ) -> Option<(SVector<f64, M>, f64)> {
+        self.shortcuts()?
+            .parameter_partials(chart, parameter, condition, x)
+    }
+}
+
+impl<P: Problem<M, N> + ?Sized, const M: usize, const N: usize> Solve<M, N> for P {}
 
 /// A point a problem found on a hyperplane itself ([`Problem::hyperplane_point`]).
 #[derive(Clone, Copy, Debug, PartialEq)]

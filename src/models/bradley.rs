@@ -24,7 +24,7 @@ use super::path::{
 };
 use super::{
     Conditions, Derived, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile,
-    Rgb, State,
+    State,
 };
 
 /// Bradley's two charts.
@@ -235,11 +235,8 @@ impl Model for BradleyModel {
             Geometry::Sphere => "bradley-sphere".into(),
         }
     }
-    fn label(&self) -> String {
+    fn name(&self) -> String {
         "Bradley".into()
-    }
-    fn colour(&self) -> Rgb {
-        Rgb(20, 140, 60)
     }
     fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
         let d = conditions.derive()?;

@@ -20,7 +20,7 @@ use super::path::{
     direct_trace, path_run, LandmarkSpec, PathModel, PathRequest, Roles, Run, Trace, APPROACH,
 };
 use super::{
-    Conditions, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile, Rgb, State,
+    Conditions, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile, State,
 };
 
 /// DMT's two charts.
@@ -225,11 +225,8 @@ impl Model for DmtModel {
                 .into(),
         ]
     }
-    fn label(&self) -> String {
+    fn name(&self) -> String {
         "DMT".into()
-    }
-    fn colour(&self) -> Rgb {
-        Rgb(210, 40, 40)
     }
     fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
         Self::run(conditions, request, Record::Points)

@@ -9,7 +9,7 @@ use crate::continuation::{Stats, Termination};
 use super::meniscus::{Geometry, Meniscus};
 use super::path::{Landmark, Method, PathRequest, Pulloffs, Roles, Run, Trace};
 use super::{
-    Conditions, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile, Rgb,
+    Conditions, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile,
 };
 
 /// Grobelny's options in a scene.
@@ -53,11 +53,8 @@ impl Model for GrobelnyModel {
             Geometry::Sphere => "grobelny-sphere".into(),
         }
     }
-    fn label(&self) -> String {
+    fn name(&self) -> String {
         "Grobelny et al.".into()
-    }
-    fn colour(&self) -> Rgb {
-        Rgb(230, 130, 20)
     }
     fn traces_path(&self) -> bool {
         false

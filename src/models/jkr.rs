@@ -22,7 +22,7 @@ use super::path::{
 use super::spring;
 use super::{
     Conditions, Family, InputError, Locus, Model, ModelError, ModelFamily, ModelRef, Profile,
-    Rgb, State, Sweep, Which,
+    State, Sweep, Which,
 };
 
 const SQRT6: f64 = 2.449_489_742_783_178;
@@ -192,11 +192,8 @@ impl Model for JkrModel {
     fn kind(&self) -> &'static str {
         JkrModel::KIND
     }
-    fn label(&self) -> String {
+    fn name(&self) -> String {
         "JKR".into()
-    }
-    fn colour(&self) -> Rgb {
-        Rgb(30, 90, 220)
     }
 
     fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {

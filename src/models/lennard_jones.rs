@@ -35,7 +35,7 @@ use super::spring;
 use super::{Locus, Sweep};
 use crate::continuation::Settings;
 use super::{
-    Conditions, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile, Rgb, State,
+    Conditions, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile, State,
 };
 
 /// ζ = z₀/h.
@@ -257,11 +257,8 @@ impl Model for LennardJonesModel {
             ))
         }
     }
-    fn label(&self) -> String {
+    fn name(&self) -> String {
         "rigid Lennard-Jones sphere".into()
-    }
-    fn colour(&self) -> Rgb {
-        Rgb(140, 86, 75)
     }
     fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
         self.run(conditions, request, Record::Points)

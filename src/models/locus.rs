@@ -9,7 +9,7 @@ use nalgebra::SVector;
 use crate::continuation::{
     continuation, continuation_partial, split_parameter, with_parameter, CoordinateBound, Event,
     FoldCondition, FoldCurve, Heading, Lens, NoIndicator, OneChart, Problem, Record, Settings,
-    Start, Stats, Termination,
+    Solve, Start, Stats, Termination,
 };
 
 use super::path::{recording, PathModel, PathRequest, Pulloffs};

@@ -18,7 +18,7 @@ use nalgebra::{matrix, vector, SMatrix, SVector};
 use schemars::JsonSchema;
 use serde::Deserialize;
 
-use crate::continuation::{
+use crate::continuation::{Shortcuts, 
     brent_root, lens, Direction, Event, EventAction, FnLens, FoldCondition, Heading, IndicatorId,
     OneChart, Problem, Record, Settings, Start, Stats,
 };
@@ -31,7 +31,7 @@ use super::path::{
 };
 use super::spring;
 use super::{
-    Conditions, Family, InputError, Locus, Model, ModelError, ModelFamily, ModelRef, Profile, Rgb,
+    Conditions, Family, InputError, Locus, Model, ModelError, ModelFamily, ModelRef, Profile,
     State, Sweep, Which,
 };
 
@@ -638,9 +638,6 @@ impl Problem<3, 4> for MaugisDugdale {
     fn jacobian(&self, _: OneChart, x: &SVector<f64, 4>) -> SMatrix<f64, 3, 4> {
         jacobian(self.lambda, x)
     }
-    fn evaluate(&self, _: OneChart, x: &SVector<f64, 4>) -> (SVector<f64, 3>, SMatrix<f64, 3, 4>) {
-        evaluate(self.lambda, x)
-    }
     fn scales(&self) -> SVector<f64, 4> {
         self.scales
     }
@@ -649,6 +646,17 @@ impl Problem<3, 4> for MaugisDugdale {
     }
     fn indicator(&self, _: OneChart, id: MdSlope, x: &SVector<f64, 4>) -> f64 {
         slope(self.lambda, id, x)
+    }
+    fn shortcuts(&self) -> Option<&dyn Shortcuts<3, 4, OneChart, MdSlope>> {
+        Some(self)
+    }
+}
+
+impl Shortcuts<3, 4, OneChart, MdSlope> for MaugisDugdale {
+    fn evaluate(&self, _: OneChart, x: &SVector<f64, 4>) -> Option<(SVector<f64, 3>, SMatrix<f64, 3, 4>)> {
+        Some({
+        evaluate(self.lambda, x)
+    })
     }
 }
 
@@ -825,14 +833,8 @@ impl Model for MaugisDugdaleModel {
     fn kind(&self) -> &'static str {
         MaugisDugdaleModel::KIND
     }
-    fn label(&self) -> String {
+    fn name(&self) -> String {
         "Maugis-Dugdale".into()
-    }
-    fn colour(&self) -> Rgb {
-        Rgb(130, 50, 170)
-    }
-    fn zone_label(&self) -> &'static str {
-        "c"
     }
     fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
         let d = conditions.derive()?;

@@ -25,7 +25,10 @@ pub(crate) use conditions::{InputError, MaugisUnits};
 pub use cycle::ForceCurve;
 pub use locus::Sweep;
 pub(crate) use locus::{Locus, LocusEntry};
-pub use path::{Control, PathModel, PathRequest, Pulloffs, Run, Trace};
+pub use path::{
+    path_run, Control, LandmarkSpec, PathModel, PathRequest, Pulloffs, Roles, Run, Trace, APPROACH,
+    FORCE,
+};
 pub(crate) use path::{SiLandmark, SiPoint};
 pub use profile::Profile;
 pub(crate) use registry::Family;
@@ -77,10 +80,6 @@ impl State {
         }
     }
 }
-
-/// A colour for plots (sRGB).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Rgb(pub u8, pub u8, pub u8);
 
 /// Failures of a model run.
 #[derive(Clone, Debug, Error, PartialEq)]
@@ -139,16 +138,8 @@ pub trait Model: Debug + Send + Sync {
         self.kind().to_string()
     }
 
-    /// Its name in legends.
-    fn label(&self) -> String;
-
-    /// Its colour in plots.
-    fn colour(&self) -> Rgb;
-
-    /// What the outer edge of its zone is called on profile plots ("a₁", "c").
-    fn zone_label(&self) -> &'static str {
-        "a₁"
-    }
+    /// Its name, as messages and legends give it ("JKR", "meniscus model, film excluded").
+    fn name(&self) -> String;
 
     /// Checks the model's options against `conditions` before anything runs (a molecular film
     /// thinner than the sphere, say); `Err` names the option (relative to the model object),
@@ -166,8 +157,11 @@ pub trait Model: Debug + Send + Sync {
     /// points, landmarks and pull-offs in SI and validity warnings.
     fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError>;
 
-    /// The pull-offs and landmarks only (no points): the cheapest route the model has.
-    fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError>;
+    /// The pull-offs and landmarks only (no points): the cheapest route the model has. The
+    /// default is the whole [`Model::path`]; a model with a faster route overrides it.
+    fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        self.path(conditions, request)
+    }
 
     /// The force-curve cycle under each spring of `springs` (N/m): approach from out of reach,
     /// snap-in, loading to `trigger_force` (N; by default twice the fixed-load pull-off's
@@ -184,7 +178,7 @@ pub trait Model: Debug + Send + Sync {
         if !self.traces_path() {
             return Err(ModelError::Unsupported(format!(
                 "{} has no path, so no force curve",
-                self.label()
+                self.name()
             )));
         }
         let trigger = match trigger_force {
@@ -203,7 +197,7 @@ pub trait Model: Debug + Send + Sync {
         if run.force_curves.len() != springs.len() {
             return Err(ModelError::Unsupported(format!(
                 "{} gives no force curve at these conditions (no traced path)",
-                self.label()
+                self.name()
             )));
         }
         run.warnings.extend(self.force_curve_warnings());
@@ -215,8 +209,14 @@ pub trait Model: Debug + Send + Sync {
         Vec::new()
     }
 
-    /// The equilibrium at load `force` (N) and the gap around it.
-    fn profile(&self, conditions: &Conditions, force: f64) -> Result<Profile, ModelError>;
+    /// The equilibrium at load `force` (N) and the gap around it; by default the model has no
+    /// profile ([`ModelError::Unsupported`]).
+    fn profile(&self, _conditions: &Conditions, _force: f64) -> Result<Profile, ModelError> {
+        Err(ModelError::Unsupported(format!(
+            "{} has no gap profile",
+            self.name()
+        )))
+    }
 
     /// Whether every input of `sweep` enters this model only through λ (so one fold curve in λ
     /// serves the whole sweep).

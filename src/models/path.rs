@@ -12,9 +12,9 @@ use super::spring::{self, SpringPulloff, WatchHit};
 use super::{Derived, ModelError, SiState, State};
 
 /// The coordinate every path model keeps its force P in.
-pub(crate) const FORCE: usize = 0;
+pub const FORCE: usize = 0;
 /// The coordinate every path model keeps its approach Δ in.
-pub(crate) const APPROACH: usize = 2;
+pub const APPROACH: usize = 2;
 
 /// Which pull-off a landmark is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -27,22 +27,22 @@ pub struct Roles {
 
 impl Roles {
     /// Neither pull-off.
-    pub(crate) const NONE: Roles = Roles {
+    pub const NONE: Roles = Roles {
         fixed_load: false,
         fixed_grips: false,
     };
     /// The fixed-load pull-off.
-    pub(crate) const FIXED_LOAD: Roles = Roles {
+    pub const FIXED_LOAD: Roles = Roles {
         fixed_load: true,
         fixed_grips: false,
     };
     /// The fixed-grips pull-off.
-    pub(crate) const FIXED_GRIPS: Roles = Roles {
+    pub const FIXED_GRIPS: Roles = Roles {
         fixed_load: false,
         fixed_grips: true,
     };
     /// Both pull-offs.
-    pub(crate) const BOTH: Roles = Roles {
+    pub const BOTH: Roles = Roles {
         fixed_load: true,
         fixed_grips: true,
     };
@@ -717,7 +717,7 @@ fn push_fixed3(s: &mut String, v: f64) {
 /// The path of a path model in SI (points kept when `record` says so), with each spring of the
 /// request analysed on it; `warnings` are the model's own, said first. A run with springs
 /// traces the path even when no point is kept: the jump, its landing and energy need it.
-pub(crate) fn path_run<Mo: PathModel<M, N>, const M: usize, const N: usize>(
+pub fn path_run<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     model: &Mo,
     derived: &Derived,
     request: &PathRequest,

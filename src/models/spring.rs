@@ -23,7 +23,7 @@ use crate::continuation::{
     combination_fold_condition, continuation, lens, split_parameter, with_parameter,
     CoordinateBound, Direction, Event, EventAction, EventKind, EventSource, EventStatus, FnLens,
     FoldCondition, FoldCurve, Heading, IndicatorId, Linear, NoIndicator, OneChart, Problem, Record,
-    Settings, Start, Stats, Termination, Watch, WatchKind,
+    Settings, Shortcuts, Start, Stats, Termination, Watch, WatchKind,
 };
 
 use super::locus::{Locus, LocusEntry, LocusEvent};
@@ -499,13 +499,6 @@ impl<Mo: PathModel<M, N>, const M: usize, const N: usize> Problem<M, N> for Spru
     fn jacobian(&self, chart: Mo::Chart, x: &SVector<f64, N>) -> SMatrix<f64, M, N> {
         self.model.jacobian(chart, x)
     }
-    fn evaluate(
-        &self,
-        chart: Mo::Chart,
-        x: &SVector<f64, N>,
-    ) -> (SVector<f64, M>, SMatrix<f64, M, N>) {
-        self.model.evaluate(chart, x)
-    }
     fn scales(&self) -> SVector<f64, N> {
         self.model.scales()
     }
@@ -515,6 +508,22 @@ impl<Mo: PathModel<M, N>, const M: usize, const N: usize> Problem<M, N> for Spru
             &self.model.scales(),
             &z_combination(self.kbar),
         )
+    }
+    fn shortcuts(&self) -> Option<&dyn Shortcuts<M, N, Mo::Chart, JumpCondition>> {
+        Some(self)
+    }
+}
+
+/// The model's own G and dG/dx (its other shortcuts concern its own indicators, not the jump's).
+impl<Mo: PathModel<M, N>, const M: usize, const N: usize> Shortcuts<M, N, Mo::Chart, JumpCondition>
+    for Sprung<Mo>
+{
+    fn evaluate(
+        &self,
+        chart: Mo::Chart,
+        x: &SVector<f64, N>,
+    ) -> Option<(SVector<f64, M>, SMatrix<f64, M, N>)> {
+        self.model.shortcuts()?.evaluate(chart, x)
     }
 }
 

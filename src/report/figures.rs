@@ -3,11 +3,12 @@
 
 use plotters::style::RGBColor;
 
-use crate::models::{Control, Rgb, SiPoint, SiState, SpringPulloff, Sweep};
+use crate::models::{Control, SiPoint, SiState, SpringPulloff, Sweep};
 use crate::scene::file::PanelFile;
 use crate::scene::{Plot, ProfileRun, Quantity, RunData, RunRecord, Scene, Study};
 
 use super::plot::{self, Figure, Marker, Panel, Series};
+use super::style::{Look, Rgb};
 
 const NANO: f64 = 1e9;
 

@@ -10,6 +10,7 @@ use crate::scene::{FitRun, Scene};
 
 use super::csv::Table;
 use super::plot::{Figure, Marker, Panel, Series};
+use super::style::Look;
 
 /// A fitted parameter.
 #[derive(Clone, Debug, PartialEq, Serialize)]

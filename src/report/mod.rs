@@ -8,6 +8,7 @@ pub mod names;
 pub mod output_set;
 pub mod plot;
 pub mod results;
+mod style;
 mod write;
 
 pub use figures::{percent, View};

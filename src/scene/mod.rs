@@ -321,7 +321,7 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
 /// }"#).unwrap();
 /// assert_eq!(scene.humidities.len(), 3);
 /// assert_eq!(scene.humidities[2], 0.25);
-/// assert_eq!(scene.models[1].label(), "JKR");
+/// assert_eq!(scene.models[1].name(), "JKR");
 /// // Errors name the field, its value and what is allowed.
 /// let bad = pulloff::scene::parse(r#"{"name": "x", "sphere": {"radius": -1, "youngs_modulus": 1e9,
 ///     "poisson_ratio": 0.3}, "relative_humidity": 0.5, "model": {"kind": "meniscus"},

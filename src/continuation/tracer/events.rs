@@ -13,7 +13,7 @@ use crate::continuation::corrector::{
 use crate::continuation::error::{ContinuationError, CorrectorFailure, StepFailure};
 use crate::continuation::fold::FoldCondition;
 use crate::continuation::linalg::fold_condition;
-use crate::continuation::problem::{EventAction, EventKind, Linear, Problem};
+use crate::continuation::problem::{EventAction, EventKind, Linear, Problem, Solve};
 use crate::continuation::settings::WatchKind;
 
 impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {

@@ -12,7 +12,7 @@ use super::branch::{
 use super::corrector::{correct, newton, Corrected, ScaledChart, Stats};
 use super::error::{ContinuationError, CorrectorFailure, Location, StepFailure};
 use super::linalg::null_vector;
-use super::problem::{Chart, Direction, EventAction, EventKind, Heading, Problem};
+use super::problem::{Chart, Direction, EventAction, EventKind, Heading, Problem, Solve};
 use super::settings::{Record, Settings, WatchKind};
 
 mod events;

@@ -29,7 +29,7 @@ use super::path::{path_run, recording, trace, PathRequest, Run};
 use super::spring;
 use super::{
     fold_sensitivity, Conditions, Derived, Family, InputError, Locus, Model, ModelError,
-    ModelFamily, ModelRef, Profile, Rgb, State, Sweep, Which,
+    ModelFamily, ModelRef, Profile, State, Sweep, Which,
 };
 
 pub(crate) use super::path::{APPROACH, FORCE};
@@ -227,7 +227,7 @@ impl Model for MeniscusModel {
         tag
     }
 
-    fn label(&self) -> String {
+    fn name(&self) -> String {
         let mut label = String::from("meniscus model");
         if self.geometry == Geometry::Sphere {
             label.push_str(", exact sphere");
@@ -238,9 +238,6 @@ impl Model for MeniscusModel {
         label
     }
 
-    fn colour(&self) -> Rgb {
-        Rgb(20, 20, 30)
-    }
 
     /// The pull-offs directly where the model can (Newton on each landmark's own system, see
     /// [`Meniscus::direct_landmarks`]; the run's method says which), else from the traced path.

@@ -12,7 +12,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 
 use nalgebra::{matrix, vector, SMatrix, SVector};
 
-use crate::continuation::{
+use crate::continuation::{Shortcuts, 
     lens, solve_at, Chart, ChartEntry, Direction, HyperplanePoint,
     Event, EventAction, FnLens, FoldCondition, FoldCurve, Heading, Problem, Settings,
     Start, Stats,
@@ -252,69 +252,50 @@ impl Problem<3, 4> for Meniscus {
         }
     }
 
-    fn evaluate(
-        &self,
-        chart: MeniscusChart,
-        x: &SVector<f64, 4>,
-    ) -> (SVector<f64, 3>, SMatrix<f64, 3, 4>) {
-        match chart {
-            MeniscusChart::Contact => self.p.contact(x),
-            MeniscusChart::Bridge => (self.p.bridge_residual(x), self.p.bridge_jacobian(x)),
-        }
-    }
 
     fn indicator(&self, _: MeniscusChart, _: Slope, x: &SVector<f64, 4>) -> f64 {
         self.p.fold_indicator(x[RADIUS], &[(x[WIDTH], 1.0)])
     }
 
-    /// dP/dΔ from the edge row's partials: u f_A/(A f_u) is λ f_A/A over λ f_u (`None` at
-    /// A = 0, where f_A/A is a limit).
-    fn indicator_from_jacobian(
+
+
+
+
+
+
+    fn enter_chart(
+        &self,
+        _from: MeniscusChart,
+        _to: MeniscusChart,
+        x: &SVector<f64, 4>,
+    ) -> ChartEntry<4> {
+        // At D, u = A₁ on both charts; A = 0 and Δ = 0 exactly.
+        let mut point = *x;
+        point[RADIUS] = 0.0;
+        point[APPROACH] = 0.0;
+        ChartEntry {
+            point,
+            heading: Some(Heading::decreasing(APPROACH)),
+        }
+    }
+    fn shortcuts(&self) -> Option<&dyn Shortcuts<3, 4, MeniscusChart, Slope>> {
+        Some(self)
+    }
+}
+
+impl Shortcuts<3, 4, MeniscusChart, Slope> for Meniscus {
+    fn evaluate(
         &self,
         chart: MeniscusChart,
-        _: Slope,
         x: &SVector<f64, 4>,
-        jacobian: &SMatrix<f64, 3, 4>,
-    ) -> Option<f64> {
-        let (a, u) = (x[RADIUS], x[WIDTH]);
-        let (ea, eu) = (jacobian[(0, RADIUS)], jacobian[(0, WIDTH)]);
-        if chart != MeniscusChart::Contact || a == 0.0 || eu == 0.0 {
-            return None;
+    ) -> Option<(SVector<f64, 3>, SMatrix<f64, 3, 4>)> {
+        Some({
+        match chart {
+            MeniscusChart::Contact => self.p.contact(x),
+            MeniscusChart::Bridge => (self.p.bridge_residual(x), self.p.bridge_jacobian(x)),
         }
-        let slope = 1.5 * a + 0.5 * PI * self.p.lambda * u * (ea / a) / eu;
-        let b = PI * self.p.lambda / 3.0;
-        let v = slope / (1.5 * (a * a + b * b).sqrt());
-        v.is_finite().then_some(v)
+    })
     }
-
-    /// In ln λ on the contact chart with the fold indicator: λ∂G/∂λ = (λf, (πλ/2)u², 0) (the
-    /// gap does not depend on λ) and, with s = dP/dΔ = 1.5A + (πλ/2)u f_A/(A f_u) and the
-    /// indicator s/(1.5√(A² + b²)), b = πλ/3: λ∂s/∂λ = s − 1.5A, λ∂√(A² + b²)/∂λ = b²/√(A² + b²).
-    fn parameter_partials(
-        &self,
-        chart: MeniscusChart,
-        parameter: &'static str,
-        condition: FoldCondition<Slope>,
-        x: &SVector<f64, 4>,
-    ) -> Option<(SVector<f64, 3>, f64)> {
-        if parameter != "ln_lambda"
-            || chart != MeniscusChart::Contact
-            || condition != FoldCondition::Indicator(Slope::Load)
-        {
-            return None;
-        }
-        let (a, u) = (x[RADIUS], x[WIDTH]);
-        let lambda = self.p.lambda;
-        let g = self.p.shape.contact_gap(a, u);
-        let k = 0.5 * PI * lambda;
-        let slope = 1.5 * a + k * u * g.d_a_over_a / g.d_u;
-        let b = PI * lambda / 3.0;
-        let r = (a * a + b * b).sqrt();
-        let d_phi = (slope - 1.5 * a) / (1.5 * r) - slope * b * b / (1.5 * r * r * r);
-        let d_g = vector![lambda * g.value, k * u * u, 0.0];
-        (d_phi.is_finite() && d_g.iter().all(|v| v.is_finite())).then_some((d_g, d_phi))
-    }
-
     fn indicator_gradient(
         &self,
         chart: MeniscusChart,
@@ -327,7 +308,6 @@ impl Problem<3, 4> for Meniscus {
         let [d_a, d_u] = self.p.fold_indicator_gradient(x[RADIUS], x[WIDTH])?;
         Some(vector![0.0, d_a, 0.0, d_u])
     }
-
     /// The paraboloid's folds in closed form: C (dP/dΔ = 0 on the contact chart) by
     /// its closed form in θ = atan2(u, A), H (the fold of Δ on the bridge) at u = 0, Δ = −z̄*, P = 0.
     fn fold_point(
@@ -353,7 +333,6 @@ impl Problem<3, 4> for Meniscus {
             _ => None,
         }
     }
-
     /// The paraboloid's charts in closed form: the contact chart by Newton in θ = atan2(u, A)
     /// (A = ρ cos θ, u = ρ sin θ, ρ² = 2/(λ h(θ)): no arctangent per iteration), the bridge as
     /// the parabola it is (a quadratic in u).
@@ -436,28 +415,57 @@ impl Problem<3, 4> for Meniscus {
             }
         }
     }
-
     /// The paraboloid's charts are solved on a hyperplane in closed form (the contact chart
     /// over 0 < θ < 3π/4, the bridge's quadratic): no point there is, as a rule, a step past
     /// the point contact.
     fn hyperplane_complete(&self, _chart: MeniscusChart) -> bool {
         self.p.shape.sphere_slenderness.is_none()
     }
-
-    fn enter_chart(
+    /// dP/dΔ from the edge row's partials: u f_A/(A f_u) is λ f_A/A over λ f_u (`None` at
+    /// A = 0, where f_A/A is a limit).
+    fn indicator_from_jacobian(
         &self,
-        _from: MeniscusChart,
-        _to: MeniscusChart,
+        chart: MeniscusChart,
+        _: Slope,
         x: &SVector<f64, 4>,
-    ) -> ChartEntry<4> {
-        // At D, u = A₁ on both charts; A = 0 and Δ = 0 exactly.
-        let mut point = *x;
-        point[RADIUS] = 0.0;
-        point[APPROACH] = 0.0;
-        ChartEntry {
-            point,
-            heading: Some(Heading::decreasing(APPROACH)),
+        jacobian: &SMatrix<f64, 3, 4>,
+    ) -> Option<f64> {
+        let (a, u) = (x[RADIUS], x[WIDTH]);
+        let (ea, eu) = (jacobian[(0, RADIUS)], jacobian[(0, WIDTH)]);
+        if chart != MeniscusChart::Contact || a == 0.0 || eu == 0.0 {
+            return None;
         }
+        let slope = 1.5 * a + 0.5 * PI * self.p.lambda * u * (ea / a) / eu;
+        let b = PI * self.p.lambda / 3.0;
+        let v = slope / (1.5 * (a * a + b * b).sqrt());
+        v.is_finite().then_some(v)
+    }
+    /// In ln λ on the contact chart with the fold indicator: λ∂G/∂λ = (λf, (πλ/2)u², 0) (the
+    /// gap does not depend on λ) and, with s = dP/dΔ = 1.5A + (πλ/2)u f_A/(A f_u) and the
+    /// indicator s/(1.5√(A² + b²)), b = πλ/3: λ∂s/∂λ = s − 1.5A, λ∂√(A² + b²)/∂λ = b²/√(A² + b²).
+    fn parameter_partials(
+        &self,
+        chart: MeniscusChart,
+        parameter: &'static str,
+        condition: FoldCondition<Slope>,
+        x: &SVector<f64, 4>,
+    ) -> Option<(SVector<f64, 3>, f64)> {
+        if parameter != "ln_lambda"
+            || chart != MeniscusChart::Contact
+            || condition != FoldCondition::Indicator(Slope::Load)
+        {
+            return None;
+        }
+        let (a, u) = (x[RADIUS], x[WIDTH]);
+        let lambda = self.p.lambda;
+        let g = self.p.shape.contact_gap(a, u);
+        let k = 0.5 * PI * lambda;
+        let slope = 1.5 * a + k * u * g.d_a_over_a / g.d_u;
+        let b = PI * lambda / 3.0;
+        let r = (a * a + b * b).sqrt();
+        let d_phi = (slope - 1.5 * a) / (1.5 * r) - slope * b * b / (1.5 * r * r * r);
+        let d_g = vector![lambda * g.value, k * u * u, 0.0];
+        (d_phi.is_finite() && d_g.iter().all(|v| v.is_finite())).then_some((d_g, d_phi))
     }
 }
 
