@@ -13,9 +13,9 @@ use std::f64::consts::PI;
 use std::process::ExitCode;
 
 use pulloff::continuation::{FoldCondition, Record, Settings};
-use pulloff::models::locus::{fold_locus, FoldSpec};
 use pulloff::models::meniscus::{Geometry, Meniscus, Slope};
 use pulloff::models::path::trace;
+use pulloff::models::{fold_locus, FoldSpec};
 use pulloff::models::{Conditions, Trace};
 
 #[path = "../src/cli/reference.rs"]

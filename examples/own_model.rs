@@ -40,7 +40,7 @@ const EVENTS: [Event<OneChart, NoIndicator>; 2] = [
 const LANDMARKS: [LandmarkSpec; 1] = [LandmarkSpec {
     event: "C",
     label: "C",
-    roles: Roles::FIXED_LOAD,
+    roles: Roles::FixedLoad,
     description: "rigid Morse sphere: fixed-load pull-off F = -2 pi w R at the spacing z0",
 }];
 
@@ -68,7 +68,7 @@ impl Problem<2, 3> for Morse {
 
 impl PathModel<2, 3> for Morse {
     fn start(&self, force: f64) -> Result<Start<OneChart, 3>, ModelError> {
-        if !(force > -2.0) {
+        if force.is_nan() || force <= -2.0 {
             return Err(ModelError::Start {
                 force,
                 reason: "the Morse sphere pulls off at P = -2; start above it".into(),

@@ -175,7 +175,7 @@ fn trapezoid(f: &ForceCurve) -> (f64, f64) {
     (fine, (fine - area(&coarse)).abs())
 }
 
-fn energy(j: &Option<pulloff::models::cycle::SiCycleJump>) -> f64 {
+fn energy(j: &Option<pulloff::models::SiCycleJump>) -> f64 {
     j.as_ref().map_or(0.0, |j| j.energy_dissipated)
 }
 
@@ -515,7 +515,7 @@ proptest! {
             prop_assert!(slope(d.lambda, a) + kbar > 0.0);
             // Outside the loop, approach and retract are the same states.
             let z_in = j.piezo;
-            let above = |pts: &[pulloff::models::cycle::SiCurvePoint]| {
+            let above = |pts: &[pulloff::models::SiCurvePoint]| {
                 let mut v: Vec<(u64, u64)> = pts
                     .iter()
                     .filter(|p| p.piezo > z_in + 1e-9 * z_in.abs())

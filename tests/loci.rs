@@ -7,11 +7,11 @@ mod reference;
 
 use pulloff::continuation::{lens, FoldCondition, Settings};
 use pulloff::models::jkr::Jkr;
-use pulloff::models::locus::{fold_locus, FoldSpec, Sweep};
 use pulloff::models::maugis_dugdale::{fold_reaches_point_contact, MaugisDugdale, MdSlope};
 use pulloff::models::meniscus::{Meniscus, Slope};
 use pulloff::models::path::trace;
 use pulloff::models::Conditions;
+use pulloff::models::{fold_locus, FoldSpec, Sweep};
 
 /// The natural logarithms of `lambdas` (the fold curves run in ln λ).
 fn ln(lambdas: &[f64]) -> Vec<f64> {

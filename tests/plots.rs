@@ -2,7 +2,18 @@
 
 use std::path::Path;
 
-use pulloff::report::{self, plot::svg_texts};
+use pulloff::report;
+
+/// The texts of an SVG's `<text>` elements, trimmed.
+fn svg_texts(svg: &str) -> Vec<String> {
+    svg.split("<text")
+        .skip(1)
+        .filter_map(|t| {
+            let body = &t[t.find('>')? + 1..];
+            Some(body[..body.find("</text>")?].trim().to_string())
+        })
+        .collect()
+}
 use pulloff::scene::{self, Plot};
 
 #[test]

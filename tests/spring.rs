@@ -396,7 +396,7 @@ fn the_softest_allowed_spring_reads_the_fixed_load_pull_off_on_every_sphere() {
     // k = 1e-12 N/m (the lower limit) on the spheres at the corners of the input limits: k̄ spans
     // about 1e-21 to 1e-6, and the jump must be C (k → 0) to rounding, never the underflowed
     // "jump at H with force 0" that k̄ = 0 in the watch's weights (1, 1/k̄) would give.
-    let (k_min, _) = pulloff::models::spring::STIFFNESS;
+    let (k_min, _) = pulloff::models::STIFFNESS;
     for (radius, modulus) in [
         (1e-10, 1e3),
         (1e-10, 1e13),
@@ -424,7 +424,7 @@ fn the_softest_allowed_spring_reads_the_fixed_load_pull_off_on_every_sphere() {
 #[test]
 fn springs_outside_the_limits_are_refused_by_the_library_naming_the_spring() {
     let c = conditions(0.05, 0.0);
-    let (k_min, k_max) = pulloff::models::spring::STIFFNESS;
+    let (k_min, k_max) = pulloff::models::STIFFNESS;
     for k in [
         -1.0,
         0.0,

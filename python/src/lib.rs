@@ -20,7 +20,7 @@ use pyo3::types::{PyDict, PyList};
 use pulloff::continuation::{Record, Settings};
 use pulloff::models::path::recording;
 use pulloff::models::{
-    Conditions, Control, ModelError, ModelRef, PathRequest, Pulloffs, Run, SiState, SpringPulloff,
+    Conditions, Control, ModelError, Which, ModelRef, PathRequest, Pulloffs, Run, SiState, SpringPulloff,
     Sweep,
 };
 use pulloff::report::{OutputSet, SetWriter};
@@ -577,8 +577,8 @@ fn path_one<'py>(
     for l in &run.landmarks {
         let d = state_dict(py, &l.state)?;
         d.set_item("description", l.description)?;
-        d.set_item("fixed_load", l.roles.fixed_load)?;
-        d.set_item("fixed_grips", l.roles.fixed_grips)?;
+        d.set_item("fixed_load", l.roles.includes(Which::FixedLoad))?;
+        d.set_item("fixed_grips", l.roles.includes(Which::FixedGrips))?;
         landmarks.set_item(l.label, d)?;
     }
     out.set_item("landmarks", landmarks)?;
@@ -622,7 +622,7 @@ fn path_one<'py>(
 /// branch of each point.
 fn curve_dict<'py>(
     py: Python<'py>,
-    points: &[pulloff::models::cycle::SiCurvePoint],
+    points: &[pulloff::models::SiCurvePoint],
 ) -> PyResult<Bound<'py, PyDict>> {
     let mut states = StateColumns::with_capacity(points.len());
     for p in points {
@@ -640,7 +640,7 @@ fn curve_dict<'py>(
 /// A force curve's jump as results.json has it, or None.
 fn cycle_jump_dict<'py>(
     py: Python<'py>,
-    jump: Option<&pulloff::models::cycle::SiCycleJump>,
+    jump: Option<&pulloff::models::SiCycleJump>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let Some(j) = jump else {
         return Ok(py.None().into_bound(py));

@@ -21,18 +21,22 @@ mod problem;
 mod settings;
 mod tracer;
 
-pub(crate) use branch::{hermite_point, PathPoint};
-pub use branch::{Branch, EventSource, EventStatus, Start, Termination};
-pub(crate) use brent::brent_root;
-pub use corrector::Stats;
-pub use error::ContinuationError;
-pub(crate) use fold::{combination_fold_condition, solve_at, split_parameter, FnLens, Lens};
-pub use fold::{lens, with_parameter, FoldCondition, FoldCurve};
-pub use problem::{
-    finite_difference_jacobian, Chart, ChartEntry, Direction, Event, EventAction, Heading,
-    IndicatorId, Linear, NoIndicator, OneChart, Problem, Shortcuts,
+pub(crate) use self::{
+    branch::hermite_point,
+    brent::brent_root,
+    fold::{combination_fold_condition, solve_at, split_parameter},
+    problem::Solve,
+    tracer::{continuation_partial, point_between},
 };
-pub(crate) use problem::{EventKind, HyperplanePoint, Solve};
-pub use settings::{CoordinateBound, Record, Settings, Watch, WatchKind};
-pub use tracer::{continuation, continuation_with, Tracer, Visit};
-pub(crate) use tracer::{continuation_partial, point_between};
+pub use self::{
+    branch::{Branch, EventSource, EventStatus, LocatedEvent, PathPoint, Start, Termination},
+    corrector::Stats,
+    error::{ContinuationError, CorrectorFailure, Location, StepFailure},
+    fold::{lens, with_parameter, FnLens, FoldCondition, FoldCurve, Lens},
+    problem::{
+        finite_difference_jacobian, Chart, ChartEntry, Direction, Event, EventAction, EventKind,
+        Heading, HyperplanePoint, IndicatorId, Linear, NoIndicator, OneChart, Problem, Shortcuts,
+    },
+    settings::{CoordinateBound, Record, Settings, Watch, WatchKind},
+    tracer::{continuation, continuation_with, Checkpoint, Tracer, Visit},
+};

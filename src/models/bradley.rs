@@ -112,13 +112,13 @@ const LANDMARKS: [LandmarkSpec; 2] = [
     LandmarkSpec {
         event: "D",
         label: "D",
-        roles: Roles::FIXED_LOAD,
+        roles: Roles::FixedLoad,
         description: "Bradley fixed-load pull-off: F = -4 pi R gamma cos(theta) at delta = 0",
     },
     LandmarkSpec {
         event: "H",
         label: "H",
-        roles: Roles::FIXED_GRIPS,
+        roles: Roles::FixedGrips,
         description: "fixed-grips pull-off: the bridge ruptures, a1 = 0, delta = -z*",
     },
 ];

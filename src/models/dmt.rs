@@ -97,7 +97,7 @@ impl Dmt {
 const LANDMARKS: [LandmarkSpec; 1] = [LandmarkSpec {
     event: "D",
     label: "D",
-    roles: Roles::BOTH,
+    roles: Roles::Both,
     description: "DMT pull-off at a = 0: F = -2 pi w R under fixed load; under fixed grips the \
                   force stays there for every delta <= 0",
 }];

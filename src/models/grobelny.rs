@@ -74,7 +74,7 @@ impl Model for GrobelnyModel {
                 label: "G",
                 description: "Grobelny et al.: the capillary force at zero load taken as \
                               pull-off (F_H dropped from the force balance)",
-                roles: Roles::FIXED_LOAD,
+                roles: Roles::FixedLoad,
                 arclength: 0.0,
                 state,
             }],

@@ -61,19 +61,19 @@ const LANDMARKS: [LandmarkSpec; 3] = [
     LandmarkSpec {
         event: "fixed load",
         label: "P",
-        roles: Roles::FIXED_LOAD,
+        roles: Roles::FixedLoad,
         description: "JKR fixed-load pull-off: F = -3 pi R gamma",
     },
     LandmarkSpec {
         event: "fixed grips",
         label: "P'",
-        roles: Roles::FIXED_GRIPS,
+        roles: Roles::FixedGrips,
         description: "JKR fixed-grips pull-off: F = -(5/3) pi R gamma",
     },
     LandmarkSpec {
         event: "end",
         label: "O",
-        roles: Roles::NONE,
+        roles: Roles::None,
         description: "end of the JKR branch, a = 0",
     },
 ];

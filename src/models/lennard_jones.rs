@@ -59,13 +59,13 @@ const LANDMARKS: [LandmarkSpec; 2] = [
     LandmarkSpec {
         event: "C",
         label: "C",
-        roles: Roles::FIXED_LOAD,
+        roles: Roles::FixedLoad,
         description: "rigid Lennard-Jones sphere: fixed-load pull-off F = -2 pi w R at h = z0",
     },
     LandmarkSpec {
         event: "far",
         label: "E",
-        roles: Roles::NONE,
+        roles: Roles::None,
         description: "end of the traced path, h = 20 z0",
     },
 ];

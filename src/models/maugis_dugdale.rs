@@ -69,19 +69,19 @@ const LANDMARKS: [LandmarkSpec; 3] = [
     LandmarkSpec {
         event: "C",
         label: "C",
-        roles: Roles::FIXED_LOAD,
+        roles: Roles::FixedLoad,
         description: "Maugis-Dugdale fixed-load pull-off: fold of P",
     },
     LandmarkSpec {
         event: "G",
         label: "G",
-        roles: Roles::FIXED_GRIPS,
+        roles: Roles::FixedGrips,
         description: "Maugis-Dugdale fixed-grips pull-off: fold of delta on the contact branch",
     },
     LandmarkSpec {
         event: "end",
         label: "E",
-        roles: Roles::NONE,
+        roles: Roles::None,
         description: "end of the contact branch, a = 0",
     },
 ];

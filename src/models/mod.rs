@@ -8,32 +8,30 @@
 //! `registry!` list in this file, which declares the module and registers its [`Family`] (its name in
 //! scenes and how its options are read).
 
-pub mod conditions;
-pub mod cycle;
-pub mod elliptic;
+pub(crate) mod conditions;
+pub(crate) mod cycle;
+pub(crate) mod elliptic;
 pub mod fit;
 pub mod gap;
-pub mod locus;
+pub(crate) mod locus;
 pub mod path;
-pub mod profile;
+pub(crate) mod profile;
 #[macro_use]
 mod registry;
-pub mod spring;
+pub(crate) mod spring;
 
-pub use conditions::{Conditions, Derived, Liquid, Sphere};
-pub(crate) use conditions::{InputError, MaugisUnits};
-pub use cycle::ForceCurve;
-pub use locus::Sweep;
-pub(crate) use locus::{Locus, LocusEntry};
-pub use path::{
-    path_run, Control, LandmarkSpec, PathModel, PathRequest, Pulloffs, Roles, Run, Trace, APPROACH,
-    FORCE,
+pub use self::{
+    conditions::{Conditions, Derived, InputError, Liquid, MaugisUnits, Sphere},
+    cycle::{ForceCurve, SiCurvePoint, SiCycleJump},
+    locus::{fold_locus, FoldSpec, Locus, LocusEntry, LocusEvent, Sweep},
+    path::{
+        path_run, Control, LandmarkSpec, PathModel, PathRequest, Pulloffs, Roles, Run, SiLandmark,
+        SiPoint, Trace, APPROACH, FORCE,
+    },
+    profile::Profile,
+    registry::{family, Family, ModelFamily},
+    spring::{SpringPulloff, STIFFNESS},
 };
-pub(crate) use path::{SiLandmark, SiPoint};
-pub use profile::Profile;
-pub(crate) use registry::Family;
-pub use registry::{family, ModelFamily};
-pub use spring::SpringPulloff;
 
 use std::fmt::Debug;
 use std::sync::Arc;

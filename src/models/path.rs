@@ -9,43 +9,36 @@ use crate::continuation::{
 
 use super::cycle::{self, ForceCurve};
 use super::spring::{self, SpringPulloff, WatchHit};
-use super::{Derived, ModelError, SiState, State};
+use super::{Derived, ModelError, SiState, State, Which};
 
 /// The coordinate every path model keeps its force P in.
 pub const FORCE: usize = 0;
 /// The coordinate every path model keeps its approach Δ in.
 pub const APPROACH: usize = 2;
 
-/// Which pull-off a landmark is.
+/// Which pull-offs a landmark can be.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Roles {
-    /// It is the pull-off under fixed load.
-    pub fixed_load: bool,
-    /// It is the pull-off under fixed grips.
-    pub fixed_grips: bool,
+pub enum Roles {
+    /// Neither pull-off.
+    None,
+    /// The pull-off under fixed load.
+    FixedLoad,
+    /// The pull-off under fixed grips.
+    FixedGrips,
+    /// Both pull-offs.
+    Both,
 }
 
 impl Roles {
-    /// Neither pull-off.
-    pub const NONE: Roles = Roles {
-        fixed_load: false,
-        fixed_grips: false,
-    };
-    /// The fixed-load pull-off.
-    pub const FIXED_LOAD: Roles = Roles {
-        fixed_load: true,
-        fixed_grips: false,
-    };
-    /// The fixed-grips pull-off.
-    pub const FIXED_GRIPS: Roles = Roles {
-        fixed_load: false,
-        fixed_grips: true,
-    };
-    /// Both pull-offs.
-    pub const BOTH: Roles = Roles {
-        fixed_load: true,
-        fixed_grips: true,
-    };
+    /// Whether the landmark can be the pull-off under `which` control.
+    pub fn includes(self, which: Which) -> bool {
+        matches!(
+            (self, which),
+            (Roles::Both, _)
+                | (Roles::FixedLoad, Which::FixedLoad)
+                | (Roles::FixedGrips, Which::FixedGrips)
+        )
+    }
 }
 
 /// A landmark of a model's path: the engine event that marks it, its label (as in the paper's
@@ -474,7 +467,7 @@ fn landmarks_of<'a, Mo: PathModel<M, N>, const M: usize, const N: usize>(
     landmarks.push(Landmark {
         label: "A",
         description: "start of the detachment path",
-        roles: Roles::NONE,
+        roles: Roles::None,
         arclength: 0.0,
         state: start,
     });
@@ -489,16 +482,16 @@ fn landmarks_of<'a, Mo: PathModel<M, N>, const M: usize, const N: usize>(
             });
         }
     }
-    let pick = |role: fn(&Roles) -> bool| {
+    let pick = |which: Which| {
         specs
             .iter()
-            .filter(|s| role(&s.roles))
+            .filter(|s| s.roles.includes(which))
             .find_map(|s| landmarks.iter().find(|l| l.label == s.label))
             .map(|l| l.state)
     };
     let pulloffs = Pulloffs {
-        fixed_load: pick(|r| r.fixed_load),
-        fixed_grips: pick(|r| r.fixed_grips),
+        fixed_load: pick(Which::FixedLoad),
+        fixed_grips: pick(Which::FixedGrips),
     };
     (landmarks, pulloffs)
 }
@@ -825,13 +818,13 @@ pub fn path_run<Mo: PathModel<M, N>, const M: usize, const N: usize>(
 /// (docs/physics.md (62)): the rate of Z along the path negative, the fold where it is lost
 /// counting as stable.
 fn stability(t: &Trace, springs: &[spring::SpringRun]) -> Vec<u64> {
-    let fold_at = |role: fn(&Roles) -> bool| {
+    let fold_at = |which: Which| {
         t.landmarks
             .iter()
-            .find(|l| role(&l.roles))
+            .find(|l| l.roles.includes(which))
             .map(|l| l.arclength)
     };
-    let (load_fold, grips_fold) = (fold_at(|r| r.fixed_load), fold_at(|r| r.fixed_grips));
+    let (load_fold, grips_fold) = (fold_at(Which::FixedLoad), fold_at(Which::FixedGrips));
     // A point where both rates vanish is a turn of the parametrisation, not of the state (the
     // meniscus's point contact on its contact chart, where P and Δ are even in A): it takes the
     // stability of the next point, the same state on the next chart.

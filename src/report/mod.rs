@@ -1,24 +1,25 @@
 //! Reports: a scene's runs mapped to results.json, one CSV per path, profile or locus, and the
 //! SVG plots the scene asks for. This is the only layer that knows those formats.
 
-pub mod csv;
+pub(crate) mod csv;
 pub mod figures;
-pub mod fit;
-pub mod names;
-pub mod output_set;
+pub(crate) mod fit;
+pub(crate) mod names;
+pub(crate) mod output_set;
 pub mod plot;
-pub mod results;
+pub(crate) mod results;
 mod style;
 mod write;
 
-pub use figures::{percent, View};
-pub(crate) use output_set::OutputError;
-pub use output_set::OutputSet;
-pub use write::write_atomic;
-pub use writer::SetWriter;
-pub(crate) use writer::{summary_line, Summary};
+pub use self::{
+    figures::{percent, View},
+    output_set::{Committed, OutputError, OutputSet, Staging},
+    write::write_atomic,
+    writer::{SetWriter, Summary},
+};
+pub(crate) use writer::summary_line;
 
-pub mod writer;
+pub(crate) mod writer;
 
 use std::collections::BTreeMap;
 

@@ -248,7 +248,8 @@ fn widen(lo: f64, hi: f64) -> (f64, f64) {
 }
 
 /// The texts of an SVG's `<text>` elements, trimmed (for checks of what a plot shows).
-pub fn svg_texts(svg: &str) -> Vec<String> {
+#[cfg(test)]
+fn svg_texts(svg: &str) -> Vec<String> {
     svg.split("<text")
         .skip(1)
         .filter_map(|t| {

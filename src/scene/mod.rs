@@ -2,18 +2,19 @@
 //! value and what is allowed, before anything runs or is written.
 
 pub mod file;
-pub mod fit;
+pub(crate) mod fit;
 mod json;
 pub mod limits;
 mod run;
 mod validate;
 
-pub use run::run_each;
-pub use validate::{
-    check_conditions, check_stiffness, check_trigger_force, default_path_settings, parse_model,
+pub use self::{
+    run::{run_each, FitRun, ProfileRun, RunData, RunRecord},
+    validate::{
+        check_conditions, check_stiffness, check_trigger_force, default_path_settings, parse_model,
+    },
 };
-
-pub(crate) use run::{execute, run_count, runs_per_model, FitRun, ProfileRun, RunData, RunRecord};
+pub(crate) use run::{execute, run_count, runs_per_model};
 
 use std::path::Path;
 

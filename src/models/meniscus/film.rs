@@ -68,7 +68,7 @@ const FILM_LANDMARKS: [LandmarkSpec; 4] = [
     LandmarkSpec {
         event: "C'",
         label: "C'",
-        roles: Roles::NONE,
+        roles: Roles::None,
         description: "a maximum of the force between C and D, from the dry core of the film",
     },
     LANDMARKS[1],

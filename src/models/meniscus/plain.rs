@@ -81,20 +81,20 @@ pub(super) const LANDMARKS: [LandmarkSpec; 3] = [
     LandmarkSpec {
         event: "C",
         label: "C",
-        roles: Roles::FIXED_LOAD,
+        roles: Roles::FixedLoad,
         description: "fixed-load pull-off: fold dF/da = 0 on the contact branch",
     },
     LandmarkSpec {
         event: "D",
         label: "D",
-        roles: Roles::FIXED_LOAD,
+        roles: Roles::FixedLoad,
         description: "point contact a = 0, delta = 0: the meniscus becomes a bridge (the \
                       fixed-load pull-off where the force has no fold C before it)",
     },
     LandmarkSpec {
         event: "H",
         label: "H",
-        roles: Roles::FIXED_GRIPS,
+        roles: Roles::FixedGrips,
         description: "fixed-grips pull-off: the bridge ruptures, a1 = 0, delta = -z*",
     },
 ];
