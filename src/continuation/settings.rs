@@ -172,7 +172,7 @@ fn bad(
 
 impl Settings {
     /// Checks every field against its allowed range (messages are formatted only on failure).
-    pub(crate) fn validate(&self) -> Result<(), ContinuationError> {
+    pub fn validate(&self) -> Result<(), ContinuationError> {
         let pos = |v: f64| v.is_finite() && v > 0.0;
         let unit = |v: f64| pos(v) && v < 1.0;
         // One test per field; a message is formatted only for a field that fails.

@@ -239,12 +239,14 @@ impl Model for BradleyModel {
         "Bradley".into()
     }
     fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        super::checked(self, conditions, request)?;
         let d = conditions.derive()?;
         path_run(&Bradley::new(&d, self.geometry), &d, request, Record::Points, Vec::new())
     }
     /// The closed forms ([`Bradley::direct_landmarks`]): no path is traced, unless springs need
     /// it (their jumps).
     fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        super::checked(self, conditions, request)?;
         let d = conditions.derive()?;
         let model = Bradley::new(&d, self.geometry);
         // Springs need the path; so does a bridge of no width at D (the exact sphere's meniscus

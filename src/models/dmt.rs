@@ -229,11 +229,13 @@ impl Model for DmtModel {
         "DMT".into()
     }
     fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        super::checked(self, conditions, request)?;
         Self::run(conditions, request, Record::Points)
     }
     /// The closed forms ([`Dmt::direct_landmarks`]): no path is traced, unless springs need it
     /// (their jumps).
     fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        super::checked(self, conditions, request)?;
         if !request.springs.is_empty() {
             return Self::run(conditions, request, Record::EventsOnly);
         }

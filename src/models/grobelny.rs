@@ -60,9 +60,11 @@ impl Model for GrobelnyModel {
         false
     }
     fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        super::checked(self, conditions, request)?;
         self.pulloff(conditions, request)
     }
     fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        super::checked(self, conditions, request)?;
         for (i, &k) in request.springs.iter().enumerate() {
             super::spring::check_stiffness(&format!("springs[{i}]"), k)?;
         }

@@ -197,11 +197,13 @@ impl Model for JkrModel {
     }
 
     fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        super::checked(self, conditions, request)?;
         path_run(&Jkr, &conditions.derive()?, request, Record::Points, Vec::new())
     }
 
     /// The closed forms (docs/physics.md (44)): no path is traced.
     fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        super::checked(self, conditions, request)?;
         let d = conditions.derive()?;
         if !request.springs.is_empty() {
             // The jumps under springs need the path.

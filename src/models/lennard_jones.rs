@@ -261,11 +261,13 @@ impl Model for LennardJonesModel {
         "rigid Lennard-Jones sphere".into()
     }
     fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        super::checked(self, conditions, request)?;
         self.run(conditions, request, Record::Points)
     }
     /// The closed forms ([`LennardJones::direct_landmarks`]): no path is traced, unless springs
     /// need it (their jumps).
     fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        super::checked(self, conditions, request)?;
         if !request.springs.is_empty() {
             return self.run(conditions, request, Record::EventsOnly);
         }

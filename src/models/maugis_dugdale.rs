@@ -837,6 +837,7 @@ impl Model for MaugisDugdaleModel {
         "Maugis-Dugdale".into()
     }
     fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        super::checked(self, conditions, request)?;
         let d = conditions.derive()?;
         path_run(&MaugisDugdale::new(d.lambda)?, &d, request, Record::Points, Vec::new())
     }
@@ -844,6 +845,7 @@ impl Model for MaugisDugdaleModel {
     /// unless springs need it (their jumps), or a direct solve found nothing (the traced route
     /// then says why, as before).
     fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        super::checked(self, conditions, request)?;
         let d = conditions.derive()?;
         if request.springs.is_empty() {
             let direct = MaugisDugdale::unscaled(d.lambda)

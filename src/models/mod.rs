@@ -281,6 +281,32 @@ pub(crate) fn default_trigger_force<Mo: Model + ?Sized>(
     Ok(2.0 * tension)
 }
 
+/// The checks every route of a built-in model runs before it computes, the library's as the
+/// scene's: the conditions (through [`Conditions::derive`]), the model's options against them
+/// ([`Model::check`]), the request's settings ([`Settings::validate`]), its start force (finite)
+/// and its springs (within [`STIFFNESS`]).
+pub(crate) fn checked<M: Model + ?Sized>(
+    model: &M,
+    conditions: &Conditions,
+    request: &PathRequest,
+) -> Result<(), ModelError> {
+    conditions.derive()?;
+    model.check(conditions)?;
+    request.settings.validate()?;
+    if !request.start_force.is_finite() {
+        return Err(InputError::new(
+            "start_force",
+            format!("{:?}", request.start_force),
+            "a finite force in N",
+        )
+        .into());
+    }
+    for (i, &k) in request.springs.iter().enumerate() {
+        spring::check_stiffness(&format!("springs[{i}]"), k)?;
+    }
+    Ok(())
+}
+
 /// A shared handle to a configured model.
 pub type ModelRef = Arc<dyn Model>;
 

@@ -113,14 +113,7 @@ impl ModelFamily for MeniscusModel {
     type Options = MeniscusOptions;
     fn build(options: MeniscusOptions) -> Result<ModelRef, InputError> {
         if let Some(f) = options.molecular_film {
-            let (lo, hi) = FILM_THICKNESS;
-            if !(f.thickness >= lo && f.thickness <= hi) {
-                return Err(InputError::new(
-                    "molecular_film.thickness",
-                    format!("{:?}", f.thickness),
-                    format!("{lo:e} <= thickness <= {hi:e} m (a molecular film)"),
-                ));
-            }
+            check_film_thickness(f.thickness)?;
         }
         Ok(std::sync::Arc::new(MeniscusModel {
             geometry: options.geometry.unwrap_or_default(),
@@ -131,6 +124,20 @@ impl ModelFamily for MeniscusModel {
 
 /// Its registration.
 pub(crate) const FAMILY: Family = Family::of::<MeniscusModel>();
+
+/// `thickness` if it is within [`FILM_THICKNESS`], else the error naming the option.
+fn check_film_thickness(thickness: f64) -> Result<(), InputError> {
+    let (lo, hi) = FILM_THICKNESS;
+    if thickness >= lo && thickness <= hi {
+        Ok(())
+    } else {
+        Err(InputError::new(
+            "molecular_film.thickness",
+            format!("{thickness:?}"),
+            format!("{lo:e} <= thickness <= {hi:e} m (a molecular film)"),
+        ))
+    }
+}
 
 impl MeniscusModel {
     fn excluded_film(&self) -> Option<f64> {
@@ -199,6 +206,9 @@ impl Model for MeniscusModel {
     }
 
     fn check(&self, conditions: &Conditions) -> Result<(), InputError> {
+        if let Some(f) = self.film {
+            check_film_thickness(f.thickness)?;
+        }
         match self.film {
             Some(f) if f.thickness >= conditions.sphere.radius => Err(InputError::new(
                 "molecular_film.thickness",
@@ -242,10 +252,12 @@ impl Model for MeniscusModel {
     /// The pull-offs directly where the model can (Newton on each landmark's own system, see
     /// [`Meniscus::direct_landmarks`]; the run's method says which), else from the traced path.
     fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        crate::models::checked(self, conditions, request)?;
         self.run(conditions, request, Record::EventsOnly)
     }
 
     fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
+        crate::models::checked(self, conditions, request)?;
         self.run(conditions, request, Record::Points)
     }
 
