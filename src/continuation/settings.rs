@@ -173,42 +173,41 @@ fn bad(
 impl Settings {
     /// Checks every field against its allowed range (messages are formatted only on failure).
     pub fn validate(&self) -> Result<(), ContinuationError> {
-        let pos = |v: f64| v.is_finite() && v > 0.0;
-        let unit = |v: f64| pos(v) && v < 1.0;
+        self.check_steps_and_tolerances()?;
+        self.check_safeguards()?;
+        self.check_events()?;
+        self.check_bounds_and_watches()?;
+        for (field, value) in [
+            ("max_newton_iterations", self.max_newton_iterations),
+            ("max_steps", self.max_steps),
+            ("refine_iterations", self.refine_iterations),
+        ] {
+            if value < 1 {
+                return Err(bad(field, value, ">= 1"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The step sizes, Newton's tolerances, the largest angle, the event tolerance and the
+    /// largest arclength, in that order.
+    fn check_steps_and_tolerances(&self) -> Result<(), ContinuationError> {
         // One test per field; a message is formatted only for a field that fails.
-        if !(pos(self.ds_min)) {
+        if !(positive(self.ds_min)) {
             return Err(bad("ds_min", self.ds_min, "finite, > 0"));
         }
-        if !(pos(self.ds_max) && self.ds_max >= self.ds_min) {
+        if !(positive(self.ds_max) && self.ds_max >= self.ds_min) {
             return Err(bad("ds_max", self.ds_max, "finite, >= ds_min"));
         }
-        if !(pos(self.ds) && self.ds >= self.ds_min && self.ds <= self.ds_max) {
+        if !(positive(self.ds) && self.ds >= self.ds_min && self.ds <= self.ds_max) {
             return Err(bad("ds", self.ds, "ds_min <= ds <= ds_max"));
         }
-        if !(unit(self.newton_tolerance)) {
-            return Err(bad(
-                "newton_tolerance",
-                self.newton_tolerance,
-                "0 < tolerance < 1",
-            ));
-        }
-        if !(unit(self.newton_step_tolerance)) {
-            return Err(bad(
-                "newton_step_tolerance",
-                self.newton_step_tolerance,
-                "0 < tolerance < 1",
-            ));
-        }
-        if !(pos(self.max_angle) && self.max_angle < std::f64::consts::FRAC_PI_2) {
+        tolerance("newton_tolerance", self.newton_tolerance)?;
+        tolerance("newton_step_tolerance", self.newton_step_tolerance)?;
+        if !(positive(self.max_angle) && self.max_angle < std::f64::consts::FRAC_PI_2) {
             return Err(bad("max_angle", self.max_angle, "0 < max_angle < pi/2"));
         }
-        if !(unit(self.event_tolerance)) {
-            return Err(bad(
-                "event_tolerance",
-                self.event_tolerance,
-                "0 < tolerance < 1",
-            ));
-        }
+        tolerance("event_tolerance", self.event_tolerance)?;
         if !(self.max_arclength > 0.0) {
             return Err(bad(
                 "max_arclength",
@@ -216,34 +215,33 @@ impl Settings {
                 "> 0 (may be infinite)",
             ));
         }
-        if !(pos(self.divergence_factor) && self.divergence_factor > 1.0) {
+        Ok(())
+    }
+
+    /// The corrector's safeguards: the divergence factor, the drift, and the orientation and
+    /// rank tolerances, in that order.
+    fn check_safeguards(&self) -> Result<(), ContinuationError> {
+        if !(positive(self.divergence_factor) && self.divergence_factor > 1.0) {
             return Err(bad(
                 "divergence_factor",
                 self.divergence_factor,
                 "finite, > 1",
             ));
         }
-        if !(pos(self.max_corrector_drift)) {
+        if !(positive(self.max_corrector_drift)) {
             return Err(bad(
                 "max_corrector_drift",
                 self.max_corrector_drift,
                 "finite, > 0",
             ));
         }
-        if !(unit(self.orientation_tolerance)) {
-            return Err(bad(
-                "orientation_tolerance",
-                self.orientation_tolerance,
-                "0 < tolerance < 1",
-            ));
-        }
-        if !(unit(self.rank_tolerance)) {
-            return Err(bad(
-                "rank_tolerance",
-                self.rank_tolerance,
-                "0 < tolerance < 1",
-            ));
-        }
+        tolerance("orientation_tolerance", self.orientation_tolerance)?;
+        tolerance("rank_tolerance", self.rank_tolerance)
+    }
+
+    /// The event location's slack, bracket fraction, chart start margin and merge distance, in
+    /// that order.
+    fn check_events(&self) -> Result<(), ContinuationError> {
         if !(self.event_slack >= 0.0 && self.event_slack < 1.0) {
             return Err(bad("event_slack", self.event_slack, "0 <= slack < 1"));
         }
@@ -268,6 +266,11 @@ impl Settings {
                 "finite, >= 0",
             ));
         }
+        Ok(())
+    }
+
+    /// Every coordinate bound (min < max) and every watch (finite weights and values).
+    fn check_bounds_and_watches(&self) -> Result<(), ContinuationError> {
         for b in &self.bounds {
             if !(b.min < b.max) {
                 return Err(ContinuationError::InvalidSetting {
@@ -290,16 +293,26 @@ impl Settings {
                 });
             }
         }
-        for (field, value) in [
-            ("max_newton_iterations", self.max_newton_iterations),
-            ("max_steps", self.max_steps),
-            ("refine_iterations", self.refine_iterations),
-        ] {
-            if value < 1 {
-                return Err(bad(field, value, ">= 1"));
-            }
-        }
         Ok(())
+    }
+}
+
+/// Whether `v` is finite and > 0.
+fn positive(v: f64) -> bool {
+    v.is_finite() && v > 0.0
+}
+
+/// Whether `v` is finite, > 0 and < 1.
+fn unit(v: f64) -> bool {
+    positive(v) && v < 1.0
+}
+
+/// A tolerance field checked: 0 < `value` < 1.
+fn tolerance(field: &'static str, value: f64) -> Result<(), ContinuationError> {
+    if unit(value) {
+        Ok(())
+    } else {
+        Err(bad(field, value, "0 < tolerance < 1"))
     }
 }
 
