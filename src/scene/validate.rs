@@ -742,6 +742,58 @@ pub fn check_stiffness(path: &str, stiffness: f64) -> Result<f64, SceneError> {
 }
 
 pub(super) fn validate(f: SceneFile, dir: Option<&std::path::Path>) -> Result<Scene, SceneError> {
+    header(&f)?;
+    let (conditions, is_water, humidities) = scene_conditions(&f)?;
+    let models = scene_models(&f, &conditions)?;
+    if f.studies.is_empty() {
+        return Err(invalid("studies", "[]", "at least one study"));
+    }
+    let studies = f
+        .studies
+        .iter()
+        .enumerate()
+        .map(|(i, s)| study(i, s, dir, &conditions, &models, &humidities))
+        .collect::<Result<Vec<_>, _>>()?;
+    let plots = f
+        .plots
+        .iter()
+        .enumerate()
+        .map(|(i, plot)| {
+            let at = PlotAt {
+                i,
+                studies: &studies,
+            };
+            at.plot(plot, &humidities)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    unique_files(&plots)?;
+    let scene = Scene {
+        name: f.name,
+        description: f.description,
+        notes: f.notes,
+        conditions,
+        water: is_water,
+        humidities,
+        models,
+        studies,
+        plots,
+        path_settings: path_settings(&f.continuation)?,
+        settings: settings(&f.continuation)?,
+    };
+    let runs = super::run::run_count(&scene);
+    if runs > MAX_RUNS {
+        return Err(invalid(
+            "studies",
+            format!("{runs} runs"),
+            format!("at most {MAX_RUNS} runs (studies x models x humidities): split the scene"),
+        ));
+    }
+    Ok(scene)
+}
+
+/// The scene's name, description and notes, and the lengths of its compare, studies and plots
+/// lists.
+fn header(f: &SceneFile) -> Result<(), SceneError> {
     let name_ok = !f.name.is_empty()
         && f.name.len() <= MAX_NAME
         && !f.name.starts_with('.')
@@ -765,6 +817,12 @@ pub(super) fn validate(f: SceneFile, dir: Option<&std::path::Path>) -> Result<Sc
     list_len("compare", f.compare.len(), MAX_ITEMS)?;
     list_len("studies", f.studies.len(), MAX_ITEMS)?;
     list_len("plots", f.plots.len(), MAX_ITEMS)?;
+    Ok(())
+}
+
+/// The scene's conditions (at its first humidity), whether the liquid is the default water, and
+/// its humidities, each of which gives finite derived quantities.
+fn scene_conditions(f: &SceneFile) -> Result<(Conditions, bool, Vec<f64>), SceneError> {
     let (sphere, liquid, temperature, is_water) =
         sphere_and_liquid(&f.sphere, &f.liquid, f.temperature)?;
     let humidities = humidities(&f.relative_humidity)?;
@@ -789,128 +847,178 @@ pub(super) fn validate(f: SceneFile, dir: Option<&std::path::Path>) -> Result<Sc
     for i in [driest, wettest] {
         derived_at(&conditions, humidities[i], i)?;
     }
+    Ok((conditions, is_water, humidities))
+}
+
+/// The scene's model and the models it is compared with, each checked against `conditions`.
+fn scene_models(f: &SceneFile, conditions: &Conditions) -> Result<Vec<ModelRef>, SceneError> {
     let mut models = vec![model("model", &f.model)?];
     for (i, m) in f.compare.iter().enumerate() {
         models.push(model(&format!("compare[{i}]"), m)?);
     }
-    models_fit(&models, &conditions, "")?;
-    if f.studies.is_empty() {
-        return Err(invalid("studies", "[]", "at least one study"));
+    models_fit(&models, conditions, "")?;
+    Ok(models)
+}
+
+/// The force (N) of a study's field `path`, 0 when absent: finite and inside the range
+/// [`limits::force`] allows under `conditions`.
+fn study_force(path: &str, conditions: &Conditions, v: Option<f64>) -> Result<f64, SceneError> {
+    let v = v.unwrap_or(0.0);
+    if !v.is_finite() {
+        return Err(invalid(path, num(v), "a finite number"));
     }
-    let mut studies = Vec::new();
-    for (i, s) in f.studies.iter().enumerate() {
-        let p = |k: &str| format!("studies[{i}].{k}");
-        let force = |k: &str, v: Option<f64>| -> Result<f64, SceneError> {
-            let v = v.unwrap_or(0.0);
-            if !v.is_finite() {
-                return Err(invalid(p(k), num(v), "a finite number"));
-            }
-            limits::force(&conditions, v).map_err(|allowed| invalid(p(k), num(v), allowed))
-        };
-        studies.push(match s {
-            StudyFile::Path {
-                start_force,
-                stiffness,
-            } => Study::Path {
-                start_force: force("start_force", *start_force)?,
-                stiffness: stiffnesses(&p("stiffness"), stiffness.as_ref())?,
+    limits::force(conditions, v).map_err(|allowed| invalid(path, num(v), allowed))
+}
+
+/// The study `studies[i]` of a scene whose file lies in `dir`, checked against the scene's
+/// conditions, models and humidities.
+fn study(
+    i: usize,
+    s: &StudyFile,
+    dir: Option<&std::path::Path>,
+    conditions: &Conditions,
+    models: &[ModelRef],
+    humidities: &[f64],
+) -> Result<Study, SceneError> {
+    let p = |k: &str| format!("studies[{i}].{k}");
+    Ok(match s {
+        StudyFile::Path {
+            start_force,
+            stiffness,
+        } => Study::Path {
+            start_force: study_force(&p("start_force"), conditions, *start_force)?,
+            stiffness: stiffnesses(&p("stiffness"), stiffness.as_ref())?,
+        },
+        StudyFile::Pulloff {
+            start_force,
+            stiffness,
+        } => Study::Pulloff {
+            start_force: study_force(&p("start_force"), conditions, *start_force)?,
+            stiffness: stiffnesses(&p("stiffness"), stiffness.as_ref())?,
+        },
+        StudyFile::ForceCurve {
+            stiffness,
+            trigger_force,
+        } => Study::ForceCurve {
+            stiffness: stiffnesses(&p("stiffness"), Some(stiffness))?,
+            trigger_force: match trigger_force {
+                None => None,
+                Some(f) => Some(trigger(&p("trigger_force"), conditions, *f)?),
             },
-            StudyFile::Pulloff {
-                start_force,
-                stiffness,
-            } => Study::Pulloff {
-                start_force: force("start_force", *start_force)?,
-                stiffness: stiffnesses(&p("stiffness"), stiffness.as_ref())?,
-            },
-            StudyFile::ForceCurve {
-                stiffness,
-                trigger_force,
-            } => Study::ForceCurve {
-                stiffness: stiffnesses(&p("stiffness"), Some(stiffness))?,
-                trigger_force: match trigger_force {
-                    None => None,
-                    Some(f) => Some(trigger(&p("trigger_force"), &conditions, *f)?),
-                },
-            },
-            StudyFile::PulloffLocus {
-                parameter,
-                from,
-                to,
-                points,
-                spacing,
-            } => locus_study(
-                i,
-                &conditions,
-                &models,
-                &humidities,
-                *parameter,
-                (*from, *to, *points, *spacing),
-            )?,
-            StudyFile::Fit(fit) => Study::Fit(super::fit::fit_study(
-                fit,
-                &format!("studies[{i}]"),
-                dir,
-                &conditions,
-                &models,
-            )?),
-            StudyFile::Profile {
-                force: f,
-                r_max,
-                points,
-            } => Study::Profile {
-                force: force("force", *f)?,
-                r_max: r_max
-                    .map(|r| {
-                        bounded(
-                            &p("r_max"),
-                            positive(&p("r_max"), r)?,
-                            (0.0, sphere.radius),
-                            " m (the sphere's radius: beyond it there is no sphere)",
-                        )
-                    })
-                    .transpose()?,
-                points: match points {
-                    None => 400,
-                    Some(n) if (2..=MAX_VALUES as u64).contains(n) => *n as usize,
-                    Some(n) => {
-                        return Err(invalid(
-                            p("points"),
-                            n,
-                            format!("an integer, 2 <= points <= {MAX_VALUES}"),
-                        ))
-                    }
-                },
-            },
-        });
-    }
-    let has = |name: &str| {
-        studies
-            .iter()
-            .any(|s| s.name() == name || (name == "pulloff" && s.name() == "pulloff_locus"))
-    };
-    let mut plots = Vec::new();
-    for (i, plot) in f.plots.iter().enumerate() {
-        let p = |k: &str| format!("plots[{i}].{k}");
-        let needs = |study: &str| -> Result<(), SceneError> {
-            if has(study) {
-                Ok(())
-            } else {
-                Err(invalid(
-                    format!("plots[{i}].kind"),
-                    format!("{study:?}"),
-                    format!("a plot of kind {study:?} needs a study of kind {study:?}"),
+        },
+        StudyFile::PulloffLocus {
+            parameter,
+            from,
+            to,
+            points,
+            spacing,
+        } => locus_study(
+            i,
+            conditions,
+            models,
+            humidities,
+            *parameter,
+            (*from, *to, *points, *spacing),
+        )?,
+        StudyFile::Fit(fit) => Study::Fit(super::fit::fit_study(
+            fit,
+            &format!("studies[{i}]"),
+            dir,
+            conditions,
+            models,
+        )?),
+        StudyFile::Profile {
+            force,
+            r_max,
+            points,
+        } => profile_study(i, conditions, *force, *r_max, *points)?,
+    })
+}
+
+/// The profile study `studies[i]`: its force, its largest radius (inside the sphere) and its
+/// number of points (400 when absent).
+fn profile_study(
+    i: usize,
+    conditions: &Conditions,
+    force: Option<f64>,
+    r_max: Option<f64>,
+    points: Option<u64>,
+) -> Result<Study, SceneError> {
+    let p = |k: &str| format!("studies[{i}].{k}");
+    Ok(Study::Profile {
+        force: study_force(&p("force"), conditions, force)?,
+        r_max: r_max
+            .map(|r| {
+                bounded(
+                    &p("r_max"),
+                    positive(&p("r_max"), r)?,
+                    (0.0, conditions.sphere.radius),
+                    " m (the sphere's radius: beyond it there is no sphere)",
+                )
+            })
+            .transpose()?,
+        points: match points {
+            None => 400,
+            Some(n) if (2..=MAX_VALUES as u64).contains(&n) => n as usize,
+            Some(n) => {
+                return Err(invalid(
+                    p("points"),
+                    n,
+                    format!("an integer, 2 <= points <= {MAX_VALUES}"),
                 ))
             }
-        };
-        let title = |t: &Option<String>| -> Result<String, SceneError> {
-            let t = t.clone().unwrap_or_default();
-            text(&p("title"), &t, MAX_TITLE, true)?;
-            Ok(t)
-        };
-        let film = |k: &str, v: Option<f64>| -> Result<Option<f64>, SceneError> {
-            v.map(|t| bounded(&p(k), t, limits::FILM, " m")).transpose()
-        };
-        plots.push(match plot {
+        },
+    })
+}
+
+/// The plot `plots[i]` of a scene with the (checked) studies `studies`: its JSON paths and the
+/// checks of its fields.
+struct PlotAt<'a> {
+    i: usize,
+    studies: &'a [Study],
+}
+
+impl PlotAt<'_> {
+    /// The JSON path of the plot's field `k`.
+    fn p(&self, k: &str) -> String {
+        format!("plots[{}].{k}", self.i)
+    }
+
+    /// A study of kind `study` in the scene (a pulloff_locus serves for "pulloff"), which a plot
+    /// of that kind needs.
+    fn needs(&self, study: &str) -> Result<(), SceneError> {
+        let has = self
+            .studies
+            .iter()
+            .any(|s| s.name() == study || (study == "pulloff" && s.name() == "pulloff_locus"));
+        if has {
+            Ok(())
+        } else {
+            Err(invalid(
+                self.p("kind"),
+                format!("{study:?}"),
+                format!("a plot of kind {study:?} needs a study of kind {study:?}"),
+            ))
+        }
+    }
+
+    /// The plot's title, empty when absent, checked as one line of text.
+    fn title(&self, t: &Option<String>) -> Result<String, SceneError> {
+        let t = t.clone().unwrap_or_default();
+        text(&self.p("title"), &t, MAX_TITLE, true)?;
+        Ok(t)
+    }
+
+    /// A film thickness (m) of the plot's field `k`, inside [`limits::FILM`].
+    fn film(&self, k: &str, v: Option<f64>) -> Result<Option<f64>, SceneError> {
+        v.map(|t| bounded(&self.p(k), t, limits::FILM, " m"))
+            .transpose()
+    }
+
+    /// The plot checked against the scene's studies and `humidities`, by its kind.
+    fn plot(&self, plot: &PlotFile, humidities: &[f64]) -> Result<Plot, SceneError> {
+        let p = |k: &str| self.p(k);
+        Ok(match plot {
             PlotFile::Path {
                 x,
                 y,
@@ -922,7 +1030,7 @@ pub(super) fn validate(f: SceneFile, dir: Option<&std::path::Path>) -> Result<Sc
                 x_range,
                 y_range,
             } => {
-                needs("path")?;
+                self.needs("path")?;
                 list_len(&p("loci"), loci.len(), MAX_ITEMS)?;
                 let (x, y) = (quantity(*x), quantity(*y));
                 Plot::Path {
@@ -933,27 +1041,13 @@ pub(super) fn validate(f: SceneFile, dir: Option<&std::path::Path>) -> Result<Sc
                         file.as_ref(),
                         format!("{}_vs_{}.svg", quantity_name(y), quantity_name(x)),
                     )?,
-                    title: title(t)?,
+                    title: self.title(t)?,
                     fixed_load_locus: loci.contains(&LocusFile::FixedLoad),
                     fixed_grips_locus: loci.contains(&LocusFile::FixedGrips),
-                    locus_points: match locus_points {
-                        None => 60,
-                        Some(n) if (2..=MAX_LOCUS_POINTS as u64).contains(n) => *n as usize,
-                        Some(n) => {
-                            return Err(invalid(
-                                p("locus_points"),
-                                n,
-                                format!("an integer, 2 <= locus_points <= {MAX_LOCUS_POINTS}"),
-                            ))
-                        }
-                    },
+                    locus_points: self.locus_points(*locus_points)?,
                     x_range: range(&p("x_range"), *x_range)?,
                     y_range: range(&p("y_range"), *y_range)?,
-                    unstable: match unstable.unwrap_or(UnstableFile::FixedLoad) {
-                        UnstableFile::FixedLoad => Some(Control::FixedLoad),
-                        UnstableFile::FixedGrips => Some(Control::FixedGrips),
-                        UnstableFile::None => None,
-                    },
+                    unstable: unstable_control(*unstable),
                 }
             }
             PlotFile::ForceCurve {
@@ -962,42 +1056,8 @@ pub(super) fn validate(f: SceneFile, dir: Option<&std::path::Path>) -> Result<Sc
                 file,
                 title,
             } => {
-                needs("force_curve")?;
-                let ks = stiffnesses(&p("stiffness"), Some(stiffness))?;
-                // Each must be a spring of a force_curve study.
-                for (j, k) in ks.iter().enumerate() {
-                    let listed = studies.iter().any(|s| {
-                        matches!(s, Study::ForceCurve { stiffness, .. } if stiffness.contains(k))
-                    });
-                    if !listed {
-                        return Err(invalid(
-                            if ks.len() > 1 {
-                                format!("plots[{i}].stiffness[{j}]")
-                            } else {
-                                p("stiffness")
-                            },
-                            k,
-                            "a stiffness listed by a force_curve study's \"stiffness\"",
-                        ));
-                    }
-                }
-                let rh = match relative_humidity {
-                    None => humidities[0],
-                    Some(rh) if humidities.contains(rh) => *rh,
-                    Some(rh) => {
-                        return Err(invalid(
-                            p("relative_humidity"),
-                            rh,
-                            "one of the scene's relative humidities",
-                        ))
-                    }
-                };
-                Plot::ForceCurve {
-                    file: file_name(&p("file"), file.as_ref(), "force_curve.svg".into())?,
-                    title: title.clone().unwrap_or_default(),
-                    stiffness: ks,
-                    relative_humidity: rh,
-                }
+                self.needs("force_curve")?;
+                self.force_curve_plot(stiffness, *relative_humidity, file, title, humidities)?
             }
             PlotFile::Pulloff {
                 file,
@@ -1006,19 +1066,8 @@ pub(super) fn validate(f: SceneFile, dir: Option<&std::path::Path>) -> Result<Sc
                 film_threshold,
                 parameter,
             } => {
-                needs("pulloff")?;
-                list_len(&p("panels"), panels.len(), MAX_ITEMS)?;
-                Plot::Pulloff {
-                    parameter: parameter.map(sweep_of),
-                    file: file_name(&p("file"), file.as_ref(), "pulloff_vs_humidity.svg".into())?,
-                    title: title(t)?,
-                    panels: if panels.is_empty() {
-                        vec![PanelFile::Force]
-                    } else {
-                        panels.clone()
-                    },
-                    film_threshold: film("film_threshold", *film_threshold)?,
-                }
+                self.needs("pulloff")?;
+                self.pulloff_plot(file, t, panels, *film_threshold, *parameter)?
             }
             PlotFile::Fit {
                 study,
@@ -1026,24 +1075,11 @@ pub(super) fn validate(f: SceneFile, dir: Option<&std::path::Path>) -> Result<Sc
                 title,
                 log_x,
             } => {
-                needs("fit")?;
-                let index = match study {
-                    None => studies.iter().position(|s| matches!(s, Study::Fit(_))),
-                    Some(j) => usize::try_from(*j)
-                        .ok()
-                        .filter(|&j| matches!(studies.get(j), Some(Study::Fit(_)))),
-                };
-                let Some(index) = index else {
-                    return Err(invalid(
-                        p("study"),
-                        study.map_or("none".to_string(), |j| j.to_string()),
-                        "the index of a fit study among the scene's studies",
-                    ));
-                };
+                self.needs("fit")?;
                 Plot::Fit {
+                    study: self.fit_study(*study)?,
                     file: file_name(&p("file"), file.as_ref(), "fit.svg".into())?,
                     title: title.clone().unwrap_or_default(),
-                    study: index,
                     log_x: log_x.unwrap_or(false),
                 }
             }
@@ -1053,17 +1089,142 @@ pub(super) fn validate(f: SceneFile, dir: Option<&std::path::Path>) -> Result<Sc
                 film_line,
                 y_range,
             } => {
-                needs("profile")?;
+                self.needs("profile")?;
                 Plot::Profile {
                     file: file_name(&p("file"), file.as_ref(), "profile.svg".into())?,
-                    title: title(t)?,
-                    film_line: film("film_line", *film_line)?,
+                    title: self.title(t)?,
+                    film_line: self.film("film_line", *film_line)?,
                     y_range: range(&p("y_range"), *y_range)?,
                 }
             }
-        });
+        })
     }
-    // Unique file names, also where case does not count (macOS, Windows): linear, by hash.
+
+    /// A force-curve plot of the springs `stiffness` (each one of a force_curve study's) at
+    /// `relative_humidity`, one of the scene's `humidities` (the first when absent).
+    fn force_curve_plot(
+        &self,
+        stiffness: &StiffnessFile,
+        relative_humidity: Option<f64>,
+        file: &Option<String>,
+        title: &Option<String>,
+        humidities: &[f64],
+    ) -> Result<Plot, SceneError> {
+        let ks = self.curve_springs(stiffness)?;
+        let rh = match relative_humidity {
+            None => humidities[0],
+            Some(rh) if humidities.contains(&rh) => rh,
+            Some(rh) => {
+                return Err(invalid(
+                    self.p("relative_humidity"),
+                    rh,
+                    "one of the scene's relative humidities",
+                ))
+            }
+        };
+        Ok(Plot::ForceCurve {
+            file: file_name(&self.p("file"), file.as_ref(), "force_curve.svg".into())?,
+            title: title.clone().unwrap_or_default(),
+            stiffness: ks,
+            relative_humidity: rh,
+        })
+    }
+
+    /// A pull-off plot: its panels (the force alone when none is listed), film threshold and
+    /// parameter.
+    fn pulloff_plot(
+        &self,
+        file: &Option<String>,
+        title: &Option<String>,
+        panels: &[PanelFile],
+        film_threshold: Option<f64>,
+        parameter: Option<SweepFile>,
+    ) -> Result<Plot, SceneError> {
+        list_len(&self.p("panels"), panels.len(), MAX_ITEMS)?;
+        Ok(Plot::Pulloff {
+            parameter: parameter.map(sweep_of),
+            file: file_name(
+                &self.p("file"),
+                file.as_ref(),
+                "pulloff_vs_humidity.svg".into(),
+            )?,
+            title: self.title(title)?,
+            panels: if panels.is_empty() {
+                vec![PanelFile::Force]
+            } else {
+                panels.to_vec()
+            },
+            film_threshold: self.film("film_threshold", film_threshold)?,
+        })
+    }
+
+    /// A path plot's points along each locus: 60 when absent.
+    fn locus_points(&self, n: Option<u64>) -> Result<usize, SceneError> {
+        match n {
+            None => Ok(60),
+            Some(n) if (2..=MAX_LOCUS_POINTS as u64).contains(&n) => Ok(n as usize),
+            Some(n) => Err(invalid(
+                self.p("locus_points"),
+                n,
+                format!("an integer, 2 <= locus_points <= {MAX_LOCUS_POINTS}"),
+            )),
+        }
+    }
+
+    /// A force-curve plot's springs, each one of a force_curve study's.
+    fn curve_springs(&self, stiffness: &StiffnessFile) -> Result<Vec<f64>, SceneError> {
+        let ks = stiffnesses(&self.p("stiffness"), Some(stiffness))?;
+        for (j, k) in ks.iter().enumerate() {
+            let listed = self
+                .studies
+                .iter()
+                .any(|s| matches!(s, Study::ForceCurve { stiffness, .. } if stiffness.contains(k)));
+            if !listed {
+                return Err(invalid(
+                    if ks.len() > 1 {
+                        format!("plots[{}].stiffness[{j}]", self.i)
+                    } else {
+                        self.p("stiffness")
+                    },
+                    k,
+                    "a stiffness listed by a force_curve study's \"stiffness\"",
+                ));
+            }
+        }
+        Ok(ks)
+    }
+
+    /// The index among the scene's studies of the fit study a fit plot draws: `study`, or the
+    /// first fit study when absent.
+    fn fit_study(&self, study: Option<u64>) -> Result<usize, SceneError> {
+        let index = match study {
+            None => self.studies.iter().position(|s| matches!(s, Study::Fit(_))),
+            Some(j) => usize::try_from(j)
+                .ok()
+                .filter(|&j| matches!(self.studies.get(j), Some(Study::Fit(_)))),
+        };
+        index.ok_or_else(|| {
+            invalid(
+                self.p("study"),
+                study.map_or("none".to_string(), |j| j.to_string()),
+                "the index of a fit study among the scene's studies",
+            )
+        })
+    }
+}
+
+/// The control a path plot draws the unstable parts of its path for (fixed load when absent).
+fn unstable_control(unstable: Option<UnstableFile>) -> Option<Control> {
+    match unstable.unwrap_or(UnstableFile::FixedLoad) {
+        UnstableFile::FixedLoad => Some(Control::FixedLoad),
+        UnstableFile::FixedGrips => Some(Control::FixedGrips),
+        UnstableFile::None => None,
+    }
+}
+
+/// Every plot's file name used once, also where case does not count (macOS, Windows): linear,
+/// by hash.
+fn unique_files(plots: &[Plot]) -> Result<(), SceneError> {
     let mut files = std::collections::HashSet::new();
     for (i, plot) in plots.iter().enumerate() {
         if !files.insert(plot.file().to_ascii_lowercase()) {
@@ -1074,28 +1235,7 @@ pub(super) fn validate(f: SceneFile, dir: Option<&std::path::Path>) -> Result<Sc
             ));
         }
     }
-    let scene = Scene {
-        name: f.name,
-        description: f.description,
-        notes: f.notes,
-        conditions,
-        water: is_water,
-        humidities,
-        models,
-        studies,
-        plots,
-        path_settings: path_settings(&f.continuation)?,
-        settings: settings(&f.continuation)?,
-    };
-    let runs = super::run::run_count(&scene);
-    if runs > MAX_RUNS {
-        return Err(invalid(
-            "studies",
-            format!("{runs} runs"),
-            format!("at most {MAX_RUNS} runs (studies x models x humidities): split the scene"),
-        ));
-    }
-    Ok(scene)
+    Ok(())
 }
 
 #[cfg(test)]
