@@ -604,142 +604,16 @@ pub fn fit_study(
 ) -> Result<FitStudy, SceneError> {
     let observable = observable(&format!("{path}.observable"), &f.observable)?;
     let (data, source) = match &f.data {
-        DataFile::File(name) => {
-            let file: PathBuf = match dir {
-                Some(d) => d.join(name),
-                None => PathBuf::from(name),
-            };
-            let label = format!("{path}.data ({})", file.display());
-            let text = read_data_file(&file, MAX_FILE_BYTES)
-                .map_err(|allowed| invalid(&label, name, allowed))?;
-            (
-                read_csv(&text, &file.display().to_string(), observable)?,
-                name.clone(),
-            )
-        }
-        DataFile::Rows(rows) => {
-            if rows.len() > MAX_ROWS {
-                return Err(invalid(
-                    format!("{path}.data"),
-                    format!("a list of {}", rows.len()),
-                    format!("at most {MAX_ROWS} rows"),
-                ));
-            }
-            let (mut sweep, mut weighted) = (None, None);
-            let mut points = Vec::with_capacity(rows.len());
-            for (i, r) in rows.iter().enumerate() {
-                let cells: Vec<(&str, f64)> = r.iter().map(|(k, v)| (k.as_str(), *v)).collect();
-                let at = |c: &str| format!("{path}.data[{i}].{c}");
-                let first = || format!("see {path}.data[0]");
-                points.push(row(
-                    &cells,
-                    observable,
-                    &mut sweep,
-                    &mut weighted,
-                    &at,
-                    &first,
-                )?);
-            }
-            (points, "inline".to_string())
-        }
+        DataFile::File(name) => (file_rows(path, dir, name, observable)?, name.clone()),
+        DataFile::Rows(rows) => (inline_rows(path, rows, observable)?, "inline".to_string()),
     };
     let sweep = data.first().map_or(Sweep::RelativeHumidity, |d| d.sweep);
     // The parameters, each with its start and bounds.
-    let mut parameters = Vec::new();
-    for (name, b) in &f.parameters {
-        let at = |field: &str| format!("{path}.parameters.{name}{field}");
-        let Some(p) = FitParameter::from_name(name) else {
-            return Err(invalid(
-                at(""),
-                name,
-                "one of contact_angle_deg, radius, youngs_modulus, surface_tension, \
-                 molecular_volume, film_thickness",
-            ));
-        };
-        if p.name() == sweep.name() {
-            return Err(invalid(
-                at(""),
-                name,
-                "a parameter other than the data's own variable",
-            ));
-        }
-        let own = models
-            .iter()
-            .find_map(|m| p.get(conditions, m.as_ref()))
-            .or_else(|| {
-                // The film's thickness may start from 8.4 Å when no model sets it.
-                (p == FitParameter::FilmThickness).then_some(8.4e-10)
-            });
-        // Every model of the scene is fitted: each must have the parameter.
-        if p == FitParameter::FilmThickness {
-            if let Some(i) = models
-                .iter()
-                .position(|m| m.option("film_thickness").is_none())
-            {
-                let which = if i == 0 {
-                    "model".to_string()
-                } else {
-                    format!("compare[{}]", i - 1)
-                };
-                return Err(invalid(
-                    at(""),
-                    name,
-                    format!(
-                        "a parameter of every model the scene fits ({which}, {}, has no \
-                         molecular film: set \"molecular_film\" on a meniscus model, or fit \
-                         the models apart)",
-                        models[i].tag()
-                    ),
-                ));
-            }
-        }
-        let initial = b.initial.or(own).unwrap_or(f64::NAN);
-        // Required, checked here so that the message names the parameter (inside a study,
-        // serde's own would name only the study).
-        let required = |field: &str, v: Option<f64>| {
-            v.ok_or_else(|| {
-                invalid(
-                    at(field),
-                    "missing",
-                    "a bound (min and max are required for every fitted parameter)",
-                )
-            })
-        };
-        let (min, max) = (required(".min", b.min)?, required(".max", b.max)?);
-        let check = |field: &str, v: f64| parameter_value(&at(field), p, v);
-        let (initial, min, max) = (
-            check(".initial", initial)?,
-            check(".min", min)?,
-            check(".max", max)?,
-        );
-        if !(min < max) {
-            return Err(invalid(
-                at(".max"),
-                num(max),
-                format!("a bound above min = {min:?}"),
-            ));
-        }
-        // A start taken from the scene (not given) that sits on a bound, such as θ = 0, moves
-        // 1 % of the range inside.
-        let initial = if b.initial.is_none() {
-            let inset = 0.01 * (max - min);
-            initial.clamp(min + inset, max - inset)
-        } else {
-            initial
-        };
-        if !(min < initial && initial < max) {
-            return Err(invalid(
-                at(".initial"),
-                initial,
-                format!(
-                    "a start strictly inside the bounds ({}, {})",
-                    crate::models::fit::number(min),
-                    crate::models::fit::number(max)
-                ),
-            ));
-        }
-        parameters.push((p, Bounds { initial, min, max }));
-    }
+    let mut parameters = f
+        .parameters
+        .iter()
+        .map(|(name, b)| fit_parameter(path, name, b, sweep, conditions, models))
+        .collect::<Result<Vec<_>, _>>()?;
     parameters.sort_by_key(|(p, _)| *p);
     if parameters.is_empty() {
         return Err(invalid(
@@ -777,4 +651,161 @@ pub fn fit_study(
         source,
         curve_points,
     })
+}
+
+/// The data rows of the fit study at `path` from the CSV file `name` (relative to `dir`).
+fn file_rows(
+    path: &str,
+    dir: Option<&Path>,
+    name: &str,
+    observable: Observable,
+) -> Result<Vec<DataPoint>, SceneError> {
+    let file: PathBuf = match dir {
+        Some(d) => d.join(name),
+        None => PathBuf::from(name),
+    };
+    let label = format!("{path}.data ({})", file.display());
+    let text =
+        read_data_file(&file, MAX_FILE_BYTES).map_err(|allowed| invalid(&label, name, allowed))?;
+    read_csv(&text, &file.display().to_string(), observable)
+}
+
+/// The data rows of the fit study at `path` given inline in the scene, each checked.
+fn inline_rows(
+    path: &str,
+    rows: &[BTreeMap<String, f64>],
+    observable: Observable,
+) -> Result<Vec<DataPoint>, SceneError> {
+    if rows.len() > MAX_ROWS {
+        return Err(invalid(
+            format!("{path}.data"),
+            format!("a list of {}", rows.len()),
+            format!("at most {MAX_ROWS} rows"),
+        ));
+    }
+    let (mut sweep, mut weighted) = (None, None);
+    let mut points = Vec::with_capacity(rows.len());
+    for (i, r) in rows.iter().enumerate() {
+        let cells: Vec<(&str, f64)> = r.iter().map(|(k, v)| (k.as_str(), *v)).collect();
+        let at = |c: &str| format!("{path}.data[{i}].{c}");
+        let first = || format!("see {path}.data[0]");
+        points.push(row(
+            &cells,
+            observable,
+            &mut sweep,
+            &mut weighted,
+            &at,
+            &first,
+        )?);
+    }
+    Ok(points)
+}
+
+/// The fitted parameter `name` of the fit study at `path`, with its start and bounds `b` (the
+/// start by default the scene's own value), for data that vary `sweep`.
+fn fit_parameter(
+    path: &str,
+    name: &str,
+    b: &BoundsFile,
+    sweep: Sweep,
+    conditions: &Conditions,
+    models: &[ModelRef],
+) -> Result<(FitParameter, Bounds), SceneError> {
+    let at = |field: &str| format!("{path}.parameters.{name}{field}");
+    let Some(p) = FitParameter::from_name(name) else {
+        return Err(invalid(
+            at(""),
+            name,
+            "one of contact_angle_deg, radius, youngs_modulus, surface_tension, \
+             molecular_volume, film_thickness",
+        ));
+    };
+    if p.name() == sweep.name() {
+        return Err(invalid(
+            at(""),
+            name,
+            "a parameter other than the data's own variable",
+        ));
+    }
+    let own = models
+        .iter()
+        .find_map(|m| p.get(conditions, m.as_ref()))
+        .or_else(|| {
+            // The film's thickness may start from 8.4 Å when no model sets it.
+            (p == FitParameter::FilmThickness).then_some(8.4e-10)
+        });
+    // Every model of the scene is fitted: each must have the parameter.
+    if p == FitParameter::FilmThickness {
+        film_in_every_model(&at(""), name, models)?;
+    }
+    let initial = b.initial.or(own).unwrap_or(f64::NAN);
+    // Required, checked here so that the message names the parameter (inside a study,
+    // serde's own would name only the study).
+    let required = |field: &str, v: Option<f64>| {
+        v.ok_or_else(|| {
+            invalid(
+                at(field),
+                "missing",
+                "a bound (min and max are required for every fitted parameter)",
+            )
+        })
+    };
+    let (min, max) = (required(".min", b.min)?, required(".max", b.max)?);
+    let check = |field: &str, v: f64| parameter_value(&at(field), p, v);
+    let (initial, min, max) = (
+        check(".initial", initial)?,
+        check(".min", min)?,
+        check(".max", max)?,
+    );
+    if !(min < max) {
+        return Err(invalid(
+            at(".max"),
+            num(max),
+            format!("a bound above min = {min:?}"),
+        ));
+    }
+    // A start taken from the scene (not given) that sits on a bound, such as θ = 0, moves
+    // 1 % of the range inside.
+    let initial = if b.initial.is_none() {
+        let inset = 0.01 * (max - min);
+        initial.clamp(min + inset, max - inset)
+    } else {
+        initial
+    };
+    if !(min < initial && initial < max) {
+        return Err(invalid(
+            at(".initial"),
+            initial,
+            format!(
+                "a start strictly inside the bounds ({}, {})",
+                crate::models::fit::number(min),
+                crate::models::fit::number(max)
+            ),
+        ));
+    }
+    Ok((p, Bounds { initial, min, max }))
+}
+
+/// The film thickness, fitted at `at` (named `name`), a parameter of every model of the scene.
+fn film_in_every_model(at: &str, name: &str, models: &[ModelRef]) -> Result<(), SceneError> {
+    let Some(i) = models
+        .iter()
+        .position(|m| m.option("film_thickness").is_none())
+    else {
+        return Ok(());
+    };
+    let which = if i == 0 {
+        "model".to_string()
+    } else {
+        format!("compare[{}]", i - 1)
+    };
+    Err(invalid(
+        at,
+        name,
+        format!(
+            "a parameter of every model the scene fits ({which}, {}, has no molecular film: set \
+             \"molecular_film\" on a meniscus model, or fit the models apart)",
+            models[i].tag()
+        ),
+    ))
 }
