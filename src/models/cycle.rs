@@ -13,7 +13,7 @@
 //! cancels), as ∫ F dZ = ∫ P dΔ + ΔP²/(2k̄).
 
 use super::path::{Trace, TracePoint};
-use super::spring::{self, Landing, SpringRun, StepArea, WatchHit};
+use super::spring::{self, Jump, Landing, SpringRun, StepArea, WatchHit};
 use super::{MaugisUnits, ModelError, SiState, State};
 
 /// A point of a force curve (Maugis units): the piezo position Z̄ = Δ + P/k̄ and the state.
@@ -215,6 +215,14 @@ fn work(points: &[TracePoint], area: &StepArea<'_>, s: (f64, f64), p: (f64, f64)
     -path_area(points, area, s, 0.0, 0.0) + (p.1 * p.1 - p.0 * p.0) / (2.0 * k)
 }
 
+/// One side of a force-curve cycle as it is assembled: its points, its jump, and the pieces of
+/// the path it runs along, each (s₁, s₂, P₁, P₂).
+struct Side {
+    points: Vec<CurvePoint>,
+    jump: Option<CycleJump>,
+    runs: Vec<(f64, f64, f64, f64)>,
+}
+
 /// The force-curve cycle under spring `index` (`run`, its retract jump) on the traced path
 /// `trace`, which starts at the trigger force; `falling` are the engine's hits of Z̄'s rate
 /// turning from positive to negative for this spring; `area` integrates a step and `locate`
@@ -228,179 +236,231 @@ pub fn cycle(
     let points = &trace.points;
     let kbar = run.kbar;
     let mut warnings = Vec::new();
-    let (Some(first), Some(end)) = (points.first(), points.last()) else {
+    let Some(first) = points.first() else {
         return Err(ModelError::Unsupported(
             "a force curve needs the traced path, and this run has none".into(),
         ));
     };
     let trigger = first.state.force;
-    let s_end = end.arclength;
-    // The retract: the path forwards to the spring jump, the jump, and on.
-    let mut retract: Vec<CurvePoint> = Vec::with_capacity(points.len() + 4);
-    let jump = run.jump.as_ref();
-    let s_off = jump.map_or(s_end, |j| j.arclength);
-    retract.extend(
-        points
-            .iter()
-            .filter(|p| p.arclength <= s_off)
-            .map(|p| on(p, kbar)),
-    );
-    let mut retract_jump = None;
-    let mut closes = end.state.force.abs() <= 1e-9;
-    // Where the retract runs along the path: [0, s_off] and, after a landing on it, [s, end].
-    let mut retract_runs = vec![(
-        0.0,
-        s_off,
-        trigger,
-        jump.map_or(end.state.force, |j| j.state.force),
-    )];
-    if let Some(j) = jump {
-        if retract.last().map(|p| p.state) != Some(j.state) {
-            retract.push(CurvePoint {
-                piezo: j.piezo,
-                state: j.state,
-                branch: chart_at(points, j.arclength),
-            });
-        }
-        match (j.landing, j.energy) {
-            (Some(Landing::Free(state)), Some(energy)) => {
-                retract.push(free(state.approach));
-                retract_jump = Some(CycleJump {
-                    piezo: j.piezo,
-                    state: j.state,
-                    at: j.at.clone(),
-                    landing: state,
-                    landing_on: "free",
-                    energy,
-                });
-            }
-            (Some(Landing::Path(state)), Some(energy)) => {
-                let s = j.landing_arclength.unwrap_or(s_end);
-                let chart = chart_at(points, s);
-                retract.push(CurvePoint {
-                    piezo: j.piezo,
-                    state,
-                    branch: chart,
-                });
-                retract.extend(
-                    points
-                        .iter()
-                        .filter(|p| p.arclength > s)
-                        .map(|p| on(p, kbar)),
-                );
-                retract_runs.push((s, s_end, state.force, end.state.force));
-                retract_jump = Some(CycleJump {
-                    piezo: j.piezo,
-                    state: j.state,
-                    at: j.at.clone(),
-                    landing: state,
-                    landing_on: landing_on(chart),
-                    energy,
-                });
-            }
-            _ => {
-                closes = false;
-                warnings.push(
-                    "the snap-off has no landing on the traced path: the retract stops at it"
-                        .to_string(),
-                );
-            }
-        }
-    }
+    let (mut retract, closes) = retract_side(points, run, &mut warnings);
     let adhesion = retract
+        .points
         .iter()
         .map(|p| p.state.force)
         .chain(run.min_force.map(|s| s.force))
         .fold(f64::INFINITY, f64::min);
-    // The approach: out of reach up to the path's end, then the path backwards.
-    let mut approach: Vec<CurvePoint> = Vec::with_capacity(points.len() + 4);
-    let mut approach_jump = None;
-    let mut approach_runs = Vec::new();
-    if closes {
-        let snap_in = snap_in_at(points, kbar, falling);
-        let s_stable = snap_in.map_or(0.0, |(s, _)| s);
-        approach.extend(
-            points
-                .iter()
-                .rev()
-                .filter(|p| p.arclength >= s_stable)
-                .map(|p| on(p, kbar)),
-        );
-        let p_stable = snap_in.map_or(trigger, |(_, state)| state.force);
-        approach_runs.push((s_stable, s_end, p_stable, end.state.force));
-        if let Some((s_in, state)) = snap_in {
-            let at = points
-                .iter()
-                .rfind(|p| p.arclength <= s_in)
-                .map_or(end, |p| p);
-            let Some((s, landing, chart, energy)) =
-                approach_landing(points, kbar, s_in, &state, (area, locate))
-            else {
-                return Err(ModelError::Unsupported(format!(
-                    "the snap-in at Z = Δ + P/k̄ = {:.6e} (Maugis units) has no stable landing \
-                     between it and the trigger force P = {trigger:.6e}: a larger trigger_force \
-                     is needed",
-                    piezo(&state, kbar)
-                )));
-            };
-            approach_runs.push((0.0, s, trigger, landing.force));
-            approach.push(CurvePoint {
-                piezo: piezo(&state, kbar),
-                state: landing,
-                branch: chart,
-            });
-            approach.extend(
-                points
-                    .iter()
-                    .rev()
-                    .filter(|p| p.arclength < s)
-                    .map(|p| on(p, kbar)),
-            );
-            approach_jump = Some(CycleJump {
-                piezo: piezo(&state, kbar),
-                state,
-                at: spring::place(trace, s_in, at.chart),
-                landing,
-                landing_on: landing_on(chart),
-                energy,
-            });
-        }
+    let mut approach = if closes {
+        approach_side(trace, kbar, falling, (area, locate))?
     } else {
         warnings.push(
             "the model has no force-free state at the end of its path (out of reach): the \
              approach is not computed"
                 .to_string(),
         );
-    }
-    // Out of reach on both sides, a tenth of the cycle's span beyond its farthest point.
+        Side {
+            points: Vec::new(),
+            jump: None,
+            runs: Vec::new(),
+        }
+    };
     let mut loop_area = None;
     if closes {
-        let zs = approach.iter().chain(&retract).map(|p| p.piezo);
-        let (lo, hi) = zs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), z| {
-            (a.min(z), b.max(z))
-        });
-        let far = lo - 0.1 * (hi - lo).max(f64::MIN_POSITIVE);
-        approach.insert(0, free(far));
-        retract.push(free(far));
+        out_of_reach(&mut approach.points, &mut retract.points);
         loop_area = Some(loop_integral(
             points,
             area,
             kbar,
-            &retract_runs,
-            &approach_runs,
+            &retract.runs,
+            &approach.runs,
         ));
     }
     Ok(Cycle {
         kbar,
         trigger,
-        approach,
-        retract,
-        approach_jump,
-        retract_jump,
+        approach: approach.points,
+        retract: retract.points,
+        approach_jump: approach.jump,
+        retract_jump: retract.jump,
         adhesion,
         loop_area,
         warnings,
     })
+}
+
+/// The retract under `run`'s spring: the path forwards from the trigger to the spring jump, the
+/// jump, and on; with whether the cycle closes (the path ends force-free and the snap-off, if
+/// any, lands), a warning where the snap-off has no landing.
+fn retract_side(
+    points: &[TracePoint],
+    run: &SpringRun,
+    warnings: &mut Vec<String>,
+) -> (Side, bool) {
+    let kbar = run.kbar;
+    let (first, end) = (&points[0], &points[points.len() - 1]);
+    let s_end = end.arclength;
+    let jump = run.jump.as_ref();
+    let s_off = jump.map_or(s_end, |j| j.arclength);
+    let mut retract: Vec<CurvePoint> = Vec::with_capacity(points.len() + 4);
+    retract.extend(
+        points
+            .iter()
+            .filter(|p| p.arclength <= s_off)
+            .map(|p| on(p, kbar)),
+    );
+    let mut side = Side {
+        points: retract,
+        jump: None,
+        // Where the retract runs along the path: [0, s_off] and, after a landing on it, [s, end].
+        runs: vec![(
+            0.0,
+            s_off,
+            first.state.force,
+            jump.map_or(end.state.force, |j| j.state.force),
+        )],
+    };
+    let mut closes = end.state.force.abs() <= 1e-9;
+    if let Some(j) = jump {
+        if !snap_off(points, kbar, j, &mut side) {
+            closes = false;
+            warnings.push(
+                "the snap-off has no landing on the traced path: the retract stops at it"
+                    .to_string(),
+            );
+        }
+    }
+    (side, closes)
+}
+
+/// The snap-off `j` added to the retract `side`: the state before it, where it lands (out of
+/// reach, or back on the path and along it to the path's end) and the jump; false where it has
+/// no landing (or no energy), `side` then ending at the jump.
+fn snap_off(points: &[TracePoint], kbar: f64, j: &Jump, side: &mut Side) -> bool {
+    let end = &points[points.len() - 1];
+    if side.points.last().map(|p| p.state) != Some(j.state) {
+        side.points.push(CurvePoint {
+            piezo: j.piezo,
+            state: j.state,
+            branch: chart_at(points, j.arclength),
+        });
+    }
+    let (landing, on_what, energy) = match (j.landing, j.energy) {
+        (Some(Landing::Free(state)), Some(energy)) => {
+            side.points.push(free(state.approach));
+            (state, "free", energy)
+        }
+        (Some(Landing::Path(state)), Some(energy)) => {
+            let s = j.landing_arclength.unwrap_or(end.arclength);
+            let chart = chart_at(points, s);
+            side.points.push(CurvePoint {
+                piezo: j.piezo,
+                state,
+                branch: chart,
+            });
+            side.points.extend(
+                points
+                    .iter()
+                    .filter(|p| p.arclength > s)
+                    .map(|p| on(p, kbar)),
+            );
+            side.runs
+                .push((s, end.arclength, state.force, end.state.force));
+            (state, landing_on(chart), energy)
+        }
+        _ => return false,
+    };
+    side.jump = Some(CycleJump {
+        piezo: j.piezo,
+        state: j.state,
+        at: j.at.clone(),
+        landing,
+        landing_on: on_what,
+        energy,
+    });
+    true
+}
+
+/// The approach of a cycle that closes: out of reach up to the path's end, then the path
+/// backwards to the trigger, with the snap-in where stability under k̄ is lost first from the
+/// end; an error where the snap-in has no stable landing before the trigger.
+fn approach_side(
+    trace: &Trace,
+    kbar: f64,
+    falling: &[WatchHit],
+    (area, locate): (&StepArea<'_>, &Locate<'_>),
+) -> Result<Side, ModelError> {
+    let points = &trace.points;
+    let (trigger, end) = (points[0].state.force, &points[points.len() - 1]);
+    let mut approach: Vec<CurvePoint> = Vec::with_capacity(points.len() + 4);
+    let snap_in = snap_in_at(points, kbar, falling);
+    let s_stable = snap_in.map_or(0.0, |(s, _)| s);
+    approach.extend(
+        points
+            .iter()
+            .rev()
+            .filter(|p| p.arclength >= s_stable)
+            .map(|p| on(p, kbar)),
+    );
+    let p_stable = snap_in.map_or(trigger, |(_, state)| state.force);
+    let mut runs = vec![(s_stable, end.arclength, p_stable, end.state.force)];
+    let Some((s_in, state)) = snap_in else {
+        return Ok(Side {
+            points: approach,
+            jump: None,
+            runs,
+        });
+    };
+    let at = points
+        .iter()
+        .rfind(|p| p.arclength <= s_in)
+        .map_or(end, |p| p);
+    let Some((s, landing, chart, energy)) =
+        approach_landing(points, kbar, s_in, &state, (area, locate))
+    else {
+        return Err(ModelError::Unsupported(format!(
+            "the snap-in at Z = Δ + P/k̄ = {:.6e} (Maugis units) has no stable landing \
+             between it and the trigger force P = {trigger:.6e}: a larger trigger_force \
+             is needed",
+            piezo(&state, kbar)
+        )));
+    };
+    runs.push((0.0, s, trigger, landing.force));
+    approach.push(CurvePoint {
+        piezo: piezo(&state, kbar),
+        state: landing,
+        branch: chart,
+    });
+    approach.extend(
+        points
+            .iter()
+            .rev()
+            .filter(|p| p.arclength < s)
+            .map(|p| on(p, kbar)),
+    );
+    let jump = CycleJump {
+        piezo: piezo(&state, kbar),
+        state,
+        at: spring::place(trace, s_in, at.chart),
+        landing,
+        landing_on: landing_on(chart),
+        energy,
+    };
+    Ok(Side {
+        points: approach,
+        jump: Some(jump),
+        runs,
+    })
+}
+
+/// Both sides of a closing cycle carried out of reach, to the free state a tenth of the cycle's
+/// span beyond its farthest point: the approach starts there, the retract ends there.
+fn out_of_reach(approach: &mut Vec<CurvePoint>, retract: &mut Vec<CurvePoint>) {
+    let zs = approach.iter().chain(retract.iter()).map(|p| p.piezo);
+    let (lo, hi) = zs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), z| {
+        (a.min(z), b.max(z))
+    });
+    let far = lo - 0.1 * (hi - lo).max(f64::MIN_POSITIVE);
+    approach.insert(0, free(far));
+    retract.push(free(far));
 }
 
 /// ∮ P dZ̄ over the cycle: the path pieces the retract runs along (forwards, +) and the approach
