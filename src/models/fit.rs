@@ -767,6 +767,65 @@ pub fn fit(
         trial_failed: &trial_failed,
         error: RefCell::new(None),
     };
+    let (problem, q, iterations, converged) = solve(problem)?;
+    if let Some(e) = problem.error.borrow_mut().take() {
+        return Err(e);
+    }
+    // At the optimum: residuals and the Jacobian in β (not q) for the covariance.
+    let values = problem.parameters(&q);
+    let (f, g) = problem.predict(&values, true)?;
+    let (residuals, jac) = weighted_residuals(spec, &f, &g);
+    let chi_square: f64 = residuals.iter().map(|r| r * r).sum();
+    let dof = n - p;
+    let reduced = if dof > 0 {
+        chi_square / dof as f64
+    } else {
+        f64::NAN
+    };
+    let mut warnings = Vec::new();
+    let (parameters, correlation) =
+        uncertainties(spec, &values, (&jac, &f), weighted, reduced, &mut warnings);
+    if weighted && dof > 0 && reduced > 1.0 + 3.0 * (2.0 / dof as f64).sqrt() {
+        warnings.push(format!(
+            "χ²/dof = {} with {dof} degrees of freedom, more than 3 standard deviations of χ² \
+             above 1: the model does not describe the data within their sigma, and the \
+             standard errors, which assume it does, are too small",
+            three_digits(reduced)
+        ));
+    }
+    if !converged {
+        warnings.push(format!(
+            "the solver stopped after {iterations} iterations without converging"
+        ));
+    }
+    let (aic, bic) = information_criteria(chi_square, n, p, weighted);
+    // NaN never leaves: what is undefined is absent from the results (see the report).
+    let evaluations = problem.evaluations.get();
+    Ok(FitResult {
+        parameters,
+        correlation,
+        chi_square,
+        reduced_chi_square: reduced,
+        degrees_of_freedom: dof,
+        aic,
+        bic,
+        converged,
+        iterations,
+        evaluations,
+        residuals,
+        predicted: f,
+        weighted,
+        warnings,
+    })
+}
+
+/// `problem` solved by the trust-region least squares from its parameters' initial values: the
+/// problem back (its counters and first error), the best q, the iterations taken, and whether
+/// the solver converged.
+fn solve(problem: Problem<'_>) -> Result<(Problem<'_>, Vec<f64>, u64, bool), FitError> {
+    let spec = problem.spec;
+    let (n, p) = (spec.data.len(), spec.parameters.len());
+    let trial_failed = problem.trial_failed;
     // q from the initial values (inside their bounds: checked by the caller).
     let q0: Vec<f64> = spec
         .parameters
@@ -787,7 +846,7 @@ pub fn fit(
         bounds: spec.parameters.iter().map(|(_, b)| *b).collect(),
         previous: None,
         rejected: 0,
-        trial_failed: &trial_failed,
+        trial_failed,
         floor: 1e-30 * n as f64,
         outcome: None,
     };
@@ -796,7 +855,7 @@ pub fn fit(
         .configure(|s| s.param(q0.clone()).max_iters(MAX_ITERATIONS))
         .ctrlc(false)
         .run();
-    let (problem, q, iterations, converged) = match run {
+    match run {
         Ok(mut result) => {
             let problem = result
                 .problem
@@ -808,21 +867,21 @@ pub fn fit(
                 .or(state.get_param())
                 .cloned()
                 .unwrap_or(q0);
-            (
+            Ok((
                 problem,
                 q,
                 state.get_iter(),
                 result.solver.outcome == Some(true),
-            )
+            ))
         }
-        Err(e) => return Err(FitError::Solver(e.to_string())),
-    };
-    if let Some(e) = problem.error.borrow_mut().take() {
-        return Err(e);
+        Err(e) => Err(FitError::Solver(e.to_string())),
     }
-    // At the optimum: residuals and the Jacobian in β (not q) for the covariance.
-    let values = problem.parameters(&q);
-    let (f, g) = problem.predict(&values, true)?;
+}
+
+/// The residuals (yᵢ − fᵢ)/σᵢ of the predictions `f` and their Jacobian in β from the
+/// derivatives `g` (σᵢ = 1 where the data have none).
+fn weighted_residuals(spec: &FitSpec, f: &[f64], g: &[Vec<f64>]) -> (Vec<f64>, DMatrix<f64>) {
+    let (n, p) = (spec.data.len(), spec.parameters.len());
     let mut residuals = Vec::with_capacity(n);
     let mut jac = DMatrix::zeros(n, p);
     for (i, d) in spec.data.iter().enumerate() {
@@ -832,14 +891,21 @@ pub fn fit(
             jac[(i, j)] = g[i][j] / s;
         }
     }
-    let chi_square: f64 = residuals.iter().map(|r| r * r).sum();
-    let dof = n - p;
-    let reduced = if dof > 0 {
-        chi_square / dof as f64
-    } else {
-        f64::NAN
-    };
-    let mut warnings = Vec::new();
+    (residuals, jac)
+}
+
+/// The fitted parameters `values` with their standard errors, and their correlation matrix, from
+/// the Jacobian `jac` at the predictions `f` (the noise the data's σ when `weighted`, else
+/// estimated by χ²/dof = `reduced`); NaN where the data do not determine them (`warnings` say why).
+fn uncertainties(
+    spec: &FitSpec,
+    values: &[(FitParameter, f64)],
+    (jac, f): (&DMatrix<f64>, &[f64]),
+    weighted: bool,
+    reduced: f64,
+    warnings: &mut Vec<String>,
+) -> (Vec<Fitted>, Vec<Vec<f64>>) {
+    let p = values.len();
     let mut parameters: Vec<Fitted> = values
         .iter()
         .map(|&(parameter, value)| Fitted {
@@ -850,53 +916,28 @@ pub fn fit(
         .collect();
     let mut correlation = vec![vec![f64::NAN; p]; p];
     let noise = if weighted { 1.0 } else { reduced.sqrt() };
-    let free = identifiable(spec, &values, &jac, &f, noise, &mut warnings);
+    let free = identifiable(spec, values, jac, f, noise, warnings);
     covariance(
-        &jac,
+        jac,
         &free,
         if weighted { 1.0 } else { reduced },
         &mut parameters,
         &mut correlation,
-        &mut warnings,
+        warnings,
     );
-    if weighted && dof > 0 && reduced > 1.0 + 3.0 * (2.0 / dof as f64).sqrt() {
-        warnings.push(format!(
-            "χ²/dof = {} with {dof} degrees of freedom, more than 3 standard deviations of χ² \
-             above 1: the model does not describe the data within their sigma, and the \
-             standard errors, which assume it does, are too small",
-            three_digits(reduced)
-        ));
-    }
-    if !converged {
-        warnings.push(format!(
-            "the solver stopped after {iterations} iterations without converging"
-        ));
-    }
+    (parameters, correlation)
+}
+
+/// AIC and BIC of a fit of `p` parameters to `n` points with χ² `chi_square`: from χ² itself
+/// when weighted, else from the likelihood of an unknown common σ.
+fn information_criteria(chi_square: f64, n: usize, p: usize, weighted: bool) -> (f64, f64) {
     let (nf, pf) = (n as f64, p as f64);
-    let (aic, bic) = if weighted {
+    if weighted {
         (chi_square + 2.0 * pf, chi_square + pf * nf.ln())
     } else {
         let l = nf * (chi_square / nf).max(f64::MIN_POSITIVE).ln();
         (l + 2.0 * pf, l + pf * nf.ln())
-    };
-    // NaN never leaves: what is undefined is absent from the results (see the report).
-    let evaluations = problem.evaluations.get();
-    Ok(FitResult {
-        parameters,
-        correlation,
-        chi_square,
-        reduced_chi_square: reduced,
-        degrees_of_freedom: dof,
-        aic,
-        bic,
-        converged,
-        iterations,
-        evaluations,
-        residuals,
-        predicted: f,
-        weighted,
-        warnings,
-    })
+    }
 }
 
 /// The model's values of `observable` at the data's points with parameters `values`: the
