@@ -243,15 +243,46 @@ where
     L: Lens<Mo>,
     for<'c> FoldCurve<'c, Mo, L, M, N>: Problem<M1, N1, Chart = OneChart, Indicator = NoIndicator>,
 {
-    // The fold at the model's own parameter: its own solution where it has one on the chart
-    // the path starts on (a fold point, or the model's direct solve), else the landmark of a
-    // traced path.
+    let (chart, fold_x, mut stats) = fold_start(model, spec, settings)?;
+    let p0 = lens.get(model);
+    let curve = FoldCurve::new(model, lens, chart, spec.condition, 1.0, spec.ends.clone());
+    let (lo, hi) = (lo.min(p0), hi.max(p0));
+    let start_point: SVector<f64, N1> = with_parameter(&fold_x, p0);
+    let (mut accepted, events) =
+        both_ways(&curve, start_point, p0, (lo, hi), settings, &mut stats)?;
+    if accepted.is_empty() {
+        accepted.push(start_point);
+    }
+    let point = |y: &SVector<f64, N1>| {
+        let (x, p) = split_parameter::<N, N1>(y);
+        FoldPoint {
+            parameter: p,
+            state: model.state(chart, &x),
+        }
+    };
+    let sampled = sampled(&curve, &accepted, requested, settings, &mut stats)?;
+    Ok(FoldLocus {
+        accepted: accepted.iter().map(point).collect(),
+        sampled: sampled.iter().map(|y| y.as_ref().map(point)).collect(),
+        events: events.iter().map(|(n, y)| (*n, point(y))).collect(),
+        stats,
+    })
+}
+
+/// The fold `spec` of `model` at the model's own parameter, its chart and the work it took: its
+/// own solution where it has one on the chart the path starts on (a fold point, or the model's
+/// direct solve), else the landmark of a traced path.
+fn fold_start<Mo: PathModel<M, N>, const M: usize, const N: usize>(
+    model: &Mo,
+    spec: &FoldSpec<Mo::Indicator>,
+    settings: &Settings,
+) -> Result<(Mo::Chart, SVector<f64, N>, Stats), ModelError> {
     let start = model.start(0.0)?;
     let own = model
         .fold_point(start.chart, spec.condition, &start.point)
         .or_else(|| model.fold_guess(spec.condition))
         .filter(|x| x.iter().all(|v| v.is_finite()));
-    let (chart, fold_x, mut stats) = match own {
+    Ok(match own {
         Some(x) => (
             start.chart,
             x,
@@ -269,11 +300,22 @@ where
                 .ok_or_else(|| ModelError::Unsupported(model.missing_pulloff(false)))?;
             (fold.chart, fold.x, path.stats)
         }
-    };
-    let p0 = lens.get(model);
-    let curve = FoldCurve::new(model, lens, chart, spec.condition, 1.0, spec.ends.clone());
-    let (lo, hi) = (lo.min(p0), hi.max(p0));
-    let start_point: SVector<f64, N1> = with_parameter(&fold_x, p0);
+    })
+}
+
+/// The fold curve `curve` continued from `start_point` (parameter `p0`) down to `lo` and up to
+/// `hi`: the points where it landed in increasing parameter, and its events but the bounds.
+fn both_ways<C, const M1: usize, const N1: usize>(
+    curve: &C,
+    start_point: SVector<f64, N1>,
+    p0: f64,
+    (lo, hi): (f64, f64),
+    settings: &Settings,
+    stats: &mut Stats,
+) -> Result<FoldRuns<N1>, ModelError>
+where
+    C: Problem<M1, N1, Chart = OneChart, Indicator = NoIndicator>,
+{
     let mut accepted: Vec<SVector<f64, N1>> = Vec::new();
     let mut events = Vec::new();
     for increasing in [false, true] {
@@ -281,26 +323,9 @@ where
         if (limit - p0).abs() < 1e-14 {
             continue;
         }
-        let run = Settings {
-            record: Record::Points,
-            bounds: vec![CoordinateBound {
-                coordinate: N,
-                min: lo,
-                max: hi,
-            }],
-            ..settings.clone()
-        };
-        let start = Start {
-            chart: OneChart,
-            point: start_point,
-            fixed: N,
-            heading: Heading {
-                coordinate: N,
-                increasing,
-            },
-        };
-        let (branch, failure) = continuation_partial(&curve, &start, &run);
-        stats += branch.stats;
+        let (run, start) = along_parameter(settings, start_point, (lo, hi), increasing);
+        let (branch, failure) = continuation_partial(curve, &start, &run);
+        *stats += branch.stats;
         if let Some(e) = failure {
             return Err(e.into());
         }
@@ -327,16 +352,25 @@ where
             }
         }
     }
-    if accepted.is_empty() {
-        accepted.push(start_point);
-    }
-    let point = |y: &SVector<f64, N1>| {
-        let (x, p) = split_parameter::<N, N1>(y);
-        FoldPoint {
-            parameter: p,
-            state: model.state(chart, &x),
-        }
-    };
+    Ok((accepted, events))
+}
+
+/// A fold curve's points where its continuation landed, and its events by name.
+type FoldRuns<const N1: usize> = (Vec<SVector<f64, N1>>, Vec<(&'static str, SVector<f64, N1>)>);
+
+/// The fold of `curve` at each `requested` parameter value within the range the samples
+/// `accepted` cover (`None` outside it).
+fn sampled<P, L, const M: usize, const N: usize, const N1: usize>(
+    curve: &FoldCurve<'_, P, L, M, N>,
+    accepted: &[SVector<f64, N1>],
+    requested: &[f64],
+    settings: &Settings,
+    stats: &mut Stats,
+) -> Result<Vec<Option<SVector<f64, N1>>>, ModelError>
+where
+    P: Problem<M, N>,
+    L: Lens<P>,
+{
     // The curve covers [first, last] of the accepted parameters (an end event may cut it).
     let covered = (accepted[0][N], accepted[accepted.len() - 1][N]);
     // The bracket of the last requested value, then its neighbours (requests come in order as a
@@ -345,7 +379,7 @@ where
         k >= 1 && k < accepted.len() && accepted[k - 1][N] < p && accepted[k][N] >= p
     };
     let mut hint = 1;
-    let sampled = requested
+    requested
         .iter()
         .map(|&p| {
             if p < covered.0 - 1e-12 || p > covered.1 + 1e-12 {
@@ -358,25 +392,70 @@ where
             } else if brackets(hint - 1, p) {
                 hint - 1
             } else {
-                accepted
-                    .partition_point(|y| y[N] < p)
-                    .clamp(1, accepted.len().max(2) - 1)
+                bracket(accepted, p)
             };
             hint = k;
-            let guess = between_samples(&accepted, k, p);
-            // Newton on the fold system at this parameter (the curve's own tangent direction is
-            // not needed once it is fixed).
-            let (x0, _) = split_parameter::<N, N1>(&guess);
-            let x = curve.fold_at(&x0, p, settings, &mut stats)?;
-            Ok(Some(point(&with_parameter(&x, p))))
+            let x = fold_between(curve, accepted, k, p, settings, stats)?;
+            Ok(Some(with_parameter(&x, p)))
         })
-        .collect::<Result<Vec<_>, ModelError>>()?;
-    Ok(FoldLocus {
-        accepted: accepted.iter().map(point).collect(),
-        sampled,
-        events: events.iter().map(|(n, y)| (*n, point(y))).collect(),
-        stats,
-    })
+        .collect()
+}
+
+/// The settings and start of a run along a fold curve from `point`, its parameter (the last
+/// coordinate) kept within [min, max] and rising if `increasing`, else falling.
+pub(super) fn along_parameter<const N1: usize>(
+    settings: &Settings,
+    point: SVector<f64, N1>,
+    (min, max): (f64, f64),
+    increasing: bool,
+) -> (Settings, Start<OneChart, N1>) {
+    let run = Settings {
+        record: Record::Points,
+        bounds: vec![CoordinateBound {
+            coordinate: N1 - 1,
+            min,
+            max,
+        }],
+        ..settings.clone()
+    };
+    let start = Start {
+        chart: OneChart,
+        point,
+        fixed: N1 - 1,
+        heading: Heading {
+            coordinate: N1 - 1,
+            increasing,
+        },
+    };
+    (run, start)
+}
+
+/// The k for which the fold-curve samples `accepted[k − 1]` and `accepted[k]`, ordered by their
+/// parameter (the last coordinate), bracket `p` (the first or last pair beyond them).
+pub(super) fn bracket<const N1: usize>(accepted: &[SVector<f64, N1>], p: f64) -> usize {
+    accepted
+        .partition_point(|y| y[N1 - 1] < p)
+        .clamp(1, accepted.len().max(2) - 1)
+}
+
+/// The fold of `curve` at parameter `p` by Newton on the fold system at this parameter (the
+/// curve's own tangent direction is not needed once it is fixed), from between the samples
+/// `accepted[k − 1]` and `accepted[k]`.
+pub(super) fn fold_between<P, L, const M: usize, const N: usize, const N1: usize>(
+    curve: &FoldCurve<'_, P, L, M, N>,
+    accepted: &[SVector<f64, N1>],
+    k: usize,
+    p: f64,
+    settings: &Settings,
+    stats: &mut Stats,
+) -> Result<SVector<f64, N>, ModelError>
+where
+    P: Problem<M, N>,
+    L: Lens<P>,
+{
+    let guess = between_samples(accepted, k, p);
+    let (x0, _) = split_parameter::<N, N1>(&guess);
+    Ok(curve.fold_at(&x0, p, settings, stats)?)
 }
 
 /// Both folds of a λ-family model continued in ln λ and converted to SI: the fixed-load fold at
