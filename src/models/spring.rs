@@ -20,13 +20,13 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::continuation::{
-    combination_fold_condition, continuation, lens, split_parameter, with_parameter,
-    CoordinateBound, Direction, Event, EventAction, EventKind, EventSource, EventStatus, FnLens,
-    FoldCondition, FoldCurve, Heading, IndicatorId, Linear, NoIndicator, OneChart, Problem, Record,
-    Settings, Start, Stats, Termination, Watch, WatchKind,
+    combination_fold_condition, continuation, lens, split_parameter, with_parameter, Direction,
+    Event, EventAction, EventKind, EventSource, EventStatus, FnLens, FoldCondition, FoldCurve,
+    IndicatorId, Linear, LocatedEvent, NoIndicator, OneChart, Problem, Record, Settings, Stats,
+    Termination, Watch, WatchKind,
 };
 
-use super::locus::{Locus, LocusEntry, LocusEvent};
+use super::locus::{along_parameter, bracket, fold_between, Locus, LocusEntry, LocusEvent};
 use super::path::{
     path_run, recording, trace, Landmark, PathModel, PathRequest, Pulloffs, Trace, TracePoint,
     APPROACH, FORCE, MAX_SPRINGS,
@@ -650,117 +650,21 @@ where
         .iter()
         .find(|e| matches!(e.source, EventSource::Watch { .. }));
     // The fold curve of the jump, where the softest one lies inside a chart.
-    let mut covered: Option<(f64, f64)> = None;
-    let mut accepted: Vec<SVector<f64, N1>> = Vec::new();
-    let mut chart = None;
-    if let Some(e) = first.filter(|e| e.status == EventStatus::Converged) {
-        chart = Some(e.chart);
-        let sprung = Sprung {
-            model: model.clone(),
-            kbar: kb_min,
-        };
-        // The chart's own ends end the jump's curve too, a hair before them: at the meniscus's
-        // point contact every fold condition holds whatever k, so the jump's curve meets the
-        // line x = D there and would run on along it without crossing A = 0.
-        let scales = model.scales();
-        let ends: Vec<Event<OneChart, NoIndicator>> = model
-            .events(e.chart)
-            .iter()
-            .filter_map(|ev| match (ev.kind, ev.action) {
-                (EventKind::Crossing { coordinate, value }, action)
-                    if action != EventAction::Report =>
-                {
-                    let side = (e.x[coordinate] - value).signum();
-                    Some(Event::crossing(
-                        "jump reaches the end of its chart",
-                        coordinate,
-                        value + side * 1e-10 * scales[coordinate],
-                        EventAction::Terminate,
-                    ))
-                }
-                _ => None,
-            })
-            .collect();
-        let curve = FoldCurve::new(
-            &sprung,
-            ln_kbar_lens(),
-            e.chart,
-            FoldCondition::Indicator(JumpCondition::Jump),
-            1.0,
-            ends,
-        );
-        let (p0, p1) = (kb_min.ln(), kb_max.ln());
-        accepted.push(with_parameter(&e.x, p0));
-        if p1 > p0 {
-            let run = Settings {
-                record: Record::Points,
-                bounds: vec![CoordinateBound {
-                    coordinate: N,
-                    min: p0 - 1e-12,
-                    max: p1,
-                }],
-                ..settings.clone()
-            };
-            let start = Start {
-                chart: OneChart,
-                point: with_parameter(&e.x, p0),
-                fixed: N,
-                heading: Heading::increasing(N),
-            };
-            let b = continuation(&curve, &start, &run)?;
-            locus.stats += b.stats;
-            accepted = b.points.iter().map(|p| p.x).collect();
-            for ev in b.events.iter().filter(|ev| ev.name.starts_with("jump")) {
-                let (x, p) = split_parameter::<N, N1>(&ev.x);
-                let kb = p.exp();
-                locus.events.push(LocusEvent {
-                    name: ev.name,
-                    pulloff: "spring",
-                    value: kb * units.force / units.approach,
-                    lambda: derived.lambda,
-                    state: model.state(e.chart, &x).si(units),
-                });
-            }
-        }
-        covered = Some((p0, accepted.last().map_or(p0, |y| y[N])));
-        let trace_place = path_trace_place(model, settings, Some((e.arclength, e.chart)))?;
-        // Every requested stiffness on the curve, by Newton at its k̄.
-        for &k in stiffness {
-            let p = kbar(k, units).ln();
-            let Some((lo, hi)) = covered else { break };
-            if p < lo - 1e-12 || p > hi + 1e-12 {
-                continue;
-            }
-            let kk = accepted
-                .partition_point(|y| y[N] < p)
-                .clamp(1, accepted.len().max(2) - 1);
-            let guess = super::locus::between_samples(&accepted, kk, p);
-            let (x0, _) = split_parameter::<N, N1>(&guess);
-            let x = curve.fold_at(&x0, p, settings, &mut locus.stats)?;
-            let state = model.state(e.chart, &x);
-            locus
-                .entries
-                .push(continued_entry(derived, k, state, &trace_place, true));
-        }
-        // And where the continuation landed (but at a requested value).
-        let requested: Vec<f64> = stiffness.iter().map(|&k| kbar(k, units).ln()).collect();
-        for y in &accepted {
-            let (x, p) = split_parameter::<N, N1>(y);
-            if requested
-                .iter()
-                .any(|&r| (r - p).abs() <= 1e-12 * r.abs().max(1.0))
-            {
-                continue;
-            }
-            let k = p.exp() * units.force / units.approach;
-            let state = model.state(e.chart, &x);
-            locus
-                .entries
-                .push(continued_entry(derived, k, state, &trace_place, false));
-        }
-    }
+    let inside = first.filter(|e| e.status == EventStatus::Converged);
+    let covered = match inside {
+        Some(e) => Some(jump_curve(
+            model,
+            derived,
+            stiffness,
+            settings,
+            e,
+            (kb_min, kb_max),
+            &mut locus,
+        )?),
+        None => None,
+    };
     traced_entries(model, derived, stiffness, covered, settings, &mut locus)?;
-    if chart.is_none() && first.is_some_and(|e| e.status != EventStatus::Converged) {
+    if inside.is_none() && first.is_some_and(|e| e.status != EventStatus::Converged) {
         locus.warnings.push(
             "the softest spring's jump is not inside a chart (a corner or the path's end): \
              every stiffness by a traced run"
@@ -770,6 +674,118 @@ where
     with_plain_pulloffs(model, derived, settings, &mut locus)?;
     locus.entries.sort_by(|a, b| a.value.total_cmp(&b.value));
     Ok(locus)
+}
+
+/// The jump's fold curve in ln k̄ from the softest spring's jump `e` (k̄ from `kb_min` to
+/// `kb_max`), its events and an entry at every requested stiffness on it and wherever its
+/// continuation landed, added to `locus`; returns the range of ln k̄ it covers.
+fn jump_curve<Mo, const M: usize, const N: usize, const M1: usize, const N1: usize>(
+    model: &Mo,
+    derived: &Derived,
+    stiffness: &[f64],
+    settings: &Settings,
+    e: &LocatedEvent<Mo::Chart, Mo::Indicator, N>,
+    (kb_min, kb_max): (f64, f64),
+    locus: &mut Locus,
+) -> Result<(f64, f64), ModelError>
+where
+    Mo: PathModel<M, N> + Clone,
+    for<'c> FoldCurve<'c, Sprung<Mo>, LnKbar<Mo>, M, N>:
+        Problem<M1, N1, Chart = OneChart, Indicator = NoIndicator>,
+{
+    let units = &derived.units;
+    let sprung = Sprung {
+        model: model.clone(),
+        kbar: kb_min,
+    };
+    let curve = FoldCurve::new(
+        &sprung,
+        ln_kbar_lens(),
+        e.chart,
+        FoldCondition::Indicator(JumpCondition::Jump),
+        1.0,
+        chart_ends(model, e),
+    );
+    let (p0, p1) = (kb_min.ln(), kb_max.ln());
+    let mut accepted: Vec<SVector<f64, N1>> = vec![with_parameter(&e.x, p0)];
+    if p1 > p0 {
+        let (run, start) =
+            along_parameter(settings, with_parameter(&e.x, p0), (p0 - 1e-12, p1), true);
+        let b = continuation(&curve, &start, &run)?;
+        locus.stats += b.stats;
+        accepted = b.points.iter().map(|p| p.x).collect();
+        for ev in b.events.iter().filter(|ev| ev.name.starts_with("jump")) {
+            let (x, p) = split_parameter::<N, N1>(&ev.x);
+            let kb = p.exp();
+            locus.events.push(LocusEvent {
+                name: ev.name,
+                pulloff: "spring",
+                value: kb * units.force / units.approach,
+                lambda: derived.lambda,
+                state: model.state(e.chart, &x).si(units),
+            });
+        }
+    }
+    let (lo, hi) = (p0, accepted.last().map_or(p0, |y| y[N]));
+    let trace_place = path_trace_place(model, settings, Some((e.arclength, e.chart)))?;
+    // Every requested stiffness on the curve, by Newton at its k̄.
+    for &k in stiffness {
+        let p = kbar(k, units).ln();
+        if p < lo - 1e-12 || p > hi + 1e-12 {
+            continue;
+        }
+        let kk = bracket(&accepted, p);
+        let x = fold_between(&curve, &accepted, kk, p, settings, &mut locus.stats)?;
+        let state = model.state(e.chart, &x);
+        locus
+            .entries
+            .push(continued_entry(derived, k, state, &trace_place, true));
+    }
+    // And where the continuation landed (but at a requested value).
+    let requested: Vec<f64> = stiffness.iter().map(|&k| kbar(k, units).ln()).collect();
+    for y in &accepted {
+        let (x, p) = split_parameter::<N, N1>(y);
+        if requested
+            .iter()
+            .any(|&r| (r - p).abs() <= 1e-12 * r.abs().max(1.0))
+        {
+            continue;
+        }
+        let k = p.exp() * units.force / units.approach;
+        let state = model.state(e.chart, &x);
+        locus
+            .entries
+            .push(continued_entry(derived, k, state, &trace_place, false));
+    }
+    Ok((lo, hi))
+}
+
+/// The events that end the jump's curve on the chart of the jump `e`: the chart's own ends, a
+/// hair before them. At the meniscus's point contact every fold condition holds whatever k, so
+/// the jump's curve meets the line x = D there and would run on along it without crossing A = 0.
+fn chart_ends<Mo: PathModel<M, N>, const M: usize, const N: usize>(
+    model: &Mo,
+    e: &LocatedEvent<Mo::Chart, Mo::Indicator, N>,
+) -> Vec<Event<OneChart, NoIndicator>> {
+    let scales = model.scales();
+    model
+        .events(e.chart)
+        .iter()
+        .filter_map(|ev| match (ev.kind, ev.action) {
+            (EventKind::Crossing { coordinate, value }, action)
+                if action != EventAction::Report =>
+            {
+                let side = (e.x[coordinate] - value).signum();
+                Some(Event::crossing(
+                    "jump reaches the end of its chart",
+                    coordinate,
+                    value + side * 1e-10 * scales[coordinate],
+                    EventAction::Terminate,
+                ))
+            }
+            _ => None,
+        })
+        .collect()
 }
 
 /// The locus entries of the springs outside the jump's fold curve (`covered`: its range of
