@@ -79,7 +79,7 @@ pub fn main() {
         );
     }
     println!(
-        "{} points to {:?}; largest |27 eps^2 - 4 lambda^3| / 27 eps^2 = {worst:.2e}",
+        "{} points to {:?}; largest |27 eps^2 - 4 lambda^3| = {worst:.2e} (absolute)",
         branch.points.len(),
         branch.termination
     );

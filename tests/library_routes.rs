@@ -96,3 +96,17 @@ fn a_start_force_that_is_not_finite_is_refused() {
         }
     }
 }
+
+#[test]
+fn more_springs_than_stability_columns_are_refused() {
+    let request = PathRequest {
+        springs: (1..=63).map(f64::from).collect(),
+        ..PathRequest::default()
+    };
+    for m in both(&JkrModel, &request) {
+        assert!(
+            m.contains("63 stiffnesses") && m.contains("at most 62"),
+            "{m}"
+        );
+    }
+}

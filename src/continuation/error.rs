@@ -135,6 +135,14 @@ pub enum ContinuationError {
         /// Where.
         location: Location,
     },
+    /// Newton on a fold's system [G; φ] = 0 at a fixed parameter did not converge.
+    #[error("the fold system did not converge: {failure}; {location}")]
+    FoldFailed {
+        /// Why.
+        failure: CorrectorFailure,
+        /// Where: the last iterate, with the parameter as the last coordinate.
+        location: Location,
+    },
     /// The Jacobian is rank-deficient at a point where a tangent is needed.
     #[error("no tangent at {location}: the Jacobian is rank-deficient there (a branch point?)")]
     NoTangent {

@@ -266,11 +266,10 @@ impl<'a, P: Problem<M, N>, L: Lens<P>, const M: usize, const N: usize> FoldCurve
         }
         let scales = q.scales();
         let mut x = *guess;
-        let fail =
-            |failure: CorrectorFailure, x: &SVector<f64, N>| ContinuationError::StartFailed {
-                failure,
-                location: self.location(x, p),
-            };
+        let fail = |failure: CorrectorFailure, x: &SVector<f64, N>| ContinuationError::FoldFailed {
+            failure,
+            location: self.location(x, p),
+        };
         let mut last_update = f64::INFINITY;
         let max = settings.max_newton_iterations + settings.fold_extra_iterations;
         for iteration in 0..=max {

@@ -157,7 +157,7 @@ impl Default for Settings {
     }
 }
 
-/// `value` in its shortest form that reads back (exponent form for tiny or huge numbers).
+/// The error for setting `field`, whose `value` is outside `allowed`.
 fn bad(
     field: &'static str,
     value: impl std::fmt::Debug,

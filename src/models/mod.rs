@@ -301,9 +301,7 @@ pub(crate) fn checked<M: Model + ?Sized>(
         )
         .into());
     }
-    for (i, &k) in request.springs.iter().enumerate() {
-        spring::check_stiffness(&format!("springs[{i}]"), k)?;
-    }
+    path::check_springs(&request.springs)?;
     Ok(())
 }
 

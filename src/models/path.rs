@@ -9,7 +9,7 @@ use crate::continuation::{
 
 use super::cycle::{self, ForceCurve};
 use super::spring::{self, SpringPulloff, WatchHit};
-use super::{Derived, ModelError, SiState, State, Which};
+use super::{Derived, InputError, ModelError, SiState, State, Which};
 
 /// The coordinate every path model keeps its force P in.
 pub const FORCE: usize = 0;
@@ -552,6 +552,22 @@ impl SiPoint {
 /// The most springs a request may hold (one stability bit each beside fixed load and grips).
 pub const MAX_SPRINGS: usize = 62;
 
+/// The springs of a request, each within [`spring::STIFFNESS`] and at most [`MAX_SPRINGS`] of
+/// them (a stability column each: more would be dropped silently).
+pub(crate) fn check_springs(springs: &[f64]) -> Result<(), InputError> {
+    if springs.len() > MAX_SPRINGS {
+        return Err(InputError::new(
+            "springs",
+            format!("{} stiffnesses", springs.len()),
+            format!("at most {MAX_SPRINGS} stiffnesses"),
+        ));
+    }
+    for (i, &k) in springs.iter().enumerate() {
+        spring::check_stiffness(&format!("springs[{i}]"), k)?;
+    }
+    Ok(())
+}
+
 /// The outcome of one model at one set of conditions, in SI.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Run {
@@ -717,9 +733,7 @@ pub fn path_run<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     record: Record,
     warnings: Vec<String>,
 ) -> Result<Run, ModelError> {
-    for (i, &k) in request.springs.iter().enumerate() {
-        spring::check_stiffness(&format!("springs[{i}]"), k)?;
-    }
+    check_springs(&request.springs)?;
     let p0 = request.start_force / derived.units.force;
     let keep = record == Record::Points;
     if request.springs.is_empty() && !keep {
