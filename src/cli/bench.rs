@@ -12,7 +12,7 @@ use pulloff::models::locus::{fold_locus, FoldSpec};
 use pulloff::models::maugis_dugdale::{MaugisDugdale, MdSlope};
 use pulloff::models::meniscus::{Meniscus, Slope};
 use pulloff::models::path::{path_run, trace};
-use pulloff::models::{Conditions, PathRequest, State, Sweep, Trace};
+use pulloff::models::{Conditions, Derived, PathRequest, State, Sweep, Trace};
 use pulloff::report::csv::Table;
 use pulloff::report::plot::{self, Figure, Panel, Series};
 
@@ -166,111 +166,199 @@ fn conditions(rh: f64) -> Conditions {
     Conditions::paper_sphere(rh)
 }
 
+/// What one bench run measures: its tolerance ladder and how many timing batches each takes.
+struct Plan {
+    /// The quick run (fewer tolerances, batches and grid sizes).
+    quick: bool,
+    /// Timing batches of a path, pull-off or cycle run.
+    batches: usize,
+    /// The tolerances measured.
+    tolerances: &'static [f64],
+}
+
+/// A model and the case of it measured: what names its rows.
+struct Case {
+    /// The model.
+    model: &'static str,
+    /// The case ("RH = 50 % (lambda = …)", "closed form", …).
+    name: String,
+}
+
+impl Case {
+    /// Its row of `task` at `tolerance`: the `error`, and the median time of `f` over `batches`.
+    fn row(
+        &self,
+        task: &'static str,
+        tolerance: f64,
+        error: f64,
+        batches: usize,
+        f: impl FnMut(),
+    ) -> Row {
+        Row {
+            model: self.model,
+            case: self.name.clone(),
+            task,
+            tolerance,
+            seconds: median_seconds(f, batches),
+            error,
+        }
+    }
+}
+
 /// Runs the bench; `quick` keeps it under a minute.
 pub fn run(quick: bool, mut progress: impl FnMut(&str)) -> Report {
-    let batches = if quick { 7 } else { 31 };
-    let tolerances: &[f64] = if quick {
-        &[1e-4, 1e-8, 1e-12]
-    } else {
-        &[1e-4, 1e-6, 1e-8, 1e-10, 1e-12]
+    let plan = Plan {
+        quick,
+        batches: if quick { 7 } else { 31 },
+        tolerances: if quick {
+            &[1e-4, 1e-8, 1e-12]
+        } else {
+            &[1e-4, 1e-6, 1e-8, 1e-10, 1e-12]
+        },
     };
     let mut report = Report::default();
     // The meniscus at several humidities (R = 50 nm, E = 1 GPa, water, 300 K).
     for rh in [0.05, 0.5, 0.95] {
-        let lambda = match conditions(rh).derive() {
-            Ok(d) => d.lambda,
-            Err(_) => continue,
-        };
-        let case = format!("RH = {:.0} % (lambda = {lambda:.4})", rh * 100.0);
-        progress(&format!("meniscus {case}"));
-        let Ok(m) = Meniscus::with_lambda(lambda) else {
-            continue;
-        };
-        let a0 = m.zero_load().0;
-        let Ok(c_ref) = reference::meniscus_fold(&m, a0) else {
-            continue;
-        };
-        for &tol in tolerances {
-            for (task, store) in [("path", true), ("pulloff", false)] {
-                let s = settings_for(tol, store);
-                let err = match Meniscus::with_lambda(lambda)
-                    .ok()
-                    .and_then(|m| meniscus_trace(&m, &s))
-                {
-                    Some(t) => meniscus_error(&t, lambda, c_ref),
-                    None => f64::INFINITY,
-                };
-                let seconds = median_seconds(
-                    || {
-                        if let Ok(m) = Meniscus::with_lambda(lambda) {
-                            let _ = std::hint::black_box(meniscus_trace(&m, &s));
-                        }
-                    },
-                    batches,
-                );
-                report.rows.push(Row {
-                    model: "meniscus",
-                    case: case.clone(),
-                    task,
-                    tolerance: tol,
-                    seconds,
-                    error: err,
-                });
-            }
-        }
-        // The whole force-curve cycle under one spring of a tenth of the bridge's slope 2πRp*
-        // (a snap-in at H and a snap-off inside C-D), from the default trigger 2|F_C|, beside
-        // the path: its error is the adhesion force (the retract's most tensile) against C.
-        if let Ok(d) = conditions(rh).derive() {
-            let k = [0.1 * 2.0 * std::f64::consts::PI * d.radius * d.laplace_pressure];
-            let trigger = 2.0 * c_ref.1.abs() * d.units.force;
-            for &tol in tolerances {
-                let request = PathRequest {
-                    settings: settings_for(tol, true),
-                    start_force: trigger,
-                    springs: k.to_vec(),
-                    cycle: true,
-                };
-                let cycle = || path_run(&m, &d, &request, Record::EventsOnly, Vec::new());
-                let err = match cycle() {
-                    Ok(run) => run.force_curves.first().map_or(f64::INFINITY, |f| {
-                        rel(f.adhesion_force / d.units.force, c_ref.1)
-                    }),
-                    Err(_) => f64::INFINITY,
-                };
-                let seconds = median_seconds(
-                    || {
-                        let _ = std::hint::black_box(cycle());
-                    },
-                    batches,
-                );
-                report.rows.push(Row {
-                    model: "meniscus",
-                    case: case.clone(),
-                    task: "cycle",
-                    tolerance: tol,
-                    seconds,
-                    error: err,
-                });
-            }
-        }
-        let mut n = 100;
-        while n <= 100_000 {
-            let e = grid_baseline(&m, a0, n)
-                .map(|(a, p)| rel(a, c_ref.0).max(rel(p, c_ref.1)))
-                .unwrap_or(f64::INFINITY);
-            let seconds = median_seconds(
-                || {
-                    std::hint::black_box(grid_baseline(&m, a0, n));
-                },
-                if n > 10_000 { 3 } else { batches.min(11) },
-            );
-            report.baseline.push((case.clone(), n, seconds, e));
-            n *= if quick { 100 } else { 10 };
-        }
+        meniscus_case(&mut report, &plan, rh, &mut progress);
     }
     // JKR: closed forms.
     progress("jkr");
+    jkr_case(&mut report, &plan);
+    // Maugis–Dugdale at several λ, against Brent on its branch slopes.
+    for lambda in [0.1, 1.0, 10.0] {
+        progress(&format!("maugis_dugdale lambda = {lambda}"));
+        maugis_dugdale_case(&mut report, &plan, lambda);
+    }
+    // The meniscus locus over 1,000 humidities against 1,000 one-parameter pull-off runs.
+    progress("meniscus locus, 1000 humidities");
+    locus_against_runs(&mut report, &plan);
+    progress("fits to 20 pull-offs");
+    report.fits = super::fit_bench::run(if quick { 5 } else { 15 });
+    report
+}
+
+/// The path and the pull-off-only rows of `case` at each tolerance: `solve(settings, store)`
+/// runs the task (points stored for the path), `error` measures what it returns.
+fn path_and_pulloff_rows<T>(
+    report: &mut Report,
+    plan: &Plan,
+    case: &Case,
+    solve: impl Fn(&Settings, bool) -> T,
+    error: impl Fn(T) -> f64,
+) {
+    for &tol in plan.tolerances {
+        for (task, store) in [("path", true), ("pulloff", false)] {
+            let s = settings_for(tol, store);
+            let err = error(solve(&s, store));
+            let time = || {
+                let _ = std::hint::black_box(solve(&s, store));
+            };
+            report
+                .rows
+                .push(case.row(task, tol, err, plan.batches, time));
+        }
+    }
+}
+
+/// The meniscus at humidity `rh`: its path and pull-off runs, its force-curve cycle and the
+/// grid baseline, against the Brent reference of its fold C.
+fn meniscus_case(report: &mut Report, plan: &Plan, rh: f64, progress: &mut impl FnMut(&str)) {
+    let Ok(d) = conditions(rh).derive() else {
+        return;
+    };
+    let lambda = d.lambda;
+    let case = Case {
+        model: "meniscus",
+        name: format!("RH = {:.0} % (lambda = {lambda:.4})", rh * 100.0),
+    };
+    progress(&format!("meniscus {}", case.name));
+    let Ok(m) = Meniscus::with_lambda(lambda) else {
+        return;
+    };
+    let a0 = m.zero_load().0;
+    let Ok(c_ref) = reference::meniscus_fold(&m, a0) else {
+        return;
+    };
+    path_and_pulloff_rows(
+        report,
+        plan,
+        &case,
+        |s, _| {
+            Meniscus::with_lambda(lambda)
+                .ok()
+                .and_then(|m| meniscus_trace(&m, s))
+        },
+        |t| t.map_or(f64::INFINITY, |t| meniscus_error(&t, lambda, c_ref)),
+    );
+    cycle_rows(report, plan, &case, &m, &d, c_ref);
+    grid_rows(report, plan, &case.name, &m, a0, c_ref);
+}
+
+/// The whole force-curve cycle under one spring of a tenth of the bridge's slope 2πRp* (a
+/// snap-in at H and a snap-off inside C-D), from the default trigger 2|F_C|, beside the path:
+/// its error is the adhesion force (the retract's most tensile) against C's `c_ref`.
+fn cycle_rows(
+    report: &mut Report,
+    plan: &Plan,
+    case: &Case,
+    m: &Meniscus,
+    d: &Derived,
+    c_ref: (f64, f64),
+) {
+    let k = [0.1 * 2.0 * std::f64::consts::PI * d.radius * d.laplace_pressure];
+    let trigger = 2.0 * c_ref.1.abs() * d.units.force;
+    for &tol in plan.tolerances {
+        let request = PathRequest {
+            settings: settings_for(tol, true),
+            start_force: trigger,
+            springs: k.to_vec(),
+            cycle: true,
+        };
+        let cycle = || path_run(m, d, &request, Record::EventsOnly, Vec::new());
+        let err = match cycle() {
+            Ok(run) => run.force_curves.first().map_or(f64::INFINITY, |f| {
+                rel(f.adhesion_force / d.units.force, c_ref.1)
+            }),
+            Err(_) => f64::INFINITY,
+        };
+        let time = || {
+            let _ = std::hint::black_box(cycle());
+        };
+        report
+            .rows
+            .push(case.row("cycle", tol, err, plan.batches, time));
+    }
+}
+
+/// The grid baseline on the meniscus of `case` at 100 points and up (a hundredfold each step in
+/// the quick run, tenfold otherwise, to 100,000), against C's reference `c_ref`.
+fn grid_rows(
+    report: &mut Report,
+    plan: &Plan,
+    case: &str,
+    m: &Meniscus,
+    a0: f64,
+    c_ref: (f64, f64),
+) {
+    let mut n = 100;
+    while n <= 100_000 {
+        let e = grid_baseline(m, a0, n)
+            .map(|(a, p)| rel(a, c_ref.0).max(rel(p, c_ref.1)))
+            .unwrap_or(f64::INFINITY);
+        let seconds = median_seconds(
+            || {
+                std::hint::black_box(grid_baseline(m, a0, n));
+            },
+            if n > 10_000 { 3 } else { plan.batches.min(11) },
+        );
+        report.baseline.push((case.to_string(), n, seconds, e));
+        n *= if plan.quick { 100 } else { 10 };
+    }
+}
+
+/// JKR's path and pull-off runs against its closed forms (the pull-off-only run by the model's
+/// direct route, as `pulloff run` takes it).
+fn jkr_case(report: &mut Report, plan: &Plan) {
     let jkr_load = State {
         force: -1.5,
         contact_radius: 1.5f64.cbrt(),
@@ -284,113 +372,130 @@ pub fn run(quick: bool, mut progress: impl FnMut(&str)) -> Report {
         approach: -3.0 * a_g * a_g,
         meniscus_radius: None,
     };
-    for &tol in tolerances {
-        for (task, store) in [("path", true), ("pulloff", false)] {
-            let s = settings_for(tol, store);
-            // The pull-off-only run is the model's direct route, as `pulloff run` takes it.
-            let jkr = |s: &Settings| {
-                if store {
-                    trace(&Jkr, s, 0.0)
-                } else {
-                    Jkr.direct_landmarks(0.0)
-                }
-            };
-            let err = jkr(&s)
-                .map(|t| {
-                    pulloff_error(
-                        t.pulloffs.fixed_load,
-                        t.pulloffs.fixed_grips,
-                        (jkr_load, Some(jkr_grips)),
-                    )
-                })
-                .unwrap_or(f64::INFINITY);
-            let seconds = median_seconds(
-                || {
-                    let _ = std::hint::black_box(jkr(&s));
-                },
-                batches,
-            );
-            report.rows.push(Row {
-                model: "jkr",
-                case: "closed form".into(),
-                task,
-                tolerance: tol,
-                seconds,
-                error: err,
-            });
-        }
-    }
-    // Maugis–Dugdale at several λ, against Brent on its branch slopes.
-    for lambda in [0.1, 1.0, 10.0] {
-        progress(&format!("maugis_dugdale lambda = {lambda}"));
-        let Ok(m) = MaugisDugdale::new(lambda) else {
-            continue;
-        };
-        let Ok(t) = trace(&m, &settings_for(1e-13, false), 0.0) else {
-            continue;
-        };
-        let a0 = t.landmarks[0].state.contact_radius;
-        let state = |r: Option<(f64, f64, f64)>| {
-            r.map(|(a, p, d)| State {
-                force: p,
-                contact_radius: a,
-                approach: d,
-                meniscus_radius: None,
-            })
-        };
-        let Ok(Some(load)) = reference::maugis_dugdale_fold(&m, a0, MdSlope::Load).map(state)
-        else {
-            continue;
-        };
-        let grips = reference::maugis_dugdale_fold(&m, a0, MdSlope::Approach)
-            .ok()
-            .and_then(state);
-        for &tol in tolerances {
-            for (task, store) in [("path", true), ("pulloff", false)] {
-                let s = settings_for(tol, store);
-                let err = MaugisDugdale::new(lambda)
-                    .ok()
-                    .and_then(|m| trace(&m, &s, 0.0).ok())
-                    .map(|t| {
-                        pulloff_error(t.pulloffs.fixed_load, t.pulloffs.fixed_grips, (load, grips))
-                    })
-                    .unwrap_or(f64::INFINITY);
-                let seconds = median_seconds(
-                    || {
-                        if let Ok(m) = MaugisDugdale::new(lambda) {
-                            let _ = std::hint::black_box(trace(&m, &s, 0.0));
-                        }
-                    },
-                    batches,
-                );
-                report.rows.push(Row {
-                    model: "maugis_dugdale",
-                    case: format!("lambda = {lambda}"),
-                    task,
-                    tolerance: tol,
-                    seconds,
-                    error: err,
-                });
+    let case = Case {
+        model: "jkr",
+        name: "closed form".into(),
+    };
+    path_and_pulloff_rows(
+        report,
+        plan,
+        &case,
+        |s, store| {
+            if store {
+                trace(&Jkr, s, 0.0)
+            } else {
+                Jkr.direct_landmarks(0.0)
             }
+        },
+        |t| {
+            t.map(|t| {
+                pulloff_error(
+                    t.pulloffs.fixed_load,
+                    t.pulloffs.fixed_grips,
+                    (jkr_load, Some(jkr_grips)),
+                )
+            })
+            .unwrap_or(f64::INFINITY)
+        },
+    );
+}
+
+/// Maugis–Dugdale at `lambda`: its path and pull-off runs against Brent's folds on its branch
+/// (the slopes of load and of approach).
+fn maugis_dugdale_case(report: &mut Report, plan: &Plan, lambda: f64) {
+    let Ok(m) = MaugisDugdale::new(lambda) else {
+        return;
+    };
+    let Ok(t) = trace(&m, &settings_for(1e-13, false), 0.0) else {
+        return;
+    };
+    let a0 = t.landmarks[0].state.contact_radius;
+    let state = |r: Option<(f64, f64, f64)>| {
+        r.map(|(a, p, d)| State {
+            force: p,
+            contact_radius: a,
+            approach: d,
+            meniscus_radius: None,
+        })
+    };
+    let Ok(Some(load)) = reference::maugis_dugdale_fold(&m, a0, MdSlope::Load).map(state) else {
+        return;
+    };
+    let grips = reference::maugis_dugdale_fold(&m, a0, MdSlope::Approach)
+        .ok()
+        .and_then(state);
+    let case = Case {
+        model: "maugis_dugdale",
+        name: format!("lambda = {lambda}"),
+    };
+    path_and_pulloff_rows(
+        report,
+        plan,
+        &case,
+        |s, _| {
+            MaugisDugdale::new(lambda)
+                .ok()
+                .and_then(|m| trace(&m, s, 0.0).ok())
+        },
+        |t| {
+            t.map(|t| pulloff_error(t.pulloffs.fixed_load, t.pulloffs.fixed_grips, (load, grips)))
+                .unwrap_or(f64::INFINITY)
+        },
+    );
+}
+
+/// The 1,000 humidities of the locus bench, from 1 % to 99 %, as λ; every 50th checked against
+/// the Brent reference of its fold C.
+struct Humidities {
+    /// λ at each humidity, the driest first (the largest λ).
+    lambdas: Vec<f64>,
+    /// The indices of the checked humidities.
+    check: Vec<usize>,
+    /// The reference (A_c, P_c) at each of them, where it exists.
+    refs: Vec<Option<(f64, f64)>>,
+}
+
+impl Humidities {
+    /// The ladder of the paper's sphere.
+    fn new() -> Self {
+        let base = conditions(0.5);
+        let rhs: Vec<f64> = (0..1000).map(|i| 0.01 + 0.98 * i as f64 / 999.0).collect();
+        let lambdas: Vec<f64> = rhs
+            .iter()
+            .filter_map(|&rh| Sweep::RelativeHumidity.derive(&base, rh).ok())
+            .map(|d| d.lambda)
+            .collect();
+        let check: Vec<usize> = (0..lambdas.len()).step_by(50).collect();
+        let refs = check
+            .iter()
+            .map(|&i| {
+                let m = Meniscus::with_lambda(lambdas[i]).ok()?;
+                reference::meniscus_fold(&m, m.zero_load().0).ok()
+            })
+            .collect();
+        Self {
+            lambdas,
+            check,
+            refs,
         }
     }
-    // The meniscus locus over 1,000 humidities against 1,000 one-parameter pull-off runs.
-    progress("meniscus locus, 1000 humidities");
-    let base = conditions(0.5);
-    let rhs: Vec<f64> = (0..1000).map(|i| 0.01 + 0.98 * i as f64 / 999.0).collect();
-    let lambdas: Vec<f64> = rhs
-        .iter()
-        .filter_map(|&rh| Sweep::RelativeHumidity.derive(&base, rh).ok())
-        .map(|d| d.lambda)
-        .collect();
-    let check: Vec<usize> = (0..lambdas.len()).step_by(50).collect();
-    let refs: Vec<Option<(f64, f64)>> = check
-        .iter()
-        .map(|&i| {
-            let m = Meniscus::with_lambda(lambdas[i]).ok()?;
-            reference::meniscus_fold(&m, m.zero_load().0).ok()
-        })
-        .collect();
+
+    /// The largest of `error(i, reference)` over the checked humidities; infinite where the
+    /// reference or the value is missing.
+    fn worst(&self, error: impl Fn(usize, (f64, f64)) -> Option<f64>) -> f64 {
+        self.check
+            .iter()
+            .zip(&self.refs)
+            .map(|(&i, r)| r.and_then(|r| error(i, r)).unwrap_or(f64::INFINITY))
+            .fold(0.0, f64::max)
+    }
+}
+
+/// The meniscus's fold locus over 1,000 humidities against the same 1,000 points as
+/// one-parameter pull-off runs, at each tolerance.
+fn locus_against_runs(report: &mut Report, plan: &Plan) {
+    let h = Humidities::new();
+    let lambdas = &h.lambdas;
     let (lo, hi) = (lambdas[lambdas.len() - 1], lambdas[0]);
     let ln_lambdas: Vec<f64> = lambdas.iter().map(|l| l.ln()).collect();
     let spec = FoldSpec {
@@ -411,53 +516,39 @@ pub fn run(quick: bool, mut progress: impl FnMut(&str)) -> Report {
         )
         .ok()
     };
-    let locus_batches = if quick { 3 } else { 11 };
-    for &tol in tolerances {
+    let locus_batches = if plan.quick { 3 } else { 11 };
+    let case = Case {
+        model: "meniscus",
+        name: "locus, 1000 RH from 1 % to 99 %".into(),
+    };
+    for &tol in plan.tolerances {
         let err = match locus_at(tol) {
-            Some(l) => check
-                .iter()
-                .zip(&refs)
-                .map(|(&i, r)| match (l.sampled[i], r) {
-                    (Some(p), Some((a, pf))) => rel(p.state.contact_radius, *a)
-                        .max(rel(p.state.force, *pf))
+            Some(l) => h.worst(|i, (a, pf)| {
+                let p = l.sampled[i]?;
+                Some(
+                    rel(p.state.contact_radius, a)
+                        .max(rel(p.state.force, pf))
                         .max(rel(p.state.approach, a * a)),
-                    _ => f64::INFINITY,
-                })
-                .fold(0.0, f64::max),
+                )
+            }),
             None => f64::INFINITY,
         };
-        let seconds = median_seconds(
-            || {
-                std::hint::black_box(locus_at(tol));
-            },
-            locus_batches,
-        );
-        report.rows.push(Row {
-            model: "meniscus",
-            case: "locus, 1000 RH from 1 % to 99 %".into(),
-            task: "locus",
-            tolerance: tol,
-            seconds,
-            error: err,
-        });
+        let time = || {
+            std::hint::black_box(locus_at(tol));
+        };
+        let row = case.row("locus", tol, err, locus_batches, time);
+        let seconds = row.seconds;
+        report.rows.push(row);
         // The same 1,000 points as one-parameter pull-off runs.
         let s = settings_for(tol, false);
-        let sweep_err = check
-            .iter()
-            .zip(&refs)
-            .map(|(&i, r)| {
-                let t = Meniscus::with_lambda(lambdas[i])
-                    .ok()
-                    .and_then(|m| meniscus_trace(&m, &s));
-                match (t.and_then(|t| t.pulloffs.fixed_load), r) {
-                    (Some(c), Some((a, pf))) => rel(c.contact_radius, *a).max(rel(c.force, *pf)),
-                    _ => f64::INFINITY,
-                }
-            })
-            .fold(0.0, f64::max);
+        let sweep_err = h.worst(|i, (a, pf)| {
+            let m = Meniscus::with_lambda(lambdas[i]).ok()?;
+            let c = meniscus_trace(&m, &s)?.pulloffs.fixed_load?;
+            Some(rel(c.contact_radius, a).max(rel(c.force, pf)))
+        });
         let sweep_seconds = median_seconds(
             || {
-                for &l in &lambdas {
+                for &l in lambdas {
                     if let Ok(m) = Meniscus::with_lambda(l) {
                         let _ = std::hint::black_box(meniscus_trace(&m, &s));
                     }
@@ -473,9 +564,6 @@ pub fn run(quick: bool, mut progress: impl FnMut(&str)) -> Report {
             sweep_err,
         ));
     }
-    progress("fits to 20 pull-offs");
-    report.fits = super::fit_bench::run(if quick { 5 } else { 15 });
-    report
 }
 
 fn us(s: f64) -> String {
