@@ -308,203 +308,11 @@ pub fn pulloff_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Fig
     else {
         return None;
     };
-    // One parameter per plot: the plot's, else that of the first record (a locus study's, else
-    // the humidity).
-    let sweep = parameter.unwrap_or_else(|| {
-        view.pulloffs
-            .iter()
-            .find(|r| r.from_locus)
-            .or(view.pulloffs.first())
-            .map_or(Sweep::RelativeHumidity, |r| r.sweep)
-    });
-    let (x_label, x_of): (&str, fn(f64) -> f64) = match sweep {
-        Sweep::RelativeHumidity => ("relative humidity RH (%)", |v| v * 100.0),
-        Sweep::YoungsModulus => ("Young's modulus E (GPa)", |v| v * 1e-9),
-        Sweep::Radius => ("sphere radius R (nm)", |v| v * NANO),
-        Sweep::ContactAngle => ("contact angle θ (°)", |v| v),
-        Sweep::Stiffness => ("spring stiffness k (N/m)", |v| v),
-    };
-    let mut figure_panels = Vec::new();
-    for panel_kind in panels {
-        let mut panel = Panel {
-            x_label: x_label.into(),
-            ..Panel::default()
-        };
-        panel.y_label = match panel_kind {
-            PanelFile::Force => "pull-off tension −F† (nN)",
-            PanelFile::ContactRadius => "contact radius at pull-off a† (nm)",
-            PanelFile::Approach => "approach at pull-off δ†, δ†† (nm)",
-            PanelFile::FixedLoadApproach => "approach at fixed-load pull-off δ† (nm)",
-            PanelFile::RuptureDistance => "bridge rupture distance −δ†† (nm)",
-            PanelFile::SpringForce => "tension just before the jump −F (nN)",
-        }
-        .into();
-        for (m, model) in scene.models.iter().enumerate() {
-            let is_main = m == 0;
-            let of_model = |r: &&PulloffRecord| r.model == m && r.sweep == sweep;
-            let has_locus = view.pulloffs.iter().filter(of_model).any(|r| r.from_locus);
-            let mut rows: Vec<&PulloffRecord> = view
-                .pulloffs
-                .iter()
-                .filter(of_model)
-                .filter(|r| r.from_locus == has_locus)
-                .collect();
-            rows.sort_by(|a, b| a.value.total_cmp(&b.value));
-            let color = if is_main {
-                plot::MAIN_INK
-            } else {
-                rgb(model.colour())
-            };
-            // Compared models a little wider, so that where the main model's curve (drawn on
-            // top) coincides with theirs both still show.
-            let compare_width = if is_main { 2 } else { 3 };
-            let curves: Vec<(String, bool, Pick)> = match panel_kind {
-                PanelFile::Force => {
-                    vec![(String::new(), false, |r| Some(-r.fixed_load?.force * NANO))]
-                }
-                PanelFile::ContactRadius => vec![(String::new(), false, |r| {
-                    Some(r.fixed_load?.contact_radius * NANO)
-                })],
-                PanelFile::Approach => vec![
-                    (" δ† (fixed load)".into(), false, |r| {
-                        Some(r.fixed_load?.approach * NANO)
-                    }),
-                    (" δ†† (fixed grips)".into(), true, |r| {
-                        Some(r.fixed_grips?.approach * NANO)
-                    }),
-                ],
-                PanelFile::FixedLoadApproach => vec![(String::new(), false, |r| {
-                    Some(r.fixed_load?.approach * NANO)
-                })],
-                PanelFile::RuptureDistance => vec![(String::new(), false, |r| {
-                    Some(-r.fixed_grips?.approach * NANO)
-                })],
-                PanelFile::SpringForce => vec![
-                    (", fixed load".into(), false, |r| {
-                        Some(-r.fixed_load?.force * NANO)
-                    }),
-                    (", fixed grips".into(), true, |r| {
-                        Some(-r.fixed_grips?.force * NANO)
-                    }),
-                ],
-            };
-            // Compare models: their fixed-load pull-off only, so that the springs stay readable
-            // (against the stiffness, each model's one jump curve).
-            let curves = if *panel_kind == PanelFile::SpringForce && !is_main {
-                curves.into_iter().take(1).collect()
-            } else {
-                curves
-            };
-            if *panel_kind == PanelFile::SpringForce && (is_main || sweep == Sweep::Stiffness) {
-                // One curve per spring of the study, in its order.
-                let count = rows.iter().map(|r| r.springs.len()).max().unwrap_or(0);
-                for j in 0..count {
-                    // A gap where the spring has no jump.
-                    let pts: Vec<(f64, f64)> = rows
-                        .iter()
-                        .map(|r| {
-                            let jump = r.springs.get(j).and_then(|s| s.jump);
-                            jump.map_or(GAP, |s| (x_of(r.value), -s.force * NANO))
-                        })
-                        .collect();
-                    let k = rows
-                        .iter()
-                        .find_map(|r| r.springs.get(j))
-                        .map(|s| s.stiffness);
-                    if let (true, Some(k)) = (pts.iter().any(|p| p.0.is_finite()), k) {
-                        let label = if sweep == Sweep::Stiffness {
-                            format!("{}, under the spring", model.label())
-                        } else {
-                            format!("{}, k = {} N/m", model.label(), fmt_k(k))
-                        };
-                        panel.series.push(Series {
-                            label: Some(label),
-                            points: pts,
-                            color: if is_main {
-                                plot::distinct_color(j)
-                            } else {
-                                color
-                            },
-                            dashed: !is_main,
-                            width: compare_width,
-                        });
-                    }
-                }
-            }
-            for (suffix, dashed, value) in curves {
-                // (x, value, z* ≥ h_m), the value NaN where it does not exist (a gap).
-                let pts: Vec<(f64, f64, bool)> = rows
-                    .iter()
-                    .map(|r| {
-                        let valid = film_threshold.is_none_or(|h| r.meniscus_height >= h);
-                        (x_of(r.value), value(r).unwrap_or(f64::NAN), valid)
-                    })
-                    .collect();
-                if pts.iter().all(|p| p.1.is_nan()) {
-                    continue;
-                }
-                let label = format!("{}{suffix}", model.label());
-                let split = is_main && film_threshold.is_some();
-                if split {
-                    // Solid where a meniscus can form (z* ≥ h_m), dashed below, meeting at each
-                    // change (the solid piece starts or ends at its neighbour below); each of
-                    // them broken where the other is drawn.
-                    let (above, below) = film_split(&pts);
-                    if above.iter().any(|p| p.0.is_finite()) {
-                        panel.series.push(Series {
-                            label: Some(format!("{label} (z* ≥ h_m)")),
-                            points: above,
-                            color,
-                            dashed,
-                            width: 2,
-                        });
-                    }
-                    if below.iter().any(|p| p.0.is_finite()) {
-                        panel.series.push(Series {
-                            label: Some(format!("{label} (z* < h_m: no meniscus)")),
-                            points: below,
-                            color,
-                            dashed: true,
-                            width: 2,
-                        });
-                    }
-                } else {
-                    panel.series.push(Series {
-                        label: Some(label),
-                        points: pts.iter().map(|p| (p.0, p.1)).collect(),
-                        color,
-                        dashed: dashed || !is_main,
-                        width: compare_width,
-                    });
-                }
-            }
-            if is_main {
-                // The main model's curves are drawn again over the compared models' (which
-                // may coincide with them, e.g. DMT and Maugis–Dugdale at high humidity).
-                panel.on_top = panel.series.len();
-            }
-        }
-        let xs: Vec<f64> = panel
-            .series
-            .iter()
-            .flat_map(|s| s.points.iter().map(|p| p.0))
-            .collect();
-        let (x_lo, x_hi) = xs.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| {
-            (lo.min(x), hi.max(x))
-        });
-        panel.log_x = sweep != Sweep::RelativeHumidity && x_lo > 0.0 && x_hi / x_lo > 100.0;
-        if *panel_kind == PanelFile::RuptureDistance {
-            let ys: Vec<f64> = panel
-                .series
-                .iter()
-                .flat_map(|s| s.points.iter().map(|p| p.1))
-                .collect();
-            let lo = ys.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = ys.iter().copied().fold(0.0, f64::max);
-            panel.log_y = lo > 0.0 && hi / lo > 100.0;
-        }
-        figure_panels.push(panel);
-    }
+    let sweep = plotted_sweep(*parameter, view);
+    let figure_panels = panels
+        .iter()
+        .map(|&kind| pulloff_panel(scene, view, kind, sweep, *film_threshold))
+        .collect();
     Some(Figure {
         file: file.clone(),
         title: title.clone(),
@@ -512,6 +320,288 @@ pub fn pulloff_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Fig
         width: 1000,
         panel_height: 460,
     })
+}
+
+/// The one parameter of a pull-off plot: the plot's, else that of the first record (a locus
+/// study's, else the humidity).
+fn plotted_sweep(parameter: Option<Sweep>, view: &View<'_>) -> Sweep {
+    parameter.unwrap_or_else(|| {
+        view.pulloffs
+            .iter()
+            .find(|r| r.from_locus)
+            .or(view.pulloffs.first())
+            .map_or(Sweep::RelativeHumidity, |r| r.sweep)
+    })
+}
+
+/// The x axis of a pull-off plot against `sweep`: its label, and a value in its display units.
+fn sweep_axis(sweep: Sweep) -> (&'static str, fn(f64) -> f64) {
+    match sweep {
+        Sweep::RelativeHumidity => ("relative humidity RH (%)", |v| v * 100.0),
+        Sweep::YoungsModulus => ("Young's modulus E (GPa)", |v| v * 1e-9),
+        Sweep::Radius => ("sphere radius R (nm)", |v| v * NANO),
+        Sweep::ContactAngle => ("contact angle θ (°)", |v| v),
+        Sweep::Stiffness => ("spring stiffness k (N/m)", |v| v),
+    }
+}
+
+/// The y axis label of a pull-off panel.
+fn pulloff_y_label(kind: PanelFile) -> &'static str {
+    match kind {
+        PanelFile::Force => "pull-off tension −F† (nN)",
+        PanelFile::ContactRadius => "contact radius at pull-off a† (nm)",
+        PanelFile::Approach => "approach at pull-off δ†, δ†† (nm)",
+        PanelFile::FixedLoadApproach => "approach at fixed-load pull-off δ† (nm)",
+        PanelFile::RuptureDistance => "bridge rupture distance −δ†† (nm)",
+        PanelFile::SpringForce => "tension just before the jump −F (nN)",
+    }
+}
+
+/// A curve of a pull-off panel: its legend's suffix to the model's label, whether it is
+/// dashed, and its value read off each record.
+type Curve = (String, bool, Pick);
+
+/// The curves a pull-off panel draws of a model (besides the springs' jumps).
+fn pulloff_curves(kind: PanelFile) -> Vec<Curve> {
+    match kind {
+        PanelFile::Force => {
+            vec![(String::new(), false, |r| Some(-r.fixed_load?.force * NANO))]
+        }
+        PanelFile::ContactRadius => vec![(String::new(), false, |r| {
+            Some(r.fixed_load?.contact_radius * NANO)
+        })],
+        PanelFile::Approach => vec![
+            (" δ† (fixed load)".into(), false, |r| {
+                Some(r.fixed_load?.approach * NANO)
+            }),
+            (" δ†† (fixed grips)".into(), true, |r| {
+                Some(r.fixed_grips?.approach * NANO)
+            }),
+        ],
+        PanelFile::FixedLoadApproach => vec![(String::new(), false, |r| {
+            Some(r.fixed_load?.approach * NANO)
+        })],
+        PanelFile::RuptureDistance => vec![(String::new(), false, |r| {
+            Some(-r.fixed_grips?.approach * NANO)
+        })],
+        PanelFile::SpringForce => vec![
+            (", fixed load".into(), false, |r| {
+                Some(-r.fixed_load?.force * NANO)
+            }),
+            (", fixed grips".into(), true, |r| {
+                Some(-r.fixed_grips?.force * NANO)
+            }),
+        ],
+    }
+}
+
+/// One model's pull-off records against a plot's parameter, and how its curves are drawn.
+struct ModelRows<'v> {
+    /// The model's label in legends.
+    label: String,
+    /// Whether it is the scene's main model (the first).
+    is_main: bool,
+    /// Its records against the parameter, by the parameter's value: a locus study's where it
+    /// has one, else its pull-off runs'.
+    rows: Vec<&'v PulloffRecord>,
+    /// Its colour: the main model's ink, else the model's own.
+    color: RGBColor,
+    /// Its line width: compared models a little wider, so that where the main model's curve
+    /// (drawn on top) coincides with theirs both still show.
+    width: u32,
+}
+
+impl<'v> ModelRows<'v> {
+    /// Model `m` of `scene` in `view`, against `sweep`.
+    fn new(scene: &Scene, view: &'v View<'_>, m: usize, sweep: Sweep) -> Self {
+        let model = &scene.models[m];
+        let is_main = m == 0;
+        let of_model = |r: &&PulloffRecord| r.model == m && r.sweep == sweep;
+        let has_locus = view.pulloffs.iter().filter(of_model).any(|r| r.from_locus);
+        let mut rows: Vec<&PulloffRecord> = view
+            .pulloffs
+            .iter()
+            .filter(of_model)
+            .filter(|r| r.from_locus == has_locus)
+            .collect();
+        rows.sort_by(|a, b| a.value.total_cmp(&b.value));
+        Self {
+            label: model.label(),
+            is_main,
+            rows,
+            color: if is_main {
+                plot::MAIN_INK
+            } else {
+                rgb(model.colour())
+            },
+            width: if is_main { 2 } else { 3 },
+        }
+    }
+}
+
+/// One panel of a pull-off plot: each model's curves against `sweep`, the main model's drawn
+/// again on top.
+fn pulloff_panel(
+    scene: &Scene,
+    view: &View<'_>,
+    kind: PanelFile,
+    sweep: Sweep,
+    film_threshold: Option<f64>,
+) -> Panel {
+    let (x_label, x_of) = sweep_axis(sweep);
+    let mut panel = Panel {
+        x_label: x_label.into(),
+        y_label: pulloff_y_label(kind).into(),
+        ..Panel::default()
+    };
+    for m in 0..scene.models.len() {
+        let model = ModelRows::new(scene, view, m, sweep);
+        let curves = pulloff_curves(kind);
+        // Compare models: their fixed-load pull-off only, so that the springs stay readable
+        // (against the stiffness, each model's one jump curve).
+        let curves = if kind == PanelFile::SpringForce && !model.is_main {
+            curves.into_iter().take(1).collect()
+        } else {
+            curves
+        };
+        if kind == PanelFile::SpringForce && (model.is_main || sweep == Sweep::Stiffness) {
+            push_spring_curves(&mut panel, &model, sweep, x_of);
+        }
+        for curve in curves {
+            push_curve(&mut panel, &model, curve, x_of, film_threshold);
+        }
+        if model.is_main {
+            // The main model's curves are drawn again over the compared models' (which
+            // may coincide with them, e.g. DMT and Maugis–Dugdale at high humidity).
+            panel.on_top = panel.series.len();
+        }
+    }
+    set_log_axes(&mut panel, kind, sweep);
+    panel
+}
+
+/// A pull-off panel's axes made logarithmic where its values span over two decades: x against
+/// any parameter but the humidity, y of the rupture distance.
+fn set_log_axes(panel: &mut Panel, kind: PanelFile, sweep: Sweep) {
+    let xs: Vec<f64> = panel
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.0))
+        .collect();
+    let (x_lo, x_hi) = xs.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| {
+        (lo.min(x), hi.max(x))
+    });
+    panel.log_x = sweep != Sweep::RelativeHumidity && x_lo > 0.0 && x_hi / x_lo > 100.0;
+    if kind == PanelFile::RuptureDistance {
+        let ys: Vec<f64> = panel
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| p.1))
+            .collect();
+        let lo = ys.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = ys.iter().copied().fold(0.0, f64::max);
+        panel.log_y = lo > 0.0 && hi / lo > 100.0;
+    }
+}
+
+/// The tension just before the jump under each spring of the study, one curve per spring in
+/// its order (a gap where the spring has no jump); the main model's in distinct colours.
+fn push_spring_curves(
+    panel: &mut Panel,
+    model: &ModelRows<'_>,
+    sweep: Sweep,
+    x_of: fn(f64) -> f64,
+) {
+    let rows = &model.rows;
+    let count = rows.iter().map(|r| r.springs.len()).max().unwrap_or(0);
+    for j in 0..count {
+        let pts: Vec<(f64, f64)> = rows
+            .iter()
+            .map(|r| {
+                let jump = r.springs.get(j).and_then(|s| s.jump);
+                jump.map_or(GAP, |s| (x_of(r.value), -s.force * NANO))
+            })
+            .collect();
+        let k = rows
+            .iter()
+            .find_map(|r| r.springs.get(j))
+            .map(|s| s.stiffness);
+        if let (true, Some(k)) = (pts.iter().any(|p| p.0.is_finite()), k) {
+            let label = if sweep == Sweep::Stiffness {
+                format!("{}, under the spring", model.label)
+            } else {
+                format!("{}, k = {} N/m", model.label, fmt_k(k))
+            };
+            panel.series.push(Series {
+                label: Some(label),
+                points: pts,
+                color: if model.is_main {
+                    plot::distinct_color(j)
+                } else {
+                    model.color
+                },
+                dashed: !model.is_main,
+                width: model.width,
+            });
+        }
+    }
+}
+
+/// A model's curve of `value` against the parameter, skipped where it exists nowhere; the
+/// main model's split at the film threshold, if the plot has one.
+fn push_curve(
+    panel: &mut Panel,
+    model: &ModelRows<'_>,
+    (suffix, dashed, value): Curve,
+    x_of: fn(f64) -> f64,
+    film_threshold: Option<f64>,
+) {
+    // (x, value, z* ≥ h_m), the value NaN where it does not exist (a gap).
+    let pts: Vec<(f64, f64, bool)> = model
+        .rows
+        .iter()
+        .map(|r| {
+            let valid = film_threshold.is_none_or(|h| r.meniscus_height >= h);
+            (x_of(r.value), value(r).unwrap_or(f64::NAN), valid)
+        })
+        .collect();
+    if pts.iter().all(|p| p.1.is_nan()) {
+        return;
+    }
+    let label = format!("{}{suffix}", model.label);
+    let color = model.color;
+    if !(model.is_main && film_threshold.is_some()) {
+        panel.series.push(Series {
+            label: Some(label),
+            points: pts.iter().map(|p| (p.0, p.1)).collect(),
+            color,
+            dashed: dashed || !model.is_main,
+            width: model.width,
+        });
+        return;
+    }
+    // Solid where a meniscus can form (z* ≥ h_m), dashed below, meeting at each change (the
+    // solid piece starts or ends at its neighbour below); each of them broken where the other
+    // is drawn.
+    let (above, below) = film_split(&pts);
+    if above.iter().any(|p| p.0.is_finite()) {
+        panel.series.push(Series {
+            label: Some(format!("{label} (z* ≥ h_m)")),
+            points: above,
+            color,
+            dashed,
+            width: 2,
+        });
+    }
+    if below.iter().any(|p| p.0.is_finite()) {
+        panel.series.push(Series {
+            label: Some(format!("{label} (z* < h_m: no meniscus)")),
+            points: below,
+            color,
+            dashed: true,
+            width: 2,
+        });
+    }
 }
 
 /// A curve's points in display units.
