@@ -266,6 +266,112 @@ fn drawn(points: impl ExactSizeIterator<Item = (f64, f64)>) -> Vec<usize> {
     keep
 }
 
+/// The colour of the data and their error bars.
+const DATA_INK: plotters::style::RGBColor = plotters::style::RGBColor(20, 20, 20);
+
+/// Where a fit figure puts the data: display scales, and the data's x extent (for the bins of
+/// the points drawn, the caps of the error bars and the residuals' zero line).
+struct FitAxes {
+    /// The swept variable's display value per SI unit (the humidity in %, R in nm, …).
+    x_scale: f64,
+    /// The observable's display value per SI unit: −F in nN (tension up), distances in nm.
+    y_scale: f64,
+    /// A logarithmic x axis.
+    log_x: bool,
+    /// The data's smallest x (display units).
+    lo: f64,
+    /// The data's largest x (display units).
+    hi: f64,
+}
+
+impl FitAxes {
+    /// The axes of `study`'s data, its swept variable shown `x_scale` times its SI value.
+    fn new(study: &FitStudy, x_scale: f64, log_x: bool) -> Self {
+        let y_scale = if study.observable.is_force() {
+            -1e9
+        } else {
+            1e9
+        };
+        let (lo, hi) = study
+            .data
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), d| {
+                (a.min(d.at * x_scale), b.max(d.at * x_scale))
+            });
+        Self {
+            x_scale,
+            y_scale,
+            log_x,
+            lo,
+            hi,
+        }
+    }
+
+    /// Whether x is drawn on a logarithmic scale (a log axis and positive data).
+    fn log(&self) -> bool {
+        self.log_x && self.lo > 0.0
+    }
+
+    /// Where `x` (display units) lies across the data, from 0 to 1 (in log x on a log scale).
+    fn bin(&self, x: f64) -> f64 {
+        let (lo, hi) = (self.lo, self.hi);
+        if self.log() {
+            (x.ln() - lo.ln()) / (hi.ln() - lo.ln()).max(f64::MIN_POSITIVE)
+        } else {
+            (x - lo) / (hi - lo).max(f64::MIN_POSITIVE)
+        }
+    }
+
+    /// Half the width of an error bar's caps (display units); none on a logarithmic scale.
+    fn cap(&self) -> f64 {
+        let (lo, hi) = (self.lo, self.hi);
+        if self.log() {
+            0.0
+        } else {
+            0.006 * (hi - lo).max(hi.abs() * 1e-3).max(1e-300)
+        }
+    }
+}
+
+/// The x axis of a fit figure against `sweep`: the display value per SI unit, and its label.
+fn fit_x_axis(sweep: crate::models::Sweep) -> (f64, String) {
+    use crate::models::Sweep;
+    match sweep {
+        Sweep::RelativeHumidity => (100.0, "relative humidity (%)".to_string()),
+        Sweep::ContactAngle => (1.0, "contact angle θ (°)".to_string()),
+        Sweep::Radius => (1e9, "radius R (nm)".to_string()),
+        Sweep::YoungsModulus => (1e-9, "Young's modulus E (GPa)".to_string()),
+        Sweep::Stiffness => (1.0, "stiffness (N/m)".to_string()),
+    }
+}
+
+/// The y axis label of a fit figure's data panel.
+fn fit_y_label(observable: Observable) -> String {
+    match observable {
+        Observable::FixedLoad => "pull-off force −F† (nN)".to_string(),
+        Observable::FixedGrips => "rupture distance −δ†† (nm)".to_string(),
+        Observable::Spring {
+            stiffness,
+            quantity: SpringQuantity::JumpForce,
+        } => format!("jump force −F at k = {stiffness} N/m (nN)"),
+        Observable::Spring {
+            stiffness,
+            quantity: SpringQuantity::SnapOffDistance,
+        } => format!("snap-off distance at k = {stiffness} N/m (nm)"),
+    }
+}
+
+/// A line in the data's ink, 1 px wide.
+fn ink_line(label: Option<String>, points: Vec<(f64, f64)>) -> Series {
+    Series {
+        label,
+        points,
+        color: DATA_INK,
+        dashed: false,
+        width: 1,
+    }
+}
+
 /// The figure of a fit plot: data with error bars and each model's fitted curve above, the
 /// weighted residuals below. Forces in nN (tension up: −F), distances in nm.
 pub fn fit_figure(
@@ -279,40 +385,20 @@ pub fn fit_figure(
     let crate::scene::Study::Fit(study) = &scene.studies[study_index] else {
         return None;
     };
-    let force = study.observable.is_force();
-    // Display: −F in nN, distances in nm; the humidity in %.
-    let y_scale = if force { -1e9 } else { 1e9 };
-    let (x_scale, x_label) = match study.sweep {
-        crate::models::Sweep::RelativeHumidity => (100.0, "relative humidity (%)".to_string()),
-        crate::models::Sweep::ContactAngle => (1.0, "contact angle θ (°)".to_string()),
-        crate::models::Sweep::Radius => (1e9, "radius R (nm)".to_string()),
-        crate::models::Sweep::YoungsModulus => (1e-9, "Young's modulus E (GPa)".to_string()),
-        crate::models::Sweep::Stiffness => (1.0, "stiffness (N/m)".to_string()),
-    };
-    let y_label = match study.observable {
-        Observable::FixedLoad => "pull-off force −F† (nN)".to_string(),
-        Observable::FixedGrips => "rupture distance −δ†† (nm)".to_string(),
-        Observable::Spring {
-            stiffness,
-            quantity: SpringQuantity::JumpForce,
-        } => format!("jump force −F at k = {stiffness} N/m (nN)"),
-        Observable::Spring {
-            stiffness,
-            quantity: SpringQuantity::SnapOffDistance,
-        } => format!("snap-off distance at k = {stiffness} N/m (nm)"),
-    };
-    let ink = plotters::style::RGBColor(20, 20, 20);
+    let (x_scale, x_label) = fit_x_axis(study.sweep);
+    let axes = FitAxes::new(study, x_scale, log_x);
+    let weighted = study.data.iter().all(|d| d.sigma.is_some());
     let mut top = Panel {
         x_label: x_label.clone(),
-        y_label,
+        y_label: fit_y_label(study.observable),
         log_x,
         ..Panel::default()
     };
     let mut bottom = Panel {
         x_label,
-        y_label: if study.data.iter().all(|d| d.sigma.is_some()) {
+        y_label: if weighted {
             "residual (y − f)/σ".into()
-        } else if force {
+        } else if study.observable.is_force() {
             "residual y − f (nN)".into()
         } else {
             "residual y − f (nm)".into()
@@ -320,142 +406,25 @@ pub fn fit_figure(
         log_x,
         ..Panel::default()
     };
-    let (lo, hi) = study
-        .data
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), d| {
-            (a.min(d.at * x_scale), b.max(d.at * x_scale))
-        });
-    let cap = if log_x && lo > 0.0 {
-        0.0
-    } else {
-        0.006 * (hi - lo).max(hi.abs() * 1e-3).max(1e-300)
-    };
-    // The data with ±σ bars (of a large data set, those that bound each sliver of x: what a
-    // reader can see; every point stays in the CSV).
-    let bin = |x: f64| {
-        if log_x && lo > 0.0 {
-            (x.ln() - lo.ln()) / (hi.ln() - lo.ln()).max(f64::MIN_POSITIVE)
-        } else {
-            (x - lo) / (hi - lo).max(f64::MIN_POSITIVE)
-        }
-    };
-    let shown = drawn(
-        study
-            .data
-            .iter()
-            .map(|d| (bin(d.at * x_scale), d.value * y_scale)),
-    );
-    for d in shown.iter().map(|&i| &study.data[i]) {
-        let (x, y) = (d.at * x_scale, d.value * y_scale);
-        if let Some(s) = d.sigma {
-            let s = s * y_scale.abs();
-            top.series.push(Series {
-                label: None,
-                points: vec![(x, y - s), (x, y + s)],
-                color: ink,
-                dashed: false,
-                width: 1,
-            });
-            if cap > 0.0 {
-                for end in [y - s, y + s] {
-                    top.series.push(Series {
-                        label: None,
-                        points: vec![(x - cap, end), (x + cap, end)],
-                        color: ink,
-                        dashed: false,
-                        width: 1,
-                    });
-                }
-            }
-        }
-        top.markers.push(Marker {
-            x,
-            y,
-            label: String::new(),
-            color: ink,
-            ring: true,
-        });
-    }
-    top.series.push(Series {
-        label: Some(if shown.len() < study.data.len() {
-            format!(
-                "data ({} points; the {} that bound each x-bin drawn)",
-                study.data.len(),
-                shown.len()
-            )
-        } else {
-            format!("data ({} points)", study.data.len())
-        }),
-        points: Vec::new(),
-        color: ink,
-        dashed: false,
-        width: 1,
-    });
-    // Each model's curve and residuals.
-    let residual_scale = if study.data.iter().all(|d| d.sigma.is_some()) {
-        1.0
-    } else {
-        y_scale.abs()
-    };
-    for &(_, m, FitRun { result, curve }) in fits.iter().filter(|f| f.0 == study_index) {
+    push_data(&mut top, study, &axes);
+    // Each model's curve and residuals (weighted, or in display units).
+    let residual_scale = if weighted { 1.0 } else { axes.y_scale.abs() };
+    for &(_, m, run) in fits.iter().filter(|f| f.0 == study_index) {
         let model = &scene.models[m];
         let color = super::figures::rgb(model.colour());
-        let values = result
-            .parameters
-            .iter()
-            .map(|p| {
-                let (symbol, scale, unit) = display(p.parameter);
-                let se = if p.standard_error.is_finite() {
-                    format!(" ± {}", short(p.standard_error * scale))
-                } else {
-                    String::new()
-                };
-                format!("{symbol} = {}{se}{unit}", short(p.value * scale))
-            })
-            .collect::<Vec<_>>()
-            .join(", ");
-        top.series.push(Series {
-            label: Some(format!(
-                "{}: {values}; χ²/dof {}, AIC {}",
-                model.label(),
-                if result.reduced_chi_square.is_finite() {
-                    short(result.reduced_chi_square)
-                } else {
-                    "–".into()
-                },
-                short(result.aic)
-            )),
-            points: curve
-                .iter()
-                .flatten()
-                .map(|&(x, y)| (x * x_scale, y * y_scale))
-                .collect(),
+        push_fitted_curve(&mut top, &model.label(), color, run, &axes);
+        push_residuals(
+            &mut bottom,
             color,
-            dashed: false,
-            width: 2,
-        });
-        let residuals = drawn(
-            study
-                .data
-                .iter()
-                .zip(&result.residuals)
-                .map(|(d, &r)| (bin(d.at * x_scale), r)),
+            study,
+            &run.result,
+            &axes,
+            residual_scale,
         );
-        for i in residuals {
-            let (d, res) = (&study.data[i], result.residuals[i]);
-            bottom.markers.push(Marker {
-                x: d.at * x_scale,
-                y: res * residual_scale,
-                label: String::new(),
-                color,
-                ring: false,
-            });
-        }
     }
     bottom.series.push(Series {
         label: None,
-        points: vec![(lo, 0.0), (hi, 0.0)],
+        points: vec![(axes.lo, 0.0), (axes.hi, 0.0)],
         color: super::plot::LOCUS_GREY,
         dashed: true,
         width: 1,
@@ -471,6 +440,122 @@ pub fn fit_figure(
         width: 900,
         panel_height: 380,
     })
+}
+
+/// The data with ±σ bars (of a large data set, those that bound each sliver of x: what a
+/// reader can see; every point stays in the CSV), and their legend entry.
+fn push_data(top: &mut Panel, study: &FitStudy, axes: &FitAxes) {
+    let (x_scale, y_scale) = (axes.x_scale, axes.y_scale);
+    let cap = axes.cap();
+    let shown = drawn(
+        study
+            .data
+            .iter()
+            .map(|d| (axes.bin(d.at * x_scale), d.value * y_scale)),
+    );
+    for d in shown.iter().map(|&i| &study.data[i]) {
+        let (x, y) = (d.at * x_scale, d.value * y_scale);
+        if let Some(s) = d.sigma {
+            let s = s * y_scale.abs();
+            top.series
+                .push(ink_line(None, vec![(x, y - s), (x, y + s)]));
+            if cap > 0.0 {
+                for end in [y - s, y + s] {
+                    top.series
+                        .push(ink_line(None, vec![(x - cap, end), (x + cap, end)]));
+                }
+            }
+        }
+        top.markers.push(Marker {
+            x,
+            y,
+            label: String::new(),
+            color: DATA_INK,
+            ring: true,
+        });
+    }
+    let label = if shown.len() < study.data.len() {
+        format!(
+            "data ({} points; the {} that bound each x-bin drawn)",
+            study.data.len(),
+            shown.len()
+        )
+    } else {
+        format!("data ({} points)", study.data.len())
+    };
+    top.series.push(ink_line(Some(label), Vec::new()));
+}
+
+/// A model's fitted curve, its legend giving the parameters (± their standard errors), χ²/dof
+/// and AIC.
+fn push_fitted_curve(
+    top: &mut Panel,
+    label: &str,
+    color: plotters::style::RGBColor,
+    FitRun { result, curve }: &FitRun,
+    axes: &FitAxes,
+) {
+    let values = result
+        .parameters
+        .iter()
+        .map(|p| {
+            let (symbol, scale, unit) = display(p.parameter);
+            let se = if p.standard_error.is_finite() {
+                format!(" ± {}", short(p.standard_error * scale))
+            } else {
+                String::new()
+            };
+            format!("{symbol} = {}{se}{unit}", short(p.value * scale))
+        })
+        .collect::<Vec<_>>()
+        .join(", ");
+    top.series.push(Series {
+        label: Some(format!(
+            "{label}: {values}; χ²/dof {}, AIC {}",
+            if result.reduced_chi_square.is_finite() {
+                short(result.reduced_chi_square)
+            } else {
+                "–".into()
+            },
+            short(result.aic)
+        )),
+        points: curve
+            .iter()
+            .flatten()
+            .map(|&(x, y)| (x * axes.x_scale, y * axes.y_scale))
+            .collect(),
+        color,
+        dashed: false,
+        width: 2,
+    });
+}
+
+/// A model's residuals, `scale`d, as dots (of a large data set, those that bound each x-bin).
+fn push_residuals(
+    bottom: &mut Panel,
+    color: plotters::style::RGBColor,
+    study: &FitStudy,
+    result: &FitResult,
+    axes: &FitAxes,
+    scale: f64,
+) {
+    let residuals = drawn(
+        study
+            .data
+            .iter()
+            .zip(&result.residuals)
+            .map(|(d, &r)| (axes.bin(d.at * axes.x_scale), r)),
+    );
+    for i in residuals {
+        let (d, res) = (&study.data[i], result.residuals[i]);
+        bottom.markers.push(Marker {
+            x: d.at * axes.x_scale,
+            y: res * scale,
+            label: String::new(),
+            color,
+            ring: false,
+        });
+    }
 }
 
 #[cfg(test)]
