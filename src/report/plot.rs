@@ -2,6 +2,8 @@
 //! solid or dashed series, and labelled markers. Log axes are drawn by plotting log10 of the
 //! data with ticks labelled in the data's own values.
 
+use plotters::chart::SeriesAnno;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::series::DashedLineSeries;
 use thiserror::Error;
@@ -298,10 +300,26 @@ pub fn render_svg(figure: &Figure) -> Result<String, PlotError> {
 /// Most entries a panel's legend lists (the last of them counts the rest).
 const MAX_LEGEND: usize = 20;
 
+/// A panel's chart: f64 data on both axes (log10 of it on a log axis).
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The visible window of a chart, in its coordinates: (x0, x1, y0, y1).
+type Window = (f64, f64, f64, f64);
+
+/// The error of drawing on backend `DB`.
+type DrawError<DB> = DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>;
+
+/// Whether `p` lies in `window` (its edges included).
+fn in_window(p: &(f64, f64), (x0, x1, y0, y1): Window) -> bool {
+    p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1
+}
+
+/// Draws `panel` into `area`: its axes, its series (the first `on_top` again over the rest), its
+/// markers and its legend.
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     panel: &Panel,
-) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+) -> Result<(), DrawError<DB>> {
     let (lx, ly) = (panel.log_x, panel.log_y);
     // Each series as its drawable pieces: broken at points that are missing (not finite, or
     // not positive on a log axis).
@@ -328,6 +346,36 @@ fn draw_panel<DB: DrawingBackend>(
         .x_label_area_size(48)
         .y_label_area_size(78)
         .build_cartesian_2d(x0..x1, y0..y1)?;
+    let window = (x0, x1, y0, y1);
+    draw_mesh(&mut chart, panel, window)?;
+    let labelled = draw_series_and_legend_entries(&mut chart, &series, window)?;
+    // The first `on_top` series again, over the rest (no legend entries).
+    for (s, pts) in series.iter().take(panel.on_top) {
+        for piece in pts {
+            draw_line(&mut chart, s, clip(piece, x0, x1, y0, y1))?;
+        }
+    }
+    draw_markers(&mut chart, &markers, window)?;
+    if labelled {
+        let corner = emptiest_corner(all(), (x0, x1), (y0, y1));
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(120, 120, 120))
+            .label_font(("sans-serif", 13))
+            .position(corner)
+            .draw()?;
+    }
+    Ok(())
+}
+
+/// The axes, their labels and ticks, and the light grid of a panel's chart.
+fn draw_mesh<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    panel: &Panel,
+    (x0, x1, y0, y1): Window,
+) -> Result<(), DrawError<DB>> {
+    let (lx, ly) = (panel.log_x, panel.log_y);
     let fx = move |v: &f64| tick(*v, lx);
     let fy = move |v: &f64| tick(*v, ly);
     // On a log axis one label a decade (the transformed range is in decades).
@@ -349,92 +397,104 @@ fn draw_panel<DB: DrawingBackend>(
         .label_style(("sans-serif", 14))
         .axis_desc_style(("sans-serif", 16))
         .light_line_style(RGBColor(235, 235, 235))
-        .draw()?;
-    let inside = |p: &(f64, f64)| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1;
+        .draw()
+}
+
+/// The stroke of a series' line.
+fn line_style(s: &Series) -> ShapeStyle {
+    ShapeStyle {
+        color: s.color.to_rgba(),
+        filled: false,
+        stroke_width: s.width,
+    }
+}
+
+/// One polyline of series `s` (dashed or solid as it is), returning its annotation (to carry
+/// a legend entry).
+fn draw_line<'c, 'a, DB: DrawingBackend>(
+    chart: &'c mut Chart<'a, DB>,
+    s: &Series,
+    piece: Vec<(f64, f64)>,
+) -> Result<&'c mut SeriesAnno<'a, DB>, DrawError<DB>> {
+    let style = line_style(s);
+    if s.dashed {
+        chart.draw_series(DashedLineSeries::new(piece, 7, 5, style))
+    } else {
+        chart.draw_series(LineSeries::new(piece, style))
+    }
+}
+
+/// The legend text of the `entry`-th labelled series (from 1) of `entries`: the first
+/// MAX_LEGEND − 1 entries, then one that counts the rest, then none.
+fn legend_text(label: &str, entry: usize, entries: usize) -> Option<String> {
+    if entries <= MAX_LEGEND || entry < MAX_LEGEND {
+        Some(label.to_string())
+    } else if entry == MAX_LEGEND {
+        Some(format!(
+            "… and {} more curves (in the CSV files)",
+            entries - MAX_LEGEND + 1
+        ))
+    } else {
+        None
+    }
+}
+
+/// Every series, clipped to the window so that fixed ranges cut curves cleanly, each piece its
+/// own polyline, the first carrying the legend entry (a legend the panel can hold: each curve
+/// is still in the CSV and results.json); whether any entry was made.
+fn draw_series_and_legend_entries<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    series: &[(&Series, Pieces)],
+    (x0, x1, y0, y1): Window,
+) -> Result<bool, DrawError<DB>> {
     let mut labelled = false;
-    // A legend the panel can hold: the first MAX_LEGEND − 1 entries, then one that counts the
-    // rest (each is still in the CSV and results.json).
     let entries = series.iter().filter(|(s, _)| s.label.is_some()).count();
     let mut entry = 0;
-    for (s, pts) in &series {
-        let style = ShapeStyle {
-            color: s.color.to_rgba(),
-            filled: false,
-            stroke_width: s.width,
-        };
-        // Clip to the visible window so that fixed ranges cut curves cleanly; each piece its
-        // own polyline, the first carrying the legend entry.
+    for (s, pts) in series {
         let all_pieces = pieces_or_empty(pts);
         let (first, rest) = all_pieces
             .split_first()
             .map_or((&[][..], &[][..]), |(f, r)| (*f, r));
         for piece in rest {
-            let piece = clip(piece, x0, x1, y0, y1);
-            if s.dashed {
-                chart.draw_series(DashedLineSeries::new(piece, 7, 5, style))?;
-            } else {
-                chart.draw_series(LineSeries::new(piece, style))?;
-            }
+            draw_line(chart, s, clip(piece, x0, x1, y0, y1))?;
         }
-        let first = clip(first, x0, x1, y0, y1);
-        let annotation = if s.dashed {
-            chart.draw_series(DashedLineSeries::new(first, 7, 5, style))?
-        } else {
-            chart.draw_series(LineSeries::new(first, style))?
+        let annotation = draw_line(chart, s, clip(first, x0, x1, y0, y1))?;
+        let Some(label) = &s.label else { continue };
+        entry += 1;
+        let Some(text) = legend_text(label, entry, entries) else {
+            continue;
         };
-        if let Some(label) = &s.label {
-            entry += 1;
-            let text = if entries <= MAX_LEGEND || entry < MAX_LEGEND {
-                Some(label.clone())
-            } else if entry == MAX_LEGEND {
-                Some(format!(
-                    "… and {} more curves (in the CSV files)",
-                    entries - MAX_LEGEND + 1
-                ))
+        labelled = true;
+        let (style, dashed) = (line_style(s), s.dashed);
+        // A dashed curve's entry is dashed too: three dashes of 5 px.
+        annotation.label(text).legend(move |(x, y)| {
+            let dash = |a: i32, b: i32| PathElement::new(vec![(a, 0), (b, 0)], style);
+            // Three pieces either way (one type): apart for a dashed curve, overlapping
+            // into one line for a solid one.
+            let ends = if dashed {
+                [(0, 5), (8, 13), (16, 21)]
             } else {
-                None
+                [(0, 8), (7, 15), (14, 22)]
             };
-            if let Some(text) = text {
-                labelled = true;
-                let dashed = s.dashed;
-                // A dashed curve's entry is dashed too: three dashes of 5 px.
-                annotation.label(text).legend(move |(x, y)| {
-                    let dash = |a: i32, b: i32| PathElement::new(vec![(a, 0), (b, 0)], style);
-                    // Three pieces either way (one type): apart for a dashed curve, overlapping
-                    // into one line for a solid one.
-                    let ends = if dashed {
-                        [(0, 5), (8, 13), (16, 21)]
-                    } else {
-                        [(0, 8), (7, 15), (14, 22)]
-                    };
-                    EmptyElement::at((x, y))
-                        + dash(ends[0].0, ends[0].1)
-                        + dash(ends[1].0, ends[1].1)
-                        + dash(ends[2].0, ends[2].1)
-                });
-            }
-        }
+            EmptyElement::at((x, y))
+                + dash(ends[0].0, ends[0].1)
+                + dash(ends[1].0, ends[1].1)
+                + dash(ends[2].0, ends[2].1)
+        });
     }
-    // The first `on_top` series again, over the rest (no legend entries).
-    for (s, pts) in series.iter().take(panel.on_top) {
-        let style = ShapeStyle {
-            color: s.color.to_rgba(),
-            filled: false,
-            stroke_width: s.width,
-        };
-        for piece in pts {
-            let piece = clip(piece, x0, x1, y0, y1);
-            if s.dashed {
-                chart.draw_series(DashedLineSeries::new(piece, 7, 5, style))?;
-            } else {
-                chart.draw_series(LineSeries::new(piece, style))?;
-            }
-        }
-    }
-    // Labels that would overlap one already placed move to another side of their marker, or
-    // are dropped (the same text at the same place, or no free side).
+    Ok(labelled)
+}
+
+/// The markers inside the window, each a dot (or a ring) with its label. Labels that would
+/// overlap one already placed move to another side of their marker, or are dropped (the same
+/// text at the same place, or no free side).
+fn draw_markers<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    markers: &[(&Marker, (f64, f64))],
+    window: Window,
+) -> Result<(), DrawError<DB>> {
     let mut placed: Vec<LabelBox> = Vec::new();
-    for (m, p) in markers.iter().filter(|(_, p)| inside(p)) {
+    for (m, p) in markers.iter().filter(|(_, p)| in_window(p, window)) {
         let style = ShapeStyle {
             color: m.color.to_rgba(),
             filled: !m.ring,
@@ -449,16 +509,6 @@ fn draw_panel<DB: DrawingBackend>(
             ))?,
             None => chart.draw_series(std::iter::once(dot))?,
         };
-    }
-    if labelled {
-        let corner = emptiest_corner(all(), (x0, x1), (y0, y1));
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(120, 120, 120))
-            .label_font(("sans-serif", 13))
-            .position(corner)
-            .draw()?;
     }
     Ok(())
 }
@@ -583,7 +633,7 @@ fn emptiest_corner(
 /// The parts of a polyline inside [x0, x1] × [y0, y1], joined where they leave and re-enter
 /// by their crossing points of the window (good enough for the monotone paths drawn here).
 fn clip(pts: &[(f64, f64)], x0: f64, x1: f64, y0: f64, y1: f64) -> Vec<(f64, f64)> {
-    let inside = |p: &(f64, f64)| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1;
+    let inside = |p: &(f64, f64)| in_window(p, (x0, x1, y0, y1));
     let mut out = Vec::with_capacity(pts.len());
     for w in pts.windows(2) {
         let (a, b) = (w[0], w[1]);
