@@ -236,35 +236,61 @@ impl<'a> SetWriter<'a> {
             return Ok(true);
         };
         let study = &scene.studies[index];
-        let slot = index * scene.models.len() + record.model;
+        let nth = self.count_seen(index, record.model);
+        let csv = self.write_run_csv(record, study)?;
+        let curve_csvs = self.write_force_curve_csvs(record, study)?;
+        let (warning_count, first_warning) = self.write_record(record, study, csv, curve_csvs)?;
+        self.learn_landmarks(record);
+        self.write_pulloff_row(index, record, warning_count)?;
+        self.tally(record, study, warning_count, first_warning);
+        Ok(self.plots_need(study, record, nth) && record.result.is_ok())
+    }
+
+    /// How many runs of study `index` and `model` came before this one (now counted too).
+    fn count_seen(&mut self, index: usize, model: usize) -> usize {
+        let slot = index * self.scene.models.len() + model;
         let nth = self.seen.get(slot).copied().unwrap_or(0);
         if let Some(n) = self.seen.get_mut(slot) {
             *n += 1;
         }
-        // The run's CSV.
-        let csv = match self.names.next(scene, record) {
-            Some(name) => {
-                self.buf.clear();
-                match (&record.result, study) {
-                    (Ok(RunData::Trace(run)), Study::Path { stiffness, .. }) => {
-                        write_path_csv(&mut self.buf, &mut self.numbers, &run.points, stiffness)
-                    }
-                    _ => {
-                        if let Some(t) = table(scene, record) {
-                            t.render_into(&mut self.buf);
-                        }
-                    }
-                }
-                self.staging.write(&name, &self.buf)?;
-                Some(name)
-            }
-            None => None,
+        nth
+    }
+
+    /// The run's CSV (a path's points, or its table), if it has one; its name.
+    fn write_run_csv(
+        &mut self,
+        record: &RunRecord,
+        study: &Study,
+    ) -> Result<Option<String>, WriteError> {
+        let Some(name) = self.names.next(self.scene, record) else {
+            return Ok(None);
         };
-        // A force curve's CSVs, one per spring.
+        self.buf.clear();
+        match (&record.result, study) {
+            (Ok(RunData::Trace(run)), Study::Path { stiffness, .. }) => {
+                write_path_csv(&mut self.buf, &mut self.numbers, &run.points, stiffness)
+            }
+            _ => {
+                if let Some(t) = table(self.scene, record) {
+                    t.render_into(&mut self.buf);
+                }
+            }
+        }
+        self.staging.write(&name, &self.buf)?;
+        Ok(Some(name))
+    }
+
+    /// A force-curve run's CSVs, one per spring; their names.
+    fn write_force_curve_csvs(
+        &mut self,
+        record: &RunRecord,
+        study: &Study,
+    ) -> Result<Vec<String>, WriteError> {
         let mut curve_csvs = Vec::new();
         if let (Ok(RunData::Trace(run)), Study::ForceCurve { .. }) = (&record.result, study) {
             for f in &run.force_curves {
-                let Some(base) = super::names::force_curve_base(scene, record, f.stiffness) else {
+                let Some(base) = super::names::force_curve_base(self.scene, record, f.stiffness)
+                else {
                     continue;
                 };
                 let name = self.names.unique(&base);
@@ -274,7 +300,18 @@ impl<'a> SetWriter<'a> {
                 curve_csvs.push(name);
             }
         }
-        // Its record in results.json, on one line.
+        Ok(curve_csvs)
+    }
+
+    /// The run's record in results.json, on one line, naming its CSV and its force curves'
+    /// CSVs; how many warnings it carries, and its first if it is the set's first.
+    fn write_record(
+        &mut self,
+        record: &RunRecord,
+        study: &Study,
+        csv: Option<String>,
+        curve_csvs: Vec<String>,
+    ) -> Result<(usize, Option<String>), WriteError> {
         self.buf.clear();
         self.buf
             .extend_from_slice(if self.first { b"\n    " } else { b",\n    " });
@@ -294,7 +331,7 @@ impl<'a> SetWriter<'a> {
                 &run.warnings[..]
             }
             _ => {
-                let mut json = run_json(scene, record, csv);
+                let mut json = run_json(self.scene, record, csv);
                 for (f, name) in json.force_curve.iter_mut().flatten().zip(curve_csvs) {
                     f.csv = Some(name);
                 }
@@ -311,7 +348,11 @@ impl<'a> SetWriter<'a> {
         self.results
             .write_all(&self.buf)
             .map_err(io(self.staging, "results.json"))?;
-        // What its landmarks are, once per model for the file.
+        Ok((warning_count, first_warning))
+    }
+
+    /// What the run's landmarks are, once per model for the file.
+    fn learn_landmarks(&mut self, record: &RunRecord) {
         if let (Some(run), Some((_, known))) =
             (record.trace(), self.landmarks.get_mut(record.model))
         {
@@ -321,7 +362,15 @@ impl<'a> SetWriter<'a> {
                 }
             }
         }
-        // Its row of the pull-off table.
+    }
+
+    /// The run's row of study `index`'s pull-off table, if the study has one.
+    fn write_pulloff_row(
+        &mut self,
+        index: usize,
+        record: &RunRecord,
+        warning_count: usize,
+    ) -> Result<(), WriteError> {
         if let Some(Some((name, file))) = self.tables.get_mut(index) {
             self.buf.clear();
             pulloff_row(
@@ -334,7 +383,18 @@ impl<'a> SetWriter<'a> {
             );
             file.write_all(&self.buf).map_err(io(self.staging, name))?;
         }
-        // The summary.
+        Ok(())
+    }
+
+    /// The run counted in the summary: a failure (its message among the first kept), a run
+    /// with warnings, the set's first warning with where it came from.
+    fn tally(
+        &mut self,
+        record: &RunRecord,
+        study: &Study,
+        warning_count: usize,
+        first_warning: Option<String>,
+    ) {
         self.summary.runs += 1;
         if let Err(e) = &record.result {
             self.summary.failed += 1;
@@ -356,19 +416,19 @@ impl<'a> SetWriter<'a> {
                 self.landmarks[record.model].0
             ));
         }
-        // Whether the plots read it: every stride-th run of its study and model.
+    }
+
+    /// Whether the plots read the run, the `nth` of its study and model: every stride-th run
+    /// (and the last) of a study a plot draws, so many that a plot can show them.
+    fn plots_need(&self, study: &Study, record: &RunRecord, nth: usize) -> bool {
+        let scene = self.scene;
         let n = crate::scene::runs_per_model(scene, study);
-        let keep = match study {
-            Study::Path { .. } => {
-                self.needs.paths && (nth % n.div_ceil(MAX_PLOT_CURVES) == 0 || nth + 1 == n)
-            }
-            Study::Pulloff { .. } => {
-                self.needs.pulloffs && (nth % n.div_ceil(MAX_PLOT_POINTS) == 0 || nth + 1 == n)
-            }
+        let evenly = |max: usize| nth % n.div_ceil(max) == 0 || nth + 1 == n;
+        match study {
+            Study::Path { .. } => self.needs.paths && evenly(MAX_PLOT_CURVES),
+            Study::Pulloff { .. } => self.needs.pulloffs && evenly(MAX_PLOT_POINTS),
             Study::PulloffLocus { .. } => self.needs.pulloffs,
-            Study::Profile { .. } => {
-                self.needs.profiles && (nth % n.div_ceil(MAX_PLOT_CURVES) == 0 || nth + 1 == n)
-            }
+            Study::Profile { .. } => self.needs.profiles && evenly(MAX_PLOT_CURVES),
             Study::Fit(_) => self.needs.fits,
             // The humidity a force-curve plot draws.
             Study::ForceCurve { .. } => {
@@ -378,8 +438,7 @@ impl<'a> SetWriter<'a> {
                             if Some(*relative_humidity) == record.relative_humidity)
                     })
             }
-        };
-        Ok(keep && record.result.is_ok())
+        }
     }
 
     /// Renders the plots from the runs kept, writes them, closes results.json and the tables.
