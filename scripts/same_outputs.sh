@@ -27,7 +27,7 @@ run_all() { # binary, scene folder, output folder
   done
 }
 run_all "$PWD/target/same-outputs/release/pulloff" "$work/ref/configs" "$work/before"
-run_all "$PWD/target/release/pulloff" "$PWD/configs" "$work/after"
+run_all "${CARGO_TARGET_DIR:-$PWD/target}/release/pulloff" "$PWD/configs" "$work/after"
 
 if diff -rq "$work/before" "$work/after"; then
   echo "same outputs: $(find "$work/after" -type f | wc -l) files of $(ls configs/*.json | wc -l) scenes identical to $ref's"

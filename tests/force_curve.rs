@@ -328,7 +328,7 @@ fn meniscus_landing_and_energies_against_the_closed_form_and_quadrature() {
         let jump = spring.jump.unwrap();
         assert!(rel(off.state.force, jump.force) < 1e-12, "k = {k}");
         assert!(rel(off.piezo, spring.piezo.unwrap()) < 1e-12, "k = {k}");
-        assert_eq!(Some(off.at.as_str()), spring.at.as_deref());
+        assert_eq!(Some(off.at), spring.at);
         if k < PI * d.radius * d.laplace_pressure {
             let (a_j, z, e_off) = meniscus_snap_off(d.lambda, kbar, a_c);
             assert!(rel(jump.contact_radius, a_j * u.length) < 1e-10);
@@ -393,7 +393,10 @@ fn jkr_snap_in_at_z_zero_against_its_polynomial_and_snap_off_against_the_closed_
         let b_j = bisect(|b| slope(b) + kbar, b_grips * (1.0 + 1e-12), b_load);
         let z = delta(b_j) + p(b_j) / kbar;
         let off = curve.retract_jump.as_ref().unwrap();
-        assert_eq!((off.at.as_str(), off.landing_on), ("P-P'", "free"));
+        assert_eq!(
+            (off.at.to_string(), off.landing_on.name()),
+            ("P-P'".into(), "free")
+        );
         assert!(rel(off.state.force, p(b_j) * u.force) < 1e-10, "k = {k}");
         assert!(rel(off.piezo, z * u.approach) < 1e-10);
         let g_off = |b: f64| (p(b) + kbar * (delta(b) - z)) * d_delta(b);
@@ -420,7 +423,10 @@ fn stiff_springs_have_no_jumps_and_no_loop_where_the_path_is_single_valued_in_de
         for curve in cycles(m.as_ref(), &c, &[1e5, 1e9]) {
             assert!(curve.approach_jump.is_none(), "{}", m.tag());
             let off = curve.retract_jump.as_ref().unwrap();
-            assert_eq!((off.at.as_str(), off.energy_dissipated), ("H", 0.0));
+            assert_eq!(
+                (off.at.to_string(), off.energy_dissipated),
+                ("H".into(), 0.0)
+            );
             assert_eq!(curve.hysteresis_energy, Some(0.0), "{}", m.tag());
         }
     }

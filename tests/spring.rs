@@ -98,7 +98,7 @@ fn the_jump_inside_c_d_satisfies_df_ddelta_equals_minus_k() {
     for s in &run.springs {
         let kbar = s.stiffness * u.approach / u.force;
         let jump = s.jump.unwrap();
-        assert_eq!(s.at.as_deref(), Some("C-D"));
+        assert_eq!(s.at.map(|a| a.to_string()).as_deref(), Some("C-D"));
         assert!(s.converged);
         // Independent: A where dP/dΔ = −k̄, between the point contact and C.
         let a = bisect(|a| slope(d.lambda, a) + kbar, 1e-4 * a_c, a_c);
@@ -144,10 +144,10 @@ fn soft_and_stiff_springs_reproduce_c_and_h_and_the_corner_is_d() {
             run.pulloffs.fixed_load.unwrap(),
             run.pulloffs.fixed_grips.unwrap(),
         );
-        let at: Vec<&str> = run
+        let at: Vec<String> = run
             .springs
             .iter()
-            .map(|s| s.at.as_deref().unwrap())
+            .map(|s| s.at.unwrap().to_string())
             .collect();
         assert_eq!(at, ["C-D", "C-D", "D", "D", "D", "H", "H"], "theta {theta}");
         // k → 0: C to 1e-10.
@@ -193,7 +193,7 @@ fn the_energy_dissipated_matches_quadrature_and_the_corner_closed_form() {
     let zbar = 2.0 / (PI * d.lambda);
     // At D (docs/physics.md (71)): W = z̄(1 − k̄/πλ) + k̄(2/k̄ − z̄)²/2, in units πwℓ².
     let corner = &run.springs[1];
-    assert_eq!(corner.at.as_deref(), Some("D"));
+    assert_eq!(corner.at.map(|a| a.to_string()).as_deref(), Some("D"));
     let kbar = kd * u.approach / u.force;
     let exact = zbar * (1.0 - kbar / (PI * d.lambda)) + 0.5 * kbar * (2.0 / kbar - zbar).powi(2);
     let got = corner.energy_dissipated.unwrap() / energy_unit;
@@ -235,7 +235,7 @@ fn the_energy_dissipated_matches_quadrature_and_the_corner_closed_form() {
     assert!(rel(got, exact) < 2e-8, "{got} vs {exact}");
     // The landing: free, F = 0 at δ = Z.
     let l = s.landing.unwrap();
-    assert_eq!(s.landing_on, Some("free"));
+    assert_eq!(s.landing_on.map(|l| l.name()), Some("free"));
     assert_eq!(l.force, 0.0);
     assert!(rel(l.approach, s.piezo.unwrap()) < 1e-15);
     assert!(rel(s.force_drop.unwrap(), -j.force) < 1e-15);
@@ -267,8 +267,8 @@ fn jkr_under_a_spring_against_its_closed_form() {
         );
         // Between the fixed-load −3/2 and the fixed-grips −5/6.
         assert!(pj > -1.5 && pj < -5.0 / 6.0, "{pj}");
-        assert_eq!(s.at.as_deref(), Some("P-P'"));
-        assert_eq!(s.landing_on, Some("free"));
+        assert_eq!(s.at.map(|a| a.to_string()).as_deref(), Some("P-P'"));
+        assert_eq!(s.landing_on.map(|l| l.name()), Some("free"));
     }
 }
 
@@ -303,12 +303,15 @@ fn stability_switches_at_c_under_fixed_load_and_at_h_under_fixed_grips() {
         }
         // dF/dδ along the path: −k at a jump inside C→D (at the corner D the contact chart's
         // rates both vanish: no slope there).
-        if run.springs[0].at.as_deref() == Some("C-D") {
+        if run.springs[0].at.map(|a| a.to_string()).as_deref() == Some("C-D") {
             let slope_at_jump = run.points[i_j].slope.unwrap();
             assert!(rel(slope_at_jump, -20.0) < 1e-10, "{slope_at_jump}");
         } else {
-            let at = run.springs[0].at.as_deref();
-            assert!(matches!(at, Some("D") | Some("H")), "RH {rh}: {at:?}");
+            let at = run.springs[0].at.map(|a| a.to_string());
+            assert!(
+                matches!(at.as_deref(), Some("D") | Some("H")),
+                "RH {rh}: {at:?}"
+            );
         }
     }
 }

@@ -599,12 +599,12 @@ fn path_one<'py>(
         d.set_item("stiffness", k)?;
         d.set_item("jump", s.jump.map(|j| state_dict(py, &j)).transpose()?)?;
         d.set_item("piezo", s.piezo)?;
-        d.set_item("at", s.at.clone())?;
+        d.set_item("at", s.at.map(|a| a.to_string()))?;
         d.set_item(
             "landing",
             s.landing.map(|j| state_dict(py, &j)).transpose()?,
         )?;
-        d.set_item("landing_on", s.landing_on)?;
+        d.set_item("landing_on", s.landing_on.map(|l| l.name()))?;
         d.set_item("force_drop", s.force_drop)?;
         d.set_item("jump_distance", s.jump_distance)?;
         d.set_item("energy_dissipated", s.energy_dissipated)?;
@@ -647,9 +647,9 @@ fn cycle_jump_dict<'py>(
     };
     let d = state_dict(py, &j.state)?;
     d.set_item("piezo", j.piezo)?;
-    d.set_item("at", j.at.clone())?;
+    d.set_item("at", j.at.to_string())?;
     let landing = state_dict(py, &j.landing)?;
-    landing.set_item("on", j.landing_on)?;
+    landing.set_item("on", j.landing_on.name())?;
     d.set_item("landing", landing)?;
     d.set_item("energy_dissipated", j.energy_dissipated)?;
     Ok(d.into_any())

@@ -13,7 +13,7 @@
 //! cancels), as ∫ F dZ = ∫ P dΔ + ΔP²/(2k̄).
 
 use super::path::{Trace, TracePoint};
-use super::spring::{self, Jump, Landing, SpringRun, StepArea, WatchHit};
+use super::spring::{self, Jump, JumpAt, Landing, LandingOn, SpringRun, StepArea, WatchHit};
 use super::{MaugisUnits, ModelError, SiState, State};
 
 /// A point of a force curve (Maugis units): the piezo position Z̄ = Δ + P/k̄ and the state.
@@ -35,11 +35,11 @@ pub(crate) struct CycleJump {
     /// The state just before it.
     pub state: State,
     /// Where it lies: a landmark's label ("H", "D") or the segment ("C-D").
-    pub at: String,
+    pub at: JumpAt,
     /// The state it lands in.
     pub landing: State,
     /// What it lands on: "contact", "bridge" or "free".
-    pub landing_on: &'static str,
+    pub landing_on: LandingOn,
     /// The energy it dissipates (units πwℓ²), ≥ 0.
     pub energy: f64,
 }
@@ -95,11 +95,11 @@ fn on(p: &TracePoint, kbar: f64) -> CurvePoint {
 }
 
 /// What a landing is on, by the chart it lands on.
-fn landing_on(chart: &'static str) -> &'static str {
+fn landing_on(chart: &'static str) -> LandingOn {
     if chart == "bridge" {
-        "bridge"
+        LandingOn::Bridge
     } else {
-        "contact"
+        LandingOn::Contact
     }
 }
 
@@ -346,7 +346,7 @@ fn snap_off(points: &[TracePoint], kbar: f64, j: &Jump, side: &mut Side) -> bool
     let (landing, on_what, energy) = match (j.landing, j.energy) {
         (Some(Landing::Free(state)), Some(energy)) => {
             side.points.push(free(state.approach));
-            (state, "free", energy)
+            (state, LandingOn::Free, energy)
         }
         (Some(Landing::Path(state)), Some(energy)) => {
             let s = j.landing_arclength.unwrap_or(end.arclength);
@@ -371,7 +371,7 @@ fn snap_off(points: &[TracePoint], kbar: f64, j: &Jump, side: &mut Side) -> bool
     side.jump = Some(CycleJump {
         piezo: j.piezo,
         state: j.state,
-        at: j.at.clone(),
+        at: j.at,
         landing,
         landing_on: on_what,
         energy,
@@ -535,11 +535,11 @@ pub struct SiCycleJump {
     /// The state just before it.
     pub state: SiState,
     /// Where it lies: a landmark's label or a segment's name.
-    pub at: String,
+    pub at: JumpAt,
     /// The state it lands in.
     pub landing: SiState,
     /// "contact", "bridge" or "free".
-    pub landing_on: &'static str,
+    pub landing_on: LandingOn,
     /// The energy it dissipates (J).
     pub energy_dissipated: f64,
 }
@@ -577,7 +577,7 @@ impl Cycle {
         let jump = |j: &CycleJump| SiCycleJump {
             piezo: units.approach_si(j.piezo),
             state: j.state.si(units),
-            at: j.at.clone(),
+            at: j.at,
             landing: j.landing.si(units),
             landing_on: j.landing_on,
             energy_dissipated: j.energy * energy,

@@ -32,7 +32,7 @@ use super::path::{
 };
 use super::locus::point_by_point;
 use super::spring;
-use super::{Locus, Sweep};
+use super::{Locus, Sweep, Which};
 use crate::continuation::Settings;
 use super::{
     Conditions, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile, State,
@@ -174,8 +174,8 @@ impl PathModel<2, 3> for LennardJones {
         &LANDMARKS
     }
 
-    fn missing_pulloff(&self, fixed_grips: bool) -> String {
-        if fixed_grips {
+    fn missing_pulloff(&self, which: Which) -> String {
+        if which == Which::FixedGrips {
             "lennard_jones: no fixed-grips pull-off: the force returns to zero continuously as \
              the sphere is pulled away (the approach has no fold)"
                 .into()

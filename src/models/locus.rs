@@ -13,7 +13,7 @@ use crate::continuation::{
 };
 
 use super::path::{recording, PathModel, PathRequest, Pulloffs};
-use super::{Conditions, Derived, InputError, Model, ModelError, SiState, State};
+use super::{Conditions, Derived, InputError, Model, ModelError, SiState, State, Which};
 
 /// A parameter a locus runs over, and how λ depends on it (all other inputs held).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -297,7 +297,7 @@ fn fold_start<Mo: PathModel<M, N>, const M: usize, const N: usize>(
             let fold = path
                 .events_named(spec.landmark)
                 .next()
-                .ok_or_else(|| ModelError::Unsupported(model.missing_pulloff(false)))?;
+                .ok_or_else(|| ModelError::Unsupported(model.missing_pulloff(Which::FixedLoad)))?;
             (fold.chart, fold.x, path.stats)
         }
     })

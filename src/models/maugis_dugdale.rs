@@ -769,8 +769,8 @@ impl PathModel<3, 4> for MaugisDugdale {
         }
     }
 
-    fn missing_pulloff(&self, fixed_grips: bool) -> String {
-        if fixed_grips {
+    fn missing_pulloff(&self, which: Which) -> String {
+        if which == Which::FixedGrips {
             format!(
                 "maugis_dugdale: no fixed-grips pull-off at lambda = {:.4}: delta has no fold on \
                  the contact branch, which reaches a = 0 still stable under fixed grips (the \
@@ -892,7 +892,7 @@ impl Model for MaugisDugdaleModel {
                     let path = crate::continuation::continuation(&m, &m.start(0.0)?, &quiet)?;
                     let fold = path.events_named(name).next().map(|e| e.x);
                     fold.ok_or_else(|| {
-                        ModelError::Unsupported(m.missing_pulloff(which == Which::FixedGrips))
+                        ModelError::Unsupported(m.missing_pulloff(which))
                     })?
                 }
             };

@@ -30,7 +30,7 @@ pub use self::{
     },
     profile::Profile,
     registry::{family, Family, ModelFamily},
-    spring::{SpringPulloff, STIFFNESS},
+    spring::{JumpAt, LandingOn, SpringPulloff, STIFFNESS},
 };
 
 use std::fmt::Debug;

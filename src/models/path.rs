@@ -81,13 +81,12 @@ pub trait PathModel<const M: usize, const N: usize>: Problem<M, N> {
     }
 
     /// Why a pull-off is absent when its landmark was not met (said as a warning).
-    fn missing_pulloff(&self, fixed_grips: bool) -> String {
+    fn missing_pulloff(&self, which: Which) -> String {
         format!(
             "no {} pull-off was found on the traced path",
-            if fixed_grips {
-                "fixed-grips"
-            } else {
-                "fixed-load"
+            match which {
+                Which::FixedLoad => "fixed-load",
+                Which::FixedGrips => "fixed-grips",
             }
         )
     }
@@ -422,10 +421,10 @@ fn missing_warnings<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     warnings: &mut Vec<String>,
 ) {
     if pulloffs.fixed_load.is_none() {
-        warnings.push(model.missing_pulloff(false));
+        warnings.push(model.missing_pulloff(Which::FixedLoad));
     }
     if pulloffs.fixed_grips.is_none() {
-        warnings.push(model.missing_pulloff(true));
+        warnings.push(model.missing_pulloff(Which::FixedGrips));
     }
 }
 

@@ -95,7 +95,7 @@ pub(crate) struct Jump {
     /// Z̄ = Δ + P/k̄ there.
     pub piezo: f64,
     /// Where it lies: a landmark's label ("D", "H") or the segment ("C-D", "bridge").
-    pub at: String,
+    pub at: JumpAt,
     /// Where it lands.
     pub landing: Option<Landing>,
     /// The energy dissipated (units πwℓ²).
@@ -131,11 +131,11 @@ pub struct SpringPulloff {
     /// Z = δ + F/k at the jump (m).
     pub piezo: Option<f64>,
     /// Where the jump lies.
-    pub at: Option<String>,
+    pub at: Option<JumpAt>,
     /// Where it lands.
     pub landing: Option<SiState>,
     /// "free" or "path".
-    pub landing_on: Option<&'static str>,
+    pub landing_on: Option<LandingOn>,
     /// F(landing) − F(jump) (N).
     pub force_drop: Option<f64>,
     /// δ(jump) − δ(landing) (m): how far the sphere jumps away.
@@ -230,16 +230,74 @@ pub(crate) fn point_at(points: &[TracePoint], s: f64) -> Option<State> {
     })
 }
 
-/// The label of where arclength `s` lies: a landmark there, else the segment between the
-/// landmarks around it on the first chart, else the chart's name.
-pub(crate) fn place(trace: &Trace, s: f64, chart: &'static str) -> String {
+/// Where on the path a jump lies; shown as the landmark's label ("D"), the segment ("C-D") or
+/// the chart's name ("bridge").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JumpAt {
+    /// At a landmark, by its label.
+    Landmark(&'static str),
+    /// Between two landmarks of the path's first chart, by their labels.
+    Between(&'static str, &'static str),
+    /// On a chart after the first (or past the first chart's last landmark), by its name.
+    Chart(&'static str),
+}
+
+impl std::fmt::Display for JumpAt {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            JumpAt::Landmark(l) | JumpAt::Chart(l) => f.write_str(l),
+            JumpAt::Between(a, b) => write!(f, "{a}-{b}"),
+        }
+    }
+}
+
+impl PartialEq<&str> for JumpAt {
+    fn eq(&self, other: &&str) -> bool {
+        self.to_string() == *other
+    }
+}
+
+/// What a jump lands on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LandingOn {
+    /// Out of contact and out of reach: F = 0.
+    Free,
+    /// A later part of the traced path that is stable under the spring.
+    Path,
+    /// The contact branch (a force curve's snap-in).
+    Contact,
+    /// The bridge branch.
+    Bridge,
+}
+
+impl LandingOn {
+    /// Its name in results ("free", "path", "contact", "bridge").
+    pub fn name(self) -> &'static str {
+        match self {
+            LandingOn::Free => "free",
+            LandingOn::Path => "path",
+            LandingOn::Contact => "contact",
+            LandingOn::Bridge => "bridge",
+        }
+    }
+}
+
+impl PartialEq<&str> for LandingOn {
+    fn eq(&self, other: &&str) -> bool {
+        self.name() == *other
+    }
+}
+
+/// Where arclength `s` lies: a landmark there, else the segment between the landmarks around
+/// it on the first chart, else the chart.
+pub(crate) fn place(trace: &Trace, s: f64, chart: &'static str) -> JumpAt {
     let first_chart = trace.points.first().map(|p| p.chart);
     let near = |l: &&Landmark| (l.arclength - s).abs() <= 1e-12 * (1.0 + s.abs());
     if let Some(l) = trace.landmarks.iter().skip(1).find(near) {
-        return l.label.to_string();
+        return JumpAt::Landmark(l.label);
     }
     if Some(chart) != first_chart {
-        return chart.to_string();
+        return JumpAt::Chart(chart);
     }
     let before = trace
         .landmarks
@@ -247,8 +305,8 @@ pub(crate) fn place(trace: &Trace, s: f64, chart: &'static str) -> String {
         .rfind(|l| l.arclength < s)
         .map_or("A", |l| l.label);
     match trace.landmarks.iter().find(|l| l.arclength > s) {
-        Some(after) => format!("{before}-{}", after.label),
-        None => chart.to_string(),
+        Some(after) => JumpAt::Between(before, after.label),
+        None => JumpAt::Chart(chart),
     }
 }
 
@@ -446,11 +504,11 @@ impl SpringRun {
             stiffness,
             jump: state,
             piezo: jump.map(|j| units.approach_si(j.piezo)),
-            at: jump.map(|j| j.at.clone()),
+            at: jump.map(|j| j.at),
             landing: landing_si,
             landing_on: landing.map(|l| match l {
-                Landing::Free(_) => "free",
-                Landing::Path(_) => "path",
+                Landing::Free(_) => LandingOn::Free,
+                Landing::Path(_) => LandingOn::Path,
             }),
             force_drop: match (state, landing_si) {
                 (Some(j), Some(l)) => Some(l.force - j.force),
@@ -696,7 +754,7 @@ where
         let state = model.state(e.chart, &x);
         locus
             .entries
-            .push(continued_entry(derived, k, state, &trace_place, true));
+            .push(continued_entry(derived, k, state, trace_place, true));
     }
     // And where the continuation landed (but at a requested value).
     let requested: Vec<f64> = stiffness.iter().map(|&k| kbar(k, units).ln()).collect();
@@ -712,7 +770,7 @@ where
         let state = model.state(e.chart, &x);
         locus
             .entries
-            .push(continued_entry(derived, k, state, &trace_place, false));
+            .push(continued_entry(derived, k, state, trace_place, false));
     }
     Ok((lo, hi))
 }
@@ -818,11 +876,11 @@ fn path_trace_place<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     model: &Mo,
     settings: &Settings,
     at: Option<(f64, Mo::Chart)>,
-) -> Result<String, ModelError> {
+) -> Result<JumpAt, ModelError> {
     let t = trace(model, &recording(settings, Record::Points), 0.0)?;
     Ok(match at {
         Some((s, chart)) => place(&t, s, crate::continuation::Chart::name(chart)),
-        None => "A".into(),
+        None => JumpAt::Landmark("A"),
     })
 }
 
@@ -832,7 +890,7 @@ fn continued_entry(
     derived: &Derived,
     k: f64,
     state: State,
-    at: &str,
+    at: JumpAt,
     requested: bool,
 ) -> LocusEntry {
     let units = &derived.units;
@@ -845,7 +903,7 @@ fn continued_entry(
         spring: Some(SpringPulloff {
             jump: Some(si),
             piezo: Some(si.approach + si.force / k),
-            at: Some(at.to_string()),
+            at: Some(at),
             converged: true,
             ..SpringPulloff::unknown(k)
         }),

@@ -139,7 +139,7 @@ pub(crate) fn spring_locus_table(locus: &Locus) -> Table {
                     s.landing.map(|l| l.approach),
                     s.energy_dissipated,
                 ];
-                Some((s.at.clone().unwrap_or_default(), row))
+                Some((s.at.map(|a| a.to_string()).unwrap_or_default(), row))
             })
             .collect(),
     }

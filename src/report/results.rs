@@ -97,11 +97,11 @@ impl From<&SpringPulloff> for SpringJson {
             approach: s.jump.map(|j| j.approach),
             meniscus_radius: s.jump.and_then(|j| j.meniscus_radius),
             piezo: s.piezo,
-            at: s.at.clone(),
+            at: s.at.map(|a| a.to_string()),
             converged: s.converged,
             landing: match (s.landing, s.landing_on) {
                 (Some(l), Some(on)) => Some(LandingJson {
-                    on,
+                    on: on.name(),
                     state: (&l).into(),
                 }),
                 _ => None,
@@ -162,9 +162,9 @@ impl From<&crate::models::cycle::SiCycleJump> for CycleJumpJson {
             approach: j.state.approach,
             contact_radius: j.state.contact_radius,
             meniscus_radius: j.state.meniscus_radius,
-            at: j.at.clone(),
+            at: j.at.to_string(),
             landing: CycleLandingJson {
-                on: j.landing_on,
+                on: j.landing_on.name(),
                 force: j.landing.force,
                 approach: j.landing.approach,
                 contact_radius: j.landing.contact_radius,

@@ -623,8 +623,8 @@ fn pulloff_row(
         numbers.cell(out, k.and_then(|k| k.jump.map(|s| s.approach)));
         numbers.cell(out, k.and_then(|k| k.piezo));
         out.push(b',');
-        if let Some(at) = k.and_then(|k| k.at.as_deref()) {
-            out.extend_from_slice(at.as_bytes());
+        if let Some(at) = k.and_then(|k| k.at) {
+            out.extend_from_slice(at.to_string().as_bytes());
         }
         numbers.cell(out, k.and_then(|k| k.force_drop));
         numbers.cell(out, k.and_then(|k| k.jump_distance));
