@@ -253,7 +253,12 @@ impl std::fmt::Display for JumpAt {
 
 impl PartialEq<&str> for JumpAt {
     fn eq(&self, other: &&str) -> bool {
-        self.to_string() == *other
+        match self {
+            JumpAt::Landmark(l) | JumpAt::Chart(l) => l == other,
+            JumpAt::Between(a, b) => {
+                other.strip_prefix(a).and_then(|r| r.strip_prefix('-')) == Some(b)
+            }
+        }
     }
 }
 

@@ -428,7 +428,7 @@ impl<'a> SetWriter<'a> {
     fn plots_need(&self, study: &Study, record: &RunRecord, nth: usize) -> bool {
         let scene = self.scene;
         let n = crate::scene::runs_per_model(scene, study);
-        let evenly = |max: usize| nth % n.div_ceil(max) == 0 || nth + 1 == n;
+        let evenly = |max: usize| nth.is_multiple_of(n.div_ceil(max)) || nth + 1 == n;
         match study {
             Study::Path { .. } => self.needs.paths && evenly(MAX_PLOT_CURVES),
             Study::Pulloff { .. } => self.needs.pulloffs && evenly(MAX_PLOT_POINTS),
