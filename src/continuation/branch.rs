@@ -120,7 +120,7 @@ pub enum Termination {
     /// The caller stopped it (an observer).
     Stopped,
     /// The run failed after the last stored point (see
-    /// [`continuation_partial`](super::continuation_partial)).
+    /// `continuation_partial`).
     Failed,
 }
 

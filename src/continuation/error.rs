@@ -57,7 +57,7 @@ pub enum StepFailure {
         step: f64,
     },
     /// The problem, which solves its chart on a hyperplane itself
-    /// ([`Problem::hyperplane_complete`](super::Problem::hyperplane_complete)), has no point on
+    /// ([`Shortcuts::hyperplane_complete`](super::Shortcuts::hyperplane_complete)), has no point on
     /// the step's.
     #[error("no point of the chart on the step's hyperplane")]
     NoPoint,

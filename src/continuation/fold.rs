@@ -245,7 +245,7 @@ impl<'a, P: Problem<M, N>, L: Lens<P>, const M: usize, const N: usize> FoldCurve
         (a, r, norm)
     }
 
-    /// The fold at the fixed parameter `p`: the problem's own [`Problem::fold_point`] where it
+    /// The fold at the fixed parameter `p`: the problem's own [`Shortcuts::fold_point`] where it
     /// has one, else Newton on the N×N system [G(x; p); φ(x; p)] = 0 (the minimally augmented
     /// fold system) from `guess`. Converges when |G|, |φ| ≤
     /// `newton_tolerance` and the update has reached rounding level; fails after

@@ -3,13 +3,14 @@
 //! (turning points of any coordinate or combination of two) and events (a coordinate crossing a
 //! value, an indicator changing sign) on it, on one chart or across the switches between several.
 //!
-//! - [`Problem`]: the residual, its Jacobian, coordinate names and scales, charts and events.
+//! - [`Problem`]: the residual, its Jacobian, coordinate names and scales, charts and events;
+//!   [`Shortcuts`]: the optional hooks through which a problem does some of the engine's work
+//!   faster (a shared evaluation, closed-form folds, its own points on a hyperplane).
 //! - [`Tracer`]: the run as a value you step or iterate; [`continuation`] collects a [`Branch`].
 //! - [`FoldCurve`]: a fold continued in a second parameter chosen by a [`Lens`].
 //!
-//! Brent's method ([`brent_root`]) and the small LU solves are hand-written: measured against
-//! argmin's Brent and nalgebra's LU on these sizes they take 0.4 µs against 2 µs per located
-//! event and 0.68× the instructions per Newton iteration.
+//! Brent's method and the small LU solves are hand-written, cheaper at these sizes than argmin's
+//! Brent and nalgebra's LU (the README's "Speed against error" gives the measurements).
 
 mod branch;
 mod brent;

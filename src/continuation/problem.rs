@@ -37,7 +37,7 @@ impl IndicatorId for NoIndicator {}
 
 /// A linear combination `c₀·x[i₀] + c₁·x[i₁]` of two coordinates (problem units), such as the
 /// piezo position Z = δ + F/k of a spring-loaded sphere. A single coordinate is
-/// [`Linear::coordinate`].
+/// `Linear::coordinate`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Linear {
     /// The two coordinate indices.
@@ -471,7 +471,7 @@ pub(crate) trait Solve<const M: usize, const N: usize>: Problem<M, N> {
 
 impl<P: Problem<M, N> + ?Sized, const M: usize, const N: usize> Solve<M, N> for P {}
 
-/// A point a problem found on a hyperplane itself ([`Problem::hyperplane_point`]).
+/// A point a problem found on a hyperplane itself ([`Shortcuts::hyperplane_point`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HyperplanePoint<const M: usize, const N: usize> {
     /// The point (problem units).

@@ -243,7 +243,7 @@ impl Model for BradleyModel {
         let d = conditions.derive()?;
         path_run(&Bradley::new(&d, self.geometry), &d, request, Record::Points, Vec::new())
     }
-    /// The closed forms ([`Bradley::direct_landmarks`]): no path is traced, unless springs need
+    /// The closed forms (`Bradley::direct_landmarks`): no path is traced, unless springs need
     /// it (their jumps).
     fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
         super::checked(self, conditions, request)?;

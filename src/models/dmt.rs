@@ -232,7 +232,7 @@ impl Model for DmtModel {
         super::checked(self, conditions, request)?;
         Self::run(conditions, request, Record::Points)
     }
-    /// The closed forms ([`Dmt::direct_landmarks`]): no path is traced, unless springs need it
+    /// The closed forms (`Dmt::direct_landmarks`): no path is traced, unless springs need it
     /// (their jumps).
     fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
         super::checked(self, conditions, request)?;

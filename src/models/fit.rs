@@ -9,10 +9,9 @@
 //! Gauss–Newton with line search was tried first and left: it inverts JᵀJ and stops with an
 //! error where that is singular, which is exactly the unidentifiable fit a user most needs told
 //! about. The vectors are argmin-math's `Vec<f64>` backend, not its nalgebra 0.34 one: with 1 to
-//! 6 parameters the solver's own work, argmin's bookkeeping included, is about 8,000
-//! instructions a step, under 3 % of a fit whose model evaluations take 97 % (callgrind on a
-//! one-parameter fit to 20 points: 1.67M instructions, 6 steps), and a second nalgebra in the
-//! build buys nothing. The model's derivatives with respect to β come
+//! 6 parameters the solver's own work is a small part of a fit, whose model evaluations take
+//! nearly all of it (the README's "Speed against error" gives the measurement), and a second
+//! nalgebra in the build buys nothing. The model's derivatives with respect to β come
 //! from the fold system itself where the model is a λ family and the pull-off a fold (one linear
 //! solve: [`Model::pulloff_lambda_derivative`], then the chain rule through λ and the units);
 //! elsewhere from central differences of the model. Standard errors from (JᵀWJ)⁻¹ at the

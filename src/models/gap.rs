@@ -150,7 +150,7 @@ pub(crate) fn sphere_excess(rho2: f64, slenderness: f64) -> Option<(f64, f64)> {
 }
 
 /// The sphere's undeformed shape: the paraboloid ρ²/2 (exact Hertz), or the exact sphere
-/// (docs/physics.md (39)–(41)), which adds [`sphere_excess`] to the gap outside the contact.
+/// (docs/physics.md (39)–(41)), which adds `sphere_excess` to the gap outside the contact.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Shape {
     /// ℓ/R when the exact sphere is used, `None` for the paraboloid.

@@ -264,7 +264,7 @@ impl Model for LennardJonesModel {
         super::checked(self, conditions, request)?;
         self.run(conditions, request, Record::Points)
     }
-    /// The closed forms ([`LennardJones::direct_landmarks`]): no path is traced, unless springs
+    /// The closed forms (`LennardJones::direct_landmarks`): no path is traced, unless springs
     /// need it (their jumps).
     fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
         super::checked(self, conditions, request)?;

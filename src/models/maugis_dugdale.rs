@@ -544,7 +544,7 @@ impl MaugisDugdale {
         Some((self.point_on(ray), evaluations))
     }
 
-    /// The fold `id` as (P, A, Δ, u), solved directly: see [`MaugisDugdale::fold_solved`].
+    /// The fold `id` as (P, A, Δ, u), solved directly: see `MaugisDugdale::fold_solved`.
     pub fn fold(&self, id: MdSlope) -> Option<SVector<f64, 4>> {
         self.fold_solved(id).map(|(x, _)| x)
     }
@@ -841,7 +841,7 @@ impl Model for MaugisDugdaleModel {
         let d = conditions.derive()?;
         path_run(&MaugisDugdale::new(d.lambda)?, &d, request, Record::Points, Vec::new())
     }
-    /// The folds solved directly ([`MaugisDugdale::direct_landmarks`]): no path is traced,
+    /// The folds solved directly (`MaugisDugdale::direct_landmarks`): no path is traced,
     /// unless springs need it (their jumps), or a direct solve found nothing (the traced route
     /// then says why, as before).
     fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {

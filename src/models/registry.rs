@@ -21,7 +21,7 @@ pub trait ModelFamily {
     fn build(options: Self::Options) -> Result<ModelRef, InputError>;
 }
 
-/// A registered model family (see [`ModelFamily`]), made by [`Family::of`].
+/// A registered model family (see `ModelFamily`), made by `Family::of`.
 #[derive(Clone, Copy)]
 pub struct Family {
     /// The name in scenes.

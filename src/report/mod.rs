@@ -31,7 +31,7 @@ use results::{
     StateJson, StatsJson,
 };
 
-/// Runs every study of `scene` and keeps the records (see [`crate::scene::execute`]); `tick`
+/// Runs every study of `scene` and keeps the records (see `crate::scene::execute`); `tick`
 /// is called after each run. Everything is kept in memory: for large scenes stream the runs
 /// into a [`SetWriter`] instead.
 pub fn collect(scene: &Scene, tick: &mut dyn FnMut()) -> Vec<RunRecord> {

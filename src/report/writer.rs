@@ -49,7 +49,7 @@ pub struct Summary {
     pub first_warning: Option<String>,
     /// Runs that failed.
     pub failed: usize,
-    /// The first [`MAX_REPORTED_FAILURES`] failures' messages.
+    /// The first `MAX_REPORTED_FAILURES` failures' messages.
     pub failures: Vec<String>,
 }
 

@@ -86,7 +86,7 @@ pub(crate) fn max_tension(c: &Conditions) -> f64 {
     TENSION_LIMIT * 4.0 * std::f64::consts::PI * c.sphere.radius * c.liquid.surface_tension
 }
 
-/// Checks a force (N) against [`max_compression`] and [`max_tension`]; `Err` says what is
+/// Checks a force (N) against `max_compression` and `max_tension`; `Err` says what is
 /// allowed.
 pub fn force(c: &Conditions, f: f64) -> Result<f64, String> {
     let (lo, hi) = (-max_tension(c), max_compression(c));

@@ -905,7 +905,7 @@ pub(crate) fn continuation_partial<P: Problem<M, N>, const M: usize, const N: us
     continuation_with(problem, start, settings, |_| ControlFlow::Continue(()))
 }
 
-/// As [`continuation_partial`], with an observer that sees every visit as it happens and may
+/// As `continuation_partial`, with an observer that sees every visit as it happens and may
 /// stop the run ([`Termination::Stopped`]).
 pub fn continuation_with<P: Problem<M, N>, const M: usize, const N: usize>(
     problem: &P,
