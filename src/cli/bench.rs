@@ -178,7 +178,7 @@ struct Plan {
 
 /// A model and the case of it measured: what names its rows.
 struct Case {
-    /// The model.
+    /// The model's kind ("meniscus", "jkr").
     model: &'static str,
     /// The case ("RH = 50 % (lambda = …)", "closed form", …).
     name: String,

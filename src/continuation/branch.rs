@@ -28,7 +28,7 @@ pub struct PathPoint<C, const N: usize> {
     pub arclength: f64,
     /// The chart it lies on.
     pub chart: C,
-    /// The point.
+    /// Its coordinates (problem units).
     pub x: SVector<f64, N>,
     /// dx/ds, the rate of each coordinate along the branch per unit of scaled arclength.
     pub tangent: SVector<f64, N>,

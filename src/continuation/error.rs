@@ -18,7 +18,7 @@ pub enum CorrectorFailure {
         "Newton diverged at iteration {iteration} (residual grew from {from:.3e} to {to:.3e})"
     )]
     Diverged {
-        /// The iteration.
+        /// The Newton iteration at which the residual grew.
         iteration: usize,
         /// The first residual.
         from: f64,
@@ -28,13 +28,13 @@ pub enum CorrectorFailure {
     /// A zero or non-finite pivot.
     #[error("the bordered system is singular at iteration {iteration}")]
     SingularSystem {
-        /// The iteration.
+        /// The Newton iteration whose bordered system had a zero or non-finite pivot.
         iteration: usize,
     },
     /// The problem returned NaN or an infinity.
     #[error("non-finite residual or Jacobian at iteration {iteration}")]
     NonFinite {
-        /// The iteration.
+        /// The Newton iteration at which G or dG/dx was not finite.
         iteration: usize,
     },
 }
@@ -75,7 +75,7 @@ pub enum StepFailure {
     Event {
         /// The event's name.
         event: &'static str,
-        /// Why.
+        /// Why the corrector could not converge onto the event's zero.
         failure: CorrectorFailure,
     },
     /// An event's value looks like it crossed zero twice inside the step.
@@ -120,9 +120,9 @@ pub enum ContinuationError {
     /// A setting (or the problem's scales, or a bound) is out of range.
     #[error("invalid continuation setting {field} = {value}: allowed {allowed}")]
     InvalidSetting {
-        /// The setting.
+        /// The setting's name (`ds_min`, `bounds`, `start.fixed`, …).
         field: &'static str,
-        /// Its value.
+        /// Its value as given, formatted for the message.
         value: String,
         /// What is allowed.
         allowed: String,
@@ -130,15 +130,15 @@ pub enum ContinuationError {
     /// The start could not be corrected onto the curve.
     #[error("the start point did not converge onto the curve: {failure}; {location}")]
     StartFailed {
-        /// Why.
+        /// Why Newton from the start guess failed.
         failure: CorrectorFailure,
-        /// Where.
+        /// The uncorrected start guess: its chart, arclength and coordinates.
         location: Location,
     },
     /// Newton on a fold's system [G; φ] = 0 at a fixed parameter did not converge.
     #[error("the fold system did not converge: {failure}; {location}")]
     FoldFailed {
-        /// Why.
+        /// Why Newton on the fold system failed.
         failure: CorrectorFailure,
         /// Where: the last iterate, with the parameter as the last coordinate.
         location: Location,
@@ -146,7 +146,7 @@ pub enum ContinuationError {
     /// The Jacobian is rank-deficient at a point where a tangent is needed.
     #[error("no tangent at {location}: the Jacobian is rank-deficient there (a branch point?)")]
     NoTangent {
-        /// Where.
+        /// The corrected point whose Jacobian has no null vector.
         location: Location,
     },
     /// Steps were halved below `ds_min`.
@@ -154,7 +154,7 @@ pub enum ContinuationError {
         "step size collapsed below ds_min = {ds_min:.3e} after {halvings} halvings; last good point: {location}; last failure: {failure}"
     )]
     StepCollapsed {
-        /// The setting.
+        /// The `ds_min` setting (scaled arclength) the step fell below.
         ds_min: f64,
         /// Halvings in a row.
         halvings: usize,
@@ -170,7 +170,7 @@ pub enum ContinuationError {
     AmbiguousSwitch {
         /// The switching event.
         event: &'static str,
-        /// Where.
+        /// The corrected point on the new chart where the tangent could not be oriented.
         location: Location,
     },
 }

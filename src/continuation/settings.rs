@@ -27,7 +27,7 @@ pub enum WatchKind {
     Crossing {
         /// The coordinate's index.
         coordinate: usize,
-        /// The value.
+        /// The value it crosses (problem units).
         value: f64,
     },
 }

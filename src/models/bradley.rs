@@ -222,7 +222,7 @@ impl ModelFamily for BradleyModel {
     }
 }
 
-/// Its registration.
+/// The Bradley model's entry in the model registry: its kind, summary and options.
 pub(crate) const FAMILY: Family = Family::of::<BradleyModel>();
 
 impl Model for BradleyModel {

@@ -80,9 +80,9 @@ pub(crate) const ROOM_TEMPERATURE: f64 = 300.0;
 /// Everything a model needs to know about one sphere in one humidity.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Conditions {
-    /// The sphere.
+    /// The elastic sphere: its radius, Young's modulus and Poisson ratio.
     pub sphere: Sphere,
-    /// The liquid.
+    /// The condensing liquid: its surface tension, molecular volume and contact angle.
     pub liquid: Liquid,
     /// T (K).
     pub temperature: f64,

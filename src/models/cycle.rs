@@ -19,9 +19,9 @@ use super::{MaugisUnits, ModelError, SiState, State};
 /// A point of a force curve (Maugis units): the piezo position Z̄ = Δ + P/k̄ and the state.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct CurvePoint {
-    /// Z̄.
+    /// Z̄ = Δ + P/k̄, the piezo position (Maugis units).
     pub piezo: f64,
-    /// The state.
+    /// The sphere's state at this piezo position (Maugis units).
     pub state: State,
     /// Where it lies: the path's chart ("contact", "bridge"), or "free" out of reach.
     pub branch: &'static str,
@@ -47,7 +47,7 @@ pub(crate) struct CycleJump {
 /// One force-curve cycle under a spring of stiffness k̄ (Maugis units).
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct Cycle {
-    /// k̄.
+    /// k̄ = k ℓ²/(πwR²), the spring's stiffness in Maugis units.
     pub kbar: f64,
     /// The trigger force P where loading stops (the path's start).
     pub trigger: f64,
@@ -521,7 +521,7 @@ fn loop_integral(
 pub struct SiCurvePoint {
     /// Z (m).
     pub piezo: f64,
-    /// The state.
+    /// The sphere's state at this piezo position (SI).
     pub state: SiState,
     /// "contact", "bridge" or "free".
     pub branch: &'static str,

@@ -193,7 +193,7 @@ impl ModelFamily for DmtModel {
     }
 }
 
-/// Its registration.
+/// The DMT model's entry in the model registry: its kind, summary and options.
 pub(crate) const FAMILY: Family = Family::of::<DmtModel>();
 
 const INFINITE_RANGE: &str = "dmt: the constant-force branch has infinite range; the \

@@ -178,7 +178,7 @@ impl Observable {
 pub struct DataPoint {
     /// The variable that differs from point to point.
     pub sweep: Sweep,
-    /// Its value.
+    /// The sweep variable's value at this measurement (SI; θ in degrees, RH a fraction).
     pub at: f64,
     /// The measured value (N or m).
     pub value: f64,
@@ -202,7 +202,7 @@ pub struct Bounds {
 pub struct FitSpec {
     /// What the data measure.
     pub observable: Observable,
-    /// The measurements.
+    /// The measured points, each at its own value of a sweep variable.
     pub data: Vec<DataPoint>,
     /// The adjusted parameters, each with its bounds.
     pub parameters: Vec<(FitParameter, Bounds)>,
@@ -211,7 +211,7 @@ pub struct FitSpec {
 /// A fitted parameter.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Fitted {
-    /// Which.
+    /// Which parameter was adjusted.
     pub parameter: FitParameter,
     /// Its best value.
     pub value: f64,
@@ -260,40 +260,40 @@ pub enum FitError {
     Model {
         /// The sweep variable.
         sweep: &'static str,
-        /// Its value.
+        /// The sweep variable's value at the data point where the model failed.
         at: f64,
         /// The parameters tried.
         parameters: String,
-        /// Why.
+        /// The model's error there.
         #[source]
         source: Box<ModelError>,
     },
     /// The model has no value of the observable there (no such pull-off).
     #[error("{model} has no {what} at {sweep} = {at}")]
     NoValue {
-        /// The model.
+        /// The model's tag (its kind with its options).
         model: String,
         /// The missing quantity.
         what: &'static str,
         /// The sweep variable.
         sweep: &'static str,
-        /// Its value.
+        /// The sweep variable's value where the observable is missing.
         at: f64,
     },
     /// The parameter is not one of the model's.
     #[error("{parameter} is not a parameter of {model}")]
     NotAParameter {
-        /// The parameter.
+        /// The fit parameter's name.
         parameter: &'static str,
-        /// The model.
+        /// The tag (kind with options) of the model that lacks it.
         model: String,
     },
     /// Fewer points than parameters, or none.
     #[error("{points} data points cannot determine {parameters} parameters")]
     TooFewPoints {
-        /// Points.
+        /// The number of data points given.
         points: usize,
-        /// Parameters.
+        /// The number of parameters to fit.
         parameters: usize,
     },
     /// The solver failed.

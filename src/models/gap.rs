@@ -20,7 +20,7 @@ const TERMS: usize = 24;
 /// A value with its two partial derivatives.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Partials {
-    /// The value.
+    /// The function's value at (A, u).
     pub value: f64,
     /// ∂/∂A.
     pub d_a: f64,

@@ -40,7 +40,7 @@ impl ModelFamily for GrobelnyModel {
     }
 }
 
-/// Its registration.
+/// The Grobelny model's entry in the model registry: its kind, summary and options.
 pub(crate) const FAMILY: Family = Family::of::<GrobelnyModel>();
 
 impl Model for GrobelnyModel {

@@ -185,7 +185,7 @@ impl ModelFamily for JkrModel {
     }
 }
 
-/// Its registration.
+/// The JKR model's entry in the model registry: its kind, summary and options.
 pub(crate) const FAMILY: Family = Family::of::<JkrModel>();
 
 impl Model for JkrModel {

@@ -221,7 +221,7 @@ impl ModelFamily for LennardJonesModel {
     }
 }
 
-/// Its registration.
+/// The Lennard-Jones model's entry in the model registry: its kind, summary and options.
 pub(crate) const FAMILY: Family = Family::of::<LennardJonesModel>();
 
 impl LennardJonesModel {

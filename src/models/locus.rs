@@ -116,7 +116,7 @@ pub struct Locus {
     pub entries: Vec<LocusEntry>,
     /// Events on the fold curves.
     pub events: Vec<LocusEvent>,
-    /// Warnings.
+    /// Warnings: values computed point by point, values where a run failed, and so on.
     pub warnings: Vec<String>,
     /// Work counters.
     pub stats: Stats,
@@ -200,7 +200,7 @@ pub(crate) fn point_by_point<Mo: Model + ?Sized>(
 pub struct FoldPoint {
     /// The lens parameter.
     pub parameter: f64,
-    /// The state.
+    /// The state on the fold (Maugis units at that parameter).
     pub state: State,
 }
 
@@ -222,7 +222,7 @@ pub struct FoldLocus {
 pub struct FoldSpec<I> {
     /// The event of the model's own path that marks the fold (e.g. "C").
     pub landmark: &'static str,
-    /// Its condition.
+    /// What makes a point of the path this fold: a vanishing rate or the model's indicator.
     pub condition: FoldCondition<I>,
     /// Events on the fold curve that end it (e.g. the fold reaching A = 0).
     pub ends: Vec<Event<OneChart, NoIndicator>>,

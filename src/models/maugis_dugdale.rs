@@ -821,7 +821,7 @@ impl ModelFamily for MaugisDugdaleModel {
     }
 }
 
-/// Its registration.
+/// The Maugis-Dugdale model's entry in the model registry: its kind, summary and options.
 pub(crate) const FAMILY: Family = Family::of::<MaugisDugdaleModel>();
 
 /// The fixed-grips fold reaching a = 0 (contact radius, coordinate 1) ends its fold curve.

@@ -44,11 +44,11 @@ use crate::continuation::{ContinuationError, Settings};
 /// Δ = δR/ℓ², and the outer radius of the meniscus (or Dugdale zone) where the model has one.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct State {
-    /// P.
+    /// P = F/(πwR), the force in Maugis units (compressive positive).
     pub force: f64,
-    /// A.
+    /// A = a/ℓ, the contact radius in Maugis units.
     pub contact_radius: f64,
-    /// Δ.
+    /// Δ = δR/ℓ², the approach in Maugis units.
     pub approach: f64,
     /// A₁ (or the Dugdale zone's C).
     pub meniscus_radius: Option<f64>,
@@ -68,7 +68,7 @@ pub struct SiState {
 }
 
 impl State {
-    /// In SI units.
+    /// The same state in SI units (N, m, m, m), converted with `units`.
     pub fn si(&self, units: &MaugisUnits) -> SiState {
         SiState {
             force: units.force_si(self.force),
@@ -90,7 +90,7 @@ pub enum ModelError {
     Start {
         /// The force (Maugis units).
         force: f64,
-        /// Why.
+        /// Why no start point was found there.
         reason: String,
     },
     /// No start point: the contact branch has no stable state at the requested force.
@@ -98,7 +98,7 @@ pub enum ModelError {
     Branch {
         /// The force (Maugis units).
         force: f64,
-        /// Why.
+        /// Why the contact branch has no stable state there.
         #[source]
         source: path::BranchError,
     },

@@ -126,7 +126,7 @@ pub struct TracePoint {
     pub chart: &'static str,
     /// Scaled arclength from the start.
     pub arclength: f64,
-    /// The state.
+    /// The sphere's state at this point (Maugis units).
     pub state: State,
     /// (dP/ds, dΔ/ds) along the path, oriented from the start towards detachment.
     pub rates: [f64; 2],
@@ -135,7 +135,7 @@ pub struct TracePoint {
 /// A located landmark.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Landmark {
-    /// Its label.
+    /// Its letter on the path ("A", "C", "H", "D", …).
     pub label: &'static str,
     /// What it is.
     pub description: &'static str,
@@ -143,7 +143,7 @@ pub struct Landmark {
     pub roles: Roles,
     /// Scaled arclength from the start (0 where the path was not traced).
     pub arclength: f64,
-    /// The state.
+    /// The sphere's state at the landmark (Maugis units).
     pub state: State,
 }
 
@@ -498,13 +498,13 @@ fn landmarks_of<'a, Mo: PathModel<M, N>, const M: usize, const N: usize>(
 /// A landmark in SI.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SiLandmark {
-    /// Its label.
+    /// Its letter on the path ("A", "C", "H", "D", …).
     pub label: &'static str,
     /// What it is.
     pub description: &'static str,
     /// Which pull-off it is.
     pub roles: Roles,
-    /// The state.
+    /// The sphere's state at the landmark (SI).
     pub state: SiState,
 }
 
@@ -513,7 +513,7 @@ pub struct SiLandmark {
 pub struct SiPoint {
     /// The chart's name.
     pub chart: &'static str,
-    /// The state.
+    /// The sphere's state at this point (SI).
     pub state: SiState,
     /// (dP/ds, dΔ/ds) in Maugis units, oriented towards detachment.
     pub rates: [f64; 2],

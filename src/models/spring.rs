@@ -59,7 +59,7 @@ pub struct WatchHit {
     pub index: usize,
     /// Scaled arclength.
     pub arclength: f64,
-    /// The state.
+    /// The state at the fold of Z (Maugis units).
     pub state: State,
     /// The chart's name.
     pub chart: &'static str,
@@ -111,7 +111,7 @@ pub(crate) struct Jump {
 /// The outcome of one spring (Maugis units).
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct SpringRun {
-    /// k̄.
+    /// k̄ = k ℓ²/(πwR²), the spring's stiffness in Maugis units.
     pub kbar: f64,
     /// The jump, if the sphere ever leaves.
     pub jump: Option<Jump>,
@@ -535,7 +535,7 @@ impl SpringRun {
 /// like any other fold (the parameter enters only the condition).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Sprung<Mo> {
-    /// The model.
+    /// The path model pulled through the spring.
     pub model: Mo,
     /// k̄ = k ℓ²/(πwR²).
     pub kbar: f64,

@@ -50,9 +50,9 @@ fn axis_label(q: Quantity) -> &'static str {
 pub struct PulloffRecord {
     /// Index of the model in the scene.
     pub model: usize,
-    /// The parameter.
+    /// The parameter the pull-offs are taken against (by default the humidity).
     pub sweep: Sweep,
-    /// Its value.
+    /// The parameter's value (SI; θ in degrees, RH a fraction).
     pub value: f64,
     /// Under fixed load.
     pub fixed_load: Option<SiState>,

@@ -21,7 +21,7 @@ pub(crate) struct FittedJson {
     pub standard_error: Option<f64>,
     /// Where the fit started.
     pub initial: f64,
-    /// Its bounds.
+    /// Lower bound.
     pub min: f64,
     /// Upper bound.
     pub max: f64,
@@ -36,7 +36,7 @@ pub(crate) struct FitJson {
     pub sweep: &'static str,
     /// Where the data came from (a file, or "inline").
     pub data: String,
-    /// Measurements.
+    /// The number of measurements n.
     pub points: usize,
     /// Whether the data carried σ (χ², AIC and BIC are then in units of σ²).
     pub weighted: bool,

@@ -76,7 +76,7 @@ pub enum OutputError {
         .dir.display()
     )]
     NotAnOutputSet {
-        /// The folder.
+        /// The non-empty folder that is not an output set.
         dir: PathBuf,
     },
     /// A pulloff output folder holding files pulloff did not write.
@@ -87,7 +87,7 @@ pub enum OutputError {
         .files.join(", ")
     )]
     ForeignFiles {
-        /// The folder.
+        /// The output folder holding the foreign files.
         dir: PathBuf,
         /// The files pulloff did not write.
         files: Vec<String>,
@@ -95,7 +95,7 @@ pub enum OutputError {
     /// The target exists and is not a folder.
     #[error("{}: exists and is not a folder", .path.display())]
     NotADirectory {
-        /// The path.
+        /// The target path, which is not a folder.
         path: PathBuf,
     },
     /// The target is a symbolic link to nothing.
@@ -106,7 +106,7 @@ pub enum OutputError {
         .to.display()
     )]
     DanglingLink {
-        /// The link.
+        /// The symbolic link given as the target.
         path: PathBuf,
         /// Where it points.
         to: PathBuf,
@@ -114,31 +114,31 @@ pub enum OutputError {
     /// The target has no name of its own (`.`, `/`).
     #[error("{}: not a usable output folder (it needs a name of its own)", .path.display())]
     InvalidTarget {
-        /// The path.
+        /// The target path as given.
         path: PathBuf,
     },
     /// A file name that is not a plain name.
     #[error("{name:?}: not a plain file name for an output set")]
     InvalidName {
-        /// The name.
+        /// The file name refused.
         name: String,
     },
     /// A file written twice.
     #[error("{name}: written twice into one output set")]
     Duplicate {
-        /// The name.
+        /// The file name written twice.
         name: String,
     },
     /// A writer dropped before `finish()`.
     #[error("{name}: its writer was dropped before finish(), so it may be incomplete")]
     Unfinished {
-        /// The name.
+        /// The name of the file whose writer was dropped.
         name: String,
     },
     /// Other runs kept replacing the target.
     #[error("{}: other runs kept replacing it; gave up after {SWAP_ATTEMPTS} attempts", .dir.display())]
     Contended {
-        /// The folder.
+        /// The target folder others kept replacing.
         dir: PathBuf,
     },
     /// Files arrived in the target while it was replaced: the folder is kept aside.
@@ -148,11 +148,11 @@ pub enum OutputError {
         .kept.display()
     )]
     Kept {
-        /// The target.
+        /// The target output folder that was being replaced.
         dir: PathBuf,
         /// Where the folder with the new files was kept.
         kept: PathBuf,
-        /// Why.
+        /// What the folder moved out was found to hold (why it could not be deleted).
         reason: Box<OutputError>,
     },
     /// SIGINT or SIGTERM arrived.
@@ -164,7 +164,7 @@ pub enum OutputError {
     /// The signal handlers could not be installed.
     #[error("installing the signal handlers: {source}")]
     SignalHandler {
-        /// Why.
+        /// The I/O error the installation returned.
         #[source]
         source: io::Error,
     },
@@ -173,7 +173,7 @@ pub enum OutputError {
     Io {
         /// The file or folder.
         path: PathBuf,
-        /// Why.
+        /// The I/O error.
         #[source]
         source: io::Error,
     },

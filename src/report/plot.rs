@@ -14,7 +14,7 @@ use thiserror::Error;
 pub struct PlotError {
     /// The plot's file.
     pub file: String,
-    /// Why.
+    /// Why it could not be drawn: the drawing backend's error message.
     pub message: String,
 }
 
@@ -26,7 +26,7 @@ pub struct Series {
     pub label: Option<String>,
     /// The points (display units).
     pub points: Vec<(f64, f64)>,
-    /// Its colour.
+    /// The colour of its line.
     pub color: RGBColor,
     /// Dashed or solid.
     pub dashed: bool,
@@ -43,7 +43,7 @@ pub struct Marker {
     pub y: f64,
     /// Text beside it ("" for none).
     pub label: String,
-    /// Its colour.
+    /// The colour of the dot (or ring).
     pub color: RGBColor,
     /// A ring instead of a dot.
     pub ring: bool,
@@ -56,7 +56,7 @@ pub struct Panel {
     pub x_label: String,
     /// y axis label.
     pub y_label: String,
-    /// The curves.
+    /// The curves, drawn in order (the legend lists those with a label).
     pub series: Vec<Series>,
     /// The labelled points.
     pub markers: Vec<Marker>,
@@ -78,7 +78,7 @@ pub struct Panel {
 pub struct Figure {
     /// Its file name.
     pub file: String,
-    /// Its title.
+    /// The title drawn above the panels.
     pub title: String,
     /// Panels, top to bottom.
     pub panels: Vec<Panel>,

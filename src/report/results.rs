@@ -216,9 +216,9 @@ impl ForceCurveJson {}
 /// not in each of a million runs.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct LandmarkJson {
-    /// Its label.
+    /// The landmark's letter ("A", "C", "H", "D", …).
     pub name: String,
-    /// Its state.
+    /// The state at the landmark (SI).
     pub state: StateJson,
 }
 
@@ -374,13 +374,13 @@ impl Serialize for LocusEntryJson {
 /// An event on a fold curve (a cusp, or the fold leaving the model's domain).
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct LocusEventJson {
-    /// The event.
+    /// The event's name: a cusp, or the fold leaving the model's domain.
     pub name: &'static str,
     /// Which pull-off's curve.
     pub pulloff: &'static str,
     /// The parameter (and λ) there (written as fields of the event).
     pub parameter: std::collections::BTreeMap<&'static str, f64>,
-    /// The state.
+    /// The state at the event (SI).
     pub state: StateJson,
 }
 
@@ -404,7 +404,7 @@ pub(crate) struct RunJson {
     pub study: &'static str,
     /// The model, with its options ("meniscus-film-exclude-8.4e-10").
     pub model: String,
-    /// The humidity.
+    /// The run's relative humidity (0 < RH < 1); absent for a locus.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub relative_humidity: Option<f64>,
     /// The parameter a `pulloff_locus` run goes over.
@@ -416,7 +416,7 @@ pub(crate) struct RunJson {
     /// A locus: events on its fold curves.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub locus_events: Option<Vec<LocusEventJson>>,
-    /// The pull-offs.
+    /// The fixed-load and fixed-grips pull-offs, and the jump under each spring.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub pulloff: Option<PulloffJson>,
     /// A force-curve run: the cycle under each spring.

@@ -11,7 +11,7 @@ pub(crate) struct Rgb(pub u8, pub u8, pub u8);
 
 /// A model's look in plots.
 pub(crate) trait Look {
-    /// Its colour.
+    /// The colour of its curves.
     fn colour(&self) -> Rgb;
     /// Its name in legends.
     fn label(&self) -> String;

@@ -30,9 +30,9 @@ pub enum SceneError {
     /// The file cannot be read.
     #[error("cannot read scene file {file}: {message}")]
     Io {
-        /// The file.
+        /// The scene file's path, as given.
         file: String,
-        /// Why.
+        /// Why it cannot be read: the I/O error, too large, or not UTF-8.
         message: String,
     },
     /// The JSON does not fit the scene format.
@@ -48,7 +48,7 @@ pub enum SceneError {
     Invalid {
         /// The JSON path of the field.
         path: String,
-        /// Its value.
+        /// Its value as written (a long one cut, a number in its shortest form).
         value: String,
         /// What is allowed.
         allowed: String,
@@ -121,9 +121,9 @@ pub enum Study {
     },
     /// Pull-offs against a parameter, by fold continuation where possible.
     PulloffLocus {
-        /// The parameter.
+        /// The parameter swept.
         sweep: Sweep,
-        /// Its values.
+        /// Its values (SI; θ in degrees, RH a fraction): the scene's humidities for RH.
         values: Vec<f64>,
     },
     /// Every model fitted to measured values.
@@ -147,13 +147,13 @@ impl Study {
 /// A quantity of a state.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Quantity {
-    /// F.
+    /// The applied load F, compressive positive (plotted in nN).
     Force,
-    /// a.
+    /// The contact radius a (plotted in nm).
     ContactRadius,
-    /// δ.
+    /// The approach δ (plotted in nm).
     Approach,
-    /// a₁.
+    /// The meniscus radius a₁ (plotted in nm).
     MeniscusRadius,
 }
 
@@ -168,7 +168,7 @@ pub enum Plot {
         y: Quantity,
         /// Output file name.
         file: String,
-        /// Title.
+        /// The figure's title (empty when the scene gives none).
         title: String,
         /// Draw the fixed-load pull-off locus.
         fixed_load_locus: bool,
@@ -188,7 +188,7 @@ pub enum Plot {
     ForceCurve {
         /// Output file name.
         file: String,
-        /// Title.
+        /// The figure's title (empty when the scene gives none).
         title: String,
         /// The springs (N/m), each listed by a force_curve study.
         stiffness: Vec<f64>,
@@ -199,7 +199,7 @@ pub enum Plot {
     Pulloff {
         /// Output file name.
         file: String,
-        /// Title.
+        /// The figure's title (empty when the scene gives none).
         title: String,
         /// Panels, top to bottom.
         panels: Vec<PanelFile>,
@@ -212,7 +212,7 @@ pub enum Plot {
     Fit {
         /// Output file name.
         file: String,
-        /// Title.
+        /// The figure's title (empty when the scene gives none).
         title: String,
         /// Index of the fit study.
         study: usize,
@@ -223,7 +223,7 @@ pub enum Plot {
     Profile {
         /// Output file name.
         file: String,
-        /// Title.
+        /// The figure's title (empty when the scene gives none).
         title: String,
         /// A horizontal line at this gap (m).
         film_line: Option<f64>,
@@ -258,13 +258,13 @@ pub struct Scene {
     pub conditions: Conditions,
     /// The liquid is the default water (its runs are warned outside water's liquid range).
     pub water: bool,
-    /// The humidities.
+    /// The relative humidities the studies run at (0 < RH < 1).
     pub humidities: Vec<f64>,
     /// The main model first, then the comparisons.
     pub models: Vec<ModelRef>,
     /// The studies, in order.
     pub studies: Vec<Study>,
-    /// The plots.
+    /// The plots to draw, in the scene's order.
     pub plots: Vec<Plot>,
     /// Engine settings of pull-off, profile and locus studies.
     pub settings: Settings,

@@ -18,7 +18,7 @@ use super::{limits, Plot, Scene, Study};
 /// A gap profile and its samples.
 #[derive(Debug)]
 pub struct ProfileRun {
-    /// The equilibrium.
+    /// The equilibrium at the study's load, whose gap is sampled.
     pub profile: Profile,
     /// (r, z) in m.
     pub points: Vec<(f64, f64)>,
@@ -40,7 +40,7 @@ pub enum RunData {
 /// A model fitted to measured values.
 #[derive(Debug)]
 pub struct FitRun {
-    /// The fit.
+    /// The fitted parameters, their errors and the goodness of fit.
     pub result: FitResult,
     /// The fitted model along the data's range (sweep value, model value), for plots: present
     /// only if a plot draws this fit; points where the model has no value are left out.

@@ -122,7 +122,7 @@ impl ModelFamily for MeniscusModel {
     }
 }
 
-/// Its registration.
+/// The meniscus model's entry in the model registry: its kind, summary and options.
 pub(crate) const FAMILY: Family = Family::of::<MeniscusModel>();
 
 /// `thickness` if it is within [`FILM_THICKNESS`], else the error naming the option.
