@@ -14,9 +14,9 @@ mod write;
 pub use self::{
     figures::{percent, View},
     output_set::{Committed, OutputError, OutputSet, Staging},
-    write::write_atomic,
     writer::{SetWriter, Summary},
 };
+pub(crate) use write::write_atomic;
 pub(crate) use writer::summary_line;
 
 pub(crate) mod writer;

@@ -15,7 +15,7 @@ mod params;
 mod plain;
 
 pub use film::{FilmChart, MeniscusWithFilm};
-pub use params::Params;
+pub(crate) use params::Params;
 pub use plain::{Meniscus, MeniscusChart, Slope};
 
 use schemars::JsonSchema;

@@ -14,7 +14,7 @@ use super::{Geometry, APPROACH, FORCE, RADIUS, WIDTH};
 
 /// The parameters every chart needs.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Params {
+pub(crate) struct Params {
     /// λ.
     pub lambda: f64,
     /// z̄* = 2/(πλ).
