@@ -282,15 +282,15 @@ pub(crate) fn default_trigger_force<Mo: Model + ?Sized>(
 }
 
 /// The checks every route of a built-in model runs before it computes, the library's as the
-/// scene's: the conditions (through [`Conditions::derive`]), the model's options against them
-/// ([`Model::check`]), the request's settings ([`Settings::validate`]), its start force (finite)
-/// and its springs (within [`STIFFNESS`]).
+/// scene's: the model's options against the conditions ([`Model::check`]), the request's
+/// settings ([`Settings::validate`]), its start force (finite) and its springs (within
+/// [`STIFFNESS`], at most 62). The conditions themselves are checked where the route derives
+/// them ([`Conditions::derive`]), once.
 pub(crate) fn checked<M: Model + ?Sized>(
     model: &M,
     conditions: &Conditions,
     request: &PathRequest,
 ) -> Result<(), ModelError> {
-    conditions.derive()?;
     model.check(conditions)?;
     request.settings.validate()?;
     if !request.start_force.is_finite() {
