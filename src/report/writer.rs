@@ -60,15 +60,6 @@ fn count(n: usize, one: &str, many: &str) -> String {
 
 /// The line `pulloff run` ends with: runs, warnings (how many runs carry one, and the first),
 /// failures, and where the files are.
-///
-/// ```
-/// use pulloff::report::{summary_line, Summary};
-/// let s = Summary { runs: 1, warned: 1, first_warning: Some("path / jkr / RH = 0.5: w".into()),
-///                   ..Summary::default() };
-/// assert_eq!(summary_line("x", &s, 2, std::path::Path::new("out")),
-///            "x: 1 run, 1 with a warning (the first: path / jkr / RH = 0.5: w), no failures; \
-///             2 files in out");
-/// ```
 pub(crate) fn summary_line(
     scene: &str,
     s: &Summary,
@@ -672,6 +663,21 @@ fn json<T: serde::Serialize + ?Sized>(v: &T) -> String {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn the_summary_line_says_runs_warnings_failures_and_files() {
+        let s = Summary {
+            runs: 1,
+            warned: 1,
+            first_warning: Some("path / jkr / RH = 0.5: w".into()),
+            ..Summary::default()
+        };
+        assert_eq!(
+            summary_line("x", &s, 2, std::path::Path::new("out")),
+            "x: 1 run, 1 with a warning (the first: path / jkr / RH = 0.5: w), no failures; \
+             2 files in out"
+        );
+    }
     use super::*;
 
     /// The record written straight from a run is the record `run_json` builds, byte for byte
