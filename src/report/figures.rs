@@ -19,6 +19,16 @@ pub(super) fn rgb(c: Rgb) -> RGBColor {
     RGBColor(c.0, c.1, c.2)
 }
 
+/// The ink of model `m` in plots that compare models: the main model's (the first) near-black,
+/// the others their own `colour`.
+fn model_ink(m: usize, colour: Rgb) -> RGBColor {
+    if m == 0 {
+        plot::MAIN_INK
+    } else {
+        rgb(colour)
+    }
+}
+
 /// A relative humidity in legends ("35 %").
 pub fn percent(rh: f64) -> String {
     let p = rh * 100.0;
@@ -430,11 +440,7 @@ impl<'v> ModelRows<'v> {
             label: model.label(),
             is_main,
             rows,
-            color: if is_main {
-                plot::MAIN_INK
-            } else {
-                rgb(model.colour())
-            },
+            color: model_ink(m, model.colour()),
             width: if is_main { 2 } else { 3 },
         }
     }
@@ -639,6 +645,14 @@ fn film_split(pts: &[(f64, f64, bool)]) -> (Polyline, Polyline) {
     (above, below)
 }
 
+/// A profile's points (r, z) in nm.
+fn profile_points(p: &ProfileRun) -> Polyline {
+    p.points
+        .iter()
+        .map(|&(r, z)| (r * NANO, z * NANO))
+        .collect()
+}
+
 /// The figure of a profile plot.
 pub(crate) fn profile_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Figure> {
     let Plot::Profile {
@@ -662,11 +676,7 @@ pub(crate) fn profile_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Opt
         let color = plot::family_color(i, mains.len());
         panel.series.push(Series {
             label: Some(format!("{}, RH = {}", main.label(), percent(rh))),
-            points: p
-                .points
-                .iter()
-                .map(|&(r, z)| (r * NANO, z * NANO))
-                .collect(),
+            points: profile_points(p),
             color,
             dashed: false,
             width: 2,
@@ -703,11 +713,7 @@ pub(crate) fn profile_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Opt
         labelled.push(m);
         panel.series.push(Series {
             label: first.then(|| format!("{} limit", model.label())),
-            points: p
-                .points
-                .iter()
-                .map(|&(r, z)| (r * NANO, z * NANO))
-                .collect(),
+            points: profile_points(p),
             color: rgb(model.colour()),
             dashed: true,
             width: 2,
@@ -788,11 +794,7 @@ pub(crate) fn force_curve_figure(scene: &Scene, plot: &Plot, view: &View<'_>) ->
                 continue;
             }
             let model = &scene.models[m];
-            let color = if m == 0 {
-                plot::MAIN_INK
-            } else {
-                rgb(model.colour())
-            };
+            let color = model_ink(m, model.colour());
             let loop_energy = match curve.hysteresis_energy {
                 Some(e) => format!("loop ∮F dZ = {e:.3e} J"),
                 None => "no closed loop".to_string(),
