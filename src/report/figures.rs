@@ -249,18 +249,7 @@ pub(crate) fn path_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option
             }
         }
     }
-    let locus = |pick: fn(&PulloffRecord) -> Option<SiState>, label: &str| Series {
-        label: Some(label.to_string()),
-        // Broken where the pull-off does not exist (a NaN point: no line across the gap).
-        points: view
-            .loci
-            .iter()
-            .map(|r| pick(r).and_then(|s| point(&s)).unwrap_or(GAP))
-            .collect(),
-        color: plot::LOCUS_GREY,
-        dashed: false,
-        width: 3,
-    };
+    let locus = |pick, label| locus_series(&view.loci, (*x, *y), pick, label);
     if *fixed_load_locus {
         panel
             .series
@@ -278,6 +267,27 @@ pub(crate) fn path_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option
         width: 1000,
         panel_height: 720,
     })
+}
+
+/// A pull-off locus of a path plot of `x` and `y`: the state `pick` reads off each of `loci`,
+/// broken where the pull-off does not exist (a NaN point: no line across the gap).
+fn locus_series(
+    loci: &[PulloffRecord],
+    (x, y): (Quantity, Quantity),
+    pick: fn(&PulloffRecord) -> Option<SiState>,
+    label: &str,
+) -> Series {
+    let point = |s: &SiState| Some((display(x, s)?, display(y, s)?));
+    Series {
+        label: Some(label.to_string()),
+        points: loci
+            .iter()
+            .map(|r| pick(r).and_then(|s| point(&s)).unwrap_or(GAP))
+            .collect(),
+        color: plot::LOCUS_GREY,
+        dashed: false,
+        width: 3,
+    }
 }
 
 /// A path cut where its stability under `control` changes: (stable, points), consecutive pieces
