@@ -12,6 +12,10 @@ use super::style::{Look, Rgb};
 
 const NANO: f64 = 1e9;
 
+/// The fixed-grips pull-off locus on path plots (the fixed-load one is [`plot::LOCUS_GREY`]): a
+/// pink that is none of the models' colours nor in the humidities' viridis.
+const GRIPS_LOCUS_PINK: RGBColor = RGBColor(227, 119, 194);
+
 /// A missing point: the plot breaks its polyline there.
 const GAP: (f64, f64) = (f64::NAN, f64::NAN);
 
@@ -249,16 +253,19 @@ pub(crate) fn path_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option
             }
         }
     }
-    let locus = |pick, label| locus_series(&view.loci, (*x, *y), pick, label);
+    // The two loci in colours of their own, so that the legend tells them apart.
+    let locus = |pick, label, color| locus_series(&view.loci, (*x, *y), pick, label, color);
     if *fixed_load_locus {
+        let label = "fixed-load pull-off locus (C)";
         panel
             .series
-            .push(locus(|r| r.fixed_load, "fixed-load pull-off locus (C)"));
+            .push(locus(|r| r.fixed_load, label, plot::LOCUS_GREY));
     }
     if *fixed_grips_locus {
+        let label = "fixed-grips pull-off locus (H)";
         panel
             .series
-            .push(locus(|r| r.fixed_grips, "fixed-grips pull-off locus (H)"));
+            .push(locus(|r| r.fixed_grips, label, GRIPS_LOCUS_PINK));
     }
     Some(Figure {
         file: file.clone(),
@@ -269,13 +276,14 @@ pub(crate) fn path_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option
     })
 }
 
-/// A pull-off locus of a path plot of `x` and `y`: the state `pick` reads off each of `loci`,
-/// broken where the pull-off does not exist (a NaN point: no line across the gap).
+/// A pull-off locus of a path plot of `x` and `y` in `color`: the state `pick` reads off each of
+/// `loci`, broken where the pull-off does not exist (a NaN point: no line across the gap).
 fn locus_series(
     loci: &[PulloffRecord],
     (x, y): (Quantity, Quantity),
     pick: fn(&PulloffRecord) -> Option<SiState>,
     label: &str,
+    color: RGBColor,
 ) -> Series {
     let point = |s: &SiState| Some((display(x, s)?, display(y, s)?));
     Series {
@@ -284,7 +292,7 @@ fn locus_series(
             .iter()
             .map(|r| pick(r).and_then(|s| point(&s)).unwrap_or(GAP))
             .collect(),
-        color: plot::LOCUS_GREY,
+        color,
         dashed: false,
         width: 3,
     }
