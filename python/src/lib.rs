@@ -20,8 +20,8 @@ use pyo3::types::{PyDict, PyList};
 use pulloff::continuation::{Record, Settings};
 use pulloff::models::path::recording;
 use pulloff::models::{
-    Conditions, Control, ModelError, Which, ModelRef, PathRequest, Pulloffs, Run, SiState, SpringPulloff,
-    Sweep,
+    Conditions, Control, ModelError, ModelRef, PathRequest, Pulloffs, Run, SiState, SpringPulloff,
+    Sweep, Which,
 };
 use pulloff::report::{OutputSet, SetWriter};
 use pulloff::scene::file::{LiquidFile, SphereFile};
