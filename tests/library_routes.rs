@@ -110,3 +110,36 @@ fn more_springs_than_stability_columns_are_refused() {
         );
     }
 }
+
+#[test]
+fn a_scene_and_the_library_refuse_a_film_with_one_error_type() {
+    // The library's route: the model's own check, an `InputError` inside `ModelError::Input`.
+    let model = MeniscusModel {
+        film: Some(MolecularFilm {
+            thickness: -1e-9,
+            mode: FilmMode::Validity,
+        }),
+        ..MeniscusModel::default()
+    };
+    let c = Conditions::paper_sphere(0.3);
+    let library = match model.path(&c, &PathRequest::default()) {
+        Err(ModelError::Input(e)) => e,
+        other => panic!("expected an input error, got {other:?}"),
+    };
+    // The scene's route: the same `InputError`, its field the JSON path in the scene.
+    let scene = pulloff::scene::parse_model(
+        "model",
+        &serde_json::json!({"kind": "meniscus",
+                            "molecular_film": {"thickness": -1e-9, "mode": "validity"}}),
+    );
+    match scene {
+        Err(pulloff::scene::SceneError::Invalid(e)) => {
+            assert_eq!(e.field, format!("model.{}", library.field));
+            assert_eq!(
+                (e.value.as_str(), e.allowed.as_str()),
+                (library.value.as_str(), library.allowed.as_str())
+            );
+        }
+        other => panic!("expected SceneError::Invalid, got {other:?}"),
+    }
+}

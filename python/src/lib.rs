@@ -42,11 +42,7 @@ const CHUNK: usize = 4096;
 /// Python functions take no scene): the JSON path of the field, its value and what is allowed.
 fn input_message(e: &SceneError) -> String {
     match e {
-        SceneError::Invalid {
-            path,
-            value,
-            allowed,
-        } => format!("{path} = {value}: allowed {allowed}"),
+        SceneError::Invalid(e) => format!("{} = {}: allowed {}", e.field, e.value, e.allowed),
         SceneError::Parse { path, message } => format!("{path}: {message}"),
         SceneError::Io { .. } => e.to_string(),
     }

@@ -21,7 +21,7 @@ use std::path::Path;
 use thiserror::Error;
 
 use crate::continuation::Settings;
-use crate::models::{Conditions, ModelRef, Sweep};
+use crate::models::{Conditions, InputError, ModelRef, Sweep};
 use file::*;
 
 /// A scene that cannot be used.
@@ -43,16 +43,21 @@ pub enum SceneError {
         /// What is wrong.
         message: String,
     },
-    /// A value out of its range.
-    #[error("invalid scene: {path} = {value}: allowed {allowed}")]
-    Invalid {
-        /// The JSON path of the field.
-        path: String,
-        /// Its value as written (a long one cut, a number in its shortest form).
-        value: String,
-        /// What is allowed.
-        allowed: String,
-    },
+    /// A value out of its range: the library's [`InputError`], its field the JSON path of the
+    /// value in the scene (the one error shape of "field, value, allowed" that scenes, the
+    /// library and the Python package share).
+    #[error("invalid scene: {} = {}: allowed {}", .0.field, .0.value, .0.allowed)]
+    Invalid(InputError),
+}
+
+impl From<InputError> for SceneError {
+    /// A library input error as a scene error, its value shown as messages show values.
+    fn from(e: InputError) -> Self {
+        SceneError::Invalid(InputError {
+            value: shown(e.value),
+            ..e
+        })
+    }
 }
 
 fn invalid(
@@ -60,11 +65,7 @@ fn invalid(
     value: impl ToString,
     allowed: impl Into<String>,
 ) -> SceneError {
-    SceneError::Invalid {
-        path: path.into(),
-        value: shown(value.to_string()),
-        allowed: allowed.into(),
-    }
+    InputError::new(path, value, allowed).into()
 }
 
 /// The longest offending value a message quotes whole (characters).

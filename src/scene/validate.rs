@@ -337,9 +337,7 @@ fn model(path: &str, v: &serde_json::Value) -> Result<ModelRef, SceneError> {
                 kinds(),
             )
         })?;
-    family
-        .parse(object, path)
-        .map_err(|e| invalid(e.field, e.value, e.allowed))
+    family.parse(object, path).map_err(SceneError::from)
 }
 
 fn file_name(path: &str, name: Option<&String>, default: String) -> Result<String, SceneError> {
