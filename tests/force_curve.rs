@@ -116,8 +116,9 @@ fn gauss(f: impl Fn(f64) -> f64, a: f64, b: f64, panels: usize) -> f64 {
 }
 
 /// The meniscus model's snap-in under k̄ (Maugis units): from H (Δ = −z̄) to the first root of
-/// g = P + k̄(Δ − Z̄) on the contact branch; (A_L, P_L, energy = −∫ g dΔ from H to it).
-fn meniscus_snap_in(lambda: f64, kbar: f64) -> (f64, f64, f64) {
+/// g = P + k̄(Δ − Z̄) on the contact branch; (A_L, P_L, energy = −∫ g dΔ from H to it, and the
+/// gross size of its two parts, bridge and contact, which can cancel).
+fn meniscus_snap_in(lambda: f64, kbar: f64) -> (f64, f64, f64, f64) {
     let zbar = 2.0 / (PI * lambda);
     let g = |a: f64| force(lambda, a) + kbar * (a * a + zbar);
     // The first sign change on a fine log grid, then bisection.
@@ -132,7 +133,12 @@ fn meniscus_snap_in(lambda: f64, kbar: f64) -> (f64, f64, f64) {
     let contact = |panels| gauss(|a| g(a) * 2.0 * a, 0.0, a_l, panels);
     let (c1, c2) = (contact(64), contact(128));
     assert!(rel(c1, c2) < 1e-13, "quadrature not converged: {c1} {c2}");
-    (a_l, force(lambda, a_l), -(bridge + c2))
+    (
+        a_l,
+        force(lambda, a_l),
+        -(bridge + c2),
+        bridge.abs() + c2.abs(),
+    )
 }
 
 /// The snap-off inside C-D under k̄ < πλ/2: A_J where dP/dΔ = −k̄, Z̄ there, and the energy
@@ -313,14 +319,17 @@ fn meniscus_landing_and_energies_against_the_closed_form_and_quadrature() {
     let (mut worst_landing, mut worst_in, mut worst_off, mut worst_loop) = (0f64, 0f64, 0f64, 0f64);
     for ((curve, &k), spring) in f.iter().zip(&springs).zip(&today.springs) {
         let kbar = k * u.approach / u.force;
-        let (a_l, p_l, e_in) = meniscus_snap_in(d.lambda, kbar);
+        let (a_l, p_l, e_in, gross) = meniscus_snap_in(d.lambda, kbar);
         let j = curve.approach_jump.as_ref().unwrap();
         let landing = j.landing;
         worst_landing = worst_landing
             .max(rel(landing.contact_radius, a_l * u.length))
             .max(rel(landing.force, p_l * u.force))
             .max(rel(landing.approach, a_l * a_l * u.approach));
-        worst_in = worst_in.max(rel(j.energy_dissipated, e_in * energy_unit));
+        // Against the gross size of the integral's parts: near k = 2πRp* the energy vanishes
+        // (the landing nears H) while its parts do not, so its relative error grows as 1/E.
+        worst_in =
+            worst_in.max((j.energy_dissipated - e_in * energy_unit).abs() / (gross * energy_unit));
         // The landing is stable: dF/dδ + k > 0.
         assert!(slope(d.lambda, a_l) + kbar > 0.0);
         // The snap-off is today's spring jump.

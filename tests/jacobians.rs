@@ -1,11 +1,13 @@
 //! Each model's analytic Jacobian against the engine's central differences, on every chart, at
 //! points of its own traced path.
 
-use pulloff::continuation::{continuation, finite_difference_jacobian, Chart, OneChart, Settings};
+use pulloff::continuation::{
+    continuation, finite_difference_jacobian, Chart, OneChart, Problem, Settings,
+};
 use pulloff::models::bradley::{Bradley, BradleyChart};
 use pulloff::models::dmt::{Dmt, DmtChart};
 use pulloff::models::jkr::Jkr;
-use pulloff::models::maugis_dugdale::MaugisDugdale;
+use pulloff::models::maugis_dugdale::{MaugisDugdale, MdChart};
 use pulloff::models::meniscus::{FilmChart, Geometry, Meniscus, MeniscusChart, MeniscusWithFilm};
 use pulloff::models::{Conditions, PathModel};
 
@@ -84,8 +86,28 @@ fn analytic_jacobians_match_finite_differences() {
         check(
             "maugis-dugdale",
             &MaugisDugdale::new(lambda).unwrap(),
-            &[OneChart],
+            &[MdChart::Contact],
         );
+        // Its branch out of contact (traced for springs only), at points of its closed form:
+        // P = −(π/2)λc², Δ = c²/2 − (8/3π)λc − 2/(πλ), A = 0.
+        let model = MaugisDugdale::new(lambda).unwrap();
+        let scale = model.scales();
+        for c in [0.05, 0.5, 1.5] {
+            let pi = std::f64::consts::PI;
+            let x = pulloff::nalgebra::vector![
+                -0.5 * pi * lambda * c * c,
+                0.0,
+                0.5 * c * c - 8.0 * lambda * c / (3.0 * pi) - 2.0 / (pi * lambda),
+                c
+            ];
+            assert!(model.residual(MdChart::Bridge, &x).norm() < 1e-14);
+            let exact = model.jacobian(MdChart::Bridge, &x);
+            let fd = finite_difference_jacobian(|y| model.residual(MdChart::Bridge, y), &x, &scale);
+            assert!(
+                (exact - fd).abs().max() < 1e-7,
+                "λ = {lambda}, c = {c}: {exact} vs {fd}"
+            );
+        }
         check(
             "meniscus by lambda",
             &Meniscus::with_lambda(lambda).unwrap(),

@@ -113,15 +113,15 @@ fn chart_at(points: &[TracePoint], s: f64) -> &'static str {
 }
 
 /// ∫ [P − k̄(Z̄ − Δ)] (−dΔ) along the path from arclength `s1` to `s2` ≥ `s1`, by the steps'
-/// own quadrature `area` (partial steps at either end).
+/// own quadrature `area` (partial steps at either end), with the gross size of its integrand.
 fn path_area(
     points: &[TracePoint],
     area: &StepArea<'_>,
     (s1, s2): (f64, f64),
     kbar: f64,
     z: f64,
-) -> f64 {
-    let mut sum = 0.0;
+) -> [f64; 2] {
+    let mut sum = [0.0, 0.0];
     for w in 0..points.len().saturating_sub(1) {
         let (a, b) = (points[w].arclength, points[w + 1].arclength);
         if b <= s1 || a >= s2 {
@@ -135,9 +135,10 @@ fn path_area(
         let lower = if a < s1 {
             area(w, Some(s1), kbar, z)
         } else {
-            0.0
+            [0.0, 0.0]
         };
-        sum += upper - lower;
+        sum[0] += upper[0] - lower[0];
+        sum[1] += upper[1] - lower[1];
     }
     sum
 }
@@ -181,8 +182,15 @@ fn approach_landing(
         if crosses && w + 1 < k0 && spring::stable(kbar, a.rates) && spring::stable(kbar, b.rates) {
             let (s, landing) = on_curve(points, w, kbar, z, locate)
                 .unwrap_or_else(|| spring::crossing(points, w, kbar, z));
-            // The tip moves towards the surface, δ rising: the area is −∫ g dΔ along s.
-            let energy = -path_area(points, area, (s, s_jump), kbar, z);
+            // The tip moves towards the surface, δ rising: the energy is −∫ g dΔ from the jump
+            // back along s to the landing, minus the area over [s, s_jump], summed as
+            // `spring::jump_energy` weighs (its forces in the area's own order, s upwards).
+            let energy = -spring::jump_energy(
+                path_area(points, area, (s, s_jump), kbar, z),
+                path_area(points, area, (s, s_jump), 0.0, z),
+                (landing.force, state.force),
+                kbar,
+            );
             return Some((s, landing, a.chart, energy));
         }
     }
@@ -212,7 +220,7 @@ fn on_curve(
 
 /// ∫ P dZ̄ along the path from `s1` to `s2` (forces `p1`, `p2` there): ∫ P dΔ + (p2² − p1²)/2k̄.
 fn work(points: &[TracePoint], area: &StepArea<'_>, s: (f64, f64), p: (f64, f64), k: f64) -> f64 {
-    -path_area(points, area, s, 0.0, 0.0) + (p.1 * p.1 - p.0 * p.0) / (2.0 * k)
+    -path_area(points, area, s, 0.0, 0.0)[0] + (p.1 * p.1 - p.0 * p.0) / (2.0 * k)
 }
 
 /// One side of a force-curve cycle as it is assembled: its points, its jump, and the pieces of

@@ -18,9 +18,9 @@ use nalgebra::{matrix, vector, SMatrix, SVector};
 use schemars::JsonSchema;
 use serde::Deserialize;
 
-use crate::continuation::{Shortcuts, 
-    brent_root, lens, Direction, Event, EventAction, FnLens, FoldCondition, Heading, IndicatorId,
-    OneChart, Problem, Record, Settings, Start, Stats,
+use crate::continuation::{
+    brent_root, lens, ChartEntry, Direction, Event, EventAction, FnLens, FoldCondition, Heading,
+    IndicatorId, Problem, Record, Settings, Shortcuts, Start, Stats,
 };
 
 use super::elliptic::{ellip_e, ellip_e_inc, ellip_f, ellip_k};
@@ -41,6 +41,31 @@ use super::{
 pub struct MaugisDugdale {
     lambda: f64,
     scales: SVector<f64, 4>,
+    /// Whether the path goes on past the contact branch's A = 0 end onto the branch out of
+    /// contact ([`MdChart::Bridge`]) to the free state, as springs and force curves need.
+    detach: bool,
+}
+
+/// The charts of the Maugis–Dugdale path: the contact branch (A > 0), and the branch out of
+/// contact (A = 0), where the sphere's surface, pulled by the Dugdale stress σ₀ over the
+/// disc r < c, bulges towards the flat without touching it (docs/physics.md, "Maugis–Dugdale
+/// out of contact"): P = −(π/2)λc̄², Δ = c̄²/2 − (8/3π)λc̄ − 2/(πλ), from the A = 0 end of the
+/// contact branch (c̄ = u there) to c̄ = 0, the free state at Δ = −h̄₀ = −2/(πλ).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MdChart {
+    /// The contact branch (its name stays "curve", as paths have always printed it).
+    Contact,
+    /// The branch out of contact, A = 0 (coordinate 3 is the zone radius c̄).
+    Bridge,
+}
+
+impl crate::continuation::Chart for MdChart {
+    fn name(self) -> &'static str {
+        match self {
+            MdChart::Contact => "curve",
+            MdChart::Bridge => "bridge",
+        }
+    }
 }
 
 /// The slopes along the contact branch whose zeros are the two folds.
@@ -54,13 +79,24 @@ pub enum MdSlope {
 
 impl IndicatorId for MdSlope {}
 
-const EVENTS: [Event<OneChart, MdSlope>; 3] = [
+const EVENTS: [Event<MdChart, MdSlope>; 3] = [
     // Both slopes turn from positive (stable) to negative at their folds.
     Event::indicator("C", MdSlope::Load, EventAction::Report).crossing_only(Direction::Falling),
     Event::indicator("G", MdSlope::Approach, EventAction::Report)
         .crossing_only(Direction::Falling),
     Event::crossing("end", 1, 0.0, EventAction::Terminate),
 ];
+
+/// The contact branch's events when the path goes on out of contact: at A = 0 it switches.
+const EVENTS_DETACHING: [Event<MdChart, MdSlope>; 3] = [
+    EVENTS[0],
+    EVENTS[1],
+    Event::crossing("end", 1, 0.0, EventAction::SwitchChart(MdChart::Bridge)),
+];
+
+/// The branch out of contact ends at c̄ = 0, the free state.
+const BRIDGE_EVENTS: [Event<MdChart, MdSlope>; 1] =
+    [Event::crossing("free", 3, 0.0, EventAction::Terminate)];
 
 /// The lens of ln λ on the model.
 pub(crate) type LnLambda = FnLens<fn(&MaugisDugdale) -> f64, fn(&MaugisDugdale, f64) -> MaugisDugdale>;
@@ -97,6 +133,7 @@ impl MaugisDugdale {
         let mut model = Self {
             lambda,
             scales: vector![2.0, 1.0, 1.0, 1.0],
+            detach: false,
         };
         let a0 = stable_root(0.0, |a| model.contact_state(a).map(|s| s.0), 1.0)
             .map_err(|source| ModelError::Branch { force: 0.0, source })?;
@@ -108,6 +145,13 @@ impl MaugisDugdale {
         let d_end = 4.0 / 3.0 * lambda * u_end;
         model.scales = vector![2.0, a0, (a0 * a0).max(d_end), u0.max(u_end)];
         Ok(model)
+    }
+
+    /// The same model with its path going on out of contact after A = 0 (`on`), to the free
+    /// state, or ending at A = 0: springs and force curves need the branch out of contact (a
+    /// stiff spring follows it, and the approach snaps in from its end), a bare path does not.
+    pub(crate) fn detaching(self, on: bool) -> Self {
+        Self { detach: on, ..self }
     }
 
     /// The lens of ln λ (scales kept).
@@ -473,6 +517,7 @@ impl MaugisDugdale {
         (lambda.is_finite() && lambda > 0.0).then_some(Self {
             lambda,
             scales: vector![2.0, 1.0, 1.0, 1.0],
+            detach: false,
         })
     }
 
@@ -604,7 +649,7 @@ impl MaugisDugdale {
         let u_end = self.end_width();
         let l = self.lambda;
         let end = vector![-l * dugdale_k(0.0, u_end).value, 0.0, -4.0 / 3.0 * l * u_end, u_end];
-        let state = |x: &SVector<f64, 4>| self.state(OneChart, x);
+        let state = |x: &SVector<f64, 4>| self.state(MdChart::Contact, x);
         let (c, end) = (("C", state(&c)), ("end", state(&end)));
         let both;
         let located: &[(&'static str, State)] = match g {
@@ -627,37 +672,87 @@ impl MaugisDugdale {
 }
 
 impl Problem<3, 4> for MaugisDugdale {
-    type Chart = OneChart;
+    type Chart = MdChart;
     type Indicator = MdSlope;
     fn coordinate_names(&self) -> [&'static str; 4] {
         ["force", "contact_radius", "approach", "zone_width"]
     }
-    fn residual(&self, _: OneChart, x: &SVector<f64, 4>) -> SVector<f64, 3> {
-        residual(self.lambda, x)
+    fn residual(&self, chart: MdChart, x: &SVector<f64, 4>) -> SVector<f64, 3> {
+        match chart {
+            MdChart::Contact => residual(self.lambda, x),
+            MdChart::Bridge => bridge_residual(self.lambda, x),
+        }
     }
-    fn jacobian(&self, _: OneChart, x: &SVector<f64, 4>) -> SMatrix<f64, 3, 4> {
-        jacobian(self.lambda, x)
+    fn jacobian(&self, chart: MdChart, x: &SVector<f64, 4>) -> SMatrix<f64, 3, 4> {
+        match chart {
+            MdChart::Contact => jacobian(self.lambda, x),
+            MdChart::Bridge => bridge_jacobian(self.lambda, x),
+        }
     }
     fn scales(&self) -> SVector<f64, 4> {
         self.scales
     }
-    fn events(&self, _: OneChart) -> &[Event<OneChart, MdSlope>] {
-        &EVENTS
+    fn events(&self, chart: MdChart) -> &[Event<MdChart, MdSlope>] {
+        match (chart, self.detach) {
+            (MdChart::Contact, false) => &EVENTS,
+            (MdChart::Contact, true) => &EVENTS_DETACHING,
+            (MdChart::Bridge, _) => &BRIDGE_EVENTS,
+        }
     }
-    fn indicator(&self, _: OneChart, id: MdSlope, x: &SVector<f64, 4>) -> f64 {
-        slope(self.lambda, id, x)
+    fn indicator(&self, chart: MdChart, id: MdSlope, x: &SVector<f64, 4>) -> f64 {
+        match chart {
+            MdChart::Contact => slope(self.lambda, id, x),
+            // Out of contact: (dP/dc̄)/c̄ = −πλ never vanishes (no fold of P), and dΔ/dc̄ =
+            // c̄ − 8λ/3π, the fold of Δ (no event watches either there).
+            MdChart::Bridge => match id {
+                MdSlope::Load => -PI * self.lambda,
+                MdSlope::Approach => x[3] - 8.0 * self.lambda / (3.0 * PI),
+            },
+        }
     }
-    fn shortcuts(&self) -> Option<&dyn Shortcuts<3, 4, OneChart, MdSlope>> {
+    /// From the contact branch's A = 0 end, the zone radius c̄ = u decreasing to 0.
+    fn enter_chart(&self, _from: MdChart, _to: MdChart, x: &SVector<f64, 4>) -> ChartEntry<4> {
+        let mut point = *x;
+        point[1] = 0.0;
+        ChartEntry {
+            point,
+            heading: Some(Heading::decreasing(3)),
+        }
+    }
+    fn shortcuts(&self) -> Option<&dyn Shortcuts<3, 4, MdChart, MdSlope>> {
         Some(self)
     }
 }
 
-impl Shortcuts<3, 4, OneChart, MdSlope> for MaugisDugdale {
-    fn evaluate(&self, _: OneChart, x: &SVector<f64, 4>) -> Option<(SVector<f64, 3>, SMatrix<f64, 3, 4>)> {
-        Some({
-        evaluate(self.lambda, x)
-    })
+impl Shortcuts<3, 4, MdChart, MdSlope> for MaugisDugdale {
+    fn evaluate(
+        &self,
+        chart: MdChart,
+        x: &SVector<f64, 4>,
+    ) -> Option<(SVector<f64, 3>, SMatrix<f64, 3, 4>)> {
+        (chart == MdChart::Contact).then(|| evaluate(self.lambda, x))
     }
+}
+
+/// Out of contact (A = 0, c̄ = x[3] the zone radius): A = 0, P = −(π/2)λc̄² (the stress σ₀ over
+/// the disc), and the gap at r = c reaching h₀, Δ = c̄²/2 − (8/3π)λc̄ − 2/(πλ) (the disc's own
+/// displacement at its edge is 4σ₀c/πE*).
+fn bridge_residual(l: f64, x: &SVector<f64, 4>) -> SVector<f64, 3> {
+    let c = x[3];
+    vector![
+        x[1],
+        x[0] + 0.5 * PI * l * c * c,
+        x[2] - 0.5 * c * c + 8.0 * l * c / (3.0 * PI) + 2.0 / (PI * l)
+    ]
+}
+
+fn bridge_jacobian(l: f64, x: &SVector<f64, 4>) -> SMatrix<f64, 3, 4> {
+    let c = x[3];
+    matrix![
+        0.0, 1.0, 0.0, 0.0;
+        1.0, 0.0, 0.0, PI * l * c;
+        0.0, 0.0, 1.0, -c + 8.0 * l / (3.0 * PI)
+    ]
 }
 
 /// The zone equation (λ/2) f + (4λ²/3) g − 1 and its partials in A and u.
@@ -729,7 +824,7 @@ fn slope(l: f64, id: MdSlope, x: &SVector<f64, 4>) -> f64 {
 }
 
 impl PathModel<3, 4> for MaugisDugdale {
-    fn start(&self, force: f64) -> Result<Start<OneChart, 4>, ModelError> {
+    fn start(&self, force: f64) -> Result<Start<MdChart, 4>, ModelError> {
         let a = stable_root(
             force,
             |a| self.contact_state(a).map(|s| s.0),
@@ -741,17 +836,17 @@ impl PathModel<3, 4> for MaugisDugdale {
             reason: format!("no Dugdale zone at A = {a:?}"),
         })?;
         Ok(Start {
-            chart: OneChart,
+            chart: MdChart::Contact,
             point: vector![p, a, a * a - 4.0 / 3.0 * self.lambda * u, u],
             fixed: 1,
             heading: Heading::decreasing(1),
         })
     }
 
-    fn state(&self, _: OneChart, x: &SVector<f64, 4>) -> State {
+    fn state(&self, chart: MdChart, x: &SVector<f64, 4>) -> State {
         State {
             force: x[0],
-            contact_radius: x[1],
+            contact_radius: if chart == MdChart::Contact { x[1] } else { 0.0 },
             approach: x[2],
             meniscus_radius: Some(x[1].hypot(x[3])),
         }
@@ -825,7 +920,7 @@ impl ModelFamily for MaugisDugdaleModel {
 pub(crate) const FAMILY: Family = Family::of::<MaugisDugdaleModel>();
 
 /// The fixed-grips fold reaching a = 0 (contact radius, coordinate 1) ends its fold curve.
-pub fn fold_reaches_point_contact() -> Event<OneChart, crate::continuation::NoIndicator> {
+pub fn fold_reaches_point_contact() -> Event<crate::continuation::OneChart, crate::continuation::NoIndicator> {
     Event::crossing("fold reaches a = 0", 1, 0.0, EventAction::Terminate)
 }
 
@@ -839,7 +934,8 @@ impl Model for MaugisDugdaleModel {
     fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
         super::checked(self, conditions, request)?;
         let d = conditions.derive()?;
-        path_run(&MaugisDugdale::new(d.lambda)?, &d, request, Record::Points, Vec::new())
+        let model = MaugisDugdale::new(d.lambda)?.detaching(!request.springs.is_empty());
+        path_run(&model, &d, request, Record::Points, Vec::new())
     }
     /// The folds solved directly (`MaugisDugdale::direct_landmarks`): no path is traced,
     /// unless springs need it (their jumps), or a direct solve found nothing (the traced route
@@ -854,7 +950,7 @@ impl Model for MaugisDugdaleModel {
                 return Ok(Run::from_trace(&d, t, Vec::new()));
             }
         }
-        let model = MaugisDugdale::new(d.lambda)?;
+        let model = MaugisDugdale::new(d.lambda)?.detaching(!request.springs.is_empty());
         path_run(&model, &d, request, Record::EventsOnly, Vec::new())
     }
     fn profile(&self, conditions: &Conditions, force: f64) -> Result<Profile, ModelError> {
@@ -899,12 +995,12 @@ impl Model for MaugisDugdaleModel {
             let (x, dx) = super::fold_sensitivity(
                 &m,
                 MaugisDugdale::ln_lambda(),
-                OneChart,
+                MdChart::Contact,
                 FoldCondition::Indicator(id),
                 &guess,
                 settings,
             )?;
-            let state = m.state(OneChart, &x);
+            let state = m.state(MdChart::Contact, &x);
             let c = x[1].hypot(x[3]);
             Ok((
                 state,
@@ -931,7 +1027,8 @@ impl Model for MaugisDugdaleModel {
     ) -> Result<Locus, ModelError> {
         if sweep == Sweep::Stiffness {
             let d = base.derive()?;
-            return spring::locus(&MaugisDugdale::new(d.lambda)?, &d, values, settings);
+            let model = MaugisDugdale::new(d.lambda)?.detaching(true);
+            return spring::locus(&model, &d, values, settings);
         }
         let lambdas: Vec<f64> = values
             .iter()

@@ -323,7 +323,7 @@ fn corrected_area<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     end: Option<f64>,
     kbar: f64,
     z: f64,
-) -> f64 {
+) -> [f64; 2] {
     let cached = if end.is_none() {
         cache.borrow().get(w).copied().flatten()
     } else {
@@ -333,7 +333,7 @@ fn corrected_area<Mo: PathModel<M, N>, const M: usize, const N: usize>(
         Some(n) => n,
         None => {
             let Some(n) = step_nodes(model, settings, points, w, end) else {
-                return 0.0;
+                return [0.0, 0.0];
             };
             if end.is_none() {
                 if let Some(slot) = cache.borrow_mut().get_mut(w) {
@@ -345,8 +345,10 @@ fn corrected_area<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     };
     nodes
         .iter()
-        .map(|&[wh, pf, delta, d_delta]| wh * (pf - kbar * (z - delta)) * (-d_delta))
-        .sum()
+        .fold([0.0, 0.0], |[sum, gross], &[wh, pf, delta, d_delta]| {
+            let term = wh * (pf - kbar * (z - delta)) * (-d_delta);
+            [sum + term, gross + term.abs()]
+        })
 }
 
 /// The nodes of [`corrected_area`] on the step from stored point `w` (to arclength `end`, or the

@@ -316,8 +316,30 @@ pub(crate) fn place(trace: &Trace, s: f64, chart: &'static str) -> JumpAt {
 }
 
 /// The area ∫ [P − k̄(Z̄ − Δ)] (−dΔ) over the step from stored point `w` to the next (or to
-/// arclength `end` inside it), for k̄ and Z̄: what the dissipated energy sums.
-pub(crate) type StepArea<'a> = dyn Fn(usize, Option<f64>, f64, f64) -> f64 + 'a;
+/// arclength `end` inside it), for k̄ and Z̄: what the dissipated energy sums; with the same
+/// quadrature of the integrand's absolute value, the size its rounding and quadrature errors
+/// scale with.
+pub(crate) type StepArea<'a> = dyn Fn(usize, Option<f64>, f64, f64) -> [f64; 2] + 'a;
+
+/// The energy −∫ g dΔ along the path between two states of the same Z̄ (forces `p1` at the
+/// start of the integral, `p2` at its end), from the two ways of summing it: `whole`, g
+/// integrated on the steps, and `force`, only P integrated there and the spring's part
+/// (a total differential) in closed form, (p1² − p2²)/2k̄. Each is [value, gross]. The one with
+/// the smaller gross integrand is taken: integrating g loses digits in proportion to k̄ where
+/// a stiff spring's path is long in Δ (Maugis–Dugdale out of contact), integrating P alone
+/// where P and k̄(Z̄ − Δ) nearly cancel along the path (a landing near the meniscus's H).
+pub(crate) fn jump_energy(
+    whole: [f64; 2],
+    force: [f64; 2],
+    (p1, p2): (f64, f64),
+    kbar: f64,
+) -> f64 {
+    if force[1] < whole[1] {
+        force[0] + (p1 - p2) * (p1 + p2) / (2.0 * kbar)
+    } else {
+        whole[0]
+    }
+}
 
 /// The most tensile force on the traced path (Maugis units), if it has points or landmarks.
 fn min_tension(trace: &Trace) -> Option<f64> {
@@ -454,6 +476,9 @@ pub(crate) fn crossing(points: &[TracePoint], w: usize, kbar: f64, z: f64) -> (f
 
 /// Where the jump `j` lands, the energy it dissipates, and the landing's arclength where it is
 /// on the path.
+///
+/// The energy is −∫ g dΔ along the equilibrium path from the jump to the landing, with
+/// g = P − k̄(Z̄ − Δ) at the jump's Z̄, summed both ways [`jump_energy`] weighs.
 fn land(
     points: &[TracePoint],
     kbar: f64,
@@ -461,8 +486,17 @@ fn land(
     step_area: &StepArea<'_>,
 ) -> (Option<Landing>, Option<f64>, Option<f64>) {
     let z = j.piezo;
+    let p_jump = j.state.force;
     let start = points.partition_point(|p| p.arclength < j.arclength);
-    let mut area = 0.0;
+    // [value, gross] of g, and of P alone.
+    let (mut whole, mut force) = ([0.0, 0.0], [0.0, 0.0]);
+    let mut add = |w: usize, end: Option<f64>| {
+        let (g, p) = (step_area(w, end, kbar, z), step_area(w, end, 0.0, z));
+        for i in 0..2 {
+            whole[i] += g[i];
+            force[i] += p[i];
+        }
+    };
     // The path's own points before the first one past the jump: the jump point itself is a
     // stored point (events are), so the integral starts there.
     for w in start..points.len().saturating_sub(1) {
@@ -474,24 +508,26 @@ fn land(
         let crosses = (za - z) * (zb - z) < 0.0 || (zb == z && b.arclength > j.arclength);
         if crosses && w > start && stable(kbar, a.rates) && stable(kbar, b.rates) {
             let (hi, state) = crossing(points, w, kbar, z);
-            area += step_area(w, Some(hi), kbar, z);
-            return (Some(Landing::Path(state)), Some(area), Some(hi));
+            add(w, Some(hi));
+            let energy = jump_energy(whole, force, (p_jump, state.force), kbar);
+            return (Some(Landing::Path(state)), Some(energy), Some(hi));
         }
-        area += step_area(w, None, kbar, z);
+        add(w, None);
     }
-    // Free: past the path's end (F = 0 there), out to δ = Z along F = 0.
+    // Free: past the path's end (F = 0 there), out to δ = Z along F = 0, where g = k̄(δ − Z)
+    // adds k̄ (δ_end − Z)²/2 and P dΔ nothing.
     match points.last() {
         Some(e) if e.state.force.abs() <= 1e-9 && z <= e.state.approach + 1e-12 => {
-            let d_end = e.state.approach;
-            // ∫ from Z to δ_end of [0 − k̄(Z − δ)] dδ = k̄ (δ_end − Z)²/2.
-            area += 0.5 * kbar * (d_end - z) * (d_end - z);
+            let free = 0.5 * kbar * (e.state.approach - z).powi(2);
+            whole = [whole[0] + free, whole[1] + free];
+            let energy = jump_energy(whole, force, (p_jump, 0.0), kbar);
             let state = State {
                 force: 0.0,
                 contact_radius: 0.0,
                 approach: z,
                 meniscus_radius: None,
             };
-            (Some(Landing::Free(state)), Some(area), None)
+            (Some(Landing::Free(state)), Some(energy), None)
         }
         _ => (None, None, None),
     }
