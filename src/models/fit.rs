@@ -489,6 +489,8 @@ impl Problem<'_> {
         let mut f = Vec::with_capacity(self.spec.data.len());
         let mut grad = Vec::with_capacity(self.spec.data.len());
         for d in &self.spec.data {
+            // A stop asked by the caller ends the fit (not a failed trial point).
+            super::interrupt::poll().map_err(|e| FitError::Solver(e.to_string()))?;
             let c = d.sweep.conditions(&base, d.at);
             let fail = |source: ModelError| FitError::Model {
                 sweep: d.sweep.name(),

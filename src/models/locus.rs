@@ -150,6 +150,7 @@ pub(crate) fn point_by_point<Mo: Model + ?Sized>(
     if sweep == Sweep::Stiffness {
         let d = base.derive()?;
         for batch in values.chunks(super::path::MAX_SPRINGS) {
+            super::interrupt::poll()?;
             let springs = PathRequest {
                 springs: batch.to_vec(),
                 ..request.clone()
@@ -175,6 +176,7 @@ pub(crate) fn point_by_point<Mo: Model + ?Sized>(
         return Ok(locus);
     }
     for &v in values {
+        super::interrupt::poll()?;
         let conditions = sweep.conditions(base, v);
         match model.pulloff(&conditions, &request) {
             Ok(r) => {
@@ -382,6 +384,7 @@ where
     requested
         .iter()
         .map(|&p| {
+            super::interrupt::poll()?;
             if p < covered.0 - 1e-12 || p > covered.1 + 1e-12 {
                 return Ok(None);
             }
@@ -506,6 +509,7 @@ impl LambdaFamily<'_> {
             .map(|(i, (&p, s))| (p, s.map(|s| s.state), Some(i)))
             .collect();
         for a in &load.accepted {
+            super::interrupt::poll()?;
             if !ln
                 .iter()
                 .any(|&r| (r - a.parameter).abs() <= 1e-14 * r.abs().max(1.0))
@@ -535,6 +539,7 @@ impl LambdaFamily<'_> {
         let reference = (self.values[0], derived[0].lambda);
         let mut entries = Vec::with_capacity(wanted.len());
         for ((p, load_state, requested), grips_state) in wanted.into_iter().zip(grips) {
+            super::interrupt::poll()?;
             let (value, d) = match requested {
                 Some(i) => (self.values[i], derived[i]),
                 None => {

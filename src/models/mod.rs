@@ -13,6 +13,7 @@ pub(crate) mod cycle;
 pub(crate) mod elliptic;
 pub mod fit;
 pub mod gap;
+pub(crate) mod interrupt;
 pub(crate) mod locus;
 pub mod path;
 pub(crate) mod profile;
@@ -23,6 +24,7 @@ pub(crate) mod spring;
 pub use self::{
     conditions::{Conditions, Derived, InputError, Liquid, MaugisUnits, Sphere},
     cycle::{ForceCurve, SiCurvePoint, SiCycleJump},
+    interrupt::while_checking,
     locus::{fold_locus, FoldSpec, Locus, LocusEntry, LocusEvent, Sweep},
     path::{
         path_run, Control, LandmarkSpec, PathModel, PathRequest, Pulloffs, Roles, Run, SiLandmark,
@@ -108,6 +110,9 @@ pub enum ModelError {
     /// The model cannot do what was asked (with the reason).
     #[error("{0}")]
     Unsupported(String),
+    /// Stopped by the caller's check ([`while_checking`]).
+    #[error("interrupted")]
+    Interrupted,
 }
 
 /// What a model can be asked, in SI, at given conditions: the object-safe façade every model
