@@ -117,13 +117,14 @@ def _floats(name: str, value: Any) -> np.ndarray:
 
 
 def _broadcast(named: Sequence[tuple]) -> tuple:
+    """The broadcast shape of the arguments and each as a float64 array of its own shape: the
+    native side broadcasts them itself, so a scalar is never copied out to the full shape."""
     arrays = [_floats(n, v) for n, v in named]
     try:
         shape = np.broadcast_shapes(*(a.shape for a in arrays))
     except ValueError as e:
         raise ValueError(str(e)) from None
-    flat = [np.ascontiguousarray(np.broadcast_to(a, shape)).reshape(-1) for a in arrays]
-    return shape, flat
+    return shape, arrays
 
 
 def _shaped(d: Dict[str, Any], shape: tuple) -> Dict[str, Any]:
@@ -192,9 +193,11 @@ def pulloff(
         the jump (``force``, ``contact_radius``, ``approach``, ``meniscus_radius``) and
         ``stiffness``, ``piezo`` (Z = δ + F/k at the jump), ``landing`` (a state dict),
         ``force_drop``, ``jump_distance``, ``energy_dissipated``, ``min_force``. ``lambda`` is
-        the Maugis parameter of each element. ``warnings`` are strings, each text once, led
-        by the elements that carry it (``"[3]: Hertz needs a << R: ..."``, ``"[0], [1], [2]
-        and 997 more (1000 elements): ..."``; no lead when the inputs are all scalars), and
+        the Maugis parameter of each element. ``warnings`` are strings, one per kind of warning,
+        led by the elements that carry it (``"[3]: Hertz needs a << R: ..."``, ``"[0], [1],
+        [2] and 997 more (1000 elements): ..."``; no lead when the inputs are all scalars),
+        each number that differs between those elements written as its range, smallest to
+        largest (``"a/R = 0.12–0.31"``), and
         ``warnings_at[i]`` indexes the elements of ``warnings[i]`` (a tuple of index arrays,
         as ``numpy.nonzero`` gives: ``force[r["warnings_at"][i]]``).
         When every input is a scalar, each value is a ``numpy.float64`` (a float subclass)
@@ -208,8 +211,10 @@ def pulloff(
         TypeError: an argument that is not numbers (None, a string).
         ContinuationError: a numerical failure, naming the element and where on the path.
 
-    The computation runs in Rust without the GIL, in chunks with a check for Ctrl-C between
-    them.
+    The computation runs in Rust without the GIL, checking for Ctrl-C every few milliseconds;
+    a scalar input is not copied out to the broadcast shape. Warnings are grouped by kind: one
+    string per kind of warning per call, a number that differs between its elements written as
+    its range (``"a/R = 0.12–0.31"``).
 
     >>> r = pulloff(5e-8, 1e9, 0.3, [0.05, 0.5])
     >>> r["fixed_load"]["force"].shape
@@ -228,15 +233,16 @@ def pulloff(
     ]
     if stiffness is not None:
         named.append(("stiffness", stiffness))
-    shape, flat = _broadcast(named)
-    springs = flat[8] if stiffness is not None else None
-    raw = _pulloff.pulloff_many(model_json, list(shape), *flat[:8], springs)
+    shape, arrays = _broadcast(named)
+    springs = arrays[8] if stiffness is not None else None
+    raw = _pulloff.pulloff_many(model_json, list(shape), *arrays[:8], springs)
     warnings = raw.pop("warnings")
     at = raw.pop("warnings_at")
     out = _shaped(raw, shape)
     out["warnings"] = warnings
     out["warnings_at"] = [
-        () if shape == () else np.unravel_index(a.astype(np.intp), shape) for a in at
+        () if shape == () else (a,) if len(shape) == 1 else np.unravel_index(a, shape)
+        for a in at
     ]
     return out
 

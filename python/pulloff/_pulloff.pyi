@@ -23,10 +23,11 @@ def pulloff_many(
     temperature: npt.NDArray[np.float64],
     stiffness: Optional[npt.NDArray[np.float64]] = None,
 ) -> Dict[str, Any]:
-    """Pull-offs at every element of flat 1-D inputs of one length (``shape`` is the broadcast
-    shape, for the element indices of messages and warnings): flat arrays ``fixed_load``,
+    """Pull-offs at every element of the inputs broadcast to ``shape`` (each input of its own
+    shape that broadcasts to it; a scalar is not copied out): flat arrays ``fixed_load``,
     ``fixed_grips`` (force, contact_radius, approach, meniscus_radius), ``lambda``, ``spring``
-    (with stiffness) and ``warnings``. Runs without the GIL."""
+    (with stiffness), ``warnings`` (one per kind, numbers that differ as ranges) and
+    ``warnings_at`` (flat indices). Runs without the GIL, stopping on Ctrl-C."""
 
 def path_one(
     model_json: str,

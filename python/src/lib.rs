@@ -1,7 +1,8 @@
 //! `pulloff._pulloff`: the native half of the `pulloff` Python package. The Python half
-//! (`pulloff/__init__.py`) turns arguments into float64 arrays, broadcasts them with numpy and
-//! shapes the results; everything here works on flat arrays, with the GIL released while the
-//! models run (in chunks, with a signal check between them so that Ctrl-C stops a long call).
+//! (`pulloff/__init__.py`) turns arguments into float64 arrays, finds their broadcast shape
+//! with numpy and shapes the results; here each input is read through its broadcast (a scalar
+//! stays one number) into flat outputs, with the GIL released while the models run (checking
+//! for Ctrl-C every few milliseconds, inside long fits and loci too).
 //!
 //! Inputs are checked by the library's own scene validation ([`scene::check_conditions`],
 //! [`scene::check_stiffness`], [`scene::parse_model`]), so a bad value gets the message the
@@ -10,8 +11,11 @@
 //! results.json, bit for bit.
 
 use std::ops::ControlFlow;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
 
-use numpy::{PyArray1, PyArray2, PyReadonlyArray1};
+use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArrayDyn};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -35,8 +39,72 @@ create_exception!(
      where on the path and why."
 );
 
-/// Elements run between two checks for Ctrl-C (a few milliseconds of work).
-const CHUNK: usize = 4096;
+/// The longest a call runs without the GIL between two checks for Ctrl-C.
+const SIGNAL_PERIOD: std::time::Duration = std::time::Duration::from_millis(20);
+
+/// Ctrl-C inside one long library call (a fit, a locus) run without the GIL: the library's loops
+/// poll [`Signals::stop`] (through [`pulloff::models::while_checking`]) once per data row or
+/// value, and every [`SIGNAL_PERIOD`] at most it takes the GIL and runs Python's signal
+/// handlers. The first error they raise (KeyboardInterrupt) is kept, and from then on every
+/// poll says stop.
+struct Signals {
+    stopped: AtomicBool,
+    next: Mutex<Instant>,
+    caught: Mutex<Option<PyErr>>,
+}
+
+impl Signals {
+    fn new() -> Arc<Self> {
+        Arc::new(Self {
+            stopped: AtomicBool::new(false),
+            next: Mutex::new(Instant::now() + SIGNAL_PERIOD),
+            caught: Mutex::new(None),
+        })
+    }
+
+    /// Whether to stop: a signal handler raised (now or before).
+    fn stop(&self) -> bool {
+        if self.stopped.load(Ordering::Relaxed) {
+            return true;
+        }
+        let now = Instant::now();
+        {
+            let mut next = self.next.lock().unwrap_or_else(|e| e.into_inner());
+            if now < *next {
+                return false;
+            }
+            *next = now + SIGNAL_PERIOD;
+        }
+        match Python::attach(|py| py.check_signals()) {
+            Ok(()) => false,
+            Err(e) => {
+                *self.caught.lock().unwrap_or_else(|e| e.into_inner()) = Some(e);
+                self.stopped.store(true, Ordering::Relaxed);
+                true
+            }
+        }
+    }
+
+    /// The error a signal handler raised, if any.
+    fn caught(&self) -> Option<PyErr> {
+        self.caught.lock().unwrap_or_else(|e| e.into_inner()).take()
+    }
+}
+
+/// `f` run without the GIL, with the library's loops stopping on Ctrl-C: its result, or the
+/// error a signal handler raised meanwhile (whatever `f` returned then).
+fn detach_interruptible<R: Send>(
+    py: Python<'_>,
+    signals: &Arc<Signals>,
+    f: impl FnOnce() -> R + Send,
+) -> PyResult<R> {
+    let poll = signals.clone();
+    let out = py.detach(move || pulloff::models::while_checking(move || poll.stop(), f));
+    match signals.caught() {
+        Some(e) => Err(e),
+        None => Ok(out),
+    }
+}
 
 /// An input error's message as the `pulloff` command prints it, without "invalid scene: " (the
 /// Python functions take no scene): the JSON path of the field, its value and what is allowed.
@@ -209,6 +277,20 @@ struct SpringColumns {
 }
 
 impl SpringColumns {
+    fn with_capacity(n: usize) -> Self {
+        let v = || Vec::with_capacity(n);
+        Self {
+            jump: StateColumns::with_capacity(n),
+            stiffness: v(),
+            piezo: v(),
+            landing: StateColumns::with_capacity(n),
+            force_drop: v(),
+            jump_distance: v(),
+            energy_dissipated: v(),
+            min_force: v(),
+        }
+    }
+
     fn push(&mut self, k: f64, s: Option<&SpringPulloff>) {
         let nan = f64::NAN;
         self.jump.push(s.and_then(|s| s.jump.as_ref()));
@@ -246,11 +328,80 @@ fn column(a: &PyReadonlyArray1<'_, f64>) -> PyResult<Vec<f64>> {
     Ok(a.as_array().to_vec())
 }
 
-/// Pull-offs of `model_json` at every element of the broadcast, flattened inputs (equal
-/// lengths); `shape` is the broadcast shape (for the element indices in messages). Returns a
-/// dict of flat arrays: `fixed_load`, `fixed_grips` (each force, contact_radius, approach,
-/// meniscus_radius), `lambda`, `spring` when `stiffness` is given, and `warnings` (strings,
-/// each led by its element's index).
+/// One input of an array call as numpy broadcasts it, without its broadcast copy: a scalar
+/// stays one number, an array of the broadcast shape is read in order, any other shape through
+/// its broadcast strides. Its values are copied out of numpy while the GIL is held (another
+/// thread may write to the array while this one computes without the GIL).
+enum Column {
+    Scalar(f64),
+    Full(Vec<f64>),
+    Broadcast {
+        values: Vec<f64>,
+        strides: Vec<usize>,
+    },
+}
+
+impl Column {
+    /// `a` as an input of broadcast shape `shape` (the caller broadcast the shapes), or an error
+    /// naming `name` when its shape does not broadcast to it.
+    fn new(name: &str, a: &PyReadonlyArrayDyn<'_, f64>, shape: &[usize]) -> PyResult<Self> {
+        let view = a.as_array();
+        let dims = view.shape();
+        let fits = dims.len() <= shape.len()
+            && dims
+                .iter()
+                .rev()
+                .zip(shape.iter().rev())
+                .all(|(&d, &s)| d == s || d == 1);
+        if !fits {
+            return Err(PyValueError::new_err(format!(
+                "pulloff_many: {name} of shape {dims:?} does not broadcast to {shape:?}"
+            )));
+        }
+        if view.len() == 1 {
+            return Ok(Column::Scalar(
+                view.iter().copied().next().unwrap_or(f64::NAN),
+            ));
+        }
+        let values: Vec<f64> = view.iter().copied().collect();
+        if dims == shape {
+            return Ok(Column::Full(values));
+        }
+        // C-order strides of `a` in elements, 0 along the axes it is broadcast over.
+        let lead = shape.len() - dims.len();
+        let mut strides = vec![0; shape.len()];
+        let mut step = 1;
+        for d in (0..dims.len()).rev() {
+            if dims[d] != 1 {
+                strides[lead + d] = step;
+            }
+            step *= dims[d];
+        }
+        Ok(Column::Broadcast { values, strides })
+    }
+
+    /// The value at the `i`-th element (C order) of the broadcast `shape`.
+    fn at(&self, shape: &[usize], i: usize) -> f64 {
+        match self {
+            Column::Scalar(v) => *v,
+            Column::Full(values) => values[i],
+            Column::Broadcast { values, strides } => {
+                let (mut rest, mut offset) = (i, 0);
+                for (&n, &stride) in shape.iter().zip(strides).rev() {
+                    offset += (rest % n) * stride;
+                    rest /= n;
+                }
+                values[offset]
+            }
+        }
+    }
+}
+
+/// Pull-offs of `model_json` at every element of the inputs broadcast to `shape` (each input
+/// of its own shape, broadcast here without a copy: a scalar stays one number). Returns a dict
+/// of flat arrays: `fixed_load`, `fixed_grips` (each force, contact_radius, approach,
+/// meniscus_radius), `lambda`, `spring` when `stiffness` is given, `warnings` (strings, one per
+/// kind, each led by its elements' indices) and `warnings_at` (their flat indices).
 #[pyfunction]
 #[pyo3(signature = (model_json, shape, radius, youngs_modulus, poisson_ratio, relative_humidity, contact_angle_deg, surface_tension, molecular_volume, temperature, stiffness=None))]
 #[allow(clippy::too_many_arguments)]
@@ -258,120 +409,115 @@ fn pulloff_many<'py>(
     py: Python<'py>,
     model_json: &str,
     shape: Vec<usize>,
-    radius: PyReadonlyArray1<'py, f64>,
-    youngs_modulus: PyReadonlyArray1<'py, f64>,
-    poisson_ratio: PyReadonlyArray1<'py, f64>,
-    relative_humidity: PyReadonlyArray1<'py, f64>,
-    contact_angle_deg: PyReadonlyArray1<'py, f64>,
-    surface_tension: PyReadonlyArray1<'py, f64>,
-    molecular_volume: PyReadonlyArray1<'py, f64>,
-    temperature: PyReadonlyArray1<'py, f64>,
-    stiffness: Option<PyReadonlyArray1<'py, f64>>,
+    radius: PyReadonlyArrayDyn<'py, f64>,
+    youngs_modulus: PyReadonlyArrayDyn<'py, f64>,
+    poisson_ratio: PyReadonlyArrayDyn<'py, f64>,
+    relative_humidity: PyReadonlyArrayDyn<'py, f64>,
+    contact_angle_deg: PyReadonlyArrayDyn<'py, f64>,
+    surface_tension: PyReadonlyArrayDyn<'py, f64>,
+    molecular_volume: PyReadonlyArrayDyn<'py, f64>,
+    temperature: PyReadonlyArrayDyn<'py, f64>,
+    stiffness: Option<PyReadonlyArrayDyn<'py, f64>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let model = model_of(model_json)?;
     let cols = [
-        column(&radius)?,
-        column(&youngs_modulus)?,
-        column(&poisson_ratio)?,
-        column(&relative_humidity)?,
-        column(&contact_angle_deg)?,
-        column(&surface_tension)?,
-        column(&molecular_volume)?,
-        column(&temperature)?,
+        Column::new("radius", &radius, &shape)?,
+        Column::new("youngs_modulus", &youngs_modulus, &shape)?,
+        Column::new("poisson_ratio", &poisson_ratio, &shape)?,
+        Column::new("relative_humidity", &relative_humidity, &shape)?,
+        Column::new("contact_angle_deg", &contact_angle_deg, &shape)?,
+        Column::new("surface_tension", &surface_tension, &shape)?,
+        Column::new("molecular_volume", &molecular_volume, &shape)?,
+        Column::new("temperature", &temperature, &shape)?,
     ];
-    let springs = stiffness.as_ref().map(column).transpose()?;
-    let n = cols[0].len();
-    if cols.iter().any(|c| c.len() != n) || springs.as_ref().is_some_and(|k| k.len() != n) {
-        return Err(PyValueError::new_err(
-            "pulloff_many: the inputs must be broadcast to one length",
-        ));
-    }
+    let springs = stiffness
+        .as_ref()
+        .map(|k| Column::new("stiffness", k, &shape))
+        .transpose()?;
+    let n: usize = shape.iter().product();
     let inputs = |i: usize| Inputs {
-        radius: cols[0][i],
-        youngs_modulus: cols[1][i],
-        poisson_ratio: cols[2][i],
-        relative_humidity: cols[3][i],
-        contact_angle_deg: cols[4][i],
-        surface_tension: cols[5][i],
-        molecular_volume: cols[6][i],
-        temperature: cols[7][i],
+        radius: cols[0].at(&shape, i),
+        youngs_modulus: cols[1].at(&shape, i),
+        poisson_ratio: cols[2].at(&shape, i),
+        relative_humidity: cols[3].at(&shape, i),
+        contact_angle_deg: cols[4].at(&shape, i),
+        surface_tension: cols[5].at(&shape, i),
+        molecular_volume: cols[6].at(&shape, i),
+        temperature: cols[7].at(&shape, i),
     };
-    // Every element checked before any runs, so that a bad value is reported at once (the
-    // checks are repeated for each run below, which costs less than keeping their results).
+    let spring_at = |i: usize| springs.as_ref().map(|k| k.at(&shape, i));
     let message = |e: &SceneError, i: usize| format!("{}{}", input_message(e), at(&shape, i));
-    py.detach(|| {
-        for i in 0..n {
-            inputs(i)
-                .check(&model)
-                .map_err(|e| Failure::Input(message(&e, i)))?;
-            if let Some(k) = &springs {
-                scene::check_stiffness("studies[0].stiffness", k[i])
-                    .map_err(|e| Failure::Input(message(&e, i)))?;
-            }
-        }
-        Ok(())
-    })
-    .map_err(Failure::into_py)?;
     let settings = recording(&Settings::default(), Record::EventsOnly);
     let mut fixed_load = StateColumns::with_capacity(n);
     let mut fixed_grips = StateColumns::with_capacity(n);
     let mut lambda = Vec::with_capacity(n);
-    let mut spring = SpringColumns::default();
+    let mut spring = SpringColumns::with_capacity(if springs.is_some() { n } else { 0 });
     let mut warnings = Warnings::default();
-    let mut start = 0;
-    while start < n {
-        let end = (start + CHUNK).min(n);
-        py.detach(|| -> Result<(), Failure> {
-            for i in start..end {
-                let (c, water) = &inputs(i)
-                    .check(&model)
-                    .map_err(|e| Failure::Input(message(&e, i)))?;
-                let request = PathRequest {
-                    settings: settings.clone(),
-                    start_force: 0.0,
-                    springs: springs.as_ref().map(|k| vec![k[i]]).unwrap_or_default(),
-                    cycle: false,
-                };
-                let run: Run = model.pulloff(c, &request).map_err(|e| {
-                    model_failure(
-                        &e,
-                        format!(
-                            "pulloff / {} at RH = {:?}{}",
-                            model.tag(),
-                            c.relative_humidity,
-                            at(&shape, i)
-                        ),
-                    )
-                })?;
-                let p: &Pulloffs<SiState> = &run.pulloffs;
-                let all_finite = p.fixed_load.iter().chain(p.fixed_grips.iter()).all(finite);
-                if !all_finite {
-                    return Err(Failure::Numerical(format!(
-                        "pulloff / {} at RH = {:?}{}: a computed value is not finite",
-                        model.tag(),
-                        c.relative_humidity,
-                        at(&shape, i)
-                    )));
-                }
-                fixed_load.push(p.fixed_load.as_ref());
-                fixed_grips.push(p.fixed_grips.as_ref());
-                lambda.push(run.derived.lambda);
-                if let Some(k) = &springs {
-                    spring.push(k[i], run.springs.first());
-                }
-                for w in limits::input_warnings(c, &run.derived, *water) {
-                    warnings.add(w, i);
-                }
-                for w in run.warnings {
-                    warnings.add(w, i);
-                }
+    let signals = Signals::new();
+    let interrupted = || Failure::Numerical("interrupted".into());
+    detach_interruptible(py, &signals, || -> Result<(), Failure> {
+        // Every element checked before any runs, so that a bad value is reported at once (the
+        // checks are repeated for each run below, which costs less than keeping their results).
+        for i in 0..n {
+            if signals.stop() {
+                return Err(interrupted());
             }
-            Ok(())
-        })
-        .map_err(Failure::into_py)?;
-        py.check_signals()?;
-        start = end;
-    }
+            inputs(i)
+                .check(&model)
+                .map_err(|e| Failure::Input(message(&e, i)))?;
+            if let Some(k) = spring_at(i) {
+                scene::check_stiffness("studies[0].stiffness", k)
+                    .map_err(|e| Failure::Input(message(&e, i)))?;
+            }
+        }
+        for i in 0..n {
+            if signals.stop() {
+                return Err(interrupted());
+            }
+            let (c, water) = &inputs(i)
+                .check(&model)
+                .map_err(|e| Failure::Input(message(&e, i)))?;
+            let request = PathRequest {
+                settings: settings.clone(),
+                start_force: 0.0,
+                springs: spring_at(i).map(|k| vec![k]).unwrap_or_default(),
+                cycle: false,
+            };
+            let what = || {
+                format!(
+                    "pulloff / {} at RH = {:?}{}",
+                    model.tag(),
+                    c.relative_humidity,
+                    at(&shape, i)
+                )
+            };
+            let run: Run = model
+                .pulloff(c, &request)
+                .map_err(|e| model_failure(&e, what()))?;
+            let p: &Pulloffs<SiState> = &run.pulloffs;
+            let all_finite = p.fixed_load.iter().chain(p.fixed_grips.iter()).all(finite);
+            if !all_finite {
+                return Err(Failure::Numerical(format!(
+                    "{}: a computed value is not finite",
+                    what()
+                )));
+            }
+            fixed_load.push(p.fixed_load.as_ref());
+            fixed_grips.push(p.fixed_grips.as_ref());
+            lambda.push(run.derived.lambda);
+            if let Some(k) = spring_at(i) {
+                spring.push(k, run.springs.first());
+            }
+            for w in limits::input_warnings(c, &run.derived, *water) {
+                warnings.add(w, i);
+            }
+            for w in run.warnings {
+                warnings.add(w, i);
+            }
+        }
+        Ok(())
+    })?
+    .map_err(Failure::into_py)?;
     let out = PyDict::new(py);
     out.set_item("fixed_load", fixed_load.into_dict(py)?)?;
     out.set_item("fixed_grips", fixed_grips.into_dict(py)?)?;
@@ -381,51 +527,140 @@ fn pulloff_many<'py>(
     out.set_item("lambda", PyArray1::from_vec(py, lambda))?;
     let (texts, at) = warnings.finish(&shape);
     out.set_item("warnings", PyList::new(py, texts)?)?;
-    let at: Vec<Bound<'py, PyArray1<usize>>> =
-        at.into_iter().map(|a| PyArray1::from_vec(py, a)).collect();
+    let at: Vec<Bound<'py, PyArray1<isize>>> = at
+        .into_iter()
+        .map(|a| PyArray1::from_vec(py, a.into_iter().map(|i| i as isize).collect()))
+        .collect();
     out.set_item("warnings_at", PyList::new(py, at)?)?;
     Ok(out)
 }
 
-/// The warnings of many elements, each text once with the elements that carry it (a million
-/// elements with the same warning make one entry, not a million strings).
+/// The warnings of many elements grouped by kind: a kind is a warning's text with its numbers
+/// taken out (the a/R, z* or λ each element's own), so 100,000 humidities that all warn of a
+/// contact too large for Hertz make one warning, with the range of each number and the elements
+/// that carry it, not 100,000 strings.
 #[derive(Default)]
 struct Warnings {
-    texts: Vec<String>,
-    at: Vec<Vec<usize>>,
+    kinds: Vec<Kind>,
     position: std::collections::HashMap<String, usize>,
+}
+
+/// One kind of warning: its text with numbers as written by the first element (`pieces` between
+/// the numbers), each number's range, and the elements that carry it.
+struct Kind {
+    pieces: Vec<String>,
+    ranges: Vec<Range>,
+    at: Vec<usize>,
+}
+
+/// The smallest and largest value of one number of a warning, each as it was written.
+struct Range {
+    min: (f64, String),
+    max: (f64, String),
+}
+
+/// The numbers of a warning text and the text between them: `(pieces, numbers)` with
+/// `pieces.len() == numbers.len() + 1`. A number is a decimal literal (sign, digits, point,
+/// exponent) standing alone: not part of a name (`v_m`, `z2`) nor of `1/3` in `v_m^(1/3)`.
+fn numbers_of(text: &str) -> (Vec<String>, Vec<(f64, String)>) {
+    let b = text.as_bytes();
+    let mut pieces = Vec::new();
+    let mut numbers = Vec::new();
+    let (mut piece, mut i) = (0, 0);
+    while i < b.len() {
+        let alone = i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b"_.^/(".contains(&b[i - 1]));
+        let signed = b[i] == b'-' && b.get(i + 1).is_some_and(u8::is_ascii_digit);
+        if !(alone && (b[i].is_ascii_digit() || signed)) {
+            i += 1;
+            continue;
+        }
+        let digits = |mut j: usize| {
+            while j < b.len() && b[j].is_ascii_digit() {
+                j += 1;
+            }
+            j
+        };
+        let mut j = digits(i + usize::from(signed));
+        if b.get(j) == Some(&b'.') && b.get(j + 1).is_some_and(u8::is_ascii_digit) {
+            j = digits(j + 1);
+        }
+        if matches!(b.get(j), Some(b'e' | b'E')) {
+            let k = j + 1 + usize::from(matches!(b.get(j + 1), Some(b'-' | b'+')));
+            if b.get(k).is_some_and(u8::is_ascii_digit) {
+                j = digits(k);
+            }
+        }
+        let ends = j == b.len() || !(b[j].is_ascii_alphanumeric() || b[j] == b'_');
+        match text[i..j].parse::<f64>() {
+            Ok(v) if ends => {
+                pieces.push(text[piece..i].to_string());
+                numbers.push((v, text[i..j].to_string()));
+                piece = j;
+            }
+            _ => {}
+        }
+        i = j.max(i + 1);
+    }
+    pieces.push(text[piece..].to_string());
+    (pieces, numbers)
 }
 
 impl Warnings {
     fn add(&mut self, text: String, element: usize) {
-        match self.position.get(text.as_str()) {
+        let (pieces, numbers) = numbers_of(&text);
+        let key = pieces.join("\u{0}");
+        match self.position.get(key.as_str()) {
             Some(&k) => {
-                if self.at[k].last() != Some(&element) {
-                    self.at[k].push(element);
+                let kind = &mut self.kinds[k];
+                if kind.at.last() != Some(&element) {
+                    kind.at.push(element);
+                }
+                for (r, (v, written)) in kind.ranges.iter_mut().zip(numbers) {
+                    if v < r.min.0 {
+                        r.min = (v, written);
+                    } else if v > r.max.0 {
+                        r.max = (v, written);
+                    }
                 }
             }
             None => {
-                self.position.insert(text.clone(), self.texts.len());
-                self.texts.push(text);
-                self.at.push(vec![element]);
+                self.position.insert(key, self.kinds.len());
+                self.kinds.push(Kind {
+                    pieces,
+                    ranges: numbers
+                        .into_iter()
+                        .map(|n| Range {
+                            min: n.clone(),
+                            max: n,
+                        })
+                        .collect(),
+                    at: vec![element],
+                });
             }
         }
     }
 
-    /// Each text led by where it applies ("[3]: …", "[0], [1], [2] and 997 more (1000
-    /// elements): …"; nothing for 0-d inputs), and the flat indices of those elements.
+    /// Each kind's text, a number that differs between its elements written as its range
+    /// ("a/R = 0.12–0.31"), led by where it applies ("[3]: …", "[0], [1], [2] and 997 more
+    /// (1000 elements): …"; nothing for 0-d inputs); and the flat indices of those elements.
     fn finish(self, shape: &[usize]) -> (Vec<String>, Vec<Vec<usize>>) {
-        let texts = self
-            .texts
-            .into_iter()
-            .zip(self.at.iter())
-            .map(|(text, at)| {
-                if shape.is_empty() {
-                    return text;
+        let mut texts = Vec::with_capacity(self.kinds.len());
+        let mut ats = Vec::with_capacity(self.kinds.len());
+        for kind in self.kinds {
+            let mut text = kind.pieces[0].clone();
+            for (r, piece) in kind.ranges.iter().zip(&kind.pieces[1..]) {
+                if r.min.1 == r.max.1 {
+                    text.push_str(&r.min.1);
+                } else {
+                    text.push_str(&format!("{}\u{2013}{}", r.min.1, r.max.1));
                 }
+                text.push_str(piece);
+            }
+            let at = kind.at;
+            if !shape.is_empty() {
                 let first: Vec<String> = at.iter().take(3).map(|&i| index(shape, i)).collect();
                 let more = at.len().saturating_sub(3);
-                if more == 0 {
+                text = if more == 0 {
                     format!("{}: {text}", first.join(", "))
                 } else {
                     format!(
@@ -433,10 +668,12 @@ impl Warnings {
                         first.join(", "),
                         at.len()
                     )
-                }
-            })
-            .collect();
-        (texts, self.at)
+                };
+            }
+            texts.push(text);
+            ats.push(at);
+        }
+        (texts, ats)
     }
 }
 
@@ -816,36 +1053,43 @@ fn locus_one<'py>(
     let (conditions, water) = base
         .check(&model)
         .map_err(|e| PyValueError::new_err(input_message(&e)))?;
-    let mut seen = std::collections::HashSet::with_capacity(values.len());
-    for (i, &v) in values.iter().enumerate() {
-        let mut one = base;
-        match sweep {
-            Sweep::RelativeHumidity => one.relative_humidity = v,
-            Sweep::YoungsModulus => one.youngs_modulus = v,
-            Sweep::Radius => one.radius = v,
-            Sweep::ContactAngle => one.contact_angle_deg = v,
-            Sweep::Stiffness => {
-                scene::check_stiffness(&format!("values[{i}]"), v)
-                    .map_err(|e| PyValueError::new_err(input_message(&e)))?;
+    // The values checked, then the locus, without the GIL and stopping on Ctrl-C (a million
+    // values take a second).
+    let signals = Signals::new();
+    let locus = detach_interruptible(py, &signals, || -> PyResult<_> {
+        let mut seen = std::collections::HashSet::with_capacity(values.len());
+        for (i, &v) in values.iter().enumerate() {
+            if signals.stop() {
+                return Err(PyRuntimeError::new_err("interrupted"));
+            }
+            let mut one = base;
+            match sweep {
+                Sweep::RelativeHumidity => one.relative_humidity = v,
+                Sweep::YoungsModulus => one.youngs_modulus = v,
+                Sweep::Radius => one.radius = v,
+                Sweep::ContactAngle => one.contact_angle_deg = v,
+                Sweep::Stiffness => {
+                    scene::check_stiffness(&format!("values[{i}]"), v)
+                        .map_err(|e| PyValueError::new_err(input_message(&e)))?;
+                }
+            }
+            one.check(&model).map_err(|e| value_error(e, i))?;
+            if !seen.insert(v.to_bits()) {
+                return Err(PyValueError::new_err(format!(
+                    "values[{i}] = {v:?}: allowed each value listed once"
+                )));
             }
         }
-        one.check(&model).map_err(|e| value_error(e, i))?;
-        if !seen.insert(v.to_bits()) {
-            return Err(PyValueError::new_err(format!(
-                "values[{i}] = {v:?}: allowed each value listed once"
-            )));
-        }
-    }
-    let settings = Settings::default();
-    let locus = py
-        .detach(|| model.locus(&conditions, sweep, &values, &settings))
-        .map_err(|e| {
-            model_failure(
-                &e,
-                format!("pulloff_locus / {} over {}", model.tag(), sweep.name()),
-            )
-            .into_py()
-        })?;
+        model
+            .locus(&conditions, sweep, &values, &Settings::default())
+            .map_err(|e| {
+                model_failure(
+                    &e,
+                    format!("pulloff_locus / {} over {}", model.tag(), sweep.name()),
+                )
+                .into_py()
+            })
+    })??;
     let n = locus.entries.len();
     let mut value = Vec::with_capacity(n);
     let mut requested = Vec::with_capacity(n);
@@ -912,7 +1156,8 @@ fn locus_one<'py>(
 enum RunFailure {
     Scene(String),
     Output(String),
-    Interrupted(PyErr),
+    /// Stopped by Ctrl-C (the signal handler's error is kept by [`Signals`]).
+    Interrupted,
 }
 
 /// Runs the scene JSON `text` (relative data files in the current folder) and returns its results.json
@@ -943,7 +1188,9 @@ fn run_scene(
         SceneError::Io { .. } => pyo3::exceptions::PyOSError::new_err(e.to_string()),
         _ => PyValueError::new_err(e.to_string()),
     })?;
-    let result = py.detach(|| -> Result<String, RunFailure> {
+    // Ctrl-C stops the run between two records and inside a long fit or locus.
+    let signals = Signals::new();
+    let result = detach_interruptible(py, &signals, || -> Result<String, RunFailure> {
         use std::sync::atomic::{AtomicU64, Ordering};
         static COUNTER: AtomicU64 = AtomicU64::new(0);
         let output = |e: &dyn std::fmt::Display| RunFailure::Output(e.to_string());
@@ -961,24 +1208,18 @@ fn run_scene(
         })?;
         let mut writer = SetWriter::new(&staging, &scene).map_err(|e| output(&e))?;
         let mut failed = None;
-        let mut interrupted = None;
-        let mut count = 0usize;
         let _ = scene::run_each(&scene, &mut |record| {
             if let Err(e) = writer.accept(record) {
                 failed = Some(e);
                 return ControlFlow::Break(());
             }
-            count += 1;
-            if count.is_multiple_of(256) {
-                if let Err(e) = Python::attach(|py| py.check_signals()) {
-                    interrupted = Some(e);
-                    return ControlFlow::Break(());
-                }
+            match signals.stop() {
+                true => ControlFlow::Break(()),
+                false => ControlFlow::Continue(()),
             }
-            ControlFlow::Continue(())
         });
-        if let Some(e) = interrupted {
-            return Err(RunFailure::Interrupted(e));
+        if signals.stop() {
+            return Err(RunFailure::Interrupted);
         }
         if let Some(e) = failed {
             return Err(output(&e));
@@ -996,12 +1237,13 @@ fn run_scene(
             None => read(staging.dir()),
         }
     });
-    result.map_err(|e| match e {
+    result?.map_err(|e| match e {
         RunFailure::Scene(m) => PyValueError::new_err(m),
         RunFailure::Output(m) => {
             pyo3::exceptions::PyOSError::new_err(format!("writing outputs: {m}"))
         }
-        RunFailure::Interrupted(e) => e,
+        // Not reached: the signal handler's error is returned instead.
+        RunFailure::Interrupted => PyRuntimeError::new_err("interrupted"),
     })
 }
 

@@ -163,8 +163,13 @@ def test_bit_for_bit_with_the_command(cli_results, m):
             v = spring[0].get(q)
             want.append(float("nan") if v is None else v)
         assert hexes(py["spring"][q]) == hexes(want), ("spring", q)
-    # The same warnings: each text once, with the elements that carry it.
-    assert per_element(py, len(runs)) == [sorted(r.get("warnings", [])) for r in runs]
+    # The same warnings: each kind once, with the elements that carry it and the range of its
+    # numbers, which holds each element's own.
+    for mine, theirs in zip(per_element(py, len(runs)), runs):
+        want = theirs.get("warnings", [])
+        assert len(mine) == len(want), (mine, want)
+        for w in want:
+            assert sum(covers(g, w) for g in mine) == 1, (w, mine)
 
 
 LEAD = re.compile(r"^\[[0-9, ]*\](, \[[0-9, ]*\])*( and [0-9]+ more \([0-9]+ elements\))?: ")
@@ -180,6 +185,20 @@ def per_element(r, n):
         for i in at:
             out[i].append(text[lead.end():])
     return [sorted(w) for w in out]
+
+
+NUMBER = r"(-?[0-9]+(?:\.[0-9]+)?(?:[eE][-+]?[0-9]+)?)"
+RANGE = re.compile(NUMBER + "\u2013" + NUMBER)
+
+
+def covers(group, one):
+    """Whether the grouped warning `group` (without its lead) is of the kind of the one-element
+    warning `one`, each number of `one` inside its range ("a/R = 0.12\u20130.31") or equal."""
+    parts = RANGE.split(group)
+    texts, lows, highs = parts[0::3], parts[1::3], parts[2::3]
+    m = re.fullmatch(NUMBER.join(re.escape(t) for t in texts), one)
+    return bool(m) and all(float(lo) <= float(v) <= float(hi)
+                           for lo, hi, v in zip(lows, highs, m.groups()))
 
 
 def test_run_returns_what_results_json_holds():
@@ -264,6 +283,54 @@ def test_warnings_are_grouped_by_text():
     assert text.startswith("[0, 0], [0, 1], [1, 0] and 597 more (600 elements): dmt: ")
     rows, cols = r["warnings_at"][note[0]]
     assert len(rows) == 600 and r["fixed_grips"]["force"][rows, cols].shape == (600,)
+
+
+def test_warnings_are_grouped_by_kind_with_the_range_of_their_numbers():
+    # Each humidity's a/R, z*, ... differ: one warning per kind, its numbers as ranges.
+    rh = np.linspace(0.01, 0.99, 100_000)
+    r = pulloff.pulloff(R, E, NU, rh)
+    kinds = [LEAD.sub("", w) for w in r["warnings"]]
+    assert len(kinds) < 20, kinds[:20]
+    assert any(RANGE.search(k) for k in kinds), kinds
+    assert sum(len(a) for (a,) in r["warnings_at"]) >= 100_000
+    # Each element's own warnings (a scalar call) are each of exactly one of those kinds, at
+    # that element.
+    for i in [0, 1, 4_999, 50_000, 99_999]:
+        at = [k for k, (a,) in zip(kinds, r["warnings_at"]) if i in set(a.tolist())]
+        own = pulloff.pulloff(R, E, NU, rh[i])["warnings"]
+        assert len(own) == len(at), (i, own, at)
+        for w in own:
+            assert sum(covers(k, w) for k in at) == 1, (i, w, at)
+
+
+MEMORY = r"""
+import resource
+import numpy as np
+import pulloff
+
+rh = np.linspace(0.01, 0.99, 1_000_000)
+pulloff.pulloff(5e-8, 1e9, 0.3, rh[::1000])
+with open("/proc/self/statm") as f:
+    before = int(f.read().split()[1]) * resource.getpagesize()
+r = pulloff.pulloff(5e-8, 1e9, 0.3, rh, contact_angle_deg=20.0)
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+arrays = [v for d in (r["fixed_load"], r["fixed_grips"]) for v in d.values()] + [r["lambda"]]
+print(peak - before, sum(a.nbytes for a in arrays))
+"""
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/self/statm"), reason="reads /proc (Linux)")
+def test_memory_stays_within_the_outputs():
+    # A million humidities, the rest scalars: the scalars are not copied out to a million each,
+    # so the call's peak memory is about its output arrays (9 float64 arrays) and no more.
+    import sys
+
+    p = subprocess.run([sys.executable, "-c", MEMORY], capture_output=True, text=True,
+                       cwd=tempfile.gettempdir())
+    assert p.returncode == 0, p.stderr
+    grown, outputs = map(int, p.stdout.split())
+    assert outputs == 9 * 8 * 1_000_000
+    assert grown <= 2.5 * outputs, (grown / outputs)
 
 
 def test_empty_arrays():
@@ -592,6 +659,67 @@ def test_ctrl_c_stops_a_long_call():
     finally:
         timer.cancel()
         signal.signal(signal.SIGINT, old)
+
+
+# One long call (a fit, a locus) in a subprocess: its CPU time uninterrupted, then the same call
+# with SIGINT a tenth of that into it. CPU time, not wall time, so that the machine's load does
+# not enter; a call that only sees the signal after it finished uses all of its time again.
+INTERRUPTED = r"""
+import os, signal, sys, threading, time
+import numpy as np
+import pulloff
+
+R, E, NU = 5e-8, 1e9, 0.3
+kind = sys.argv[1]
+if kind == "fit":
+    # A CSV file, which the native side reads: the call is then the fit, no Python.
+    rh = np.linspace(0.05, 0.95, 50_000)
+    force = pulloff.pulloff(6e-8, E, NU, rh, contact_angle_deg=20.0)["fixed_load"]["force"]
+    data = os.path.abspath(f"pulloff-interrupted-{os.getpid()}.csv")
+    with open(data, "w") as f:
+        f.write("relative_humidity,force\n")
+        f.writelines(f"{h!r},{v!r}\n" for h, v in zip(rh.tolist(), force.tolist()))
+
+    def call():
+        pulloff.fit(5e-8, E, NU, 0.5, data=data,
+                    parameters={"radius": {"min": 1e-8, "max": 1e-7},
+                                "contact_angle_deg": {"min": 0, "max": 89}})
+else:
+    values = np.linspace(0.01, 0.99, 1_000_000)
+
+    def call():
+        pulloff.locus(R, E, NU, values=values)
+
+start = time.process_time()
+call()
+full = time.process_time() - start
+signal.signal(signal.SIGINT, signal.default_int_handler)
+timer = threading.Timer(full / 10, lambda: os.kill(os.getpid(), signal.SIGINT))
+start = time.process_time()
+timer.start()
+try:
+    call()
+    print("finished", full)
+except KeyboardInterrupt:
+    print("interrupted", full, time.process_time() - start)
+finally:
+    if kind == "fit":
+        os.remove(data)
+"""
+
+
+@pytest.mark.parametrize("kind", ["fit", "locus"])
+def test_ctrl_c_stops_a_long_fit_or_locus_inside_it(kind):
+    import sys
+
+    p = subprocess.run([sys.executable, "-c", INTERRUPTED, kind], capture_output=True, text=True,
+                       cwd=tempfile.gettempdir())
+    assert p.returncode == 0, p.stderr
+    outcome, *times = p.stdout.split()
+    assert outcome == "interrupted", p.stdout
+    full, stopped = map(float, times)
+    # Stopped well before the call would have finished (the signal came at a tenth of it).
+    assert stopped < full / 2, (full, stopped)
 
 
 def test_the_gil_is_released_while_computing():
