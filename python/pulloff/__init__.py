@@ -430,7 +430,12 @@ def locus(
     )
 
 
-def run(scene: Union[Mapping[str, Any], str, "os.PathLike[str]"], out: Union[None, str, "os.PathLike[str]"] = None) -> Dict[str, Any]:
+def run(
+    scene: Union[Mapping[str, Any], str, "os.PathLike[str]"],
+    out: Union[None, str, "os.PathLike[str]"] = None,
+    *,
+    root: Union[None, str, "os.PathLike[str]"] = None,
+) -> Dict[str, Any]:
     """Runs a scene as ``pulloff run SCENE.json [--out DIR]`` does and returns the results:
     exactly what results.json holds, parsed.
 
@@ -441,15 +446,22 @@ def run(scene: Union[Mapping[str, Any], str, "os.PathLike[str]"], out: Union[Non
         out: a folder to write the whole output set into (results.json, CSVs, SVGs), replacing
             it as the command does; by default nothing is kept (the set is staged in the
             system's temporary folder, read, and removed).
+        root: a folder every data file of the scene must lie in (a fit's ``data`` given as a
+            file name), once resolved with symbolic links followed: a scene from elsewhere
+            cannot make the run read any other file. A path outside it is refused before it is
+            read, with a ValueError naming the field (``studies[0].data``) and the paths, never
+            the file's contents. By default any path is read.
 
     A run that fails numerically does not raise: as in results.json, it is recorded with its
     error, and ``"failures"`` counts them.
 
     Raises:
-        ValueError: an invalid scene, with the command's message (``invalid scene: ...``).
+        ValueError: an invalid scene, with the command's message (``invalid scene: ...``), or
+            a data file outside ``root``.
         OSError: the scene file cannot be read or the outputs cannot be written.
     """
     target = None if out is None else os.fspath(out)
+    folder = None if root is None else os.fspath(root)
     if isinstance(scene, Mapping):
         try:
             text = json.dumps(scene, allow_nan=False)
@@ -464,9 +476,9 @@ def run(scene: Union[Mapping[str, Any], str, "os.PathLike[str]"], out: Union[Non
             raise ValueError(f"invalid scene: (text): {why}: {e}") from None
         except TypeError as e:
             raise TypeError(f"scene: not JSON: {e}") from None
-        return json.loads(_pulloff.run_scene(text, None, target))
+        return json.loads(_pulloff.run_scene(text, None, target, folder))
     if isinstance(scene, (str, os.PathLike)):
-        return json.loads(_pulloff.run_scene(None, os.fspath(scene), target))
+        return json.loads(_pulloff.run_scene(None, os.fspath(scene), target, folder))
     raise TypeError(f"scene: expected a dict or a file path, got {type(scene).__name__}")
 
 

@@ -75,10 +75,15 @@ def locus_one(
     """Pull-offs against one parameter (see :func:`pulloff.locus`)."""
 
 def run_scene(
-    text: Optional[str] = None, file: Optional[str] = None, out: Optional[str] = None
+    text: Optional[str] = None,
+    file: Optional[str] = None,
+    out: Optional[str] = None,
+    root: Optional[str] = None,
 ) -> str:
     """Runs a scene (its JSON text, or its file) and returns the text of its results.json;
-    writes the output set into ``out`` only when given."""
+    writes the output set into ``out`` only when given. With ``root``, a data file that does
+    not resolve (symbolic links followed) inside that folder is refused before it is read.
+    Stops on Ctrl-C, inside a long fit or locus too."""
 
 def models() -> List[Tuple[str, str]]:
     """The model families: (kind, one-line summary)."""

@@ -1160,34 +1160,48 @@ enum RunFailure {
     Interrupted,
 }
 
-/// Runs the scene JSON `text` (relative data files in the current folder) and returns its results.json
-/// text. With `out`, the whole output set (results.json, CSVs, SVGs) replaces the folder `out`
-/// as the `pulloff run` command writes it; without, the set is staged in the system's
-/// temporary folder, read, and removed.
+/// Runs the scene JSON `text` (relative data files in the current folder) and returns its
+/// results.json text. With `out`, the whole output set (results.json, CSVs, SVGs) replaces the
+/// folder `out` as the `pulloff run` command writes it; without, the set is staged in the
+/// system's temporary folder, read, and removed.
 ///
 /// With `file` instead of `text`, the scene file is read as `pulloff run` reads it (its size
-/// limit; relative data files beside it).
+/// limit; relative data files beside it). With `root`, every data file a study names must lie
+/// inside the folder `root` once resolved (symbolic links followed); another is refused before
+/// it is read.
 #[pyfunction]
-#[pyo3(signature = (text=None, file=None, out=None))]
+#[pyo3(signature = (text=None, file=None, out=None, root=None))]
 fn run_scene(
     py: Python<'_>,
     text: Option<&str>,
     file: Option<std::path::PathBuf>,
     out: Option<std::path::PathBuf>,
+    root: Option<std::path::PathBuf>,
 ) -> PyResult<String> {
-    let parsed = match (text, &file) {
-        (Some(t), None) => scene::parse_in(t, None),
-        (None, Some(f)) => scene::load(f),
+    let scene_error = |e: SceneError| match e {
+        SceneError::Io { .. } => pyo3::exceptions::PyOSError::new_err(e.to_string()),
+        _ => PyValueError::new_err(e.to_string()),
+    };
+    let scene = match (text, &file, &root) {
+        (Some(t), None, None) => scene::parse_in(t, None).map_err(scene_error)?,
+        (None, Some(f), None) => scene::load(f).map_err(scene_error)?,
+        (Some(t), None, Some(r)) => {
+            check_data_paths(t, None, r)?;
+            scene::parse_in(t, None).map_err(scene_error)?
+        }
+        // The file read once, checked and parsed from that text, so that the scene checked is
+        // the scene run.
+        (None, Some(f), Some(r)) => {
+            let t = scene_text(f).map_err(scene_error)?;
+            check_data_paths(&t, f.parent(), r)?;
+            scene::parse_in(&t, f.parent()).map_err(scene_error)?
+        }
         _ => {
             return Err(PyValueError::new_err(
                 "run_scene: give the scene's text or its file, not both",
             ))
         }
     };
-    let scene = parsed.map_err(|e| match e {
-        SceneError::Io { .. } => pyo3::exceptions::PyOSError::new_err(e.to_string()),
-        _ => PyValueError::new_err(e.to_string()),
-    })?;
     // Ctrl-C stops the run between two records and inside a long fit or locus.
     let signals = Signals::new();
     let result = detach_interruptible(py, &signals, || -> Result<String, RunFailure> {
@@ -1245,6 +1259,82 @@ fn run_scene(
         // Not reached: the signal handler's error is returned instead.
         RunFailure::Interrupted => PyRuntimeError::new_err("interrupted"),
     })
+}
+
+/// The largest scene file read (the command's limit, `scene::limits`).
+const MAX_SCENE_BYTES: u64 = 32 << 20;
+
+/// The text of the scene file `path`, read as `scene::load` reads it (at most one byte more than
+/// allowed, UTF-8), with its errors.
+fn scene_text(path: &std::path::Path) -> Result<String, SceneError> {
+    use std::io::Read;
+    let io = |message: String| SceneError::Io {
+        file: path.display().to_string(),
+        message,
+    };
+    let file = std::fs::File::open(path).map_err(|e| io(e.to_string()))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_SCENE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| io(e.to_string()))?;
+    if bytes.len() as u64 > MAX_SCENE_BYTES {
+        return Err(io(format!(
+            "larger than {MAX_SCENE_BYTES} bytes (the largest scene file allowed)"
+        )));
+    }
+    String::from_utf8(bytes).map_err(|e| io(format!("not UTF-8 text: {e}")))
+}
+
+/// Every data file the studies of scene `text` name (`studies[i].data` given as a file name,
+/// relative to `dir`, else the current folder) resolved, symbolic links followed, and refused
+/// unless inside the folder `root`. Only paths are named in the errors, never what a file
+/// holds. A text that is not JSON is left to the scene's own parsing, which reads no file.
+fn check_data_paths(
+    text: &str,
+    dir: Option<&std::path::Path>,
+    root: &std::path::Path,
+) -> PyResult<()> {
+    let root = std::fs::canonicalize(root).map_err(|e| {
+        PyValueError::new_err(format!(
+            "root = {:?}: allowed an existing folder ({e})",
+            root
+        ))
+    })?;
+    if !root.is_dir() {
+        return Err(PyValueError::new_err(format!(
+            "root = {:?}: allowed an existing folder (it is not a folder)",
+            root
+        )));
+    }
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let Ok(scene) = serde_json::from_str::<serde_json::Value>(text) else {
+        return Ok(());
+    };
+    let studies = scene.get("studies").and_then(|s| s.as_array());
+    for (i, study) in studies.into_iter().flatten().enumerate() {
+        let Some(name) = study.get("data").and_then(|d| d.as_str()) else {
+            continue;
+        };
+        let path = match dir {
+            Some(d) => d.join(name),
+            None => std::path::PathBuf::from(name),
+        };
+        let field = format!("invalid scene: studies[{i}].data = {name:?}");
+        let resolved = std::fs::canonicalize(&path).map_err(|e| {
+            PyValueError::new_err(format!(
+                "{field}: allowed a data file inside root {} (it cannot be resolved: {e})",
+                root.display()
+            ))
+        })?;
+        if !resolved.starts_with(&root) {
+            return Err(PyValueError::new_err(format!(
+                "{field}: allowed a data file inside root {} (it resolves to {}, outside)",
+                root.display(),
+                resolved.display()
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// The model families pulloff knows: (kind, summary).

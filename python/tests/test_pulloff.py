@@ -232,6 +232,44 @@ def test_run_of_a_scene_file_finds_its_data():
     assert set(fits) == {"meniscus", "jkr", "maugis_dugdale"}
 
 
+def test_run_keeps_data_files_inside_root(tmp_path):
+    with open(os.path.join(ROOT, "configs", "fit_example.json")) as f:
+        scene = json.load(f)
+    scene["compare"], scene["plots"] = [], []
+    inside = tmp_path / "inside"
+    (inside / "data").mkdir(parents=True)
+    shutil.copy(os.path.join(ROOT, "configs", "data", "fit_example.csv"), inside / "data" / "d.csv")
+    secret = tmp_path / "secret.csv"
+    secret.write_text("relative_humidity,force\nTOPSECRET,1\n")
+    (inside / "data" / "link.csv").symlink_to(secret)
+
+    def with_data(name):
+        s = json.loads(json.dumps(scene))
+        s["studies"][0]["data"] = name
+        return s
+
+    # Inside the root: runs, from a dict (paths from the current folder) or a scene file.
+    ok = pulloff.run(with_data(str(inside / "data" / "d.csv")), root=inside)
+    assert "error" not in ok["runs"][0]
+    (inside / "scene.json").write_text(json.dumps(with_data("data/d.csv")))
+    again = pulloff.run(inside / "scene.json", root=inside)["runs"][0]["fit"]
+    assert again["parameters"] == ok["runs"][0]["fit"]["parameters"]
+    # Outside it, by a path, a '..' or a symbolic link: refused, naming the field, without the
+    # file's contents.
+    for scene_file, name in [(None, str(secret)), ("scene.json", "../secret.csv"),
+                             ("scene.json", "data/link.csv"), (None, str(inside / "data/link.csv")),
+                             ("scene.json", "data/missing.csv")]:
+        s = with_data(name)
+        if scene_file:
+            (inside / scene_file).write_text(json.dumps(s))
+            s = inside / scene_file
+        with pytest.raises(ValueError, match=r"^invalid scene: studies\[0\]\.data = ") as e:
+            pulloff.run(s, root=inside)
+        assert "TOPSECRET" not in str(e.value) and "inside root" in str(e.value)
+    with pytest.raises(ValueError, match="^root = "):
+        pulloff.run(with_data(str(secret)), root=tmp_path / "nowhere")
+
+
 def test_run_records_a_numerical_failure_instead_of_raising():
     # At RH = 0.999 the meniscus is taller than this 20 nm sphere, which the exact-sphere
     # geometry refuses (tests/scenes/one_run_fails.json); the other run is still there.
