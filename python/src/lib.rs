@@ -456,27 +456,18 @@ fn pulloff_many<'py>(
     let signals = Signals::new();
     let interrupted = || Failure::Numerical("interrupted".into());
     detach_interruptible(py, &signals, || -> Result<(), Failure> {
-        // Every element checked before any runs, so that a bad value is reported at once (the
-        // checks are repeated for each run below, which costs less than keeping their results).
-        for i in 0..n {
-            if signals.stop() {
-                return Err(interrupted());
-            }
-            inputs(i)
+        // An element's inputs checked as a scene's would be, then its stiffness.
+        let check = |i: usize| -> Result<(Conditions, bool), Failure> {
+            let checked = inputs(i)
                 .check(&model)
                 .map_err(|e| Failure::Input(message(&e, i)))?;
             if let Some(k) = spring_at(i) {
                 scene::check_stiffness("studies[0].stiffness", k)
                     .map_err(|e| Failure::Input(message(&e, i)))?;
             }
-        }
-        for i in 0..n {
-            if signals.stop() {
-                return Err(interrupted());
-            }
-            let (c, water) = &inputs(i)
-                .check(&model)
-                .map_err(|e| Failure::Input(message(&e, i)))?;
+            Ok(checked)
+        };
+        let run_at = |i: usize, c: &Conditions| -> Result<Run, Failure> {
             let request = PathRequest {
                 settings: settings.clone(),
                 start_force: 0.0,
@@ -495,13 +486,35 @@ fn pulloff_many<'py>(
                 .pulloff(c, &request)
                 .map_err(|e| model_failure(&e, what()))?;
             let p: &Pulloffs<SiState> = &run.pulloffs;
-            let all_finite = p.fixed_load.iter().chain(p.fixed_grips.iter()).all(finite);
-            if !all_finite {
+            if !p.fixed_load.iter().chain(p.fixed_grips.iter()).all(finite) {
                 return Err(Failure::Numerical(format!(
                     "{}: a computed value is not finite",
                     what()
                 )));
             }
+            Ok(run)
+        };
+        for i in 0..n {
+            if signals.stop() {
+                return Err(interrupted());
+            }
+            // Checked once, just before its run. A bad value is still reported before any run's
+            // failure, as if every element had been checked first: a run that fails first has
+            // the elements after it checked.
+            let (c, water) = &check(i)?;
+            let run = match run_at(i, c) {
+                Ok(run) => run,
+                Err(failure) => {
+                    for j in i + 1..n {
+                        if signals.stop() {
+                            return Err(interrupted());
+                        }
+                        check(j)?;
+                    }
+                    return Err(failure);
+                }
+            };
+            let p = &run.pulloffs;
             fixed_load.push(p.fixed_load.as_ref());
             fixed_grips.push(p.fixed_grips.as_ref());
             lambda.push(run.derived.lambda);
@@ -538,11 +551,43 @@ fn pulloff_many<'py>(
 /// The warnings of many elements grouped by kind: a kind is a warning's text with its numbers
 /// taken out (the a/R, z* or λ each element's own), so 100,000 humidities that all warn of a
 /// contact too large for Hertz make one warning, with the range of each number and the elements
-/// that carry it, not 100,000 strings.
+/// that carry it, not 100,000 strings. Adding a warning of a known kind allocates nothing.
 #[derive(Default)]
 struct Warnings {
     kinds: Vec<Kind>,
-    position: std::collections::HashMap<String, usize>,
+    position: std::collections::HashMap<String, usize, Fx>,
+    /// Scratch: the last text's kind and the byte ranges of its numbers.
+    key: String,
+    spans: Vec<(usize, usize)>,
+}
+
+/// FxHash (rustc's): a kind's key is hashed for every warning of every element, and SipHash
+/// costs several times more; the keys are the library's own texts, not an adversary's.
+#[derive(Default, Clone, Copy)]
+struct Fx(u64);
+
+impl std::hash::Hasher for Fx {
+    fn write(&mut self, bytes: &[u8]) {
+        let mut chunks = bytes.chunks_exact(8);
+        for c in &mut chunks {
+            let word = u64::from_le_bytes(c.try_into().unwrap_or([0; 8]));
+            self.0 = (self.0.rotate_left(5) ^ word).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+        }
+        for &b in chunks.remainder() {
+            self.0 = (self.0.rotate_left(5) ^ u64::from(b)).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+        }
+    }
+
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+impl std::hash::BuildHasher for Fx {
+    type Hasher = Fx;
+    fn build_hasher(&self) -> Fx {
+        Fx(0)
+    }
 }
 
 /// One kind of warning: its text with numbers as written by the first element (`pieces` between
@@ -559,27 +604,50 @@ struct Range {
     max: (f64, String),
 }
 
-/// The numbers of a warning text and the text between them: `(pieces, numbers)` with
-/// `pieces.len() == numbers.len() + 1`. A number is a decimal literal (sign, digits, point,
+impl Range {
+    /// The number `written` taken into the range (parsed only when it is neither end).
+    fn take(&mut self, written: &str) {
+        if written == self.min.1 || written == self.max.1 {
+            return;
+        }
+        let Ok(v) = written.parse::<f64>() else {
+            return;
+        };
+        let slot = if v < self.min.0 {
+            &mut self.min
+        } else if v > self.max.0 {
+            &mut self.max
+        } else {
+            return;
+        };
+        slot.0 = v;
+        slot.1.clear();
+        slot.1.push_str(written);
+    }
+}
+
+/// The byte ranges of the numbers of a warning text, into `spans`, and the text with each number
+/// replaced by a NUL (its kind), into `key`. A number is a decimal literal (sign, digits, point,
 /// exponent) standing alone: not part of a name (`v_m`, `z2`) nor of `1/3` in `v_m^(1/3)`.
-fn numbers_of(text: &str) -> (Vec<String>, Vec<(f64, String)>) {
+fn numbers_of(text: &str, key: &mut String, spans: &mut Vec<(usize, usize)>) {
+    key.clear();
+    spans.clear();
     let b = text.as_bytes();
-    let mut pieces = Vec::new();
-    let mut numbers = Vec::new();
+    let digits = |mut j: usize| {
+        while j < b.len() && b[j].is_ascii_digit() {
+            j += 1;
+        }
+        j
+    };
     let (mut piece, mut i) = (0, 0);
     while i < b.len() {
-        let alone = i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b"_.^/(".contains(&b[i - 1]));
         let signed = b[i] == b'-' && b.get(i + 1).is_some_and(u8::is_ascii_digit);
-        if !(alone && (b[i].is_ascii_digit() || signed)) {
+        if !(b[i].is_ascii_digit() || signed)
+            || (i > 0 && (b[i - 1].is_ascii_alphanumeric() || b"_.^/(".contains(&b[i - 1])))
+        {
             i += 1;
             continue;
         }
-        let digits = |mut j: usize| {
-            while j < b.len() && b[j].is_ascii_digit() {
-                j += 1;
-            }
-            j
-        };
         let mut j = digits(i + usize::from(signed));
         if b.get(j) == Some(&b'.') && b.get(j + 1).is_some_and(u8::is_ascii_digit) {
             j = digits(j + 1);
@@ -590,54 +658,51 @@ fn numbers_of(text: &str) -> (Vec<String>, Vec<(f64, String)>) {
                 j = digits(k);
             }
         }
-        let ends = j == b.len() || !(b[j].is_ascii_alphanumeric() || b[j] == b'_');
-        match text[i..j].parse::<f64>() {
-            Ok(v) if ends => {
-                pieces.push(text[piece..i].to_string());
-                numbers.push((v, text[i..j].to_string()));
-                piece = j;
-            }
-            _ => {}
+        if j == b.len() || !(b[j].is_ascii_alphanumeric() || b[j] == b'_') {
+            key.push_str(&text[piece..i]);
+            key.push('\u{0}');
+            spans.push((i, j));
+            piece = j;
         }
         i = j.max(i + 1);
     }
-    pieces.push(text[piece..].to_string());
-    (pieces, numbers)
+    key.push_str(&text[piece..]);
 }
 
 impl Warnings {
     fn add(&mut self, text: String, element: usize) {
-        let (pieces, numbers) = numbers_of(&text);
-        let key = pieces.join("\u{0}");
-        match self.position.get(key.as_str()) {
-            Some(&k) => {
-                let kind = &mut self.kinds[k];
-                if kind.at.last() != Some(&element) {
-                    kind.at.push(element);
-                }
-                for (r, (v, written)) in kind.ranges.iter_mut().zip(numbers) {
-                    if v < r.min.0 {
-                        r.min = (v, written);
-                    } else if v > r.max.0 {
-                        r.max = (v, written);
-                    }
-                }
+        numbers_of(&text, &mut self.key, &mut self.spans);
+        let written = |&(a, b): &(usize, usize)| &text[a..b];
+        if let Some(&k) = self.position.get(self.key.as_str()) {
+            let kind = &mut self.kinds[k];
+            if kind.at.last() != Some(&element) {
+                kind.at.push(element);
             }
-            None => {
-                self.position.insert(key, self.kinds.len());
-                self.kinds.push(Kind {
-                    pieces,
-                    ranges: numbers
-                        .into_iter()
-                        .map(|n| Range {
-                            min: n.clone(),
-                            max: n,
-                        })
-                        .collect(),
-                    at: vec![element],
-                });
+            for (r, span) in kind.ranges.iter_mut().zip(&self.spans) {
+                r.take(written(span));
             }
+            return;
         }
+        let mut pieces = Vec::with_capacity(self.spans.len() + 1);
+        let mut ranges = Vec::with_capacity(self.spans.len());
+        let mut piece = 0;
+        for span in &self.spans {
+            pieces.push(text[piece..span.0].to_string());
+            let w = written(span);
+            let v = w.parse::<f64>().unwrap_or(f64::NAN);
+            ranges.push(Range {
+                min: (v, w.to_string()),
+                max: (v, w.to_string()),
+            });
+            piece = span.1;
+        }
+        pieces.push(text[piece..].to_string());
+        self.position.insert(self.key.clone(), self.kinds.len());
+        self.kinds.push(Kind {
+            pieces,
+            ranges,
+            at: vec![element],
+        });
     }
 
     /// Each kind's text, a number that differs between its elements written as its range

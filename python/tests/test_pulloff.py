@@ -475,6 +475,15 @@ def test_errors_name_the_element():
         pulloff.pulloff([R, R, float("inf")], E, NU, 0.5)
 
 
+def test_a_bad_value_is_reported_before_another_elements_failure():
+    # Element [0] fails in the model (the meniscus taller than this 20 nm sphere), element [2]
+    # is out of range: the bad value is what is reported, as if every element were checked first.
+    with pytest.raises(ValueError, match=r"^relative_humidity = 1.5: .*\(element \[2\]"):
+        pulloff.pulloff(2e-8, E, NU, [0.999, 0.3, 1.5], geometry="sphere")
+    with pytest.raises(ValueError, match=r"^pulloff / meniscus-sphere at RH = 0.999 \(element \[0\]"):
+        pulloff.pulloff(2e-8, E, NU, [0.999, 0.3, 0.5], geometry="sphere")
+
+
 def test_shapes_that_do_not_broadcast_are_numpys_message():
     with pytest.raises(ValueError) as e:
         pulloff.pulloff([R, 2 * R], E, NU, [0.1, 0.2, 0.3])
