@@ -688,7 +688,7 @@ def test_two_threads_at_once():
 
 
 def test_ctrl_c_stops_a_long_call():
-    # A million humidities take seconds; SIGINT after 0.2 s stops the call between two chunks.
+    # A million humidities take seconds; SIGINT after 0.2 s stops the call within milliseconds.
     import signal
     import time
 
