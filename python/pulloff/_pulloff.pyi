@@ -23,10 +23,11 @@ def pulloff_many(
     temperature: npt.NDArray[np.float64],
     stiffness: Optional[npt.NDArray[np.float64]] = None,
 ) -> Dict[str, Any]:
-    """Pull-offs at every element of flat 1-D inputs of one length (``shape`` is the broadcast
-    shape, for the element indices of messages and warnings): flat arrays ``fixed_load``,
+    """Pull-offs at every element of the inputs broadcast to ``shape`` (each input of its own
+    shape that broadcasts to it; a scalar is not copied out): flat arrays ``fixed_load``,
     ``fixed_grips`` (force, contact_radius, approach, meniscus_radius), ``lambda``, ``spring``
-    (with stiffness) and ``warnings``. Runs without the GIL."""
+    (with stiffness), ``warnings`` (one per kind, numbers that differ as ranges) and
+    ``warnings_at`` (flat indices). Runs without the GIL, stopping on Ctrl-C."""
 
 def path_one(
     model_json: str,
@@ -74,10 +75,15 @@ def locus_one(
     """Pull-offs against one parameter (see :func:`pulloff.locus`)."""
 
 def run_scene(
-    text: Optional[str] = None, file: Optional[str] = None, out: Optional[str] = None
+    text: Optional[str] = None,
+    file: Optional[str] = None,
+    out: Optional[str] = None,
+    root: Optional[str] = None,
 ) -> str:
     """Runs a scene (its JSON text, or its file) and returns the text of its results.json;
-    writes the output set into ``out`` only when given."""
+    writes the output set into ``out`` only when given. With ``root``, a data file that does
+    not resolve (symbolic links followed) inside that folder is refused before it is read.
+    Stops on Ctrl-C, inside a long fit or locus too."""
 
 def models() -> List[Tuple[str, str]]:
     """The model families: (kind, one-line summary)."""

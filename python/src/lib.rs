@@ -1,7 +1,8 @@
 //! `pulloff._pulloff`: the native half of the `pulloff` Python package. The Python half
-//! (`pulloff/__init__.py`) turns arguments into float64 arrays, broadcasts them with numpy and
-//! shapes the results; everything here works on flat arrays, with the GIL released while the
-//! models run (in chunks, with a signal check between them so that Ctrl-C stops a long call).
+//! (`pulloff/__init__.py`) turns arguments into float64 arrays, finds their broadcast shape
+//! with numpy and shapes the results; here each input is read through its broadcast (a scalar
+//! stays one number) into flat outputs, with the GIL released while the models run (checking
+//! for Ctrl-C every few milliseconds, inside long fits and loci too).
 //!
 //! Inputs are checked by the library's own scene validation ([`scene::check_conditions`],
 //! [`scene::check_stiffness`], [`scene::parse_model`]), so a bad value gets the message the
@@ -10,8 +11,11 @@
 //! results.json, bit for bit.
 
 use std::ops::ControlFlow;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
 
-use numpy::{PyArray1, PyArray2, PyReadonlyArray1};
+use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArrayDyn};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -35,8 +39,72 @@ create_exception!(
      where on the path and why."
 );
 
-/// Elements run between two checks for Ctrl-C (a few milliseconds of work).
-const CHUNK: usize = 4096;
+/// The longest a call runs without the GIL between two checks for Ctrl-C.
+const SIGNAL_PERIOD: std::time::Duration = std::time::Duration::from_millis(20);
+
+/// Ctrl-C inside one long library call (a fit, a locus) run without the GIL: the library's loops
+/// poll [`Signals::stop`] (through [`pulloff::models::while_checking`]) once per data row or
+/// value, and every [`SIGNAL_PERIOD`] at most it takes the GIL and runs Python's signal
+/// handlers. The first error they raise (KeyboardInterrupt) is kept, and from then on every
+/// poll says stop.
+struct Signals {
+    stopped: AtomicBool,
+    next: Mutex<Instant>,
+    caught: Mutex<Option<PyErr>>,
+}
+
+impl Signals {
+    fn new() -> Arc<Self> {
+        Arc::new(Self {
+            stopped: AtomicBool::new(false),
+            next: Mutex::new(Instant::now() + SIGNAL_PERIOD),
+            caught: Mutex::new(None),
+        })
+    }
+
+    /// Whether to stop: a signal handler raised (now or before).
+    fn stop(&self) -> bool {
+        if self.stopped.load(Ordering::Relaxed) {
+            return true;
+        }
+        let now = Instant::now();
+        {
+            let mut next = self.next.lock().unwrap_or_else(|e| e.into_inner());
+            if now < *next {
+                return false;
+            }
+            *next = now + SIGNAL_PERIOD;
+        }
+        match Python::attach(|py| py.check_signals()) {
+            Ok(()) => false,
+            Err(e) => {
+                *self.caught.lock().unwrap_or_else(|e| e.into_inner()) = Some(e);
+                self.stopped.store(true, Ordering::Relaxed);
+                true
+            }
+        }
+    }
+
+    /// The error a signal handler raised, if any.
+    fn caught(&self) -> Option<PyErr> {
+        self.caught.lock().unwrap_or_else(|e| e.into_inner()).take()
+    }
+}
+
+/// `f` run without the GIL, with the library's loops stopping on Ctrl-C: its result, or the
+/// error a signal handler raised meanwhile (whatever `f` returned then).
+fn detach_interruptible<R: Send>(
+    py: Python<'_>,
+    signals: &Arc<Signals>,
+    f: impl FnOnce() -> R + Send,
+) -> PyResult<R> {
+    let poll = signals.clone();
+    let out = py.detach(move || pulloff::models::while_checking(move || poll.stop(), f));
+    match signals.caught() {
+        Some(e) => Err(e),
+        None => Ok(out),
+    }
+}
 
 /// An input error's message as the `pulloff` command prints it, without "invalid scene: " (the
 /// Python functions take no scene): the JSON path of the field, its value and what is allowed.
@@ -205,6 +273,20 @@ struct SpringColumns {
 }
 
 impl SpringColumns {
+    fn with_capacity(n: usize) -> Self {
+        let v = || Vec::with_capacity(n);
+        Self {
+            jump: StateColumns::with_capacity(n),
+            stiffness: v(),
+            piezo: v(),
+            landing: StateColumns::with_capacity(n),
+            force_drop: v(),
+            jump_distance: v(),
+            energy_dissipated: v(),
+            min_force: v(),
+        }
+    }
+
     fn push(&mut self, k: f64, s: Option<&SpringPulloff>) {
         let nan = f64::NAN;
         self.jump.push(s.and_then(|s| s.jump.as_ref()));
@@ -242,11 +324,80 @@ fn column(a: &PyReadonlyArray1<'_, f64>) -> PyResult<Vec<f64>> {
     Ok(a.as_array().to_vec())
 }
 
-/// Pull-offs of `model_json` at every element of the broadcast, flattened inputs (equal
-/// lengths); `shape` is the broadcast shape (for the element indices in messages). Returns a
-/// dict of flat arrays: `fixed_load`, `fixed_grips` (each force, contact_radius, approach,
-/// meniscus_radius), `lambda`, `spring` when `stiffness` is given, and `warnings` (strings,
-/// each led by its element's index).
+/// One input of an array call as numpy broadcasts it, without its broadcast copy: a scalar
+/// stays one number, an array of the broadcast shape is read in order, any other shape through
+/// its broadcast strides. Its values are copied out of numpy while the GIL is held (another
+/// thread may write to the array while this one computes without the GIL).
+enum Column {
+    Scalar(f64),
+    Full(Vec<f64>),
+    Broadcast {
+        values: Vec<f64>,
+        strides: Vec<usize>,
+    },
+}
+
+impl Column {
+    /// `a` as an input of broadcast shape `shape` (the caller broadcast the shapes), or an error
+    /// naming `name` when its shape does not broadcast to it.
+    fn new(name: &str, a: &PyReadonlyArrayDyn<'_, f64>, shape: &[usize]) -> PyResult<Self> {
+        let view = a.as_array();
+        let dims = view.shape();
+        let fits = dims.len() <= shape.len()
+            && dims
+                .iter()
+                .rev()
+                .zip(shape.iter().rev())
+                .all(|(&d, &s)| d == s || d == 1);
+        if !fits {
+            return Err(PyValueError::new_err(format!(
+                "pulloff_many: {name} of shape {dims:?} does not broadcast to {shape:?}"
+            )));
+        }
+        if view.len() == 1 {
+            return Ok(Column::Scalar(
+                view.iter().copied().next().unwrap_or(f64::NAN),
+            ));
+        }
+        let values: Vec<f64> = view.iter().copied().collect();
+        if dims == shape {
+            return Ok(Column::Full(values));
+        }
+        // C-order strides of `a` in elements, 0 along the axes it is broadcast over.
+        let lead = shape.len() - dims.len();
+        let mut strides = vec![0; shape.len()];
+        let mut step = 1;
+        for d in (0..dims.len()).rev() {
+            if dims[d] != 1 {
+                strides[lead + d] = step;
+            }
+            step *= dims[d];
+        }
+        Ok(Column::Broadcast { values, strides })
+    }
+
+    /// The value at the `i`-th element (C order) of the broadcast `shape`.
+    fn at(&self, shape: &[usize], i: usize) -> f64 {
+        match self {
+            Column::Scalar(v) => *v,
+            Column::Full(values) => values[i],
+            Column::Broadcast { values, strides } => {
+                let (mut rest, mut offset) = (i, 0);
+                for (&n, &stride) in shape.iter().zip(strides).rev() {
+                    offset += (rest % n) * stride;
+                    rest /= n;
+                }
+                values[offset]
+            }
+        }
+    }
+}
+
+/// Pull-offs of `model_json` at every element of the inputs broadcast to `shape` (each input
+/// of its own shape, broadcast here without a copy: a scalar stays one number). Returns a dict
+/// of flat arrays: `fixed_load`, `fixed_grips` (each force, contact_radius, approach,
+/// meniscus_radius), `lambda`, `spring` when `stiffness` is given, `warnings` (strings, one per
+/// kind, each led by its elements' indices) and `warnings_at` (their flat indices).
 #[pyfunction]
 #[pyo3(signature = (model_json, shape, radius, youngs_modulus, poisson_ratio, relative_humidity, contact_angle_deg, surface_tension, molecular_volume, temperature, stiffness=None))]
 #[allow(clippy::too_many_arguments)]
@@ -254,120 +405,128 @@ fn pulloff_many<'py>(
     py: Python<'py>,
     model_json: &str,
     shape: Vec<usize>,
-    radius: PyReadonlyArray1<'py, f64>,
-    youngs_modulus: PyReadonlyArray1<'py, f64>,
-    poisson_ratio: PyReadonlyArray1<'py, f64>,
-    relative_humidity: PyReadonlyArray1<'py, f64>,
-    contact_angle_deg: PyReadonlyArray1<'py, f64>,
-    surface_tension: PyReadonlyArray1<'py, f64>,
-    molecular_volume: PyReadonlyArray1<'py, f64>,
-    temperature: PyReadonlyArray1<'py, f64>,
-    stiffness: Option<PyReadonlyArray1<'py, f64>>,
+    radius: PyReadonlyArrayDyn<'py, f64>,
+    youngs_modulus: PyReadonlyArrayDyn<'py, f64>,
+    poisson_ratio: PyReadonlyArrayDyn<'py, f64>,
+    relative_humidity: PyReadonlyArrayDyn<'py, f64>,
+    contact_angle_deg: PyReadonlyArrayDyn<'py, f64>,
+    surface_tension: PyReadonlyArrayDyn<'py, f64>,
+    molecular_volume: PyReadonlyArrayDyn<'py, f64>,
+    temperature: PyReadonlyArrayDyn<'py, f64>,
+    stiffness: Option<PyReadonlyArrayDyn<'py, f64>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let model = model_of(model_json)?;
     let cols = [
-        column(&radius)?,
-        column(&youngs_modulus)?,
-        column(&poisson_ratio)?,
-        column(&relative_humidity)?,
-        column(&contact_angle_deg)?,
-        column(&surface_tension)?,
-        column(&molecular_volume)?,
-        column(&temperature)?,
+        Column::new("radius", &radius, &shape)?,
+        Column::new("youngs_modulus", &youngs_modulus, &shape)?,
+        Column::new("poisson_ratio", &poisson_ratio, &shape)?,
+        Column::new("relative_humidity", &relative_humidity, &shape)?,
+        Column::new("contact_angle_deg", &contact_angle_deg, &shape)?,
+        Column::new("surface_tension", &surface_tension, &shape)?,
+        Column::new("molecular_volume", &molecular_volume, &shape)?,
+        Column::new("temperature", &temperature, &shape)?,
     ];
-    let springs = stiffness.as_ref().map(column).transpose()?;
-    let n = cols[0].len();
-    if cols.iter().any(|c| c.len() != n) || springs.as_ref().is_some_and(|k| k.len() != n) {
-        return Err(PyValueError::new_err(
-            "pulloff_many: the inputs must be broadcast to one length",
-        ));
-    }
+    let springs = stiffness
+        .as_ref()
+        .map(|k| Column::new("stiffness", k, &shape))
+        .transpose()?;
+    let n: usize = shape.iter().product();
     let inputs = |i: usize| Inputs {
-        radius: cols[0][i],
-        youngs_modulus: cols[1][i],
-        poisson_ratio: cols[2][i],
-        relative_humidity: cols[3][i],
-        contact_angle_deg: cols[4][i],
-        surface_tension: cols[5][i],
-        molecular_volume: cols[6][i],
-        temperature: cols[7][i],
+        radius: cols[0].at(&shape, i),
+        youngs_modulus: cols[1].at(&shape, i),
+        poisson_ratio: cols[2].at(&shape, i),
+        relative_humidity: cols[3].at(&shape, i),
+        contact_angle_deg: cols[4].at(&shape, i),
+        surface_tension: cols[5].at(&shape, i),
+        molecular_volume: cols[6].at(&shape, i),
+        temperature: cols[7].at(&shape, i),
     };
-    // Every element checked before any runs, so that a bad value is reported at once (the
-    // checks are repeated for each run below, which costs less than keeping their results).
+    let spring_at = |i: usize| springs.as_ref().map(|k| k.at(&shape, i));
     let message = |e: &SceneError, i: usize| format!("{}{}", input_message(e), at(&shape, i));
-    py.detach(|| {
-        for i in 0..n {
-            inputs(i)
-                .check(&model)
-                .map_err(|e| Failure::Input(message(&e, i)))?;
-            if let Some(k) = &springs {
-                scene::check_stiffness("studies[0].stiffness", k[i])
-                    .map_err(|e| Failure::Input(message(&e, i)))?;
-            }
-        }
-        Ok(())
-    })
-    .map_err(Failure::into_py)?;
     let settings = recording(&Settings::default(), Record::EventsOnly);
     let mut fixed_load = StateColumns::with_capacity(n);
     let mut fixed_grips = StateColumns::with_capacity(n);
     let mut lambda = Vec::with_capacity(n);
-    let mut spring = SpringColumns::default();
+    let mut spring = SpringColumns::with_capacity(if springs.is_some() { n } else { 0 });
     let mut warnings = Warnings::default();
-    let mut start = 0;
-    while start < n {
-        let end = (start + CHUNK).min(n);
-        py.detach(|| -> Result<(), Failure> {
-            for i in start..end {
-                let (c, water) = &inputs(i)
-                    .check(&model)
+    let signals = Signals::new();
+    let interrupted = || Failure::Numerical("interrupted".into());
+    detach_interruptible(py, &signals, || -> Result<(), Failure> {
+        // An element's inputs checked as a scene's would be, then its stiffness.
+        let check = |i: usize| -> Result<(Conditions, bool), Failure> {
+            let checked = inputs(i)
+                .check(&model)
+                .map_err(|e| Failure::Input(message(&e, i)))?;
+            if let Some(k) = spring_at(i) {
+                scene::check_stiffness("studies[0].stiffness", k)
                     .map_err(|e| Failure::Input(message(&e, i)))?;
-                let request = PathRequest {
-                    settings: settings.clone(),
-                    start_force: 0.0,
-                    springs: springs.as_ref().map(|k| vec![k[i]]).unwrap_or_default(),
-                    cycle: false,
-                };
-                let run: Run = model.pulloff(c, &request).map_err(|e| {
-                    model_failure(
-                        &e,
-                        format!(
-                            "pulloff / {} at RH = {:?}{}",
-                            model.tag(),
-                            c.relative_humidity,
-                            at(&shape, i)
-                        ),
-                    )
-                })?;
-                let p: &Pulloffs<SiState> = &run.pulloffs;
-                let all_finite = p.fixed_load.iter().chain(p.fixed_grips.iter()).all(finite);
-                if !all_finite {
-                    return Err(Failure::Numerical(format!(
-                        "pulloff / {} at RH = {:?}{}: a computed value is not finite",
-                        model.tag(),
-                        c.relative_humidity,
-                        at(&shape, i)
-                    )));
-                }
-                fixed_load.push(p.fixed_load.as_ref());
-                fixed_grips.push(p.fixed_grips.as_ref());
-                lambda.push(run.derived.lambda);
-                if let Some(k) = &springs {
-                    spring.push(k[i], run.springs.first());
-                }
-                for w in limits::input_warnings(c, &run.derived, *water) {
-                    warnings.add(w, i);
-                }
-                for w in run.warnings {
-                    warnings.add(w, i);
-                }
             }
-            Ok(())
-        })
-        .map_err(Failure::into_py)?;
-        py.check_signals()?;
-        start = end;
-    }
+            Ok(checked)
+        };
+        let run_at = |i: usize, c: &Conditions| -> Result<Run, Failure> {
+            let request = PathRequest {
+                settings: settings.clone(),
+                start_force: 0.0,
+                springs: spring_at(i).map(|k| vec![k]).unwrap_or_default(),
+                cycle: false,
+            };
+            let what = || {
+                format!(
+                    "pulloff / {} at RH = {:?}{}",
+                    model.tag(),
+                    c.relative_humidity,
+                    at(&shape, i)
+                )
+            };
+            let run: Run = model
+                .pulloff(c, &request)
+                .map_err(|e| model_failure(&e, what()))?;
+            let p: &Pulloffs<SiState> = &run.pulloffs;
+            if !p.fixed_load.iter().chain(p.fixed_grips.iter()).all(finite) {
+                return Err(Failure::Numerical(format!(
+                    "{}: a computed value is not finite",
+                    what()
+                )));
+            }
+            Ok(run)
+        };
+        for i in 0..n {
+            if signals.stop() {
+                return Err(interrupted());
+            }
+            // Checked once, just before its run. A bad value is still reported before any run's
+            // failure, as if every element had been checked first: a run that fails first has
+            // the elements after it checked.
+            let (c, water) = &check(i)?;
+            let run = match run_at(i, c) {
+                Ok(run) => run,
+                Err(failure) => {
+                    for j in i + 1..n {
+                        if signals.stop() {
+                            return Err(interrupted());
+                        }
+                        check(j)?;
+                    }
+                    return Err(failure);
+                }
+            };
+            let p = &run.pulloffs;
+            fixed_load.push(p.fixed_load.as_ref());
+            fixed_grips.push(p.fixed_grips.as_ref());
+            lambda.push(run.derived.lambda);
+            if let Some(k) = spring_at(i) {
+                spring.push(k, run.springs.first());
+            }
+            for w in limits::input_warnings(c, &run.derived, *water) {
+                warnings.add(w, i);
+            }
+            for w in run.warnings {
+                warnings.add(w, i);
+            }
+        }
+        Ok(())
+    })?
+    .map_err(Failure::into_py)?;
     let out = PyDict::new(py);
     out.set_item("fixed_load", fixed_load.into_dict(py)?)?;
     out.set_item("fixed_grips", fixed_grips.into_dict(py)?)?;
@@ -377,51 +536,192 @@ fn pulloff_many<'py>(
     out.set_item("lambda", PyArray1::from_vec(py, lambda))?;
     let (texts, at) = warnings.finish(&shape);
     out.set_item("warnings", PyList::new(py, texts)?)?;
-    let at: Vec<Bound<'py, PyArray1<usize>>> =
-        at.into_iter().map(|a| PyArray1::from_vec(py, a)).collect();
+    let at: Vec<Bound<'py, PyArray1<isize>>> = at
+        .into_iter()
+        .map(|a| PyArray1::from_vec(py, a.into_iter().map(|i| i as isize).collect()))
+        .collect();
     out.set_item("warnings_at", PyList::new(py, at)?)?;
     Ok(out)
 }
 
-/// The warnings of many elements, each text once with the elements that carry it (a million
-/// elements with the same warning make one entry, not a million strings).
+/// The warnings of many elements grouped by kind: a kind is a warning's text with its numbers
+/// taken out (the a/R, z* or λ each element's own), so 100,000 humidities that all warn of a
+/// contact too large for Hertz make one warning, with the range of each number and the elements
+/// that carry it, not 100,000 strings. Adding a warning of a known kind allocates nothing.
 #[derive(Default)]
 struct Warnings {
-    texts: Vec<String>,
-    at: Vec<Vec<usize>>,
-    position: std::collections::HashMap<String, usize>,
+    kinds: Vec<Kind>,
+    position: std::collections::HashMap<String, usize, Fx>,
+    /// Scratch: the last text's kind and the byte ranges of its numbers.
+    key: String,
+    spans: Vec<(usize, usize)>,
+}
+
+/// FxHash (rustc's): a kind's key is hashed for every warning of every element, and SipHash
+/// costs several times more; the keys are the library's own texts, not an adversary's.
+#[derive(Default, Clone, Copy)]
+struct Fx(u64);
+
+impl std::hash::Hasher for Fx {
+    fn write(&mut self, bytes: &[u8]) {
+        let mut chunks = bytes.chunks_exact(8);
+        for c in &mut chunks {
+            let word = u64::from_le_bytes(c.try_into().unwrap_or([0; 8]));
+            self.0 = (self.0.rotate_left(5) ^ word).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+        }
+        for &b in chunks.remainder() {
+            self.0 = (self.0.rotate_left(5) ^ u64::from(b)).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+        }
+    }
+
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+impl std::hash::BuildHasher for Fx {
+    type Hasher = Fx;
+    fn build_hasher(&self) -> Fx {
+        Fx(0)
+    }
+}
+
+/// One kind of warning: its text with numbers as written by the first element (`pieces` between
+/// the numbers), each number's range, and the elements that carry it.
+struct Kind {
+    pieces: Vec<String>,
+    ranges: Vec<Range>,
+    at: Vec<usize>,
+}
+
+/// The smallest and largest value of one number of a warning, each as it was written.
+struct Range {
+    min: (f64, String),
+    max: (f64, String),
+}
+
+impl Range {
+    /// The number `written` taken into the range (parsed only when it is neither end).
+    fn take(&mut self, written: &str) {
+        if written == self.min.1 || written == self.max.1 {
+            return;
+        }
+        let Ok(v) = written.parse::<f64>() else {
+            return;
+        };
+        let slot = if v < self.min.0 {
+            &mut self.min
+        } else if v > self.max.0 {
+            &mut self.max
+        } else {
+            return;
+        };
+        slot.0 = v;
+        slot.1.clear();
+        slot.1.push_str(written);
+    }
+}
+
+/// The byte ranges of the numbers of a warning text, into `spans`, and the text with each number
+/// replaced by a NUL (its kind), into `key`. A number is a decimal literal (sign, digits, point,
+/// exponent) standing alone: not part of a name (`v_m`, `z2`) nor of `1/3` in `v_m^(1/3)`.
+fn numbers_of(text: &str, key: &mut String, spans: &mut Vec<(usize, usize)>) {
+    key.clear();
+    spans.clear();
+    let b = text.as_bytes();
+    let digits = |mut j: usize| {
+        while j < b.len() && b[j].is_ascii_digit() {
+            j += 1;
+        }
+        j
+    };
+    let (mut piece, mut i) = (0, 0);
+    while i < b.len() {
+        let signed = b[i] == b'-' && b.get(i + 1).is_some_and(u8::is_ascii_digit);
+        if !(b[i].is_ascii_digit() || signed)
+            || (i > 0 && (b[i - 1].is_ascii_alphanumeric() || b"_.^/(".contains(&b[i - 1])))
+        {
+            i += 1;
+            continue;
+        }
+        let mut j = digits(i + usize::from(signed));
+        if b.get(j) == Some(&b'.') && b.get(j + 1).is_some_and(u8::is_ascii_digit) {
+            j = digits(j + 1);
+        }
+        if matches!(b.get(j), Some(b'e' | b'E')) {
+            let k = j + 1 + usize::from(matches!(b.get(j + 1), Some(b'-' | b'+')));
+            if b.get(k).is_some_and(u8::is_ascii_digit) {
+                j = digits(k);
+            }
+        }
+        if j == b.len() || !(b[j].is_ascii_alphanumeric() || b[j] == b'_') {
+            key.push_str(&text[piece..i]);
+            key.push('\u{0}');
+            spans.push((i, j));
+            piece = j;
+        }
+        i = j.max(i + 1);
+    }
+    key.push_str(&text[piece..]);
 }
 
 impl Warnings {
     fn add(&mut self, text: String, element: usize) {
-        match self.position.get(text.as_str()) {
-            Some(&k) => {
-                if self.at[k].last() != Some(&element) {
-                    self.at[k].push(element);
-                }
+        numbers_of(&text, &mut self.key, &mut self.spans);
+        let written = |&(a, b): &(usize, usize)| &text[a..b];
+        if let Some(&k) = self.position.get(self.key.as_str()) {
+            let kind = &mut self.kinds[k];
+            if kind.at.last() != Some(&element) {
+                kind.at.push(element);
             }
-            None => {
-                self.position.insert(text.clone(), self.texts.len());
-                self.texts.push(text);
-                self.at.push(vec![element]);
+            for (r, span) in kind.ranges.iter_mut().zip(&self.spans) {
+                r.take(written(span));
             }
+            return;
         }
+        let mut pieces = Vec::with_capacity(self.spans.len() + 1);
+        let mut ranges = Vec::with_capacity(self.spans.len());
+        let mut piece = 0;
+        for span in &self.spans {
+            pieces.push(text[piece..span.0].to_string());
+            let w = written(span);
+            let v = w.parse::<f64>().unwrap_or(f64::NAN);
+            ranges.push(Range {
+                min: (v, w.to_string()),
+                max: (v, w.to_string()),
+            });
+            piece = span.1;
+        }
+        pieces.push(text[piece..].to_string());
+        self.position.insert(self.key.clone(), self.kinds.len());
+        self.kinds.push(Kind {
+            pieces,
+            ranges,
+            at: vec![element],
+        });
     }
 
-    /// Each text led by where it applies ("[3]: …", "[0], [1], [2] and 997 more (1000
-    /// elements): …"; nothing for 0-d inputs), and the flat indices of those elements.
+    /// Each kind's text, a number that differs between its elements written as its range
+    /// ("a/R = 0.12–0.31"), led by where it applies ("[3]: …", "[0], [1], [2] and 997 more
+    /// (1000 elements): …"; nothing for 0-d inputs); and the flat indices of those elements.
     fn finish(self, shape: &[usize]) -> (Vec<String>, Vec<Vec<usize>>) {
-        let texts = self
-            .texts
-            .into_iter()
-            .zip(self.at.iter())
-            .map(|(text, at)| {
-                if shape.is_empty() {
-                    return text;
+        let mut texts = Vec::with_capacity(self.kinds.len());
+        let mut ats = Vec::with_capacity(self.kinds.len());
+        for kind in self.kinds {
+            let mut text = kind.pieces[0].clone();
+            for (r, piece) in kind.ranges.iter().zip(&kind.pieces[1..]) {
+                if r.min.1 == r.max.1 {
+                    text.push_str(&r.min.1);
+                } else {
+                    text.push_str(&format!("{}\u{2013}{}", r.min.1, r.max.1));
                 }
+                text.push_str(piece);
+            }
+            let at = kind.at;
+            if !shape.is_empty() {
                 let first: Vec<String> = at.iter().take(3).map(|&i| index(shape, i)).collect();
                 let more = at.len().saturating_sub(3);
-                if more == 0 {
+                text = if more == 0 {
                     format!("{}: {text}", first.join(", "))
                 } else {
                     format!(
@@ -429,10 +729,12 @@ impl Warnings {
                         first.join(", "),
                         at.len()
                     )
-                }
-            })
-            .collect();
-        (texts, self.at)
+                };
+            }
+            texts.push(text);
+            ats.push(at);
+        }
+        (texts, ats)
     }
 }
 
@@ -812,36 +1114,43 @@ fn locus_one<'py>(
     let (conditions, water) = base
         .check(&model)
         .map_err(|e| PyValueError::new_err(input_message(&e)))?;
-    let mut seen = std::collections::HashSet::with_capacity(values.len());
-    for (i, &v) in values.iter().enumerate() {
-        let mut one = base;
-        match sweep {
-            Sweep::RelativeHumidity => one.relative_humidity = v,
-            Sweep::YoungsModulus => one.youngs_modulus = v,
-            Sweep::Radius => one.radius = v,
-            Sweep::ContactAngle => one.contact_angle_deg = v,
-            Sweep::Stiffness => {
-                scene::check_stiffness(&format!("values[{i}]"), v)
-                    .map_err(|e| PyValueError::new_err(input_message(&e)))?;
+    // The values checked, then the locus, without the GIL and stopping on Ctrl-C (a million
+    // values take a second).
+    let signals = Signals::new();
+    let locus = detach_interruptible(py, &signals, || -> PyResult<_> {
+        let mut seen = std::collections::HashSet::with_capacity(values.len());
+        for (i, &v) in values.iter().enumerate() {
+            if signals.stop() {
+                return Err(PyRuntimeError::new_err("interrupted"));
+            }
+            let mut one = base;
+            match sweep {
+                Sweep::RelativeHumidity => one.relative_humidity = v,
+                Sweep::YoungsModulus => one.youngs_modulus = v,
+                Sweep::Radius => one.radius = v,
+                Sweep::ContactAngle => one.contact_angle_deg = v,
+                Sweep::Stiffness => {
+                    scene::check_stiffness(&format!("values[{i}]"), v)
+                        .map_err(|e| PyValueError::new_err(input_message(&e)))?;
+                }
+            }
+            one.check(&model).map_err(|e| value_error(e, i))?;
+            if !seen.insert(v.to_bits()) {
+                return Err(PyValueError::new_err(format!(
+                    "values[{i}] = {v:?}: allowed each value listed once"
+                )));
             }
         }
-        one.check(&model).map_err(|e| value_error(e, i))?;
-        if !seen.insert(v.to_bits()) {
-            return Err(PyValueError::new_err(format!(
-                "values[{i}] = {v:?}: allowed each value listed once"
-            )));
-        }
-    }
-    let settings = Settings::default();
-    let locus = py
-        .detach(|| model.locus(&conditions, sweep, &values, &settings))
-        .map_err(|e| {
-            model_failure(
-                &e,
-                format!("pulloff_locus / {} over {}", model.tag(), sweep.name()),
-            )
-            .into_py()
-        })?;
+        model
+            .locus(&conditions, sweep, &values, &Settings::default())
+            .map_err(|e| {
+                model_failure(
+                    &e,
+                    format!("pulloff_locus / {} over {}", model.tag(), sweep.name()),
+                )
+                .into_py()
+            })
+    })??;
     let n = locus.entries.len();
     let mut value = Vec::with_capacity(n);
     let mut requested = Vec::with_capacity(n);
@@ -908,38 +1217,55 @@ fn locus_one<'py>(
 enum RunFailure {
     Scene(String),
     Output(String),
-    Interrupted(PyErr),
+    /// Stopped by Ctrl-C (the signal handler's error is kept by [`Signals`]).
+    Interrupted,
 }
 
-/// Runs the scene JSON `text` (relative data files in the current folder) and returns its results.json
-/// text. With `out`, the whole output set (results.json, CSVs, SVGs) replaces the folder `out`
-/// as the `pulloff run` command writes it; without, the set is staged in the system's
-/// temporary folder, read, and removed.
+/// Runs the scene JSON `text` (relative data files in the current folder) and returns its
+/// results.json text. With `out`, the whole output set (results.json, CSVs, SVGs) replaces the
+/// folder `out` as the `pulloff run` command writes it; without, the set is staged in the
+/// system's temporary folder, read, and removed.
 ///
 /// With `file` instead of `text`, the scene file is read as `pulloff run` reads it (its size
-/// limit; relative data files beside it).
+/// limit; relative data files beside it). With `root`, every data file a study names must lie
+/// inside the folder `root` once resolved (symbolic links followed); another is refused before
+/// it is read.
 #[pyfunction]
-#[pyo3(signature = (text=None, file=None, out=None))]
+#[pyo3(signature = (text=None, file=None, out=None, root=None))]
 fn run_scene(
     py: Python<'_>,
     text: Option<&str>,
     file: Option<std::path::PathBuf>,
     out: Option<std::path::PathBuf>,
+    root: Option<std::path::PathBuf>,
 ) -> PyResult<String> {
-    let parsed = match (text, &file) {
-        (Some(t), None) => scene::parse_in(t, None),
-        (None, Some(f)) => scene::load(f),
+    let scene_error = |e: SceneError| match e {
+        SceneError::Io { .. } => pyo3::exceptions::PyOSError::new_err(e.to_string()),
+        _ => PyValueError::new_err(e.to_string()),
+    };
+    let scene = match (text, &file, &root) {
+        (Some(t), None, None) => scene::parse_in(t, None).map_err(scene_error)?,
+        (None, Some(f), None) => scene::load(f).map_err(scene_error)?,
+        (Some(t), None, Some(r)) => {
+            check_data_paths(t, None, r)?;
+            scene::parse_in(t, None).map_err(scene_error)?
+        }
+        // The file read once, checked and parsed from that text, so that the scene checked is
+        // the scene run.
+        (None, Some(f), Some(r)) => {
+            let t = scene_text(f).map_err(scene_error)?;
+            check_data_paths(&t, f.parent(), r)?;
+            scene::parse_in(&t, f.parent()).map_err(scene_error)?
+        }
         _ => {
             return Err(PyValueError::new_err(
                 "run_scene: give the scene's text or its file, not both",
             ))
         }
     };
-    let scene = parsed.map_err(|e| match e {
-        SceneError::Io { .. } => pyo3::exceptions::PyOSError::new_err(e.to_string()),
-        _ => PyValueError::new_err(e.to_string()),
-    })?;
-    let result = py.detach(|| -> Result<String, RunFailure> {
+    // Ctrl-C stops the run between two records and inside a long fit or locus.
+    let signals = Signals::new();
+    let result = detach_interruptible(py, &signals, || -> Result<String, RunFailure> {
         use std::sync::atomic::{AtomicU64, Ordering};
         static COUNTER: AtomicU64 = AtomicU64::new(0);
         let output = |e: &dyn std::fmt::Display| RunFailure::Output(e.to_string());
@@ -957,24 +1283,18 @@ fn run_scene(
         })?;
         let mut writer = SetWriter::new(&staging, &scene).map_err(|e| output(&e))?;
         let mut failed = None;
-        let mut interrupted = None;
-        let mut count = 0usize;
         let _ = scene::run_each(&scene, &mut |record| {
             if let Err(e) = writer.accept(record) {
                 failed = Some(e);
                 return ControlFlow::Break(());
             }
-            count += 1;
-            if count.is_multiple_of(256) {
-                if let Err(e) = Python::attach(|py| py.check_signals()) {
-                    interrupted = Some(e);
-                    return ControlFlow::Break(());
-                }
+            match signals.stop() {
+                true => ControlFlow::Break(()),
+                false => ControlFlow::Continue(()),
             }
-            ControlFlow::Continue(())
         });
-        if let Some(e) = interrupted {
-            return Err(RunFailure::Interrupted(e));
+        if signals.stop() {
+            return Err(RunFailure::Interrupted);
         }
         if let Some(e) = failed {
             return Err(output(&e));
@@ -992,13 +1312,90 @@ fn run_scene(
             None => read(staging.dir()),
         }
     });
-    result.map_err(|e| match e {
+    result?.map_err(|e| match e {
         RunFailure::Scene(m) => PyValueError::new_err(m),
         RunFailure::Output(m) => {
             pyo3::exceptions::PyOSError::new_err(format!("writing outputs: {m}"))
         }
-        RunFailure::Interrupted(e) => e,
+        // Not reached: the signal handler's error is returned instead.
+        RunFailure::Interrupted => PyRuntimeError::new_err("interrupted"),
     })
+}
+
+/// The largest scene file read (the command's limit, `scene::limits`).
+const MAX_SCENE_BYTES: u64 = 32 << 20;
+
+/// The text of the scene file `path`, read as `scene::load` reads it (at most one byte more than
+/// allowed, UTF-8), with its errors.
+fn scene_text(path: &std::path::Path) -> Result<String, SceneError> {
+    use std::io::Read;
+    let io = |message: String| SceneError::Io {
+        file: path.display().to_string(),
+        message,
+    };
+    let file = std::fs::File::open(path).map_err(|e| io(e.to_string()))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_SCENE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| io(e.to_string()))?;
+    if bytes.len() as u64 > MAX_SCENE_BYTES {
+        return Err(io(format!(
+            "larger than {MAX_SCENE_BYTES} bytes (the largest scene file allowed)"
+        )));
+    }
+    String::from_utf8(bytes).map_err(|e| io(format!("not UTF-8 text: {e}")))
+}
+
+/// Every data file the studies of scene `text` name (`studies[i].data` given as a file name,
+/// relative to `dir`, else the current folder) resolved, symbolic links followed, and refused
+/// unless inside the folder `root`. Only paths are named in the errors, never what a file
+/// holds. A text that is not JSON is left to the scene's own parsing, which reads no file.
+fn check_data_paths(
+    text: &str,
+    dir: Option<&std::path::Path>,
+    root: &std::path::Path,
+) -> PyResult<()> {
+    let root = std::fs::canonicalize(root).map_err(|e| {
+        PyValueError::new_err(format!(
+            "root = {:?}: allowed an existing folder ({e})",
+            root
+        ))
+    })?;
+    if !root.is_dir() {
+        return Err(PyValueError::new_err(format!(
+            "root = {:?}: allowed an existing folder (it is not a folder)",
+            root
+        )));
+    }
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let Ok(scene) = serde_json::from_str::<serde_json::Value>(text) else {
+        return Ok(());
+    };
+    let studies = scene.get("studies").and_then(|s| s.as_array());
+    for (i, study) in studies.into_iter().flatten().enumerate() {
+        let Some(name) = study.get("data").and_then(|d| d.as_str()) else {
+            continue;
+        };
+        let path = match dir {
+            Some(d) => d.join(name),
+            None => std::path::PathBuf::from(name),
+        };
+        let field = format!("invalid scene: studies[{i}].data = {name:?}");
+        let resolved = std::fs::canonicalize(&path).map_err(|e| {
+            PyValueError::new_err(format!(
+                "{field}: allowed a data file inside root {} (it cannot be resolved: {e})",
+                root.display()
+            ))
+        })?;
+        if !resolved.starts_with(&root) {
+            return Err(PyValueError::new_err(format!(
+                "{field}: allowed a data file inside root {} (it resolves to {}, outside)",
+                root.display(),
+                resolved.display()
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// The model families pulloff knows: (kind, summary).
