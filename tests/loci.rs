@@ -5,9 +5,9 @@ use std::f64::consts::PI;
 #[path = "../src/cli/reference.rs"]
 mod reference;
 
-use pulloff::continuation::{lens, FoldCondition, Settings};
+use pulloff::continuation::{lens, Event, EventAction, FoldCondition, Settings};
 use pulloff::models::jkr::Jkr;
-use pulloff::models::maugis_dugdale::{fold_reaches_point_contact, MaugisDugdale, MdSlope};
+use pulloff::models::maugis_dugdale::{MaugisDugdale, MdSlope};
 use pulloff::models::meniscus::{Meniscus, Slope};
 use pulloff::models::path::trace;
 use pulloff::models::Conditions;
@@ -189,7 +189,13 @@ fn maugis_dugdale_fixed_grips_fold_disappears_at_a_located_lambda() {
     let spec = FoldSpec {
         landmark: "G",
         condition: FoldCondition::Indicator(MdSlope::Approach),
-        ends: vec![fold_reaches_point_contact()],
+        // The fold curve ends where the fold reaches a = 0 (the contact radius, coordinate 1).
+        ends: vec![Event::crossing(
+            "fold reaches a = 0",
+            1,
+            0.0,
+            EventAction::Terminate,
+        )],
     };
     let locus = fold_locus::<_, _, 3, 4, 4, 5>(
         &model,

@@ -920,7 +920,7 @@ impl ModelFamily for MaugisDugdaleModel {
 pub(crate) const FAMILY: Family = Family::of::<MaugisDugdaleModel>();
 
 /// The fixed-grips fold reaching a = 0 (contact radius, coordinate 1) ends its fold curve.
-pub fn fold_reaches_point_contact() -> Event<crate::continuation::OneChart, crate::continuation::NoIndicator> {
+pub(crate) fn fold_reaches_point_contact() -> Event<crate::continuation::OneChart, crate::continuation::NoIndicator> {
     Event::crossing("fold reaches a = 0", 1, 0.0, EventAction::Terminate)
 }
 
