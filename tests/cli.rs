@@ -521,3 +521,65 @@ fn a_locus_over_another_parameter_says_its_humidity_and_carries_both_pull_offs()
         }
     }
 }
+
+/// Every file of an output folder, with the run times ("seconds") masked.
+fn outputs(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let path = e.unwrap().path();
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            let mut bytes = std::fs::read(&path).unwrap();
+            if name == "results.json" {
+                let text = String::from_utf8(bytes).unwrap();
+                let mut masked = String::new();
+                let mut rest = text.as_str();
+                while let Some(at) = rest.find("\"seconds\":") {
+                    let (head, tail) = rest.split_at(at + "\"seconds\":".len());
+                    masked.push_str(head);
+                    masked.push('0');
+                    let end = tail
+                        .find(|c: char| !(c.is_ascii_digit() || "+-.eE".contains(c)))
+                        .unwrap_or(tail.len());
+                    rest = &tail[end..];
+                }
+                masked.push_str(rest);
+                bytes = masked.into_bytes();
+            }
+            (name, bytes)
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn the_files_are_the_same_on_one_thread_and_on_several() {
+    // Paths, pull-offs with springs and force curves of three models at 17 humidities: more runs
+    // than one chunk of the pool takes at a time on 3 threads, so chunks are handed over in turn.
+    let mut dirs = Vec::new();
+    for threads in ["1", "3"] {
+        let out = scratch(&format!("threads{threads}"));
+        let o = pulloff(&[
+            "run",
+            "configs/afm.json",
+            "--out",
+            out.to_str().unwrap(),
+            "--threads",
+            threads,
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        dirs.push(out);
+    }
+    let (one, three) = (outputs(&dirs[0]), outputs(&dirs[1]));
+    assert!(one.len() > 60, "{} files", one.len());
+    let names = |f: &[(String, Vec<u8>)]| f.iter().map(|x| x.0.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&one), names(&three));
+    for (a, b) in one.iter().zip(&three) {
+        assert!(a.1 == b.1, "{} differs between --threads 1 and 3", a.0);
+    }
+    // And a bad count is refused as input.
+    let o = pulloff(&["run", "configs/afm.json", "--threads", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--threads"));
+}

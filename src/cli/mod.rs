@@ -38,6 +38,10 @@ enum Command {
         /// Output folder (default: output/<scene name>/).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Threads that compute the runs (default: every core; 1 runs them one after another).
+        /// The files are the same whatever the number.
+        #[arg(long, value_parser = clap::value_parser!(u16).range(1..=1024))]
+        threads: Option<u16>,
     },
     /// Validate a scene without running it.
     Check { scene: PathBuf },
@@ -111,7 +115,20 @@ pub fn main() -> ExitCode {
                 ExitCode::from(2)
             }
         },
-        Command::Run { scene, out } => run(&scene, out),
+        Command::Run {
+            scene,
+            out,
+            threads,
+        } => {
+            let threads = threads.map_or(0, usize::from);
+            if let Err(e) = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build_global()
+            {
+                eprintln!("warning: the thread pool for the runs could not be set up: {e}");
+            }
+            run(&scene, out)
+        }
         Command::Bench { quick, out } => bench_command(quick, out),
         Command::Synth {
             scene,

@@ -239,8 +239,48 @@ pub(crate) fn execute(scene: &Scene, sink: &mut dyn FnMut(RunRecord)) {
     });
 }
 
+/// How many runs each thread of the pool takes at a time between hand-overs: enough to keep
+/// every thread busy, few enough that memory stays flat and an interruption waits little.
+const RUNS_PER_THREAD: usize = 16;
+
+/// The runs `run(model, humidity)` of one study, every model at every humidity (models outer,
+/// humidities inner, the scene's order), handed to `sink` in that order. On more than one
+/// thread of rayon's pool (`pulloff run --threads`), a chunk of runs is computed in parallel
+/// and then handed over in order: the output is the same, memory is bounded by the chunk, and a
+/// stop waits for the chunk at most. On one thread each run is handed over as it is done.
+fn in_order(
+    scene: &Scene,
+    run: &(dyn Fn(usize, f64) -> RunRecord + Sync),
+    sink: &mut dyn FnMut(RunRecord) -> ControlFlow<()>,
+) -> ControlFlow<()> {
+    use rayon::prelude::*;
+    let threads = rayon::current_num_threads();
+    let chunk = if threads > 1 {
+        RUNS_PER_THREAD * threads
+    } else {
+        1
+    };
+    let humidities = scene.humidities.len();
+    let total = scene.models.len() * humidities;
+    let item = |i: usize| run(i / humidities, scene.humidities[i % humidities]);
+    for start in (0..total).step_by(chunk.max(1)) {
+        let end = (start + chunk).min(total);
+        let records: Vec<RunRecord> = if threads > 1 {
+            (start..end).into_par_iter().map(item).collect()
+        } else {
+            (start..end).map(item).collect()
+        };
+        for r in records {
+            sink(r)?;
+        }
+    }
+    ControlFlow::Continue(())
+}
+
 /// Runs the studies of `scene` in order, handing each run to `sink` as it is done, until `sink`
-/// breaks (an interruption, a failed write); returns whether it did.
+/// breaks (an interruption, a failed write); returns whether it did. The runs of a path,
+/// pull-off or force-curve study are computed on the threads of rayon's global pool (all cores
+/// unless the caller configured it; `pulloff run --threads N`), handed over in order.
 pub fn run_each(
     scene: &Scene,
     sink: &mut dyn FnMut(RunRecord) -> ControlFlow<()>,
@@ -267,46 +307,55 @@ pub fn run_each(
                     springs: stiffness.clone(),
                     cycle: false,
                 };
-                for (m, model) in scene.models.iter().enumerate() {
-                    for &rh in &scene.humidities {
+                in_order(
+                    scene,
+                    &|m, rh| {
                         let clock = Instant::now();
                         let c = scene.at(rh);
+                        let model = &scene.models[m];
                         let result = if path {
                             model.path(&c, &request)
                         } else {
                             model.pulloff(&c, &request)
                         };
                         let result = checked_trace(scene, study.name(), m, rh, result);
-                        sink(RunRecord {
+                        RunRecord {
                             study: Some(index),
                             model: m,
                             relative_humidity: Some(rh),
                             result,
                             seconds: clock.elapsed().as_secs_f64(),
-                        })?;
-                    }
-                }
+                        }
+                    },
+                    sink,
+                )?;
             }
             Study::ForceCurve {
                 stiffness,
                 trigger_force,
             } => {
-                for (m, model) in scene.models.iter().enumerate() {
-                    for &rh in &scene.humidities {
+                in_order(
+                    scene,
+                    &|m, rh| {
                         let clock = Instant::now();
                         let c = scene.at(rh);
-                        let result =
-                            model.force_curve(&c, stiffness, *trigger_force, &scene.path_settings);
+                        let result = scene.models[m].force_curve(
+                            &c,
+                            stiffness,
+                            *trigger_force,
+                            &scene.path_settings,
+                        );
                         let result = checked_trace(scene, study.name(), m, rh, result);
-                        sink(RunRecord {
+                        RunRecord {
                             study: Some(index),
                             model: m,
                             relative_humidity: Some(rh),
                             result,
                             seconds: clock.elapsed().as_secs_f64(),
-                        })?;
-                    }
-                }
+                        }
+                    },
+                    sink,
+                )?;
             }
             Study::Profile {
                 force,
