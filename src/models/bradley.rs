@@ -13,19 +13,19 @@ use crate::continuation::{
     Chart, ChartEntry, Event, EventAction, Heading, NoIndicator, Problem, Record, Start, Stats,
 };
 
-use super::meniscus::{Geometry, Params};
 use super::locus::point_by_point;
-use super::spring;
-use super::{Locus, Sweep};
-use crate::continuation::Settings;
+use super::meniscus::{Geometry, Params};
 use super::path::{
     direct_trace, path_run, LandmarkSpec, PathModel, PathRequest, Roles, Run, Trace, APPROACH,
     FORCE,
 };
+use super::spring;
 use super::{
     Conditions, Derived, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile,
     State,
 };
+use super::{Locus, Sweep};
+use crate::continuation::Settings;
 
 /// Bradley's two charts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -241,7 +241,13 @@ impl Model for BradleyModel {
     fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
         super::checked(self, conditions, request)?;
         let d = conditions.derive()?;
-        path_run(&Bradley::new(&d, self.geometry), &d, request, Record::Points, Vec::new())
+        path_run(
+            &Bradley::new(&d, self.geometry),
+            &d,
+            request,
+            Record::Points,
+            Vec::new(),
+        )
     }
     /// The closed forms (`Bradley::direct_landmarks`): no path is traced, unless springs need
     /// it (their jumps).
@@ -261,9 +267,13 @@ impl Model for BradleyModel {
         let d = conditions.derive()?;
         let shape = self.geometry.shape(&d);
         // The rigid sphere at δ = 0 whatever the load.
-        Ok(Profile::new(&d, force / d.units.force, 0.0, None, move |rho| {
-            shape.height(rho * rho).0
-        }))
+        Ok(Profile::new(
+            &d,
+            force / d.units.force,
+            0.0,
+            None,
+            move |rho| shape.height(rho * rho).0,
+        ))
     }
 
     fn locus(

@@ -13,15 +13,15 @@ use crate::continuation::{
 
 use super::gap::Shape;
 use super::locus::point_by_point;
-use super::spring;
-use super::{Locus, Sweep};
-use crate::continuation::Settings;
 use super::path::{
     direct_trace, path_run, LandmarkSpec, PathModel, PathRequest, Roles, Run, Trace, APPROACH,
 };
+use super::spring;
 use super::{
     Conditions, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile, State,
 };
+use super::{Locus, Sweep};
+use crate::continuation::Settings;
 
 /// DMT's two charts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -253,7 +253,13 @@ impl Model for DmtModel {
                 reason: "DMT has no contact below P = -2".into(),
             });
         }
-        Ok(Profile::hertz(&d, p, (p + 2.0).cbrt(), None, Shape::PARABOLOID))
+        Ok(Profile::hertz(
+            &d,
+            p,
+            (p + 2.0).cbrt(),
+            None,
+            Shape::PARABOLOID,
+        ))
     }
 
     fn locus(

@@ -8,9 +8,7 @@ use crate::continuation::{Stats, Termination};
 
 use super::meniscus::{Geometry, Meniscus};
 use super::path::{Landmark, Method, PathRequest, Pulloffs, Roles, Run, Trace};
-use super::{
-    Conditions, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile,
-};
+use super::{Conditions, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile};
 
 /// Grobelny's options in a scene.
 #[derive(Clone, Copy, Debug, Default, Deserialize, JsonSchema)]

@@ -125,7 +125,10 @@ impl Jkr {
         })?;
         let state = |a: f64| {
             evaluations.set(evaluations.get() + 1);
-            self.state(OneChart, &vector![Jkr::force(a), a.sqrt(), Jkr::approach(a)])
+            self.state(
+                OneChart,
+                &vector![Jkr::force(a), a.sqrt(), Jkr::approach(a)],
+            )
         };
         let start = state(a0);
         let located = [
@@ -198,7 +201,13 @@ impl Model for JkrModel {
 
     fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
         super::checked(self, conditions, request)?;
-        path_run(&Jkr, &conditions.derive()?, request, Record::Points, Vec::new())
+        path_run(
+            &Jkr,
+            &conditions.derive()?,
+            request,
+            Record::Points,
+            Vec::new(),
+        )
     }
 
     /// The closed forms (docs/physics.md (44)): no path is traced.
@@ -224,7 +233,10 @@ impl Model for JkrModel {
             Which::FixedLoad => 1.5f64.cbrt(),
             Which::FixedGrips => 6f64.cbrt().recip(),
         };
-        let state = Jkr.state(OneChart, &vector![Jkr::force(a), a.sqrt(), Jkr::approach(a)]);
+        let state = Jkr.state(
+            OneChart,
+            &vector![Jkr::force(a), a.sqrt(), Jkr::approach(a)],
+        );
         let zero = State {
             force: 0.0,
             contact_radius: 0.0,

@@ -23,20 +23,22 @@ use nalgebra::{matrix, vector, SMatrix, SVector};
 use schemars::JsonSchema;
 use serde::Deserialize;
 
-use crate::continuation::{brent_root, Event, EventAction, Heading, NoIndicator, OneChart, Problem};
+use crate::continuation::{
+    brent_root, Event, EventAction, Heading, NoIndicator, OneChart, Problem,
+};
 use crate::continuation::{Record, Start, Stats};
 
+use super::locus::point_by_point;
 use super::path::{
     direct_trace, path_run, LandmarkSpec, PathModel, PathRequest, Roles, Run, Trace, APPROACH,
     FORCE,
 };
-use super::locus::point_by_point;
 use super::spring;
-use super::{Locus, Sweep, Which};
-use crate::continuation::Settings;
 use super::{
     Conditions, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile, State,
 };
+use super::{Locus, Sweep, Which};
+use crate::continuation::Settings;
 
 /// ζ = z₀/h.
 const SPACING: usize = 1;
@@ -253,7 +255,10 @@ impl Model for LennardJonesModel {
             Err(InputError::new(
                 "equilibrium_separation",
                 format!("{:?}", self.equilibrium_separation),
-                format!("below the sphere's radius R = {:?} m", conditions.sphere.radius),
+                format!(
+                    "below the sphere's radius R = {:?} m",
+                    conditions.sphere.radius
+                ),
             ))
         }
     }
@@ -287,7 +292,9 @@ impl Model for LennardJonesModel {
         let zeta = model.start(p)?.point[SPACING];
         // The rigid sphere at separation h = z₀/ζ.
         let h = model.spacing / zeta;
-        Ok(Profile::new(&d, p, 0.0, None, move |rho| h + 0.5 * rho * rho))
+        Ok(Profile::new(&d, p, 0.0, None, move |rho| {
+            h + 0.5 * rho * rho
+        }))
     }
 
     fn locus(
@@ -299,9 +306,14 @@ impl Model for LennardJonesModel {
     ) -> Result<Locus, ModelError> {
         if sweep == Sweep::Stiffness {
             let d = base.derive()?;
-            return spring::locus(&LennardJones {
+            return spring::locus(
+                &LennardJones {
                     spacing: self.equilibrium_separation / d.units.approach,
-                }, &d, values, settings);
+                },
+                &d,
+                values,
+                settings,
+            );
         }
         point_by_point(self, base, sweep, values, settings)
     }

@@ -18,9 +18,9 @@ use nalgebra::{matrix, vector, SMatrix, SVector};
 use schemars::JsonSchema;
 use serde::Deserialize;
 
-use crate::continuation::{Shortcuts, 
+use crate::continuation::{
     brent_root, lens, Direction, Event, EventAction, FnLens, FoldCondition, Heading, IndicatorId,
-    OneChart, Problem, Record, Settings, Start, Stats,
+    OneChart, Problem, Record, Settings, Shortcuts, Start, Stats,
 };
 
 use super::elliptic::{ellip_e, ellip_e_inc, ellip_f, ellip_k};
@@ -57,13 +57,13 @@ impl IndicatorId for MdSlope {}
 const EVENTS: [Event<OneChart, MdSlope>; 3] = [
     // Both slopes turn from positive (stable) to negative at their folds.
     Event::indicator("C", MdSlope::Load, EventAction::Report).crossing_only(Direction::Falling),
-    Event::indicator("G", MdSlope::Approach, EventAction::Report)
-        .crossing_only(Direction::Falling),
+    Event::indicator("G", MdSlope::Approach, EventAction::Report).crossing_only(Direction::Falling),
     Event::crossing("end", 1, 0.0, EventAction::Terminate),
 ];
 
 /// The lens of ln λ on the model.
-pub(crate) type LnLambda = FnLens<fn(&MaugisDugdale) -> f64, fn(&MaugisDugdale, f64) -> MaugisDugdale>;
+pub(crate) type LnLambda =
+    FnLens<fn(&MaugisDugdale) -> f64, fn(&MaugisDugdale, f64) -> MaugisDugdale>;
 
 const LANDMARKS: [LandmarkSpec; 3] = [
     LandmarkSpec {
@@ -284,7 +284,10 @@ fn on_ray(l: f64, r: Ray) -> OnRay {
     let r1_rate = -(num_rate + r1 * den_rate) / den;
     let (c2, c3) = (c * c, c * c * c);
     // P = ρ³c³ − λρ²q₁: (dP/dφ)/c and its rate.
-    let p1 = 3.0 * rho2 * r1 * c3 - 3.0 * rho2 * rho * c * s - 2.0 * l * rho * r1 * q1 - 2.0 * l * rho2 * c;
+    let p1 = 3.0 * rho2 * r1 * c3
+        - 3.0 * rho2 * rho * c * s
+        - 2.0 * l * rho * r1 * q1
+        - 2.0 * l * rho2 * c;
     let p1_rate = 6.0 * rho * rho_rate * r1 * c3 + 3.0 * rho2 * r1_rate * c3
         - 9.0 * rho2 * r1 * c2 * s
         - 9.0 * rho2 * rho_rate * c * s
@@ -450,7 +453,14 @@ fn branch_root(
     if f_hi == 0.0 {
         return Some(ray_at(hi));
     }
-    let (r_lo, r_hi) = (ratio.at(lo), if hi == f64::INFINITY { 0.0 } else { ratio.at(hi) });
+    let (r_lo, r_hi) = (
+        ratio.at(lo),
+        if hi == f64::INFINITY {
+            0.0
+        } else {
+            ratio.at(hi)
+        },
+    );
     let (r, _) = brent_root::<()>(
         |r| {
             *evaluations += 1;
@@ -603,7 +613,12 @@ impl MaugisDugdale {
         let g = self.fold_at(MdSlope::Approach, ln_l);
         let u_end = self.end_width();
         let l = self.lambda;
-        let end = vector![-l * dugdale_k(0.0, u_end).value, 0.0, -4.0 / 3.0 * l * u_end, u_end];
+        let end = vector![
+            -l * dugdale_k(0.0, u_end).value,
+            0.0,
+            -4.0 / 3.0 * l * u_end,
+            u_end
+        ];
         let state = |x: &SVector<f64, 4>| self.state(OneChart, x);
         let (c, end) = (("C", state(&c)), ("end", state(&end)));
         let both;
@@ -653,10 +668,12 @@ impl Problem<3, 4> for MaugisDugdale {
 }
 
 impl Shortcuts<3, 4, OneChart, MdSlope> for MaugisDugdale {
-    fn evaluate(&self, _: OneChart, x: &SVector<f64, 4>) -> Option<(SVector<f64, 3>, SMatrix<f64, 3, 4>)> {
-        Some({
-        evaluate(self.lambda, x)
-    })
+    fn evaluate(
+        &self,
+        _: OneChart,
+        x: &SVector<f64, 4>,
+    ) -> Option<(SVector<f64, 3>, SMatrix<f64, 3, 4>)> {
+        Some(evaluate(self.lambda, x))
     }
 }
 
@@ -839,7 +856,13 @@ impl Model for MaugisDugdaleModel {
     fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
         super::checked(self, conditions, request)?;
         let d = conditions.derive()?;
-        path_run(&MaugisDugdale::new(d.lambda)?, &d, request, Record::Points, Vec::new())
+        path_run(
+            &MaugisDugdale::new(d.lambda)?,
+            &d,
+            request,
+            Record::Points,
+            Vec::new(),
+        )
     }
     /// The folds solved directly (`MaugisDugdale::direct_landmarks`): no path is traced,
     /// unless springs need it (their jumps), or a direct solve found nothing (the traced route
@@ -860,7 +883,9 @@ impl Model for MaugisDugdaleModel {
     fn profile(&self, conditions: &Conditions, force: f64) -> Result<Profile, ModelError> {
         let d = conditions.derive()?;
         let lambda = d.lambda;
-        let x = MaugisDugdale::new(lambda)?.start(force / d.units.force)?.point;
+        let x = MaugisDugdale::new(lambda)?
+            .start(force / d.units.force)?
+            .point;
         let (a, c) = (x[1], x[1].hypot(x[3]));
         let m = c / a;
         Ok(Profile::new(&d, x[0], a, Some(c), move |rho| {
@@ -891,9 +916,7 @@ impl Model for MaugisDugdaleModel {
                     let quiet = crate::models::path::recording(settings, Record::EventsOnly);
                     let path = crate::continuation::continuation(&m, &m.start(0.0)?, &quiet)?;
                     let fold = path.events_named(name).next().map(|e| e.x);
-                    fold.ok_or_else(|| {
-                        ModelError::Unsupported(m.missing_pulloff(which))
-                    })?
+                    fold.ok_or_else(|| ModelError::Unsupported(m.missing_pulloff(which)))?
                 }
             };
             let (x, dx) = super::fold_sensitivity(
@@ -956,7 +979,14 @@ impl Model for MaugisDugdaleModel {
                 condition: FoldCondition::Indicator(MdSlope::Load),
                 ends: vec![],
             };
-            fold_locus(&load_model, MaugisDugdale::ln_lambda(), &spec, range, ln, settings)
+            fold_locus(
+                &load_model,
+                MaugisDugdale::ln_lambda(),
+                &spec,
+                range,
+                ln,
+                settings,
+            )
         };
         let grips = |ln: &[f64], range: (f64, f64)| {
             let spec = FoldSpec {
@@ -964,7 +994,14 @@ impl Model for MaugisDugdaleModel {
                 condition: FoldCondition::Indicator(MdSlope::Approach),
                 ends: vec![fold_reaches_point_contact()],
             };
-            fold_locus(&grips_model, MaugisDugdale::ln_lambda(), &spec, range, ln, settings)
+            fold_locus(
+                &grips_model,
+                MaugisDugdale::ln_lambda(),
+                &spec,
+                range,
+                ln,
+                settings,
+            )
         };
         let family = LambdaFamily {
             base,

@@ -288,11 +288,7 @@ pub(super) fn fold(lambda: f64, ln_lambda: f64, iterations: &mut usize) -> Optio
 
 /// The zero-load point A of the paraboloid meniscus at λ (its logarithm `ln_lambda`): (A, u),
 /// or `None` where Newton fails.
-pub(super) fn zero_load(
-    lambda: f64,
-    ln_lambda: f64,
-    iterations: &mut usize,
-) -> Option<(f64, f64)> {
+pub(super) fn zero_load(lambda: f64, ln_lambda: f64, iterations: &mut usize) -> Option<(f64, f64)> {
     let p = solve(Condition::ZeroLoad, lambda, ln_lambda, iterations)?;
     let tan = p.st / p.ct;
     let a = 0.5 * PI * lambda * tan * tan;
@@ -437,9 +433,8 @@ pub(super) fn contact_on_plane(
     } else {
         return None;
     };
-    let dot = |v: &[f64; 4]| {
-        normal[0] * v[0] + normal[1] * v[1] + normal[2] * v[2] + normal[3] * v[3]
-    };
+    let dot =
+        |v: &[f64; 4]| normal[0] * v[0] + normal[1] * v[1] + normal[2] * v[2] + normal[3] * v[3];
     for _ in 0..24 {
         let p = angle.point(lambda)?;
         let d = (offset - dot(&p.x)) / dot(&p.dx);
@@ -485,7 +480,6 @@ pub(super) fn contact_on_plane(
     None
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -499,15 +493,27 @@ mod tests {
             let mut n = 0;
             let (a, u) = fold(lambda, lambda.ln(), &mut n).unwrap();
             let g = hertz_gap(a, u);
-            assert!((lambda * g.value - 2.0).abs() < 1e-13, "edge at C, lambda {lambda}");
+            assert!(
+                (lambda * g.value - 2.0).abs() < 1e-13,
+                "edge at C, lambda {lambda}"
+            );
             let slope = 3.0 * a * a + PI * lambda * u * g.d_a / g.d_u;
             let size = 3.0 * a * a;
-            assert!(slope.abs() < 1e-13 * size, "fold at lambda {lambda}: {slope}");
+            assert!(
+                slope.abs() < 1e-13 * size,
+                "fold at lambda {lambda}: {slope}"
+            );
             let (a0, u0) = zero_load(lambda, lambda.ln(), &mut n).unwrap();
             let g = hertz_gap(a0, u0);
-            assert!((lambda * g.value - 2.0).abs() < 1e-13, "edge at A, lambda {lambda}");
+            assert!(
+                (lambda * g.value - 2.0).abs() < 1e-13,
+                "edge at A, lambda {lambda}"
+            );
             let p = a0 * a0 * a0 - 0.5 * PI * lambda * u0 * u0;
-            assert!(p.abs() < 1e-14 * a0 * a0 * a0, "zero load at lambda {lambda}: {p}");
+            assert!(
+                p.abs() < 1e-14 * a0 * a0 * a0,
+                "zero load at lambda {lambda}: {p}"
+            );
             lambda *= 1.37;
         }
     }
@@ -527,8 +533,14 @@ mod tests {
     fn far_outside_the_fit_newton_still_converges() {
         for lambda in [1e-14, 1e-12, 1e12, 1e15] {
             let mut n = 0;
-            assert!(fold(lambda, lambda.ln(), &mut n).is_some(), "lambda {lambda}");
-            assert!(zero_load(lambda, lambda.ln(), &mut n).is_some(), "lambda {lambda}");
+            assert!(
+                fold(lambda, lambda.ln(), &mut n).is_some(),
+                "lambda {lambda}"
+            );
+            assert!(
+                zero_load(lambda, lambda.ln(), &mut n).is_some(),
+                "lambda {lambda}"
+            );
         }
     }
 }

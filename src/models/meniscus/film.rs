@@ -7,7 +7,9 @@ use std::f64::consts::PI;
 
 use nalgebra::{matrix, vector, SMatrix, SVector};
 
-use crate::continuation::{Chart, ChartEntry, Direction, Event, EventAction, Heading, Problem, Start};
+use crate::continuation::{
+    Chart, ChartEntry, Direction, Event, EventAction, Heading, Problem, Start,
+};
 use crate::models::path::{stable_root, LandmarkSpec, PathModel, Roles};
 use crate::models::{Derived, ModelError, State};
 
@@ -53,7 +55,12 @@ const CONTACT_EVENTS: [Event<FilmChart, Slope>; 3] = [
     // pull-off) and then a maximum (C').
     Event::indicator("C", Slope::Load, EventAction::Report).crossing_only(Direction::Falling),
     Event::indicator("C'", Slope::Load, EventAction::Report).crossing_only(Direction::Rising),
-    Event::crossing("D", RADIUS, 0.0, EventAction::SwitchChart(FilmChart::DryCore)),
+    Event::crossing(
+        "D",
+        RADIUS,
+        0.0,
+        EventAction::SwitchChart(FilmChart::DryCore),
+    ),
 ];
 const CORE_EVENTS: [Event<FilmChart, Slope>; 1] = [Event::fold(
     "core closes",

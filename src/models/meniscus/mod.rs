@@ -248,7 +248,6 @@ impl Model for MeniscusModel {
         label
     }
 
-
     /// The pull-offs directly where the model can (Newton on each landmark's own system, see
     /// [`Meniscus::direct_landmarks`]; the run's method says which), else from the traced path.
     fn pulloff(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
@@ -287,8 +286,8 @@ impl Model for MeniscusModel {
                 }
             },
             None => {
-                let x = crate::models::PathModel::start(&Meniscus::new(&d, self.geometry)?, p)?
-                    .point;
+                let x =
+                    crate::models::PathModel::start(&Meniscus::new(&d, self.geometry)?, p)?.point;
                 (x[RADIUS], x[WIDTH])
             }
         };
@@ -322,8 +321,14 @@ impl Model for MeniscusModel {
                     nalgebra::vector![0.0, 0.0, -2.0 / (std::f64::consts::PI * d.lambda), 0.0],
                 ),
             };
-            let (x, dx) =
-                fold_sensitivity(&m, Meniscus::ln_lambda(), chart, condition, &guess, settings)?;
+            let (x, dx) = fold_sensitivity(
+                &m,
+                Meniscus::ln_lambda(),
+                chart,
+                condition,
+                &guess,
+                settings,
+            )?;
             let state = crate::models::PathModel::state(&m, chart, &x);
             // The derivative's state: P, A, Δ as such; a₁ = √(A² + u²) by the chain rule.
             let a1 = state.meniscus_radius.unwrap_or(0.0);

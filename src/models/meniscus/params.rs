@@ -325,7 +325,6 @@ impl Params {
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -345,8 +344,14 @@ mod tests {
                 let (ha, hu) = (1e-5 * (a + PI * lambda / 3.0), 1e-6 * u);
                 let fa = (phi(a + ha, u) - phi(a - ha, u)) / (2.0 * ha);
                 let fu = (phi(a, u + hu) - phi(a, u - hu)) / (2.0 * hu);
-                assert!((ga - fa).abs() < 1e-6 * (1.0 + fa.abs()), "{lambda} {a} {u}: {ga} {fa}");
-                assert!((gu - fu).abs() < 1e-6 * (1.0 + fu.abs()), "{lambda} {a} {u}: {gu} {fu}");
+                assert!(
+                    (ga - fa).abs() < 1e-6 * (1.0 + fa.abs()),
+                    "{lambda} {a} {u}: {ga} {fa}"
+                );
+                assert!(
+                    (gu - fu).abs() < 1e-6 * (1.0 + fu.abs()),
+                    "{lambda} {a} {u}: {gu} {fu}"
+                );
             }
         }
     }

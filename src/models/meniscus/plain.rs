@@ -12,10 +12,9 @@ use std::f64::consts::{FRAC_PI_2, PI};
 
 use nalgebra::{matrix, vector, SMatrix, SVector};
 
-use crate::continuation::{Shortcuts, 
-    lens, solve_at, Chart, ChartEntry, Direction, HyperplanePoint,
-    Event, EventAction, FnLens, FoldCondition, FoldCurve, Heading, Problem, Settings,
-    Start, Stats,
+use crate::continuation::{
+    lens, solve_at, Chart, ChartEntry, Direction, Event, EventAction, FnLens, FoldCondition,
+    FoldCurve, Heading, HyperplanePoint, Problem, Settings, Shortcuts, Start, Stats,
 };
 use crate::models::gap::Shape;
 use crate::models::path::{direct_trace, LandmarkSpec, PathModel, Roles, Trace};
@@ -252,16 +251,9 @@ impl Problem<3, 4> for Meniscus {
         }
     }
 
-
     fn indicator(&self, _: MeniscusChart, _: Slope, x: &SVector<f64, 4>) -> f64 {
         self.p.fold_indicator(x[RADIUS], &[(x[WIDTH], 1.0)])
     }
-
-
-
-
-
-
 
     fn enter_chart(
         &self,
@@ -290,11 +282,11 @@ impl Shortcuts<3, 4, MeniscusChart, Slope> for Meniscus {
         x: &SVector<f64, 4>,
     ) -> Option<(SVector<f64, 3>, SMatrix<f64, 3, 4>)> {
         Some({
-        match chart {
-            MeniscusChart::Contact => self.p.contact(x),
-            MeniscusChart::Bridge => (self.p.bridge_residual(x), self.p.bridge_jacobian(x)),
-        }
-    })
+            match chart {
+                MeniscusChart::Contact => self.p.contact(x),
+                MeniscusChart::Bridge => (self.p.bridge_residual(x), self.p.bridge_jacobian(x)),
+            }
+        })
     }
     fn indicator_gradient(
         &self,
@@ -548,9 +540,7 @@ impl Meniscus {
             1.0,
             vec![],
         );
-        let c = load
-            .fold_at(&c, self.p.lambda.ln(), settings, stats)
-            .ok()?;
+        let c = load.fold_at(&c, self.p.lambda.ln(), settings, stats).ok()?;
         // The fold of the stable branch: between the point contact and the zero-load state.
         (c[RADIUS] > 0.0 && c[RADIUS] < self.zero_load.0 && c[WIDTH] > 0.0).then_some(c)
     }
