@@ -1039,7 +1039,8 @@ fn the_summary_line_says_runs_warnings_failures_and_where_with_grammar_for_one()
 #[test]
 fn far_below_the_pulloff_the_models_quote_it_right() {
     use pulloff::models::path::BranchError;
-    use pulloff::models::{family, Conditions, ModelError, PathRequest};
+    use pulloff::models::{Conditions, ModelError, PathRequest};
+    use pulloff::scene::family;
     let c = Conditions::paper_sphere(0.5);
     let unit = c.derive().unwrap().units.force;
     for kind in ["meniscus", "jkr", "maugis_dugdale"] {

@@ -9,8 +9,8 @@ use std::f64::consts::PI;
 use proptest::prelude::*;
 use pulloff::models::jkr::JkrModel;
 use pulloff::models::meniscus::MeniscusModel;
-use pulloff::models::{family, Conditions, ForceCurve, Liquid, Model, ModelRef, PathRequest};
-use pulloff::scene::default_path_settings;
+use pulloff::models::{Conditions, ForceCurve, Liquid, Model, ModelRef, PathRequest};
+use pulloff::scene::{default_path_settings, family};
 
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()

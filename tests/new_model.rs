@@ -1,9 +1,11 @@
-//! A model added by its own file and one registration line (src/models/lennard_jones.rs): the
-//! rigid Lennard-Jones sphere, reachable from scenes by its name, against its closed forms.
+//! A model added by its own file and its scene family (src/models/lennard_jones.rs, its options
+//! in src/scene/families.rs): the rigid Lennard-Jones sphere, reachable from scenes by its name,
+//! against its closed forms.
 
 use std::f64::consts::PI;
 
-use pulloff::models::{family, Conditions, PathRequest};
+use pulloff::models::{Conditions, PathRequest};
+use pulloff::scene::family;
 
 fn model(options: serde_json::Value) -> pulloff::models::ModelRef {
     family("lennard_jones")

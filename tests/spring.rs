@@ -500,9 +500,8 @@ fn a_path_cut_short_before_the_jump_says_so_and_reports_no_reading() {
 fn a_finite_range_force_separates_continuously_and_grobelny_says_it_has_no_jump() {
     use pulloff::models::grobelny::GrobelnyModel;
     use pulloff::models::lennard_jones::LennardJonesModel;
-    use pulloff::models::ModelFamily;
     let c = conditions(0.3, 0.0);
-    let lj = LennardJonesModel::build(serde_json::from_str("{}").unwrap()).unwrap();
+    let lj = LennardJonesModel::default();
     let run = lj.pulloff(&c, &with_springs(&[1000.0])).unwrap();
     assert!(run.springs[0].jump.is_none());
     assert!(
@@ -512,7 +511,7 @@ fn a_finite_range_force_separates_continuously_and_grobelny_says_it_has_no_jump(
         "{:?}",
         run.warnings
     );
-    let g = GrobelnyModel::build(serde_json::from_str("{}").unwrap()).unwrap();
+    let g = GrobelnyModel::default();
     let run = g.pulloff(&c, &with_springs(&[1.0, 10.0])).unwrap();
     assert_eq!(run.springs.len(), 2);
     assert!(run.springs.iter().all(|s| s.jump.is_none()));

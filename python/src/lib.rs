@@ -1008,7 +1008,7 @@ fn run_scene(
 /// The model families pulloff knows: (kind, summary).
 #[pyfunction]
 fn models() -> Vec<(&'static str, &'static str)> {
-    pulloff::models::FAMILIES
+    pulloff::scene::FAMILIES
         .iter()
         .map(|f| (f.kind, f.summary))
         .collect()

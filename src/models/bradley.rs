@@ -6,8 +6,6 @@
 use std::f64::consts::PI;
 
 use nalgebra::{matrix, vector, SMatrix, SVector};
-use schemars::JsonSchema;
-use serde::Deserialize;
 
 use crate::continuation::{
     Chart, ChartEntry, Event, EventAction, Heading, NoIndicator, Problem, Record, Start, Stats,
@@ -20,10 +18,7 @@ use super::path::{
     FORCE,
 };
 use super::spring;
-use super::{
-    Conditions, Derived, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile,
-    State,
-};
+use super::{Conditions, Derived, Model, ModelError, Profile, State};
 use super::{Locus, Sweep};
 use crate::continuation::Settings;
 
@@ -195,15 +190,6 @@ impl PathModel<3, 4> for Bradley {
     }
 }
 
-/// Bradley's options in a scene.
-#[derive(Clone, Copy, Debug, Default, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct BradleyOptions {
-    /// The sphere's shape; "paraboloid" by default.
-    #[serde(default)]
-    pub geometry: Option<Geometry>,
-}
-
 /// Bradley's model as the rest of the program sees it.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct BradleyModel {
@@ -211,19 +197,10 @@ pub struct BradleyModel {
     pub geometry: Geometry,
 }
 
-impl ModelFamily for BradleyModel {
-    const KIND: &'static str = "bradley";
-    const SUMMARY: &'static str = "Bradley: a rigid sphere held by the meniscus, then its bridge";
-    type Options = BradleyOptions;
-    fn build(options: BradleyOptions) -> Result<ModelRef, InputError> {
-        Ok(std::sync::Arc::new(BradleyModel {
-            geometry: options.geometry.unwrap_or_default(),
-        }))
-    }
+impl BradleyModel {
+    /// Its name in scenes and outputs.
+    pub(crate) const KIND: &'static str = "bradley";
 }
-
-/// The Bradley model's entry in the model registry: its kind, summary and options.
-pub(crate) const FAMILY: Family = Family::of::<BradleyModel>();
 
 impl Model for BradleyModel {
     fn kind(&self) -> &'static str {

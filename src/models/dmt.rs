@@ -4,8 +4,6 @@
 //! control.
 
 use nalgebra::{matrix, vector, SMatrix, SVector};
-use schemars::JsonSchema;
-use serde::Deserialize;
 
 use crate::continuation::{
     Chart, ChartEntry, Event, EventAction, Heading, NoIndicator, Problem, Record, Start, Stats,
@@ -17,9 +15,7 @@ use super::path::{
     direct_trace, path_run, LandmarkSpec, PathModel, PathRequest, Roles, Run, Trace, APPROACH,
 };
 use super::spring;
-use super::{
-    Conditions, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile, State,
-};
+use super::{Conditions, Model, ModelError, Profile, State};
 use super::{Locus, Sweep};
 use crate::continuation::Settings;
 
@@ -174,33 +170,18 @@ impl PathModel<2, 3> for Dmt {
     }
 }
 
-/// DMT has no options.
-#[derive(Clone, Debug, Default, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct DmtOptions {}
-
-/// The DMT model as the rest of the program sees it.
+/// The DMT model as the rest of the program sees it (it has no options).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct DmtModel;
-
-impl ModelFamily for DmtModel {
-    const KIND: &'static str = "dmt";
-    const SUMMARY: &'static str =
-        "Derjaguin-Muller-Toporov (Maugis' version): constant force -2 pi w R outside contact";
-    type Options = DmtOptions;
-    fn build(_: DmtOptions) -> Result<ModelRef, InputError> {
-        Ok(std::sync::Arc::new(DmtModel))
-    }
-}
-
-/// The DMT model's entry in the model registry: its kind, summary and options.
-pub(crate) const FAMILY: Family = Family::of::<DmtModel>();
 
 const INFINITE_RANGE: &str = "dmt: the constant-force branch has infinite range; the \
      fixed-grips value is the force first reached at a = 0, held for every delta <= 0 (the \
      sphere never separates)";
 
 impl DmtModel {
+    /// Its name in scenes and outputs.
+    pub(crate) const KIND: &'static str = "dmt";
+
     fn run(
         conditions: &Conditions,
         request: &PathRequest,

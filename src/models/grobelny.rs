@@ -1,23 +1,11 @@
 //! Grobelny et al. (docs/physics.md (47)): the capillary force of the meniscus model at zero
 //! applied load, taken alone as the pull-off (F_H dropped from (5)). A pull-off value, not a path.
 
-use schemars::JsonSchema;
-use serde::Deserialize;
-
 use crate::continuation::{Stats, Termination};
 
 use super::meniscus::{Geometry, Meniscus};
 use super::path::{Landmark, Method, PathRequest, Pulloffs, Roles, Run, Trace};
-use super::{Conditions, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile};
-
-/// Grobelny's options in a scene.
-#[derive(Clone, Copy, Debug, Default, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct GrobelnyOptions {
-    /// The sphere's shape; "paraboloid" by default.
-    #[serde(default)]
-    pub geometry: Option<Geometry>,
-}
+use super::{Conditions, Model, ModelError, Profile};
 
 /// Grobelny's pull-off as the rest of the program sees it.
 #[derive(Clone, Copy, Debug, Default)]
@@ -26,20 +14,10 @@ pub struct GrobelnyModel {
     pub geometry: Geometry,
 }
 
-impl ModelFamily for GrobelnyModel {
-    const KIND: &'static str = "grobelny";
-    const SUMMARY: &'static str =
-        "Grobelny et al.: the meniscus force at zero load taken as the pull-off (a value only)";
-    type Options = GrobelnyOptions;
-    fn build(options: GrobelnyOptions) -> Result<ModelRef, InputError> {
-        Ok(std::sync::Arc::new(GrobelnyModel {
-            geometry: options.geometry.unwrap_or_default(),
-        }))
-    }
+impl GrobelnyModel {
+    /// Its name in scenes and outputs.
+    pub(crate) const KIND: &'static str = "grobelny";
 }
-
-/// The Grobelny model's entry in the model registry: its kind, summary and options.
-pub(crate) const FAMILY: Family = Family::of::<GrobelnyModel>();
 
 impl Model for GrobelnyModel {
     fn kind(&self) -> &'static str {

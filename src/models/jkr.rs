@@ -6,8 +6,6 @@
 use std::f64::consts::{FRAC_2_PI, PI};
 
 use nalgebra::{matrix, vector, SMatrix, SVector};
-use schemars::JsonSchema;
-use serde::Deserialize;
 
 use crate::continuation::{
     lens, Event, EventAction, FoldCondition, Heading, NoIndicator, OneChart, Problem, Record,
@@ -20,10 +18,7 @@ use super::path::{
     direct_trace, path_run, stable_root, LandmarkSpec, PathModel, PathRequest, Roles, Run, Trace,
 };
 use super::spring;
-use super::{
-    Conditions, Family, InputError, Locus, Model, ModelError, ModelFamily, ModelRef, Profile,
-    State, Sweep, Which,
-};
+use super::{Conditions, Locus, Model, ModelError, Profile, State, Sweep, Which};
 
 const SQRT6: f64 = 2.449_489_742_783_178;
 /// Coordinate 1: b = √A.
@@ -170,26 +165,14 @@ impl PathModel<2, 3> for Jkr {
     }
 }
 
-/// JKR has no options.
-#[derive(Clone, Debug, Default, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct JkrOptions {}
-
-/// The JKR model as the rest of the program sees it.
+/// The JKR model as the rest of the program sees it (it has no options).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct JkrModel;
 
-impl ModelFamily for JkrModel {
-    const KIND: &'static str = "jkr";
-    const SUMMARY: &'static str = "Johnson-Kendall-Roberts, work of adhesion 2 gamma cos(theta)";
-    type Options = JkrOptions;
-    fn build(_: JkrOptions) -> Result<ModelRef, InputError> {
-        Ok(std::sync::Arc::new(JkrModel))
-    }
+impl JkrModel {
+    /// Its name in scenes and outputs.
+    pub(crate) const KIND: &'static str = "jkr";
 }
-
-/// The JKR model's entry in the model registry: its kind, summary and options.
-pub(crate) const FAMILY: Family = Family::of::<JkrModel>();
 
 impl Model for JkrModel {
     fn kind(&self) -> &'static str {

@@ -20,8 +20,6 @@
 //! (P, ζ, Δ); the path ends at h = 20 z₀.
 
 use nalgebra::{matrix, vector, SMatrix, SVector};
-use schemars::JsonSchema;
-use serde::Deserialize;
 
 use crate::continuation::{
     brent_root, Event, EventAction, Heading, NoIndicator, OneChart, Problem,
@@ -34,9 +32,7 @@ use super::path::{
     FORCE,
 };
 use super::spring;
-use super::{
-    Conditions, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile, State,
-};
+use super::{Conditions, InputError, Model, ModelError, Profile, State};
 use super::{Locus, Sweep, Which};
 use crate::continuation::Settings;
 
@@ -187,15 +183,6 @@ impl PathModel<2, 3> for LennardJones {
     }
 }
 
-/// The rigid Lennard-Jones sphere's options in a scene.
-#[derive(Clone, Copy, Debug, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct LennardJonesOptions {
-    /// z₀ (m), the equilibrium spacing of the two surfaces; 3e-10 by default.
-    #[serde(default)]
-    pub equilibrium_separation: Option<f64>,
-}
-
 /// The rigid Lennard-Jones sphere as the rest of the program sees it.
 #[derive(Clone, Copy, Debug)]
 pub struct LennardJonesModel {
@@ -203,13 +190,22 @@ pub struct LennardJonesModel {
     pub equilibrium_separation: f64,
 }
 
-impl ModelFamily for LennardJonesModel {
-    const KIND: &'static str = "lennard_jones";
-    const SUMMARY: &'static str =
-        "a rigid sphere with a Lennard-Jones surface interaction (Derjaguin approximation)";
-    type Options = LennardJonesOptions;
-    fn build(options: LennardJonesOptions) -> Result<ModelRef, InputError> {
-        let z0 = options.equilibrium_separation.unwrap_or(3e-10);
+impl Default for LennardJonesModel {
+    /// z₀ = 3e-10 m.
+    fn default() -> Self {
+        LennardJonesModel {
+            equilibrium_separation: 3e-10,
+        }
+    }
+}
+
+impl LennardJonesModel {
+    /// Its name in scenes and outputs.
+    pub(crate) const KIND: &'static str = "lennard_jones";
+
+    /// The model at spacing `z0` (m), checked: `Err` names the option `equilibrium_separation`
+    /// when `z0` is not a molecular spacing (1e-12 <= z0 < 1e-6 m).
+    pub(crate) fn new(z0: f64) -> Result<Self, InputError> {
         if !(1e-12..1e-6).contains(&z0) {
             return Err(InputError::new(
                 "equilibrium_separation",
@@ -217,16 +213,11 @@ impl ModelFamily for LennardJonesModel {
                 "1e-12 <= z0 < 1e-6 m (a molecular spacing)",
             ));
         }
-        Ok(std::sync::Arc::new(LennardJonesModel {
+        Ok(LennardJonesModel {
             equilibrium_separation: z0,
-        }))
+        })
     }
-}
 
-/// The Lennard-Jones model's entry in the model registry: its kind, summary and options.
-pub(crate) const FAMILY: Family = Family::of::<LennardJonesModel>();
-
-impl LennardJonesModel {
     fn run(
         &self,
         conditions: &Conditions,

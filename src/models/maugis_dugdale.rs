@@ -15,8 +15,6 @@
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use nalgebra::{matrix, vector, SMatrix, SVector};
-use schemars::JsonSchema;
-use serde::Deserialize;
 
 use crate::continuation::{
     brent_root, lens, Direction, Event, EventAction, FnLens, FoldCondition, Heading, IndicatorId,
@@ -30,10 +28,7 @@ use super::path::{
     direct_trace, path_run, stable_root, LandmarkSpec, PathModel, PathRequest, Roles, Run, Trace,
 };
 use super::spring;
-use super::{
-    Conditions, Family, InputError, Locus, Model, ModelError, ModelFamily, ModelRef, Profile,
-    State, Sweep, Which,
-};
+use super::{Conditions, Locus, Model, ModelError, Profile, State, Sweep, Which};
 
 /// The Maugis–Dugdale path problem at one λ. Cheap to copy (a fold curve in λ makes one per
 /// evaluation).
@@ -819,27 +814,15 @@ pub(crate) fn dugdale_gap(lambda: f64, a: f64, m: f64, x: f64) -> f64 {
     hertz + 8.0 * lambda * a / (3.0 * PI) * (s * (1.0 / x).acos() - integral)
 }
 
-/// Maugis–Dugdale has no options (its λ comes from the conditions: σ₀ = p*, h₀ = z*).
-#[derive(Clone, Debug, Default, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct MaugisDugdaleOptions {}
-
-/// The Maugis–Dugdale model as the rest of the program sees it.
+/// The Maugis–Dugdale model as the rest of the program sees it. It has no options: its λ comes
+/// from the conditions (σ₀ = p*, h₀ = z*).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct MaugisDugdaleModel;
 
-impl ModelFamily for MaugisDugdaleModel {
-    const KIND: &'static str = "maugis_dugdale";
-    const SUMMARY: &'static str =
-        "Maugis-Dugdale with the meniscus as the Dugdale zone (sigma0 = p*, h0 = z*)";
-    type Options = MaugisDugdaleOptions;
-    fn build(_: MaugisDugdaleOptions) -> Result<ModelRef, InputError> {
-        Ok(std::sync::Arc::new(MaugisDugdaleModel))
-    }
+impl MaugisDugdaleModel {
+    /// Its name in scenes and outputs.
+    pub(crate) const KIND: &'static str = "maugis_dugdale";
 }
-
-/// The Maugis-Dugdale model's entry in the model registry: its kind, summary and options.
-pub(crate) const FAMILY: Family = Family::of::<MaugisDugdaleModel>();
 
 /// The fixed-grips fold reaching a = 0 (contact radius, coordinate 1) ends its fold curve.
 pub fn fold_reaches_point_contact() -> Event<OneChart, crate::continuation::NoIndicator> {

@@ -4,20 +4,25 @@
 //!
 //! The rest of the program sees a model only through one object-safe façade, [`Model`]: its
 //! path, pull-offs, profile and loci, in SI, with its label, colour and warnings. Each model's
-//! module answers all of it; a model is added by writing its module and one line of the
-//! `registry!` list in this file, which declares the module and registers its [`Family`] (its name in
-//! scenes and how its options are read).
+//! module answers all of it, and checks its options' ranges where it is built. How a scene names
+//! a model and reads its options (JSON and its schema) is the scene's
+//! ([`FAMILIES`](crate::scene::FAMILIES)).
 
+pub mod bradley;
 pub(crate) mod conditions;
 pub(crate) mod cycle;
+pub mod dmt;
 pub(crate) mod elliptic;
 pub mod fit;
 pub mod gap;
+pub mod grobelny;
+pub mod jkr;
+pub mod lennard_jones;
 pub(crate) mod locus;
+pub mod maugis_dugdale;
+pub mod meniscus;
 pub mod path;
 pub(crate) mod profile;
-#[macro_use]
-mod registry;
 pub(crate) mod spring;
 
 pub use self::{
@@ -29,7 +34,6 @@ pub use self::{
         SiPoint, Trace, APPROACH, FORCE,
     },
     profile::Profile,
-    registry::{family, Family, ModelFamily},
     spring::{JumpAt, LandingOn, SpringPulloff, STIFFNESS},
 };
 
@@ -114,11 +118,11 @@ pub enum ModelError {
 /// implements (see the module documentation).
 ///
 /// ```
-/// use pulloff::models::{family, Conditions, PathRequest};
+/// use pulloff::models::meniscus::{Geometry, MeniscusModel};
+/// use pulloff::models::{Conditions, Model, PathRequest};
 ///
-/// // A model as a scene names it, with its options.
-/// let options = serde_json::json!({"kind": "meniscus", "geometry": "paraboloid"});
-/// let model = family("meniscus").unwrap().parse(options.as_object().unwrap(), "model").unwrap();
+/// // The meniscus model on a paraboloid, without a molecular film.
+/// let model = MeniscusModel { geometry: Geometry::Paraboloid, film: None };
 /// // R = 50 nm, E = 1 GPa, ν = 0.3, water at 300 K, RH = 5 %.
 /// let run = model.pulloff(&Conditions::paper_sphere(0.05), &PathRequest::default()).unwrap();
 /// let c = run.pulloffs.fixed_load.unwrap();
@@ -339,14 +343,4 @@ where
         ModelError::Unsupported("the fold system is singular there (a cusp)".into())
     })?;
     Ok((x, d))
-}
-
-registry! {
-    meniscus,
-    jkr,
-    dmt,
-    bradley,
-    maugis_dugdale,
-    grobelny,
-    lennard_jones,
 }

@@ -114,7 +114,7 @@ pub enum Spacing {
 
 /// The schema of a model object: one of the registered families'.
 fn model_schema(generator: &mut schemars::SchemaGenerator) -> schemars::Schema {
-    let one_of: Vec<serde_json::Value> = crate::models::FAMILIES
+    let one_of: Vec<serde_json::Value> = super::FAMILIES
         .iter()
         .map(|f| f.schema(generator).to_value())
         .collect();

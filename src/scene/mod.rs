@@ -1,6 +1,7 @@
 //! Scenes: JSON in, validated studies out. Every bad field is reported with its JSON path, its
 //! value and what is allowed, before anything runs or is written.
 
+mod families;
 pub mod file;
 pub(crate) mod fit;
 mod json;
@@ -9,6 +10,7 @@ mod run;
 mod validate;
 
 pub use self::{
+    families::{family, Family, FAMILIES},
     run::{run_each, FitRun, ProfileRun, RunData, RunRecord},
     validate::{
         check_conditions, check_stiffness, check_trigger_force, default_path_settings, parse_model,

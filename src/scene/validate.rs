@@ -317,7 +317,7 @@ fn humidities(value: &serde_json::Value) -> Result<Vec<f64>, SceneError> {
 /// The configured model of the scene object at `path`, by its family's own options.
 fn model(path: &str, v: &serde_json::Value) -> Result<ModelRef, SceneError> {
     let kinds = || {
-        let names: Vec<String> = crate::models::FAMILIES
+        let names: Vec<String> = super::FAMILIES
             .iter()
             .map(|f| format!("\"{}\"", f.kind))
             .collect();
@@ -329,7 +329,7 @@ fn model(path: &str, v: &serde_json::Value) -> Result<ModelRef, SceneError> {
     let kind = object.get("kind");
     let family = kind
         .and_then(serde_json::Value::as_str)
-        .and_then(crate::models::family)
+        .and_then(super::family)
         .ok_or_else(|| {
             invalid(
                 format!("{path}.kind"),

@@ -18,9 +18,6 @@ pub use film::{FilmChart, MeniscusWithFilm};
 pub(crate) use params::Params;
 pub use plain::{Meniscus, MeniscusChart, Slope};
 
-use schemars::JsonSchema;
-use serde::Deserialize;
-
 use crate::continuation::{FoldCondition, Record, Settings};
 
 use super::gap::Shape;
@@ -28,8 +25,8 @@ use super::locus::{fold_locus, point_by_point, FoldSpec, LambdaFamily};
 use super::path::{path_run, recording, trace, PathRequest, Run};
 use super::spring;
 use super::{
-    fold_sensitivity, Conditions, Derived, Family, InputError, Locus, Model, ModelError,
-    ModelFamily, ModelRef, Profile, State, Sweep, Which,
+    fold_sensitivity, Conditions, Derived, InputError, Locus, Model, ModelError, ModelRef, Profile,
+    State, Sweep, Which,
 };
 
 pub(crate) use super::path::{APPROACH, FORCE};
@@ -39,8 +36,7 @@ pub(crate) const RADIUS: usize = 1;
 pub(crate) const WIDTH: usize = 3;
 
 /// Undeformed shape outside the contact.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Deserialize, JsonSchema)]
-#[serde(rename_all = "snake_case")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Geometry {
     /// r²/2R: exact Hertz.
     #[default]
@@ -62,8 +58,7 @@ impl Geometry {
 }
 
 /// What a molecular water film of thickness h_m does.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, JsonSchema)]
-#[serde(rename_all = "snake_case")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum FilmMode {
     /// Only flag z* < h_m (no meniscus can form there: the paper's dashed curve).
     Validity,
@@ -72,25 +67,12 @@ pub enum FilmMode {
 }
 
 /// A molecular water film.
-#[derive(Clone, Copy, Debug, PartialEq, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MolecularFilm {
     /// h_m (m), > 0 (the paper: 8.4e-10, two hydrogen-bonded water molecules).
     pub thickness: f64,
     /// "validity": flag z* < h_m only; "exclude": no Laplace pressure where z < h_m.
     pub mode: FilmMode,
-}
-
-/// The meniscus model's options in a scene.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct MeniscusOptions {
-    /// A molecular water film of thickness h_m.
-    #[serde(default)]
-    pub molecular_film: Option<MolecularFilm>,
-    /// The undeformed shape; "paraboloid" by default.
-    #[serde(default)]
-    pub geometry: Option<Geometry>,
 }
 
 /// The meniscus model with its options, as the rest of the program sees it.
@@ -105,25 +87,6 @@ pub struct MeniscusModel {
 /// The thicknesses a molecular film may have (m): below an atom there is no film, above a
 /// micrometre no molecular one. It must also be thinner than the sphere ([`Model::check`]).
 pub(crate) const FILM_THICKNESS: (f64, f64) = (1e-12, 1e-6);
-
-impl ModelFamily for MeniscusModel {
-    const KIND: &'static str = "meniscus";
-    const SUMMARY: &'static str =
-        "Sun, Mueftue, Gu & Wan (2018): Hertz contact pulled by the Laplace pressure of a meniscus";
-    type Options = MeniscusOptions;
-    fn build(options: MeniscusOptions) -> Result<ModelRef, InputError> {
-        if let Some(f) = options.molecular_film {
-            check_film_thickness(f.thickness)?;
-        }
-        Ok(std::sync::Arc::new(MeniscusModel {
-            geometry: options.geometry.unwrap_or_default(),
-            film: options.molecular_film,
-        }))
-    }
-}
-
-/// The meniscus model's entry in the model registry: its kind, summary and options.
-pub(crate) const FAMILY: Family = Family::of::<MeniscusModel>();
 
 /// `thickness` if it is within [`FILM_THICKNESS`], else the error naming the option.
 fn check_film_thickness(thickness: f64) -> Result<(), InputError> {
@@ -140,6 +103,19 @@ fn check_film_thickness(thickness: f64) -> Result<(), InputError> {
 }
 
 impl MeniscusModel {
+    /// Its name in scenes and outputs.
+    pub(crate) const KIND: &'static str = "meniscus";
+
+    /// The model of shape `geometry` with the molecular film `film`, checked: `Err` names the
+    /// option `molecular_film.thickness` when the film's thickness is outside
+    /// [`FILM_THICKNESS`] (its thickness against the sphere is [`Model::check`]'s).
+    pub(crate) fn new(geometry: Geometry, film: Option<MolecularFilm>) -> Result<Self, InputError> {
+        if let Some(f) = film {
+            check_film_thickness(f.thickness)?;
+        }
+        Ok(MeniscusModel { geometry, film })
+    }
+
     fn excluded_film(&self) -> Option<f64> {
         self.film
             .filter(|f| f.mode == FilmMode::Exclude)
