@@ -472,8 +472,32 @@ pub(crate) struct LambdaFamily<'a> {
 }
 
 /// The fold locus of one pull-off, in ln λ, as found by [`fold_locus`] (a closure the model
-/// writes with its own fold specs).
+/// writes with its own fold specs, or [`fold_run`]).
 pub(crate) type FoldRun<'f> = dyn Fn(&[f64], (f64, f64)) -> Result<FoldLocus, ModelError> + 'f;
+
+/// The [`FoldRun`] of the fold `spec` of `model`, continued along `lens` (a lens that does not
+/// depend on the range).
+pub(crate) fn fold_run<
+    'f,
+    Mo,
+    L,
+    const M: usize,
+    const N: usize,
+    const M1: usize,
+    const N1: usize,
+>(
+    model: &'f Mo,
+    lens: L,
+    spec: FoldSpec<Mo::Indicator>,
+    settings: &'f Settings,
+) -> impl Fn(&[f64], (f64, f64)) -> Result<FoldLocus, ModelError> + 'f
+where
+    Mo: PathModel<M, N>,
+    L: Lens<Mo> + Copy + 'f,
+    for<'c> FoldCurve<'c, Mo, L, M, N>: Problem<M1, N1, Chart = OneChart, Indicator = NoIndicator>,
+{
+    move |ln, range| fold_locus(model, lens, &spec, range, ln, settings)
+}
 
 impl LambdaFamily<'_> {
     /// The locus from the model's two fold runs (fixed grips optional), each taking requested

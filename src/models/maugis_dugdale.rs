@@ -23,7 +23,7 @@ use crate::continuation::{
 
 use super::elliptic::{ellip_e, ellip_e_inc, ellip_f, ellip_k};
 use super::gap::{dugdale_g, dugdale_k, h as hertz_h, hertz_gap};
-use super::locus::{fold_locus, FoldSpec, LambdaFamily};
+use super::locus::{fold_run, FoldSpec, LambdaFamily};
 use super::path::{
     direct_trace, path_run, stable_root, LandmarkSpec, PathModel, PathRequest, Roles, Run, Trace,
 };
@@ -956,36 +956,18 @@ impl Model for MaugisDugdaleModel {
         // The fixed-grips fold exists only at large λ: start it at the largest.
         let largest = lambdas.iter().copied().fold(first, f64::max);
         let grips_model = MaugisDugdale::new(largest)?;
-        let load = |ln: &[f64], range: (f64, f64)| {
-            let spec = FoldSpec {
-                landmark: "C",
-                condition: FoldCondition::Indicator(MdSlope::Load),
-                ends: vec![],
-            };
-            fold_locus(
-                &load_model,
-                MaugisDugdale::ln_lambda(),
-                &spec,
-                range,
-                ln,
-                settings,
-            )
+        let load = FoldSpec {
+            landmark: "C",
+            condition: FoldCondition::Indicator(MdSlope::Load),
+            ends: vec![],
         };
-        let grips = |ln: &[f64], range: (f64, f64)| {
-            let spec = FoldSpec {
-                landmark: "G",
-                condition: FoldCondition::Indicator(MdSlope::Approach),
-                ends: vec![fold_reaches_point_contact()],
-            };
-            fold_locus(
-                &grips_model,
-                MaugisDugdale::ln_lambda(),
-                &spec,
-                range,
-                ln,
-                settings,
-            )
+        let grips = FoldSpec {
+            landmark: "G",
+            condition: FoldCondition::Indicator(MdSlope::Approach),
+            ends: vec![fold_reaches_point_contact()],
         };
+        let load = fold_run(&load_model, MaugisDugdale::ln_lambda(), load, settings);
+        let grips = fold_run(&grips_model, MaugisDugdale::ln_lambda(), grips, settings);
         let family = LambdaFamily {
             base,
             sweep,

@@ -21,7 +21,7 @@ pub use plain::{Meniscus, MeniscusChart, Slope};
 use crate::continuation::{FoldCondition, Record, Settings};
 
 use super::gap::Shape;
-use super::locus::{fold_locus, point_by_point, FoldSpec, LambdaFamily};
+use super::locus::{fold_run, point_by_point, FoldSpec, LambdaFamily};
 use super::path::{path_run, recording, trace, PathRequest, Run};
 use super::spring;
 use super::{
@@ -379,22 +379,18 @@ impl Model for MeniscusModel {
         let mut locus = if self.lambda_family(sweep) && !values.is_empty() {
             let first = sweep.derive(base, values[0])?;
             let model = Meniscus::new(&first, self.geometry)?;
-            let load = |ln: &[f64], range: (f64, f64)| {
-                let spec = FoldSpec {
-                    landmark: "C",
-                    condition: FoldCondition::Indicator(Slope::Load),
-                    ends: vec![],
-                };
-                fold_locus(&model, Meniscus::ln_lambda(), &spec, range, ln, settings)
+            let load = FoldSpec {
+                landmark: "C",
+                condition: FoldCondition::Indicator(Slope::Load),
+                ends: vec![],
             };
-            let grips = |ln: &[f64], range: (f64, f64)| {
-                let spec = FoldSpec {
-                    landmark: "H",
-                    condition: FoldCondition::coordinate(APPROACH),
-                    ends: vec![],
-                };
-                fold_locus(&model, Meniscus::ln_lambda(), &spec, range, ln, settings)
+            let grips = FoldSpec {
+                landmark: "H",
+                condition: FoldCondition::coordinate(APPROACH),
+                ends: vec![],
             };
+            let load = fold_run(&model, Meniscus::ln_lambda(), load, settings);
+            let grips = fold_run(&model, Meniscus::ln_lambda(), grips, settings);
             let family = LambdaFamily {
                 base,
                 sweep,
