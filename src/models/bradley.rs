@@ -11,7 +11,6 @@ use crate::continuation::{
     Chart, ChartEntry, Event, EventAction, Heading, NoIndicator, Problem, Record, Start, Stats,
 };
 
-use super::locus::point_by_point;
 use super::meniscus::{Geometry, Params};
 use super::path::{
     direct_trace, path_run, LandmarkSpec, PathModel, PathRequest, Roles, Run, Trace, APPROACH,
@@ -260,10 +259,7 @@ impl Model for BradleyModel {
         values: &[f64],
         settings: &Settings,
     ) -> Result<Locus, ModelError> {
-        if sweep == Sweep::Stiffness {
-            let d = base.derive()?;
-            return spring::locus(&Bradley::new(&d, self.geometry), &d, values, settings);
-        }
-        point_by_point(self, base, sweep, values, settings)
+        let problem = |d: &Derived| Ok(Bradley::new(d, self.geometry));
+        spring::locus_or_point_by_point(self, base, sweep, values, settings, problem)
     }
 }

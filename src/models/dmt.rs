@@ -10,13 +10,12 @@ use crate::continuation::{
 };
 
 use super::gap::Shape;
-use super::locus::point_by_point;
 use super::path::{
     direct_trace, path_run, LandmarkSpec, PathModel, PathRequest, Roles, Run, Trace, APPROACH,
 };
 use super::spring;
 use super::{Conditions, Model, ModelError, Profile, State};
-use super::{Locus, Sweep};
+use super::{Derived, Locus, Sweep};
 use crate::continuation::Settings;
 
 /// DMT's two charts.
@@ -182,15 +181,25 @@ impl DmtModel {
     /// Its name in scenes and outputs.
     pub(crate) const KIND: &'static str = "dmt";
 
+    /// The path problem at `derived`: the constant-force branch drawn as far as the meniscus
+    /// would reach, z*.
+    fn problem(derived: &Derived) -> Dmt {
+        Dmt::new(derived.meniscus_height_maugis())
+    }
+
     fn run(
         conditions: &Conditions,
         request: &PathRequest,
         record: Record,
     ) -> Result<Run, ModelError> {
         let d = conditions.derive()?;
-        // The constant-force branch is drawn as far as the meniscus would reach, z*.
-        let model = Dmt::new(d.meniscus_height_maugis());
-        path_run(&model, &d, request, record, vec![INFINITE_RANGE.into()])
+        path_run(
+            &Self::problem(&d),
+            &d,
+            request,
+            record,
+            vec![INFINITE_RANGE.into()],
+        )
     }
 }
 
@@ -221,8 +230,7 @@ impl Model for DmtModel {
             return Self::run(conditions, request, Record::EventsOnly);
         }
         let d = conditions.derive()?;
-        let t = Dmt::new(d.meniscus_height_maugis())
-            .direct_landmarks(request.start_force / d.units.force)?;
+        let t = Self::problem(&d).direct_landmarks(request.start_force / d.units.force)?;
         Ok(Run::from_trace(&d, t, vec![INFINITE_RANGE.into()]))
     }
     fn profile(&self, conditions: &Conditions, force: f64) -> Result<Profile, ModelError> {
@@ -250,10 +258,7 @@ impl Model for DmtModel {
         values: &[f64],
         settings: &Settings,
     ) -> Result<Locus, ModelError> {
-        if sweep == Sweep::Stiffness {
-            let d = base.derive()?;
-            return spring::locus(&Dmt::new(d.meniscus_height_maugis()), &d, values, settings);
-        }
-        point_by_point(self, base, sweep, values, settings)
+        let problem = |d: &Derived| Ok(Self::problem(d));
+        spring::locus_or_point_by_point(self, base, sweep, values, settings, problem)
     }
 }

@@ -26,14 +26,13 @@ use crate::continuation::{
 };
 use crate::continuation::{Record, Start, Stats};
 
-use super::locus::point_by_point;
 use super::path::{
     direct_trace, path_run, LandmarkSpec, PathModel, PathRequest, Roles, Run, Trace, APPROACH,
     FORCE,
 };
 use super::spring;
 use super::{Conditions, InputError, Model, ModelError, Profile, State};
-use super::{Locus, Sweep, Which};
+use super::{Derived, Locus, Sweep, Which};
 use crate::continuation::Settings;
 
 /// ζ = z₀/h.
@@ -218,6 +217,13 @@ impl LennardJonesModel {
         })
     }
 
+    /// The path problem at `derived`: the spacing z₀ in Maugis units.
+    fn problem(&self, derived: &Derived) -> LennardJones {
+        LennardJones {
+            spacing: self.equilibrium_separation / derived.units.approach,
+        }
+    }
+
     fn run(
         &self,
         conditions: &Conditions,
@@ -225,10 +231,7 @@ impl LennardJonesModel {
         record: Record,
     ) -> Result<Run, ModelError> {
         let d = conditions.derive()?;
-        let model = LennardJones {
-            spacing: self.equilibrium_separation / d.units.approach,
-        };
-        path_run(&model, &d, request, record, Vec::new())
+        path_run(&self.problem(&d), &d, request, record, Vec::new())
     }
 }
 
@@ -268,17 +271,13 @@ impl Model for LennardJonesModel {
             return self.run(conditions, request, Record::EventsOnly);
         }
         let d = conditions.derive()?;
-        let model = LennardJones {
-            spacing: self.equilibrium_separation / d.units.approach,
-        };
+        let model = self.problem(&d);
         let t = model.direct_landmarks(request.start_force / d.units.force)?;
         Ok(Run::from_trace(&d, t, Vec::new()))
     }
     fn profile(&self, conditions: &Conditions, force: f64) -> Result<Profile, ModelError> {
         let d = conditions.derive()?;
-        let model = LennardJones {
-            spacing: self.equilibrium_separation / d.units.approach,
-        };
+        let model = self.problem(&d);
         let p = force / d.units.force;
         let zeta = model.start(p)?.point[SPACING];
         // The rigid sphere at separation h = z₀/ζ.
@@ -295,17 +294,7 @@ impl Model for LennardJonesModel {
         values: &[f64],
         settings: &Settings,
     ) -> Result<Locus, ModelError> {
-        if sweep == Sweep::Stiffness {
-            let d = base.derive()?;
-            return spring::locus(
-                &LennardJones {
-                    spacing: self.equilibrium_separation / d.units.approach,
-                },
-                &d,
-                values,
-                settings,
-            );
-        }
-        point_by_point(self, base, sweep, values, settings)
+        let problem = |d: &Derived| Ok(self.problem(d));
+        spring::locus_or_point_by_point(self, base, sweep, values, settings, problem)
     }
 }

@@ -26,12 +26,16 @@ use crate::continuation::{
     Stats, Termination, Watch, WatchKind,
 };
 
-use super::locus::{along_parameter, bracket, fold_between, Locus, LocusEntry, LocusEvent};
+use super::locus::{
+    along_parameter, bracket, fold_between, point_by_point, Locus, LocusEntry, LocusEvent,
+};
 use super::path::{
     path_run, recording, trace, Landmark, PathModel, PathRequest, Pulloffs, Trace, TracePoint,
     APPROACH, FORCE, MAX_SPRINGS,
 };
-use super::{Derived, InputError, MaugisUnits, ModelError, SiState, State};
+use super::{
+    Conditions, Derived, InputError, MaugisUnits, Model, ModelError, SiState, State, Sweep,
+};
 
 /// The stiffnesses a spring may have (N/m): from the softest optical or magnetic trap
 /// (1e-12 N/m) to a machine frame (1e12 N/m). The bounds keep k̄ = kℓ²/(πwR²) and 1/k̄ far
@@ -616,6 +620,37 @@ pub(crate) fn ln_kbar_lens<Mo: Clone>() -> LnKbar<Mo> {
         ln_kbar::<Mo> as fn(&Sprung<Mo>) -> f64,
         at_ln_kbar::<Mo> as fn(&Sprung<Mo>, f64) -> Sprung<Mo>,
     )
+}
+
+/// The locus of `model` against `sweep` at `values` (the other inputs from `base`), for a model
+/// traced as one path problem, `problem` at the derived conditions: a sweep of the spring's
+/// stiffness by the jump's own fold curve ([`locus`]), any other sweep point by point.
+pub(crate) fn locus_or_point_by_point<
+    Mo,
+    P,
+    const M: usize,
+    const N: usize,
+    const M1: usize,
+    const N1: usize,
+>(
+    model: &Mo,
+    base: &Conditions,
+    sweep: Sweep,
+    values: &[f64],
+    settings: &Settings,
+    problem: impl FnOnce(&Derived) -> Result<P, ModelError>,
+) -> Result<Locus, ModelError>
+where
+    Mo: Model + ?Sized,
+    P: PathModel<M, N> + Clone,
+    for<'c> FoldCurve<'c, Sprung<P>, LnKbar<P>, M, N>:
+        Problem<M1, N1, Chart = OneChart, Indicator = NoIndicator>,
+{
+    if sweep != Sweep::Stiffness {
+        return point_by_point(model, base, sweep, values, settings);
+    }
+    let d = base.derive()?;
+    locus(&problem(&d)?, &d, values, settings)
 }
 
 /// The jump against the spring's stiffness, `stiffness` (N/m, any order): the jump continued as
