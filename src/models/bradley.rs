@@ -206,10 +206,7 @@ impl Model for BradleyModel {
         BradleyModel::KIND
     }
     fn tag(&self) -> String {
-        match self.geometry {
-            Geometry::Paraboloid => "bradley".into(),
-            Geometry::Sphere => "bradley-sphere".into(),
-        }
+        self.geometry.tag(Self::KIND)
     }
     fn name(&self) -> String {
         "Bradley".into()

@@ -24,10 +24,7 @@ impl Model for GrobelnyModel {
         GrobelnyModel::KIND
     }
     fn tag(&self) -> String {
-        match self.geometry {
-            Geometry::Paraboloid => "grobelny".into(),
-            Geometry::Sphere => "grobelny-sphere".into(),
-        }
+        self.geometry.tag(Self::KIND)
     }
     fn name(&self) -> String {
         "Grobelny et al.".into()

@@ -46,6 +46,15 @@ pub enum Geometry {
 }
 
 impl Geometry {
+    /// The file-name tag of the model `kind` on this shape: `kind`, with "-sphere" on the exact
+    /// sphere.
+    pub(crate) fn tag(self, kind: &str) -> String {
+        match self {
+            Geometry::Paraboloid => kind.to_string(),
+            Geometry::Sphere => format!("{kind}-sphere"),
+        }
+    }
+
     /// The gap shape at `derived` (the sphere needs ℓ/R).
     pub(crate) fn shape(self, derived: &Derived) -> Shape {
         Shape {
@@ -199,10 +208,7 @@ impl Model for MeniscusModel {
     }
 
     fn tag(&self) -> String {
-        let mut tag = String::from("meniscus");
-        if self.geometry == Geometry::Sphere {
-            tag.push_str("-sphere");
-        }
+        let mut tag = self.geometry.tag(Self::KIND);
         if let Some(f) = self.film {
             let mode = match f.mode {
                 FilmMode::Validity => "validity",
