@@ -1401,7 +1401,7 @@ fn check_data_paths(
 /// The model families pulloff knows: (kind, summary).
 #[pyfunction]
 fn models() -> Vec<(&'static str, &'static str)> {
-    pulloff::models::FAMILIES
+    pulloff::scene::FAMILIES
         .iter()
         .map(|f| (f.kind, f.summary))
         .collect()

@@ -6,26 +6,20 @@
 use std::f64::consts::PI;
 
 use nalgebra::{matrix, vector, SMatrix, SVector};
-use schemars::JsonSchema;
-use serde::Deserialize;
 
 use crate::continuation::{
     Chart, ChartEntry, Event, EventAction, Heading, NoIndicator, Problem, Record, Start, Stats,
 };
 
 use super::meniscus::{Geometry, Params};
-use super::locus::point_by_point;
-use super::spring;
-use super::{Locus, Sweep};
-use crate::continuation::Settings;
 use super::path::{
     direct_trace, path_run, LandmarkSpec, PathModel, PathRequest, Roles, Run, Trace, APPROACH,
     FORCE,
 };
-use super::{
-    Conditions, Derived, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile,
-    State,
-};
+use super::spring;
+use super::{Conditions, Derived, Model, ModelError, Profile, State};
+use super::{Locus, Sweep};
+use crate::continuation::Settings;
 
 /// Bradley's two charts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -195,15 +189,6 @@ impl PathModel<3, 4> for Bradley {
     }
 }
 
-/// Bradley's options in a scene.
-#[derive(Clone, Copy, Debug, Default, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct BradleyOptions {
-    /// The sphere's shape; "paraboloid" by default.
-    #[serde(default)]
-    pub geometry: Option<Geometry>,
-}
-
 /// Bradley's model as the rest of the program sees it.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct BradleyModel {
@@ -211,29 +196,17 @@ pub struct BradleyModel {
     pub geometry: Geometry,
 }
 
-impl ModelFamily for BradleyModel {
-    const KIND: &'static str = "bradley";
-    const SUMMARY: &'static str = "Bradley: a rigid sphere held by the meniscus, then its bridge";
-    type Options = BradleyOptions;
-    fn build(options: BradleyOptions) -> Result<ModelRef, InputError> {
-        Ok(std::sync::Arc::new(BradleyModel {
-            geometry: options.geometry.unwrap_or_default(),
-        }))
-    }
+impl BradleyModel {
+    /// Its name in scenes and outputs.
+    pub(crate) const KIND: &'static str = "bradley";
 }
-
-/// The Bradley model's entry in the model registry: its kind, summary and options.
-pub(crate) const FAMILY: Family = Family::of::<BradleyModel>();
 
 impl Model for BradleyModel {
     fn kind(&self) -> &'static str {
         BradleyModel::KIND
     }
     fn tag(&self) -> String {
-        match self.geometry {
-            Geometry::Paraboloid => "bradley".into(),
-            Geometry::Sphere => "bradley-sphere".into(),
-        }
+        self.geometry.tag(Self::KIND)
     }
     fn name(&self) -> String {
         "Bradley".into()
@@ -241,7 +214,13 @@ impl Model for BradleyModel {
     fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
         super::checked(self, conditions, request)?;
         let d = conditions.derive()?;
-        path_run(&Bradley::new(&d, self.geometry), &d, request, Record::Points, Vec::new())
+        path_run(
+            &Bradley::new(&d, self.geometry),
+            &d,
+            request,
+            Record::Points,
+            Vec::new(),
+        )
     }
     /// The closed forms (`Bradley::direct_landmarks`): no path is traced, unless springs need
     /// it (their jumps).
@@ -261,9 +240,13 @@ impl Model for BradleyModel {
         let d = conditions.derive()?;
         let shape = self.geometry.shape(&d);
         // The rigid sphere at δ = 0 whatever the load.
-        Ok(Profile::new(&d, force / d.units.force, 0.0, None, move |rho| {
-            shape.height(rho * rho).0
-        }))
+        Ok(Profile::new(
+            &d,
+            force / d.units.force,
+            0.0,
+            None,
+            move |rho| shape.height(rho * rho).0,
+        ))
     }
 
     fn locus(
@@ -273,10 +256,7 @@ impl Model for BradleyModel {
         values: &[f64],
         settings: &Settings,
     ) -> Result<Locus, ModelError> {
-        if sweep == Sweep::Stiffness {
-            let d = base.derive()?;
-            return spring::locus(&Bradley::new(&d, self.geometry), &d, values, settings);
-        }
-        point_by_point(self, base, sweep, values, settings)
+        let problem = |d: &Derived| Ok(Bradley::new(d, self.geometry));
+        spring::locus_or_point_by_point(self, base, sweep, values, settings, problem)
     }
 }

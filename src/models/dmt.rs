@@ -4,24 +4,19 @@
 //! control.
 
 use nalgebra::{matrix, vector, SMatrix, SVector};
-use schemars::JsonSchema;
-use serde::Deserialize;
 
 use crate::continuation::{
     Chart, ChartEntry, Event, EventAction, Heading, NoIndicator, Problem, Record, Start, Stats,
 };
 
 use super::gap::Shape;
-use super::locus::point_by_point;
-use super::spring;
-use super::{Locus, Sweep};
-use crate::continuation::Settings;
 use super::path::{
     direct_trace, path_run, LandmarkSpec, PathModel, PathRequest, Roles, Run, Trace, APPROACH,
 };
-use super::{
-    Conditions, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile, State,
-};
+use super::spring;
+use super::{Conditions, Model, ModelError, Profile, State};
+use super::{Derived, Locus, Sweep};
+use crate::continuation::Settings;
 
 /// DMT's two charts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -174,42 +169,37 @@ impl PathModel<2, 3> for Dmt {
     }
 }
 
-/// DMT has no options.
-#[derive(Clone, Debug, Default, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct DmtOptions {}
-
-/// The DMT model as the rest of the program sees it.
+/// The DMT model as the rest of the program sees it (it has no options).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct DmtModel;
-
-impl ModelFamily for DmtModel {
-    const KIND: &'static str = "dmt";
-    const SUMMARY: &'static str =
-        "Derjaguin-Muller-Toporov (Maugis' version): constant force -2 pi w R outside contact";
-    type Options = DmtOptions;
-    fn build(_: DmtOptions) -> Result<ModelRef, InputError> {
-        Ok(std::sync::Arc::new(DmtModel))
-    }
-}
-
-/// The DMT model's entry in the model registry: its kind, summary and options.
-pub(crate) const FAMILY: Family = Family::of::<DmtModel>();
 
 const INFINITE_RANGE: &str = "dmt: the constant-force branch has infinite range; the \
      fixed-grips value is the force first reached at a = 0, held for every delta <= 0 (the \
      sphere never separates)";
 
 impl DmtModel {
+    /// Its name in scenes and outputs.
+    pub(crate) const KIND: &'static str = "dmt";
+
+    /// The path problem at `derived`: the constant-force branch drawn as far as the meniscus
+    /// would reach, z*.
+    fn problem(derived: &Derived) -> Dmt {
+        Dmt::new(derived.meniscus_height_maugis())
+    }
+
     fn run(
         conditions: &Conditions,
         request: &PathRequest,
         record: Record,
     ) -> Result<Run, ModelError> {
         let d = conditions.derive()?;
-        // The constant-force branch is drawn as far as the meniscus would reach, z*.
-        let model = Dmt::new(d.meniscus_height_maugis());
-        path_run(&model, &d, request, record, vec![INFINITE_RANGE.into()])
+        path_run(
+            &Self::problem(&d),
+            &d,
+            request,
+            record,
+            vec![INFINITE_RANGE.into()],
+        )
     }
 }
 
@@ -240,8 +230,7 @@ impl Model for DmtModel {
             return Self::run(conditions, request, Record::EventsOnly);
         }
         let d = conditions.derive()?;
-        let t = Dmt::new(d.meniscus_height_maugis())
-            .direct_landmarks(request.start_force / d.units.force)?;
+        let t = Self::problem(&d).direct_landmarks(request.start_force / d.units.force)?;
         Ok(Run::from_trace(&d, t, vec![INFINITE_RANGE.into()]))
     }
     fn profile(&self, conditions: &Conditions, force: f64) -> Result<Profile, ModelError> {
@@ -253,7 +242,13 @@ impl Model for DmtModel {
                 reason: "DMT has no contact below P = -2".into(),
             });
         }
-        Ok(Profile::hertz(&d, p, (p + 2.0).cbrt(), None, Shape::PARABOLOID))
+        Ok(Profile::hertz(
+            &d,
+            p,
+            (p + 2.0).cbrt(),
+            None,
+            Shape::PARABOLOID,
+        ))
     }
 
     fn locus(
@@ -263,10 +258,7 @@ impl Model for DmtModel {
         values: &[f64],
         settings: &Settings,
     ) -> Result<Locus, ModelError> {
-        if sweep == Sweep::Stiffness {
-            let d = base.derive()?;
-            return spring::locus(&Dmt::new(d.meniscus_height_maugis()), &d, values, settings);
-        }
-        point_by_point(self, base, sweep, values, settings)
+        let problem = |d: &Derived| Ok(Self::problem(d));
+        spring::locus_or_point_by_point(self, base, sweep, values, settings, problem)
     }
 }

@@ -20,23 +20,20 @@
 //! (P, ζ, Δ); the path ends at h = 20 z₀.
 
 use nalgebra::{matrix, vector, SMatrix, SVector};
-use schemars::JsonSchema;
-use serde::Deserialize;
 
-use crate::continuation::{brent_root, Event, EventAction, Heading, NoIndicator, OneChart, Problem};
+use crate::continuation::{
+    brent_root, Event, EventAction, Heading, NoIndicator, OneChart, Problem,
+};
 use crate::continuation::{Record, Start, Stats};
 
 use super::path::{
     direct_trace, path_run, LandmarkSpec, PathModel, PathRequest, Roles, Run, Trace, APPROACH,
     FORCE,
 };
-use super::locus::point_by_point;
 use super::spring;
-use super::{Locus, Sweep, Which};
+use super::{Conditions, InputError, Model, ModelError, Profile, State};
+use super::{Derived, Locus, Sweep, Which};
 use crate::continuation::Settings;
-use super::{
-    Conditions, Family, InputError, Model, ModelError, ModelFamily, ModelRef, Profile, State,
-};
 
 /// ζ = z₀/h.
 const SPACING: usize = 1;
@@ -185,15 +182,6 @@ impl PathModel<2, 3> for LennardJones {
     }
 }
 
-/// The rigid Lennard-Jones sphere's options in a scene.
-#[derive(Clone, Copy, Debug, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct LennardJonesOptions {
-    /// z₀ (m), the equilibrium spacing of the two surfaces; 3e-10 by default.
-    #[serde(default)]
-    pub equilibrium_separation: Option<f64>,
-}
-
 /// The rigid Lennard-Jones sphere as the rest of the program sees it.
 #[derive(Clone, Copy, Debug)]
 pub struct LennardJonesModel {
@@ -201,13 +189,22 @@ pub struct LennardJonesModel {
     pub equilibrium_separation: f64,
 }
 
-impl ModelFamily for LennardJonesModel {
-    const KIND: &'static str = "lennard_jones";
-    const SUMMARY: &'static str =
-        "a rigid sphere with a Lennard-Jones surface interaction (Derjaguin approximation)";
-    type Options = LennardJonesOptions;
-    fn build(options: LennardJonesOptions) -> Result<ModelRef, InputError> {
-        let z0 = options.equilibrium_separation.unwrap_or(3e-10);
+impl Default for LennardJonesModel {
+    /// z₀ = 3e-10 m.
+    fn default() -> Self {
+        LennardJonesModel {
+            equilibrium_separation: 3e-10,
+        }
+    }
+}
+
+impl LennardJonesModel {
+    /// Its name in scenes and outputs.
+    pub(crate) const KIND: &'static str = "lennard_jones";
+
+    /// The model at spacing `z0` (m), checked: `Err` names the option `equilibrium_separation`
+    /// when `z0` is not a molecular spacing (1e-12 <= z0 < 1e-6 m).
+    pub(crate) fn new(z0: f64) -> Result<Self, InputError> {
         if !(1e-12..1e-6).contains(&z0) {
             return Err(InputError::new(
                 "equilibrium_separation",
@@ -215,16 +212,18 @@ impl ModelFamily for LennardJonesModel {
                 "1e-12 <= z0 < 1e-6 m (a molecular spacing)",
             ));
         }
-        Ok(std::sync::Arc::new(LennardJonesModel {
+        Ok(LennardJonesModel {
             equilibrium_separation: z0,
-        }))
+        })
     }
-}
 
-/// The Lennard-Jones model's entry in the model registry: its kind, summary and options.
-pub(crate) const FAMILY: Family = Family::of::<LennardJonesModel>();
+    /// The path problem at `derived`: the spacing z₀ in Maugis units.
+    fn problem(&self, derived: &Derived) -> LennardJones {
+        LennardJones {
+            spacing: self.equilibrium_separation / derived.units.approach,
+        }
+    }
 
-impl LennardJonesModel {
     fn run(
         &self,
         conditions: &Conditions,
@@ -232,10 +231,7 @@ impl LennardJonesModel {
         record: Record,
     ) -> Result<Run, ModelError> {
         let d = conditions.derive()?;
-        let model = LennardJones {
-            spacing: self.equilibrium_separation / d.units.approach,
-        };
-        path_run(&model, &d, request, record, Vec::new())
+        path_run(&self.problem(&d), &d, request, record, Vec::new())
     }
 }
 
@@ -253,7 +249,10 @@ impl Model for LennardJonesModel {
             Err(InputError::new(
                 "equilibrium_separation",
                 format!("{:?}", self.equilibrium_separation),
-                format!("below the sphere's radius R = {:?} m", conditions.sphere.radius),
+                format!(
+                    "below the sphere's radius R = {:?} m",
+                    conditions.sphere.radius
+                ),
             ))
         }
     }
@@ -272,22 +271,20 @@ impl Model for LennardJonesModel {
             return self.run(conditions, request, Record::EventsOnly);
         }
         let d = conditions.derive()?;
-        let model = LennardJones {
-            spacing: self.equilibrium_separation / d.units.approach,
-        };
+        let model = self.problem(&d);
         let t = model.direct_landmarks(request.start_force / d.units.force)?;
         Ok(Run::from_trace(&d, t, Vec::new()))
     }
     fn profile(&self, conditions: &Conditions, force: f64) -> Result<Profile, ModelError> {
         let d = conditions.derive()?;
-        let model = LennardJones {
-            spacing: self.equilibrium_separation / d.units.approach,
-        };
+        let model = self.problem(&d);
         let p = force / d.units.force;
         let zeta = model.start(p)?.point[SPACING];
         // The rigid sphere at separation h = z₀/ζ.
         let h = model.spacing / zeta;
-        Ok(Profile::new(&d, p, 0.0, None, move |rho| h + 0.5 * rho * rho))
+        Ok(Profile::new(&d, p, 0.0, None, move |rho| {
+            h + 0.5 * rho * rho
+        }))
     }
 
     fn locus(
@@ -297,12 +294,7 @@ impl Model for LennardJonesModel {
         values: &[f64],
         settings: &Settings,
     ) -> Result<Locus, ModelError> {
-        if sweep == Sweep::Stiffness {
-            let d = base.derive()?;
-            return spring::locus(&LennardJones {
-                    spacing: self.equilibrium_separation / d.units.approach,
-                }, &d, values, settings);
-        }
-        point_by_point(self, base, sweep, values, settings)
+        let problem = |d: &Derived| Ok(self.problem(d));
+        spring::locus_or_point_by_point(self, base, sweep, values, settings, problem)
     }
 }

@@ -15,8 +15,6 @@
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use nalgebra::{matrix, vector, SMatrix, SVector};
-use schemars::JsonSchema;
-use serde::Deserialize;
 
 use crate::continuation::{
     brent_root, lens, ChartEntry, Direction, Event, EventAction, FnLens, FoldCondition, Heading,
@@ -25,15 +23,12 @@ use crate::continuation::{
 
 use super::elliptic::{ellip_e, ellip_e_inc, ellip_f, ellip_k};
 use super::gap::{dugdale_g, dugdale_k, h as hertz_h, hertz_gap};
-use super::locus::{fold_locus, FoldSpec, LambdaFamily};
+use super::locus::{fold_run, FoldSpec, LambdaFamily};
 use super::path::{
     direct_trace, path_run, stable_root, LandmarkSpec, PathModel, PathRequest, Roles, Run, Trace,
 };
 use super::spring;
-use super::{
-    Conditions, Family, InputError, Locus, Model, ModelError, ModelFamily, ModelRef, Profile,
-    State, Sweep, Which,
-};
+use super::{Conditions, Locus, Model, ModelError, Profile, State, Sweep, Which};
 
 /// The Maugis–Dugdale path problem at one λ. Cheap to copy (a fold curve in λ makes one per
 /// evaluation).
@@ -82,8 +77,7 @@ impl IndicatorId for MdSlope {}
 const EVENTS: [Event<MdChart, MdSlope>; 3] = [
     // Both slopes turn from positive (stable) to negative at their folds.
     Event::indicator("C", MdSlope::Load, EventAction::Report).crossing_only(Direction::Falling),
-    Event::indicator("G", MdSlope::Approach, EventAction::Report)
-        .crossing_only(Direction::Falling),
+    Event::indicator("G", MdSlope::Approach, EventAction::Report).crossing_only(Direction::Falling),
     Event::crossing("end", 1, 0.0, EventAction::Terminate),
 ];
 
@@ -99,7 +93,8 @@ const BRIDGE_EVENTS: [Event<MdChart, MdSlope>; 1] =
     [Event::crossing("free", 3, 0.0, EventAction::Terminate)];
 
 /// The lens of ln λ on the model.
-pub(crate) type LnLambda = FnLens<fn(&MaugisDugdale) -> f64, fn(&MaugisDugdale, f64) -> MaugisDugdale>;
+pub(crate) type LnLambda =
+    FnLens<fn(&MaugisDugdale) -> f64, fn(&MaugisDugdale, f64) -> MaugisDugdale>;
 
 const LANDMARKS: [LandmarkSpec; 3] = [
     LandmarkSpec {
@@ -328,7 +323,10 @@ fn on_ray(l: f64, r: Ray) -> OnRay {
     let r1_rate = -(num_rate + r1 * den_rate) / den;
     let (c2, c3) = (c * c, c * c * c);
     // P = ρ³c³ − λρ²q₁: (dP/dφ)/c and its rate.
-    let p1 = 3.0 * rho2 * r1 * c3 - 3.0 * rho2 * rho * c * s - 2.0 * l * rho * r1 * q1 - 2.0 * l * rho2 * c;
+    let p1 = 3.0 * rho2 * r1 * c3
+        - 3.0 * rho2 * rho * c * s
+        - 2.0 * l * rho * r1 * q1
+        - 2.0 * l * rho2 * c;
     let p1_rate = 6.0 * rho * rho_rate * r1 * c3 + 3.0 * rho2 * r1_rate * c3
         - 9.0 * rho2 * r1 * c2 * s
         - 9.0 * rho2 * rho_rate * c * s
@@ -494,7 +492,14 @@ fn branch_root(
     if f_hi == 0.0 {
         return Some(ray_at(hi));
     }
-    let (r_lo, r_hi) = (ratio.at(lo), if hi == f64::INFINITY { 0.0 } else { ratio.at(hi) });
+    let (r_lo, r_hi) = (
+        ratio.at(lo),
+        if hi == f64::INFINITY {
+            0.0
+        } else {
+            ratio.at(hi)
+        },
+    );
     let (r, _) = brent_root::<()>(
         |r| {
             *evaluations += 1;
@@ -648,7 +653,12 @@ impl MaugisDugdale {
         let g = self.fold_at(MdSlope::Approach, ln_l);
         let u_end = self.end_width();
         let l = self.lambda;
-        let end = vector![-l * dugdale_k(0.0, u_end).value, 0.0, -4.0 / 3.0 * l * u_end, u_end];
+        let end = vector![
+            -l * dugdale_k(0.0, u_end).value,
+            0.0,
+            -4.0 / 3.0 * l * u_end,
+            u_end
+        ];
         let state = |x: &SVector<f64, 4>| self.state(MdChart::Contact, x);
         let (c, end) = (("C", state(&c)), ("end", state(&end)));
         let both;
@@ -897,30 +907,19 @@ pub(crate) fn dugdale_gap(lambda: f64, a: f64, m: f64, x: f64) -> f64 {
     hertz + 8.0 * lambda * a / (3.0 * PI) * (s * (1.0 / x).acos() - integral)
 }
 
-/// Maugis–Dugdale has no options (its λ comes from the conditions: σ₀ = p*, h₀ = z*).
-#[derive(Clone, Debug, Default, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct MaugisDugdaleOptions {}
-
-/// The Maugis–Dugdale model as the rest of the program sees it.
+/// The Maugis–Dugdale model as the rest of the program sees it. It has no options: its λ comes
+/// from the conditions (σ₀ = p*, h₀ = z*).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct MaugisDugdaleModel;
 
-impl ModelFamily for MaugisDugdaleModel {
-    const KIND: &'static str = "maugis_dugdale";
-    const SUMMARY: &'static str =
-        "Maugis-Dugdale with the meniscus as the Dugdale zone (sigma0 = p*, h0 = z*)";
-    type Options = MaugisDugdaleOptions;
-    fn build(_: MaugisDugdaleOptions) -> Result<ModelRef, InputError> {
-        Ok(std::sync::Arc::new(MaugisDugdaleModel))
-    }
+impl MaugisDugdaleModel {
+    /// Its name in scenes and outputs.
+    pub(crate) const KIND: &'static str = "maugis_dugdale";
 }
 
-/// The Maugis-Dugdale model's entry in the model registry: its kind, summary and options.
-pub(crate) const FAMILY: Family = Family::of::<MaugisDugdaleModel>();
-
 /// The fixed-grips fold reaching a = 0 (contact radius, coordinate 1) ends its fold curve.
-pub(crate) fn fold_reaches_point_contact() -> Event<crate::continuation::OneChart, crate::continuation::NoIndicator> {
+pub(crate) fn fold_reaches_point_contact(
+) -> Event<crate::continuation::OneChart, crate::continuation::NoIndicator> {
     Event::crossing("fold reaches a = 0", 1, 0.0, EventAction::Terminate)
 }
 
@@ -956,7 +955,9 @@ impl Model for MaugisDugdaleModel {
     fn profile(&self, conditions: &Conditions, force: f64) -> Result<Profile, ModelError> {
         let d = conditions.derive()?;
         let lambda = d.lambda;
-        let x = MaugisDugdale::new(lambda)?.start(force / d.units.force)?.point;
+        let x = MaugisDugdale::new(lambda)?
+            .start(force / d.units.force)?
+            .point;
         let (a, c) = (x[1], x[1].hypot(x[3]));
         let m = c / a;
         Ok(Profile::new(&d, x[0], a, Some(c), move |rho| {
@@ -987,9 +988,7 @@ impl Model for MaugisDugdaleModel {
                     let quiet = crate::models::path::recording(settings, Record::EventsOnly);
                     let path = crate::continuation::continuation(&m, &m.start(0.0)?, &quiet)?;
                     let fold = path.events_named(name).next().map(|e| e.x);
-                    fold.ok_or_else(|| {
-                        ModelError::Unsupported(m.missing_pulloff(which))
-                    })?
+                    fold.ok_or_else(|| ModelError::Unsupported(m.missing_pulloff(which)))?
                 }
             };
             let (x, dx) = super::fold_sensitivity(
@@ -1047,22 +1046,18 @@ impl Model for MaugisDugdaleModel {
         // The fixed-grips fold exists only at large λ: start it at the largest.
         let largest = lambdas.iter().copied().fold(first, f64::max);
         let grips_model = MaugisDugdale::new(largest)?;
-        let load = |ln: &[f64], range: (f64, f64)| {
-            let spec = FoldSpec {
-                landmark: "C",
-                condition: FoldCondition::Indicator(MdSlope::Load),
-                ends: vec![],
-            };
-            fold_locus(&load_model, MaugisDugdale::ln_lambda(), &spec, range, ln, settings)
+        let load = FoldSpec {
+            landmark: "C",
+            condition: FoldCondition::Indicator(MdSlope::Load),
+            ends: vec![],
         };
-        let grips = |ln: &[f64], range: (f64, f64)| {
-            let spec = FoldSpec {
-                landmark: "G",
-                condition: FoldCondition::Indicator(MdSlope::Approach),
-                ends: vec![fold_reaches_point_contact()],
-            };
-            fold_locus(&grips_model, MaugisDugdale::ln_lambda(), &spec, range, ln, settings)
+        let grips = FoldSpec {
+            landmark: "G",
+            condition: FoldCondition::Indicator(MdSlope::Approach),
+            ends: vec![fold_reaches_point_contact()],
         };
+        let load = fold_run(&load_model, MaugisDugdale::ln_lambda(), load, settings);
+        let grips = fold_run(&grips_model, MaugisDugdale::ln_lambda(), grips, settings);
         let family = LambdaFamily {
             base,
             sweep,

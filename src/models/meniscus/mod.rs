@@ -18,18 +18,15 @@ pub use film::{FilmChart, MeniscusWithFilm};
 pub(crate) use params::Params;
 pub use plain::{Meniscus, MeniscusChart, Slope};
 
-use schemars::JsonSchema;
-use serde::Deserialize;
-
 use crate::continuation::{FoldCondition, Record, Settings};
 
 use super::gap::Shape;
-use super::locus::{fold_locus, point_by_point, FoldSpec, LambdaFamily};
+use super::locus::{fold_run, point_by_point, FoldSpec, LambdaFamily};
 use super::path::{path_run, recording, trace, PathRequest, Run};
 use super::spring;
 use super::{
-    fold_sensitivity, Conditions, Derived, Family, InputError, Locus, Model, ModelError,
-    ModelFamily, ModelRef, Profile, State, Sweep, Which,
+    fold_sensitivity, Conditions, Derived, InputError, Locus, Model, ModelError, ModelRef, Profile,
+    State, Sweep, Which,
 };
 
 pub(crate) use super::path::{APPROACH, FORCE};
@@ -39,8 +36,7 @@ pub(crate) const RADIUS: usize = 1;
 pub(crate) const WIDTH: usize = 3;
 
 /// Undeformed shape outside the contact.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Deserialize, JsonSchema)]
-#[serde(rename_all = "snake_case")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Geometry {
     /// r²/2R: exact Hertz.
     #[default]
@@ -50,6 +46,15 @@ pub enum Geometry {
 }
 
 impl Geometry {
+    /// The file-name tag of the model `kind` on this shape: `kind`, with "-sphere" on the exact
+    /// sphere.
+    pub(crate) fn tag(self, kind: &str) -> String {
+        match self {
+            Geometry::Paraboloid => kind.to_string(),
+            Geometry::Sphere => format!("{kind}-sphere"),
+        }
+    }
+
     /// The gap shape at `derived` (the sphere needs ℓ/R).
     pub(crate) fn shape(self, derived: &Derived) -> Shape {
         Shape {
@@ -62,8 +67,7 @@ impl Geometry {
 }
 
 /// What a molecular water film of thickness h_m does.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, JsonSchema)]
-#[serde(rename_all = "snake_case")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum FilmMode {
     /// Only flag z* < h_m (no meniscus can form there: the paper's dashed curve).
     Validity,
@@ -72,25 +76,12 @@ pub enum FilmMode {
 }
 
 /// A molecular water film.
-#[derive(Clone, Copy, Debug, PartialEq, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MolecularFilm {
     /// h_m (m), > 0 (the paper: 8.4e-10, two hydrogen-bonded water molecules).
     pub thickness: f64,
     /// "validity": flag z* < h_m only; "exclude": no Laplace pressure where z < h_m.
     pub mode: FilmMode,
-}
-
-/// The meniscus model's options in a scene.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct MeniscusOptions {
-    /// A molecular water film of thickness h_m.
-    #[serde(default)]
-    pub molecular_film: Option<MolecularFilm>,
-    /// The undeformed shape; "paraboloid" by default.
-    #[serde(default)]
-    pub geometry: Option<Geometry>,
 }
 
 /// The meniscus model with its options, as the rest of the program sees it.
@@ -105,25 +96,6 @@ pub struct MeniscusModel {
 /// The thicknesses a molecular film may have (m): below an atom there is no film, above a
 /// micrometre no molecular one. It must also be thinner than the sphere ([`Model::check`]).
 pub(crate) const FILM_THICKNESS: (f64, f64) = (1e-12, 1e-6);
-
-impl ModelFamily for MeniscusModel {
-    const KIND: &'static str = "meniscus";
-    const SUMMARY: &'static str =
-        "Sun, Mueftue, Gu & Wan (2018): Hertz contact pulled by the Laplace pressure of a meniscus";
-    type Options = MeniscusOptions;
-    fn build(options: MeniscusOptions) -> Result<ModelRef, InputError> {
-        if let Some(f) = options.molecular_film {
-            check_film_thickness(f.thickness)?;
-        }
-        Ok(std::sync::Arc::new(MeniscusModel {
-            geometry: options.geometry.unwrap_or_default(),
-            film: options.molecular_film,
-        }))
-    }
-}
-
-/// The meniscus model's entry in the model registry: its kind, summary and options.
-pub(crate) const FAMILY: Family = Family::of::<MeniscusModel>();
 
 /// `thickness` if it is within [`FILM_THICKNESS`], else the error naming the option.
 fn check_film_thickness(thickness: f64) -> Result<(), InputError> {
@@ -140,6 +112,19 @@ fn check_film_thickness(thickness: f64) -> Result<(), InputError> {
 }
 
 impl MeniscusModel {
+    /// Its name in scenes and outputs.
+    pub(crate) const KIND: &'static str = "meniscus";
+
+    /// The model of shape `geometry` with the molecular film `film`, checked: `Err` names the
+    /// option `molecular_film.thickness` when the film's thickness is outside
+    /// [`FILM_THICKNESS`] (its thickness against the sphere is [`Model::check`]'s).
+    pub(crate) fn new(geometry: Geometry, film: Option<MolecularFilm>) -> Result<Self, InputError> {
+        if let Some(f) = film {
+            check_film_thickness(f.thickness)?;
+        }
+        Ok(MeniscusModel { geometry, film })
+    }
+
     fn excluded_film(&self) -> Option<f64> {
         self.film
             .filter(|f| f.mode == FilmMode::Exclude)
@@ -223,10 +208,7 @@ impl Model for MeniscusModel {
     }
 
     fn tag(&self) -> String {
-        let mut tag = String::from("meniscus");
-        if self.geometry == Geometry::Sphere {
-            tag.push_str("-sphere");
-        }
+        let mut tag = self.geometry.tag(Self::KIND);
         if let Some(f) = self.film {
             let mode = match f.mode {
                 FilmMode::Validity => "validity",
@@ -247,7 +229,6 @@ impl Model for MeniscusModel {
         }
         label
     }
-
 
     /// The pull-offs directly where the model can (Newton on each landmark's own system, see
     /// [`Meniscus::direct_landmarks`]; the run's method says which), else from the traced path.
@@ -287,8 +268,8 @@ impl Model for MeniscusModel {
                 }
             },
             None => {
-                let x = crate::models::PathModel::start(&Meniscus::new(&d, self.geometry)?, p)?
-                    .point;
+                let x =
+                    crate::models::PathModel::start(&Meniscus::new(&d, self.geometry)?, p)?.point;
                 (x[RADIUS], x[WIDTH])
             }
         };
@@ -322,8 +303,14 @@ impl Model for MeniscusModel {
                     nalgebra::vector![0.0, 0.0, -2.0 / (std::f64::consts::PI * d.lambda), 0.0],
                 ),
             };
-            let (x, dx) =
-                fold_sensitivity(&m, Meniscus::ln_lambda(), chart, condition, &guess, settings)?;
+            let (x, dx) = fold_sensitivity(
+                &m,
+                Meniscus::ln_lambda(),
+                chart,
+                condition,
+                &guess,
+                settings,
+            )?;
             let state = crate::models::PathModel::state(&m, chart, &x);
             // The derivative's state: P, A, Δ as such; a₁ = √(A² + u²) by the chain rule.
             let a1 = state.meniscus_radius.unwrap_or(0.0);
@@ -398,22 +385,18 @@ impl Model for MeniscusModel {
         let mut locus = if self.lambda_family(sweep) && !values.is_empty() {
             let first = sweep.derive(base, values[0])?;
             let model = Meniscus::new(&first, self.geometry)?;
-            let load = |ln: &[f64], range: (f64, f64)| {
-                let spec = FoldSpec {
-                    landmark: "C",
-                    condition: FoldCondition::Indicator(Slope::Load),
-                    ends: vec![],
-                };
-                fold_locus(&model, Meniscus::ln_lambda(), &spec, range, ln, settings)
+            let load = FoldSpec {
+                landmark: "C",
+                condition: FoldCondition::Indicator(Slope::Load),
+                ends: vec![],
             };
-            let grips = |ln: &[f64], range: (f64, f64)| {
-                let spec = FoldSpec {
-                    landmark: "H",
-                    condition: FoldCondition::coordinate(APPROACH),
-                    ends: vec![],
-                };
-                fold_locus(&model, Meniscus::ln_lambda(), &spec, range, ln, settings)
+            let grips = FoldSpec {
+                landmark: "H",
+                condition: FoldCondition::coordinate(APPROACH),
+                ends: vec![],
             };
+            let load = fold_run(&model, Meniscus::ln_lambda(), load, settings);
+            let grips = fold_run(&model, Meniscus::ln_lambda(), grips, settings);
             let family = LambdaFamily {
                 base,
                 sweep,
