@@ -333,30 +333,7 @@ pub fn run_each(
             Study::ForceCurve {
                 stiffness,
                 trigger_force,
-            } => {
-                in_order(
-                    scene,
-                    &|m, rh| {
-                        let clock = Instant::now();
-                        let c = scene.at(rh);
-                        let result = scene.models[m].force_curve(
-                            &c,
-                            stiffness,
-                            *trigger_force,
-                            &scene.path_settings,
-                        );
-                        let result = checked_trace(scene, study.name(), m, rh, result);
-                        RunRecord {
-                            study: Some(index),
-                            model: m,
-                            relative_humidity: Some(rh),
-                            result,
-                            seconds: clock.elapsed().as_secs_f64(),
-                        }
-                    },
-                    sink,
-                )?;
-            }
+            } => force_curve_runs(scene, index, study, stiffness, *trigger_force, sink)?,
             Study::Profile {
                 force,
                 r_max,
@@ -402,6 +379,35 @@ pub fn run_each(
         plot_locus(scene, n, sink)?;
     }
     ControlFlow::Continue(())
+}
+
+/// The runs of force-curve study `index` (`study`), every model at every humidity, in order.
+fn force_curve_runs(
+    scene: &Scene,
+    index: usize,
+    study: &Study,
+    stiffness: &[f64],
+    trigger_force: Option<f64>,
+    sink: &mut dyn FnMut(RunRecord) -> ControlFlow<()>,
+) -> ControlFlow<()> {
+    in_order(
+        scene,
+        &|m, rh| {
+            let clock = Instant::now();
+            let c = scene.at(rh);
+            let result =
+                scene.models[m].force_curve(&c, stiffness, trigger_force, &scene.path_settings);
+            let result = checked_trace(scene, study.name(), m, rh, result);
+            RunRecord {
+                study: Some(index),
+                model: m,
+                relative_humidity: Some(rh),
+                result,
+                seconds: clock.elapsed().as_secs_f64(),
+            }
+        },
+        sink,
+    )
 }
 
 /// The main model's pull-off locus across the scene's humidity range, for path plots.
