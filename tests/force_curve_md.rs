@@ -219,15 +219,55 @@ fn the_snap_in_at_h0_lands_on_the_contact_branch_where_an_independent_solve_puts
 fn at_small_lambda_the_tip_follows_the_branch_out_of_contact_and_leaves_it_where_z_folds() {
     // λ ≈ 0.2 at 90 %: stiff springs k̄ > πλ land out of contact on approach and snap off out
     // of contact on retract, both where the closed form of that branch puts them.
-    let c = Conditions::paper_sphere(0.9);
+    small_lambda_case(&Conditions::paper_sphere(0.9), &[100.0, 1e4, 1e6]);
+    // λ = 2.6e-4 (a 1 nm sphere of 100 GPa at 98 %): the landing 2c* = 4.6e-4 lies inside the
+    // path's last step, next to the free end, and that step holds the fold c* too.
+    let tiny = Conditions {
+        sphere: pulloff::models::Sphere {
+            radius: 1e-9,
+            youngs_modulus: 1e11,
+            poisson_ratio: 0.3,
+        },
+        ..Conditions::paper_sphere(0.98)
+    };
+    let d = tiny.derive().unwrap();
+    let (u, l) = (d.units, d.lambda);
+    let c_m = 8.0 * l / (3.0 * PI);
+    let springs = [0.1, 1.0, 1e3];
+    for (curve, &k) in cycles(&tiny, &springs).iter().zip(&springs) {
+        let kbar = k * u.approach / u.force;
+        let c_star = c_m * kbar / (kbar - PI * l);
+        let j = curve.approach_jump.as_ref().unwrap();
+        assert_eq!(j.landing_on, LandingOn::Bridge, "k = {k}");
+        // The zone radius 2c* ≈ 4.5e-4 ℓ: Z̄ ≈ −h̄₀ = −2435 there carries rounding of ε h̄₀, and
+        // dZ̄/dc̄ = c_m at the landing, so c̄ is determined to ε h̄₀ / c_m, relatively
+        // ε h̄₀ / (c_m 2c*) ≈ 5e-6: the bound is twice that conditioning.
+        let zone = j.landing.meniscus_radius.unwrap() / u.length;
+        let conditioning = f64::EPSILON * (2.0 / (PI * l)) / (c_m * 2.0 * c_star);
+        assert!(
+            rel(zone, 2.0 * c_star) < 2.0 * conditioning,
+            "k = {k}: {zone} vs {} (conditioning {conditioning:e})",
+            2.0 * c_star
+        );
+        assert!(rel(j.piezo, -d.meniscus_height) < 1e-13);
+        let off = curve.retract_jump.as_ref().unwrap();
+        assert_eq!(off.landing_on, LandingOn::Free, "k = {k}");
+        let (p_j, delta_j) = bridge(l, c_star);
+        assert!(
+            rel(off.piezo, (delta_j + p_j / kbar) * u.approach) < 1e-12,
+            "k = {k}"
+        );
+    }
+}
+
+fn small_lambda_case(c: &Conditions, springs: &[f64]) {
     let d = c.derive().unwrap();
     let (u, l) = (d.units, d.lambda);
     assert!(l < 0.938, "lambda = {l}");
-    let springs = [100.0, 1e4, 1e6];
     let c0 = c_end(l);
     let c_m = 8.0 * l / (3.0 * PI);
     let (mut worst, mut worst_energy) = (0f64, 0f64);
-    for (curve, &k) in cycles(&c, &springs).iter().zip(&springs) {
+    for (curve, &k) in cycles(c, springs).iter().zip(springs) {
         let kbar = k * u.approach / u.force;
         assert!(kbar > PI * l, "k = {k}");
         // Z̄ = Δ + P/k̄ along the branch out of contact folds at c* = c_m k̄/(k̄ − πλ); the

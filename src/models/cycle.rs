@@ -179,9 +179,21 @@ fn approach_landing(
         let (a, b) = (&points[w], &points[w + 1]);
         let (za, zb) = (piezo(&a.state, kbar), piezo(&b.state, kbar));
         let crosses = (za - z) * (zb - z) < 0.0 || za == z;
-        if crosses && w + 1 < k0 && spring::stable(kbar, a.rates) && spring::stable(kbar, b.rates) {
-            let (s, landing) = on_curve(points, w, kbar, z, locate)
-                .unwrap_or_else(|| spring::crossing(points, w, kbar, z));
+        // A step from a stable start into an unstable end holds a fold of Z̄; a crossing from
+        // above z to below it is then still on its stable side (Z̄ falls there, and past the
+        // fold it rises again, so it cannot come back down across z).
+        let stable_side = spring::stable(kbar, b.rates) || (za > z && zb < z);
+        let found = if w + 1 == k0 {
+            inside_last_step(points, w, kbar, z, locate)
+        } else if crosses && spring::stable(kbar, a.rates) && stable_side {
+            Some(
+                on_curve(points, w, kbar, z, locate)
+                    .unwrap_or_else(|| spring::crossing(points, w, kbar, z)),
+            )
+        } else {
+            None
+        };
+        if let Some((s, landing)) = found {
             // The tip moves towards the surface, δ rising: the energy is −∫ g dΔ from the jump
             // back along s to the landing, minus the area over [s, s_jump], summed as
             // `spring::jump_energy` weighs (its forces in the area's own order, s upwards).
@@ -195,6 +207,35 @@ fn approach_landing(
         }
     }
     None
+}
+
+/// A landing inside the step from stored point `w` into the jump point itself (`w + 1`), where
+/// Z̄ is `z` at the step's end: there Z̄ crosses `z` inside the step (as on Maugis–Dugdale's
+/// branch out of contact under a stiff spring, whose landing 2c* nears the free end as λ → 0)
+/// when its start is stable and on the other side of `z` than the stretch just before the jump,
+/// where Z̄'s rate is not negative. Found by halving towards the end until the side changes, then
+/// Brent on corrected points.
+fn inside_last_step(
+    points: &[TracePoint],
+    w: usize,
+    kbar: f64,
+    z: f64,
+    locate: &Locate<'_>,
+) -> Option<(f64, State)> {
+    let (a, b) = (&points[w], &points[w + 1]);
+    let fa = piezo(&a.state, kbar) - z;
+    if !(spring::stable(kbar, a.rates) && fa > 0.0 && spring::z_rate(kbar, b.rates) >= 0.0) {
+        return None;
+    }
+    let f = |s: f64| locate(w, s).map(|st| piezo(&st, kbar) - z);
+    let h = b.arclength - a.arclength;
+    let (hi, f_hi) = (1..=50).find_map(|j| {
+        let s = b.arclength - h * 0.5f64.powi(j);
+        f(s).filter(|v| *v < 0.0).map(|v| (s, v))
+    })?;
+    let g = |s: f64| f(s).ok_or(());
+    let (s, _) = crate::continuation::brent_root(g, a.arclength, hi, fa, f_hi, 0.0, 100).ok()?;
+    Some((s, locate(w, s)?))
 }
 
 /// The state on the curve (Newton-corrected, not the step's interpolant) at arclength `s` of the
