@@ -309,10 +309,8 @@ fn two_roots_in_one_step_are_both_found_with_the_guard_and_lost_without_it() {
         "{xs:?}"
     );
     assert!(b.stats.rejected_steps > 0);
-    let unguarded = Settings {
-        double_root_guard: false,
-        ..settings
-    };
+    let mut unguarded = settings;
+    unguarded.tuning.double_root_guard = false;
     let b = continuation(&problem, &line_start(), &unguarded).unwrap();
     assert_eq!(b.events_named("dip").count(), 0);
 }

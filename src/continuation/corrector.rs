@@ -246,7 +246,7 @@ pub(crate) fn newton<P: Problem<M, N>, const M: usize, const N: usize>(
         }
         if iteration == 0 {
             first_residual = norm.max(settings.newton_tolerance);
-        } else if norm > settings.divergence_factor * first_residual && norm > 1e-6 {
+        } else if norm > settings.tuning.divergence_factor * first_residual && norm > 1e-6 {
             return Err(CorrectorFailure::Diverged {
                 iteration,
                 from: first_residual,

@@ -13,7 +13,7 @@ pub enum CorrectorFailure {
         /// The residual's max-norm at the end.
         residual: f64,
     },
-    /// The residual grew by more than `divergence_factor`.
+    /// The residual grew by more than `tuning.divergence_factor`.
     #[error(
         "Newton diverged at iteration {iteration} (residual grew from {from:.3e} to {to:.3e})"
     )]

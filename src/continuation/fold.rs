@@ -249,7 +249,7 @@ impl<'a, P: Problem<M, N>, L: Lens<P>, const M: usize, const N: usize> FoldCurve
     /// has one, else Newton on the N×N system [G(x; p); φ(x; p)] = 0 (the minimally augmented
     /// fold system) from `guess`. Converges when |G|, |φ| ≤
     /// `newton_tolerance` and the update has reached rounding level; fails after
-    /// `max_newton_iterations + fold_extra_iterations` iterations.
+    /// `max_newton_iterations + tuning.fold_extra_iterations` iterations.
     pub fn fold_at(
         &self,
         guess: &SVector<f64, N>,
@@ -271,7 +271,7 @@ impl<'a, P: Problem<M, N>, L: Lens<P>, const M: usize, const N: usize> FoldCurve
             location: self.location(x, p),
         };
         let mut last_update = f64::INFINITY;
-        let max = settings.max_newton_iterations + settings.fold_extra_iterations;
+        let max = settings.max_newton_iterations + settings.tuning.fold_extra_iterations;
         for iteration in 0..=max {
             let (a, r, norm) = self.fold_system(&q, &x);
             stats.residual_evaluations += 1;

@@ -38,6 +38,6 @@ pub use self::{
         finite_difference_jacobian, Chart, ChartEntry, Direction, Event, EventAction, EventKind,
         Heading, HyperplanePoint, IndicatorId, Linear, NoIndicator, OneChart, Problem, Shortcuts,
     },
-    settings::{CoordinateBound, Record, Settings, Watch, WatchKind},
+    settings::{CoordinateBound, Record, Settings, Tuning, Watch, WatchKind},
     tracer::{continuation, continuation_with, Checkpoint, Tracer, Visit},
 };

@@ -57,7 +57,13 @@ pub enum Record {
     EventsOnly,
 }
 
-/// Settings of one continuation run.
+/// Settings of one continuation run: what a user sets (the step sizes, Newton's tolerances and
+/// iterations, the largest angle, the event tolerance, the largest number of steps and
+/// arclength, what is recorded, bounds and watches), with the engine's internal heuristics apart
+/// in [`tuning`](Settings::tuning).
+///
+/// The fields outside `tuning` are the knobs of BifurcationKit's `ContinuationPar`, and a
+/// scene's `continuation` object sets the numeric ones by the same names.
 ///
 /// ```
 /// use pulloff::continuation::{Record, Settings};
@@ -93,6 +99,17 @@ pub struct Settings {
     pub bounds: Vec<CoordinateBound>,
     /// Events added to every chart.
     pub watches: Vec<Watch>,
+    /// The engine's internal heuristics (safeguards of the corrector, details of locating
+    /// events), which a user rarely needs to change.
+    pub tuning: Tuning,
+}
+
+/// The engine's internal heuristics: safeguards of the corrector and details of how events are
+/// located. Their defaults serve every problem the crate ships; a user rarely needs to change
+/// them, and a scene cannot (its `continuation` object sets only [`Settings`]' own fields).
+/// [`Settings::validate`] checks them too.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tuning {
     /// Newton diverges when the residual grows past this factor of its first value (and past
     /// 1e-6): the step is rejected.
     pub divergence_factor: f64,
@@ -107,7 +124,8 @@ pub struct Settings {
     /// (rank-deficient: a branch point).
     pub rank_tolerance: f64,
     /// On the first step of a chart, an event whose value at the start lies within this many
-    /// `event_tolerance`s of zero is the event the chart was entered at, not a new one.
+    /// [`event_tolerance`](Settings::event_tolerance)s of zero is the event the chart was entered
+    /// at, not a new one.
     pub chart_start_margin: f64,
     /// A refined event may lie this fraction of the step outside the step and still be accepted.
     pub event_slack: f64,
@@ -118,7 +136,8 @@ pub struct Settings {
     pub event_bracket_fraction: f64,
     /// Iterations of the Newton refinement of a located event.
     pub refine_iterations: usize,
-    /// Extra Newton iterations (past `max_newton_iterations`) of a fold solve at fixed parameter.
+    /// Extra Newton iterations (past [`max_newton_iterations`](Settings::max_newton_iterations))
+    /// of a fold solve at fixed parameter.
     pub fold_extra_iterations: usize,
     /// Reject a step over which an event's value keeps its sign at both ends while a parabola
     /// through its last three values dips through zero in between (two roots in one step, which
@@ -142,6 +161,14 @@ impl Default for Settings {
             record: Record::Points,
             bounds: Vec::new(),
             watches: Vec::new(),
+            tuning: Tuning::default(),
+        }
+    }
+}
+
+impl Default for Tuning {
+    fn default() -> Self {
+        Self {
             divergence_factor: 1e4,
             max_corrector_drift: 0.6,
             orientation_tolerance: 1e-8,
@@ -171,16 +198,17 @@ fn bad(
 }
 
 impl Settings {
-    /// Checks every field against its allowed range (messages are formatted only on failure).
+    /// Checks every field, [`tuning`](Settings::tuning)'s too, against its allowed range (messages
+    /// are formatted only on failure; a tuning field is named `tuning.<field>`).
     pub fn validate(&self) -> Result<(), ContinuationError> {
         self.check_steps_and_tolerances()?;
-        self.check_safeguards()?;
-        self.check_events()?;
+        self.tuning.check_safeguards()?;
+        self.tuning.check_events()?;
         self.check_bounds_and_watches()?;
         for (field, value) in [
             ("max_newton_iterations", self.max_newton_iterations),
             ("max_steps", self.max_steps),
-            ("refine_iterations", self.refine_iterations),
+            ("tuning.refine_iterations", self.tuning.refine_iterations),
         ] {
             if value < 1 {
                 return Err(bad(field, value, ">= 1"));
@@ -218,57 +246,6 @@ impl Settings {
         Ok(())
     }
 
-    /// The corrector's safeguards: the divergence factor, the drift, and the orientation and
-    /// rank tolerances, in that order.
-    fn check_safeguards(&self) -> Result<(), ContinuationError> {
-        if !(positive(self.divergence_factor) && self.divergence_factor > 1.0) {
-            return Err(bad(
-                "divergence_factor",
-                self.divergence_factor,
-                "finite, > 1",
-            ));
-        }
-        if !(positive(self.max_corrector_drift)) {
-            return Err(bad(
-                "max_corrector_drift",
-                self.max_corrector_drift,
-                "finite, > 0",
-            ));
-        }
-        tolerance("orientation_tolerance", self.orientation_tolerance)?;
-        tolerance("rank_tolerance", self.rank_tolerance)
-    }
-
-    /// The event location's slack, bracket fraction, chart start margin and merge distance, in
-    /// that order.
-    fn check_events(&self) -> Result<(), ContinuationError> {
-        if !(self.event_slack >= 0.0 && self.event_slack < 1.0) {
-            return Err(bad("event_slack", self.event_slack, "0 <= slack < 1"));
-        }
-        if !(unit(self.event_bracket_fraction)) {
-            return Err(bad(
-                "event_bracket_fraction",
-                self.event_bracket_fraction,
-                "0 < fraction < 1",
-            ));
-        }
-        if !(self.chart_start_margin >= 0.0 && self.chart_start_margin.is_finite()) {
-            return Err(bad(
-                "chart_start_margin",
-                self.chart_start_margin,
-                "finite, >= 0",
-            ));
-        }
-        if !(self.event_merge_distance >= 0.0 && self.event_merge_distance.is_finite()) {
-            return Err(bad(
-                "event_merge_distance",
-                self.event_merge_distance,
-                "finite, >= 0",
-            ));
-        }
-        Ok(())
-    }
-
     /// Every coordinate bound (min < max) and every watch (finite weights and values).
     fn check_bounds_and_watches(&self) -> Result<(), ContinuationError> {
         for b in &self.bounds {
@@ -292,6 +269,63 @@ impl Settings {
                     allowed: "finite weights and values".into(),
                 });
             }
+        }
+        Ok(())
+    }
+}
+
+impl Tuning {
+    /// The corrector's safeguards: the divergence factor, the drift, and the orientation and
+    /// rank tolerances, in that order.
+    fn check_safeguards(&self) -> Result<(), ContinuationError> {
+        if !(positive(self.divergence_factor) && self.divergence_factor > 1.0) {
+            return Err(bad(
+                "tuning.divergence_factor",
+                self.divergence_factor,
+                "finite, > 1",
+            ));
+        }
+        if !(positive(self.max_corrector_drift)) {
+            return Err(bad(
+                "tuning.max_corrector_drift",
+                self.max_corrector_drift,
+                "finite, > 0",
+            ));
+        }
+        tolerance("tuning.orientation_tolerance", self.orientation_tolerance)?;
+        tolerance("tuning.rank_tolerance", self.rank_tolerance)
+    }
+
+    /// The event location's slack, bracket fraction, chart start margin and merge distance, in
+    /// that order.
+    fn check_events(&self) -> Result<(), ContinuationError> {
+        if !(self.event_slack >= 0.0 && self.event_slack < 1.0) {
+            return Err(bad(
+                "tuning.event_slack",
+                self.event_slack,
+                "0 <= slack < 1",
+            ));
+        }
+        if !(unit(self.event_bracket_fraction)) {
+            return Err(bad(
+                "tuning.event_bracket_fraction",
+                self.event_bracket_fraction,
+                "0 < fraction < 1",
+            ));
+        }
+        if !(self.chart_start_margin >= 0.0 && self.chart_start_margin.is_finite()) {
+            return Err(bad(
+                "tuning.chart_start_margin",
+                self.chart_start_margin,
+                "finite, >= 0",
+            ));
+        }
+        if !(self.event_merge_distance >= 0.0 && self.event_merge_distance.is_finite()) {
+            return Err(bad(
+                "tuning.event_merge_distance",
+                self.event_merge_distance,
+                "finite, >= 0",
+            ));
         }
         Ok(())
     }
@@ -338,5 +372,17 @@ mod tests {
             ..Settings::default()
         };
         assert!(s.validate().unwrap_err().to_string().contains("max_angle"));
+    }
+
+    #[test]
+    fn a_bad_tuning_value_names_its_path() {
+        let mut s = Settings::default();
+        s.tuning.event_slack = 1.0;
+        let msg = s.validate().unwrap_err().to_string();
+        assert!(msg.contains("tuning.event_slack"), "{msg}");
+        s.tuning.event_slack = Tuning::default().event_slack;
+        s.tuning.refine_iterations = 0;
+        let msg = s.validate().unwrap_err().to_string();
+        assert!(msg.contains("tuning.refine_iterations"), "{msg}");
     }
 }

@@ -143,19 +143,19 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
     }
 
     /// The head at a located point `y` of the curve (dG/dy there `jac`) if it lies within the
-    /// step from `a` to `b` (up to `event_slack`) and near the step's cubic.
+    /// step from `a` to `b` (up to `tuning.event_slack`) and near the step's cubic.
     fn on_step(&self, a: &Head<N>, b: &Head<N>, c: &Corrected<M, N>) -> Option<Head<N>> {
         let y = &c.y;
         let settings = self.settings;
         let step = b.s - a.s;
         let t = a.tau.dot(&(y - a.y));
-        let slack = settings.event_slack * step + settings.event_tolerance;
+        let slack = settings.tuning.event_slack * step + settings.event_tolerance;
         if !(t >= -slack && t <= step + slack) {
             return None;
         }
         // On this piece of the curve, not on another that crosses the step's slab.
         let cubic = hermite(a, b, (t / step).clamp(0.0, 1.0), step);
-        if !((y - cubic).amax() <= settings.max_corrector_drift * step) {
+        if !((y - cubic).amax() <= settings.tuning.max_corrector_drift * step) {
             return None;
         }
         let tau = c.tangent(&a.tau)?;
@@ -182,7 +182,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         let sc = self.scaled(chart);
         let problem = self.problem;
         let scale = self.scale;
-        let iterations = self.settings.refine_iterations;
+        let iterations = self.settings.tuning.refine_iterations;
         let refined = match *kind {
             EventKind::Crossing { coordinate, value } => {
                 let v = value / scale[coordinate];
@@ -267,7 +267,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         let kind = w.kind;
         let loose = settings
             .event_tolerance
-            .max(settings.event_bracket_fraction * step);
+            .max(settings.tuning.event_bracket_fraction * step);
         let mut result = Err(CorrectorFailure::SingularSystem { iteration: 0 });
         for (xtol, last_try) in [(loose, false), (settings.event_tolerance, true)] {
             let root = brent_root(
@@ -420,7 +420,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         next_values: &[f64],
         step: f64,
     ) -> Option<&'static str> {
-        if !self.settings.double_root_guard || step <= 1e3 * self.settings.ds_min {
+        if !self.settings.tuning.double_root_guard || step <= 1e3 * self.settings.ds_min {
             return None;
         }
         let prev = self.previous?;
@@ -469,7 +469,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         let chart = self.chart;
         let settings = self.settings;
         let on_event = if self.at_chart_start {
-            settings.chart_start_margin * settings.event_tolerance
+            settings.tuning.chart_start_margin * settings.event_tolerance
         } else {
             0.0
         };
@@ -525,9 +525,9 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
                 let (at, status) = self.locate(&w, a, &limit, g0, g1)?;
                 // A value that vanishes exactly where the chart ends (the film model's dP/dΔ
                 // at the point contact) only touches zero there: that is the end, not an event.
-                let at_end = end
-                    .as_ref()
-                    .is_some_and(|(_, h, _)| (at.y - h.y).amax() <= settings.event_merge_distance);
+                let at_end = end.as_ref().is_some_and(|(_, h, _)| {
+                    (at.y - h.y).amax() <= settings.tuning.event_merge_distance
+                });
                 if !at_end {
                     found.push((w, at, status));
                 }
@@ -564,9 +564,9 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
     }
 }
 
-/// What counts as a zero event value: `chart_start_margin` event tolerances.
+/// What counts as a zero event value: `tuning.chart_start_margin` event tolerances.
 fn settings_zero(settings: &crate::continuation::Settings) -> f64 {
-    settings.chart_start_margin * settings.event_tolerance
+    settings.tuning.chart_start_margin * settings.event_tolerance
 }
 
 /// The combination's weights on scaled coordinates: cᵀx = Σ c_j s_j y_j.

@@ -381,7 +381,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         // Jacobian's null vector.
         let tau = match c.direction {
             Some(d) => d,
-            None => null_vector(&c.jac, self.settings.rank_tolerance).ok_or_else(|| {
+            None => null_vector(&c.jac, self.settings.tuning.rank_tolerance).ok_or_else(|| {
                 ContinuationError::NoTangent {
                     location: self.location(chart, &c.y, s),
                 }
@@ -405,7 +405,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
             }
             (None, Some(p)) => {
                 let d = tau.dot(p);
-                if d.abs() < self.settings.orientation_tolerance {
+                if d.abs() < self.settings.tuning.orientation_tolerance {
                     return Err(ambiguous());
                 }
                 d.signum()
@@ -684,7 +684,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
         // A corrector that lands far from its predictor has jumped to another part of the
         // curve that crosses the same hyperplane: a shorter step stays on this one.
         let mut moved = (c.y - predictor).norm();
-        if moved > self.settings.max_corrector_drift * step && c.own {
+        if moved > self.settings.tuning.max_corrector_drift * step && c.own {
             // The problem's own point is another crossing of the hyperplane: Newton from the
             // predictor stays on this one.
             c = newton(
@@ -698,7 +698,7 @@ impl<'a, P: Problem<M, N>, const M: usize, const N: usize> Tracer<'a, P, M, N> {
             )?;
             moved = (c.y - predictor).norm();
         }
-        if moved > self.settings.max_corrector_drift * step {
+        if moved > self.settings.tuning.max_corrector_drift * step {
             return Err(StepFailure::Drift { moved, step });
         }
         let tau = c.tangent(&head.tau).ok_or(StepFailure::NoTangent)?;
