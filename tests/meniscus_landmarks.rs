@@ -231,7 +231,7 @@ fn force_is_continuous_at_d_with_the_two_one_sided_slopes() {
         // Contact side: F(a) − F_D over δ = a²/R, from the model's own branch at small a.
         let a = 1e-5;
         let (p, _) = m.contact_state(a).unwrap();
-        let slope_contact = (u.force_si(p) - f_d) / u.approach_si(a * a);
+        let slope_contact = (p * u.force - f_d) / (a * a * u.approach);
         let expected_contact = -PI * r * 0.072 / d.kelvin_radius;
         assert!(
             rel(slope_contact, expected_contact) < 1e-3,
@@ -240,14 +240,14 @@ fn force_is_continuous_at_d_with_the_two_one_sided_slopes() {
         // Bridge side from the traced path: its points beyond D lie on a line of slope −2πRγ/r_k.
         let t = trace(&m, &Settings::default(), 0.0).unwrap();
         let dd = t.landmark("D").unwrap().state;
-        assert!(rel(u.force_si(dd.force), f_d) < 1e-12, "continuous at D");
+        assert!(rel(dd.force * u.force, f_d) < 1e-12, "continuous at D");
         let after = t
             .points
             .iter()
             .find(|p| p.chart == "bridge" && p.state.approach < -1e-3)
             .unwrap();
         let slope_bridge =
-            (u.force_si(after.state.force) - f_d) / u.approach_si(after.state.approach);
+            (after.state.force * u.force - f_d) / (after.state.approach * u.approach);
         assert!(
             rel(slope_bridge, 2.0 * expected_contact) < 1e-9,
             "{slope_bridge}"
@@ -258,7 +258,7 @@ fn force_is_continuous_at_d_with_the_two_one_sided_slopes() {
             .iter()
             .rfind(|p| p.chart == "contact" && p.state.approach > 1e-6)
             .unwrap();
-        let secant = (u.force_si(before.state.force) - f_d) / u.approach_si(before.state.approach);
+        let secant = (before.state.force * u.force - f_d) / (before.state.approach * u.approach);
         assert!(secant < 0.0 && secant > 2.0 * expected_contact, "{secant}");
     }
 }

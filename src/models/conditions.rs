@@ -131,7 +131,7 @@ pub struct MaugisUnits {
 
 impl MaugisUnits {
     /// P → F (N).
-    pub fn force_si(&self, p: f64) -> f64 {
+    pub(crate) fn force_si(&self, p: f64) -> f64 {
         p * self.force
     }
     /// A → a (m).
@@ -139,7 +139,7 @@ impl MaugisUnits {
         a * self.length
     }
     /// Δ → δ (m).
-    pub fn approach_si(&self, d: f64) -> f64 {
+    pub(crate) fn approach_si(&self, d: f64) -> f64 {
         d * self.approach
     }
 }
