@@ -9,7 +9,7 @@ use std::f64::consts::PI;
 use proptest::prelude::*;
 use pulloff::models::jkr::JkrModel;
 use pulloff::models::meniscus::MeniscusModel;
-use pulloff::models::{Conditions, Control, Liquid, Model, PathRequest, Sweep};
+use pulloff::models::{Conditions, Control, Liquid, LocusPulloff, Model, PathRequest, Sweep};
 
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
@@ -359,7 +359,11 @@ fn the_locus_over_stiffness_is_monotone_and_agrees_with_one_parameter_runs() {
     assert!(locus.continued);
     // The jump reaches D at πRp* (an event of the fold curve).
     let d = c.derive().unwrap();
-    let reach = locus.events.iter().find(|e| e.pulloff == "spring").unwrap();
+    let reach = locus
+        .events
+        .iter()
+        .find(|e| e.pulloff == LocusPulloff::Spring)
+        .unwrap();
     assert!(
         rel(reach.value, PI * d.radius * d.laplace_pressure) < 1e-9,
         "{}",
@@ -367,9 +371,9 @@ fn the_locus_over_stiffness_is_monotone_and_agrees_with_one_parameter_runs() {
     );
     // Monotone: the tension just before the jump falls as the spring stiffens.
     let forces: Vec<f64> = locus
-        .entries
-        .iter()
-        .map(|e| e.spring.as_ref().unwrap().jump.unwrap().force)
+        .points()
+        .into_iter()
+        .map(|(e, _)| e.spring.as_ref().unwrap().jump.unwrap().force)
         .collect();
     for w in forces.windows(2) {
         assert!(w[1] >= w[0], "{forces:?}");
@@ -377,11 +381,7 @@ fn the_locus_over_stiffness_is_monotone_and_agrees_with_one_parameter_runs() {
     // Against one-parameter runs at the 20 requested values.
     let runs = model.pulloff(&c, &with_springs(&values)).unwrap();
     for (k, s) in values.iter().zip(&runs.springs) {
-        let e = locus
-            .entries
-            .iter()
-            .find(|e| e.value == *k && e.requested)
-            .unwrap();
+        let e = locus.requested.iter().find(|e| e.value == *k).unwrap();
         let (a, b) = (e.spring.as_ref().unwrap().jump.unwrap(), s.jump.unwrap());
         assert!(
             (a.force - b.force).abs() <= 1e-10 * b.force.abs(),

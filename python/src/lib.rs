@@ -846,16 +846,17 @@ fn locus_one<'py>(
             )
             .into_py()
         })?;
-    let n = locus.entries.len();
+    let points = locus.points();
+    let n = points.len();
     let mut value = Vec::with_capacity(n);
     let mut requested = Vec::with_capacity(n);
     let mut load = StateColumns::with_capacity(n);
     let mut grips = StateColumns::with_capacity(n);
     let mut lambda = Vec::with_capacity(n);
     let mut spring = SpringColumns::default();
-    for e in &locus.entries {
+    for &(e, is_requested) in &points {
         value.push(e.value);
-        requested.push(e.requested);
+        requested.push(is_requested);
         load.push(e.pulloffs.fixed_load.as_ref());
         grips.push(e.pulloffs.fixed_grips.as_ref());
         lambda.push(e.derived.lambda);
@@ -867,7 +868,7 @@ fn locus_one<'py>(
     // The input warnings of the requested values, as results.json gives them for a locus: how
     // many carry each kind, and the first's.
     let mut first: Vec<(&'static str, String, usize)> = Vec::new();
-    for e in locus.entries.iter().filter(|e| e.requested) {
+    for (e, _) in points.iter().filter(|(_, r)| *r) {
         let c = sweep.conditions(&conditions, e.value);
         for (kind, w) in limits::keyed_input_warnings(&c, &e.derived, water) {
             match first.iter_mut().find(|f| f.0 == kind) {
@@ -897,7 +898,7 @@ fn locus_one<'py>(
     for e in &locus.events {
         let d = state_dict(py, &e.state)?;
         d.set_item("name", e.name)?;
-        d.set_item("pulloff", e.pulloff)?;
+        d.set_item("pulloff", e.pulloff.to_string())?;
         d.set_item("value", e.value)?;
         d.set_item("lambda", e.lambda)?;
         events.append(d)?;

@@ -989,7 +989,7 @@ pub fn curve(
         p.apply(&mut c, &mut m, v)?;
     }
     let settings = recording(settings, Record::EventsOnly);
-    let at_fold = |e: &super::LocusEntry| match observable {
+    let at_fold = |e: &super::LocusPoint| match observable {
         Observable::FixedLoad => e.pulloffs.fixed_load.map(|s| s.force),
         _ => e.pulloffs.fixed_grips.map(|s| -s.approach),
     };
@@ -999,9 +999,9 @@ pub fn curve(
     if from_locus {
         if let Ok(locus) = m.locus(&c, sweep, xs, &settings) {
             return Ok(locus
-                .entries
-                .iter()
-                .filter_map(|e| at_fold(e).map(|y| (e.value, y)))
+                .points()
+                .into_iter()
+                .filter_map(|(e, _)| at_fold(e).map(|y| (e.value, y)))
                 .filter(|(x, y)| x.is_finite() && y.is_finite())
                 .collect());
         }

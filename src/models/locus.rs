@@ -80,17 +80,42 @@ impl Sweep {
 
 /// One point of a locus in SI.
 #[derive(Clone, Debug, PartialEq)]
-pub struct LocusEntry {
+pub struct LocusPoint {
     /// The parameter's value.
     pub value: f64,
     /// The derived quantities there.
     pub derived: Derived,
     /// Both pull-offs (`None` where one does not exist).
     pub pulloffs: Pulloffs<SiState>,
-    /// A value the caller asked for (else a point where the fold continuation landed).
-    pub requested: bool,
     /// For a locus over the stiffness: the jump under the spring.
     pub spring: Option<super::SpringPulloff>,
+}
+
+/// The pull-off whose fold curve a locus event lies on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LocusPulloff {
+    /// The fixed-load or the fixed-grips pull-off.
+    Which(Which),
+    /// The jump under the spring (a locus over the stiffness).
+    Spring,
+}
+
+impl LocusPulloff {
+    /// Its name in outputs: "fixed_load", "fixed_grips" or "spring".
+    pub(crate) fn name(self) -> &'static str {
+        match self {
+            LocusPulloff::Which(Which::FixedLoad) => "fixed_load",
+            LocusPulloff::Which(Which::FixedGrips) => "fixed_grips",
+            LocusPulloff::Spring => "spring",
+        }
+    }
+}
+
+/// Prints its name in outputs: "fixed_load", "fixed_grips" or "spring".
+impl std::fmt::Display for LocusPulloff {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 /// An event on a fold curve: a cusp, or the fold leaving the model's domain.
@@ -98,8 +123,8 @@ pub struct LocusEntry {
 pub struct LocusEvent {
     /// The event's name.
     pub name: &'static str,
-    /// "fixed_load" or "fixed_grips".
-    pub pulloff: &'static str,
+    /// The pull-off whose fold curve it lies on.
+    pub pulloff: LocusPulloff,
     /// The parameter's value there.
     pub value: f64,
     /// λ there.
@@ -108,12 +133,16 @@ pub struct LocusEvent {
     pub state: SiState,
 }
 
-/// A model's pull-offs against one parameter.
+/// A model's pull-offs against one parameter: at the values you asked for, and, where the folds
+/// were continued, at the points the continuation passed through between them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Locus {
-    /// The requested values in their order, then the points where the continuation landed, all
-    /// sorted by value.
-    pub entries: Vec<LocusEntry>,
+    /// At the values you asked for, in your order (a value where a point-by-point run failed is
+    /// left out, and a warning says so).
+    pub requested: Vec<LocusPoint>,
+    /// At the points where the fold continuation landed (none at a requested value), in
+    /// increasing value; empty for a locus computed point by point.
+    pub continuation: Vec<LocusPoint>,
     /// Events on the fold curves.
     pub events: Vec<LocusEvent>,
     /// Warnings: values computed point by point, values where a run failed, and so on.
@@ -122,6 +151,41 @@ pub struct Locus {
     pub stats: Stats,
     /// Whether the folds were continued (else computed point by point).
     pub continued: bool,
+}
+
+impl Locus {
+    /// Every point, each with whether it is a requested value, in the order results.json, the
+    /// CSV tables and the plots list them: by increasing value, a requested value before a
+    /// continuation point at the same value. A locus computed point by point keeps your order
+    /// instead, unless it runs over the stiffness (its points carry a spring).
+    pub fn points(&self) -> Vec<(&LocusPoint, bool)> {
+        self.order()
+            .into_iter()
+            .map(|at| (self.at(at), at.0))
+            .collect()
+    }
+
+    /// Where each of [`points`](Self::points) is: whether in `requested` (else in
+    /// `continuation`), and its index there.
+    pub(crate) fn order(&self) -> Vec<(bool, usize)> {
+        let mut all: Vec<(bool, usize)> = (0..self.requested.len())
+            .map(|i| (true, i))
+            .chain((0..self.continuation.len()).map(|i| (false, i)))
+            .collect();
+        if self.continued || self.requested.iter().any(|p| p.spring.is_some()) {
+            all.sort_by(|&a, &b| self.at(a).value.total_cmp(&self.at(b).value));
+        }
+        all
+    }
+
+    /// The point at `(requested, index)` of [`order`](Self::order).
+    fn at(&self, (requested, i): (bool, usize)) -> &LocusPoint {
+        if requested {
+            &self.requested[i]
+        } else {
+            &self.continuation[i]
+        }
+    }
 }
 
 /// The locus of `model` by one pull-off run per value (for a model whose pull-off is not a fold
@@ -138,7 +202,8 @@ pub(crate) fn point_by_point<Mo: Model + ?Sized>(
         ..PathRequest::default()
     };
     let mut locus = Locus {
-        entries: Vec::with_capacity(values.len()),
+        requested: Vec::with_capacity(values.len()),
+        continuation: Vec::new(),
         events: Vec::new(),
         warnings: vec![format!(
             "{}: computed point by point (its pull-off is not a fold that can be continued)",
@@ -162,16 +227,14 @@ pub(crate) fn point_by_point<Mo: Model + ?Sized>(
                     .get(i)
                     .cloned()
                     .unwrap_or_else(|| super::SpringPulloff::unknown(k));
-                locus.entries.push(LocusEntry {
+                locus.requested.push(LocusPoint {
                     value: k,
                     derived: d,
                     pulloffs: Pulloffs::default(),
-                    requested: true,
                     spring: Some(spring),
                 });
             }
         }
-        locus.entries.sort_by(|a, b| a.value.total_cmp(&b.value));
         return Ok(locus);
     }
     for &v in values {
@@ -179,11 +242,10 @@ pub(crate) fn point_by_point<Mo: Model + ?Sized>(
         match model.pulloff(&conditions, &request) {
             Ok(r) => {
                 locus.stats += r.stats;
-                locus.entries.push(LocusEntry {
+                locus.requested.push(LocusPoint {
                     value: v,
                     derived: r.derived,
                     pulloffs: r.pulloffs,
-                    requested: true,
                     spring: None,
                 });
             }
@@ -493,10 +555,10 @@ impl LambdaFamily<'_> {
         let hi = ln.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let load = fixed_load(&ln, (lo, hi))?;
         let mut stats = load.stats;
-        let mut events: Vec<(&'static str, &'static str, FoldPoint)> = load
+        let mut events: Vec<(&'static str, LocusPulloff, FoldPoint)> = load
             .events
             .iter()
-            .map(|(n, p)| (*n, "fixed_load", *p))
+            .map(|(n, p)| (*n, LocusPulloff::Which(Which::FixedLoad), *p))
             .collect();
         // Every requested λ, then the landing points not already requested.
         let mut wanted: Vec<(f64, Option<State>, Option<usize>)> = ln
@@ -521,7 +583,8 @@ impl LambdaFamily<'_> {
                 match run(&at, (lo, hi)) {
                     Ok(g) => {
                         stats += g.stats;
-                        events.extend(g.events.iter().map(|(n, p)| (*n, "fixed_grips", *p)));
+                        let grips = LocusPulloff::Which(Which::FixedGrips);
+                        events.extend(g.events.iter().map(|(n, p)| (*n, grips, *p)));
                         g.sampled.iter().map(|p| p.map(|p| p.state)).collect()
                     }
                     Err(ModelError::Unsupported(why)) => {
@@ -533,7 +596,7 @@ impl LambdaFamily<'_> {
             }
         };
         let reference = (self.values[0], derived[0].lambda);
-        let mut entries = Vec::with_capacity(wanted.len());
+        let (mut requested_points, mut continuation) = (Vec::with_capacity(ln.len()), Vec::new());
         for ((p, load_state, requested), grips_state) in wanted.into_iter().zip(grips) {
             let (value, d) = match requested {
                 Some(i) => (self.values[i], derived[i]),
@@ -545,18 +608,22 @@ impl LambdaFamily<'_> {
                     }
                 }
             };
-            entries.push(LocusEntry {
+            let point = LocusPoint {
                 value,
                 derived: d,
                 pulloffs: Pulloffs {
                     fixed_load: load_state.map(|s| s.si(&d.units)),
                     fixed_grips: grips_state.map(|s| s.si(&d.units)),
                 },
-                requested: requested.is_some(),
                 spring: None,
-            });
+            };
+            if requested.is_some() {
+                requested_points.push(point);
+            } else {
+                continuation.push(point);
+            }
         }
-        entries.sort_by(|a, b| a.value.total_cmp(&b.value));
+        continuation.sort_by(|a, b| a.value.total_cmp(&b.value));
         let events = events
             .into_iter()
             .filter_map(|(name, pulloff, p)| {
@@ -573,7 +640,8 @@ impl LambdaFamily<'_> {
             })
             .collect();
         Ok(Locus {
-            entries,
+            requested: requested_points,
+            continuation,
             events,
             warnings,
             stats,
@@ -601,4 +669,77 @@ pub(super) fn between_samples<const N1: usize>(
         0.0
     };
     a + (b - a) * f
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn point(value: f64, spring: bool) -> LocusPoint {
+        LocusPoint {
+            value,
+            derived: Conditions::paper_sphere(0.3).derive().unwrap(),
+            pulloffs: Pulloffs::default(),
+            spring: spring.then(|| super::super::SpringPulloff::unknown(value)),
+        }
+    }
+
+    /// The values and requested flags [`Locus::points`] lists for a locus of these points.
+    fn listed(
+        requested: &[f64],
+        continuation: &[f64],
+        continued: bool,
+        spring: bool,
+    ) -> Vec<(f64, bool)> {
+        let locus = Locus {
+            requested: requested.iter().map(|&v| point(v, spring)).collect(),
+            continuation: continuation.iter().map(|&v| point(v, spring)).collect(),
+            events: Vec::new(),
+            warnings: Vec::new(),
+            stats: Stats::default(),
+            continued,
+        };
+        locus
+            .points()
+            .into_iter()
+            .map(|(p, r)| (p.value, r))
+            .collect()
+    }
+
+    #[test]
+    fn points_merge_by_value_a_requested_one_first_at_a_tie() {
+        assert_eq!(
+            listed(&[3.0, 1.0, 2.0], &[1.0, 2.5], true, false),
+            [
+                (1.0, true),
+                (1.0, false),
+                (2.0, true),
+                (2.5, false),
+                (3.0, true)
+            ]
+        );
+    }
+
+    #[test]
+    fn point_by_point_keeps_the_requested_order_but_over_the_stiffness() {
+        assert_eq!(
+            listed(&[3.0, 1.0], &[], false, false),
+            [(3.0, true), (1.0, true)]
+        );
+        assert_eq!(
+            listed(&[3.0, 1.0], &[], false, true),
+            [(1.0, true), (3.0, true)]
+        );
+    }
+
+    #[test]
+    fn a_locus_pulloff_prints_its_output_name() {
+        let names = [
+            LocusPulloff::Which(Which::FixedLoad),
+            LocusPulloff::Which(Which::FixedGrips),
+            LocusPulloff::Spring,
+        ]
+        .map(|p| p.to_string());
+        assert_eq!(names, ["fixed_load", "fixed_grips", "spring"]);
+    }
 }

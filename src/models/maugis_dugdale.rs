@@ -939,7 +939,8 @@ impl Model for MaugisDugdaleModel {
             .collect::<Result<_, _>>()?;
         let Some(&first) = lambdas.first() else {
             return Ok(Locus {
-                entries: Vec::new(),
+                requested: Vec::new(),
+                continuation: Vec::new(),
                 events: Vec::new(),
                 warnings: Vec::new(),
                 stats: Default::default(),

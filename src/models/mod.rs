@@ -23,7 +23,7 @@ pub(crate) mod spring;
 pub use self::{
     conditions::{Conditions, Derived, InputError, Liquid, MaugisUnits, Sphere},
     cycle::{ForceCurve, SiCurvePoint, SiCycleJump},
-    locus::{fold_locus, FoldSpec, Locus, LocusEntry, LocusEvent, Sweep},
+    locus::{fold_locus, FoldSpec, Locus, LocusEvent, LocusPoint, LocusPulloff, Sweep},
     path::{
         path_run, Control, LandmarkSpec, PathModel, PathRequest, Pulloffs, Roles, Run, SiLandmark,
         SiPoint, Trace, APPROACH, FORCE,

@@ -26,7 +26,9 @@ use crate::continuation::{
     Stats, Termination, Watch, WatchKind,
 };
 
-use super::locus::{along_parameter, bracket, fold_between, Locus, LocusEntry, LocusEvent};
+use super::locus::{
+    along_parameter, bracket, fold_between, Locus, LocusEvent, LocusPoint, LocusPulloff,
+};
 use super::path::{
     path_run, recording, trace, Landmark, PathModel, PathRequest, Pulloffs, Trace, TracePoint,
     APPROACH, FORCE, MAX_SPRINGS,
@@ -635,7 +637,8 @@ where
 {
     let units = &derived.units;
     let empty = Locus {
-        entries: Vec::new(),
+        requested: Vec::new(),
+        continuation: Vec::new(),
         events: Vec::new(),
         warnings: Vec::new(),
         stats: Stats::default(),
@@ -683,7 +686,12 @@ where
         )?),
         None => None,
     };
-    traced_entries(model, derived, stiffness, covered, settings, &mut locus)?;
+    // The requested stiffnesses on the jump's curve are in, in their order; those off it follow
+    // by traced runs, and both go back into the order they were asked in.
+    let traced = locus.requested.len();
+    traced_points(model, derived, stiffness, covered, settings, &mut locus)?;
+    let traced = locus.requested.split_off(traced);
+    locus.requested = in_their_order(stiffness, units, covered, locus.requested, traced);
     if inside.is_none() && first.is_some_and(|e| e.status != EventStatus::Converged) {
         locus.warnings.push(
             "the softest spring's jump is not inside a chart (a corner or the path's end): \
@@ -692,13 +700,43 @@ where
         );
     }
     with_plain_pulloffs(model, derived, settings, &mut locus)?;
-    locus.entries.sort_by(|a, b| a.value.total_cmp(&b.value));
+    locus
+        .continuation
+        .sort_by(|a, b| a.value.total_cmp(&b.value));
     Ok(locus)
 }
 
+/// Whether ln k̄ = `p` lies on the jump's fold curve, which covers `covered` (its range of ln k̄,
+/// if there is one).
+fn on_curve(p: f64, covered: Option<(f64, f64)>) -> bool {
+    covered.is_some_and(|(lo, hi)| !(p < lo - 1e-12 || p > hi + 1e-12))
+}
+
+/// The points of the requested `stiffness` in its order, from those on the jump's curve
+/// (`on`, in that order) and those by traced runs (`traced`, likewise).
+fn in_their_order(
+    stiffness: &[f64],
+    units: &MaugisUnits,
+    covered: Option<(f64, f64)>,
+    on: Vec<LocusPoint>,
+    traced: Vec<LocusPoint>,
+) -> Vec<LocusPoint> {
+    let (mut on, mut traced) = (on.into_iter(), traced.into_iter());
+    stiffness
+        .iter()
+        .filter_map(|&k| {
+            if on_curve(kbar(k, units).ln(), covered) {
+                on.next()
+            } else {
+                traced.next()
+            }
+        })
+        .collect()
+}
+
 /// The jump's fold curve in ln k̄ from the softest spring's jump `e` (k̄ from `kb_min` to
-/// `kb_max`), its events and an entry at every requested stiffness on it and wherever its
-/// continuation landed, added to `locus`; returns the range of ln k̄ it covers.
+/// `kb_max`), its events and a point at every requested stiffness on it (in their order) and
+/// wherever its continuation landed, added to `locus`; returns the range of ln k̄ it covers.
 fn jump_curve<Mo, const M: usize, const N: usize, const M1: usize, const N1: usize>(
     model: &Mo,
     derived: &Derived,
@@ -739,7 +777,7 @@ where
             let kb = p.exp();
             locus.events.push(LocusEvent {
                 name: ev.name,
-                pulloff: "spring",
+                pulloff: LocusPulloff::Spring,
                 value: kb * units.force / units.approach,
                 lambda: derived.lambda,
                 state: model.state(e.chart, &x).si(units),
@@ -751,15 +789,15 @@ where
     // Every requested stiffness on the curve, by Newton at its k̄.
     for &k in stiffness {
         let p = kbar(k, units).ln();
-        if p < lo - 1e-12 || p > hi + 1e-12 {
+        if !on_curve(p, Some((lo, hi))) {
             continue;
         }
         let kk = bracket(&accepted, p);
         let x = fold_between(&curve, &accepted, kk, p, settings, &mut locus.stats)?;
         let state = model.state(e.chart, &x);
         locus
-            .entries
-            .push(continued_entry(derived, k, state, trace_place, true));
+            .requested
+            .push(continued_point(derived, k, state, trace_place));
     }
     // And where the continuation landed (but at a requested value).
     let requested: Vec<f64> = stiffness.iter().map(|&k| kbar(k, units).ln()).collect();
@@ -774,8 +812,8 @@ where
         let k = p.exp() * units.force / units.approach;
         let state = model.state(e.chart, &x);
         locus
-            .entries
-            .push(continued_entry(derived, k, state, trace_place, false));
+            .continuation
+            .push(continued_point(derived, k, state, trace_place));
     }
     Ok((lo, hi))
 }
@@ -808,9 +846,9 @@ fn chart_ends<Mo: PathModel<M, N>, const M: usize, const N: usize>(
         .collect()
 }
 
-/// The locus entries of the springs outside the jump's fold curve (`covered`: its range of
+/// The locus points of the springs outside the jump's fold curve (`covered`: its range of
 /// ln k̄), by traced runs of a batch of springs each, with the runs' warnings.
-fn traced_entries<Mo: PathModel<M, N>, const M: usize, const N: usize>(
+fn traced_points<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     model: &Mo,
     derived: &Derived,
     stiffness: &[f64],
@@ -822,10 +860,7 @@ fn traced_entries<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     let rest: Vec<f64> = stiffness
         .iter()
         .copied()
-        .filter(|&k| {
-            let p = kbar(k, units).ln();
-            covered.is_none_or(|(lo, hi)| p < lo - 1e-12 || p > hi + 1e-12)
-        })
+        .filter(|&k| !on_curve(kbar(k, units).ln(), covered))
         .collect();
     for batch in rest.chunks(MAX_SPRINGS) {
         let request = PathRequest {
@@ -839,11 +874,10 @@ fn traced_entries<Mo: PathModel<M, N>, const M: usize, const N: usize>(
         // Why a spring has no jump or no landing, said once per spring.
         locus.warnings.extend(run.warnings);
         for s in run.springs {
-            locus.entries.push(LocusEntry {
+            locus.requested.push(LocusPoint {
                 value: s.stiffness,
                 derived: *derived,
                 pulloffs: Pulloffs::default(),
-                requested: true,
                 spring: Some(s),
             });
         }
@@ -851,7 +885,7 @@ fn traced_entries<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     Ok(())
 }
 
-/// Both pull-offs in every entry of a stiffness locus: they do not depend on the spring, so one
+/// Both pull-offs in every point of a stiffness locus: they do not depend on the spring, so one
 /// pull-off run gives them all.
 fn with_plain_pulloffs<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     model: &Mo,
@@ -870,7 +904,7 @@ fn with_plain_pulloffs<Mo: PathModel<M, N>, const M: usize, const N: usize>(
         Vec::new(),
     )?;
     locus.stats += plain.stats;
-    for e in &mut locus.entries {
+    for e in locus.requested.iter_mut().chain(&mut locus.continuation) {
         e.pulloffs = plain.pulloffs;
     }
     Ok(())
@@ -889,22 +923,15 @@ fn path_trace_place<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     })
 }
 
-/// A locus entry of the jump at stiffness `k` from the fold curve (landing and energy are not
+/// A locus point of the jump at stiffness `k` from the fold curve (landing and energy are not
 /// computed there: one-parameter runs give them).
-fn continued_entry(
-    derived: &Derived,
-    k: f64,
-    state: State,
-    at: JumpAt,
-    requested: bool,
-) -> LocusEntry {
+fn continued_point(derived: &Derived, k: f64, state: State, at: JumpAt) -> LocusPoint {
     let units = &derived.units;
     let si = state.si(units);
-    LocusEntry {
+    LocusPoint {
         value: k,
         derived: *derived,
         pulloffs: Pulloffs::default(),
-        requested,
         spring: Some(SpringPulloff {
             jump: Some(si),
             piezo: Some(si.approach + si.force / k),

@@ -141,7 +141,7 @@ impl<'a> View<'a> {
                     } else {
                         &mut v.loci
                     };
-                    for e in &l.entries {
+                    for (e, _) in l.points() {
                         out.push(PulloffRecord {
                             model: r.model,
                             sweep,

@@ -125,9 +125,9 @@ pub(crate) fn spring_locus_table(locus: &Locus) -> Table {
         .collect(),
         label: Some("at"),
         rows: locus
-            .entries
-            .iter()
-            .filter_map(|e| {
+            .points()
+            .into_iter()
+            .filter_map(|(e, _)| {
                 let s = e.spring.as_ref()?;
                 let row = vec![
                     Some(s.stiffness),
@@ -168,13 +168,13 @@ pub(crate) fn locus_table(parameter: &'static str, locus: &Locus) -> Table {
             .collect(),
         label: Some("source"),
         rows: locus
-            .entries
-            .iter()
-            .map(|e| {
+            .points()
+            .into_iter()
+            .map(|(e, requested)| {
                 let mut row = vec![Some(e.value)];
                 row.extend(cells(&e.pulloffs.fixed_load));
                 row.extend(cells(&e.pulloffs.fixed_grips));
-                (source(e.requested).to_string(), row)
+                (source(requested).to_string(), row)
             })
             .collect(),
     }
@@ -236,14 +236,14 @@ fn locus_json(model: String, parameter: &'static str, rh: Option<f64>, locus: &L
         parameter: Some(parameter),
         locus: Some(
             locus
-                .entries
-                .iter()
-                .map(|e| LocusEntryJson {
+                .points()
+                .into_iter()
+                .map(|(e, requested)| LocusEntryJson {
                     parameter: key(e.value),
                     fixed_load: e.pulloffs.fixed_load.as_ref().map(StateJson::from),
                     fixed_grips: e.pulloffs.fixed_grips.as_ref().map(StateJson::from),
                     spring: e.spring.as_ref().map(SpringJson::from),
-                    source: source(e.requested),
+                    source: source(requested),
                 })
                 .collect(),
         ),
@@ -253,7 +253,7 @@ fn locus_json(model: String, parameter: &'static str, rh: Option<f64>, locus: &L
                 .iter()
                 .map(|e| LocusEventJson {
                     name: e.name,
-                    pulloff: e.pulloff,
+                    pulloff: e.pulloff.name(),
                     parameter: BTreeMap::from([(parameter, e.value), ("lambda", e.lambda)]),
                     state: (&e.state).into(),
                 })

@@ -22,7 +22,7 @@
 
 use std::io::Write;
 
-use crate::models::locus::LocusEntry;
+use crate::models::Locus;
 use crate::scene::{RunData, RunRecord, Scene, Study};
 
 use super::csv::{header, Numbers};
@@ -135,6 +135,28 @@ fn thin<T>(items: &mut Vec<T>, max: usize) {
         i += 1;
         keep
     });
+}
+
+/// [`thin`] for a locus: every `stride`-th of its points in the order the plots draw them
+/// ([`Locus::points`]) and the last, each left in its own list.
+fn thin_locus(locus: &mut Locus, max: usize) {
+    let mut order = locus.order();
+    if order.len() <= max {
+        return;
+    }
+    thin(&mut order, max);
+    let mut requested = vec![false; locus.requested.len()];
+    let mut continuation = vec![false; locus.continuation.len()];
+    for (is_requested, i) in order {
+        if is_requested {
+            requested[i] = true;
+        } else {
+            continuation[i] = true;
+        }
+    }
+    let (mut r, mut c) = (requested.into_iter(), continuation.into_iter());
+    locus.requested.retain(|_| r.next() == Some(true));
+    locus.continuation.retain(|_| c.next() == Some(true));
 }
 
 impl<'a> SetWriter<'a> {
@@ -507,10 +529,7 @@ fn thinned(mut record: RunRecord) -> RunRecord {
         Ok(RunData::Profile(p)) => thin(&mut p.points, MAX_PLOT_POINTS),
         // A fit's curve has the scene's curve_points, and the plots draw all of them.
         Ok(RunData::Fit(_)) => {}
-        Ok(RunData::Locus(l)) => {
-            let entries: &mut Vec<LocusEntry> = &mut l.entries;
-            thin(entries, MAX_PLOT_POINTS);
-        }
+        Ok(RunData::Locus(l)) => thin_locus(l, MAX_PLOT_POINTS),
         Err(_) => {}
     }
     record
@@ -715,6 +734,37 @@ mod tests {
             checked += 1;
         });
         assert_eq!(checked, 24);
+    }
+
+    #[test]
+    fn a_thinned_locus_lists_what_thinning_its_points_keeps() {
+        let derived = crate::models::Conditions::paper_sphere(0.3)
+            .derive()
+            .unwrap();
+        let point = |value: f64| crate::models::LocusPoint {
+            value,
+            derived,
+            pulloffs: Default::default(),
+            spring: None,
+        };
+        let n = 2 * MAX_PLOT_POINTS + 1;
+        // The requested values falling, the continuation points between them: the plots' order
+        // interleaves the two lists.
+        let mut locus = Locus {
+            requested: (0..n).rev().map(|i| point(2.0 * i as f64)).collect(),
+            continuation: (0..n).map(|i| point(2.0 * i as f64 + 1.0)).collect(),
+            events: Vec::new(),
+            warnings: Vec::new(),
+            stats: Default::default(),
+            continued: true,
+        };
+        let listed = |l: &Locus| -> Vec<(f64, bool)> {
+            l.points().into_iter().map(|(p, r)| (p.value, r)).collect()
+        };
+        let mut expected = listed(&locus);
+        thin(&mut expected, MAX_PLOT_POINTS);
+        thin_locus(&mut locus, MAX_PLOT_POINTS);
+        assert_eq!(listed(&locus), expected);
     }
 
     #[test]

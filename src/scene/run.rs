@@ -117,8 +117,9 @@ fn finite_force_curve(f: &crate::models::ForceCurve) -> bool {
 }
 
 fn finite_locus(l: &Locus) -> bool {
-    l.entries
+    l.requested
         .iter()
+        .chain(&l.continuation)
         .all(|e| e.value.is_finite() && finite_pulloffs(&e.pulloffs))
         && l.events
             .iter()
@@ -213,7 +214,8 @@ fn with_input_warnings(scene: &Scene, rh: f64, derived: &Derived, warnings: &mut
 fn locus_input_warnings(scene: &Scene, sweep: Sweep, locus: &mut Locus) {
     let mut first: Vec<(&'static str, String, usize)> = Vec::new();
     let mut requested = 0;
-    for e in locus.entries.iter().filter(|e| e.requested) {
+    // In the outputs' order (by value, as a rule): the first value with a warning is named.
+    for (e, _) in locus.points().into_iter().filter(|(_, r)| *r) {
         requested += 1;
         let c = sweep.conditions(&scene.conditions, e.value);
         for (kind, w) in limits::keyed_input_warnings(&c, &e.derived, scene.water) {

@@ -426,9 +426,9 @@ impl Model for MeniscusModel {
         // Film validity, once for the run.
         if let Some(f) = self.film {
             let below = locus
-                .entries
+                .requested
                 .iter()
-                .filter(|e| e.requested && e.derived.meniscus_height < f.thickness)
+                .filter(|e| e.derived.meniscus_height < f.thickness)
                 .count();
             if below > 0 {
                 locus.warnings.push(format!(

@@ -77,9 +77,8 @@ fn its_locus_and_its_fit_run_through_the_library() {
     let locus = m
         .locus(&base, Sweep::Radius, &radii, &Settings::default())
         .unwrap();
-    let requested: Vec<_> = locus.entries.iter().filter(|e| e.requested).collect();
-    assert_eq!(requested.len(), radii.len());
-    for (e, r) in requested.iter().zip(radii) {
+    assert_eq!(locus.requested.len(), radii.len());
+    for (e, r) in locus.requested.iter().zip(radii) {
         let mut c = base.clone();
         c.sphere.radius = r;
         let f = pulloff_force(&c);
