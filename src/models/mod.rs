@@ -30,7 +30,7 @@ pub use self::{
     conditions::{Conditions, Derived, InputError, Liquid, MaugisUnits, Sphere},
     cycle::{ForceCurve, SiCurvePoint, SiCycleJump},
     interrupt::while_checking,
-    locus::{fold_locus, FoldSpec, Locus, LocusEntry, LocusEvent, Sweep},
+    locus::{fold_locus, FoldSpec, Locus, LocusEvent, LocusPoint, LocusPulloff, Sweep},
     path::{
         path_run, Control, LandmarkSpec, PathModel, PathRequest, Pulloffs, Roles, Run, SiLandmark,
         SiPoint, Trace, APPROACH, FORCE,
