@@ -241,42 +241,59 @@ pub(crate) fn execute(scene: &Scene, sink: &mut dyn FnMut(RunRecord)) {
     });
 }
 
-/// How many runs each thread of the pool takes at a time between hand-overs: enough to keep
-/// every thread busy, few enough that memory stays flat and an interruption waits little.
-const RUNS_PER_THREAD: usize = 16;
+/// How many runs each thread of the pool takes per chunk: enough that a chunk's fork and join
+/// cost little against its runs, few enough that memory stays flat and a stop waits little.
+const RUNS_PER_THREAD: usize = 64;
 
 /// The runs `run(model, humidity)` of one study, every model at every humidity (models outer,
-/// humidities inner, the scene's order), handed to `sink` in that order. On more than one
-/// thread of rayon's pool (`pulloff run --threads`), a chunk of runs is computed in parallel
-/// and then handed over in order: the output is the same, memory is bounded by the chunk, and a
-/// stop waits for the chunk at most. On one thread each run is handed over as it is done.
+/// humidities inner, the scene's order), handed to `sink` in that order. On one thread each run
+/// is handed over as it is done. On more (`pulloff run --threads`), chunks of runs are computed
+/// in parallel on rayon's pool while this thread hands the previous chunk over (its writing is
+/// the sequential part), at most two chunks ahead: the output is the same, memory is bounded by
+/// the chunks, and a stop waits for the chunk being computed at most.
 fn in_order(
     scene: &Scene,
     run: &(dyn Fn(usize, f64) -> RunRecord + Sync),
     sink: &mut dyn FnMut(RunRecord) -> ControlFlow<()>,
 ) -> ControlFlow<()> {
     use rayon::prelude::*;
-    let threads = rayon::current_num_threads();
-    let chunk = if threads > 1 {
-        RUNS_PER_THREAD * threads
-    } else {
-        1
-    };
     let humidities = scene.humidities.len();
     let total = scene.models.len() * humidities;
     let item = |i: usize| run(i / humidities, scene.humidities[i % humidities]);
-    for start in (0..total).step_by(chunk.max(1)) {
-        let end = (start + chunk).min(total);
-        let records: Vec<RunRecord> = if threads > 1 {
-            (start..end).into_par_iter().map(item).collect()
-        } else {
-            (start..end).map(item).collect()
-        };
-        for r in records {
-            sink(r)?;
+    let threads = rayon::current_num_threads();
+    if threads == 1 {
+        for i in 0..total {
+            sink(item(i))?;
         }
+        return ControlFlow::Continue(());
     }
-    ControlFlow::Continue(())
+    let chunk = RUNS_PER_THREAD * threads;
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    std::thread::scope(|s| {
+        let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<RunRecord>>(1);
+        let stop = &stop;
+        s.spawn(move || {
+            for start in (0..total).step_by(chunk) {
+                if stop.load(std::sync::atomic::Ordering::Relaxed) {
+                    break;
+                }
+                let end = (start + chunk).min(total);
+                let records: Vec<RunRecord> = (start..end).into_par_iter().map(item).collect();
+                if tx.send(records).is_err() {
+                    break;
+                }
+            }
+        });
+        while let Ok(records) = rx.recv() {
+            for r in records {
+                if sink(r).is_break() {
+                    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+                    return ControlFlow::Break(());
+                }
+            }
+        }
+        ControlFlow::Continue(())
+    })
 }
 
 /// Runs the studies of `scene` in order, handing each run to `sink` as it is done, until `sink`
