@@ -3,8 +3,10 @@
 //!     cargo run --release --example ops -- OP RH N
 //!
 //! OP is `path` (the full path A→C→D→H, every point stored, C/D/H located), `pulloff` (the
-//! pull-off values only) or `locus` (the fixed-load pull-off at 1,000 humidities from 1 % to 99 %
-//! by fold continuation; RH ignored). The sphere is R = 50 nm, E = 1 GPa, ν = 0.3 in water at
+//! pull-off values only), `cycle` (the whole force-curve cycle under one spring of a tenth of the
+//! bridge's slope 2πRp*, from the trigger 2|F_C|; its error is the adhesion force's) or `locus`
+//! (the fixed-load pull-off at 1,000 humidities from 1 % to 99 % by fold continuation; RH
+//! ignored). The sphere is R = 50 nm, E = 1 GPa, ν = 0.3 in water at
 //! 300 K; the model is built inside the loop. The last line printed is the largest relative error
 //! of the landmarks against an independent reference (Brent on dP/dA = 0 for C, the closed forms
 //! for D and H).
@@ -14,9 +16,9 @@ use std::process::ExitCode;
 
 use pulloff::continuation::{FoldCondition, Record, Settings};
 use pulloff::models::meniscus::{Geometry, Meniscus, Slope};
-use pulloff::models::path::trace;
+use pulloff::models::path::{path_run, trace};
 use pulloff::models::{fold_locus, FoldSpec};
-use pulloff::models::{Conditions, Trace};
+use pulloff::models::{Conditions, PathRequest, Trace};
 
 #[path = "../src/cli/reference.rs"]
 mod reference;
@@ -62,7 +64,7 @@ fn main() -> ExitCode {
         args.get(1).and_then(|s| s.parse::<f64>().ok()),
         args.get(2).and_then(|s| s.parse::<usize>().ok()),
     ) else {
-        eprintln!("usage: ops path|pulloff|locus RH N");
+        eprintln!("usage: ops path|pulloff|cycle|locus RH N");
         return ExitCode::from(2);
     };
     let conditions = Conditions::paper_sphere(rh);
@@ -96,6 +98,30 @@ fn main() -> ExitCode {
                 std::hint::black_box(&last);
             }
             last.map_or(f64::INFINITY, |t| landmark_error(&t, lambda))
+        }
+        "cycle" => {
+            let Ok(m) = Meniscus::new(&derived, Geometry::Paraboloid) else {
+                return ExitCode::from(2);
+            };
+            let Ok((_, p_ref)) = reference::meniscus_fold(&m, m.zero_load().0) else {
+                return ExitCode::from(2);
+            };
+            let request = PathRequest {
+                settings: Settings::default(),
+                start_force: 2.0 * p_ref.abs() * derived.units.force,
+                springs: vec![0.2 * PI * derived.radius * derived.laplace_pressure],
+                cycle: true,
+            };
+            let mut last = None;
+            for _ in 0..n {
+                let m = Meniscus::new(&derived, Geometry::Paraboloid).ok();
+                last = m.and_then(|m| {
+                    path_run(&m, &derived, &request, Record::EventsOnly, Vec::new()).ok()
+                });
+                std::hint::black_box(&last);
+            }
+            last.and_then(|run| run.force_curves.first().map(|f| f.adhesion_force))
+                .map_or(f64::INFINITY, |f| rel(f / derived.units.force, p_ref))
         }
         "locus" => {
             let lambdas: Vec<f64> = (0..1000)
@@ -142,7 +168,7 @@ fn main() -> ExitCode {
             }
         }
         other => {
-            eprintln!("unknown operation {other}: path, pulloff or locus");
+            eprintln!("unknown operation {other}: path, pulloff, cycle or locus");
             return ExitCode::from(2);
         }
     };

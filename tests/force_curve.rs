@@ -357,13 +357,14 @@ fn meniscus_landing_and_energies_against_the_closed_form_and_quadrature() {
         let f_c = today.pulloffs.fixed_load.unwrap().force;
         assert!(rel(curve.adhesion_force, f_c) < 1e-14);
     }
-    // Agreement achieved (default path settings): the landing 2e-14, the energies 9e-10 and
-    // 5e-10 (the engine's Gauss quadrature on its steps), the loop against the jumps 1.3e-8
-    // (the same steps, another integrand: ∫P dΔ + ΔP²/2k̄, with cancellation).
+    // Agreement achieved (default path settings): the landing 2.3e-14, the energies 7.5e-16
+    // and 9.5e-16 (the engine's six-point Gauss quadrature in the contact chart's angle θ and
+    // the bridge's u on its steps), the loop against the jumps 2.0e-14 (the same steps,
+    // another integrand: ∫P dΔ + ΔP²/2k̄, with cancellation).
     assert!(worst_landing < 1e-13, "landing {worst_landing:e}");
-    assert!(worst_in < 2e-9, "snap-in energy {worst_in:e}");
-    assert!(worst_off < 1e-9, "snap-off energy {worst_off:e}");
-    assert!(worst_loop < 3e-8, "loop vs jumps {worst_loop:e}");
+    assert!(worst_in < 4e-15, "snap-in energy {worst_in:e}");
+    assert!(worst_off < 4e-15, "snap-off energy {worst_off:e}");
+    assert!(worst_loop < 1e-13, "loop vs jumps {worst_loop:e}");
 }
 
 #[test]

@@ -197,11 +197,14 @@ fn the_energy_dissipated_matches_quadrature_and_the_corner_closed_form() {
     let kbar = kd * u.approach / u.force;
     let exact = zbar * (1.0 - kbar / (PI * d.lambda)) + 0.5 * kbar * (2.0 / kbar - zbar).powi(2);
     let got = corner.energy_dissipated.unwrap() / energy_unit;
-    assert!(rel(got, exact) < 1e-10, "{got} vs {exact}");
-    // A pull-off run's longer steps (ds_max 0.2) keep it to ~1e-8.
+    // Achieved 2.0e-16: the steps' nodes are exact points of the contact chart (six-point
+    // Gauss in its angle θ) and of the bridge (in u), not Newton-corrected ones.
+    assert!(rel(got, exact) < 1e-15, "{got} vs {exact}");
+    // A pull-off run's longer steps (ds_max 0.2): the same, 2.0e-16 (with nodes corrected in
+    // the step's pseudo-arclength it was ~1e-8).
     let quick = model.pulloff(&c, &with_springs(&[kd])).unwrap();
     let got = quick.springs[0].energy_dissipated.unwrap() / energy_unit;
-    assert!(rel(got, exact) < 1e-7, "{got} vs {exact}");
+    assert!(rel(got, exact) < 1e-15, "{got} vs {exact}");
     // Inside C→D: the contact branch by Gauss–Legendre in A, the bridge and free parts closed.
     let s = &run.springs[0];
     let kbar = s.stiffness * u.approach / u.force;
@@ -232,7 +235,8 @@ fn the_energy_dissipated_matches_quadrature_and_the_corner_closed_form() {
     let free = 0.5 * kbar * (-zbar - z).powi(2);
     let exact = contact + bridge + free;
     let got = s.energy_dissipated.unwrap() / energy_unit;
-    assert!(rel(got, exact) < 2e-8, "{got} vs {exact}");
+    // Achieved 1.5e-16.
+    assert!(rel(got, exact) < 1e-15, "{got} vs {exact}");
     // The landing: free, F = 0 at δ = Z.
     let l = s.landing.unwrap();
     assert_eq!(s.landing_on.map(|l| l.name()), Some("free"));

@@ -80,6 +80,24 @@ pub trait PathModel<const M: usize, const N: usize>: Problem<M, N> {
         None
     }
 
+    /// The parameter t of the point `x` of `chart` where the model knows the chart as an
+    /// explicit curve x(t) ([`PathModel::curve_point`]); `None` (the default) where it does not.
+    /// The energy integrals of springs and force curves then take their quadrature nodes on
+    /// the curve at once instead of correcting each onto it by Newton.
+    fn curve_parameter(&self, _chart: Self::Chart, _x: &SVector<f64, N>) -> Option<f64> {
+        None
+    }
+
+    /// The point x(t) of `chart`'s explicit curve and dx/dt there (see
+    /// [`PathModel::curve_parameter`]); `None` where t is off the curve.
+    fn curve_point(
+        &self,
+        _chart: Self::Chart,
+        _t: f64,
+    ) -> Option<(SVector<f64, N>, SVector<f64, N>)> {
+        None
+    }
+
     /// Why a pull-off is absent when its landmark was not met (said as a warning).
     fn missing_pulloff(&self, which: Which) -> String {
         format!(
@@ -371,6 +389,9 @@ fn step_nodes<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     if !(h > 0.0) || a.chart != b.chart {
         return None;
     }
+    if let Some(nodes) = curve_nodes(model, settings, (a, b), end) {
+        return Some(nodes);
+    }
     let scale = model.scales();
     let unit = |t: &SVector<f64, N>| {
         let y = t.component_div(&scale);
@@ -405,6 +426,41 @@ fn step_nodes<Mo: PathModel<M, N>, const M: usize, const N: usize>(
             p.x[APPROACH],
             p.tangent[APPROACH] / cos,
         ];
+    }
+    Some(nodes)
+}
+
+/// The nodes of [`step_nodes`] where the model knows the step's chart as an explicit curve x(t)
+/// ([`PathModel::curve_point`]): six-point Gauss–Legendre in t from the step's start to its end
+/// (b itself, or the point at arclength `end` corrected onto the curve), each node on the curve
+/// at once, (weight × t-length, P, Δ, dΔ/dt); `None` where the model has no such curve there.
+fn curve_nodes<Mo: PathModel<M, N>, const M: usize, const N: usize>(
+    model: &Mo,
+    settings: &Settings,
+    (a, b): (&PathPoint<Mo::Chart, N>, &PathPoint<Mo::Chart, N>),
+    end: Option<f64>,
+) -> Option<StepNodes> {
+    const GAUSS: [(f64, f64); 3] = [
+        (0.238_619_186_083_196_9, 0.467_913_934_572_691_04),
+        (0.661_209_386_466_264_5, 0.360_761_573_048_138_6),
+        (0.932_469_514_203_152, 0.171_324_492_379_170_36),
+    ];
+    let t_a = model.curve_parameter(a.chart, &a.x)?;
+    let t_b = match end {
+        None => model.curve_parameter(b.chart, &b.x)?,
+        Some(s) => {
+            let p = crate::continuation::point_between(model, settings, a, b, s).ok()?;
+            model.curve_parameter(p.chart, &p.x)?
+        }
+    };
+    let (mid, half) = (0.5 * (t_a + t_b), 0.5 * (t_b - t_a));
+    let mut nodes = [[0.0; 4]; 6];
+    let at = GAUSS
+        .iter()
+        .flat_map(|&(x, w)| [(mid - half * x, w), (mid + half * x, w)]);
+    for (node, (t, weight)) in nodes.iter_mut().zip(at) {
+        let (x, dx) = model.curve_point(a.chart, t)?;
+        *node = [weight * half, x[FORCE], x[APPROACH], dx[APPROACH]];
     }
     Some(nodes)
 }

@@ -406,6 +406,48 @@ impl ChartAngle {
     }
 }
 
+/// The point of the paraboloid's contact chart at λ and angle θ ∈ (0, 3π/4) and its θ-rate,
+/// θ's small variable taken as [`ChartAngle`] takes it (π/2 − θ above π/4).
+pub(super) fn contact_at(lambda: f64, theta: f64) -> Option<ChartPoint> {
+    let angle = if theta <= FRAC_PI_4 {
+        ChartAngle::new(theta, false)?
+    } else {
+        ChartAngle::new(FRAC_PI_2 - theta, true)?
+    };
+    angle.point(lambda)
+}
+
+/// The point of the paraboloid's contact chart at λ where the rate `rate(dx/dθ)` of a linear
+/// combination of its coordinates vanishes (a fold of that combination, as Z̄ = Δ + P/k̄ under a
+/// spring), nearest the angle `theta`: the secant method in θ on exact points of the chart, to
+/// rounding; `None` where it does not converge inside 0 < θ < 3π/4.
+pub(super) fn contact_rate_zero(
+    lambda: f64,
+    rate: impl Fn(&[f64; 4]) -> f64,
+    theta: f64,
+) -> Option<[f64; 4]> {
+    let f = |t: f64| contact_at(lambda, t).map(|p| (rate(&p.dx), p.x));
+    let (mut t0, mut t1) = (theta, theta + 1e-7 * theta.max(1e-3));
+    let (mut f0, _) = f(t0)?;
+    let (mut f1, mut x1) = f(t1)?;
+    for _ in 0..40 {
+        if f1 == 0.0 {
+            return Some(x1);
+        }
+        let step = f1 * (t1 - t0) / (f1 - f0);
+        if !step.is_finite() {
+            return None;
+        }
+        (t0, f0) = (t1, f1);
+        t1 -= step;
+        (f1, x1) = f(t1)?;
+        if step.abs() <= 4.0 * f64::EPSILON * t1.abs() {
+            return Some(x1);
+        }
+    }
+    None
+}
+
 /// atan r for |r| ≤ 1 by its Padé form r(15 + 4r²)/(15 + 9r²): within 6.3e-3 at r = 1 and
 /// of relative error O(r⁴) near 0, a first guess Newton corrects.
 fn rough_atan(r: f64) -> f64 {

@@ -301,12 +301,14 @@ impl Shortcuts<3, 4, MeniscusChart, Slope> for Meniscus {
         Some(vector![0.0, d_a, 0.0, d_u])
     }
     /// The paraboloid's folds in closed form: C (dP/dΔ = 0 on the contact chart) by
-    /// its closed form in θ = atan2(u, A), H (the fold of Δ on the bridge) at u = 0, Δ = −z̄*, P = 0.
+    /// its closed form in θ = atan2(u, A), H (the fold of Δ on the bridge) at u = 0, Δ = −z̄*, P = 0,
+    /// and the fold of a two-coordinate combination on the contact chart by a scalar solve in
+    /// θ.
     fn fold_point(
         &self,
         chart: MeniscusChart,
         condition: FoldCondition<Slope>,
-        _guess: &SVector<f64, 4>,
+        guess: &SVector<f64, 4>,
     ) -> Option<SVector<f64, 4>> {
         if self.p.shape.sphere_slenderness.is_some() {
             return None;
@@ -321,6 +323,22 @@ impl Shortcuts<3, 4, MeniscusChart, Slope> for Meniscus {
                 if l == crate::continuation::Linear::coordinate(APPROACH) =>
             {
                 Some(vector![0.0, 0.0, -self.p.zbar, 0.0])
+            }
+            // A two-coordinate combination's fold on the contact chart (a spring's
+            // Z̄ = Δ + P/k̄) by the secant method in θ on the chart's exact points. (A single
+            // coordinate's is not asked here: Δ's rate vanishes at the point contact D, which
+            // is the chart's end, not a fold on it.)
+            (MeniscusChart::Contact, FoldCondition::Tangent(l))
+                if l.coordinates[0] != l.coordinates[1] && l.weights[1] != 0.0 =>
+            {
+                let [i, j] = l.coordinates;
+                let [wi, wj] = l.weights;
+                let x = super::angle::contact_rate_zero(
+                    self.p.lambda,
+                    |dx| wi * dx[i] + wj * dx[j],
+                    guess[WIDTH].atan2(guess[RADIUS]),
+                )?;
+                Some(SVector::from(x))
             }
             _ => None,
         }
@@ -493,6 +511,41 @@ impl PathModel<3, 4> for Meniscus {
 
     fn landmarks(&self) -> &[LandmarkSpec] {
         &LANDMARKS
+    }
+
+    /// The paraboloid's charts as explicit curves: the contact chart in θ = atan2(u, A)
+    /// (A = ρ cos θ, u = ρ sin θ, ρ² = 2/(λ h(θ))), the bridge in u.
+    fn curve_parameter(&self, chart: MeniscusChart, x: &SVector<f64, 4>) -> Option<f64> {
+        if self.p.shape.sphere_slenderness.is_some() {
+            return None;
+        }
+        match chart {
+            MeniscusChart::Contact => Some(x[WIDTH].atan2(x[RADIUS])),
+            MeniscusChart::Bridge => Some(x[WIDTH]),
+        }
+    }
+
+    fn curve_point(
+        &self,
+        chart: MeniscusChart,
+        t: f64,
+    ) -> Option<(SVector<f64, 4>, SVector<f64, 4>)> {
+        if self.p.shape.sphere_slenderness.is_some() {
+            return None;
+        }
+        match chart {
+            MeniscusChart::Contact => {
+                let c = super::angle::contact_at(self.p.lambda, t)?;
+                Some((SVector::from(c.x), SVector::from(c.dx)))
+            }
+            MeniscusChart::Bridge => {
+                let k = 0.5 * PI * self.p.lambda;
+                Some((
+                    vector![-k * t * t, 0.0, 0.5 * t * t - self.p.zbar, t],
+                    vector![-2.0 * k * t, 0.0, t, 1.0],
+                ))
+            }
+        }
     }
 }
 
