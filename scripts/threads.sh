@@ -5,11 +5,15 @@
 # times each, and the medians and their ratio are printed. Wall-clock time on a shared machine is
 # noisy: run it on an idle one, and read the ratio, not the seconds. (A sweep of bare pull-offs
 # spends most of its wall time writing results.json, ~1.4 kB a run, so it measures the disk.)
-# Usage: scripts/threads.sh [POINTS] [THREADS]    (default 50000 and every core)
+# Usage: scripts/threads.sh [POINTS] [THREADS] [bare]    (default 50000 and every core; `bare`
+# drops the cantilevers: the issue's 400,000-humidity sweep of plain pull-offs is
+# `scripts/threads.sh 400000 2 bare`)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 points="${1:-50000}"
 threads="${2:-$(nproc)}"
+study='{"kind": "pulloff", "stiffness": [0.1, 1, 10, 40]}'
+[ "${3:-}" = bare ] && study='{"kind": "pulloff"}'
 cargo build --release --quiet --bin pulloff
 bin=${CARGO_TARGET_DIR:-$PWD/target}/release/pulloff
 work=$(mktemp -d)
@@ -17,7 +21,7 @@ trap 'rm -rf "$work"' EXIT
 cat >"$work/sweep.json" <<JSON
 {"name": "sweep", "sphere": {"radius": 5e-8, "youngs_modulus": 1e9, "poisson_ratio": 0.3},
  "relative_humidity": {"from": 0.05, "to": 0.95, "points": $points},
- "model": {"kind": "meniscus"}, "studies": [{"kind": "pulloff", "stiffness": [0.1, 1, 10, 40]}]}
+ "model": {"kind": "meniscus"}, "studies": [$study]}
 JSON
 time_of() { # threads -> seconds
   local start end
