@@ -139,6 +139,20 @@ fn synth_is_reproducible_and_its_data_fit_back() {
         .unwrap();
     assert!((theta - 20.0).abs() < 2e-5, "{theta}");
     assert_eq!(fit["weighted"], false);
+    // A huge or tiny noise is named in shortest form, not in 301 digits.
+    for (noise, said) in [
+        ("1e300", "--noise = 1e300:"),
+        ("-1e-300", "--noise = -1e-300:"),
+    ] {
+        let o = pulloff(&[
+            "synth",
+            "configs/fit_truth.json",
+            &format!("--noise={noise}"),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains(said), "{said:?} not in {err}");
+    }
     // Bad options: exit 2.
     for args in [
         &["--noise", "-0.1"][..],
@@ -274,7 +288,11 @@ fn bad_data_are_refused_naming_the_row() {
         "text",
         &format!("{ok}0.6,-4e-8,about 1e-9\n"),
         THETA,
-        &["line 4 column sigma", "\"about 1e-9\"", "a number"],
+        &[
+            "line 4 column sigma",
+            "a cell of 10 characters that is no number",
+            "a number",
+        ],
     );
     // Ragged rows, sigma on some rows only, a second variable, an unknown column.
     refused(
@@ -439,5 +457,85 @@ fn bad_observables_are_refused() {
         ok,
         THETA,
         &["column 2 = \"force\"", "distance (or value)"],
+    );
+}
+
+#[test]
+fn a_data_file_s_contents_are_never_echoed_only_column_name_shaped_typos() {
+    // A token as the header, an access key as a data cell: named by length, never printed.
+    let token = "ghp_16C7e42F292c6912E7710c838347Ae178B4a";
+    let key = "AKIAIOSFODNN7EXAMPLE";
+    for (name, data, said, secret) in [
+        (
+            "token",
+            format!("{token}\n0.2,-5e-8\n"),
+            "column 1 = a cell of 40 characters that is no column name",
+            token,
+        ),
+        (
+            "key",
+            format!("relative_humidity,force\n0.2,{key}\n"),
+            "line 2 column force = a cell of 20 characters that is no number",
+            key,
+        ),
+        (
+            "twice",
+            "relative_humidity,force,force\n0.2,-5e-8,-5e-8\n".to_string(),
+            "column 3 named twice",
+            key,
+        ),
+    ] {
+        let dir = scratch(name);
+        std::fs::write(dir.join("data.csv"), data).unwrap();
+        let scene = format!(
+            r#"{{"name": "{name}", "sphere": {{"radius": 5e-8, "youngs_modulus": 1e9, "poisson_ratio": 0.3}},
+            "relative_humidity": 0.5, "model": {{"kind": "meniscus"}},
+            "studies": [{{"kind": "fit", "observable": "fixed_load", "data": "data.csv",
+            "parameters": {THETA}}}]}}"#
+        );
+        std::fs::write(dir.join("scene.json"), scene).unwrap();
+        let o = pulloff(&["check", dir.join("scene.json").to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        assert!(err.contains(said), "{name}: {said:?} not in {err}");
+        assert!(
+            !err.contains(secret),
+            "{name}: the file's contents echoed: {err}"
+        );
+    }
+}
+
+#[test]
+fn a_start_from_the_scene_strictly_inside_its_bounds_stays_where_the_scene_has_it() {
+    // E = 1 GPa inside [1e6, 1e12] Pa: 1 % of that range (1e10) is no reason to move it; θ = 0
+    // on its bound moves 1 % of [0, 89] inside, to 0.89°.
+    let dir = scratch("inside");
+    let data = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/data/fit_example.csv"),
+    )
+    .unwrap();
+    std::fs::write(dir.join("data.csv"), data).unwrap();
+    let scene = r#"{"name": "inside", "sphere": {"radius": 5e-8, "youngs_modulus": 1e9, "poisson_ratio": 0.3},
+        "liquid": {"contact_angle_deg": 0}, "relative_humidity": 0.5, "model": {"kind": "meniscus"},
+        "studies": [{"kind": "fit", "observable": "fixed_load", "data": "data.csv",
+        "parameters": {"youngs_modulus": {"min": 1e6, "max": 1e12},
+                       "contact_angle_deg": {"min": 0, "max": 89}}}]}"#;
+    std::fs::write(dir.join("scene.json"), scene).unwrap();
+    let out = dir.join("out");
+    let o = pulloff(&[
+        "run",
+        dir.join("scene.json").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let p = &results["runs"][0]["fit"]["parameters"];
+    assert_eq!(p["youngs_modulus"]["initial"].as_f64(), Some(1e9), "{p}");
+    assert_eq!(
+        p["contact_angle_deg"]["initial"].as_f64(),
+        Some(0.89),
+        "{p}"
     );
 }

@@ -232,3 +232,27 @@ fn bad_force_curve_input_is_refused_naming_the_field() {
         &["plots[0].stiffness", "force_curve study"],
     );
 }
+
+#[test]
+fn a_force_curve_whose_path_is_cut_short_fails_naming_the_setting() {
+    // Three steps from the trigger reach neither the snap-off nor H: no adhesion force is read
+    // off the cut path (it was its last, compressive, force), the run fails and says why.
+    let (out, o) = run(
+        "cut",
+        &scene(
+            r#""relative_humidity": 0.05, "model": {"kind": "meniscus"},
+  "continuation": {"max_steps": 3},
+  "studies": [{"kind": "force_curve", "stiffness": [1]}]"#,
+        ),
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("cut short by continuation.max_steps")
+            && err.contains("raise continuation.max_steps"),
+        "{err}"
+    );
+    let results: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    assert!(results["runs"][0]["force_curve"].is_null(), "{results}");
+}

@@ -32,7 +32,8 @@ pub(crate) fn csv(
 ) -> Result<String, String> {
     if !(noise.is_finite() && (0.0..1.0).contains(&noise)) {
         return Err(format!(
-            "--noise = {noise}: allowed a relative standard deviation, 0 <= noise < 1"
+            "--noise = {}: allowed a relative standard deviation, 0 <= noise < 1",
+            crate::models::fit::number(noise)
         ));
     }
     let spring = |quantity| -> Result<Observable, String> {

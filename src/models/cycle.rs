@@ -290,6 +290,13 @@ pub(crate) fn cycle(
             "a force curve needs the traced path, and this run has none".into(),
         ));
     };
+    if let Some(setting) = spring::cut_short(trace) {
+        // Neither side is whole: the adhesion force would be the cut path's last force.
+        return Err(ModelError::Unsupported(format!(
+            "the path from the trigger was cut short by continuation.{setting} before its \
+             end, so the cycle is not whole: raise continuation.{setting}"
+        )));
+    }
     let trigger = first.state.force;
     let (mut retract, closes) = retract_side(points, run, &mut warnings);
     let adhesion = retract

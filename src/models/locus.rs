@@ -525,8 +525,9 @@ where
 
 /// Both folds of a λ-family model continued in ln λ and converted to SI: the fixed-load fold at
 /// the requested values and wherever its continuation landed, the fixed-grips fold (if the
-/// model has one) at all of those. `build(λ)` makes the model at λ (the fixed-load fold is
-/// continued from the model at the first value's λ, the fixed-grips one from `grips_from(λs)`).
+/// model has one) at all of those. The model supplies the two continuations as [`FoldRun`]s
+/// (its own closures, or [`fold_run`]) to [`LambdaFamily::locus`]; each starts from the model
+/// it was built on.
 pub(crate) struct LambdaFamily<'a> {
     /// The conditions the sweep starts from.
     pub base: &'a Conditions,

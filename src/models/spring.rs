@@ -357,7 +357,7 @@ fn min_tension(trace: &Trace) -> Option<f64> {
 }
 
 /// The setting that cut the path short before its natural end, if one did.
-fn cut_short(trace: &Trace) -> Option<&'static str> {
+pub(crate) fn cut_short(trace: &Trace) -> Option<&'static str> {
     match trace.termination {
         Termination::MaxSteps => Some("max_steps"),
         Termination::MaxArclength => Some("max_arclength"),

@@ -442,7 +442,7 @@ pub(crate) fn read_csv(
         if columns[..j].contains(c) {
             return Err(invalid(
                 format!("{file} line {header_line}"),
-                c,
+                format!("column {} named twice", j + 1),
                 "each column once",
             ));
         }
@@ -450,7 +450,7 @@ pub(crate) fn read_csv(
         if !known {
             return Err(invalid(
                 format!("{file} line {header_line} (the header) column {}", j + 1),
-                quoted_cell(c),
+                quoted_cell(c, true),
                 format!(
                     "a column name among relative_humidity, youngs_modulus, radius, \
                      contact_angle_deg, {value_name} (or value) and sigma"
@@ -487,7 +487,7 @@ pub(crate) fn read_csv(
             // Quoted like the header may be ("0.5"): the quotes are not part of the number.
             let v: f64 = unquoted(f)
                 .parse()
-                .map_err(|_| invalid(at(c), quoted_cell(f), "a number"))?;
+                .map_err(|_| invalid(at(c), quoted_cell(f, false), "a number"))?;
             cells.push((c.as_str(), v));
         }
         let first_line = *first_row.get_or_insert(line);
@@ -511,20 +511,24 @@ fn unquoted(cell: &str) -> &str {
         .unwrap_or(cell)
 }
 
-/// A cell as an error message quotes it: in quotes if it is a short plain word or number (a
-/// mistyped column name or value), else only its length: a file that is not a CSV (a password
-/// file, a binary) is never echoed.
-fn quoted_cell(cell: &str) -> String {
-    let plain = cell.len() <= 40
-        && cell
+/// A cell as an error message names it: a header cell shaped like a column name (a lower-case
+/// identifier of at most 24 characters, as `humidity` for `relative_humidity`) in quotes, to show
+/// the typo; anything else only by its length. A data cell is never quoted, nor is a file that
+/// is not a CSV (a token, a password file, a binary): an error never echoes a file's contents.
+fn quoted_cell(cell: &str, header: bool) -> String {
+    let bare = unquoted(cell);
+    let name_like = header
+        && (1..=24).contains(&bare.len())
+        && bare
             .chars()
-            .all(|ch| ch.is_ascii_alphanumeric() || " _-+.".contains(ch) || ch == '"');
-    if plain {
-        format!("{cell:?}")
+            .all(|ch| ch.is_ascii_lowercase() || ch.is_ascii_digit() || ch == '_');
+    if name_like {
+        format!("{bare:?}")
     } else {
         format!(
-            "a cell of {} characters that is no column name or number",
-            cell.chars().count()
+            "a cell of {} characters that is no {}",
+            cell.chars().count(),
+            if header { "column name" } else { "number" }
         )
     }
 }
@@ -764,9 +768,10 @@ fn fit_parameter(
             format!("a bound above min = {min:?}"),
         ));
     }
-    // A start taken from the scene (not given) that sits on a bound, such as θ = 0, moves
-    // 1 % of the range inside.
-    let initial = if b.initial.is_none() {
+    // A start taken from the scene (not given) that sits on a bound or outside, such as θ = 0,
+    // moves 1 % of the range inside; one strictly inside stays where the scene has it (1 % of a
+    // range of decades, as 1e6 to 1e12 Pa, would move E = 1e9 Pa to 1e10).
+    let initial = if b.initial.is_none() && !(min < initial && initial < max) {
         let inset = 0.01 * (max - min);
         initial.clamp(min + inset, max - inset)
     } else {
