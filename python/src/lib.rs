@@ -15,6 +15,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
+use rayon::prelude::*;
+
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArrayDyn};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -393,6 +395,10 @@ impl Column {
     }
 }
 
+/// How many elements each thread of rayon's pool takes per chunk of [`pulloff_many`]: a chunk
+/// waits for its slowest piece and Ctrl-C is looked for between chunks.
+const ELEMENTS_PER_THREAD: usize = 256;
+
 /// Pull-offs of `model_json` at every element of the inputs broadcast to `shape` (each input
 /// of its own shape, broadcast here without a copy: a scalar stays one number). Returns a dict
 /// of flat arrays: `fixed_load`, `fixed_grips` (each force, contact_radius, approach,
@@ -490,26 +496,8 @@ fn pulloff_many<'py>(
             }
             Ok(run)
         };
-        for i in 0..n {
-            if signals.stop() {
-                return Err(interrupted());
-            }
-            // Checked once, just before its run. A bad value is still reported before any run's
-            // failure, as if every element had been checked first: a run that fails first has
-            // the elements after it checked.
-            let (c, water) = &check(i)?;
-            let run = match run_at(i, c) {
-                Ok(run) => run,
-                Err(failure) => {
-                    for j in i + 1..n {
-                        if signals.stop() {
-                            return Err(interrupted());
-                        }
-                        check(j)?;
-                    }
-                    return Err(failure);
-                }
-            };
+        // An element's run added to the columns and its warnings to their kinds.
+        let mut take = |i: usize, run: Run, c: &Conditions, water: bool| {
             let p = &run.pulloffs;
             fixed_load.push(p.fixed_load.as_ref());
             fixed_grips.push(p.fixed_grips.as_ref());
@@ -517,16 +505,53 @@ fn pulloff_many<'py>(
             if let Some(k) = spring_at(i) {
                 spring.push(k, run.springs.first());
             }
-            for w in limits::input_warnings(c, &run.derived, *water) {
+            for w in limits::input_warnings(c, &run.derived, water) {
                 warnings.add(w, i);
             }
             for w in run.warnings {
                 warnings.add(w, i);
             }
+        };
+        // The elements in chunks computed on rayon's pool (every core; RAYON_NUM_THREADS sets
+        // how many), each chunk then taken in order: the columns, the warnings and the error
+        // reported are those of one element at a time. Between chunks, Ctrl-C is looked for.
+        let chunk = ELEMENTS_PER_THREAD * rayon::current_num_threads();
+        let mut start = 0;
+        while start < n {
+            if signals.stop() {
+                return Err(interrupted());
+            }
+            let end = (start + chunk).min(n);
+            let done: Vec<_> = (start..end)
+                .into_par_iter()
+                .with_min_len(ELEMENTS_PER_THREAD / 16)
+                .map(|i| check(i).map(|c| (run_at(i, &c.0), c)))
+                .collect();
+            for (i, element) in (start..end).zip(done) {
+                // Checked once, just before its run. A bad value is still reported before any
+                // run's failure, as if every element had been checked first: a run that fails
+                // first has the elements after it checked.
+                let (run, (c, water)) = element?;
+                let run = match run {
+                    Ok(run) => run,
+                    Err(failure) => {
+                        for j in i + 1..n {
+                            if signals.stop() {
+                                return Err(interrupted());
+                            }
+                            check(j)?;
+                        }
+                        return Err(failure);
+                    }
+                };
+                take(i, run, &c, water);
+            }
+            start = end;
         }
         Ok(())
     })?
     .map_err(Failure::into_py)?;
+
     let out = PyDict::new(py);
     out.set_item("fixed_load", fixed_load.into_dict(py)?)?;
     out.set_item("fixed_grips", fixed_grips.into_dict(py)?)?;

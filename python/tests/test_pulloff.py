@@ -484,6 +484,21 @@ def test_a_bad_value_is_reported_before_another_elements_failure():
         pulloff.pulloff(2e-8, E, NU, [0.999, 0.3, 0.5], geometry="sphere")
 
 
+def test_many_elements_on_every_core_keep_the_order_of_one_at_a_time():
+    # 20,000 elements span several chunks of rayon's pool: the values are those of single
+    # calls, and of two bad elements far apart the first in C order is the one reported.
+    rh = np.linspace(0.02, 0.98, 20_000)
+    many = pulloff.pulloff(R, E, NU, rh)
+    for i in (0, 4_999, 12_345, 19_999):
+        one = pulloff.pulloff(R, E, NU, float(rh[i]))
+        assert many["fixed_load"]["force"][i] == one["fixed_load"]["force"]
+        assert many["fixed_grips"]["approach"][i] == one["fixed_grips"]["approach"]
+    bad = rh.copy()
+    bad[17_000], bad[3_000] = 1.5, 2.5
+    with pytest.raises(ValueError, match=r"^relative_humidity = 2.5: .*\(element \[3000\]"):
+        pulloff.pulloff(R, E, NU, bad)
+
+
 def test_shapes_that_do_not_broadcast_are_numpys_message():
     with pytest.raises(ValueError) as e:
         pulloff.pulloff([R, 2 * R], E, NU, [0.1, 0.2, 0.3])
