@@ -256,3 +256,39 @@ fn a_force_curve_whose_path_is_cut_short_fails_naming_the_setting() {
         serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
     assert!(results["runs"][0]["force_curve"].is_null(), "{results}");
 }
+
+#[test]
+fn a_model_without_a_path_is_refused_in_a_force_curve_study_at_check() {
+    // Grobelny et al.'s pull-off is a formula at zero load: a force-curve study of a scene that
+    // compares it is refused before any run (it used to fail every run, exit 1).
+    refused(
+        "grobelny",
+        &scene(
+            r#""relative_humidity": 0.3, "model": {"kind": "meniscus"},
+  "compare": [{"kind": "grobelny"}], "studies": [{"kind": "force_curve", "stiffness": [1]}]"#,
+        ),
+        &[
+            "studies[0].kind = \"force_curve\"",
+            "grobelny has no path to trace",
+            "pulloff study",
+        ],
+    );
+    // Path and pull-off studies of the same models run (the path records Grobelny's pull-off).
+    for (name, study) in [
+        ("pulloff-ok", r#"{"kind": "pulloff"}"#),
+        ("path-ok", r#"{"kind": "path"}"#),
+    ] {
+        let (_, o) = run(
+            name,
+            &scene(&format!(
+                r#""relative_humidity": 0.3, "model": {{"kind": "meniscus"}},
+  "compare": [{{"kind": "grobelny"}}], "studies": [{study}]"#
+            )),
+        );
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+}

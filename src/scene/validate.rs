@@ -101,8 +101,9 @@ fn trigger(path: &str, c: &Conditions, f: f64) -> Result<f64, SceneError> {
             path,
             num(f),
             format!(
-                "a compressive force in N, 0 <= trigger_force < 4E*R^2/3 = {max:e} (every \
-                 snap-in lands in tension, so a trigger below 0 could lie below the landing)"
+                "a compressive force in N, 0 <= trigger_force < 4E*R^2/3 = {max:e} (compressive, \
+                 as every snap-in lands in tension and a tensile trigger could lie below the \
+                 landing; below 4E*R^2/3, the contact models' validity)"
             ),
         ))
     }
@@ -870,6 +871,26 @@ fn study_force(path: &str, conditions: &Conditions, v: Option<f64>) -> Result<f6
 
 /// The study `studies[i]` of a scene whose file lies in `dir`, checked against the scene's
 /// conditions, models and humidities.
+/// A force-curve study (number `i`) refused where a model of the scene has no path to trace
+/// (Grobelny et al.'s pull-off is a formula at zero load): at check, not as a failure of each of
+/// its runs. (A path study of such a model records its pull-off, with a warning that it is not
+/// a path.)
+fn pathless(i: usize, models: &[ModelRef]) -> Result<(), SceneError> {
+    match models.iter().find(|m| !m.traces_path()) {
+        Some(m) => Err(invalid(
+            format!("studies[{i}].kind"),
+            "\"force_curve\"",
+            format!(
+                "a study every model of the scene can run: {} has no path to trace (its \
+                 pull-off is a formula at zero load), so no force curve; study it in a pulloff \
+                 study, or take it out of model and compare",
+                m.tag()
+            ),
+        )),
+        None => Ok(()),
+    }
+}
+
 fn study(
     i: usize,
     s: &StudyFile,
@@ -879,6 +900,9 @@ fn study(
     humidities: &[f64],
 ) -> Result<Study, SceneError> {
     let p = |k: &str| format!("studies[{i}].{k}");
+    if let StudyFile::ForceCurve { .. } = s {
+        pathless(i, models)?;
+    }
     Ok(match s {
         StudyFile::Path {
             start_force,
