@@ -227,15 +227,15 @@ fn inside_last_step(
     if !(spring::stable(kbar, a.rates) && fa > 0.0 && spring::z_rate(kbar, b.rates) >= 0.0) {
         return None;
     }
-    let f = |s: f64| locate(w, s).map(|st| piezo(&st, kbar) - z);
     let h = b.arclength - a.arclength;
-    let (hi, f_hi) = (1..=50).find_map(|j| {
+    let hi = (1..=50).find_map(|j| {
         let s = b.arclength - h * 0.5f64.powi(j);
-        f(s).filter(|v| *v < 0.0).map(|v| (s, v))
+        locate(w, s)
+            .map(|st| piezo(&st, kbar) - z)
+            .filter(|v| *v < 0.0)
+            .map(|v| (s, v))
     })?;
-    let g = |s: f64| f(s).ok_or(());
-    let (s, _) = crate::continuation::brent_root(g, a.arclength, hi, fa, f_hi, 0.0, 100).ok()?;
-    Some((s, locate(w, s)?))
+    root_between(w, kbar, z, locate, (a.arclength, fa), hi)
 }
 
 /// The state on the curve (Newton-corrected, not the step's interpolant) at arclength `s` of the
@@ -252,10 +252,23 @@ fn on_curve(
     locate: &Locate<'_>,
 ) -> Option<(f64, State)> {
     let (a, b) = (&points[w], &points[w + 1]);
-    let f = |s: f64| locate(w, s).map(|st| piezo(&st, kbar) - z).ok_or(());
     let (fa, fb) = (piezo(&a.state, kbar) - z, piezo(&b.state, kbar) - z);
-    let (s, _) =
-        crate::continuation::brent_root(f, a.arclength, b.arclength, fa, fb, 0.0, 100).ok()?;
+    root_between(w, kbar, z, locate, (a.arclength, fa), (b.arclength, fb))
+}
+
+/// Where Z̄ = `z` between arclengths `lo` and `hi` of the step from stored point `w`, each with
+/// its Z̄ − z (of opposite signs): Brent on Z̄ of corrected points, to rounding, and the state
+/// there; `None` where a correction fails.
+fn root_between(
+    w: usize,
+    kbar: f64,
+    z: f64,
+    locate: &Locate<'_>,
+    (lo, f_lo): (f64, f64),
+    (hi, f_hi): (f64, f64),
+) -> Option<(f64, State)> {
+    let f = |s: f64| locate(w, s).map(|st| piezo(&st, kbar) - z).ok_or(());
+    let (s, _) = crate::continuation::brent_root(f, lo, hi, f_lo, f_hi, 0.0, 100).ok()?;
     Some((s, locate(w, s)?))
 }
 
