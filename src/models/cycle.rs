@@ -65,6 +65,97 @@ pub(crate) struct Cycle {
     pub loop_area: Option<f64>,
     /// Why something is missing.
     pub warnings: Vec<String>,
+    /// The approach and the retract as pieces along Z̄ (for distances to the curve).
+    pub pieces: [Vec<Piece>; 2],
+}
+
+/// A piece of one side of a force curve (Maugis units in a [`Cycle`], SI in a [`Shape`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Piece {
+    /// The traced path between arclengths `from` < `to`.
+    Path {
+        /// The arclength where it starts.
+        from: f64,
+        /// The arclength where it ends.
+        to: f64,
+    },
+    /// Out of reach: the force `force` (0, or a model's infinite-range force) at every Z ≤ `to`.
+    Ray {
+        /// The piezo position where it ends.
+        to: f64,
+        /// The force all along it.
+        force: f64,
+    },
+    /// A jump at piezo position `piezo` from force `from` to force `to`.
+    Jump {
+        /// Z of the jump.
+        piezo: f64,
+        /// The force before.
+        from: f64,
+        /// The force after.
+        to: f64,
+    },
+}
+
+/// A force curve as the distance from measured points sees it (SI): the traced path's points
+/// (arclength, Z, F and their rates along the arclength, for its cubic Hermite interpolant) and
+/// each side's pieces, the approach first.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Shape {
+    /// (s, Z, F, dZ/ds, dF/ds) of each traced point, s increasing.
+    pub nodes: Vec<[f64; 5]>,
+    /// The approach's and the retract's pieces.
+    pub sides: [Vec<Piece>; 2],
+}
+
+/// The pieces of both sides from the sides' runs along the path and their jumps: the approach
+/// from out of reach (the force at the path's end, for every Z̄ below its Z̄) along its runs and
+/// its snap-in, the retract along its runs and its snap-off; a side with no approach of its own
+/// (the cycle does not close) is the retract run backwards.
+fn pieces(
+    points: &[TracePoint],
+    kbar: f64,
+    approach: &Side,
+    retract: &Side,
+    closes: bool,
+) -> [Vec<Piece>; 2] {
+    let end = &points[points.len() - 1];
+    let end_ray = Piece::Ray {
+        to: piezo(&end.state, kbar),
+        force: end.state.force,
+    };
+    let path = |r: &(f64, f64, f64, f64)| Piece::Path { from: r.0, to: r.1 };
+    let jump = |j: &CycleJump| Piece::Jump {
+        piezo: j.piezo,
+        from: j.state.force,
+        to: j.landing.force,
+    };
+    let mut back: Vec<Piece> = retract.runs.first().map(path).into_iter().collect();
+    match &retract.jump {
+        Some(j) => {
+            back.push(jump(j));
+            match retract.runs.get(1) {
+                Some(r) => back.extend([path(r), end_ray]),
+                None if j.landing_on == LandingOn::Free => back.push(Piece::Ray {
+                    to: j.piezo,
+                    force: 0.0,
+                }),
+                None => {}
+            }
+        }
+        None if closes || retract.runs.len() == 1 => back.push(end_ray),
+        None => {}
+    }
+    if !closes {
+        return [back.clone(), back];
+    }
+    let mut forth = vec![end_ray];
+    forth.extend(approach.runs.first().map(path));
+    if let Some(j) = &approach.jump {
+        forth.push(jump(j));
+        forth.extend(approach.runs.get(1).map(path));
+    }
+    [forth, back]
 }
 
 /// Z̄ = Δ + P/k̄ of a state.
@@ -332,6 +423,7 @@ pub(crate) fn cycle(
             runs: Vec::new(),
         }
     };
+    let pieces = pieces(points, kbar, &approach, &retract, closes);
     let mut loop_area = None;
     if closes {
         out_of_reach(&mut approach.points, &mut retract.points);
@@ -353,6 +445,7 @@ pub(crate) fn cycle(
         adhesion,
         loop_area,
         warnings,
+        pieces,
     })
 }
 
@@ -632,11 +725,18 @@ pub struct ForceCurve {
     pub approach: Vec<SiCurvePoint>,
     /// The retract, the trigger to out of reach.
     pub retract: Vec<SiCurvePoint>,
+    /// Both sides as pieces along Z, for distances from measured points.
+    pub(crate) shape: Shape,
 }
 
 impl Cycle {
-    /// In SI, for the spring of stiffness `stiffness` (N/m).
-    pub(crate) fn si(&self, stiffness: f64, units: &MaugisUnits) -> ForceCurve {
+    /// In SI, for the spring of stiffness `stiffness` (N/m), on the traced path `points`.
+    pub(crate) fn si(
+        &self,
+        stiffness: f64,
+        units: &MaugisUnits,
+        points: &[TracePoint],
+    ) -> ForceCurve {
         let energy = units.force * units.approach;
         let point = |p: &CurvePoint| SiCurvePoint {
             piezo: units.approach_si(p.piezo),
@@ -660,6 +760,44 @@ impl Cycle {
             hysteresis_energy: self.loop_area.map(|a| a * energy),
             approach: self.approach.iter().map(point).collect(),
             retract: self.retract.iter().map(point).collect(),
+            shape: self.shape(units, points),
+        }
+    }
+
+    /// The pieces and the path's points in SI.
+    fn shape(&self, units: &MaugisUnits, points: &[TracePoint]) -> Shape {
+        let (z, f) = (units.approach_si(1.0), units.force_si(1.0));
+        let kbar = self.kbar;
+        let nodes = points
+            .iter()
+            .map(|p| {
+                [
+                    p.arclength,
+                    z * piezo(&p.state, kbar),
+                    f * p.state.force,
+                    z * (p.rates[1] + p.rates[0] / kbar),
+                    f * p.rates[0],
+                ]
+            })
+            .collect();
+        let si = |p: &Piece| match *p {
+            Piece::Path { .. } => *p,
+            Piece::Ray { to, force } => Piece::Ray {
+                to: z * to,
+                force: f * force,
+            },
+            Piece::Jump { piezo, from, to } => Piece::Jump {
+                piezo: z * piezo,
+                from: f * from,
+                to: f * to,
+            },
+        };
+        Shape {
+            nodes,
+            sides: [
+                self.pieces[0].iter().map(si).collect(),
+                self.pieces[1].iter().map(si).collect(),
+            ],
         }
     }
 }

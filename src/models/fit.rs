@@ -92,7 +92,12 @@ impl FitParameter {
     }
 
     /// `conditions` and `model` with the parameter set to `value`.
-    fn apply(self, c: &mut Conditions, model: &mut ModelRef, value: f64) -> Result<(), FitError> {
+    pub(crate) fn apply(
+        self,
+        c: &mut Conditions,
+        model: &mut ModelRef,
+        value: f64,
+    ) -> Result<(), FitError> {
         match self {
             FitParameter::ContactAngle => c.liquid.contact_angle_deg = value,
             FitParameter::Radius => c.sphere.radius = value,
@@ -156,6 +161,8 @@ pub enum SpringQuantity {
     JumpForce,
     /// How far the piezo travels from the zero-load contact to the jump: Z(A) − Z(jump) (m).
     SnapOffDistance,
+    /// The whole force curve (a fit of measured curves, not of one value per measurement).
+    ForceCurve,
 }
 
 impl Observable {
@@ -388,6 +395,7 @@ fn value_of(
             let jump = s.jump.ok_or_else(|| missing("jump under this spring"))?;
             match quantity {
                 SpringQuantity::JumpForce => Ok(jump.force),
+                SpringQuantity::ForceCurve => Err(missing("single value of a whole force curve")),
                 SpringQuantity::SnapOffDistance => {
                     let start = run
                         .landmarks
@@ -439,10 +447,26 @@ struct Problem<'a> {
     /// the solver's tolerances are relative.
     scale: f64,
     evaluations: Cell<usize>,
-    /// The last point whose Jacobian was computed: q, residuals, Jacobian ∂r/∂q.
+}
+
+/// A least-squares problem in unbounded variables q (each parameter β = lo + (hi − lo)/(1 +
+/// e^(−q))), as the trust region sees it.
+pub(crate) trait Objective {
+    /// The residuals at q and, if `jacobian`, their Jacobian ∂r/∂q. [`FitError::Model`] means
+    /// the model has no value there: a trial point the trust region rejects.
+    fn evaluate(
+        &self,
+        q: &[f64],
+        jacobian: bool,
+    ) -> Result<(DVector<f64>, Option<DMatrix<f64>>), FitError>;
+}
+
+/// An [`Objective`] being solved: the last point whose Jacobian was computed, whether the last
+/// trial point had no model value (it then counts as a step that does not reduce the cost), and
+/// the first error that is not of that kind.
+struct Solving<'a, O> {
+    objective: &'a O,
     cache: RefCell<Option<Evaluated>>,
-    /// Whether the last trial point had no model value (it then counts as a step that does not
-    /// reduce the cost), and the first error that is not of that kind.
     trial_failed: &'a Cell<bool>,
     error: RefCell<Option<FitError>>,
 }
@@ -564,7 +588,19 @@ impl Problem<'_> {
         }
         Ok((r, jac))
     }
+}
 
+impl Objective for Problem<'_> {
+    fn evaluate(
+        &self,
+        q: &[f64],
+        jacobian: bool,
+    ) -> Result<(DVector<f64>, Option<DMatrix<f64>>), FitError> {
+        Problem::evaluate(self, q, jacobian)
+    }
+}
+
+impl<O: Objective> Solving<'_, O> {
     /// Residuals and Jacobian at q, from the cache when q was the last point asked.
     fn jacobian_at(&self, q: &[f64]) -> Result<(DVector<f64>, DMatrix<f64>), ArgminError> {
         if let Some((k, r, j)) = self.cache.borrow().as_ref() {
@@ -572,7 +608,7 @@ impl Problem<'_> {
                 return Ok((r.clone(), j.clone()));
             }
         }
-        match self.evaluate(q, true) {
+        match self.objective.evaluate(q, true) {
             Ok((r, Some(j))) => {
                 *self.cache.borrow_mut() = Some((q.to_vec(), r.clone(), j.clone()));
                 Ok((r, j))
@@ -591,11 +627,11 @@ impl Problem<'_> {
 
 // The least-squares problem as argmin sees it: the cost ½‖r‖², its gradient Jᵀr and the
 // Gauss–Newton Hessian JᵀJ, in argmin-math's Vec backend.
-impl CostFunction for Problem<'_> {
+impl<O: Objective> CostFunction for Solving<'_, O> {
     type Param = Vec<f64>;
     type Output = f64;
     fn cost(&self, q: &Vec<f64>) -> Result<f64, ArgminError> {
-        match self.evaluate(q, false) {
+        match self.objective.evaluate(q, false) {
             Ok((r, _)) => {
                 self.trial_failed.set(false);
                 Ok(0.5 * r.norm_squared())
@@ -610,7 +646,7 @@ impl CostFunction for Problem<'_> {
     }
 }
 
-impl Gradient for Problem<'_> {
+impl<O: Objective> Gradient for Solving<'_, O> {
     type Param = Vec<f64>;
     type Gradient = Vec<f64>;
     fn gradient(&self, q: &Vec<f64>) -> Result<Vec<f64>, ArgminError> {
@@ -619,7 +655,7 @@ impl Gradient for Problem<'_> {
     }
 }
 
-impl Hessian for Problem<'_> {
+impl<O: Objective> Hessian for Solving<'_, O> {
     type Param = Vec<f64>;
     type Hessian = Vec<Vec<f64>>;
     fn hessian(&self, q: &Vec<f64>) -> Result<Vec<Vec<f64>>, ArgminError> {
@@ -669,14 +705,14 @@ impl LeastSquares<'_> {
     }
 }
 
-impl<'p> Solver<Problem<'p>, LsState> for LeastSquares<'_> {
+impl<'p, O: Objective> Solver<Solving<'p, O>, LsState> for LeastSquares<'_> {
     fn name(&self) -> &str {
         "trust-region least squares"
     }
 
     fn init(
         &mut self,
-        problem: &mut ArgminProblem<Problem<'p>>,
+        problem: &mut ArgminProblem<Solving<'p, O>>,
         state: LsState,
     ) -> Result<(LsState, Option<KV>), ArgminError> {
         self.inner.init(problem, state)
@@ -684,7 +720,7 @@ impl<'p> Solver<Problem<'p>, LsState> for LeastSquares<'_> {
 
     fn next_iter(
         &mut self,
-        problem: &mut ArgminProblem<Problem<'p>>,
+        problem: &mut ArgminProblem<Solving<'p, O>>,
         state: LsState,
     ) -> Result<(LsState, Option<KV>), ArgminError> {
         self.previous = state.get_param().cloned();
@@ -756,7 +792,6 @@ pub fn fit(
             .sqrt()
             .max(f64::MIN_POSITIVE)
     };
-    let trial_failed = Cell::new(false);
     let problem = Problem {
         model,
         base,
@@ -764,14 +799,9 @@ pub fn fit(
         settings,
         scale,
         evaluations: Cell::new(0),
-        cache: RefCell::new(None),
-        trial_failed: &trial_failed,
-        error: RefCell::new(None),
     };
-    let (problem, q, iterations, converged) = solve(problem)?;
-    if let Some(e) = problem.error.borrow_mut().take() {
-        return Err(e);
-    }
+    let bounds: Vec<Bounds> = spec.parameters.iter().map(|(_, b)| *b).collect();
+    let (q, iterations, converged) = solve(&problem, &bounds, n)?;
     // At the optimum: residuals and the Jacobian in β (not q) for the covariance.
     let values = problem.parameters(&q);
     let (f, g) = problem.predict(&values, true)?;
@@ -820,18 +850,20 @@ pub fn fit(
     })
 }
 
-/// `problem` solved by the trust-region least squares from its parameters' initial values: the
-/// problem back (its counters and first error), the best q, the iterations taken, and whether
-/// the solver converged.
-fn solve(problem: Problem<'_>) -> Result<(Problem<'_>, Vec<f64>, u64, bool), FitError> {
-    let spec = problem.spec;
-    let (n, p) = (spec.data.len(), spec.parameters.len());
-    let trial_failed = problem.trial_failed;
+/// `objective` (`n` residuals, parameters within `bounds`) solved by the trust-region least
+/// squares from the bounds' initial values: the best q, the iterations taken, and whether the
+/// solver converged; the first error the objective met that is not a trial point without value.
+pub(crate) fn solve<O: Objective>(
+    objective: &O,
+    bounds: &[Bounds],
+    n: usize,
+) -> Result<(Vec<f64>, u64, bool), FitError> {
+    let p = bounds.len();
+    let trial_failed = Cell::new(false);
     // q from the initial values (inside their bounds: checked by the caller).
-    let q0: Vec<f64> = spec
-        .parameters
+    let q0: Vec<f64> = bounds
         .iter()
-        .map(|(_, b)| {
+        .map(|b| {
             let s = ((b.initial - b.min) / (b.max - b.min)).clamp(1e-12, 1.0 - 1e-12);
             (s / (1.0 - s)).ln()
         })
@@ -844,36 +876,40 @@ fn solve(problem: Problem<'_>) -> Result<(Problem<'_>, Vec<f64>, u64, bool), Fit
         inner: TrustRegion::new(steihaug)
             .with_radius(1.0)
             .map_err(|e| FitError::Solver(e.to_string()))?,
-        bounds: spec.parameters.iter().map(|(_, b)| *b).collect(),
+        bounds: bounds.to_vec(),
         previous: None,
         rejected: 0,
-        trial_failed,
+        trial_failed: &trial_failed,
         floor: 1e-30 * n as f64,
         outcome: None,
     };
     const MAX_ITERATIONS: u64 = 200;
-    let run = Executor::new(problem, solver)
+    let solving = Solving {
+        objective,
+        cache: RefCell::new(None),
+        trial_failed: &trial_failed,
+        error: RefCell::new(None),
+    };
+    let run = Executor::new(solving, solver)
         .configure(|s| s.param(q0.clone()).max_iters(MAX_ITERATIONS))
         .ctrlc(false)
         .run();
     match run {
         Ok(mut result) => {
-            let problem = result
+            let solving = result
                 .problem
                 .take_problem()
                 .ok_or_else(|| FitError::Solver("argmin kept the problem".into()))?;
+            if let Some(e) = solving.error.borrow_mut().take() {
+                return Err(e);
+            }
             let state = &result.state;
             let q = state
                 .get_best_param()
                 .or(state.get_param())
                 .cloned()
                 .unwrap_or(q0);
-            Ok((
-                problem,
-                q,
-                state.get_iter(),
-                result.solver.outcome == Some(true),
-            ))
+            Ok((q, state.get_iter(), result.solver.outcome == Some(true)))
         }
         Err(e) => Err(FitError::Solver(e.to_string())),
     }
@@ -906,32 +942,76 @@ fn uncertainties(
     reduced: f64,
     warnings: &mut Vec<String>,
 ) -> (Vec<Fitted>, Vec<Vec<f64>>) {
-    let p = values.len();
-    let mut parameters: Vec<Fitted> = values
+    let noise = if weighted { 1.0 } else { reduced.sqrt() };
+    // The model's values are located to about 1e-13 of themselves: an effect below 1e-10 of
+    // them is rounding, not a dependence.
+    let scale: f64 = f
         .iter()
-        .map(|&(parameter, value)| Fitted {
+        .zip(&spec.data)
+        .map(|(f, d)| (f / d.sigma.unwrap_or(1.0)).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let names: Vec<String> = values.iter().map(|(p, _)| p.name().to_string()).collect();
+    let bounds: Vec<Bounds> = spec.parameters.iter().map(|(_, b)| *b).collect();
+    let beta: Vec<f64> = values.iter().map(|(_, v)| *v).collect();
+    let (errors, correlation) = standard_errors(
+        &names,
+        &bounds,
+        &beta,
+        jac,
+        (noise, scale),
+        if weighted { 1.0 } else { reduced },
+        warnings,
+    );
+    let parameters = values
+        .iter()
+        .zip(errors)
+        .map(|(&(parameter, value), standard_error)| Fitted {
             parameter,
             value,
-            standard_error: f64::NAN,
+            standard_error,
         })
         .collect();
+    (parameters, correlation)
+}
+
+/// The standard errors and correlation matrix of parameters `names` (bounds `bounds`, values
+/// `beta`) from the Jacobian `jac` of the residuals in units of the noise, `noise` the noise
+/// in those units and `scale` the size of the model's values in them (what the computing
+/// precision is relative to), (JᵀJ)⁻¹ multiplied by `factor`; NaN where the data do not
+/// determine them (`warnings` say why).
+pub(crate) fn standard_errors(
+    names: &[String],
+    bounds: &[Bounds],
+    beta: &[f64],
+    jac: &DMatrix<f64>,
+    (noise, scale): (f64, f64),
+    factor: f64,
+    warnings: &mut Vec<String>,
+) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let p = beta.len();
+    let mut errors = vec![f64::NAN; p];
     let mut correlation = vec![vec![f64::NAN; p]; p];
-    let noise = if weighted { 1.0 } else { reduced.sqrt() };
-    let free = identifiable(spec, values, jac, f, noise, warnings);
+    let free = identifiable(names, bounds, beta, jac, (noise, scale), warnings);
     covariance(
         jac,
         &free,
-        if weighted { 1.0 } else { reduced },
-        &mut parameters,
-        &mut correlation,
+        factor,
+        names,
+        (&mut errors, &mut correlation),
         warnings,
     );
-    (parameters, correlation)
+    (errors, correlation)
 }
 
 /// AIC and BIC of a fit of `p` parameters to `n` points with χ² `chi_square`: from χ² itself
 /// when weighted, else from the likelihood of an unknown common σ.
-fn information_criteria(chi_square: f64, n: usize, p: usize, weighted: bool) -> (f64, f64) {
+pub(crate) fn information_criteria(
+    chi_square: f64,
+    n: usize,
+    p: usize,
+    weighted: bool,
+) -> (f64, f64) {
     let (nf, pf) = (n as f64, p as f64);
     if weighted {
         (chi_square + 2.0 * pf, chi_square + pf * nf.ln())
@@ -1140,23 +1220,15 @@ pub(crate) fn synthesize(
 /// residuals' own scatter without σ) and by more than the model's computing precision when moved
 /// across their whole allowed range. The Jacobian `jac` is in residual units (divided by σ).
 fn identifiable(
-    spec: &FitSpec,
-    values: &[(FitParameter, f64)],
+    names: &[String],
+    bounds: &[Bounds],
+    beta: &[f64],
     jac: &DMatrix<f64>,
-    predicted: &[f64],
-    noise: f64,
+    (noise, scale): (f64, f64),
     warnings: &mut Vec<String>,
 ) -> Vec<usize> {
-    // The model's values are located to about 1e-13 of themselves: an effect below 1e-10 of
-    // them is rounding, not a dependence.
-    let scale: f64 = predicted
-        .iter()
-        .zip(&spec.data)
-        .map(|(f, d)| (f / d.sigma.unwrap_or(1.0)).powi(2))
-        .sum::<f64>()
-        .sqrt();
     let mut free = Vec::new();
-    for (j, (&(param, b), &(_, value))) in spec.parameters.iter().zip(values).enumerate() {
+    for (j, ((name, &b), &value)) in names.iter().zip(bounds).zip(beta).enumerate() {
         // The logistic map reaches a bound only asymptotically: within 1e-5 of the range is
         // at it.
         let room = (b.max - b.min) * 1e-5;
@@ -1164,7 +1236,7 @@ fn identifiable(
             warnings.push(format!(
                 "{} = {} sits at a bound of [{}, {}]: the best fit lies outside, so no \
                  standard error is given",
-                param.name(),
+                name,
                 number(value),
                 number(b.min),
                 number(b.max)
@@ -1178,7 +1250,7 @@ fn identifiable(
                 "{} is not determined by these data: at its fitted value, its effect on the \
                  model, taken across its whole range [{}, {}], is {} of the data's noise{}, so \
                  no standard error is given",
-                param.name(),
+                name,
                 number(b.min),
                 number(b.max),
                 three_digits(effect / noise),
@@ -1204,8 +1276,8 @@ fn covariance(
     jac: &DMatrix<f64>,
     free: &[usize],
     factor: f64,
-    parameters: &mut [Fitted],
-    correlation: &mut [Vec<f64>],
+    all_names: &[String],
+    (errors, correlation): (&mut [f64], &mut [Vec<f64>]),
     warnings: &mut Vec<String>,
 ) {
     let q = free.len();
@@ -1223,20 +1295,14 @@ fn covariance(
     let inverse = (smin > 1e-12 * smax)
         .then(|| jtj.clone().try_inverse())
         .flatten();
-    let names: Vec<&str> = free
-        .iter()
-        .map(|&j| parameters[j].parameter.name())
-        .collect();
+    let names: Vec<&str> = free.iter().map(|&j| all_names[j].as_str()).collect();
     let name = |c: usize| names[c];
     let Some(inv) = inverse else {
         warnings.push(format!(
             "the data cannot determine {} independently: JᵀJ is singular to working precision \
              (its smallest singular value is {} of its largest); no standard errors or \
              correlations are given",
-            free.iter()
-                .map(|&j| parameters[j].parameter.name())
-                .collect::<Vec<_>>()
-                .join(", "),
+            names.join(", "),
             three_digits(smin / smax)
         ));
         // Which parameters act alike: the cosines between the Jacobian's columns.
@@ -1259,7 +1325,7 @@ fn covariance(
     for a in 0..q {
         let var = inv[(a, a)] * factor / (norms[a] * norms[a]);
         if var >= 0.0 {
-            parameters[free[a]].standard_error = var.sqrt();
+            errors[free[a]] = var.sqrt();
         }
         for b in 0..q {
             correlation[free[a]][free[b]] = inv[(a, b)] / (inv[(a, a)] * inv[(b, b)]).sqrt();

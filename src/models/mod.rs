@@ -10,6 +10,7 @@
 
 pub mod bradley;
 pub(crate) mod conditions;
+pub(crate) mod curve_fit;
 pub(crate) mod cycle;
 pub mod dmt;
 pub(crate) mod elliptic;

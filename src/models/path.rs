@@ -861,6 +861,11 @@ pub fn path_run<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     } else {
         Vec::new()
     };
+    let curves: Vec<ForceCurve> = cycles
+        .iter()
+        .zip(&request.springs)
+        .map(|(c, &k)| c.si(k, &derived.units, &t.points))
+        .collect();
     let mut run = Run::from_trace(derived, t, warnings);
     run.springs = runs
         .iter()
@@ -873,8 +878,8 @@ pub fn path_run<Mo: PathModel<M, N>, const M: usize, const N: usize>(
                 .iter()
                 .map(|w| format!("force curve, spring k = {} N/m: {w}", super::fit::number(k))),
         );
-        run.force_curves.push(c.si(k, &derived.units));
     }
+    run.force_curves = curves;
     if keep {
         for (p, m) in run.points.iter_mut().zip(masks) {
             p.stable = m;

@@ -772,7 +772,12 @@ pub fn figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option<Figure> {
             title,
             study,
             log_x,
-        } => super::fit::fit_figure(scene, &view.fits, *study, file, title, *log_x),
+        } => match &scene.studies[*study] {
+            Study::Fit(s) if s.curves.is_some() => {
+                super::curve_fit::curve_fit_figure(scene, &view.fits, *study, file, title)
+            }
+            _ => super::fit::fit_figure(scene, &view.fits, *study, file, title, *log_x),
+        },
     }
 }
 

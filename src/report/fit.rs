@@ -97,6 +97,7 @@ pub(crate) fn observable_name(o: Observable) -> String {
             match quantity {
                 SpringQuantity::JumpForce => "jump_force",
                 SpringQuantity::SnapOffDistance => "snap_off_distance",
+                SpringQuantity::ForceCurve => "force_curve",
             }
         ),
     }
@@ -116,7 +117,7 @@ fn display(p: crate::models::fit::FitParameter) -> (&'static str, f64, &'static 
 }
 
 /// A number in legends: four significant digits, exponent form outside 1e-3..1e5.
-fn short(v: f64) -> String {
+pub(crate) fn short(v: f64) -> String {
     let a = v.abs();
     if a == 0.0 || (1e-3..1e5).contains(&a) {
         let s = format!(
@@ -347,6 +348,10 @@ fn fit_y_label(observable: Observable) -> String {
             stiffness,
             quantity: SpringQuantity::SnapOffDistance,
         } => format!("snap-off distance at k = {stiffness} N/m (nm)"),
+        Observable::Spring {
+            stiffness,
+            quantity: SpringQuantity::ForceCurve,
+        } => format!("force at k = {stiffness} N/m (nN)"),
     }
 }
 
@@ -481,7 +486,7 @@ fn push_fitted_curve(
     top: &mut Panel,
     label: &str,
     color: plotters::style::RGBColor,
-    FitRun { result, curve }: &FitRun,
+    FitRun { result, curve, .. }: &FitRun,
     axes: &FitAxes,
 ) {
     let values = result

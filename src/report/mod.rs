@@ -2,6 +2,7 @@
 //! SVG plots the scene asks for. This is the only layer that knows those formats.
 
 pub(crate) mod csv;
+pub(crate) mod curve_fit;
 pub mod figures;
 pub(crate) mod fit;
 pub(crate) mod names;
@@ -189,7 +190,10 @@ pub(crate) fn table(scene: &Scene, record: &RunRecord) -> Option<Table> {
             Some(path_table(run, stiffness))
         }
         (Ok(RunData::Profile(p)), _) => Some(profile_table(p)),
-        (Ok(RunData::Fit(f)), Some(Study::Fit(study))) => Some(fit::fit_table(study, &f.result)),
+        (Ok(RunData::Fit(f)), Some(Study::Fit(study))) => Some(match (&study.curves, &f.curves) {
+            (Some(s), Some(r)) => curve_fit::curve_fit_table(s, r),
+            _ => fit::fit_table(study, &f.result),
+        }),
         (Ok(RunData::Locus(l)), Some(Study::PulloffLocus { sweep, .. })) => {
             Some(if *sweep == crate::models::Sweep::Stiffness {
                 spring_locus_table(l)
@@ -291,13 +295,20 @@ pub(crate) fn run_json(scene: &Scene, record: &RunRecord, csv: Option<String>) -
                 ..RunJson::new(name, model, rh)
             }
         }
-        Ok(RunData::Fit(f)) => match study {
-            Some(Study::Fit(s)) => RunJson {
-                fit: Some(fit::fit_json(s, &f.result)),
-                warnings: f.result.warnings.clone(),
+        Ok(RunData::Fit(f)) => match (study, &f.curves) {
+            (Some(Study::Fit(s)), Some(r)) if s.curves.is_some() => RunJson {
+                curve_fit: s.curves.as_ref().map(|c| curve_fit::curve_fit_json(c, r)),
+                warnings: r.warnings.clone(),
                 ..RunJson::new(name, model, rh)
             },
-            _ => RunJson::new(name, model, rh),
+            _ => match study {
+                Some(Study::Fit(s)) => RunJson {
+                    fit: Some(fit::fit_json(s, &f.result)),
+                    warnings: f.result.warnings.clone(),
+                    ..RunJson::new(name, model, rh)
+                },
+                _ => RunJson::new(name, model, rh),
+            },
         },
         Ok(RunData::Locus(l)) => {
             let parameter = match study {

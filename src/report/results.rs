@@ -430,6 +430,9 @@ pub(crate) struct RunJson {
     /// A fit: parameters, standard errors, correlations, χ², AIC, BIC.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub fit: Option<super::fit::FitJson>,
+    /// A fit of force curves: the shared parameters, each curve's offsets and adhesion.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub curve_fit: Option<super::curve_fit::CurveFitJson>,
     /// The CSV file of this run's points, where it has one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub csv: Option<String>,
@@ -460,6 +463,7 @@ impl RunJson {
             landmarks: Vec::new(),
             profile: None,
             fit: None,
+            curve_fit: None,
             csv: None,
             warnings: Vec::new(),
             error: None,
@@ -839,6 +843,9 @@ pub mod fast {
             if let Some(f) = &self.fit {
                 serialized(o.key("fit"), f);
             }
+            if let Some(f) = &self.curve_fit {
+                serialized(o.key("curve_fit"), f);
+            }
             if let Some(csv) = &self.csv {
                 o.string("csv", csv);
             }
@@ -887,6 +894,58 @@ pub mod fast {
                 jump_distance: Some(1e-9),
                 energy_dissipated: Some(1e-18),
                 min_force: None,
+            }
+        }
+
+        /// A curve fit's record with every field set.
+        fn curve_fit_record() -> crate::report::curve_fit::CurveFitJson {
+            crate::report::curve_fit::CurveFitJson {
+                observable: "spring k = 1 N/m: force_curve".into(),
+                data: "inline".into(),
+                points: 40,
+                weighted: false,
+                parameters: crate::report::fit::Parameters(Vec::new()),
+                order: vec!["z_offset".into()],
+                correlation: vec![vec![Some(1.0)]],
+                chi_square: 1e-20,
+                reduced_chi_square: None,
+                degrees_of_freedom: 39,
+                aic: -1.5,
+                bic: -1.25,
+                converged: false,
+                iterations: 3,
+                evaluations: 9,
+                curves: vec![crate::report::curve_fit::FittedCurveJson {
+                    relative_humidity: 0.5,
+                    points: 40,
+                    z_offset: crate::report::curve_fit::OffsetJson {
+                        value: 3e-9,
+                        fitted: true,
+                        standard_error: Some(1e-12),
+                        min: Some(-1e-7),
+                        max: Some(1e-7),
+                    },
+                    force_offset: crate::report::curve_fit::OffsetJson {
+                        value: 0.0,
+                        fitted: false,
+                        standard_error: None,
+                        min: None,
+                        max: None,
+                    },
+                    baseline_slope: crate::report::curve_fit::OffsetJson {
+                        value: 0.0,
+                        fitted: false,
+                        standard_error: None,
+                        min: None,
+                        max: None,
+                    },
+                    adhesion_force: -2.9e-8,
+                    maugis_parameter: Some(0.75),
+                    regime: Some("Maugis-Dugdale"),
+                    trigger_force: 3.2e-8,
+                    rms_residual: 1e-19,
+                }],
+                warnings: vec!["v".into()],
             }
         }
 
@@ -979,6 +1038,7 @@ pub mod fast {
                     residuals: vec![0.1, -1.5, 1.0],
                     warnings: vec!["w".into()],
                 }),
+                curve_fit: Some(curve_fit_record()),
                 csv: Some("path_meniscus_rh0.3.csv".into()),
                 warnings: vec!["w1".into(), "ü \u{1f}".into()],
                 error: Some("run failed".into()),

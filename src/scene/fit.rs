@@ -112,6 +112,8 @@ pub enum SpringQuantityFile {
     JumpForce,
     /// Z(A) − Z(jump) (m).
     SnapOffDistance,
+    /// The whole measured force curve (rows of piezo_m and force_N, see the curve fit).
+    ForceCurve,
 }
 
 /// Rows or a file.
@@ -120,8 +122,9 @@ pub enum SpringQuantityFile {
 pub enum DataFile {
     /// A CSV file (relative to the scene file's folder).
     File(String),
-    /// Rows such as {"relative_humidity": 0.3, "force": -9.1e-9, "sigma": 2e-10}.
-    Rows(Vec<BTreeMap<String, f64>>),
+    /// Rows such as {"relative_humidity": 0.3, "force": -9.1e-9, "sigma": 2e-10} (a force
+    /// curve's `segment` is text: "approach" or "retract").
+    Rows(Vec<BTreeMap<String, serde_json::Value>>),
 }
 
 // By hand, for a message that says what is allowed (an untagged enum's says only that nothing
@@ -140,14 +143,16 @@ impl<'de> Deserialize<'de> for DataFile {
         };
         match &v {
             serde_json::Value::String(name) => Ok(DataFile::File(name.clone())),
-            serde_json::Value::Array(_) => Vec::<BTreeMap<String, f64>>::deserialize(&v)
-                .map(DataFile::Rows)
-                .map_err(|e| {
-                    serde::de::Error::custom(format!(
-                        "data = {}: {e}; allowed {allowed} (each value a number)",
-                        shown()
-                    ))
-                }),
+            serde_json::Value::Array(_) => {
+                Vec::<BTreeMap<String, serde_json::Value>>::deserialize(&v)
+                    .map(DataFile::Rows)
+                    .map_err(|e| {
+                        serde::de::Error::custom(format!(
+                            "data = {}: {e}; allowed {allowed} (each value a number)",
+                            shown()
+                        ))
+                    })
+            }
             _ => Err(serde::de::Error::custom(format!(
                 "data = {}: allowed {allowed}",
                 shown()
@@ -187,6 +192,8 @@ pub struct FitStudy {
     pub source: String,
     /// Points along each fitted curve in plots.
     pub curve_points: usize,
+    /// A fit of whole force curves: their data and what to fit (then `data` is empty).
+    pub(crate) curves: Option<Box<super::curve_fit::CurveFitStudy>>,
 }
 
 const SWEEPS: [Sweep; 4] = [
@@ -300,6 +307,13 @@ fn observable(path: &str, o: &ObservableFile) -> Result<Observable, SceneError> 
                 quantity: match s.quantity {
                     None | Some(SpringQuantityFile::JumpForce) => SpringQuantity::JumpForce,
                     Some(SpringQuantityFile::SnapOffDistance) => SpringQuantity::SnapOffDistance,
+                    Some(SpringQuantityFile::ForceCurve) => {
+                        return Err(invalid(
+                            format!("{path}.quantity"),
+                            "\"force_curve\"",
+                            "a force-curve fit's own data (rows of piezo_m and force_N)",
+                        ))
+                    }
                 },
             }
         }
@@ -504,8 +518,17 @@ pub(crate) fn read_csv(
     Ok(points)
 }
 
+/// A JSON value as a message shows it: at most 40 characters.
+pub(crate) fn shown_value(v: &serde_json::Value) -> String {
+    let text = v.to_string();
+    match text.char_indices().nth(40) {
+        Some((i, _)) => format!("{}…", &text[..i]),
+        None => text,
+    }
+}
+
 /// A CSV cell without the one pair of double quotes around it, if it has them.
-fn unquoted(cell: &str) -> &str {
+pub(crate) fn unquoted(cell: &str) -> &str {
     cell.strip_prefix('"')
         .and_then(|c| c.strip_suffix('"'))
         .unwrap_or(cell)
@@ -515,7 +538,7 @@ fn unquoted(cell: &str) -> &str {
 /// identifier of at most 24 characters, as `humidity` for `relative_humidity`) in quotes, to show
 /// the typo; anything else only by its length. A data cell is never quoted, nor is a file that
 /// is not a CSV (a token, a password file, a binary): an error never echoes a file's contents.
-fn quoted_cell(cell: &str, header: bool) -> String {
+pub(crate) fn quoted_cell(cell: &str, header: bool) -> String {
     let bare = unquoted(cell);
     let name_like = header
         && (1..=24).contains(&bare.len())
@@ -537,7 +560,7 @@ fn quoted_cell(cell: &str, header: bool) -> String {
 /// block for ever, nor a device such as /dev/zero, which never ends) and of at most `max`
 /// bytes; at most `max + 1` bytes are read whatever the file does meanwhile. The error is what
 /// is allowed, with the reason.
-fn read_data_file(file: &Path, max: u64) -> Result<String, String> {
+pub(crate) fn read_data_file(file: &Path, max: u64) -> Result<String, String> {
     use std::io::Read;
     let regular = |m: &std::fs::Metadata, what: &str| {
         if m.is_file() {
@@ -654,6 +677,7 @@ pub(crate) fn fit_study(
         parameters,
         source,
         curve_points,
+        curves: None,
     })
 }
 
@@ -677,7 +701,7 @@ fn file_rows(
 /// The data rows of the fit study at `path` given inline in the scene, each checked.
 fn inline_rows(
     path: &str,
-    rows: &[BTreeMap<String, f64>],
+    rows: &[BTreeMap<String, serde_json::Value>],
     observable: Observable,
 ) -> Result<Vec<DataPoint>, SceneError> {
     if rows.len() > MAX_ROWS {
@@ -690,8 +714,14 @@ fn inline_rows(
     let (mut sweep, mut weighted) = (None, None);
     let mut points = Vec::with_capacity(rows.len());
     for (i, r) in rows.iter().enumerate() {
-        let cells: Vec<(&str, f64)> = r.iter().map(|(k, v)| (k.as_str(), *v)).collect();
         let at = |c: &str| format!("{path}.data[{i}].{c}");
+        let cells = r
+            .iter()
+            .map(|(k, v)| match v.as_f64() {
+                Some(x) => Ok((k.as_str(), x)),
+                None => Err(invalid(at(k), shown_value(v), "a number")),
+            })
+            .collect::<Result<Vec<(&str, f64)>, SceneError>>()?;
         let first = || format!("see {path}.data[0]");
         points.push(row(
             &cells,
@@ -707,7 +737,7 @@ fn inline_rows(
 
 /// The fitted parameter `name` of the fit study at `path`, with its start and bounds `b` (the
 /// start by default the scene's own value), for data that vary `sweep`.
-fn fit_parameter(
+pub(crate) fn fit_parameter(
     path: &str,
     name: &str,
     b: &BoundsFile,

@@ -1,6 +1,7 @@
 //! Scenes: JSON in, validated studies out. Every bad field is reported with its JSON path, its
 //! value and what is allowed, before anything runs or is written.
 
+pub(crate) mod curve_fit;
 mod families;
 pub mod file;
 pub(crate) mod fit;

@@ -45,6 +45,9 @@ pub struct FitRun {
     /// The fitted model along the data's range (sweep value, model value), for plots: present
     /// only if a plot draws this fit; points where the model has no value are left out.
     pub curve: Option<Vec<(f64, f64)>>,
+    /// A fit of force curves: each curve's offsets, adhesion and fitted cycle (`result` then
+    /// holds the shared parameters and the goodness of fit).
+    pub(crate) curves: Option<Box<crate::models::curve_fit::CurveFitResult>>,
 }
 
 /// One run of a scene: which study and model, at which humidity, and what came out.
@@ -358,7 +361,10 @@ pub fn run_each(
                 r_max,
                 points,
             } => profile_runs(scene, index, *force, *r_max, *points, sink)?,
-            Study::Fit(study) => fit_runs(scene, index, study, sink)?,
+            Study::Fit(study) => match &study.curves {
+                Some(curves) => curve_fit_runs(scene, index, curves, sink)?,
+                None => fit_runs(scene, index, study, sink)?,
+            },
             Study::PulloffLocus { sweep, values } => {
                 for (m, model) in scene.models.iter().enumerate() {
                     let clock = Instant::now();
@@ -609,8 +615,59 @@ fn fit_runs(
                     return Err(why(&"a fitted value is not finite"));
                 }
                 let curve = plotted.then(|| fitted_curve(scene, study, model, &result, &settings));
-                Ok(RunData::Fit(FitRun { result, curve }))
+                Ok(RunData::Fit(FitRun {
+                    result,
+                    curve,
+                    curves: None,
+                }))
             });
+        sink(RunRecord {
+            study: Some(index),
+            model: m,
+            relative_humidity: None,
+            result,
+            seconds: clock.elapsed().as_secs_f64(),
+        })?;
+    }
+    ControlFlow::Continue(())
+}
+
+/// Fits every model to the study's force curves.
+fn curve_fit_runs(
+    scene: &Scene,
+    index: usize,
+    study: &super::curve_fit::CurveFitStudy,
+    sink: &mut dyn FnMut(RunRecord) -> ControlFlow<()>,
+) -> ControlFlow<()> {
+    let settings = recording(&scene.settings, Record::EventsOnly);
+    for (m, model) in scene.models.iter().enumerate() {
+        let clock = Instant::now();
+        let why = |e: &dyn std::fmt::Display| format!("run fit / {}: {e}", model.tag());
+        let result = if model.traces_path() {
+            crate::models::curve_fit::fit_curves(model, &scene.conditions, &study.spec, &settings)
+                .map_err(|e| why(&e))
+        } else {
+            Err(why(&"the model has no path, so no force curve to fit"))
+        };
+        let result = result.and_then(|result| {
+            let finite = result.parameters.iter().all(|p| p.value.is_finite())
+                && result.chi_square.is_finite()
+                && result.curves.iter().all(|c| {
+                    c.offsets.iter().all(|v| v.is_finite())
+                        && c.residuals.iter().all(|v| v.is_finite())
+                        && c.adhesion_force.is_finite()
+                        && finite_force_curve(&c.curve)
+                });
+            if finite {
+                Ok(RunData::Fit(FitRun {
+                    result: result.summary(),
+                    curve: None,
+                    curves: Some(Box::new(result)),
+                }))
+            } else {
+                Err(why(&"a fitted value is not finite"))
+            }
+        });
         sink(RunRecord {
             study: Some(index),
             model: m,

@@ -942,6 +942,31 @@ fn study(
             *parameter,
             (*from, *to, *points, *spacing),
         )?,
+        StudyFile::Fit(fit) if curve_observable(fit).is_some() => {
+            let k = curve_observable(fit).unwrap_or(f64::NAN);
+            let at = format!("studies[{i}].observable.stiffness");
+            crate::models::spring::check_stiffness(&at, k)
+                .map_err(|e| invalid(at.clone(), num(k), e.allowed))?;
+            let curves = super::curve_fit::curve_fit_study(
+                fit,
+                &format!("studies[{i}]"),
+                dir,
+                (conditions, models),
+                k,
+            )?;
+            Study::Fit(super::fit::FitStudy {
+                observable: crate::models::fit::Observable::Spring {
+                    stiffness: k,
+                    quantity: crate::models::fit::SpringQuantity::ForceCurve,
+                },
+                sweep: crate::models::Sweep::RelativeHumidity,
+                data: Vec::new(),
+                parameters: curves.spec.parameters.clone(),
+                source: curves.source.clone(),
+                curve_points: 120,
+                curves: Some(Box::new(curves)),
+            })
+        }
         StudyFile::Fit(fit) => Study::Fit(super::fit::fit_study(
             fit,
             &format!("studies[{i}]"),
@@ -955,6 +980,18 @@ fn study(
             points,
         } => profile_study(i, conditions, *force, *r_max, *points)?,
     })
+}
+
+/// The stiffness of a fit's observable when it is a whole force curve.
+fn curve_observable(fit: &super::fit::FitFile) -> Option<f64> {
+    match &fit.observable {
+        super::fit::ObservableFile::Spring(s)
+            if matches!(s.quantity, Some(super::fit::SpringQuantityFile::ForceCurve)) =>
+        {
+            Some(s.stiffness)
+        }
+        _ => None,
+    }
 }
 
 /// The profile study `studies[i]`: its force, its largest radius (inside the sphere) and its
