@@ -1050,6 +1050,34 @@ fn verdicts(
     }
 }
 
+/// How many of the points with the most weight in a parameter's information are counted.
+const FEW_POINTS: usize = 10;
+
+/// A warning for each parameter with a standard error whose information (Σᵢ Jᵢⱼ²) comes more
+/// than half from [`FEW_POINTS`] points: the points at a jump's tip, where the model's curve
+/// turns sharply (the snap-off under a soft cantilever). There the estimate is not the regular
+/// least-squares one its standard error assumes.
+fn concentrated(names: &[String], errors: &[f64], jac: &DMatrix<f64>, warnings: &mut Vec<String>) {
+    for (j, name) in names.iter().enumerate() {
+        if !errors[j].is_finite() {
+            continue;
+        }
+        let mut info: Vec<f64> = jac.column(j).iter().map(|v| v * v).collect();
+        let total: f64 = info.iter().sum();
+        info.sort_by(|a, b| b.total_cmp(a));
+        let few: f64 = info.iter().take(FEW_POINTS).sum();
+        if total > 0.0 && few > 0.5 * total {
+            warnings.push(format!(
+                "{name}: {:.0} % of what the data say about it comes from {FEW_POINTS} points \
+                 (at a jump's tip, where the model's curve turns sharply), so its standard error \
+                 is a local estimate that may understate the uncertainty: more points near the \
+                 jump, or a stiffer cantilever, make it regular",
+                100.0 * few / total
+            ));
+        }
+    }
+}
+
 /// The names of every fitted parameter: the physical ones, then each curve's offsets (with
 /// the curve's humidity when there are several).
 fn parameter_names(spec: &CurveFitSpec, freed: &[Nuisance]) -> Vec<String> {
@@ -1170,6 +1198,7 @@ pub(crate) fn fit_curves(
         (converged, iterations),
         &mut warnings,
     );
+    concentrated(&names, &errors, &jac, &mut warnings);
     let (aic, bic) = fit::information_criteria(chi_square, n, p_total, weighted);
     let values = unscaled.physical(&beta);
     let curves = outcomes(&unscaled, &beta, (&r, &errors, &bounds), &values)?;
@@ -1363,5 +1392,53 @@ mod tests {
         let o = r.curves[0].offsets;
         assert!((o[0] - z0).abs() < 1e-6 * z0, "{o:?}");
         assert!((o[1] - f0).abs() < 1e-6 * f0, "{o:?}");
+    }
+
+    #[test]
+    fn the_residual_stays_continuous_as_the_snap_off_passes_a_point() {
+        // A point at mid-height of the retract's jump, the curve moved past it in steps of
+        // 1e-4 nm (as z_offset or any parameter moving the jump does): the signed distance is
+        // 1-Lipschitz in (k·Z, F), so it changes by at most k·step; a vertical residual would
+        // change by half the snap-off force at the crossing.
+        let c = conditions();
+        let k = 1.0;
+        let model: ModelRef = Arc::new(JkrModel);
+        let fc = model
+            .force_curve(
+                &c,
+                &[k],
+                Some(2.5e-8),
+                &curve_settings(&Settings::default()),
+            )
+            .unwrap()
+            .force_curves
+            .pop()
+            .unwrap();
+        let jump = fc.retract_jump.as_ref().unwrap();
+        let (zj, fj) = (jump.piezo, jump.state.force);
+        let side = Side::new(&fc.shape, 1);
+        let step = 1e-13;
+        let f = 0.5 * fj;
+        let mut previous: Option<f64> = None;
+        let mut worst: f64 = 0.0;
+        let mut signs = (false, false);
+        for i in -200..=200 {
+            let z = zj + f64::from(i) * step;
+            let (d, _) = side.distance(k, z, f);
+            if let Some(p) = previous {
+                worst = worst.max((d - p).abs());
+            }
+            signs.0 |= d < 0.0 && z < zj;
+            signs.1 |= d > 0.0 && z > zj;
+            previous = Some(d);
+        }
+        assert!(
+            worst <= k * step * (1.0 + 1e-6),
+            "{worst:e} > {:e}",
+            k * step
+        );
+        // Left of the jump the point is below the free line, right of it above the branch.
+        assert!(signs.0 && signs.1);
+        assert!(0.5 * fj.abs() > 1e4 * k * step);
     }
 }

@@ -254,10 +254,9 @@ fn check_curve(curve: &MeasuredCurve, labels: &[String]) -> Result<(), SceneErro
         return Err(invalid(
             at(),
             format!(
-                "a largest force {} N above the far approach's baseline, within 5 times its \
-                 scatter {} N (no contact)",
-                num(above),
-                num(looks.noise)
+                "no contact (the largest force is {} N above the far approach's baseline, \
+                 within 5 times its scatter)",
+                crate::models::fit::number(format!("{above:.2e}").parse().unwrap_or(above))
             ),
             "a curve that reaches contact: its force rising well above the baseline of its far \
              approach",
