@@ -396,9 +396,9 @@ impl<'a> Side<'a> {
             }
         }
         let (dx, dy) = (k * (z - v[0]), f - v[1]);
-        let d = dx.hypot(dy);
+        let d = (dx * dx + dy * dy).sqrt();
         let (tx, ty) = (k * v[2], v[3]);
-        let t = tx.hypot(ty);
+        let t = (tx * tx + ty * ty).sqrt();
         let interior = s > from && s < to;
         // On the curve, or its foot inside the piece: the normal, pointing to larger F.
         let normal = if t > 0.0 {
@@ -445,7 +445,7 @@ impl<'a> Side<'a> {
                 Piece::Ray { to, force } => {
                     let dx = if z > to { k * (z - to) } else { 0.0 };
                     let dy = f - force;
-                    let d = dx.hypot(dy);
+                    let d = (dx * dx + dy * dy).sqrt();
                     if dx > 0.0 {
                         (d, [dx / d, dy / d])
                     } else {
@@ -462,7 +462,7 @@ impl<'a> Side<'a> {
                         0.0
                     };
                     let dx = k * (z - piezo);
-                    let d = dx.hypot(dy);
+                    let d = (dx * dx + dy * dy).sqrt();
                     if d > 0.0 {
                         (d, [dx / d, dy / d])
                     } else {
@@ -635,14 +635,22 @@ fn logistic(q: f64) -> f64 {
     }
 }
 
+/// The cycles and each curve's residuals (with their gradients and Z') at β, scale.
+struct Memo {
+    beta: Vec<f64>,
+    scale: f64,
+    shapes: Vec<super::ForceCurve>,
+    residuals: Vec<Vec<(f64, [f64; 2], f64)>>,
+}
+
 struct Problem<'a> {
     model: Model<'a>,
     layout: Layout,
     scale: f64,
     n: usize,
-    /// The last β whose cycles were computed, and those cycles: the trust region asks the cost
-    /// and then the Jacobian at the same point.
-    memo: RefCell<Option<(Vec<f64>, Vec<super::ForceCurve>)>>,
+    /// The last β whose cycles and residuals were computed (at the residual scale `scale`), and
+    /// those: the trust region asks the cost and then the Jacobian at the same point.
+    memo: RefCell<Option<Memo>>,
 }
 
 impl Problem<'_> {
@@ -674,14 +682,34 @@ impl Problem<'_> {
 
     /// The cycles at β, from the memo when β was the last point asked.
     fn memo_shapes(&self, beta: &[f64]) -> Result<Vec<super::ForceCurve>, FitError> {
-        if let Some((b, shapes)) = self.memo.borrow().as_ref() {
-            if b == beta {
-                return Ok(shapes.clone());
+        self.memo_at(beta)?;
+        let memo = self.memo.borrow();
+        Ok(memo.as_ref().map(|m| m.shapes.clone()).unwrap_or_default())
+    }
+
+    /// The memo filled at β (cycles and residuals) unless it holds β already.
+    fn memo_at(&self, beta: &[f64]) -> Result<(), FitError> {
+        if let Some(m) = self.memo.borrow().as_ref() {
+            if m.beta == beta && m.scale == self.scale {
+                return Ok(());
             }
         }
         let shapes = self.shapes(beta)?;
-        *self.memo.borrow_mut() = Some((beta.to_vec(), shapes.clone()));
-        Ok(shapes)
+        let residuals = shapes
+            .iter()
+            .enumerate()
+            .map(|(c, curve)| {
+                let o = self.layout.offsets(c, beta);
+                curve_residuals(self.model.spec, c, &curve.shape, o, self.scale)
+            })
+            .collect();
+        *self.memo.borrow_mut() = Some(Memo {
+            beta: beta.to_vec(),
+            scale: self.scale,
+            shapes,
+            residuals,
+        });
+        Ok(())
     }
 
     /// Residuals at β and, if `jacobian`, ∂r/∂β.
@@ -692,15 +720,14 @@ impl Problem<'_> {
     ) -> Result<(DVector<f64>, Option<DMatrix<f64>>), FitError> {
         let spec = self.model.spec;
         let lay = &self.layout;
-        let shapes = self.memo_shapes(beta)?;
+        self.memo_at(beta)?;
+        let memo = self.memo.borrow();
+        let all = &memo.as_ref().expect("the memo was just filled").residuals;
         let mut r = DVector::zeros(self.n);
         let mut jac = jacobian.then(|| DMatrix::zeros(self.n, beta.len()));
         let mut row = 0;
-        let mut rows = Vec::with_capacity(spec.curves.len());
-        for (c, curve) in shapes.iter().enumerate() {
+        for (c, res) in all.iter().enumerate() {
             let o = lay.offsets(c, beta);
-            let res = curve_residuals(spec, c, &curve.shape, o, self.scale);
-            rows.push(row);
             for (i, (ri, g, z)) in res.iter().enumerate() {
                 r[row + i] = *ri;
                 if let Some(j) = jac.as_mut() {
@@ -718,29 +745,24 @@ impl Problem<'_> {
             row += res.len();
         }
         if let Some(j) = jac.as_mut() {
-            // The physical parameters: central differences, the curves recomputed.
+            // The physical parameters: forward differences from the residuals at β, the curves
+            // recomputed (one cycle per curve and parameter; the step, 1e-5 of the value, keeps
+            // the truncation error near 1e-5 of the derivative, which the Gauss–Newton model
+            // and the standard errors both bear).
             for p in 0..lay.physical {
                 let b = beta[p];
                 let h = 1e-5 * b.abs().max(1e-300);
-                let mut ends = Vec::with_capacity(2);
-                for x in [b + h, b - h] {
-                    let mut shifted = beta.to_vec();
-                    shifted[p] = x;
-                    let shapes = self.shapes(&shifted)?;
-                    let mut all = Vec::with_capacity(self.n);
-                    for (c, curve) in shapes.iter().enumerate() {
-                        let o = lay.offsets(c, &shifted);
-                        all.extend(
-                            curve_residuals(spec, c, &curve.shape, o, self.scale)
-                                .into_iter()
-                                .map(|t| t.0),
-                        );
+                let mut shifted = beta.to_vec();
+                shifted[p] = b + h;
+                let width = shifted[p] - b;
+                let shapes = self.shapes(&shifted)?;
+                let mut i = 0;
+                for (c, curve) in shapes.iter().enumerate() {
+                    let o = lay.offsets(c, &shifted);
+                    for t in curve_residuals(spec, c, &curve.shape, o, self.scale) {
+                        j[(i, p)] = (t.0 - r[i]) / width;
+                        i += 1;
                     }
-                    ends.push(all);
-                }
-                let width = (b + h) - (b - h);
-                for i in 0..self.n {
-                    j[(i, p)] = (ends[0][i] - ends[1][i]) / width;
                 }
             }
         }
