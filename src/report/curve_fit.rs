@@ -232,6 +232,26 @@ pub(crate) fn curve_fit_table(study: &CurveFitStudy, r: &CurveFitResult) -> Tabl
 /// Most measured points a curve-fit figure draws per curve (every point stays in the CSV).
 const MAX_DRAWN: usize = 1500;
 
+/// The polyline `points` (Z, F) cut to lo ≤ Z ≤ hi, a point added where it crosses either.
+fn clipped(points: &[(f64, f64)], lo: f64, hi: f64) -> Vec<(f64, f64)> {
+    let inside = |z: f64| (lo..=hi).contains(&z);
+    let mut out = Vec::with_capacity(points.len() + 2);
+    for (i, &(z, f)) in points.iter().enumerate() {
+        if let Some(&(z0, f0)) = i.checked_sub(1).and_then(|j| points.get(j)) {
+            for edge in [lo, hi] {
+                if (z0 - edge) * (z - edge) < 0.0 {
+                    let t = (edge - z0) / (z - z0);
+                    out.push((edge, f0 + t * (f - f0)));
+                }
+            }
+        }
+        if inside(z) {
+            out.push((z, f));
+        }
+    }
+    out
+}
+
 /// The panel of curve `ci` (`curve`): its data and every model's fitted cycle; the residuals
 /// go into `residuals`.
 fn curve_panel(
@@ -249,34 +269,39 @@ fn curve_panel(
         ..Panel::default()
     };
     let stride = curve.points.len().div_ceil(MAX_DRAWN).max(1);
-    for p in curve.points.iter().step_by(stride) {
-        top.markers.push(Marker {
-            x: p.piezo * 1e9,
-            y: p.force * 1e9,
-            label: String::new(),
-            color: if p.retract {
-                plotters::style::RGBColor(20, 20, 20)
+    // The data as the instrument draws them: the approach grey, the retract black, each a thin
+    // line through its points in their recorded order.
+    for (retract, color) in [
+        (false, plotters::style::RGBColor(160, 160, 160)),
+        (true, plotters::style::RGBColor(20, 20, 20)),
+    ] {
+        let points: Vec<(f64, f64)> = curve
+            .points
+            .iter()
+            .filter(|p| p.retract == retract)
+            .step_by(stride)
+            .map(|p| (p.piezo * 1e9, p.force * 1e9))
+            .collect();
+        top.series.push(Series {
+            label: Some(if retract {
+                format!(
+                    "data, retract; {} points in all{}",
+                    curve.points.len(),
+                    if stride > 1 {
+                        format!(", 1 in {stride} drawn")
+                    } else {
+                        String::new()
+                    }
+                )
             } else {
-                plotters::style::RGBColor(150, 150, 150)
-            },
-            ring: true,
+                "data, approach".to_string()
+            }),
+            points,
+            color,
+            dashed: false,
+            width: 1,
         });
     }
-    top.series.push(Series {
-        label: Some(format!(
-            "data: approach (grey), retract (black), {} points{}",
-            curve.points.len(),
-            if stride > 1 {
-                format!(", every {stride}th drawn")
-            } else {
-                String::new()
-            }
-        )),
-        points: Vec::new(),
-        color: plotters::style::RGBColor(20, 20, 20),
-        dashed: false,
-        width: 1,
-    });
     for &&(_, m, run) in runs {
         let model = &scene.models[m];
         let color = super::figures::rgb(model.colour());
@@ -292,9 +317,10 @@ fn curve_panel(
                 (a.0.min(p.piezo - z_off), a.1.max(p.piezo - z_off))
             });
         for (side, dashed) in [(&c.curve.approach, true), (&c.curve.retract, false)] {
-            let points: Vec<(f64, f64)> = side
-                .iter()
-                .map(|p| (p.piezo.clamp(lo, hi), p.state.force))
+            let model_points: Vec<(f64, f64)> =
+                side.iter().map(|p| (p.piezo, p.state.force)).collect();
+            let points: Vec<(f64, f64)> = clipped(&model_points, lo, hi)
+                .into_iter()
                 .map(|(z, f)| to_data(z, f))
                 .collect();
             top.series.push(Series {
