@@ -41,6 +41,7 @@ __all__ = [
     "locus",
     "run",
     "fit",
+    "fit_curve",
     "models",
     "MODELS",
 ]
@@ -523,6 +524,8 @@ def fit(
         return json.loads(_model_json(m, None, None))
 
     main = json.loads(_model_json(model, molecular_film, geometry))
+    if isinstance(compare, (str, Mapping)):
+        compare = (compare,)
     if isinstance(data, (str, os.PathLike)):
         rows: Any = os.path.abspath(os.fspath(data))
     elif isinstance(data, Mapping):
@@ -585,6 +588,141 @@ def fit(
             {
                 "kind": "fit",
                 "observable": observable,
+                "data": rows,
+                "parameters": {k: dict(v) for k, v in parameters.items()},
+            }
+        ],
+    }
+    results = run(scene)
+    return {r["model"]: r for r in results["runs"]}
+
+
+def fit_curve(
+    piezo: ArrayLike,
+    force: ArrayLike,
+    *,
+    stiffness: float,
+    relative_humidity: Union[float, ArrayLike],
+    parameters: Mapping[str, Mapping[str, float]],
+    model: Model = "meniscus",
+    compare: Sequence[Model] = (),
+    segment: Optional[ArrayLike] = None,
+    sigma: Union[None, float, ArrayLike] = None,
+    radius: float = 5e-8,
+    youngs_modulus: float = 1e9,
+    poisson_ratio: float = 0.3,
+    contact_angle_deg: float = 0.0,
+    surface_tension: float = 0.072,
+    molecular_volume: float = 3.0e-29,
+    temperature: float = 300.0,
+    molecular_film: Film = None,
+    geometry: str = "paraboloid",
+) -> Dict[str, Any]:
+    """Fits whole measured force curves (a scene's ``fit`` study with the observable
+    ``{"stiffness": k, "quantity": "force_curve"}``), for the model and every model of
+    ``compare``.
+
+    Args:
+        piezo: Z (m) of each point, increasing towards the surface, in recorded order.
+        force: F (N) of each point, compressive positive (the cantilever's force).
+        stiffness: the cantilever's k (N/m).
+        relative_humidity: the humidity of the curve, or one per point (several curves, each
+            curve's points together, fitted jointly with per-curve offsets).
+        parameters: what to fit: physical parameters with ``min`` and ``max`` (and an optional
+            ``initial``), e.g. ``{"contact_angle_deg": {"min": 0, "max": 89}}``, and the
+            per-curve ``z_offset``, ``force_offset``, ``baseline_slope`` as ``{}`` (bounds and
+            start estimated from each curve) or with ``min`` and ``max``.
+        segment: ``"approach"`` / ``"retract"`` per point (or booleans, True for the retract);
+            by default the largest Z splits each curve.
+        sigma: the force's standard deviation (N), one for all points or one per point.
+        radius, youngs_modulus, ...: the sphere and the liquid, as in :func:`fit`; the
+            parameters fitted start from them.
+
+    Returns:
+        ``{model tag: run record}`` as results.json holds it: ``curve_fit`` with the parameters
+        (value, standard error, bounds), correlations, χ², AIC, BIC and per curve its offsets,
+        ``adhesion_force``, ``maugis_parameter`` and ``regime``; ``warnings``; or ``error``.
+    """
+    z = np.atleast_1d(_floats("piezo", piezo))
+    f = np.atleast_1d(_floats("force", force))
+    if z.ndim != 1 or f.ndim != 1 or len(z) != len(f):
+        raise ValueError(
+            f"piezo and force: 1-D arrays of one length, got shapes {z.shape} and {f.shape}"
+        )
+    n = len(z)
+    columns: Dict[str, Any] = {"piezo_m": z, "force_N": f}
+    rh = np.atleast_1d(_floats("relative_humidity", relative_humidity))
+    if rh.size == n and n > 1:
+        columns["relative_humidity"] = rh
+        scene_rh = float(rh[0])
+    elif rh.size == 1:
+        scene_rh = float(rh[0])
+    else:
+        raise ValueError(
+            f"relative_humidity: one number or one per point ({n}), got {rh.size} values"
+        )
+    if sigma is not None:
+        sd = np.atleast_1d(_floats("sigma", sigma))
+        if sd.size == 1:
+            sd = np.full(n, float(sd[0]))
+        if sd.size != n:
+            raise ValueError(f"sigma: one number or one per point ({n}), got {sd.size} values")
+        columns["sigma_N"] = sd
+    segments = None
+    if segment is not None:
+        seg = np.atleast_1d(np.asarray(segment))
+        if seg.shape != (n,):
+            raise ValueError(f"segment: one per point ({n}), got shape {seg.shape}")
+        if seg.dtype == bool:
+            segments = ["retract" if s else "approach" for s in seg]
+        else:
+            segments = [str(s) for s in seg]
+    for name, c in columns.items():
+        bad = np.flatnonzero(~np.isfinite(c))
+        if bad.size:
+            i = int(bad[0])
+            raise ValueError(f"data[{i}][{name!r}] = {c[i]}: allowed a finite number")
+    if not isinstance(parameters, Mapping):
+        raise TypeError(
+            "parameters: expected a dict such as {\"contact_angle_deg\": {\"min\": 0, \"max\": "
+            f"89}}, got {type(parameters).__name__}"
+        )
+    for k, v in parameters.items():
+        if not isinstance(v, Mapping):
+            raise TypeError(
+                f"parameters[{k!r}]: expected a dict of min, max and an optional initial (or {{}} "
+                f"for an offset), got {type(v).__name__}"
+            )
+    rows = []
+    for i in range(n):
+        row: Dict[str, Any] = {k: float(c[i]) for k, c in columns.items()}
+        if segments is not None:
+            row["segment"] = segments[i]
+        rows.append(row)
+    liquid = {"contact_angle_deg": _one("contact_angle_deg", contact_angle_deg)}
+    g, vm = _one("surface_tension", surface_tension), _one("molecular_volume", molecular_volume)
+    if g != 0.072:
+        liquid["surface_tension"] = g
+    if vm != 3.0e-29:
+        liquid["molecular_volume"] = vm
+    if isinstance(compare, (str, Mapping)):
+        compare = (compare,)
+    scene = {
+        "name": "python-fit-curve",
+        "sphere": {
+            "radius": _one("radius", radius),
+            "youngs_modulus": _one("youngs_modulus", youngs_modulus),
+            "poisson_ratio": _one("poisson_ratio", poisson_ratio),
+        },
+        "liquid": liquid,
+        "temperature": _one("temperature", temperature),
+        "relative_humidity": scene_rh,
+        "model": json.loads(_model_json(model, molecular_film, geometry)),
+        "compare": [json.loads(_model_json(m, None, None)) for m in compare],
+        "studies": [
+            {
+                "kind": "fit",
+                "observable": {"stiffness": _one("stiffness", stiffness), "quantity": "force_curve"},
                 "data": rows,
                 "parameters": {k: dict(v) for k, v in parameters.items()},
             }

@@ -682,6 +682,55 @@ def test_fit_takes_columns():
     assert fits["meniscus"]["fit"]["parameters"]["radius"]["value"] == pytest.approx(6e-8, rel=1e-6)
 
 
+def test_fit_curve_gives_the_commands_numbers_for_the_measured_curve():
+    # configs/data/afm_sin_curve.csv (a measured curve, no segment column): fitted through
+    # fit_curve from numpy columns and by `pulloff run configs/fit_curve.json`, the same numbers.
+    with open(os.path.join(ROOT, "configs", "data", "afm_sin_curve.csv")) as f:
+        lines = [line for line in f if not line.startswith("#")]
+    data = dict(zip(lines[0].strip().split(","),
+                    np.loadtxt(lines[1:], delimiter=",", unpack=True)))
+    parameters = {"contact_angle_deg": {"min": 0, "max": 89},
+                  "youngs_modulus": {"min": 1e6, "max": 1e12},
+                  "z_offset": {}, "force_offset": {}, "baseline_slope": {}}
+    fits = pulloff.fit_curve(data["piezo_m"], data["force_N"], stiffness=1.1841,
+                             relative_humidity=0.4, parameters=parameters, model="jkr",
+                             compare="maugis_dugdale", radius=2e-8, youngs_modulus=1.5e11,
+                             poisson_ratio=0.27, contact_angle_deg=30.0)
+    assert set(fits) == {"jkr", "maugis_dugdale"}
+    with open(os.path.join(ROOT, "configs", "fit_curve.json")) as f:
+        scene = json.load(f)
+    scene["compare"] = [{"kind": "maugis_dugdale"}]
+    scene["plots"] = []
+    scene["studies"][0]["data"] = os.path.join(ROOT, "configs", "data", "afm_sin_curve.csv")
+    want = {r["model"]: r for r in run_cli(scene)["runs"]}
+    for tag in ("jkr", "maugis_dugdale"):
+        got, exp = fits[tag]["curve_fit"], want[tag]["curve_fit"]
+        for name in ("contact_angle_deg", "youngs_modulus"):
+            assert got["parameters"][name] == exp["parameters"][name]
+        assert got["curves"][0]["adhesion_force"] == exp["curves"][0]["adhesion_force"]
+        assert got["chi_square"] == exp["chi_square"]
+    c = fits["jkr"]["curve_fit"]["curves"][0]
+    assert c["adhesion_force"] < 0 and c["regime"] in ("JKR", "DMT", "Maugis-Dugdale")
+
+
+def test_fit_curve_refuses_bad_input_naming_it():
+    z = np.linspace(0, 1e-8, 40)
+    with pytest.raises(ValueError, match="piezo and force"):
+        pulloff.fit_curve(z, z[:5], stiffness=1.0, relative_humidity=0.5,
+                          parameters={"z_offset": {}})
+    f = np.where(z > 5e-9, 1.0, 0.0) * 1e-9
+    f[3] = np.nan
+    with pytest.raises(ValueError, match=r"data\[3\]\['force_N'\]"):
+        pulloff.fit_curve(z, f, stiffness=1.0, relative_humidity=0.5,
+                          parameters={"z_offset": {}})
+    with pytest.raises(TypeError, match=r"parameters\['z_offset'\]"):
+        pulloff.fit_curve(z, z, stiffness=1.0, relative_humidity=0.5,
+                          parameters={"z_offset": 3})
+    with pytest.raises(ValueError, match="relative_humidity"):
+        pulloff.fit_curve(z, z, stiffness=1.0, relative_humidity=[0.1, 0.2],
+                          parameters={"z_offset": {}})
+
+
 # Threads.
 
 
