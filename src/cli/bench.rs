@@ -235,6 +235,9 @@ pub(crate) fn run(quick: bool, mut progress: impl FnMut(&str)) -> Report {
     progress("fits to 20 pull-offs");
     report.fits = super::fit_bench::run(if quick { 5 } else { 15 });
     report
+        .fits
+        .extend(super::fit_bench::curve_row(if quick { 3 } else { 9 }));
+    report
 }
 
 /// The path and the pull-off-only rows of `case` at each tolerance: `solve(settings, store)`
@@ -654,6 +657,9 @@ pub(crate) fn targets(report: &Report) -> String {
         ));
     }
     if let Some(line) = super::fit_bench::target(&report.fits) {
+        md.push_str(&line);
+    }
+    if let Some(line) = super::fit_bench::curve_target(&report.fits) {
         md.push_str(&line);
     }
     md

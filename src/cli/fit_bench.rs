@@ -11,6 +11,8 @@ use std::sync::Arc;
 use pulloff::continuation::Settings;
 use pulloff::models::fit::{fit, Bounds, DataPoint, FitParameter, FitSpec, Noise, Observable};
 use pulloff::models::meniscus::MeniscusModel;
+use pulloff::models::curve_fit::{fit_curves, CurveFitSpec, Measured, MeasuredCurve, Nuisance};
+use pulloff::models::jkr::JkrModel;
 use pulloff::models::{Conditions, Liquid, ModelRef, Sweep};
 
 use super::bench::median_seconds;
@@ -33,6 +35,9 @@ pub(crate) struct FitRow {
     /// Whether `error` is in standard errors (noisy data) rather than relative.
     pub in_standard_errors: bool,
 }
+
+/// The target of issue 20: a fit of a 2,000-point force curve with 3 free parameters in 50 ms.
+pub(crate) const CURVE_TARGET: f64 = 50e-3;
 
 /// The target of issue 12: a one-parameter fit to 20 points within 5 ms.
 pub(crate) const ONE_PARAMETER_TARGET: f64 = 5e-3;
@@ -155,10 +160,144 @@ pub(crate) fn run(batches: usize) -> Vec<FitRow> {
     rows
 }
 
+/// A JKR force curve under k = 1 N/m to 20 nN, `n` points a side, by JKR's closed form in
+/// Maugis units (P = A³ − √6 A^1.5, Δ = A² − (2/3)√(6A), Z̄ = Δ + P/k̄, solved for A by
+/// bisection; the snap-off at the least Z̄), shifted by 3 nm and 0.5 nN: nothing of the engine.
+fn jkr_curve(c: &Conditions, k: f64, n: usize) -> Option<MeasuredCurve> {
+    let u = c.derive().ok()?.units;
+    let kbar = k * u.approach / u.force;
+    let p = |a: f64| a.powi(3) - 6f64.sqrt() * a.powf(1.5);
+    let z = |a: f64| a * a - 2.0 / 3.0 * (6.0 * a).sqrt() + p(a) / kbar;
+    let bisect = |f: &dyn Fn(f64) -> f64, mut lo: f64, mut hi: f64| {
+        let up = f(hi) > 0.0;
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if (f(mid) > 0.0) == up {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    };
+    let a_top = bisect(&|a| p(a) - 2e-8 / u.force, 1e-9, 100.0);
+    // The least Z̄: golden sections on [1e-6, a_top] (Z̄ falls, then rises).
+    let (mut lo, mut hi) = (1e-6, a_top);
+    let g = (5f64.sqrt() - 1.0) / 2.0;
+    for _ in 0..200 {
+        let (x1, x2) = (hi - g * (hi - lo), lo + g * (hi - lo));
+        if z(x1) < z(x2) {
+            hi = x2;
+        } else {
+            lo = x1;
+        }
+    }
+    let a_fold = 0.5 * (lo + hi);
+    let (z_off, z_top) = (z(a_fold), z(a_top));
+    let bottom = z_off - 0.5 * (z_top - z_off);
+    let mut points = Vec::with_capacity(2 * n);
+    for retract in [false, true] {
+        for i in 0..n {
+            let t = i as f64 / (n - 1) as f64;
+            let zz = if retract {
+                z_top - t * (z_top - bottom)
+            } else {
+                bottom + t * (z_top - bottom)
+            };
+            let free = if retract { zz < z_off } else { zz < 0.0 };
+            let f = if free {
+                0.0
+            } else {
+                p(bisect(&|a| z(a) - zz, a_fold, 1.01 * a_top))
+            };
+            points.push(Measured {
+                piezo: zz * u.approach + 3e-9,
+                force: f * u.force + 5e-10,
+                retract,
+                sigma: None,
+            });
+        }
+    }
+    Some(MeasuredCurve {
+        relative_humidity: c.relative_humidity,
+        points,
+    })
+}
+
+/// The curve-fit row: JKR's θ (from 39°), z_offset and force_offset fitted to a noise-free
+/// 2,000-point curve.
+pub(crate) fn curve_row(batches: usize) -> Option<FitRow> {
+    let truth = Conditions {
+        liquid: Liquid {
+            contact_angle_deg: 30.0,
+            ..Liquid::water()
+        },
+        ..Conditions::paper_sphere(0.5)
+    };
+    let curve = jkr_curve(&truth, 1.0, 1000)?;
+    let spec = CurveFitSpec {
+        stiffness: 1.0,
+        curves: vec![curve],
+        parameters: vec![(
+            FitParameter::ContactAngle,
+            Bounds {
+                initial: 39.0,
+                min: 0.0,
+                max: 89.0,
+            },
+        )],
+        nuisance: vec![(Nuisance::ZOffset, None), (Nuisance::ForceOffset, None)],
+    };
+    let model: ModelRef = Arc::new(JkrModel);
+    let mut start = truth;
+    start.liquid.contact_angle_deg = 39.0;
+    let settings = Settings::default();
+    let result = fit_curves(&model, &start, &spec, &settings).ok()?;
+    let o = result.curves.first()?.offsets;
+    let error = [
+        (result.parameters.first()?.value - 30.0).abs() / 30.0,
+        (o[0] - 3e-9).abs() / 3e-9,
+        (o[1] - 5e-10).abs() / 5e-10,
+    ]
+    .into_iter()
+    .fold(0.0, f64::max);
+    let seconds = median_seconds(
+        || {
+            std::hint::black_box(fit_curves(&model, &start, &spec, &settings).ok());
+        },
+        batches,
+    );
+    Some(FitRow {
+        case: "JKR force curve under 1 N/m (theta, z_offset, force_offset), noise-free".into(),
+        points: 2000,
+        seconds,
+        evaluations: result.evaluations,
+        error,
+        in_standard_errors: false,
+    })
+}
+
+/// The target line of the curve fit against 50 ms.
+pub(crate) fn curve_target(rows: &[FitRow]) -> Option<String> {
+    let row = rows.iter().find(|r| r.case.contains("force curve"))?;
+    let verdict = if row.seconds <= CURVE_TARGET {
+        "met"
+    } else {
+        "missed"
+    };
+    Some(format!(
+        "| fit of a 2,000-point force curve, 3 parameters: <= 50 ms | {} | {:.1} ms | {:.1e} | {verdict} ({:.2}x the target) |\n",
+        row.case,
+        row.seconds * 1e3,
+        row.error,
+        row.seconds / CURVE_TARGET
+    ))
+}
+
 /// The rows as a Markdown table.
 pub(crate) fn markdown(rows: &[FitRow]) -> String {
     let mut md = String::from(
-        "\nFits to measured pull-offs (data from the Brent reference; the noisy rows' error is |estimate - truth| in standard errors):\n\n| case | points | median (ms) | evaluations | error |\n|---|---|---|---|---|\n",
+        "\nFits (pull-offs: data from the Brent reference; the force curve: from JKR's closed form; the noisy rows' error is |estimate - truth| in standard errors, the others' the largest relative error):\n\n| case | points | median (ms) | evaluations | error |\n|---|---|---|---|---|\n",
     );
     for r in rows {
         let error = if r.in_standard_errors {
