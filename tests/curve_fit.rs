@@ -503,3 +503,111 @@ fn bad_data_exit_2_naming_the_row_or_the_reason() {
         "{err}"
     );
 }
+
+#[test]
+fn what_a_curve_cannot_tell_is_said() {
+    // A contact far stiffer than the cantilever (E = 150 GPa under 0.1 N/m): the slope at the
+    // top is the cantilever's, and E is told only by the adhesion and the jumps.
+    let dir = scratch("stiff");
+    let mut truth = conditions(0.5, 30.0);
+    truth.sphere.youngs_modulus = 1.5e11;
+    let points = cycle(&truth, &jkr(), 0.1, 5e-9, 400, (1e-9, 0.0, 0.0));
+    std::fs::write(dir.join("curve.csv"), csv(&points, true, None)).unwrap();
+    let mut start = truth;
+    start.sphere.youngs_modulus = 1e11;
+    let parameters = json!({
+        "contact_angle_deg": {"min": 0, "max": 89},
+        "youngs_modulus": {"min": 1e10, "max": 1e12}, "z_offset": {}, "force_offset": {}
+    });
+    let r = run(&dir, &scene(&start, "jkr", 0.1, parameters));
+    let warnings = r["warnings"].as_array().unwrap();
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.as_str().unwrap().contains("stiffer than the cantilever")),
+        "{warnings:?}"
+    );
+    // A baseline tilted by 4 mN/m left out of the fit: the model misses the curve, said with the
+    // far approach's scatter.
+    let dir = scratch("misfit");
+    let truth = conditions(0.5, 30.0);
+    let points = cycle(&truth, &jkr(), 1.0, 2e-8, 400, (0.0, 0.0, 0.004));
+    std::fs::write(dir.join("curve.csv"), csv(&points, true, None)).unwrap();
+    let parameters = json!({"contact_angle_deg": {"min": 0, "max": 89}, "z_offset": {}});
+    let r = run(&dir, &scene(&truth, "jkr", 1.0, parameters));
+    let warnings = r["warnings"].as_array().unwrap();
+    assert!(
+        warnings.iter().any(|w| w
+            .as_str()
+            .unwrap()
+            .starts_with("the model misses the curve")),
+        "{warnings:?}"
+    );
+}
+
+#[test]
+fn a_model_without_a_path_and_a_vanishing_sigma_are_refused_at_check() {
+    let dir = scratch("grobelny");
+    let truth = conditions(0.5, 30.0);
+    let points = cycle(&truth, &jkr(), 1.0, 2e-8, 40, (0.0, 0.0, 0.0));
+    std::fs::write(dir.join("curve.csv"), csv(&points, true, None)).unwrap();
+    let mut s = scene(&truth, "grobelny", 1.0, json!({"z_offset": {}}));
+    std::fs::write(dir.join("scene.json"), s.to_string()).unwrap();
+    let o = pulloff(&["check", "scene.json"], &dir);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("studies[0].observable") && err.contains("grobelny"),
+        "{err}"
+    );
+    // σ of 1e-300 N on a curve of tens of nN.
+    let rows: Vec<Value> = points
+        .iter()
+        .map(|p| {
+            json!({"piezo_m": p.z, "force_N": p.f, "sigma_N": 1e-300,
+                        "segment": if p.retract { "retract" } else { "approach" }})
+        })
+        .collect();
+    s["model"] = json!({"kind": "jkr"});
+    s["studies"][0]["data"] = Value::Array(rows);
+    std::fs::write(dir.join("scene.json"), s.to_string()).unwrap();
+    let o = pulloff(&["check", "scene.json"], &dir);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("data[0].sigma_N") || err.contains("data[0] column sigma_N"),
+        "{err}"
+    );
+}
+
+#[test]
+fn sigint_stops_a_long_curve_fit_with_nothing_written() {
+    // 400,000 points (a fit of minutes): SIGINT a second in stops it, exit 130, no output.
+    let dir = scratch("sigint");
+    let truth = conditions(0.5, 30.0);
+    let points = cycle(&truth, &jkr(), 1.0, 2e-8, 200_000, (0.0, 0.0, 0.0));
+    std::fs::write(dir.join("curve.csv"), csv(&points, true, None)).unwrap();
+    let s = scene(
+        &conditions(0.5, 39.0),
+        "jkr",
+        1.0,
+        json!({"contact_angle_deg": {"min": 0, "max": 89}, "z_offset": {}}),
+    );
+    std::fs::write(dir.join("scene.json"), s.to_string()).unwrap();
+    let child = Command::new(env!("CARGO_BIN_EXE_pulloff"))
+        .args(["run", "scene.json", "--out", "out"])
+        .current_dir(&dir)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(1));
+    let pid = i32::try_from(child.id()).unwrap();
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGINT) }, 0);
+    let output = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(130), "{err}");
+    assert!(
+        err.contains("interrupted by signal 2") && !dir.join("out").exists(),
+        "{err}"
+    );
+}

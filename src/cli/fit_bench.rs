@@ -9,10 +9,10 @@
 use std::sync::Arc;
 
 use pulloff::continuation::Settings;
-use pulloff::models::fit::{fit, Bounds, DataPoint, FitParameter, FitSpec, Noise, Observable};
-use pulloff::models::meniscus::MeniscusModel;
 use pulloff::models::curve_fit::{fit_curves, CurveFitSpec, Measured, MeasuredCurve, Nuisance};
+use pulloff::models::fit::{fit, Bounds, DataPoint, FitParameter, FitSpec, Noise, Observable};
 use pulloff::models::jkr::JkrModel;
+use pulloff::models::meniscus::MeniscusModel;
 use pulloff::models::{Conditions, Liquid, ModelRef, Sweep};
 
 use super::bench::median_seconds;

@@ -298,19 +298,23 @@ fn run(path: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
         let mut writer = SetWriter::new(&staging, &scene)?;
         let mut failed = None;
         let visible = !progress.is_hidden();
-        let flow = scene::run_each(&scene, &mut |record| {
-            done += 1;
-            if visible {
-                progress.inc(1);
-            }
-            if let Err(e) = writer.accept(record) {
-                failed = Some(e);
-                return ControlFlow::Break(());
-            }
-            match output_set::interrupted() {
-                Some(_) => ControlFlow::Break(()),
-                None => ControlFlow::Continue(()),
-            }
+        // A fit or a locus, long in itself, also stops at a signal (it polls this check).
+        let check = || output_set::interrupted().is_some();
+        let flow = crate::models::while_checking(check, || {
+            scene::run_each(&scene, &mut |record| {
+                done += 1;
+                if visible {
+                    progress.inc(1);
+                }
+                if let Err(e) = writer.accept(record) {
+                    failed = Some(e);
+                    return ControlFlow::Break(());
+                }
+                match output_set::interrupted() {
+                    Some(_) => ControlFlow::Break(()),
+                    None => ControlFlow::Continue(()),
+                }
+            })
         });
         if let Some(e) = failed {
             return Err(e);

@@ -610,20 +610,23 @@ fn curve_residuals(
     shape: &Shape,
     o: [f64; 3],
     scale: f64,
-) -> Vec<(f64, [f64; 2], f64)> {
+) -> Result<Vec<(f64, [f64; 2], f64)>, FitError> {
     let sides = [Side::new(shape, 0), Side::new(shape, 1)];
     let k = spec.stiffness;
-    spec.curves[c]
-        .points
-        .iter()
-        .map(|p| {
-            let z = p.piezo - o[0];
-            let f = p.force - o[1] - o[2] * z;
-            let (d, g) = sides[usize::from(p.retract)].distance(k, z, f);
-            let w = 1.0 / (p.sigma.unwrap_or(1.0) * scale);
-            (d * w, [g[0] * w, g[1] * w], z)
-        })
-        .collect()
+    let points = &spec.curves[c].points;
+    let mut out = Vec::with_capacity(points.len());
+    for (i, p) in points.iter().enumerate() {
+        // A stop asked by the caller ends the fit within a few thousand points.
+        if i % 4096 == 4095 {
+            super::interrupt::poll().map_err(|e| FitError::Solver(e.to_string()))?;
+        }
+        let z = p.piezo - o[0];
+        let f = p.force - o[1] - o[2] * z;
+        let (d, g) = sides[usize::from(p.retract)].distance(k, z, f);
+        let w = 1.0 / (p.sigma.unwrap_or(1.0) * scale);
+        out.push((d * w, [g[0] * w, g[1] * w], z));
+    }
+    Ok(out)
 }
 
 fn logistic(q: f64) -> f64 {
@@ -702,7 +705,7 @@ impl Problem<'_> {
                 let o = self.layout.offsets(c, beta);
                 curve_residuals(self.model.spec, c, &curve.shape, o, self.scale)
             })
-            .collect();
+            .collect::<Result<_, _>>()?;
         *self.memo.borrow_mut() = Some(Memo {
             beta: beta.to_vec(),
             scale: self.scale,
@@ -759,7 +762,7 @@ impl Problem<'_> {
                 let mut i = 0;
                 for (c, curve) in shapes.iter().enumerate() {
                     let o = lay.offsets(c, &shifted);
-                    for t in curve_residuals(spec, c, &curve.shape, o, self.scale) {
+                    for t in curve_residuals(spec, c, &curve.shape, o, self.scale)? {
                         j[(i, p)] = (t.0 - r[i]) / width;
                         i += 1;
                     }
@@ -932,7 +935,8 @@ fn starts(
     let mut noise = 0.0f64;
     for (c, curve) in probe.spec.curves.iter().enumerate() {
         let l = looks(curve, tilt);
-        noise = noise.max(l.noise);
+        // The scatter about the far approach's own straight line, tilted or not.
+        noise = noise.max(looks(curve, true).noise);
         let mut z_off = 0.0;
         if freed.contains(&Nuisance::ZOffset) {
             let shape = probe.cycle(c, values0)?.shape;
@@ -1100,6 +1104,86 @@ fn concentrated(names: &[String], errors: &[f64], jac: &DMatrix<f64>, warnings: 
     }
 }
 
+/// A warning where an unweighted fit's RMS distance `rms` (N) is more than 3 times the far
+/// approaches' scatter about their baselines `noise` (N): the model misses the curve, and the
+/// standard errors, scaled by the residuals, describe the misfit rather than the noise.
+fn misfit(spec: &CurveFitSpec, rms: f64, noise: f64, warnings: &mut Vec<String>) {
+    // Noise-free data have no scatter: a thousandth of a percent of the force span stands in
+    // for it.
+    let span = spec
+        .curves
+        .iter()
+        .flat_map(|c| c.points.iter().map(|p| p.force))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), f| {
+            (a.min(f), b.max(f))
+        });
+    let noise = noise.max(1e-5 * (span.1 - span.0));
+    if noise > 0.0 && rms > 3.0 * noise {
+        warnings.push(format!(
+            "the model misses the curve: its RMS distance from the points, {} N, is {} times the \
+             scatter of the far approach about its baseline ({} N); the standard errors, scaled \
+             by the residuals, then describe the misfit, not the noise (a tilted baseline: free \
+             baseline_slope; or another model)",
+            fit::number(format!("{rms:.2e}").parse().unwrap_or(rms)),
+            fit::number(
+                format!("{:.2e}", rms / noise)
+                    .parse()
+                    .unwrap_or(rms / noise)
+            ),
+            fit::number(format!("{noise:.2e}").parse().unwrap_or(noise)),
+        ));
+    }
+}
+
+/// A warning where E or R is fitted and the fitted contact, at the top of a curve, is more than
+/// 100 times stiffer than the cantilever: the curve's slope there is the cantilever's own.
+fn stiff_contact(spec: &CurveFitSpec, curves: &[CurveOutcome], warnings: &mut Vec<String>) {
+    let elastic = spec
+        .parameters
+        .iter()
+        .any(|(p, _)| matches!(p, FitParameter::YoungsModulus | FitParameter::Radius));
+    if !elastic {
+        return;
+    }
+    let k = spec.stiffness;
+    // At the trigger (the path's first point): dF/dδ with dδ/ds = dZ/ds − (dF/ds)/k; a dδ/ds
+    // lost in the rounding of dZ/ds is a contact stiffer than a millionfold the cantilever.
+    let stiffest = curves
+        .iter()
+        .filter_map(|c| {
+            let v = c.curve.shape.nodes.first()?;
+            let d_delta = v[3] - v[4] / k;
+            if d_delta.abs() <= 1e-6 * v[3].abs() {
+                Some(f64::INFINITY)
+            } else {
+                Some(v[4] / d_delta).filter(|kc| *kc > 0.0)
+            }
+        })
+        .fold(0.0, f64::max);
+    if stiffest > 100.0 * k {
+        warnings.push(format!(
+            "the fitted contact is {} times stiffer than the cantilever at the top of the curve \
+             ({} N/m against k = {} N/m): the curve's slope there is the cantilever's, so \
+             youngs_modulus and radius are told only by the adhesion and the jumps, if at all",
+            if stiffest.is_finite() {
+                fit::number(
+                    format!("{:.2e}", stiffest / k)
+                        .parse()
+                        .unwrap_or(stiffest / k),
+                )
+            } else {
+                "more than 1e6".to_string()
+            },
+            if stiffest.is_finite() {
+                fit::number(format!("{stiffest:.2e}").parse().unwrap_or(stiffest))
+            } else {
+                "above 1e6 k".to_string()
+            },
+            fit::number(k)
+        ));
+    }
+}
+
 /// The names of every fitted parameter: the physical ones, then each curve's offsets (with
 /// the curve's humidity when there are several).
 fn parameter_names(spec: &CurveFitSpec, freed: &[Nuisance]) -> Vec<String> {
@@ -1130,6 +1214,20 @@ fn data_size(spec: &CurveFitSpec) -> f64 {
         .sqrt()
 }
 
+/// The points n and the fitted parameters p (the physical ones and `freed` offsets per curve);
+/// an error unless 0 < p ≤ n.
+fn counts(spec: &CurveFitSpec, freed: usize) -> Result<(usize, usize), FitError> {
+    let n: usize = spec.curves.iter().map(|c| c.points.len()).sum();
+    let p = spec.parameters.len() + freed * spec.curves.len();
+    if n < p || p == 0 {
+        return Err(FitError::TooFewPoints {
+            points: n,
+            parameters: p,
+        });
+    }
+    Ok((n, p))
+}
+
 /// Fits `model` (the other inputs from `base`) to the measured curves of `spec`.
 pub(crate) fn fit_curves(
     model: &ModelRef,
@@ -1140,31 +1238,26 @@ pub(crate) fn fit_curves(
     let settings = &curve_settings(settings);
     let freed: Vec<Nuisance> = spec.nuisance.iter().map(|(n, _)| *n).collect();
     let tilt = freed.contains(&Nuisance::BaselineSlope);
-    let values0: Vec<(FitParameter, f64)> = spec
+    let values0: Vec<_> = spec
         .parameters
         .iter()
         .map(|(p, b)| (*p, b.initial))
         .collect();
-    let n: usize = spec.curves.iter().map(|c| c.points.len()).sum();
-    let p_total = spec.parameters.len() + freed.len() * spec.curves.len();
-    if n < p_total || p_total == 0 {
-        return Err(FitError::TooFewPoints {
-            points: n,
-            parameters: p_total,
-        });
-    }
+    let (n, p_total) = counts(spec, freed.len())?;
     let weighted = spec
         .curves
         .iter()
-        .all(|c| c.points.iter().all(|p| p.sigma.is_some()));
+        .flat_map(|c| &c.points)
+        .all(|p| p.sigma.is_some());
     let triggers = triggers(spec, tilt);
+    let evaluations = Cell::new(0);
     let probe = Model {
         model,
         base,
         settings,
         spec,
         triggers,
-        evaluations: Cell::new(0),
+        evaluations,
     };
     let (starts, noise) = starts(&probe, &freed, tilt, &values0)?;
     let fixed = held(&starts, &freed);
@@ -1224,6 +1317,10 @@ pub(crate) fn fit_curves(
     let (aic, bic) = fit::information_criteria(chi_square, n, p_total, weighted);
     let values = unscaled.physical(&beta);
     let curves = outcomes(&unscaled, &beta, (&r, &errors, &bounds), &values)?;
+    if !weighted {
+        misfit(spec, (chi_square / n as f64).sqrt(), noise, &mut warnings);
+    }
+    stiff_contact(spec, &curves, &mut warnings);
     Ok(CurveFitResult {
         parameters: values
             .iter()

@@ -1001,6 +1001,27 @@ pub(crate) fn standard_errors(
         (&mut errors, &mut correlation),
         warnings,
     );
+    // A standard error wider than the whole allowed range says nothing the bounds do not.
+    for (j, b) in bounds.iter().enumerate() {
+        if errors[j] > b.max - b.min {
+            warnings.push(format!(
+                "{} is not determined by these data: its standard error, {}, is wider than its \
+                 whole allowed range [{}, {}] (the curvature of χ² there is nearly flat, or \
+                 shared with other parameters), so none is given",
+                names[j],
+                three_digits(errors[j]),
+                number(b.min),
+                number(b.max)
+            ));
+            errors[j] = f64::NAN;
+            for (a, row) in correlation.iter_mut().enumerate() {
+                row[j] = f64::NAN;
+                if a == j {
+                    row.iter_mut().for_each(|v| *v = f64::NAN);
+                }
+            }
+        }
+    }
     (errors, correlation)
 }
 

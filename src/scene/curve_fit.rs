@@ -59,7 +59,11 @@ fn row(cells: &[(&str, Cell<'_>)], k: f64, at: &dyn Fn(&str) -> String) -> Resul
         let number = |v: &Cell<'_>| match v {
             Cell::Number(x) if x.is_finite() => Ok(*x),
             Cell::Number(x) => Err(invalid(at(name), num(*x), "a finite number")),
-            Cell::Text(t) => Err(invalid(at(name), quoted_cell(t, false), "a number")),
+            Cell::Text(t) => Err(invalid(
+                at(name),
+                format!("a JSON string of {} characters", t.chars().count()),
+                "a number (not in quotes)",
+            )),
         };
         match *name {
             "piezo_m" => z = Some(number(cell)?),
@@ -81,8 +85,8 @@ fn row(cells: &[(&str, Cell<'_>)], k: f64, at: &dyn Fn(&str) -> String) -> Resul
                     Cell::Text(t) => {
                         return Err(invalid(
                             at(name),
-                            quoted_cell(t, false),
-                            "approach or retract",
+                            format!("a text of {} characters", t.chars().count()),
+                            "approach or retract (lower case)",
                         ))
                     }
                     Cell::Number(x) => {
@@ -247,6 +251,30 @@ fn check_curve(curve: &MeasuredCurve, labels: &[String]) -> Result<(), SceneErro
                 format!("at least {MIN_SEGMENT_POINTS} rows on each of approach and retract"),
             ));
         }
+    }
+    // A σ below 1e-12 of the curve's force span weighs its point beyond what the model's
+    // precision (about 1e-9 of it) can meet.
+    let span = curve
+        .points
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.force), b.max(p.force))
+        });
+    let span = span.1 - span.0;
+    if let Some((i, p)) = curve
+        .points
+        .iter()
+        .enumerate()
+        .find(|(_, p)| p.sigma.is_some_and(|s| !(s >= 1e-12 * span)))
+    {
+        return Err(invalid(
+            format!("{} column sigma_N", labels[i]),
+            num(p.sigma.unwrap_or(0.0)),
+            format!(
+                "a standard deviation of at least 1e-12 of the curve's force span ({} N)",
+                crate::models::fit::number(span)
+            ),
+        ));
     }
     let looks = crate::models::curve_fit::looks(curve, false);
     let above = looks.top.1;

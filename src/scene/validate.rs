@@ -875,11 +875,15 @@ fn study_force(path: &str, conditions: &Conditions, v: Option<f64>) -> Result<f6
 /// (Grobelny et al.'s pull-off is a formula at zero load): at check, not as a failure of each of
 /// its runs. (A path study of such a model records its pull-off, with a warning that it is not
 /// a path.)
-fn pathless(i: usize, models: &[ModelRef]) -> Result<(), SceneError> {
+fn pathless(i: usize, models: &[ModelRef], what: &str) -> Result<(), SceneError> {
     match models.iter().find(|m| !m.traces_path()) {
         Some(m) => Err(invalid(
-            format!("studies[{i}].kind"),
-            "\"force_curve\"",
+            format!("studies[{i}].{what}"),
+            if what == "kind" {
+                "\"force_curve\""
+            } else {
+                "a force curve"
+            },
             format!(
                 "a study every model of the scene can run: {} has no path to trace (its \
                  pull-off is a formula at zero load), so no force curve; study it in a pulloff \
@@ -901,7 +905,12 @@ fn study(
 ) -> Result<Study, SceneError> {
     let p = |k: &str| format!("studies[{i}].{k}");
     if let StudyFile::ForceCurve { .. } = s {
-        pathless(i, models)?;
+        pathless(i, models, "kind")?;
+    }
+    if let StudyFile::Fit(fit) = s {
+        if curve_observable(fit).is_some() {
+            pathless(i, models, "observable")?;
+        }
     }
     Ok(match s {
         StudyFile::Path {
