@@ -16,6 +16,18 @@ fn svg_texts(svg: &str) -> Vec<String> {
 }
 use pulloff::scene::{self, Plot};
 
+/// Whether `study` fits whole force curves.
+fn curve_fit(study: &scene::Study) -> bool {
+    use pulloff::models::fit::{Observable, SpringQuantity};
+    matches!(
+        study,
+        scene::Study::Fit(f) if matches!(
+            f.observable,
+            Observable::Spring { quantity: SpringQuantity::ForceCurve, .. }
+        )
+    )
+}
+
 #[test]
 fn every_plot_shows_its_series() {
     let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs");
@@ -115,6 +127,23 @@ fn every_plot_shows_its_series() {
                         assert!(texts.iter().any(|t| t.starts_with("water film h_m")));
                     }
                     expected.push("radius r (nm)".into());
+                }
+                Plot::Fit { study, .. } if curve_fit(&s.studies[*study]) => {
+                    // The curves' data, each model's fitted cycle with its parameters, the
+                    // residuals (distances to the cycle).
+                    assert!(texts.iter().any(|t| t == "data, approach"), "{file}");
+                    assert!(
+                        texts.iter().any(|t| t.starts_with("data, retract; ")),
+                        "{file}"
+                    );
+                    for m in &s.models {
+                        let label = format!("{}: contact_angle_deg = ", m.name());
+                        assert!(
+                            texts.iter().any(|t| t.starts_with(&label)),
+                            "{file}: no fit of {label}: {texts:?}"
+                        );
+                    }
+                    expected.push("residual: distance to the model (nN)".into());
                 }
                 Plot::Fit { .. } => {
                     // The data, each model's fitted curve with its parameters, the residuals.
