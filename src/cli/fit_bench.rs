@@ -247,6 +247,7 @@ pub(crate) fn curve_row(batches: usize) -> Option<FitRow> {
             },
         )],
         nuisance: vec![(Nuisance::ZOffset, None), (Nuisance::ForceOffset, None)],
+        adhesion_start: None,
     };
     let model: ModelRef = Arc::new(JkrModel);
     let mut start = truth;

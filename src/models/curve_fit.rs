@@ -92,6 +92,9 @@ pub(crate) struct CurveFitSpec {
     /// The per-curve parameters freed, each with bounds for every curve where the scene gives
     /// them (else estimated from each curve).
     pub nuisance: Vec<(Nuisance, Option<Bounds>)>,
+    /// The physical parameter whose start is estimated from the curves' adhesion (the scene
+    /// gave it none): the contact angle or the surface tension, which scale w.
+    pub adhesion_start: Option<FitParameter>,
 }
 
 /// The fitted values of one curve.
@@ -122,6 +125,8 @@ pub(crate) struct CurveOutcome {
 pub(crate) struct CurveFitResult {
     /// The shared physical parameters.
     pub parameters: Vec<Fitted>,
+    /// Where each started (the scene's value, or estimated from the adhesion).
+    pub initial: Vec<f64>,
     /// The correlation matrix of every freed parameter, physical first, then each curve's.
     pub correlation: Vec<Vec<f64>>,
     /// The names of the correlation matrix's rows.
@@ -950,10 +955,75 @@ fn starts(
     Ok((starts, noise))
 }
 
+/// `values0` with the parameter of `adhesion_start` moved so that the model's adhesion at the
+/// starting values matches the curves' (the median over curves of the retract's most tensile
+/// force from the far approach's baseline): the adhesion scales with w = 2γ cos θ, so γ (or
+/// cos θ) is scaled by the ratio, twice (the models are not exactly linear in w), within the
+/// parameter's bounds.
+fn adhesion_start(
+    probe: &Model<'_>,
+    mut values0: Vec<(FitParameter, f64)>,
+    tilt: bool,
+) -> Result<Vec<(FitParameter, f64)>, FitError> {
+    let spec = probe.spec;
+    let Some(which) = spec.adhesion_start else {
+        return Ok(values0);
+    };
+    let Some(j) = values0.iter().position(|(p, _)| *p == which) else {
+        return Ok(values0);
+    };
+    let b = spec.parameters[j].1;
+    let mut measured: Vec<f64> = spec
+        .curves
+        .iter()
+        .map(|c| {
+            let l = looks(c, tilt);
+            c.points
+                .iter()
+                .filter(|p| p.retract)
+                .map(|p| p.force - l.baseline.0 - l.baseline.1 * p.piezo)
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect();
+    measured.sort_by(f64::total_cmp);
+    let target = measured[measured.len() / 2];
+    if !(target < 0.0) {
+        return Ok(values0);
+    }
+    let c = spec.curves.len() / 2;
+    let inset = 1e-3 * (b.max - b.min);
+    for _ in 0..2 {
+        let model = probe.cycle(c, &values0)?.adhesion_force;
+        if !(model < 0.0) {
+            break;
+        }
+        let ratio = target / model;
+        let v = values0[j].1;
+        let next = match which {
+            FitParameter::ContactAngle => {
+                let cos = (v.to_radians().cos() * ratio).clamp(-1.0, 1.0);
+                cos.acos().to_degrees()
+            }
+            _ => v * ratio,
+        };
+        values0[j].1 = next.clamp(b.min + inset, b.max - inset);
+    }
+    Ok(values0)
+}
+
 /// The bounds of every parameter: the physical ones', then each curve's freed offsets', a
 /// start `starts` moved inside bounds the scene gives, or bounds set around the curve.
-fn all_bounds(spec: &CurveFitSpec, starts: &[[f64; 3]]) -> Vec<Bounds> {
-    let mut bounds: Vec<Bounds> = spec.parameters.iter().map(|(_, b)| *b).collect();
+fn all_bounds(
+    spec: &CurveFitSpec,
+    values0: &[(FitParameter, f64)],
+    starts: &[[f64; 3]],
+) -> Vec<Bounds> {
+    let mut bounds: Vec<Bounds> = spec
+        .parameters
+        .iter()
+        .zip(values0)
+        .map(|((_, b), (_, v))| Bounds { initial: *v, ..*b })
+        .collect();
     for (c, curve) in spec.curves.iter().enumerate() {
         for (n, given) in &spec.nuisance {
             let start = starts[c][*n as usize];
@@ -1259,9 +1329,10 @@ pub(crate) fn fit_curves(
         triggers,
         evaluations,
     };
+    let values0 = adhesion_start(&probe, values0, tilt)?;
     let (starts, noise) = starts(&probe, &freed, tilt, &values0)?;
     let fixed = held(&starts, &freed);
-    let bounds = all_bounds(spec, &starts);
+    let bounds = all_bounds(spec, &values0, &starts);
     let scale = if weighted {
         1.0
     } else {
@@ -1331,6 +1402,7 @@ pub(crate) fn fit_curves(
                 standard_error,
             })
             .collect(),
+        initial: values0.iter().map(|(_, v)| *v).collect(),
         correlation,
         order: names,
         chi_square,
@@ -1493,6 +1565,7 @@ mod tests {
                 },
             )],
             nuisance: vec![(Nuisance::ZOffset, None), (Nuisance::ForceOffset, None)],
+            adhesion_start: None,
         };
         let model: ModelRef = Arc::new(JkrModel);
         let clock = std::time::Instant::now();

@@ -131,13 +131,14 @@ pub(crate) fn curve_fit_json(study: &CurveFitStudy, r: &CurveFitResult) -> Curve
             r.parameters
                 .iter()
                 .zip(&spec.parameters)
-                .map(|(p, (_, b))| {
+                .zip(&r.initial)
+                .map(|((p, (_, b)), &initial)| {
                     (
                         p.parameter.name(),
                         FittedJson {
                             value: p.value,
                             standard_error: defined(p.standard_error),
-                            initial: b.initial,
+                            initial,
                             min: b.min,
                             max: b.max,
                         },

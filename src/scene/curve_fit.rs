@@ -549,6 +549,15 @@ pub(crate) fn curve_fit_study(
     }
     parameters.sort_by_key(|(p, _)| *p);
     nuisance.sort_by_key(|(n, _)| *n);
+    // The contact angle's (else the surface tension's) start, when the scene gives none, from
+    // the curves' adhesion.
+    let adhesion_start = [FitParameter::ContactAngle, FitParameter::SurfaceTension]
+        .into_iter()
+        .find(|p| {
+            f.parameters
+                .get(p.name())
+                .is_some_and(|b| b.initial.is_none())
+        });
     if parameters.is_empty() && nuisance.is_empty() {
         return Err(invalid(
             format!("{path}.parameters"),
@@ -562,6 +571,7 @@ pub(crate) fn curve_fit_study(
             curves,
             parameters,
             nuisance,
+            adhesion_start,
         },
         source,
     })
