@@ -66,7 +66,7 @@ impl<'de> Deserialize<'de> for ObservableFile {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         let v = serde_json::Value::deserialize(d)?;
         let allowed = "\"fixed_load\", \"fixed_grips\" or {\"stiffness\": k (N/m), \"quantity\": \
-                       \"jump_force\" or \"snap_off_distance\"}";
+                       \"jump_force\", \"snap_off_distance\" or \"force_curve\"}";
         let bad = || serde::de::Error::custom(format!("observable = {v}: allowed {allowed}"));
         match &v {
             serde_json::Value::String(_) => ControlFile::deserialize(&v)
@@ -98,8 +98,9 @@ pub enum ControlFile {
 pub struct SpringObservableFile {
     /// k (N/m).
     pub stiffness: f64,
-    /// "jump_force" (N, tensile negative; the default) or "snap_off_distance" (m, positive: how
-    /// far the piezo travels from the zero-load contact to the jump).
+    /// "jump_force" (N, tensile negative; the default), "snap_off_distance" (m, positive: how
+    /// far the piezo travels from the zero-load contact to the jump) or "force_curve" (whole
+    /// measured curves: rows of piezo_m and force_N, see src/scene/curve_fit.rs).
     #[serde(default)]
     pub quantity: Option<SpringQuantityFile>,
 }
