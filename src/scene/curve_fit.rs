@@ -23,8 +23,8 @@ use crate::models::fit::{Bounds, FitParameter};
 use crate::models::{Conditions, ModelRef, Sweep};
 
 use super::fit::{
-    fit_parameter, quoted_cell, read_data_file, shown_value, unquoted, BoundsFile, DataFile,
-    FitFile, MAX_FILE_BYTES, MAX_ROWS,
+    fit_parameter, quoted_cell, read_data_file, shown_value, unquoted, BoundsFile, CsvRows,
+    DataFile, FitFile, MAX_FILE_BYTES, MAX_ROWS,
 };
 use super::validate::num;
 use super::{invalid, SceneError};
@@ -295,69 +295,25 @@ fn check_curve(curve: &MeasuredCurve, labels: &[String]) -> Result<(), SceneErro
 
 /// The rows of a CSV text `text` from file `file`, each with its label.
 fn csv_rows(text: &str, file: &str, k: f64) -> Result<Vec<(String, Row)>, SceneError> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
-    let Some((header_line, header)) = lines.next() else {
-        return Err(invalid(
-            file,
-            "an empty file",
-            "a header line (e.g. piezo_m,force_N,segment) and one row per point",
-        ));
-    };
-    let columns: Vec<String> = header
-        .split(',')
-        .map(|c| unquoted(c.trim()).to_string())
-        .collect();
-    for (j, c) in columns.iter().enumerate() {
-        if columns[..j].contains(c) {
-            return Err(invalid(
-                format!("{file} line {header_line}"),
-                format!("column {} named twice", j + 1),
-                "each column once",
-            ));
-        }
-        let known = [
-            "piezo_m",
-            "force_N",
-            "deflection_m",
-            "segment",
-            "relative_humidity",
-            "sigma_N",
-        ]
-        .contains(&c.as_str());
-        if !known {
-            return Err(invalid(
-                format!("{file} line {header_line} (the header) column {}", j + 1),
-                quoted_cell(c, true),
-                format!("a column name among {COLUMNS}"),
-            ));
-        }
-    }
+    let names = [
+        "piezo_m",
+        "force_N",
+        "deflection_m",
+        "segment",
+        "relative_humidity",
+        "sigma_N",
+    ];
+    let table = CsvRows::new(
+        text,
+        file,
+        "a header line (e.g. piezo_m,force_N,segment) and one row per point",
+        &|c| names.contains(&c),
+        &format!("a column name among {COLUMNS}"),
+    )?;
+    let columns = table.columns.clone();
     let mut rows = Vec::new();
-    for (line, text) in lines {
-        if rows.len() == MAX_ROWS {
-            return Err(invalid(
-                file,
-                format!("more than {MAX_ROWS} rows"),
-                format!("at most {MAX_ROWS} rows"),
-            ));
-        }
-        let fields: Vec<&str> = text.split(',').map(str::trim).collect();
-        if fields.len() != columns.len() {
-            return Err(invalid(
-                format!("{file} line {line}"),
-                format!("{} fields", fields.len()),
-                format!(
-                    "{} fields, as the header ({})",
-                    columns.len(),
-                    columns.join(",")
-                ),
-            ));
-        }
+    for row_fields in table {
+        let (line, fields) = row_fields?;
         let label = format!("{file} line {line}");
         let at = |c: &str| format!("{label} column {c}");
         let mut cells = Vec::with_capacity(fields.len());

@@ -424,78 +424,125 @@ fn row(
     })
 }
 
+/// A CSV table being read: its header's columns, and its rows one at a time as (line number,
+/// fields), each with as many fields as the header, at most [`MAX_ROWS`] of them; an error
+/// names the line. Blank lines and lines starting with `#` are skipped, and a byte-order mark
+/// (spreadsheets write one) is not part of the header.
+pub(crate) struct CsvRows<'t> {
+    /// The columns named by the header line, without their quotes.
+    pub columns: Vec<String>,
+    lines: Box<dyn Iterator<Item = (usize, &'t str)> + 't>,
+    file: &'t str,
+    read: usize,
+}
+
+impl<'t> CsvRows<'t> {
+    /// The table of `text` from `file`: its header checked, each column named once and
+    /// `known(column)`, else an error saying `allowed`; `empty` is what an empty file is told.
+    pub(crate) fn new(
+        text: &'t str,
+        file: &'t str,
+        empty: &str,
+        known: &dyn Fn(&str) -> bool,
+        allowed: &str,
+    ) -> Result<Self, SceneError> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .map(|(i, l)| (i + 1, l.trim()))
+            .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
+        let Some((header_line, header)) = lines.next() else {
+            return Err(invalid(file, "an empty file", empty));
+        };
+        let columns: Vec<String> = header
+            .split(',')
+            .map(|c| unquoted(c.trim()).to_string())
+            .collect();
+        for (j, c) in columns.iter().enumerate() {
+            if columns[..j].contains(c) {
+                return Err(invalid(
+                    format!("{file} line {header_line}"),
+                    format!("column {} named twice", j + 1),
+                    "each column once",
+                ));
+            }
+            if !known(c) {
+                return Err(invalid(
+                    format!("{file} line {header_line} (the header) column {}", j + 1),
+                    quoted_cell(c, true),
+                    allowed,
+                ));
+            }
+        }
+        Ok(Self {
+            columns,
+            lines: Box::new(lines),
+            file,
+            read: 0,
+        })
+    }
+}
+
+impl<'t> Iterator for CsvRows<'t> {
+    type Item = Result<(usize, Vec<&'t str>), SceneError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        let (line, text) = self.lines.next()?;
+        let file = self.file;
+        if self.read == MAX_ROWS {
+            return Some(Err(invalid(
+                file,
+                format!("more than {MAX_ROWS} rows"),
+                format!("at most {MAX_ROWS} rows"),
+            )));
+        }
+        self.read += 1;
+        let fields: Vec<&str> = text.split(',').map(str::trim).collect();
+        if fields.len() != self.columns.len() {
+            return Some(Err(invalid(
+                format!("{file} line {line}"),
+                format!("{} fields", fields.len()),
+                format!(
+                    "{} fields, as the header ({})",
+                    self.columns.len(),
+                    self.columns.join(",")
+                ),
+            )));
+        }
+        Some(Ok((line, fields)))
+    }
+}
+
 /// Reads a CSV data file: a header line naming the columns, then one row per measurement.
 pub(crate) fn read_csv(
     text: &str,
     file: &str,
     observable: Observable,
 ) -> Result<Vec<DataPoint>, SceneError> {
-    // A byte-order mark (spreadsheets write one) is not part of the header.
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
-    let Some((header_line, header)) = lines.next() else {
-        return Err(invalid(
-            file,
-            "an empty file",
-            "a header line (e.g. relative_humidity,value,sigma) and one row per measurement",
-        ));
-    };
-    let columns: Vec<String> = header
-        .split(',')
-        .map(|c| unquoted(c.trim()).to_string())
-        .collect();
     let value_name = if observable.is_force() {
         "force"
     } else {
         "distance"
     };
-    for (j, c) in columns.iter().enumerate() {
-        if columns[..j].contains(c) {
-            return Err(invalid(
-                format!("{file} line {header_line}"),
-                format!("column {} named twice", j + 1),
-                "each column once",
-            ));
-        }
-        let known = c == "value" || c == value_name || c == "sigma" || sweep_named(c).is_some();
-        if !known {
-            return Err(invalid(
-                format!("{file} line {header_line} (the header) column {}", j + 1),
-                quoted_cell(c, true),
-                format!(
-                    "a column name among relative_humidity, youngs_modulus, radius, \
-                     contact_angle_deg, {value_name} (or value) and sigma"
-                ),
-            ));
-        }
-    }
+    let known =
+        |c: &str| c == "value" || c == value_name || c == "sigma" || sweep_named(c).is_some();
+    let table = CsvRows::new(
+        text,
+        file,
+        "a header line (e.g. relative_humidity,value,sigma) and one row per measurement",
+        &known,
+        &format!(
+            "a column name among relative_humidity, youngs_modulus, radius, \
+             contact_angle_deg, {value_name} (or value) and sigma"
+        ),
+    )?;
+    let columns = table.columns.clone();
     let (mut sweep, mut weighted) = (None, None);
     let mut points = Vec::new();
     let mut first_row = None;
-    for (line, text) in lines {
-        if points.len() == MAX_ROWS {
-            return Err(invalid(
-                file,
-                format!("more than {MAX_ROWS} rows"),
-                format!("at most {MAX_ROWS} rows"),
-            ));
-        }
-        let fields: Vec<&str> = text.split(',').map(str::trim).collect();
-        if fields.len() != columns.len() {
-            return Err(invalid(
-                format!("{file} line {line}"),
-                format!("{} fields", fields.len()),
-                format!(
-                    "{} fields, as the header ({})",
-                    columns.len(),
-                    columns.join(",")
-                ),
-            ));
-        }
+    for row_fields in table {
+        let (line, fields) = row_fields?;
         let at = |c: &str| format!("{file} line {line} column {c}");
         let mut cells = Vec::with_capacity(fields.len());
         for (c, f) in columns.iter().zip(&fields) {
