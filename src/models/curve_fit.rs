@@ -519,14 +519,6 @@ struct Model<'a> {
 }
 
 impl Model<'_> {
-    fn describe(values: &[(FitParameter, f64)]) -> String {
-        values
-            .iter()
-            .map(|(p, v)| format!("{} = {}", p.name(), fit::number(*v)))
-            .collect::<Vec<_>>()
-            .join(", ")
-    }
-
     /// The cycle of curve `c` at physical parameters `values`.
     fn cycle(
         &self,
@@ -545,7 +537,7 @@ impl Model<'_> {
         let fail = |source: super::ModelError| FitError::Model {
             sweep: "relative_humidity",
             at: rh,
-            parameters: Self::describe(values),
+            parameters: fit::describe(values),
             source: Box::new(source),
         };
         let mut run = model
@@ -634,15 +626,6 @@ fn curve_residuals(
     Ok(out)
 }
 
-fn logistic(q: f64) -> f64 {
-    if q >= 0.0 {
-        1.0 / (1.0 + (-q).exp())
-    } else {
-        let e = q.exp();
-        e / (1.0 + e)
-    }
-}
-
 /// The cycles and each curve's residuals (with their gradients and Z') at β, scale.
 struct Memo {
     beta: Vec<f64>,
@@ -667,7 +650,7 @@ impl Problem<'_> {
             .bounds
             .iter()
             .zip(q)
-            .map(|(b, &qi)| b.min + (b.max - b.min) * logistic(qi))
+            .map(|(b, &qi)| b.min + (b.max - b.min) * fit::logistic(qi))
             .collect()
     }
 
@@ -788,7 +771,7 @@ impl fit::Objective for Problem<'_> {
         let (r, jac) = self.at_beta(&beta, jacobian)?;
         let jac = jac.map(|mut j| {
             for (c, (b, &qc)) in self.layout.bounds.iter().zip(q).enumerate() {
-                let s = logistic(qc);
+                let s = fit::logistic(qc);
                 let d = (b.max - b.min) * s * (1.0 - s);
                 for i in 0..j.nrows() {
                     j[(i, c)] *= d;
@@ -1125,27 +1108,6 @@ fn residual_scale(spec: &CurveFitSpec, noise: f64) -> f64 {
     noise.max(largest * 1e-6).max(f64::MIN_POSITIVE)
 }
 
-/// The warnings of a fit's goodness: χ²/dof far above 1 with σ given, no convergence.
-fn verdicts(
-    (weighted, dof, reduced): (bool, usize, f64),
-    (converged, iterations): (bool, u64),
-    warnings: &mut Vec<String>,
-) {
-    if weighted && dof > 0 && reduced > 1.0 + 3.0 * (2.0 / dof as f64).sqrt() {
-        warnings.push(format!(
-            "χ²/dof = {} with {dof} degrees of freedom, more than 3 standard deviations of χ² \
-             above 1: the model does not describe the curves within their sigma, and the \
-             standard errors, which assume it does, are too small",
-            fit::number(format!("{reduced:.2e}").parse().unwrap_or(reduced))
-        ));
-    }
-    if !converged {
-        warnings.push(format!(
-            "the solver stopped after {iterations} iterations without converging"
-        ));
-    }
-}
-
 /// How many of the points with the most weight in a parameter's information are counted.
 const FEW_POINTS: usize = 10;
 
@@ -1194,13 +1156,13 @@ fn misfit(spec: &CurveFitSpec, rms: f64, noise: f64, warnings: &mut Vec<String>)
              scatter of the far approach about its baseline ({} N); the standard errors, scaled \
              by the residuals, then describe the misfit, not the noise (a tilted baseline: free \
              baseline_slope; or another model)",
-            fit::number(format!("{rms:.2e}").parse().unwrap_or(rms)),
+            fit::three_digits(rms),
             fit::number(
                 format!("{:.2e}", rms / noise)
                     .parse()
                     .unwrap_or(rms / noise)
             ),
-            fit::number(format!("{noise:.2e}").parse().unwrap_or(noise)),
+            fit::three_digits(noise),
         ));
     }
 }
@@ -1245,7 +1207,7 @@ fn stiff_contact(spec: &CurveFitSpec, curves: &[CurveOutcome], warnings: &mut Ve
                 "more than 1e6".to_string()
             },
             if stiffest.is_finite() {
-                fit::number(format!("{stiffest:.2e}").parse().unwrap_or(stiffest))
+                fit::three_digits(stiffest)
             } else {
                 "above 1e6 k".to_string()
             },
@@ -1379,7 +1341,8 @@ pub(crate) fn fit_curves(
         if weighted { 1.0 } else { reduced },
         &mut warnings,
     );
-    verdicts(
+    fit::verdicts(
+        "curves",
         (weighted, dof, reduced),
         (converged, iterations),
         &mut warnings,

@@ -410,6 +410,38 @@ fn value_of(
     }
 }
 
+/// Parameters as messages name them: "contact_angle_deg = 30, radius = 5e-8".
+pub(crate) fn describe(values: &[(FitParameter, f64)]) -> String {
+    values
+        .iter()
+        .map(|(p, v)| format!("{} = {}", p.name(), number(*v)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The warnings of a fit's goodness: χ²/dof more than 3 standard deviations of χ² above 1 with
+/// σ given (the model does not describe `what` within their σ), and no convergence.
+pub(crate) fn verdicts(
+    what: &str,
+    (weighted, dof, reduced): (bool, usize, f64),
+    (converged, iterations): (bool, u64),
+    warnings: &mut Vec<String>,
+) {
+    if weighted && dof > 0 && reduced > 1.0 + 3.0 * (2.0 / dof as f64).sqrt() {
+        warnings.push(format!(
+            "χ²/dof = {} with {dof} degrees of freedom, more than 3 standard deviations of χ² \
+             above 1: the model does not describe the {what} within their sigma, and the \
+             standard errors, which assume it does, are too small",
+            three_digits(reduced)
+        ));
+    }
+    if !converged {
+        warnings.push(format!(
+            "the solver stopped after {iterations} iterations without converging"
+        ));
+    }
+}
+
 /// A number in messages: plain between 1e-3 and 1e5 (20, 0.1), else in exponent form with the
 /// shortest digits (1e-12, never 0.000000000001 nor the 301 digits of 1e-300).
 pub(crate) fn number(v: f64) -> String {
@@ -421,11 +453,11 @@ pub(crate) fn number(v: f64) -> String {
 }
 
 /// [`number`] rounded to three significant digits, for diagnostics.
-fn three_digits(v: f64) -> String {
+pub(crate) fn three_digits(v: f64) -> String {
     number(format!("{v:.2e}").parse().unwrap_or(v))
 }
 
-fn logistic(q: f64) -> f64 {
+pub(crate) fn logistic(q: f64) -> f64 {
     if q >= 0.0 {
         1.0 / (1.0 + (-q).exp())
     } else {
@@ -481,14 +513,6 @@ impl Problem<'_> {
             .collect()
     }
 
-    fn describe(values: &[(FitParameter, f64)]) -> String {
-        values
-            .iter()
-            .map(|(p, v)| format!("{} = {}", p.name(), number(*v)))
-            .collect::<Vec<_>>()
-            .join(", ")
-    }
-
     /// The model and base conditions with the parameters set.
     fn configured(
         &self,
@@ -519,7 +543,7 @@ impl Problem<'_> {
             let fail = |source: ModelError| FitError::Model {
                 sweep: d.sweep.name(),
                 at: d.at,
-                parameters: Self::describe(values),
+                parameters: describe(values),
                 source: Box::new(source),
             };
             self.evaluations.set(self.evaluations.get() + 1);
@@ -816,19 +840,12 @@ pub fn fit(
     let mut warnings = Vec::new();
     let (parameters, correlation) =
         uncertainties(spec, &values, (&jac, &f), weighted, reduced, &mut warnings);
-    if weighted && dof > 0 && reduced > 1.0 + 3.0 * (2.0 / dof as f64).sqrt() {
-        warnings.push(format!(
-            "χ²/dof = {} with {dof} degrees of freedom, more than 3 standard deviations of χ² \
-             above 1: the model does not describe the data within their sigma, and the \
-             standard errors, which assume it does, are too small",
-            three_digits(reduced)
-        ));
-    }
-    if !converged {
-        warnings.push(format!(
-            "the solver stopped after {iterations} iterations without converging"
-        ));
-    }
+    verdicts(
+        "data",
+        (weighted, dof, reduced),
+        (converged, iterations),
+        &mut warnings,
+    );
     let (aic, bic) = information_criteria(chi_square, n, p, weighted);
     // NaN never leaves: what is undefined is absent from the results (see the report).
     let evaluations = problem.evaluations.get();
@@ -1064,7 +1081,7 @@ pub fn predict(
                 FitError::Model {
                     sweep: sweep.name(),
                     at,
-                    parameters: Problem::describe(values),
+                    parameters: describe(values),
                     source: Box::new(source),
                 }
             })

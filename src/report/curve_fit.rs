@@ -10,13 +10,9 @@ use crate::scene::curve_fit::CurveFitStudy;
 use crate::scene::{FitRun, Scene};
 
 use super::csv::Table;
-use super::fit::{FittedJson, Parameters};
+use super::fit::{defined, FittedJson, Parameters};
 use super::plot::{Figure, Marker, Panel, Series};
 use super::style::Look;
-
-fn defined(v: f64) -> Option<f64> {
-    v.is_finite().then_some(v)
-}
 
 /// A per-curve parameter: its value, and where freed its standard error and bounds.
 #[derive(Clone, Debug, PartialEq, Serialize)]

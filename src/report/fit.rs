@@ -135,7 +135,8 @@ pub(crate) fn short(v: f64) -> String {
     }
 }
 
-fn defined(v: f64) -> Option<f64> {
+/// `v` where it is a number, `null` (`None`) where undefined: NaN never reaches a file.
+pub(crate) fn defined(v: f64) -> Option<f64> {
     v.is_finite().then_some(v)
 }
 

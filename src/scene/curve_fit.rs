@@ -284,7 +284,7 @@ fn check_curve(curve: &MeasuredCurve, labels: &[String]) -> Result<(), SceneErro
             format!(
                 "no contact (the largest force is {} N above the far approach's baseline, \
                  within 5 times its scatter)",
-                crate::models::fit::number(format!("{above:.2e}").parse().unwrap_or(above))
+                crate::models::fit::three_digits(above)
             ),
             "a curve that reaches contact: its force rising well above the baseline of its far \
              approach",
