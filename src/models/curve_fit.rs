@@ -673,18 +673,24 @@ impl Problem<'_> {
 
     /// The cycles at β, from the memo when β was the last point asked.
     fn memo_shapes(&self, beta: &[f64]) -> Result<Vec<super::ForceCurve>, FitError> {
-        self.memo_at(beta)?;
-        let memo = self.memo.borrow();
-        Ok(memo.as_ref().map(|m| m.shapes.clone()).unwrap_or_default())
+        Ok(self.memo_at(beta)?.shapes.clone())
     }
 
-    /// The memo filled at β (cycles and residuals) unless it holds β already.
-    fn memo_at(&self, beta: &[f64]) -> Result<(), FitError> {
-        if let Some(m) = self.memo.borrow().as_ref() {
-            if m.beta == beta && m.scale == self.scale {
-                return Ok(());
-            }
+    /// The memo at β (cycles and residuals), filled unless it holds β already.
+    fn memo_at(&self, beta: &[f64]) -> Result<std::cell::Ref<'_, Memo>, FitError> {
+        let held = |m: &Option<Memo>| {
+            m.as_ref()
+                .is_some_and(|m| m.beta == beta && m.scale == self.scale)
+        };
+        if !held(&self.memo.borrow()) {
+            self.fill_memo(beta)?;
         }
+        std::cell::Ref::filter_map(self.memo.borrow(), Option::as_ref)
+            .map_err(|_| FitError::Solver("the cycles at the point were not kept".into()))
+    }
+
+    /// The memo filled at β: each curve's cycle and residuals.
+    fn fill_memo(&self, beta: &[f64]) -> Result<(), FitError> {
         let shapes = self.shapes(beta)?;
         let residuals = shapes
             .iter()
@@ -711,9 +717,8 @@ impl Problem<'_> {
     ) -> Result<(DVector<f64>, Option<DMatrix<f64>>), FitError> {
         let spec = self.model.spec;
         let lay = &self.layout;
-        self.memo_at(beta)?;
-        let memo = self.memo.borrow();
-        let all = &memo.as_ref().expect("the memo was just filled").residuals;
+        let memo = self.memo_at(beta)?;
+        let all = &memo.residuals;
         let mut r = DVector::zeros(self.n);
         let mut jac = jacobian.then(|| DMatrix::zeros(self.n, beta.len()));
         let mut row = 0;
