@@ -5,6 +5,17 @@ use std::path::Path;
 use pulloff::report;
 
 /// The texts of an SVG's `<text>` elements, trimmed.
+
+/// The scene's plots as `pulloff run` writes them (file name, SVG), in the scene's order.
+fn svgs(s: &pulloff::scene::Scene) -> Vec<(String, String)> {
+    report::in_memory(s)
+        .unwrap()
+        .into_iter()
+        .filter(|(name, _)| name.ends_with(".svg"))
+        .map(|(name, bytes)| (name, String::from_utf8(bytes).unwrap()))
+        .collect()
+}
+
 fn svg_texts(svg: &str) -> Vec<String> {
     svg.split("<text")
         .skip(1)
@@ -41,7 +52,7 @@ fn every_plot_shows_its_series() {
         let records = report::collect(&s, &mut || {});
         let failures = records.iter().filter(|r| r.result.is_err()).count();
         assert_eq!(failures, 0, "{}", s.name);
-        let plots = report::render_plots(&s, &records).unwrap();
+        let plots = svgs(&s);
         assert_eq!(plots.len(), s.plots.len());
         for (plot, (file, svg)) in s.plots.iter().zip(&plots) {
             assert_eq!(plot.file(), file);
@@ -482,7 +493,7 @@ fn the_main_model_is_drawn_on_top_of_the_pulloff_plot() {
     }
     // In the SVG: the solid main curve (one long polyline) comes again after every dash of
     // the compared models' curves that is not in the legend (drawn last, 3 dashes each).
-    let (_, svg) = &report::render_plots(&s, &records).unwrap()[0];
+    let (_, svg) = &svgs(&s)[0];
     let lines = polylines(svg);
     let ink = "#14141E";
     let last_main = lines

@@ -5,6 +5,7 @@
 mod bench;
 mod fit_bench;
 mod reference;
+mod serve;
 mod synth;
 
 use std::io::IsTerminal;
@@ -78,6 +79,19 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Serve a folder of static files over HTTP (the explorer: build it with web/build.sh,
+    /// then open the URL printed). Nothing outside the folder is served and folders are not
+    /// listed; Ctrl-C stops.
+    Serve {
+        /// The folder (default: web/dist).
+        dir: Option<PathBuf>,
+        /// Port; 0 takes any free one.
+        #[arg(long, default_value_t = 8080)]
+        port: u16,
+        /// Address to listen on (127.0.0.1: this machine only; 0.0.0.0: every interface).
+        #[arg(long, default_value = "127.0.0.1")]
+        host: String,
+    },
 }
 
 /// The `pulloff` command: parses the process's arguments, runs the subcommand, and returns the
@@ -85,6 +99,11 @@ enum Command {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
+        Command::Serve { dir, port, host } => serve::serve(
+            &dir.unwrap_or_else(|| PathBuf::from("web/dist")),
+            &host,
+            port,
+        ),
         Command::Schema => {
             let schema = schemars::schema_for!(scene::file::SceneFile);
             match serde_json::to_string_pretty(&schema) {

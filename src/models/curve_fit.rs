@@ -1536,7 +1536,7 @@ mod tests {
             adhesion_start: None,
         };
         let model: ModelRef = Arc::new(JkrModel);
-        let clock = std::time::Instant::now();
+        let clock = web_time::Instant::now();
         let r = fit_curves(&model, &start, &spec, &Settings::default()).unwrap();
         eprintln!(
             "{:?} s, {} iterations, {} cycles",

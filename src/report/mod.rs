@@ -323,8 +323,9 @@ pub(crate) fn run_json(scene: &Scene, record: &RunRecord, csv: Option<String>) -
     json
 }
 
-/// Renders every plot of the scene: (file name, SVG).
-pub fn render_plots(
+/// Renders every plot of the scene: (file name, SVG). Outside the crate, [`in_memory`] gives
+/// them with the rest of the output set.
+pub(crate) fn render_plots(
     scene: &Scene,
     records: &[RunRecord],
 ) -> Result<Vec<(String, String)>, plot::PlotError> {
@@ -335,6 +336,28 @@ pub fn render_plots(
         .filter_map(|p| figures::figure(scene, p, &view))
         .map(|f| plot::render_svg(&f).map(|svg| (f.file.clone(), svg)))
         .collect()
+}
+
+/// Runs `scene` and returns the files `pulloff run` would write for it, byte for byte, without
+/// touching a file system (for a browser, or a caller that keeps them in memory): results.json,
+/// the CSV tables and the plots, in the order they were finished. The runs are checked for a
+/// stop as `pulloff run`'s are ([`crate::models::while_checking`] around this call).
+pub fn in_memory(scene: &Scene) -> Result<Vec<(String, Vec<u8>)>, WriteError> {
+    let staging = output_set::Staging::in_memory();
+    let mut writer = SetWriter::new(&staging, scene)?;
+    let mut failed = None;
+    let _ = crate::scene::run_each(scene, &mut |record| match writer.accept(record) {
+        Ok(()) => std::ops::ControlFlow::Continue(()),
+        Err(e) => {
+            failed = Some(e);
+            std::ops::ControlFlow::Break(())
+        }
+    });
+    if let Some(e) = failed {
+        return Err(e);
+    }
+    writer.finish()?;
+    Ok(staging.into_files()?)
 }
 
 /// Why a scene's outputs were not written.

@@ -332,6 +332,7 @@ impl OutputSet {
                         files: RefCell::new(Vec::new()),
                         names: RefCell::new(HashSet::new()),
                         armed: true,
+                        memory: None,
                     })
                 }
                 Err(e) if e.kind() == io::ErrorKind::AlreadyExists => continue,
@@ -362,7 +363,13 @@ pub struct Staging {
     /// million files).
     names: RefCell<HashSet<String>>,
     armed: bool,
+    /// A set held in memory ([`Staging::in_memory`]): its finished files, in the order
+    /// finished; `None` for a set written to disk.
+    memory: Option<RefCell<Vec<NamedBytes>>>,
 }
+
+/// A file's name and contents.
+pub(crate) type NamedBytes = (String, Vec<u8>);
 
 impl fmt::Debug for Staging {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -374,6 +381,37 @@ impl fmt::Debug for Staging {
 }
 
 impl Staging {
+    /// A set kept in memory instead of a folder (where there is no file system, as in a
+    /// browser): the same files, byte for byte, handed over by [`Staging::into_files`]. It has
+    /// no folder ([`Staging::dir`] is empty) and is never committed.
+    pub(crate) fn in_memory() -> Staging {
+        Staging {
+            target: PathBuf::new(),
+            parent: PathBuf::new(),
+            name: String::new(),
+            dir: PathBuf::new(),
+            files: RefCell::new(Vec::new()),
+            names: RefCell::new(HashSet::new()),
+            armed: false,
+            memory: Some(RefCell::new(Vec::new())),
+        }
+    }
+
+    /// The files of an in-memory set, in the order they were finished; an unfinished one is an
+    /// error, as at commit. A set on disk has none here (commit it).
+    pub(crate) fn into_files(self) -> Result<Vec<NamedBytes>, OutputError> {
+        if let Some(e) = self.files.borrow().iter().find(|e| !e.finished) {
+            return Err(OutputError::Unfinished {
+                name: e.name.clone(),
+            });
+        }
+        Ok(self
+            .memory
+            .as_ref()
+            .map(|m| std::mem::take(&mut *m.borrow_mut()))
+            .unwrap_or_default())
+    }
+
     /// The staging folder.
     pub fn dir(&self) -> &Path {
         &self.dir
@@ -392,11 +430,16 @@ impl Staging {
             return Err(OutputError::Duplicate { name: name.into() });
         }
         let path = self.dir.join(name);
-        let file = File::options()
-            .write(true)
-            .create_new(true)
-            .open(&path)
-            .map_err(io_at(&path))?;
+        let out = if self.memory.is_some() {
+            Out::Memory(Vec::new())
+        } else {
+            let file = File::options()
+                .write(true)
+                .create_new(true)
+                .open(&path)
+                .map_err(io_at(&path))?;
+            Out::File(BufWriter::with_capacity(1 << 16, file))
+        };
         files.push(Entry {
             name: name.into(),
             finished: false,
@@ -405,19 +448,20 @@ impl Staging {
             staging: self,
             index: files.len() - 1,
             path,
-            out: BufWriter::with_capacity(1 << 16, file),
+            out,
         })
     }
 
     /// Writes the whole file `name`.
     pub(crate) fn write(&self, name: &str, contents: &[u8]) -> Result<(), OutputError> {
         let mut f = self.create(name)?;
-        // Straight to the file: the buffer is empty, and copying a whole file through it first
-        // would only cost a memcpy.
-        f.out
-            .get_mut()
-            .write_all(contents)
-            .map_err(io_at(&f.path))?;
+        match &mut f.out {
+            // Straight to the file: the buffer is empty, and copying a whole file through it
+            // first would only cost a memcpy.
+            Out::File(out) => out.get_mut().write_all(contents),
+            Out::Memory(out) => out.write_all(contents),
+        }
+        .map_err(io_at(&f.path))?;
         f.finish()
     }
 
@@ -592,14 +636,30 @@ pub(crate) struct StagedFile<'a> {
     staging: &'a Staging,
     index: usize,
     path: PathBuf,
-    out: BufWriter<File>,
+    out: Out,
+}
+
+/// Where a staged file's bytes go.
+enum Out {
+    File(BufWriter<File>),
+    Memory(Vec<u8>),
 }
 
 impl StagedFile<'_> {
-    /// Flushes and closes the file and marks it complete (it is fsynced at commit).
+    /// Flushes and closes the file and marks it complete (it is fsynced at commit); in memory,
+    /// hands its bytes to the set.
     pub(crate) fn finish(mut self) -> Result<(), OutputError> {
-        self.out.flush().map_err(io_at(&self.path))?;
         let mut files = self.staging.files.borrow_mut();
+        match &mut self.out {
+            Out::File(out) => out.flush().map_err(io_at(&self.path))?,
+            Out::Memory(out) => {
+                if let (Some(memory), Some(e)) = (&self.staging.memory, files.get(self.index)) {
+                    memory
+                        .borrow_mut()
+                        .push((e.name.clone(), std::mem::take(out)));
+                }
+            }
+        }
         if let Some(e) = files.get_mut(self.index) {
             e.finished = true;
         }
@@ -612,11 +672,17 @@ impl Write for StagedFile<'_> {
         if let Some(signal) = interrupted() {
             return Err(io::Error::other(Cancelled(signal)));
         }
-        self.out.write(buf)
+        match &mut self.out {
+            Out::File(out) => out.write(buf),
+            Out::Memory(out) => out.write(buf),
+        }
     }
 
     fn flush(&mut self) -> io::Result<()> {
-        self.out.flush()
+        match &mut self.out {
+            Out::File(out) => out.flush(),
+            Out::Memory(_) => Ok(()),
+        }
     }
 }
 

@@ -3,7 +3,7 @@
 //! only the report layer knows JSON, CSV and SVG.
 
 use std::ops::ControlFlow;
-use std::time::Instant;
+use web_time::Instant;
 
 use crate::continuation::{Record, Settings};
 use crate::models::fit::{self, FitResult, FitSpec};

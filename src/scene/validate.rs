@@ -516,15 +516,14 @@ fn locus_study(
 ) -> Result<Study, SceneError> {
     let p = |k: &str| format!("studies[{i}].{k}");
     let sweep = sweep_of(parameter.unwrap_or(SweepFile::RelativeHumidity));
-    if sweep == Sweep::RelativeHumidity {
-        if let Some((k, v)) = [("from", from), ("to", to)]
-            .iter()
-            .find_map(|(k, v)| v.map(|v| (*k, v)))
-        {
+    // A humidity locus runs over the scene's humidities unless it is given a range of its own.
+    if sweep == Sweep::RelativeHumidity && from.is_none() && to.is_none() {
+        if let Some(n) = points {
             return Err(invalid(
-                p(k),
-                num(v),
-                "absent: a humidity locus runs over the scene's relative_humidity",
+                p("points"),
+                n,
+                "absent without from and to: a humidity locus runs over the scene's \
+                 relative_humidity unless given from, to and points",
             ));
         }
         if humidities.len() < 2 {
@@ -569,6 +568,7 @@ fn locus_study(
         let fits = match sweep {
             Sweep::YoungsModulus => bounded(&p(k), v, limits::YOUNGS_MODULUS, " Pa"),
             Sweep::Radius => bounded(&p(k), v, limits::RADIUS, " m"),
+            Sweep::RelativeHumidity => humidity(&p(k), v),
             Sweep::Stiffness => {
                 spring::check_stiffness(&p(k), v).map_err(|e| invalid(p(k), num(v), e.allowed))
             }

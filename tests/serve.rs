@@ -1,0 +1,186 @@
+//! `pulloff serve` over real sockets: MIME types, nothing outside the folder (raw `..`, encoded
+//! `..`, a symbolic link out), no listing, methods, concurrent requests, a taken port, a missing
+//! folder.
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::TcpStream;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+
+struct Served {
+    child: Child,
+    port: u16,
+}
+
+impl Drop for Served {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn serve(dir: &Path, port: u16) -> Served {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_pulloff"))
+        .args(["serve", dir.to_str().unwrap(), "--port", &port.to_string()])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    // "serving DIR at http://127.0.0.1:PORT/ (Ctrl-C stops)"
+    let url = line
+        .split_whitespace()
+        .find(|w| w.starts_with("http://"))
+        .unwrap();
+    let port = url
+        .trim_end_matches('/')
+        .rsplit(':')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    Served { child, port }
+}
+
+/// (status, headers lower-cased, body) of one raw request line, sent as written (no client
+/// normalises its path).
+fn get(port: u16, method: &str, target: &str) -> (u16, String, Vec<u8>) {
+    let mut s = TcpStream::connect(("127.0.0.1", port)).unwrap();
+    write!(
+        s,
+        "{method} {target} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"
+    )
+    .unwrap();
+    let mut raw = Vec::new();
+    s.read_to_end(&mut raw).unwrap();
+    let split = raw.windows(4).position(|w| w == b"\r\n\r\n").unwrap();
+    let head = String::from_utf8_lossy(&raw[..split]).to_ascii_lowercase();
+    let status = head.split_whitespace().nth(1).unwrap().parse().unwrap();
+    (status, head, raw[split + 4..].to_vec())
+}
+
+fn site(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("pulloff-serve-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("site/pkg")).unwrap();
+    std::fs::create_dir_all(dir.join("site/empty")).unwrap();
+    std::fs::write(dir.join("site/index.html"), "<!doctype html>hello").unwrap();
+    std::fs::write(dir.join("site/pkg/engine.wasm"), b"\0asm\x01\0\0\0").unwrap();
+    std::fs::write(dir.join("site/pkg/glue.js"), "export {}").unwrap();
+    std::fs::write(dir.join("site/style.css"), "body{}").unwrap();
+    std::fs::write(dir.join("secret.txt"), "not yours").unwrap();
+    std::os::unix::fs::symlink(dir.join("secret.txt"), dir.join("site/link.txt")).unwrap();
+    std::os::unix::fs::symlink(dir.join("site/style.css"), dir.join("site/inside.css")).unwrap();
+    dir
+}
+
+#[test]
+fn serves_the_folder_with_its_types_and_nothing_outside_it() {
+    let dir = site("types");
+    let s = serve(&dir.join("site"), 0);
+    let (status, head, body) = get(s.port, "GET", "/");
+    assert_eq!(
+        (status, body.as_slice()),
+        (200, &b"<!doctype html>hello"[..])
+    );
+    assert!(
+        head.contains("content-type: text/html; charset=utf-8"),
+        "{head}"
+    );
+    for (path, mime) in [
+        ("/pkg/engine.wasm", "application/wasm"),
+        ("/pkg/glue.js", "text/javascript; charset=utf-8"),
+        ("/style.css?v=2", "text/css; charset=utf-8"),
+        ("/inside.css", "text/css; charset=utf-8"),
+    ] {
+        let (status, head, _) = get(s.port, "GET", path);
+        assert_eq!(status, 200, "{path}");
+        assert!(
+            head.contains(&format!("content-type: {mime}")),
+            "{path}: {head}"
+        );
+    }
+    let (status, _, body) = get(s.port, "GET", "/pkg/engine.wasm");
+    assert_eq!((status, body.as_slice()), (200, &b"\0asm\x01\0\0\0"[..]));
+    // HEAD: the headers, no body.
+    let (status, head, body) = get(s.port, "HEAD", "/pkg/glue.js");
+    assert_eq!(status, 200);
+    assert!(head.contains("application") || head.contains("javascript"));
+    assert!(body.is_empty());
+    for bad in [
+        "/../secret.txt",
+        "/pkg/../../secret.txt",
+        "/%2e%2e/secret.txt",
+        "/%2E%2E%2Fsecret.txt",
+        "/link.txt",
+        "/pkg/",
+        "/empty",
+        "/missing.html",
+        "/%zz",
+    ] {
+        let (status, _, body) = get(s.port, "GET", bad);
+        assert_eq!(status, 404, "{bad}");
+        assert!(
+            !String::from_utf8_lossy(&body).contains("not yours"),
+            "{bad}"
+        );
+    }
+    let (status, head, _) = get(s.port, "POST", "/");
+    assert_eq!(status, 405);
+    assert!(head.contains("allow: get, head"), "{head}");
+    // Side by side: 16 clients at once, each gets its own whole answer.
+    let port = s.port;
+    let threads: Vec<_> = (0..16)
+        .map(|i| {
+            std::thread::spawn(move || {
+                let path = if i % 2 == 0 { "/" } else { "/pkg/glue.js" };
+                get(port, "GET", path)
+            })
+        })
+        .collect();
+    for (i, t) in threads.into_iter().enumerate() {
+        let (status, _, body) = t.join().unwrap();
+        let want: &[u8] = if i % 2 == 0 {
+            b"<!doctype html>hello"
+        } else {
+            b"export {}"
+        };
+        assert_eq!((status, body.as_slice()), (200, want));
+    }
+    drop(s);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_taken_port_and_a_missing_folder_are_clear_errors() {
+    let dir = site("taken").join("site");
+    let first = serve(&dir, 0);
+    let out = Command::new(env!("CARGO_BIN_EXE_pulloff"))
+        .args([
+            "serve",
+            dir.to_str().unwrap(),
+            "--port",
+            &first.port.to_string(),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(&format!("cannot listen on 127.0.0.1:{}", first.port))
+            && err.contains("--port"),
+        "{err}"
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_pulloff"))
+        .args(["serve", "/nonexistent/pulloff-dist"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr),
+        "error: serve: /nonexistent/pulloff-dist is not a folder\n"
+    );
+}
