@@ -34,6 +34,8 @@ const OPTIONS = {
   equilibrium_separation: { label: 'equilibrium separation z₀ (m; empty: 3e-10)', number: true, def: '' },
 };
 const LOCUS_POINTS = 200;
+// The physical parameters a dropped curve's fit reports, with their units.
+const FITTED = { contact_angle_deg: '°', youngs_modulus: 'Pa' };
 const $ = (id) => document.getElementById(id);
 
 // ------------------------------------------------------------------------------------------
@@ -189,7 +191,7 @@ function show(id, v, unit, text) {
 // Plots (uPlot, in its x-y mode: every series its own points, in path order)
 
 const plots = {};
-const SIZE = { width: 560, height: 340 };
+const SIZE = { width: 480, height: 320 };
 
 function axisUnit(values, unit) {
   if (!unit) return { scale: 1, label: '' };
@@ -311,6 +313,7 @@ function split(x, y, stable) {
 // The view
 
 let last = null;
+let lastFitScene = null;
 
 function modelsInOrder(results, kind) {
   return results.runs.filter((r) => r.study === kind);
@@ -644,8 +647,20 @@ function fitCurve(text, name) {
     kind: 'fit',
     observable: { stiffness: value(state.stiffness), quantity: 'force_curve' },
     data: rows,
-    parameters: { contact_angle_deg: { min: 0, max: 89 }, z_offset: {}, force_offset: {}, baseline_slope: {} },
+    // θ, and E where the sphere is elastic; each curve's contact point, baseline and tilt.
+    parameters: {
+      contact_angle_deg: { min: 0, max: 89 },
+      // E within four decades below and one above the value set (the fit's bounds map linearly,
+      // so a range of ten decades would leave no room near its lower end).
+      ...(['bradley', 'lennard_jones'].includes(state.model) ? {} : {
+        youngs_modulus: { min: Math.max(1e3, value(state.youngs_modulus) / 1e4), max: Math.min(1e13, value(state.youngs_modulus) * 10) },
+      }),
+      z_offset: {},
+      force_offset: {},
+      baseline_slope: {},
+    },
   }];
+  lastFitScene = s;
   const t0 = performance.now();
   const out = execute(s);
   const ms = performance.now() - t0;
@@ -655,23 +670,34 @@ function fitCurve(text, name) {
   }
   const fit = out.results.runs.find((r) => r.study === 'fit');
   const cf = fit && fit.curve_fit;
-  const theta = cf && cf.parameters.find((p) => p.name === 'contact_angle_deg');
+  const theta = cf && cf.parameters && cf.parameters.contact_angle_deg;
   if (!theta) {
     box.textContent = `${name}: the fit failed: ${(fit && fit.error) || 'no result'}`;
     return;
   }
-  const se = theta.standard_error === null || theta.standard_error === undefined ? '' : ` ± ${theta.standard_error.toPrecision(2)}`;
+  const fitted = Object.entries(cf.parameters).filter(([k]) => k in FITTED);
+  const parts = fitted.map(([k, p]) => {
+    const se = p.standard_error === null || p.standard_error === undefined ? '' : ` ± ${format(p.standard_error, FITTED[k]).trim()}`;
+    return `${k} = ${format(p.value, FITTED[k]).trim()}${se}`;
+  });
   box.replaceChildren();
   const p = document.createElement('p');
   p.id = 'fit-summary';
   p.setAttribute('data-value', String(theta.value));
-  p.textContent = `${name}: ${rows.length} points fitted with the ${MODELS[state.model].label} model under k = ${state.stiffness} N/m in ${ms.toFixed(0)} ms: θ = ${theta.value.toPrecision(4)}°${se}; ${(cf.warnings || []).join(' ')}`;
+  p.textContent = `${name}: ${rows.length} points fitted with the ${MODELS[state.model].label} model under k = ${state.stiffness} N/m in ${ms.toFixed(0)} ms: ${parts.join(', ')}.`;
+  const warn = document.createElement('ul');
+  warn.replaceChildren(...(cf.warnings || []).map((w) => Object.assign(document.createElement('li'), { textContent: w })));
   const use = document.createElement('button');
   use.type = 'button';
-  use.textContent = 'Use the fitted θ';
+  use.textContent = 'Use the fitted values';
   use.addEventListener('click', () => {
-    state.contact_angle_deg = String(Number(theta.value.toPrecision(6)));
-    $('contact_angle_deg').value = state.contact_angle_deg;
+    for (const [k, p2] of fitted) {
+      state[k] = String(Number(p2.value.toPrecision(6)));
+      $(k).value = state[k];
+      const f = FIELDS.find((x) => x.id === k);
+      const sl = toSlider(f, p2.value);
+      if (sl !== null) $(`${k}-slider`).value = sl;
+    }
     update();
   });
   const plot = document.createElement('div');
@@ -680,8 +706,8 @@ function fitCurve(text, name) {
   const readout = document.createElement('div');
   readout.id = 'readout-fit';
   readout.className = 'readout';
-  box.append(p, use, plot, readout);
-  const t = table(out.files[fit.csv || Object.keys(out.files).find((f) => f.endsWith('.csv'))]);
+  box.append(p, warn, use, plot, readout);
+  const t = table(out.files[fit.csv]);
   const pick = (seg, col) => t[col].filter((_, i) => t.segment[i] === seg);
   draw('plot-fit', 'Z', 'm', 'F', 'N', [
     { label: 'measured approach', color: '#999', x: pick('approach', 'piezo_m'), y: pick('approach', 'force_N') },
@@ -712,7 +738,7 @@ async function main() {
   });
   update();
   // For scripts and the browser tests: the state, the last output and every update's time.
-  window.explorer = { state, scene, timings, update, fitCurve, get last() { return last; } };
+  window.explorer = { state, scene, timings, update, fitCurve, get last() { return last; }, get lastFitScene() { return lastFitScene; } };
   document.body.setAttribute('data-ready', 'true');
 }
 

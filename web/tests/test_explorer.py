@@ -1,0 +1,293 @@
+"""The explorer (web/dist, built by web/build.sh) driven headless in Chromium through
+`pulloff serve`, against the `pulloff` command: the numbers shown, the URL, every input, the
+messages for invalid values, the downloaded scene, a dropped measured curve, no console errors.
+
+Environment: PULLOFF_CLI (default target/release/pulloff), CHROMIUM (default /usr/bin/chromium),
+WEB_DIST (default web/dist). Writes target/explorer.png and target/explorer-timing.json.
+"""
+
+import json
+import math
+import os
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from playwright.sync_api import sync_playwright
+
+ROOT = Path(__file__).resolve().parents[2]
+CLI = os.environ.get("PULLOFF_CLI", str(ROOT / "target" / "release" / "pulloff"))
+DIST = os.environ.get("WEB_DIST", str(ROOT / "web" / "dist"))
+CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
+OUTPUTS = [
+    "fixed-load-force",
+    "fixed-load-contact-radius",
+    "fixed-load-approach",
+    "fixed-grips-force",
+    "fixed-grips-approach",
+    "jump-force",
+    "adhesion-force",
+    "hysteresis-energy",
+    "lambda",
+]
+
+
+@pytest.fixture(scope="module")
+def server():
+    proc = subprocess.Popen(
+        [CLI, "serve", DIST, "--port", "0"], stdout=subprocess.PIPE, text=True
+    )
+    line = proc.stdout.readline()
+    url = next(w for w in line.split() if w.startswith("http://"))
+    yield url
+    proc.terminate()
+    proc.wait()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        yield b
+        b.close()
+
+
+class Page:
+    """A page of the explorer and every console error or uncaught exception it had."""
+
+    def __init__(self, browser, server, query=""):
+        self.page = browser.new_page(viewport={"width": 1500, "height": 1300}, accept_downloads=True)
+        self.errors = []
+        self.page.on("console", lambda m: m.type == "error" and self.errors.append(m.text))
+        self.page.on("pageerror", lambda e: self.errors.append(str(e)))
+        self.page.goto(server + ("?" + query if query else ""))
+        self.page.wait_for_selector("body[data-ready=true]", timeout=30000)
+
+    def outputs(self):
+        out = {}
+        for id in OUTPUTS:
+            v = self.page.get_attribute("#" + id, "data-value")
+            out[id] = None if v is None else float(v)
+        return out
+
+    def set(self, id, value):
+        """Types `value` into the input `id` and commits it (the change event)."""
+        if self.page.evaluate(f"document.getElementById('{id}').tagName") == "SELECT":
+            self.page.select_option("#" + id, value)
+        else:
+            self.page.fill("#" + id, value)
+            self.page.dispatch_event("#" + id, "change")
+
+    def message(self):
+        box = self.page.locator("#message")
+        return box.text_content() if box.is_visible() else None
+
+    def scene(self):
+        return self.page.evaluate("JSON.stringify(window.explorer.scene())")
+
+    def close(self):
+        errors = self.errors
+        self.page.close()
+        assert errors == [], errors
+
+
+def run(scene_text, tmp_path, name="scene"):
+    path = tmp_path / f"{name}.json"
+    path.write_text(scene_text)
+    out = tmp_path / f"{name}-out"
+    r = subprocess.run([CLI, "run", str(path), "--out", str(out)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return json.loads((out / "results.json").read_text())
+
+
+def close(a, b, rel=1e-12):
+    if a is None or b is None:
+        return a is None and b is None
+    return a == b or abs(a - b) <= rel * max(abs(a), abs(b))
+
+
+def expected(results):
+    """The shown outputs as results.json of the main model has them."""
+    runs = results["runs"]
+    path = next(r for r in runs if r["study"] == "path")
+    curve = next(r for r in runs if r["study"] == "force_curve")["force_curve"][0]
+    p = path["pulloff"]
+    fl, fg = p.get("fixed_load"), p.get("fixed_grips")
+    spring = (p.get("spring") or [None])[0]
+    return {
+        "fixed-load-force": fl and fl["force"],
+        "fixed-load-contact-radius": fl and fl["contact_radius"],
+        "fixed-load-approach": fl and fl["approach"],
+        "fixed-grips-force": fg and fg["force"],
+        "fixed-grips-approach": fg and fg["approach"],
+        "jump-force": spring and spring["force"],
+        "adhesion-force": curve["adhesion_force"],
+        "hysteresis-energy": curve["hysteresis_energy"],
+        "lambda": path["derived"]["lambda"],
+    }
+
+
+@pytest.mark.parametrize(
+    "query",
+    [
+        "",
+        "model=jkr&stiffness=10&compare=dmt,meniscus",
+        "radius=2e-8&youngs_modulus=1.5e11&poisson_ratio=0.27&contact_angle_deg=30&relative_humidity=0.5&stiffness=0.1",
+        "model=maugis_dugdale&relative_humidity=0.05&stiffness=40",
+        "model=bradley&geometry=sphere&relative_humidity=0.7",
+        "model=meniscus&molecular_film_thickness=8.4e-10&molecular_film_mode=exclude&relative_humidity=0.8",
+    ],
+)
+def test_the_numbers_shown_are_the_commands(browser, server, tmp_path, query):
+    page = Page(browser, server, query)
+    shown = page.outputs()
+    with page.page.expect_download() as d:
+        page.page.click("#download-scene")
+    scene_path = tmp_path / "downloaded.json"
+    d.value.save_as(scene_path)
+    results = run(scene_path.read_text(), tmp_path)
+    want = expected(results)
+    for id in OUTPUTS:
+        assert close(shown[id], want[id]), (id, shown[id], want[id])
+    assert sum(v is not None for v in shown.values()) >= 6, shown
+    page.close()
+
+
+def test_the_url_holds_the_view(browser, server):
+    query = "radius=1e-7&youngs_modulus=3e9&relative_humidity=0.45&model=jkr&compare=meniscus&stiffness=2"
+    page = Page(browser, server, query)
+    for id, v in [("radius", "1e-7"), ("youngs_modulus", "3e9"), ("relative_humidity", "0.45"), ("stiffness", "2")]:
+        assert page.page.input_value("#" + id) == v
+    assert page.page.input_value("#model") == "jkr"
+    assert page.page.is_checked("#compare-meniscus")
+    first = page.outputs()
+    page.set("contact_angle_deg", "20")
+    url = page.page.url
+    assert "contact_angle_deg=20" in url and "model=jkr" in url, url
+    changed = page.outputs()
+    page.close()
+    again = Page(browser, server, url.split("?", 1)[1])
+    assert again.outputs() == changed
+    assert changed != first
+    again.close()
+
+
+# For each input: a new value, the outputs it must change and those it must leave alone.
+INPUTS = [
+    ("relative_humidity", "0.6", ["fixed-load-force", "lambda"], []),
+    ("radius", "1e-7", ["fixed-load-force", "fixed-load-contact-radius", "lambda"], []),
+    ("youngs_modulus", "5e9", ["fixed-load-contact-radius", "lambda"], []),
+    ("poisson_ratio", "0.1", ["fixed-load-contact-radius", "lambda"], []),
+    ("contact_angle_deg", "40", ["fixed-load-force", "lambda"], []),
+    ("surface_tension", "0.05", ["fixed-load-force", "lambda"], []),
+    ("temperature", "330", ["fixed-load-force", "lambda"], []),
+    ("molecular_volume", "2e-29", ["fixed-load-force", "lambda"], []),
+    ("stiffness", "10", ["jump-force"], ["fixed-load-force", "fixed-grips-approach", "lambda"]),
+    ("trigger_force", "3e-7", [], ["fixed-load-force", "jump-force", "adhesion-force", "lambda"]),
+    ("model", "maugis_dugdale", ["fixed-load-force", "fixed-grips-approach"], ["lambda"]),
+]
+
+
+@pytest.mark.parametrize("id,value,changes,keeps", INPUTS, ids=[i[0] for i in INPUTS])
+def test_each_input_changes_what_it_should(browser, server, id, value, changes, keeps):
+    page = Page(browser, server)
+    before = page.outputs()
+    page.set(id, value)
+    assert page.message() is None
+    after = page.outputs()
+    for o in changes:
+        assert after[o] != before[o], (o, before[o], after[o])
+    for o in keeps:
+        assert after[o] == before[o], (o, before[o], after[o])
+    scene = json.loads(page.scene())
+    if id == "trigger_force":
+        assert scene["studies"][1]["trigger_force"] == float(value)
+    page.close()
+
+
+@pytest.mark.parametrize(
+    "id,value",
+    [
+        ("radius", "-1"),
+        ("radius", "abc"),
+        ("youngs_modulus", "1e20"),
+        ("poisson_ratio", "0.7"),
+        ("relative_humidity", "1"),
+        ("contact_angle_deg", "95"),
+        ("temperature", "0"),
+        ("stiffness", "0"),
+        ("stiffness", "1e400"),
+        ("trigger_force", "1"),
+        ("molecular_film_thickness", "1"),
+    ],
+)
+def test_an_invalid_value_shows_the_check_message(browser, server, tmp_path, id, value):
+    page = Page(browser, server)
+    good = page.outputs()
+    page.set(id, value)
+    shown = page.message()
+    path = tmp_path / "invalid.json"
+    path.write_text(page.scene())
+    r = subprocess.run([CLI, "check", str(path)], capture_output=True, text=True)
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    assert shown == r.stderr.strip().removeprefix("error: "), (shown, r.stderr)
+    assert page.outputs() == good  # the last valid view stays
+    # Put right, the message goes.
+    page.set(id, {"trigger_force": "", "molecular_film_thickness": ""}.get(id, "0.3" if id != "radius" else "5e-8"))
+    if id in ("radius", "trigger_force", "molecular_film_thickness"):
+        assert page.message() is None
+    page.close()
+
+
+def test_a_dropped_curve_is_fitted_as_the_command_fits_it(browser, server, tmp_path):
+    query = "radius=2e-8&youngs_modulus=1.5e11&poisson_ratio=0.27&contact_angle_deg=30&relative_humidity=0.4&model=jkr&stiffness=1.1841"
+    page = Page(browser, server, query)
+    page.page.set_input_files("#curve-file", str(ROOT / "configs" / "data" / "afm_sin_curve.csv"))
+    page.page.wait_for_selector("#fit-summary", timeout=60000)
+    theta = float(page.page.get_attribute("#fit-summary", "data-value"))
+    scene = page.page.evaluate("JSON.stringify(window.explorer.lastFitScene)")
+    results = run(scene, tmp_path, "fit")
+    fit = next(r for r in results["runs"] if r["study"] == "fit")
+    want = fit["curve_fit"]["parameters"]["contact_angle_deg"]["value"]
+    # The same fit compiled twice, for x86-64 and for wasm32: their libm differ in the last bits,
+    # the trust region then takes slightly different steps and stops where its tolerance holds
+    # (2e-6 degrees apart, seen 2026-12-21), so 1e-12 is not asked of a fitted value; the
+    # difference must stay far below what the data determine (a thousandth of the standard error).
+    se = fit["curve_fit"]["parameters"]["contact_angle_deg"]["standard_error"]
+    assert close(theta, want, 1e-6) and abs(theta - want) < 1e-3 * se, (theta, want, se)
+    assert 0 < theta < 89
+    page.page.click("#fit button")
+    assert float(page.page.input_value("#contact_angle_deg")) == pytest.approx(theta, rel=1e-5)
+    page.close()
+
+
+def test_the_page_as_shown_and_how_fast_it_redraws(browser, server):
+    """Writes target/explorer.png (looked at by eye) and target/explorer-timing.json: the time
+    of each redraw as sliders move (reported in the README; not asserted: the machine is shared)."""
+    page = Page(browser, server, "compare=jkr,maugis_dugdale")
+    page.page.screenshot(path=str(ROOT / "target" / "explorer.png"), full_page=True)
+    page.page.goto(server)
+    page.page.wait_for_selector("body[data-ready=true]")
+    report = {}
+    for slider in ["relative_humidity", "stiffness", "radius", "youngs_modulus"]:
+        page.page.evaluate(
+            """(id) => { const s = document.getElementById(id + '-slider'); const v0 = Number(s.value);
+               window.explorer.timings.splice(0);
+               for (let i = 0; i < 120; i++) {
+                 s.value = String(Math.min(1000, Math.max(0, v0 + (i % 24) * 4 - 48)));
+                 s.dispatchEvent(new Event('input'));
+               } }""",
+            slider,
+        )
+        t = page.page.evaluate("window.explorer.timings.splice(0)")[20:]
+        assert len(t) == 100 and all(math.isfinite(x["total"]) for x in t)
+        report[slider] = {k: statistics.median(x[k] for x in t) for k in ["engine", "draw", "total"]}
+        report[slider]["locus_recomputed"] = sum(x["locus"] for x in t)
+    wasm = Path(DIST) / "pkg" / "pulloff_web_bg.wasm"
+    report["wasm_bytes"] = wasm.stat().st_size
+    (ROOT / "target" / "explorer-timing.json").write_text(json.dumps(report, indent=2) + "\n")
+    print(json.dumps(report, indent=2), file=sys.stderr)
+    assert report["wasm_bytes"] <= 2_000_000
+    page.close()
