@@ -431,7 +431,7 @@ impl Staging {
         }
         let path = self.dir.join(name);
         let out = if self.memory.is_some() {
-            Out::Memory(Vec::new())
+            Out::Memory(Vec::with_capacity(1 << 16))
         } else {
             let file = File::options()
                 .write(true)

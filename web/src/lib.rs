@@ -22,7 +22,11 @@ pub fn run(scene: &str) -> Vec<String> {
             out.push("ok".into());
             for (name, bytes) in files {
                 out.push(name);
-                out.push(String::from_utf8_lossy(&bytes).into_owned());
+                // pulloff writes UTF-8; a lossy copy only if a file were not.
+                out.push(
+                    String::from_utf8(bytes)
+                        .unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned()),
+                );
             }
             out
         }
