@@ -149,8 +149,10 @@ def test_the_numbers_shown_are_the_commands(browser, server, tmp_path, query):
     d.value.save_as(scene_path)
     results = run(scene_path.read_text(), tmp_path)
     want = expected(results)
+    # The same code compiled twice (x86-64, wasm32): bit for bit but where the two libm differ in
+    # the last bit (7.6e-16 at worst, Maugis-Dugdale, seen 2026-12-21).
     for id in OUTPUTS:
-        assert close(shown[id], want[id]), (id, shown[id], want[id])
+        assert close(shown[id], want[id], 1e-13), (id, shown[id], want[id])
     assert sum(v is not None for v in shown.values()) >= 6, shown
     page.close()
 
