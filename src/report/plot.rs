@@ -261,6 +261,17 @@ fn svg_texts(svg: &str) -> Vec<String> {
         .collect()
 }
 
+/// Drawing is done at this many times the figure's size (the SVG's viewBox; its width and height
+/// stay the figure's): plotters writes whole pixels, so a curve that moves by less than a pixel a
+/// sample would otherwise be drawn as a staircase. Every size below (fonts, lines, margins,
+/// markers) is in pixels of the figure and multiplied by it.
+const SCALE: u32 = 4;
+
+/// `v` figure pixels in drawing pixels.
+fn px(v: i32) -> i32 {
+    v * SCALE as i32
+}
+
 /// Renders `figure` to an SVG string.
 pub fn render_svg(figure: &Figure) -> Result<String, PlotError> {
     let err = |e: &dyn std::fmt::Display| PlotError {
@@ -271,12 +282,13 @@ pub fn render_svg(figure: &Figure) -> Result<String, PlotError> {
     let height = figure.panel_height * n as u32 + if figure.title.is_empty() { 0 } else { 40 };
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (figure.width, height)).into_drawing_area();
+        let size = (figure.width * SCALE, height * SCALE);
+        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(&e))?;
         let root = if figure.title.is_empty() {
             root
         } else {
-            root.titled(&figure.title, ("sans-serif", 22))
+            root.titled(&figure.title, ("sans-serif", px(22)))
                 .map_err(|e| err(&e))?
         };
         let areas = root.split_evenly((n, 1));
@@ -284,6 +296,16 @@ pub fn render_svg(figure: &Figure) -> Result<String, PlotError> {
             draw_panel(area, panel).map_err(|e| err(&e))?;
         }
         root.present().map_err(|e| err(&e))?;
+    }
+    // Shown at the figure's size; the viewBox keeps the drawing's.
+    let head = format!(
+        "<svg width=\"{}\" height=\"{}\" ",
+        figure.width * SCALE,
+        height * SCALE
+    );
+    if svg.starts_with(&head) {
+        let shown = format!("<svg width=\"{}\" height=\"{height}\" ", figure.width);
+        svg.replace_range(..head.len(), &shown);
     }
     Ok(svg)
 }
@@ -333,9 +355,9 @@ fn draw_panel<DB: DrawingBackend>(
     let (x0, x1) = span(all().map(|p| p.0), panel.x_range, lx);
     let (y0, y1) = span(all().map(|p| p.1), panel.y_range, ly);
     let mut chart = ChartBuilder::on(area)
-        .margin(12)
-        .x_label_area_size(48)
-        .y_label_area_size(78)
+        .margin(px(12))
+        .x_label_area_size(px(48))
+        .y_label_area_size(px(78))
         .build_cartesian_2d(x0..x1, y0..y1)?;
     let window = (x0, x1, y0, y1);
     draw_mesh(&mut chart, panel, window)?;
@@ -353,7 +375,9 @@ fn draw_panel<DB: DrawingBackend>(
             .configure_series_labels()
             .background_style(WHITE.mix(0.85))
             .border_style(RGBColor(120, 120, 120))
-            .label_font(("sans-serif", 13))
+            .label_font(("sans-serif", px(13)))
+            .margin(px(10))
+            .legend_area_size(px(30))
             .position(corner)
             .draw()?;
     }
@@ -385,9 +409,12 @@ fn draw_mesh<DB: DrawingBackend>(
         .y_labels(labels(ly, y0, y1, 7))
         .x_label_formatter(&fx)
         .y_label_formatter(&fy)
-        .label_style(("sans-serif", 14))
-        .axis_desc_style(("sans-serif", 16))
-        .light_line_style(RGBColor(235, 235, 235))
+        .label_style(("sans-serif", px(14)))
+        .axis_desc_style(("sans-serif", px(16)))
+        .set_all_tick_mark_size(px(5))
+        .light_line_style(RGBColor(235, 235, 235).stroke_width(SCALE))
+        .bold_line_style(BLACK.mix(0.2).stroke_width(SCALE))
+        .axis_style(BLACK.stroke_width(SCALE))
         .draw()
 }
 
@@ -396,7 +423,7 @@ fn line_style(s: &Series) -> ShapeStyle {
     ShapeStyle {
         color: s.color.to_rgba(),
         filled: false,
-        stroke_width: s.width,
+        stroke_width: s.width * SCALE,
     }
 }
 
@@ -409,7 +436,12 @@ fn draw_line<'c, 'a, DB: DrawingBackend>(
 ) -> Result<&'c mut SeriesAnno<'a, DB>, DrawError<DB>> {
     let style = line_style(s);
     if s.dashed {
-        chart.draw_series(DashedLineSeries::new(piece, 7, 5, style))
+        chart.draw_series(DashedLineSeries::new(
+            piece,
+            px(7) as u32,
+            px(5) as u32,
+            style,
+        ))
     } else {
         chart.draw_series(LineSeries::new(piece, style))
     }
@@ -459,7 +491,7 @@ fn draw_series_and_legend_entries<'a, DB: DrawingBackend + 'a>(
         let (style, dashed) = (line_style(s), s.dashed);
         // A dashed curve's entry is dashed too: three dashes of 5 px.
         annotation.label(text).legend(move |(x, y)| {
-            let dash = |a: i32, b: i32| PathElement::new(vec![(a, 0), (b, 0)], style);
+            let dash = |a: i32, b: i32| PathElement::new(vec![(px(a), 0), (px(b), 0)], style);
             // Three pieces either way (one type): apart for a dashed curve, overlapping
             // into one line for a solid one.
             let ends = if dashed {
@@ -489,14 +521,14 @@ fn draw_markers<DB: DrawingBackend>(
         let style = ShapeStyle {
             color: m.color.to_rgba(),
             filled: !m.ring,
-            stroke_width: 2,
+            stroke_width: 2 * SCALE,
         };
         let at = chart.backend_coord(p);
         let offset = place_label(&m.label, at, &mut placed);
-        let dot = EmptyElement::at(*p) + Circle::new((0, 0), if m.ring { 6 } else { 4 }, style);
+        let dot = EmptyElement::at(*p) + Circle::new((0, 0), px(if m.ring { 6 } else { 4 }), style);
         match offset {
             Some(offset) => chart.draw_series(std::iter::once(
-                dot + Text::new(m.label.clone(), offset, ("sans-serif", 14)),
+                dot + Text::new(m.label.clone(), offset, ("sans-serif", px(14))),
             ))?,
             None => chart.draw_series(std::iter::once(dot))?,
         };
@@ -548,32 +580,32 @@ fn place_label(text: &str, at: (i32, i32), placed: &mut Vec<LabelBox>) -> Option
     if text.is_empty() {
         return None;
     }
-    let near = |a: (i32, i32), b: (i32, i32)| {
-        (a.0 - b.0).abs() <= 2 * LABEL_GAP && (a.1 - b.1).abs() <= 2 * LABEL_GAP
-    };
+    let gap = px(LABEL_GAP);
+    let near =
+        |a: (i32, i32), b: (i32, i32)| (a.0 - b.0).abs() <= 2 * gap && (a.1 - b.1).abs() <= 2 * gap;
     if placed.iter().any(|b| b.text == text && near(b.anchor, at)) {
         return None;
     }
     // A 14 px sans-serif font: about 8 px a character, 16 px a line (the text's top-left is
     // at the offset).
-    let w = 8 * text.chars().count() as i32;
-    let h = 16;
+    let w = px(8) * text.chars().count() as i32;
+    let h = px(16);
     let candidates = [
-        (7, -16),
-        (7, 4),
-        (-7 - w, -16),
-        (-7 - w, 4),
-        (7, -34),
-        (7, 22),
-        (-7 - w, -34),
-        (-7 - w, 22),
+        (px(7), px(-16)),
+        (px(7), px(4)),
+        (px(-7) - w, px(-16)),
+        (px(-7) - w, px(4)),
+        (px(7), px(-34)),
+        (px(7), px(22)),
+        (px(-7) - w, px(-34)),
+        (px(-7) - w, px(22)),
     ];
     let overlaps = |r: (i32, i32, i32, i32)| {
         placed.iter().any(|b| {
-            r.0 < b.rect.2 + LABEL_GAP
-                && b.rect.0 < r.2 + LABEL_GAP
-                && r.1 < b.rect.3 + LABEL_GAP
-                && b.rect.1 < r.3 + LABEL_GAP
+            r.0 < b.rect.2 + gap
+                && b.rect.0 < r.2 + gap
+                && r.1 < b.rect.3 + gap
+                && b.rect.1 < r.3 + gap
         })
     };
     let (offset, rect) = candidates
@@ -754,16 +786,50 @@ mod tests {
     }
 
     #[test]
+    fn curves_are_drawn_finer_than_a_figure_pixel() {
+        // y over 0..49² = 2401 on about 400 figure pixels: the straight dashed series (y = x)
+        // moves by about 0.17 of a figure pixel a point, which whole figure pixels would round
+        // to a staircase of 8 steps for its 49 points.
+        let svg = render_svg(&figure(false)).unwrap();
+        assert!(svg.starts_with("<svg width=\"800\" height=\"540\" viewBox=\"0 0 3200 2160\" "));
+        let dashed: Vec<i32> = svg
+            .split("<polyline")
+            .skip(1)
+            .filter(|l| l.contains("#1E5ADC"))
+            .flat_map(|l| {
+                let points = &l[l.find("points=\"").unwrap() + 8..];
+                let points = &points[..points.find('"').unwrap()];
+                points
+                    .split(' ')
+                    .filter_map(|p| p.split_once(',').map(|(_, y)| y.parse::<i32>().unwrap()))
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        let mut levels = dashed.clone();
+        levels.sort_unstable();
+        levels.dedup();
+        // At 4 drawing pixels a figure pixel, the 49 points of y = x stand on more than 25 levels
+        // (about 0.7 of a drawing pixel apart), where they stood on 8.
+        assert!(levels.len() > 25, "{} levels: {levels:?}", levels.len());
+    }
+
+    #[test]
     fn labels_move_aside_or_are_dropped() {
+        // In drawing pixels (SCALE to a figure pixel).
+        let s = SCALE as i32;
         let mut placed = Vec::new();
-        assert_eq!(place_label("A", (100, 100), &mut placed), Some((7, -16)));
-        // The same text at the same place: once.
-        assert_eq!(place_label("A", (101, 100), &mut placed), None);
+        let at = (100 * s, 100 * s);
+        assert_eq!(place_label("A", at, &mut placed), Some((7 * s, -16 * s)));
+        // The same text at (nearly) the same place: once.
+        assert_eq!(place_label("A", (101 * s, 100 * s), &mut placed), None);
         // Another text there: below it.
-        assert_eq!(place_label("D", (100, 100), &mut placed), Some((7, 4)));
-        assert_eq!(place_label("H", (100, 100), &mut placed), Some((-15, -16)));
-        assert_eq!(place_label("", (300, 300), &mut placed), None);
+        assert_eq!(place_label("D", at, &mut placed), Some((7 * s, 4 * s)));
+        assert_eq!(place_label("H", at, &mut placed), Some((-15 * s, -16 * s)));
+        assert_eq!(place_label("", (300 * s, 300 * s), &mut placed), None);
         // Far away: where it always goes.
-        assert_eq!(place_label("C", (300, 300), &mut placed), Some((7, -16)));
+        assert_eq!(
+            place_label("C", (300 * s, 300 * s), &mut placed),
+            Some((7 * s, -16 * s))
+        );
     }
 }
