@@ -4,8 +4,6 @@ use std::path::Path;
 
 use pulloff::report;
 
-/// The texts of an SVG's `<text>` elements, trimmed.
-
 /// The scene's plots as `pulloff run` writes them (file name, SVG), in the scene's order.
 fn svgs(s: &pulloff::scene::Scene) -> Vec<(String, String)> {
     report::in_memory(s)
@@ -16,6 +14,7 @@ fn svgs(s: &pulloff::scene::Scene) -> Vec<(String, String)> {
         .collect()
 }
 
+/// The texts of an SVG's `<text>` elements, trimmed.
 fn svg_texts(svg: &str) -> Vec<String> {
     svg.split("<text")
         .skip(1)
