@@ -571,6 +571,30 @@ fn the_files_are_the_same_on_one_thread_and_on_several() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         dirs.push(out);
     }
+    // And a fit study's four models, fitted side by side: the same files.
+    for threads in ["1", "3"] {
+        let out = scratch(&format!("fit-threads{threads}"));
+        let o = pulloff(&[
+            "run",
+            "configs/fit_curve.json",
+            "--out",
+            out.to_str().unwrap(),
+            "--threads",
+            threads,
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        dirs.push(out);
+    }
+    let (fit_one, fit_three) = (outputs(&dirs[2]), outputs(&dirs[3]));
+    assert_eq!(
+        fit_one.len(),
+        7,
+        "the manifest, results.json, fit.svg and a CSV a model: {:?}",
+        fit_one.iter().map(|f| &f.0).collect::<Vec<_>>()
+    );
+    for (a, b) in fit_one.iter().zip(&fit_three) {
+        assert!(a.1 == b.1, "{} differs between --threads 1 and 3", a.0);
+    }
     let (one, three) = (outputs(&dirs[0]), outputs(&dirs[1]));
     assert!(one.len() > 60, "{} files", one.len());
     let names = |f: &[(String, Vec<u8>)]| f.iter().map(|x| x.0.clone()).collect::<Vec<_>>();

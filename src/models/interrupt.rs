@@ -33,6 +33,12 @@ pub fn while_checking<R>(check: impl Fn() -> bool + 'static, f: impl FnOnce() ->
     f()
 }
 
+/// Whether this thread has a check installed (a caller that runs work on other threads then
+/// polls it itself and passes a stop on).
+pub(crate) fn installed() -> bool {
+    CHECK.with(|c| c.borrow().is_some())
+}
+
 /// Err([`ModelError::Interrupted`]) when this thread's check (if any) says to stop. The check is
 /// taken out while it runs, so that it may itself call into the library.
 pub(crate) fn poll() -> Result<(), ModelError> {

@@ -602,7 +602,8 @@ fn fit_runs(
         parameters: study.parameters.clone(),
     };
     let settings = recording(&scene.settings, Record::EventsOnly);
-    for (m, model) in scene.models.iter().enumerate() {
+    let run = |m: usize| {
+        let model = &scene.models[m];
         let clock = Instant::now();
         let why = |e: &dyn std::fmt::Display| format!("run fit / {}: {e}", model.tag());
         let result = fit::fit(model, &scene.conditions, &spec, &settings)
@@ -621,15 +622,15 @@ fn fit_runs(
                     curves: None,
                 }))
             });
-        sink(RunRecord {
+        RunRecord {
             study: Some(index),
             model: m,
             relative_humidity: None,
             result,
             seconds: clock.elapsed().as_secs_f64(),
-        })?;
-    }
-    ControlFlow::Continue(())
+        }
+    };
+    models_in_parallel(scene.models.len(), &run, sink)
 }
 
 /// Fits every model to the study's force curves.
@@ -640,7 +641,8 @@ fn curve_fit_runs(
     sink: &mut dyn FnMut(RunRecord) -> ControlFlow<()>,
 ) -> ControlFlow<()> {
     let settings = recording(&scene.settings, Record::EventsOnly);
-    for (m, model) in scene.models.iter().enumerate() {
+    let run = |m: usize| {
+        let model = &scene.models[m];
         let clock = Instant::now();
         let why = |e: &dyn std::fmt::Display| format!("run fit / {}: {e}", model.tag());
         let result = if model.traces_path() {
@@ -668,15 +670,67 @@ fn curve_fit_runs(
                 Err(why(&"a fitted value is not finite"))
             }
         });
-        sink(RunRecord {
+        RunRecord {
             study: Some(index),
             model: m,
             relative_humidity: None,
             result,
             seconds: clock.elapsed().as_secs_f64(),
-        })?;
+        }
+    };
+    models_in_parallel(scene.models.len(), &run, sink)
+}
+
+/// `run(m)` for each of `n` models, computed side by side on rayon's pool (one model a thread)
+/// and handed to `sink` in the models' order: a fit study's models are independent and each fit
+/// takes milliseconds to seconds. The stop check of this thread (`models::while_checking`: the
+/// command's signals, Python's Ctrl-C) is polled only here, every millisecond while the workers
+/// compute, and a stop is passed on to them through a flag their own checks read. One thread,
+/// or one model: one after another, as before.
+fn models_in_parallel(
+    n: usize,
+    run: &(dyn Fn(usize) -> RunRecord + Sync),
+    sink: &mut dyn FnMut(RunRecord) -> ControlFlow<()>,
+) -> ControlFlow<()> {
+    use rayon::prelude::*;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    if n < 2 || rayon::current_num_threads() < 2 {
+        for m in 0..n {
+            sink(run(m))?;
+        }
+        return ControlFlow::Continue(());
     }
-    ControlFlow::Continue(())
+    let stop = std::sync::Arc::new(AtomicBool::new(false));
+    let checked = crate::models::interrupt::installed();
+    let records = std::thread::scope(|s| {
+        let stop = &stop;
+        let worker = s.spawn(move || {
+            (0..n)
+                .into_par_iter()
+                .with_max_len(1)
+                .map(|m| {
+                    let flag = std::sync::Arc::clone(stop);
+                    crate::models::while_checking(move || flag.load(Ordering::Relaxed), || run(m))
+                })
+                .collect::<Vec<RunRecord>>()
+        });
+        while checked && !worker.is_finished() {
+            if crate::models::interrupt::poll().is_err() {
+                stop.store(true, Ordering::Relaxed);
+            }
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+        worker.join()
+    });
+    match records {
+        Ok(records) => {
+            for r in records {
+                sink(r)?;
+            }
+            ControlFlow::Continue(())
+        }
+        Err(panic) => std::panic::resume_unwind(panic),
+    }
 }
 
 /// The fitted model at `study.curve_points` values spanning the data (geometric spacing when
