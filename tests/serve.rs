@@ -184,3 +184,36 @@ fn a_taken_port_and_a_missing_folder_are_clear_errors() {
         "error: serve: /nonexistent/pulloff-dist is not a folder\n"
     );
 }
+
+#[test]
+fn a_client_that_does_not_read_holds_up_only_itself() {
+    let dir = site("stall");
+    // Larger than any socket buffer: its answers block until read.
+    std::fs::write(dir.join("site/big.bin"), vec![7u8; 8 << 20]).unwrap();
+    let s = serve(&dir.join("site"), 0);
+    let mut stalled = Vec::new();
+    for _ in 0..6 {
+        let mut c = TcpStream::connect(("127.0.0.1", s.port)).unwrap();
+        let one = "GET /big.bin HTTP/1.1\r\nHost: x\r\n\r\n";
+        c.write_all(one.repeat(10).as_bytes()).unwrap();
+        stalled.push(c); // never read
+    }
+    // Everyone else is still answered (the timeout only turns a hang into a failure).
+    for _ in 0..8 {
+        let mut c = TcpStream::connect(("127.0.0.1", s.port)).unwrap();
+        c.set_read_timeout(Some(std::time::Duration::from_secs(30)))
+            .unwrap();
+        write!(c, "GET / HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").unwrap();
+        let mut raw = Vec::new();
+        c.read_to_end(&mut raw).unwrap();
+        assert!(
+            raw.starts_with(b"HTTP/1.1 200"),
+            "{}",
+            String::from_utf8_lossy(&raw)
+        );
+        assert!(raw.ends_with(b"<!doctype html>hello"));
+    }
+    drop(stalled);
+    drop(s);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

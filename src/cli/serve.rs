@@ -1,17 +1,30 @@
 //! `pulloff serve`: a folder of static files over HTTP, for the explorer (web/). GET and HEAD
 //! only; a path is served only if it resolves (symbolic links followed) to a file inside the
-//! folder; a folder's index.html stands for the folder and folders are never listed. A few
-//! threads answer requests side by side (tiny_http, blocking; no async runtime).
+//! folder; a folder's index.html stands for the folder and folders are never listed.
+//!
+//! HTTP/1.1 on the standard library, one thread a connection and one request a connection
+//! (`Connection: close`), with timeouts: a client that sends nothing for 10 s, or reads nothing
+//! of its answer for 30 s, is dropped, so stalled clients hold up only themselves and never
+//! pile up. (tiny_http 0.12 was tried first: its accepting thread ends at its first error, a
+//! connection could wait unserved while stalled ones held its reader threads, and it has no
+//! timeouts.)
 
 use std::fs::File;
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::{TcpListener, TcpStream};
 use std::path::{Component, Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
+use std::time::Duration;
 
-use tiny_http::{Header, Method, Request, Response, Server};
-
-/// Threads answering requests.
-const WORKERS: usize = 4;
+/// Most connections served at once; beyond it a new one is closed at once.
+const MAX_CONNECTIONS: usize = 512;
+/// Longest wait for a request's head, and for a client to take more of its answer.
+const READ_TIMEOUT: Duration = Duration::from_secs(10);
+const WRITE_TIMEOUT: Duration = Duration::from_secs(30);
+/// Longest request head (request line and headers).
+const MAX_HEAD: usize = 16 << 10;
 
 /// The Content-Type of a file by its extension (what a browser needs to run the page: `.wasm`
 /// must be application/wasm for streaming compilation, `.js` a JavaScript type for modules).
@@ -58,6 +71,13 @@ fn percent_decode(s: &str) -> Option<String> {
 /// found, or not allowed: `..`, a NUL, a backslash, a link leading out of `root`, a folder
 /// without index.html).
 pub(crate) fn resolve(root: &Path, url: &str) -> Option<PathBuf> {
+    // The absolute form (`GET http://host/path`), which HTTP/1.1 servers must accept.
+    let url = match url.split_once("://") {
+        Some((scheme, rest)) if scheme.eq_ignore_ascii_case("http") => {
+            rest.find('/').map_or("/", |i| &rest[i..])
+        }
+        _ => url,
+    };
     let path = url.split(['?', '#']).next().unwrap_or("");
     let decoded = percent_decode(path)?;
     if !decoded.starts_with('/') || decoded.contains(['\0', '\\']) {
@@ -72,46 +92,120 @@ pub(crate) fn resolve(root: &Path, url: &str) -> Option<PathBuf> {
         }
     }
     let mut real = full.canonicalize().ok()?;
+    if real.is_file() && decoded.ends_with('/') {
+        // `/index.html/`: no such folder (served as the page, its relative links would break).
+        return None;
+    }
     if real.is_dir() {
         real = real.join("index.html").canonicalize().ok()?;
     }
     (real.starts_with(root) && real.is_file()).then_some(real)
 }
 
-/// `response` with the header `name: value` (ASCII constants of this file, or a MIME type from
-/// [`mime`]; one that is not valid would be left out).
-fn with<R: std::io::Read>(mut response: Response<R>, name: &str, value: &str) -> Response<R> {
-    if let Ok(h) = Header::from_bytes(name.as_bytes(), value.as_bytes()) {
-        response.add_header(h);
+/// Writes a whole response: status, headers, and `body` (none for HEAD).
+fn respond(
+    stream: &mut TcpStream,
+    status: &str,
+    headers: &[(&str, &str)],
+    length: u64,
+    body: Option<&mut dyn Read>,
+) -> std::io::Result<()> {
+    let mut head =
+        format!("HTTP/1.1 {status}\r\nContent-Length: {length}\r\nConnection: close\r\n");
+    for (k, v) in headers {
+        head.push_str(&format!("{k}: {v}\r\n"));
     }
-    response
+    head.push_str("\r\n");
+    stream.write_all(head.as_bytes())?;
+    if let Some(body) = body {
+        std::io::copy(body, stream)?;
+    }
+    stream.flush()
 }
 
-fn answer(root: &Path, request: Request) {
-    let method = request.method().clone();
-    let plain = |code: u16, text: &str| {
-        let r = Response::from_string(text).with_status_code(code);
-        with(r, "Content-Type", "text/plain; charset=utf-8")
+/// A plain-text answer (errors).
+fn plain(stream: &mut TcpStream, status: &str, extra: &[(&str, &str)], head_only: bool) {
+    let text = format!("{status}\n");
+    let mut headers = vec![("Content-Type", "text/plain; charset=utf-8")];
+    headers.extend_from_slice(extra);
+    let mut body = text.as_bytes();
+    let body: Option<&mut dyn Read> = if head_only { None } else { Some(&mut body) };
+    let _ = respond(stream, status, &headers, text.len() as u64, body);
+}
+
+/// Reads one request's head; answers it.
+fn connection(mut stream: TcpStream, root: &Path) {
+    let _ = stream.set_read_timeout(Some(READ_TIMEOUT));
+    let _ = stream.set_write_timeout(Some(WRITE_TIMEOUT));
+    let Ok(reader) = stream.try_clone() else {
+        return;
     };
-    if !matches!(method, Method::Get | Method::Head) {
-        let r = plain(405, "405 method not allowed: GET or HEAD\n");
-        let _ = request.respond(with(r, "Allow", "GET, HEAD"));
+    let mut reader = BufReader::new(reader.take(MAX_HEAD as u64));
+    let mut line = Vec::new();
+    if reader.read_until(b'\n', &mut line).is_err() || !line.ends_with(b"\n") {
+        if line.len() >= MAX_HEAD {
+            plain(
+                &mut stream,
+                "431 Request Header Fields Too Large",
+                &[],
+                false,
+            );
+        }
         return;
     }
-    let Some(path) = resolve(root, request.url()) else {
-        let _ = request.respond(plain(404, "404 not found\n"));
+    // The headers: read to the blank line (none of them matters to a static server).
+    loop {
+        let mut h = Vec::new();
+        match reader.read_until(b'\n', &mut h) {
+            Ok(_) if h == b"\r\n" || h == b"\n" => break,
+            Ok(_) if h.ends_with(b"\n") => continue,
+            _ => {
+                plain(
+                    &mut stream,
+                    "431 Request Header Fields Too Large",
+                    &[],
+                    false,
+                );
+                return;
+            }
+        }
+    }
+    let Ok(line) = std::str::from_utf8(&line) else {
+        plain(&mut stream, "400 Bad Request", &[], false);
         return;
     };
-    let file = match File::open(&path) {
-        Ok(f) => f,
-        Err(_) => {
-            let _ = request.respond(plain(404, "404 not found\n"));
-            return;
-        }
+    let mut parts = line.split_whitespace();
+    let (Some(method), Some(target), Some(version)) = (parts.next(), parts.next(), parts.next())
+    else {
+        plain(&mut stream, "400 Bad Request", &[], false);
+        return;
     };
-    let r = with(Response::from_file(file), "Content-Type", mime(&path));
-    let r = with(r, "X-Content-Type-Options", "nosniff");
-    let _ = request.respond(with(r, "Cache-Control", "no-cache"));
+    if !version.starts_with("HTTP/1.") {
+        plain(&mut stream, "505 HTTP Version Not Supported", &[], false);
+        return;
+    }
+    let head_only = method == "HEAD";
+    if method != "GET" && !head_only {
+        let allow = [("Allow", "GET, HEAD")];
+        plain(&mut stream, "405 Method Not Allowed", &allow, false);
+        return;
+    }
+    let found = resolve(root, target).and_then(|path| {
+        let file = File::open(&path).ok()?;
+        let length = file.metadata().ok()?.len();
+        Some((path, file, length))
+    });
+    let Some((path, mut file, length)) = found else {
+        plain(&mut stream, "404 Not Found", &[], head_only);
+        return;
+    };
+    let headers = [
+        ("Content-Type", mime(&path)),
+        ("X-Content-Type-Options", "nosniff"),
+        ("Cache-Control", "no-cache"),
+    ];
+    let body: Option<&mut dyn Read> = if head_only { None } else { Some(&mut file) };
+    let _ = respond(&mut stream, "200 OK", &headers, length, body);
 }
 
 /// Serves `dir` on `host:port` until the process is stopped; exit code 2 for a folder that is
@@ -132,8 +226,10 @@ pub(crate) fn serve(dir: &Path, host: &str, port: u16) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let server = match Server::http((host, port)) {
-        Ok(s) => Arc::new(s),
+    // `[::1]` as well as `::1`.
+    let bare = host.trim_start_matches('[').trim_end_matches(']');
+    let listener = match TcpListener::bind((bare, port)) {
+        Ok(l) => l,
         Err(e) => {
             eprintln!(
                 "error: serve: cannot listen on {host}:{port}: {e}{}",
@@ -146,24 +242,41 @@ pub(crate) fn serve(dir: &Path, host: &str, port: u16) -> ExitCode {
             return ExitCode::from(1);
         }
     };
-    let url = match server.server_addr().to_ip() {
-        Some(a) if a.is_ipv6() => format!("http://[{}]:{}/", a.ip(), a.port()),
-        Some(a) => format!("http://{}:{}/", a.ip(), a.port()),
-        None => format!("http://{host}:{port}/"),
+    let url = match listener.local_addr() {
+        Ok(a) if a.is_ipv6() => format!("http://[{}]:{}/", a.ip(), a.port()),
+        Ok(a) => format!("http://{}:{}/", a.ip(), a.port()),
+        Err(_) => format!("http://{host}:{port}/"),
     };
     println!("serving {} at {url} (Ctrl-C stops)", root.display());
-    let workers: Vec<_> = (0..WORKERS)
-        .map(|_| {
-            let (server, root) = (Arc::clone(&server), root.clone());
-            std::thread::spawn(move || {
-                while let Ok(request) = server.recv() {
-                    answer(&root, request);
+    let _ = std::io::stdout().flush();
+    let root = Arc::new(root);
+    let open = Arc::new(AtomicUsize::new(0));
+    let mut warned = false;
+    for stream in listener.incoming() {
+        let stream = match stream {
+            Ok(s) => s,
+            Err(e) => {
+                // Out of descriptors, say: wait for connections to close and go on.
+                if !warned {
+                    eprintln!("warning: serve: a connection could not be accepted: {e}");
+                    warned = true;
                 }
-            })
-        })
-        .collect();
-    for w in workers {
-        let _ = w.join();
+                std::thread::sleep(Duration::from_millis(50));
+                continue;
+            }
+        };
+        if open.fetch_add(1, Ordering::SeqCst) >= MAX_CONNECTIONS {
+            open.fetch_sub(1, Ordering::SeqCst);
+            continue; // closed at once
+        }
+        let (root, done) = (Arc::clone(&root), Arc::clone(&open));
+        let spawned = std::thread::Builder::new().spawn(move || {
+            connection(stream, &root);
+            done.fetch_sub(1, Ordering::SeqCst);
+        });
+        if spawned.is_err() {
+            open.fetch_sub(1, Ordering::SeqCst);
+        }
     }
     ExitCode::SUCCESS
 }
@@ -187,6 +300,12 @@ mod tests {
             resolve(&root, "/sub/a%20b.js?x=1"),
             Some(root.join("sub/a b.js"))
         );
+        let absolute = resolve(&root, "http://x/sub/a%20b.js");
+        assert_eq!(absolute, Some(root.join("sub/a b.js")));
+        assert_eq!(
+            resolve(&root, "HTTP://x:8080"),
+            Some(root.join("index.html"))
+        );
         for bad in [
             "/../secret.txt",
             "/sub/../../secret.txt",
@@ -198,6 +317,8 @@ mod tests {
             "/a%zz",
             "/a%00b",
             "/..\\secret.txt",
+            "/index.html/",
+            "http://x/../secret.txt",
         ] {
             assert_eq!(resolve(&root, bad), None, "{bad}");
         }

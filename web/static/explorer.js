@@ -55,18 +55,23 @@ function fromQuery() {
   for (const key of Object.keys(state)) {
     if (!q.has(key)) continue;
     const v = q.get(key);
-    if (key === 'compare') state.compare = v ? v.split(',').filter((m) => m in MODELS) : [];
+    if (key === 'compare') state.compare = v ? [...new Set(v.split(','))].filter((m) => Object.hasOwn(MODELS, m)) : [];
     else state[key] = v;
   }
-  if (!(state.model in MODELS)) state.model = 'meniscus';
+  if (!Object.hasOwn(MODELS, state.model)) state.model = 'meniscus';
   state.compare = state.compare.filter((m) => m !== state.model);
+  // A choice that is not one of the select's options: its default.
+  for (const [k, o] of Object.entries(OPTIONS)) if (o.choices && !o.choices.includes(state[k])) state[k] = o.def;
+  if (!['fixed_load', 'spring'].includes(state.unstable)) state.unstable = 'fixed_load';
 }
 
 function toQuery() {
   const q = new URLSearchParams();
   for (const f of FIELDS) if (state[f.id] !== '') q.set(f.id, state[f.id]);
   q.set('model', state.model);
-  for (const k of MODELS[state.model].options) if (state[k] !== '') q.set(k, state[k]);
+  // The options of every model run (the compared ones take them too).
+  const used = new Set([state.model, ...state.compare].flatMap((m) => MODELS[m].options));
+  for (const k of used) if (state[k] !== '' && state[k] !== OPTIONS[k].def) q.set(k, state[k]);
   if (state.compare.length) q.set('compare', state.compare.join(','));
   if (state.unstable !== 'fixed_load') q.set('unstable', state.unstable);
   history.replaceState(null, '', `${location.pathname}?${q}`);
@@ -204,6 +209,15 @@ function axisUnit(values, unit) {
 // A plot from `curves`: [{label, color, dash, x: [], y: [], points (markers only), width}],
 // with `marks` [{x, y, text}] written beside their points and `vline` an x drawn across.
 function draw(id, xName, xUnit, yName, yUnit, curves, marks = [], vline = null) {
+  curves = curves.filter((c) => c.x.some((v) => v !== null));
+  if (curves.length === 0) {
+    // Every run behind the plot failed (the warnings say why): an empty plot.
+    if (plots[id]) plots[id].u.destroy();
+    delete plots[id];
+    $(id).replaceChildren(Object.assign(document.createElement('p'), { className: 'empty', textContent: 'nothing to draw: the runs behind this plot failed (see the warnings above)' }));
+    return;
+  }
+  if (!plots[id]) $(id).replaceChildren();
   const xs = curves.flatMap((c) => c.x);
   const ys = curves.flatMap((c) => c.y);
   const ux = axisUnit(xs, xUnit);
@@ -342,7 +356,7 @@ function render(out) {
   show('fixed-grips-approach', p && p.fixed_grips ? p.fixed_grips.approach : null, 'm');
   const jump = p && p.spring && p.spring[0];
   show('jump-force', jump ? jump.force : null, 'N', p && !jump ? 'none' : undefined);
-  show('jump-at', jump ? jump.at : null, '', jump ? String(jump.at) : undefined);
+  show('jump-at', jump && jump.at ? jump.at : null, '', jump && !jump.at ? '—' : undefined);
   show('jump-landing', jump && jump.landing ? jump.landing.on : null, '', jump && jump.landing ? `${jump.landing.on}, F = ${format(jump.landing.force, 'N')}` : undefined);
   const fc = cycles[0] && cycles[0].force_curve && cycles[0].force_curve[0];
   show('adhesion-force', fc ? fc.adhesion_force : null, 'N');
@@ -416,6 +430,9 @@ function render(out) {
 function invalid(message) {
   const box = $('message');
   box.hidden = false;
+  // What is shown is the last valid view's, not this one's.
+  $('results').classList.add('stale');
+  $('results').setAttribute('data-stale', 'true');
   box.textContent = message;
   // The field the message names (its last path segment), marked.
   const named = /^invalid scene: ([\w.[\]]+)/.exec(message);
@@ -468,6 +485,8 @@ function update() {
   }
   const t1 = performance.now();
   $('message').hidden = true;
+  $('results').classList.remove('stale');
+  $('results').removeAttribute('data-stale');
   document.querySelectorAll('.invalid').forEach((e) => e.classList.remove('invalid'));
   last = out;
   render(out);
@@ -616,14 +635,23 @@ function shownCsv() {
 // ------------------------------------------------------------------------------------------
 // Fitting a measured force curve dropped on the page
 
+// The most measured points the page fits (about 0.3 s a 1,000 on this page's machine; a larger
+// file is for `pulloff run`, which fits it the same way without holding up a page).
+const MAX_FIT_POINTS = 20000;
+
 function curveRows(text) {
+  const unquote = (c) => c.trim().replace(/^"(.*)"$/, '$1').trim();
   const lines = text.split(/\r?\n/).filter((l) => l.trim() && !l.startsWith('#'));
-  const header = lines[0].split(',').map((h) => h.trim());
+  if (lines.length === 0) throw new Error('the file is empty');
+  const header = lines[0].split(',').map(unquote);
+  if (lines.length - 1 > MAX_FIT_POINTS) {
+    throw new Error(`${lines.length - 1} rows: the page fits at most ${MAX_FIT_POINTS}; run the scene (Download scene, add the data) with pulloff run for more`);
+  }
   return lines.slice(1).map((l) => {
     const cells = l.split(',');
-    const row = {};
+    const row = Object.create(null);
     header.forEach((h, j) => {
-      const c = (cells[j] || '').trim();
+      const c = unquote(cells[j] || '');
       row[h] = h === 'segment' ? c : value(c);
     });
     return row;
@@ -637,7 +665,7 @@ function fitCurve(text, name) {
   try {
     rows = curveRows(text);
   } catch (e) {
-    box.textContent = `${name}: not a CSV table (${e})`;
+    box.textContent = `${name}: not read: ${e.message || e}`;
     return;
   }
   const s = scene();

@@ -293,3 +293,41 @@ def test_the_page_as_shown_and_how_fast_it_redraws(browser, server):
     print(json.dumps(report, indent=2), file=sys.stderr)
     assert report["wasm_bytes"] <= 2_000_000
     page.close()
+
+
+@pytest.mark.parametrize(
+    "query",
+    ["model=toString&compare=constructor,__proto__,jkr,jkr", "model=__proto__&geometry=foo&unstable=bar"],
+)
+def test_a_crafted_url_is_read_as_far_as_it_makes_sense(browser, server, query):
+    page = Page(browser, server, query)
+    scene = json.loads(page.scene())
+    assert scene["model"]["kind"] == "meniscus"
+    assert [m["kind"] for m in scene["compare"]] == (["jkr"] if "jkr" in query else [])
+    assert page.page.input_value("#unstable") == "fixed_load"
+    assert page.outputs()["fixed-load-force"] is not None
+    page.close()
+
+
+def test_runs_that_all_fail_leave_an_empty_plot_and_say_why(browser, server):
+    page = Page(browser, server, "radius=1e-10&model=meniscus&geometry=sphere")
+    assert "failed" in page.page.text_content("#warnings")
+    assert "nothing to draw" in page.page.text_content("#plot-path")
+    # And back to a view that draws.
+    page.set("radius", "5e-8")
+    assert page.page.locator("#plot-path canvas").count() == 1
+    page.close()
+
+
+def test_the_url_keeps_options_a_compared_model_takes(browser, server):
+    page = Page(browser, server, "model=meniscus&geometry=sphere&molecular_film_thickness=1e-9")
+    page.set("model", "jkr")
+    page.page.check("#compare-meniscus")
+    page.page.dispatch_event("#compare-meniscus", "change")
+    url = page.page.url
+    assert "geometry=sphere" in url and "molecular_film_thickness=1e-9" in url, url
+    scene = json.loads(page.scene())
+    page.close()
+    again = Page(browser, server, url.split("?", 1)[1])
+    assert json.loads(again.scene()) == scene
+    again.close()
