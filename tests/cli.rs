@@ -558,32 +558,24 @@ fn the_files_are_the_same_on_one_thread_and_on_several() {
     // Paths, pull-offs with springs and force curves of three models at 17 humidities: more runs
     // than one chunk of the pool takes at a time on 3 threads, so chunks are handed over in turn.
     let mut dirs = Vec::new();
-    for threads in ["1", "3"] {
-        let out = scratch(&format!("threads{threads}"));
-        let o = pulloff(&[
-            "run",
-            "configs/afm.json",
-            "--out",
-            out.to_str().unwrap(),
-            "--threads",
-            threads,
-        ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        dirs.push(out);
-    }
-    // And a fit study's four models, fitted side by side: the same files.
-    for threads in ["1", "3"] {
-        let out = scratch(&format!("fit-threads{threads}"));
-        let o = pulloff(&[
-            "run",
-            "configs/fit_curve.json",
-            "--out",
-            out.to_str().unwrap(),
-            "--threads",
-            threads,
-        ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        dirs.push(out);
+    // Then a fit study's four models, fitted side by side (configs/fit_curve.json).
+    for (scene, tag) in [
+        ("configs/afm.json", "threads"),
+        ("configs/fit_curve.json", "fit-threads"),
+    ] {
+        for threads in ["1", "3"] {
+            let out = scratch(&format!("{tag}{threads}"));
+            let o = pulloff(&[
+                "run",
+                scene,
+                "--out",
+                out.to_str().unwrap(),
+                "--threads",
+                threads,
+            ]);
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            dirs.push(out);
+        }
     }
     let (fit_one, fit_three) = (outputs(&dirs[2]), outputs(&dirs[3]));
     assert_eq!(

@@ -142,14 +142,12 @@ fn connection(mut stream: TcpStream, root: &Path) {
     };
     let mut reader = BufReader::new(reader.take(MAX_HEAD as u64));
     let mut line = Vec::new();
+    let too_large = |stream: &mut TcpStream| {
+        plain(stream, "431 Request Header Fields Too Large", &[], false);
+    };
     if reader.read_until(b'\n', &mut line).is_err() || !line.ends_with(b"\n") {
         if line.len() >= MAX_HEAD {
-            plain(
-                &mut stream,
-                "431 Request Header Fields Too Large",
-                &[],
-                false,
-            );
+            too_large(&mut stream);
         }
         return;
     }
@@ -160,12 +158,7 @@ fn connection(mut stream: TcpStream, root: &Path) {
             Ok(_) if h == b"\r\n" || h == b"\n" => break,
             Ok(_) if h.ends_with(b"\n") => continue,
             _ => {
-                plain(
-                    &mut stream,
-                    "431 Request Header Fields Too Large",
-                    &[],
-                    false,
-                );
+                too_large(&mut stream);
                 return;
             }
         }
