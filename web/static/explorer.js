@@ -74,7 +74,32 @@ function toQuery() {
   for (const k of used) if (state[k] !== '' && state[k] !== OPTIONS[k].def) q.set(k, state[k]);
   if (state.compare.length) q.set('compare', state.compare.join(','));
   if (state.unstable !== 'fixed_load') q.set('unstable', state.unstable);
-  history.replaceState(null, '', `${location.pathname}?${q}`);
+  const next = `${location.pathname}?${q}`;
+  if (next !== `${location.pathname}${location.search}`) history.replaceState(null, '', next);
+}
+
+// Chromium answers a flood of history writes (a slider dragged: 60 a second) by ignoring them
+// past 200 in 10 s, and each costs up to milliseconds. So a slider's moves write the URL at most
+// every 100 ms, the last move always (a trailing write), and everything else at once.
+const URL_INTERVAL_MS = 100;
+let urlWritten = -Infinity;
+let urlTimer = null;
+function saveView(continuous) {
+  const now = performance.now();
+  if (urlTimer !== null) {
+    clearTimeout(urlTimer);
+    urlTimer = null;
+  }
+  if (!continuous || now - urlWritten >= URL_INTERVAL_MS) {
+    urlWritten = now;
+    toQuery();
+    return;
+  }
+  urlTimer = setTimeout(() => {
+    urlTimer = null;
+    urlWritten = performance.now();
+    toQuery();
+  }, URL_INTERVAL_MS - (now - urlWritten));
 }
 
 // A typed value: the number when it reads as one (JSON has no NaN or infinity: those and
@@ -164,6 +189,19 @@ function table(text) {
     }
   }
   return columns;
+}
+
+// The loci's tables, read once per computed locus (it is reused while only the humidity or the
+// cantilever moves); the columns are only read, never changed.
+const lociTables = new Map();
+function lociTable(text) {
+  let t = lociTables.get(text);
+  if (!t) {
+    if (lociTables.size >= 16) lociTables.clear();
+    t = table(text);
+    lociTables.set(text, t);
+  }
+  return t;
 }
 
 // ------------------------------------------------------------------------------------------
@@ -414,7 +452,7 @@ function render(out) {
   const here = [];
   for (const r of loci) {
     if (!r.csv) continue;
-    const t = table(files[r.csv]);
+    const t = lociTable(files[r.csv]);
     const m = MODELS[r.model.split('_sphere')[0]] || { label: r.model, color: '#333' };
     locusCurves.push({ label: `${m.label} fixed load`, color: m.color, x: t.relative_humidity, y: t.fixed_load_force_N });
     locusCurves.push({ label: `${m.label} fixed grips`, color: m.color, dash: true, x: t.relative_humidity, y: t.fixed_grips_force_N });
@@ -470,8 +508,9 @@ function compute(full) {
   };
 }
 
-function update() {
-  toQuery();
+// Recomputes and redraws the view; `continuous` when a slider is moving (see saveView).
+function update(continuous = false) {
+  saveView(continuous);
   const t0 = performance.now();
   let out;
   try {
@@ -536,8 +575,10 @@ function buildInputs() {
       slider.addEventListener('input', () => {
         state[f.id] = String(fromSlider(f, Number(slider.value)));
         box.value = state[f.id];
-        update();
+        update(true);
       });
+      // Let go of the slider: its URL is written now (the last input may have been held back).
+      slider.addEventListener('change', () => saveView(false));
       row.append(slider);
     }
     box.addEventListener('change', () => {

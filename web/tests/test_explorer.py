@@ -265,28 +265,46 @@ def test_a_dropped_curve_is_fitted_as_the_command_fits_it(browser, server, tmp_p
     page.close()
 
 
-def test_the_page_as_shown_and_how_fast_it_redraws(browser, server):
-    """Writes target/explorer.png (looked at by eye) and target/explorer-timing.json: the time
-    of each redraw as sliders move (reported in the README; not asserted: the machine is shared)."""
-    page = Page(browser, server, "compare=jkr,maugis_dugdale")
-    page.page.screenshot(path=str(ROOT / "target" / "explorer.png"), full_page=True)
-    page.page.goto(server)
+def slider_timings(page, compare):
+    """The medians over 100 moves of each slider (after 20 to warm up): the engine, the plots,
+    the redraw (`update` from start to end) and the whole input event (its handler included)."""
+    page.page.goto(server_url(page) + (f"?compare={compare}" if compare else ""))
     page.page.wait_for_selector("body[data-ready=true]")
     report = {}
     for slider in ["relative_humidity", "stiffness", "radius", "youngs_modulus"]:
-        page.page.evaluate(
+        event = page.page.evaluate(
             """(id) => { const s = document.getElementById(id + '-slider'); const v0 = Number(s.value);
-               window.explorer.timings.splice(0);
+               window.explorer.timings.splice(0); const event = [];
                for (let i = 0; i < 120; i++) {
                  s.value = String(Math.min(1000, Math.max(0, v0 + (i % 24) * 4 - 48)));
+                 const t0 = performance.now();
                  s.dispatchEvent(new Event('input'));
-               } }""",
+                 event.push(performance.now() - t0);
+               }
+               return event.slice(20); }""",
             slider,
         )
         t = page.page.evaluate("window.explorer.timings.splice(0)")[20:]
         assert len(t) == 100 and all(math.isfinite(x["total"]) for x in t)
         report[slider] = {k: statistics.median(x[k] for x in t) for k in ["engine", "draw", "total"]}
+        report[slider]["event"] = statistics.median(event)
+        report[slider]["event_p90"] = sorted(event)[89]
         report[slider]["locus_recomputed"] = sum(x["locus"] for x in t)
+    return report
+
+
+def server_url(page):
+    return page.page.url.split("?", 1)[0]
+
+
+def test_the_page_as_shown_and_how_fast_it_redraws(browser, server):
+    """Writes target/explorer.png (looked at by eye) and target/explorer-timing.json: the time
+    of each redraw as sliders move, the meniscus model alone and with two models compared
+    (reported in the README; not asserted: the machine is shared)."""
+    page = Page(browser, server, "compare=jkr,maugis_dugdale")
+    page.page.screenshot(path=str(ROOT / "target" / "explorer.png"), full_page=True)
+    report = slider_timings(page, None)
+    report["compared_with_jkr_and_maugis_dugdale"] = slider_timings(page, "jkr,maugis_dugdale")
     wasm = Path(DIST) / "pkg" / "pulloff_web_bg.wasm"
     report["wasm_bytes"] = wasm.stat().st_size
     (ROOT / "target" / "explorer-timing.json").write_text(json.dumps(report, indent=2) + "\n")
@@ -316,6 +334,44 @@ def test_runs_that_all_fail_leave_an_empty_plot_and_say_why(browser, server):
     # And back to a view that draws.
     page.set("radius", "5e-8")
     assert page.page.locator("#plot-path canvas").count() == 1
+    page.close()
+
+
+def test_a_dragged_slider_writes_the_url_ten_times_a_second_and_its_last_value(browser, server):
+    """Chromium ignores history writes past 200 in 10 s: a drag (an input event a frame) writes
+    the URL at most every 100 ms, and the last value always, at the latest 100 ms on or when the
+    slider is let go (its change event)."""
+    page = Page(browser, server)
+    writes = page.page.evaluate(
+        """async () => {
+             let n = 0;
+             const replace = history.replaceState.bind(history);
+             history.replaceState = (...a) => { n++; replace(...a); };
+             const s = document.getElementById('radius-slider');
+             const t0 = performance.now();
+             for (let i = 0; i < 60; i++) {
+               s.value = String(500 + i);
+               s.dispatchEvent(new Event('input'));
+             }
+             const elapsed = performance.now() - t0;
+             const during = n;
+             await new Promise((r) => setTimeout(r, 250));
+             return { during, after: n, elapsed, url: location.search,
+                      box: document.getElementById('radius').value };
+           }"""
+    )
+    assert writes["during"] <= 2 + writes["elapsed"] / 100, writes
+    assert writes["after"] == writes["during"] + 1, writes
+    assert f"radius={writes['box']}" in writes["url"], writes
+    # Let go at once: the change event writes the held-back value without waiting.
+    url = page.page.evaluate(
+        """() => { const s = document.getElementById('radius-slider');
+                   s.value = '700'; s.dispatchEvent(new Event('input'));
+                   s.value = '701'; s.dispatchEvent(new Event('input'));
+                   s.dispatchEvent(new Event('change'));
+                   return [location.search, document.getElementById('radius').value]; }"""
+    )
+    assert f"radius={url[1]}" in url[0], url
     page.close()
 
 
