@@ -215,6 +215,8 @@ function prefix(magnitude) {
 }
 function format(v, unit) {
   if (v === null || v === undefined) return '—';
+  // A label (where a jump is, what it lands on) is shown as it is.
+  if (typeof v !== 'number') return String(v);
   if (v === 0) return `0 ${unit}`;
   const [scale, p] = prefix(Math.abs(v));
   return `${(v / scale).toPrecision(4)} ${p}${unit}`;

@@ -154,6 +154,13 @@ def test_the_numbers_shown_are_the_commands(browser, server, tmp_path, query):
     for id in OUTPUTS:
         assert close(shown[id], want[id], 1e-13), (id, shown[id], want[id])
     assert sum(v is not None for v in shown.values()) >= 6, shown
+    # Labels are shown as the command writes them, and no number reads NaN or undefined.
+    spring = (next(r for r in results["runs"] if r["study"] == "path")["pulloff"].get("spring") or [None])[0]
+    if spring and spring.get("at"):
+        assert page.page.text_content("#jump-at") == spring["at"]
+        assert page.page.get_attribute("#jump-at", "data-value") == spring["at"]
+    text = page.page.text_content("#results")
+    assert not any(w in text for w in ["NaN", "undefined", "Infinity"]), text
     page.close()
 
 
