@@ -120,6 +120,8 @@ fn serves_the_folder_with_its_types_and_nothing_outside_it() {
         "/empty",
         "/missing.html",
         "/%zz",
+        "//etc/passwd",
+        "/etc/passwd",
     ] {
         let (status, _, body) = get(s.port, "GET", bad);
         assert_eq!(status, 404, "{bad}");
@@ -127,6 +129,19 @@ fn serves_the_folder_with_its_types_and_nothing_outside_it() {
             !String::from_utf8_lossy(&body).contains("not yours"),
             "{bad}"
         );
+    }
+    // Absolute paths: the file's own path on disk, and the absolute request form with `..`,
+    // are read inside the folder (where there is no such file).
+    let secret = dir.join("secret.txt");
+    for bad in [
+        secret.to_str().unwrap().to_string(),
+        format!("http://x{}", secret.to_str().unwrap()),
+        "http://x/../secret.txt".to_string(),
+        "http://x/%2e%2e/secret.txt".to_string(),
+    ] {
+        let (status, _, body) = get(s.port, "GET", &bad);
+        assert!(status == 404 || status == 400, "{bad}: {status}");
+        assert!(!String::from_utf8_lossy(&body).contains("not yours"), "{bad}");
     }
     let (status, head, _) = get(s.port, "POST", "/");
     assert_eq!(status, 405);
@@ -214,6 +229,56 @@ fn a_client_that_does_not_read_holds_up_only_itself() {
         assert!(raw.ends_with(b"<!doctype html>hello"));
     }
     drop(stalled);
+    drop(s);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A bounded load on loopback: 20,000 requests from 8 clients, each a connection of its own (as
+/// a browser without keep-alive makes them), every answer whole and right. The latency
+/// quantiles are printed (`cargo test --test serve -- --nocapture`), not asserted: the machine
+/// is shared.
+#[test]
+fn twenty_thousand_requests_from_eight_clients_are_all_answered() {
+    let dir = site("load");
+    let s = serve(&dir.join("site"), 0);
+    let port = s.port;
+    let clients: Vec<_> = (0..8)
+        .map(|i| {
+            std::thread::spawn(move || {
+                let mut latencies = Vec::with_capacity(2_500);
+                let mut failed = Vec::new();
+                for j in 0..2_500 {
+                    let (path, want): (&str, &[u8]) = match (i + j) % 3 {
+                        0 => ("/", b"<!doctype html>hello"),
+                        1 => ("/pkg/glue.js", b"export {}"),
+                        _ => ("/pkg/engine.wasm", b"\0asm\x01\0\0\0"),
+                    };
+                    let t = std::time::Instant::now();
+                    let (status, _, body) = get(port, "GET", path);
+                    latencies.push(t.elapsed().as_secs_f64());
+                    if status != 200 || body != want {
+                        failed.push((path, status));
+                    }
+                }
+                (latencies, failed)
+            })
+        })
+        .collect();
+    let mut all = Vec::new();
+    for c in clients {
+        let (latencies, failed) = c.join().unwrap();
+        assert!(failed.is_empty(), "{failed:?}");
+        all.extend(latencies);
+    }
+    assert_eq!(all.len(), 20_000);
+    all.sort_by(f64::total_cmp);
+    let q = |p: f64| all[((all.len() - 1) as f64 * p) as usize] * 1e3;
+    eprintln!(
+        "pulloff serve, 20,000 requests from 8 clients: median {:.3} ms, p99 {:.3} ms, max {:.3} ms",
+        q(0.5),
+        q(0.99),
+        q(1.0)
+    );
     drop(s);
     std::fs::remove_dir_all(&dir).unwrap();
 }
