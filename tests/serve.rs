@@ -141,7 +141,10 @@ fn serves_the_folder_with_its_types_and_nothing_outside_it() {
     ] {
         let (status, _, body) = get(s.port, "GET", &bad);
         assert!(status == 404 || status == 400, "{bad}: {status}");
-        assert!(!String::from_utf8_lossy(&body).contains("not yours"), "{bad}");
+        assert!(
+            !String::from_utf8_lossy(&body).contains("not yours"),
+            "{bad}"
+        );
     }
     let (status, head, _) = get(s.port, "POST", "/");
     assert_eq!(status, 405);

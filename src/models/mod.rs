@@ -75,6 +75,14 @@ pub struct SiState {
 }
 
 impl State {
+    /// All zero, no meniscus (a rate where none was asked for).
+    pub(crate) const ZERO: State = State {
+        force: 0.0,
+        contact_radius: 0.0,
+        approach: 0.0,
+        meniscus_radius: None,
+    };
+
     /// The same state in SI units (N, m, m, m), converted with `units`.
     pub fn si(&self, units: &MaugisUnits) -> SiState {
         SiState {

@@ -148,6 +148,38 @@ pub struct TracePoint {
     pub state: State,
     /// (dP/ds, dΔ/ds) along the path, oriented from the start towards detachment.
     pub rates: [f64; 2],
+    /// The path's length from its start (scaled units): the chords between points, each
+    /// lengthened by its tangents' turning as an arc's is. The engine's pseudo-arclength
+    /// (`arclength`) differs from it by O(h³) a step.
+    pub length: f64,
+    /// The rate of the whole state along the path per unit of `length`: with `length` and
+    /// `state`, what the engine's cubic interpolant between two points of a chart needs (figures
+    /// draw paths with it).
+    pub state_rate: State,
+}
+
+/// d(state)/ds at `x` (whose state is `m`) along the tangent `t` = dx/ds of chart `chart`, by a
+/// forward difference of the model's state map: exact to rounding where, as on most charts, the
+/// state is linear in x, else to ~1e-7 relative (ample for drawing).
+fn state_rate<Mo: PathModel<M, N>, const M: usize, const N: usize>(
+    model: &Mo,
+    chart: Mo::Chart,
+    x: &SVector<f64, N>,
+    m: &State,
+    t: &SVector<f64, N>,
+) -> State {
+    const E: f64 = 1e-7;
+    let p = model.state(chart, &(x + t * E));
+    let d = |a: f64, b: f64| (a - b) / E;
+    State {
+        force: d(p.force, m.force),
+        contact_radius: d(p.contact_radius, m.contact_radius),
+        approach: d(p.approach, m.approach),
+        meniscus_radius: p
+            .meniscus_radius
+            .zip(m.meniscus_radius)
+            .map(|(a, b)| d(a, b)),
+    }
 }
 
 /// A located landmark.
@@ -238,16 +270,19 @@ pub fn trace<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     settings: &Settings,
     start_force: f64,
 ) -> Result<Trace, ModelError> {
-    trace_branch(model, settings, start_force).map(|(t, _)| t)
+    let kept = settings.record == Record::Points;
+    trace_branch(model, settings, start_force, kept).map(|(t, _)| t)
 }
 
 /// As [`trace`], with the engine's own points (problem units, with their tangents) beside the
-/// trace's, one for one.
+/// trace's, one for one. `kept`: the points go out with the run, so each gets its `length` and
+/// `state_rate` (the interpolant's data; zero where the points stay inside the run).
 #[allow(clippy::type_complexity)]
 fn trace_branch<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     model: &Mo,
     settings: &Settings,
     start_force: f64,
+    kept: bool,
 ) -> Result<(Trace, Vec<PathPoint<Mo::Chart, N>>), ModelError> {
     let start = model.start(start_force)?;
     let (branch, failure) = continuation_partial(model, &start, settings);
@@ -267,14 +302,48 @@ fn trace_branch<Mo: PathModel<M, N>, const M: usize, const N: usize>(
         })
         .collect();
     let rates = |t: &SVector<f64, N>| [t[FORCE], t[APPROACH]];
+    let scale = model.scales();
+    let unit = |t: &SVector<f64, N>| {
+        let y = t.component_div(&scale);
+        y / y.norm()
+    };
+    let mut length = 0.0;
     let points = branch
         .points
         .iter()
-        .map(|p| TracePoint {
-            chart: crate::continuation::Chart::name(p.chart),
-            arclength: p.arclength,
-            state: model.state(p.chart, &p.x),
-            rates: rates(&p.tangent),
+        .enumerate()
+        .map(|(i, p)| {
+            let state = model.state(p.chart, &p.x);
+            if !kept {
+                return TracePoint {
+                    chart: crate::continuation::Chart::name(p.chart),
+                    arclength: p.arclength,
+                    state,
+                    rates: rates(&p.tangent),
+                    length: 0.0,
+                    state_rate: State::ZERO,
+                };
+            }
+            let tau = unit(&p.tangent);
+            if let Some(q) = i.checked_sub(1).map(|j| &branch.points[j]) {
+                // An arc between the two points: chord c, tangents turned by θ, length
+                // c (θ/2)/sin(θ/2).
+                let chord = (p.x - q.x).component_div(&scale).norm();
+                let sin_half = (0.5 * (tau - unit(&q.tangent)).norm()).min(1.0);
+                length += if sin_half > 1e-8 {
+                    chord * sin_half.asin() / sin_half
+                } else {
+                    chord
+                };
+            }
+            TracePoint {
+                chart: crate::continuation::Chart::name(p.chart),
+                arclength: p.arclength,
+                state,
+                rates: rates(&p.tangent),
+                length,
+                state_rate: state_rate(model, p.chart, &p.x, &state, &tau.component_mul(&scale)),
+            }
         })
         .collect();
     let located = branch
@@ -575,6 +644,11 @@ pub struct SiPoint {
     pub state: SiState,
     /// (dP/ds, dΔ/ds) in Maugis units, oriented towards detachment.
     pub rates: [f64; 2],
+    /// The path's length from its start (scaled units; see [`TracePoint::length`]).
+    pub length: f64,
+    /// d(state)/ds in SI per unit of `length`: with the states of two neighbours on one chart,
+    /// the engine's cubic interpolant between them.
+    pub state_rate: SiState,
     /// dF/dδ (N/m), the contact stiffness along the path; `None` where δ turns (dδ = 0).
     pub slope: Option<f64>,
     /// Stability: bit 0 under fixed load, bit 1 under fixed grips, bit 2 + i under spring i of
@@ -594,6 +668,50 @@ pub enum Control {
 }
 
 impl SiPoint {
+    /// The state at fraction `t` ∈ [0, 1] of the way from `self` to `next` by the engine's
+    /// cubic (Hermite) interpolant in arclength, from both points' states and rates: the path
+    /// between two accepted points to O(h⁴) without a step more. `None` across a chart switch
+    /// (the corner D is a corner) or where the points are not in order.
+    pub(crate) fn between(&self, next: &SiPoint, t: f64) -> Option<SiState> {
+        let h = next.length - self.length;
+        if self.chart != next.chart || !(h > 0.0) {
+            return None;
+        }
+        let (t2, t3) = (t * t, t * t * t);
+        let (h00, h10, h01, h11) = (
+            2.0 * t3 - 3.0 * t2 + 1.0,
+            h * (t3 - 2.0 * t2 + t),
+            3.0 * t2 - 2.0 * t3,
+            h * (t3 - t2),
+        );
+        let f = |a: f64, da: f64, b: f64, db: f64| h00 * a + h10 * da + h01 * b + h11 * db;
+        let (a, b, da, db) = (&self.state, &next.state, &self.state_rate, &next.state_rate);
+        let state = SiState {
+            force: f(a.force, da.force, b.force, db.force),
+            contact_radius: f(
+                a.contact_radius,
+                da.contact_radius,
+                b.contact_radius,
+                db.contact_radius,
+            ),
+            approach: f(a.approach, da.approach, b.approach, db.approach),
+            meniscus_radius: match (
+                a.meniscus_radius,
+                da.meniscus_radius,
+                b.meniscus_radius,
+                db.meniscus_radius,
+            ) {
+                (Some(a), Some(da), Some(b), Some(db)) => Some(f(a, da, b, db)),
+                _ => None,
+            },
+        };
+        [state.force, state.contact_radius, state.approach]
+            .iter()
+            .chain(state.meniscus_radius.iter())
+            .all(|v| v.is_finite())
+            .then_some(state)
+    }
+
     /// Whether the point is stable under `control`: dZ/ds keeps the sign it had at the start
     /// (docs/physics.md (62)); the fold where stability is lost counts as stable.
     pub fn stable_under(&self, control: Control) -> bool {
@@ -693,6 +811,8 @@ impl Run {
                     chart: p.chart,
                     state: p.state.si(u),
                     rates: p.rates,
+                    length: p.length,
+                    state_rate: p.state_rate.si(u),
                     slope: (p.rates[1] != 0.0).then(|| p.rates[0] / p.rates[1] * slope_unit),
                     stable: 0,
                 })
@@ -820,7 +940,7 @@ pub fn path_run<Mo: PathModel<M, N>, const M: usize, const N: usize>(
             direction: Direction::Falling,
         }));
     }
-    let (t, engine_points) = trace_branch(model, &settings, p0)?;
+    let (t, engine_points) = trace_branch(model, &settings, p0, keep)?;
     let cache: NodeCache = std::cell::RefCell::new(vec![None; engine_points.len()]);
     let area = |w: usize, end: Option<f64>, kb: f64, z: f64| {
         corrected_area(model, &settings, &engine_points, &cache, w, end, kb, z)

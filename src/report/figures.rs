@@ -198,12 +198,13 @@ pub(crate) fn path_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option
         ..Panel::default()
     };
     let mains: Vec<_> = view.paths.iter().filter(|p| p.0 == 0).collect();
+    let drawn = |points: &[&SiPoint]| dense_path(points, (*x, *y), (panel.x_range, panel.y_range));
     for (i, &&(_, rh, run, _)) in mains.iter().enumerate() {
         let color = plot::family_color(i, mains.len());
         for (k, (stable, segment)) in segments(&run.points, *unstable).into_iter().enumerate() {
             panel.series.push(Series {
                 label: (k == 0).then(|| format!("{}, RH = {}", main.label(), percent(rh))),
-                points: segment.iter().filter_map(|q| point(&q.state)).collect(),
+                points: drawn(&segment),
                 color,
                 dashed: !stable,
                 width: 2,
@@ -232,7 +233,7 @@ pub(crate) fn path_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option
         labelled.push(m);
         panel.series.push(Series {
             label: first.then(|| model.label()),
-            points: run.points.iter().filter_map(|q| point(&q.state)).collect(),
+            points: drawn(&run.points.iter().collect::<Vec<_>>()),
             color: rgb(model.colour()),
             dashed: true,
             width: 2,
@@ -300,6 +301,63 @@ fn locus_series(
 
 /// A path cut where its stability under `control` changes: (stable, points), consecutive pieces
 /// sharing their boundary point. One stable piece when `control` is `None`.
+/// An axis range (display units).
+type Range = (f64, f64);
+
+/// How far (as a fraction of the plotted range) a drawn chord may stray from the path: a quarter
+/// of a pixel of a plot about 600 px across.
+const CHORD_TOLERANCE: f64 = 1.0 / 2400.0;
+
+/// The points of a path drawn on axes `(x, y)` (display units): each stored point, and between
+/// two neighbours on one chart as many points of the engine's cubic interpolant
+/// ([`SiPoint::between`]) as keep every chord within [`CHORD_TOLERANCE`] of the plotted range
+/// (the panel's `ranges` where set, else the points' own extent) of the curve. A chord's sagitta
+/// goes as the square of its length, so n pieces where one chord strays by d take
+/// n = ⌈√(d/tolerance)⌉ (at most 32).
+fn dense_path(
+    points: &[&SiPoint],
+    (x, y): (Quantity, Quantity),
+    ranges: (Option<Range>, Option<Range>),
+) -> Vec<(f64, f64)> {
+    let at = |s: &SiState| Some((display(x, s)?, display(y, s)?));
+    let shown: Vec<Option<(f64, f64)>> = points.iter().map(|p| at(&p.state)).collect();
+    let extent = |range: Option<Range>, pick: fn(&(f64, f64)) -> f64| {
+        let (lo, hi) = range.unwrap_or_else(|| {
+            shown
+                .iter()
+                .flatten()
+                .map(pick)
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                    (lo.min(v), hi.max(v))
+                })
+        });
+        let e = (hi - lo).abs();
+        if e > 0.0 && e.is_finite() {
+            e
+        } else {
+            1.0
+        }
+    };
+    let (ex, ey) = (extent(ranges.0, |p| p.0), extent(ranges.1, |p| p.1));
+    let mut out = Vec::with_capacity(points.len());
+    for (i, (p, here)) in points.iter().zip(&shown).enumerate() {
+        let Some(here) = *here else { continue };
+        out.push(here);
+        let (Some(q), Some(Some(there))) = (points.get(i + 1), shown.get(i + 1)) else {
+            continue;
+        };
+        let Some(mid) = p.between(q, 0.5).and_then(|s| at(&s)) else {
+            continue;
+        };
+        let stray = ((mid.0 - 0.5 * (here.0 + there.0)) / ex)
+            .abs()
+            .max(((mid.1 - 0.5 * (here.1 + there.1)) / ey).abs());
+        let n = (stray / CHORD_TOLERANCE).sqrt().ceil().clamp(1.0, 32.0) as usize;
+        out.extend((1..n).filter_map(|k| p.between(q, k as f64 / n as f64).and_then(|s| at(&s))));
+    }
+    out
+}
+
 fn segments(points: &[SiPoint], control: Option<Control>) -> Vec<(bool, Vec<&SiPoint>)> {
     let Some(control) = control else {
         return vec![(true, points.iter().collect())];
@@ -927,5 +985,95 @@ mod film_tests {
                 Some(16.0)
             ]
         );
+    }
+}
+
+#[cfg(test)]
+mod dense_tests {
+    use super::*;
+    use crate::continuation::{Record, Settings};
+    use crate::models::meniscus::Meniscus;
+    use crate::models::path::path_run;
+    use crate::models::{Conditions, PathRequest, Run};
+
+    fn meniscus_path(rh: f64, max_angle: f64, ds_max: f64) -> Run {
+        let d = Conditions::paper_sphere(rh).derive().unwrap();
+        let m = Meniscus::with_lambda(d.lambda).unwrap();
+        let request = PathRequest {
+            settings: Settings {
+                max_angle,
+                ds_max,
+                ds: ds_max.min(0.05),
+                max_steps: 100_000,
+                ..Settings::default()
+            },
+            ..PathRequest::default()
+        };
+        path_run(&m, &d, &request, Record::Points, Vec::new()).unwrap()
+    }
+
+    /// The farthest of `drawn` from the polyline `reference`, each axis divided by its extent.
+    fn farthest(drawn: &[(f64, f64)], reference: &[(f64, f64)], (ex, ey): (f64, f64)) -> f64 {
+        let n = |p: &(f64, f64)| (p.0 / ex, p.1 / ey);
+        let to_segment = |p: (f64, f64), a: (f64, f64), b: (f64, f64)| {
+            let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+            let t = (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+            (p.0 - a.0 - t * dx).hypot(p.1 - a.1 - t * dy)
+        };
+        drawn
+            .iter()
+            .map(|p| {
+                reference
+                    .windows(2)
+                    .map(|w| to_segment(n(p), n(&w[0]), n(&w[1])))
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// The path as drawn (its points and the interpolant's between them) against the same path
+    /// traced in steps of 0.002 (every point Newton-corrected onto the curve): within 1e-4 of the
+    /// plotted range everywhere (4.3e-5 at worst, seen; a quarter of a 600-pixel plot's pixel is
+    /// 4.2e-4), where the stored points' own chords stray by 1.7e-3 to 2.7e-3, over 30 times more.
+    #[test]
+    fn drawn_paths_follow_the_curve_between_their_points() {
+        for rh in [0.05, 0.5, 0.95] {
+            let coarse = meniscus_path(rh, 0.15, 0.2);
+            let fine = meniscus_path(rh, 0.002, 0.002);
+            let axes = (Quantity::Force, Quantity::ContactRadius);
+            let points: Vec<&SiPoint> = coarse.points.iter().collect();
+            let drawn = dense_path(&points, axes, (None, None));
+            let shown = |p: &SiPoint| {
+                (
+                    display(axes.0, &p.state).unwrap(),
+                    display(axes.1, &p.state).unwrap(),
+                )
+            };
+            let reference: Vec<(f64, f64)> = fine.points.iter().map(shown).collect();
+            let extent = |pick: fn(&(f64, f64)) -> f64| {
+                let v: Vec<f64> = reference.iter().map(pick).collect();
+                v.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+                    - v.iter().cloned().fold(f64::INFINITY, f64::min)
+            };
+            let e = (extent(|p| p.0), extent(|p| p.1));
+            // The chords' midpoints of the stored points alone, against the same reference.
+            let stored: Vec<(f64, f64)> = coarse.points.iter().map(shown).collect();
+            let midpoints: Vec<(f64, f64)> = stored
+                .windows(2)
+                .zip(points.windows(2))
+                .filter(|(_, p)| p[0].chart == p[1].chart)
+                .map(|(w, _)| (0.5 * (w[0].0 + w[1].0), 0.5 * (w[0].1 + w[1].1)))
+                .collect();
+            let dense = farthest(&drawn, &reference, e);
+            let chords = farthest(&midpoints, &reference, e);
+            eprintln!(
+                "RH {rh}: drawn {} points from {}, farthest {dense:.2e}, chords {chords:.2e}",
+                drawn.len(),
+                points.len()
+            );
+            assert!(drawn.len() > points.len(), "RH {rh}");
+            assert!(dense < 1e-4, "RH {rh}: {dense:e}");
+            assert!(chords > 30.0 * dense, "RH {rh}: {chords:e} vs {dense:e}");
+        }
     }
 }
