@@ -329,12 +329,16 @@ fn trace_branch<Mo: PathModel<M, N>, const M: usize, const N: usize>(
                 // An arc between the two points: chord c, tangents turned by θ, length
                 // c (θ/2)/sin(θ/2).
                 let chord = (p.x - q.x).component_div(&scale).norm();
-                let sin_half = (0.5 * (tau - unit(&q.tangent)).norm()).min(1.0);
-                length += if sin_half > 1e-8 {
-                    chord * sin_half.asin() / sin_half
-                } else {
-                    chord
-                };
+                // asin(x)/x by its series (x = sin(θ/2) ≤ 0.08 at max_angle 0.15, where the
+                // terms left out are below 1e-12), the library's above 0.25.
+                let x = (0.5 * (tau - unit(&q.tangent)).norm()).min(1.0);
+                let y = x * x;
+                length += chord
+                    * if x <= 0.25 {
+                        1.0 + y * (1.0 / 6.0 + y * (3.0 / 40.0 + y * (15.0 / 336.0)))
+                    } else {
+                        x.asin() / x
+                    };
             }
             TracePoint {
                 chart: crate::continuation::Chart::name(p.chart),
