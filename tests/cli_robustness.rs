@@ -790,6 +790,62 @@ fn a_start_force_below_the_pulloff_quotes_the_right_pulloff() {
 // ---------------------------------------------------------------------------------------------
 // Physically meaningless inputs
 
+/// A stiffness of the wrong type names the field, the value and what is allowed (not a Rust
+/// type), and a number beyond a double's range names its field and the literal.
+#[test]
+fn a_wrong_stiffness_or_an_overflowing_number_is_named() {
+    let path = |stiffness: &str| {
+        scene_text(&format!(
+            r#""relative_humidity": 0.3, "model": {{"kind": "meniscus"}}, "studies": [{{"kind": "path", "stiffness": {stiffness}}}]"#
+        ))
+    };
+    for (name, value, shown) in [
+        ("text", r#""abc""#, r#"stiffness = "abc""#),
+        ("list-with-text", r#"[1, "x"]"#, r#"stiffness = [1,"x"]"#),
+        ("bool", "true", "stiffness = true"),
+        ("object", r#"{"k": 1}"#, r#"stiffness = {"k":1}"#),
+    ] {
+        refused(
+            &format!("stiffness-{name}"),
+            &path(value),
+            &[
+                "studies[0]",
+                shown,
+                "allowed a stiffness in N/m (a number) or a non-empty list of them",
+            ],
+        );
+        let e = stderr(&pulloff(&[
+            "check",
+            write_scene(&scratch(&format!("k-{name}")), &path(value))
+                .to_str()
+                .unwrap(),
+        ]));
+        assert!(
+            !e.contains("untagged") && !e.contains("StiffnessFile"),
+            "{e}"
+        );
+    }
+    refused(
+        "stiffness-1e400",
+        &path("[1e-3, 1e400]"),
+        &[
+            "studies[0].stiffness[1]",
+            "1e400 is beyond the range of a double",
+            "allowed a finite number",
+        ],
+    );
+    refused(
+        "radius-1e400",
+        &r#"{"name": "s", "sphere": {"radius": -1e400, "youngs_modulus": 1e9, "poisson_ratio": 0.3},
+  "relative_humidity": 0.3, "model": {"kind": "meniscus"}, "studies": [{"kind": "pulloff"}]}"#,
+        &[
+            "sphere.radius",
+            "-1e400 is beyond the range of a double",
+            "line 1",
+        ],
+    );
+}
+
 #[test]
 fn meaningless_inputs_are_refused() {
     let base = |sphere: &str, rest: &str| {

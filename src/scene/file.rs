@@ -197,13 +197,41 @@ pub enum StudyFile {
 }
 
 /// Spring stiffnesses: one or a list (N/m).
-#[derive(Debug, Clone, Deserialize, JsonSchema)]
+#[derive(Debug, Clone, JsonSchema)]
 #[serde(untagged)]
 pub enum StiffnessFile {
     /// One spring.
     One(f64),
     /// Several, in the order their results are reported.
     List(Vec<f64>),
+}
+
+// By hand, for a message that names the field and says what is allowed (an untagged enum's says
+// only that nothing matched, naming the Rust type, and a study's fields lose their JSON path
+// inside the tagged study).
+impl<'de> Deserialize<'de> for StiffnessFile {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = serde_json::Value::deserialize(d)?;
+        let bad = || {
+            let text = v.to_string();
+            let shown = match text.char_indices().nth(60) {
+                Some((i, _)) => format!("{}…", &text[..i]),
+                None => text,
+            };
+            serde::de::Error::custom(format!(
+                "stiffness = {shown}: allowed a stiffness in N/m (a number) or a non-empty list of them"
+            ))
+        };
+        match &v {
+            serde_json::Value::Number(n) => n.as_f64().map(StiffnessFile::One).ok_or_else(bad),
+            serde_json::Value::Array(items) => items
+                .iter()
+                .map(|x| x.as_f64().ok_or_else(bad))
+                .collect::<Result<Vec<f64>, _>>()
+                .map(StiffnessFile::List),
+            _ => Err(bad()),
+        }
+    }
 }
 
 /// A parameter a pull-off locus runs over.

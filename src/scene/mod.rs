@@ -337,6 +337,24 @@ pub fn parse(text: &str) -> Result<Scene, SceneError> {
     parse_in(text, None)
 }
 
+/// The number literal a "number out of range" error of serde_json stopped at (1e400: JSON has
+/// no limit, a double has), read back from `text` at the error's line and column.
+fn out_of_range(text: &str, e: &serde_json::Error) -> Option<String> {
+    if !e.to_string().starts_with("number out of range") {
+        return None;
+    }
+    let line = text.lines().nth(e.line().checked_sub(1)?)?;
+    let end = line
+        .char_indices()
+        .nth(e.column())
+        .map_or(line.len(), |(i, _)| i);
+    let number = |c: char| c.is_ascii_digit() || "+-.eE".contains(c);
+    // The line up to the error, less what follows the number, then the number's own run.
+    let head = line[..end].trim_end_matches(|c: char| !number(c));
+    let literal = &head[head.rfind(|c: char| !number(c)).map_or(0, |i| i + 1)..];
+    (!literal.is_empty()).then(|| literal.chars().take(40).collect())
+}
+
 /// Parses and validates scene JSON whose relative file names (a fit's data) are in `dir` (the
 /// current folder if `None`).
 pub fn parse_in(text: &str, dir: Option<&Path>) -> Result<Scene, SceneError> {
@@ -361,13 +379,23 @@ pub fn parse_in(text: &str, dir: Option<&Path>) -> Result<Scene, SceneError> {
     let de = &mut serde_json::Deserializer::from_str(text);
     let file: SceneFile = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
         let path = e.path().to_string();
+        let inner = e.into_inner();
+        let message = match out_of_range(text, &inner) {
+            Some(literal) => format!(
+                "{literal} is beyond the range of a double (about ±1.8e308): allowed a finite \
+                 number at line {} column {}",
+                inner.line(),
+                inner.column()
+            ),
+            None => inner.to_string(),
+        };
         SceneError::Parse {
             path: if path == "." {
                 "(top level)".into()
             } else {
                 path
             },
-            message: e.into_inner().to_string(),
+            message,
         }
     })?;
     de.end().map_err(|e| SceneError::Parse {

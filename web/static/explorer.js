@@ -474,12 +474,14 @@ function invalid(message) {
   $('results').classList.add('stale');
   $('results').setAttribute('data-stale', 'true');
   box.textContent = message;
-  // The field the message names (its last path segment), marked.
-  const named = /^invalid scene: ([\w.[\]]+)/.exec(message);
+  // The field the message names (its last path segment, or the field a study's message names
+  // after it: "studies[1]: stiffness = …"), marked.
+  const named = /^invalid scene: ([\w.[\]]+)(?:: (\w+) = )?/.exec(message);
   document.querySelectorAll('.invalid').forEach((e) => e.classList.remove('invalid'));
   if (named) {
-    const leaf = named[1].split('.').pop().replace(/\[\d+\]$/, '');
-    const el = $(leaf);
+    // "model.molecular_film.thickness" is the box molecular_film_thickness.
+    const parts = named[1].split('.').map((p) => p.replace(/\[\d+\]$/, ''));
+    const el = [named[2], parts.slice(-2).join('_'), parts[parts.length - 1]].map((id) => id && $(id)).find((e) => e);
     if (el) el.classList.add('invalid');
   }
 }

@@ -228,6 +228,7 @@ def test_each_input_changes_what_it_should(browser, server, id, value, changes, 
         ("temperature", "0"),
         ("stiffness", "0"),
         ("stiffness", "1e400"),
+        ("stiffness", "abc"),
         ("trigger_force", "1"),
         ("molecular_film_thickness", "1"),
     ],
@@ -242,6 +243,9 @@ def test_an_invalid_value_shows_the_check_message(browser, server, tmp_path, id,
     r = subprocess.run([CLI, "check", str(path)], capture_output=True, text=True)
     assert r.returncode == 2, (r.stdout, r.stderr)
     assert shown == r.stderr.strip().removeprefix("error: "), (shown, r.stderr)
+    # The box the message names is marked, and only it.
+    marked = page.page.evaluate("[...document.querySelectorAll('.invalid')].map((e) => e.id)")
+    assert marked == [id], (marked, shown)
     assert page.outputs() == good  # the last valid view stays
     # Put right, the message goes.
     page.set(id, {"trigger_force": "", "molecular_film_thickness": ""}.get(id, "0.3" if id != "radius" else "5e-8"))
