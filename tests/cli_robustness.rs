@@ -836,7 +836,7 @@ fn a_wrong_stiffness_or_an_overflowing_number_is_named() {
     );
     refused(
         "radius-1e400",
-        &r#"{"name": "s", "sphere": {"radius": -1e400, "youngs_modulus": 1e9, "poisson_ratio": 0.3},
+        r#"{"name": "s", "sphere": {"radius": -1e400, "youngs_modulus": 1e9, "poisson_ratio": 0.3},
   "relative_humidity": 0.3, "model": {"kind": "meniscus"}, "studies": [{"kind": "pulloff"}]}"#,
         &[
             "sphere.radius",
