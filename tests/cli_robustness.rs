@@ -844,6 +844,25 @@ fn a_wrong_stiffness_or_an_overflowing_number_is_named() {
             "line 1",
         ],
     );
+    // serde_json's column counts bytes: text in other scripts before the literal, and a
+    // number-like run after it on the same line, still name the literal (and never panic).
+    refused(
+        "radius-1e400-unicode",
+        r#"{"name": "シリカ球シリカ球シリカ球シリカ球シリカ球シリカ球", "sphere": {"radius": 1e400, "youngs_modulus": 1e9, "poisson_ratio": 0.3}, "notes": ["RH –30 %"], "relative_humidity": 0.3, "model": {"kind": "meniscus"}, "studies": [{"kind": "pulloff"}]}"#,
+        &["sphere.radius", ": 1e400 is beyond the range of a double"],
+    );
+    // A literal of 400 digits is shown cut, and said to be.
+    let long = format!("1{}", "0".repeat(400));
+    refused(
+        "radius-400-digits",
+        &format!(
+            r#"{{"name": "s", "sphere": {{"radius": {long}, "youngs_modulus": 1e9, "poisson_ratio": 0.3}}, "relative_humidity": 0.3, "model": {{"kind": "meniscus"}}, "studies": [{{"kind": "pulloff"}}]}}"#
+        ),
+        &[
+            "sphere.radius",
+            &format!("{}… is beyond the range of a double", &long[..24]),
+        ],
+    );
 }
 
 #[test]

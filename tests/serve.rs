@@ -49,6 +49,9 @@ fn serve(dir: &Path, port: u16) -> Served {
 /// normalises its path).
 fn get(port: u16, method: &str, target: &str) -> (u16, String, Vec<u8>) {
     let mut s = TcpStream::connect(("127.0.0.1", port)).unwrap();
+    // A server that stops answering fails the test instead of hanging it.
+    s.set_read_timeout(Some(std::time::Duration::from_secs(30)))
+        .unwrap();
     write!(
         s,
         "{method} {target} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"
@@ -131,7 +134,8 @@ fn serves_the_folder_with_its_types_and_nothing_outside_it() {
         );
     }
     // Absolute paths: the file's own path on disk, and the absolute request form with `..`,
-    // are read inside the folder (where there is no such file).
+    // are read inside the folder (where there is no such file: 404) or refused (400); never
+    // the file itself.
     let secret = dir.join("secret.txt");
     for bad in [
         secret.to_str().unwrap().to_string(),

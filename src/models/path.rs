@@ -270,7 +270,21 @@ pub fn trace<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     settings: &Settings,
     start_force: f64,
 ) -> Result<Trace, ModelError> {
-    let kept = settings.record == Record::Points;
+    trace_points(
+        model,
+        settings,
+        start_force,
+        settings.record == Record::Points,
+    )
+}
+
+/// [`trace`], with the points' interpolant data (`length`, `state_rate`) only if `kept`.
+pub(crate) fn trace_points<Mo: PathModel<M, N>, const M: usize, const N: usize>(
+    model: &Mo,
+    settings: &Settings,
+    start_force: f64,
+    kept: bool,
+) -> Result<Trace, ModelError> {
     trace_branch(model, settings, start_force, kept).map(|(t, _)| t)
 }
 
@@ -329,8 +343,9 @@ fn trace_branch<Mo: PathModel<M, N>, const M: usize, const N: usize>(
                 // An arc between the two points: chord c, tangents turned by θ, length
                 // c (θ/2)/sin(θ/2).
                 let chord = (p.x - q.x).component_div(&scale).norm();
-                // asin(x)/x by its series (x = sin(θ/2) ≤ 0.08 at max_angle 0.15, where the
-                // terms left out are below 1e-12), the library's above 0.25.
+                // asin(x)/x by its series to x⁶ (x = sin(θ/2): 0.075 at max_angle 0.15, where
+                // the terms left out are 3e-11; 5e-7 at 0.25, ample for drawing), the library's
+                // above 0.25.
                 let x = (0.5 * (tau - unit(&q.tangent)).norm()).min(1.0);
                 let y = x * x;
                 length += chord

@@ -31,8 +31,8 @@ use super::locus::{
     LocusPulloff,
 };
 use super::path::{
-    path_run, recording, trace, Landmark, PathModel, PathRequest, Pulloffs, Trace, TracePoint,
-    APPROACH, FORCE, MAX_SPRINGS,
+    path_run, recording, Landmark, PathModel, PathRequest, Pulloffs, Trace, TracePoint, APPROACH,
+    FORCE, MAX_SPRINGS,
 };
 use super::{
     Conditions, Derived, InputError, MaugisUnits, Model, ModelError, SiState, State, Sweep,
@@ -986,7 +986,8 @@ fn path_trace_place<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     settings: &Settings,
     at: Option<(f64, Mo::Chart)>,
 ) -> Result<JumpAt, ModelError> {
-    let t = trace(model, &recording(settings, Record::Points), 0.0)?;
+    // Points to place the jump among, none kept: no interpolant data.
+    let t = super::path::trace_points(model, &recording(settings, Record::Points), 0.0, false)?;
     Ok(match at {
         Some((s, chart)) => place(&t, s, crate::continuation::Chart::name(chart)),
         None => JumpAt::Landmark("A"),

@@ -198,13 +198,15 @@ pub(crate) fn path_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option
         ..Panel::default()
     };
     let mains: Vec<_> = view.paths.iter().filter(|p| p.0 == 0).collect();
-    let drawn = |points: &[&SiPoint]| dense_path(points, (*x, *y), (panel.x_range, panel.y_range));
+    let ranges = (panel.x_range, panel.y_range);
+    let drawn =
+        |points: &[&SiPoint], whole: &[SiPoint]| dense_path(points, whole, (*x, *y), ranges);
     for (i, &&(_, rh, run, _)) in mains.iter().enumerate() {
         let color = plot::family_color(i, mains.len());
         for (k, (stable, segment)) in segments(&run.points, *unstable).into_iter().enumerate() {
             panel.series.push(Series {
                 label: (k == 0).then(|| format!("{}, RH = {}", main.label(), percent(rh))),
-                points: drawn(&segment),
+                points: drawn(&segment, &run.points),
                 color,
                 dashed: !stable,
                 width: 2,
@@ -233,7 +235,7 @@ pub(crate) fn path_figure(scene: &Scene, plot: &Plot, view: &View<'_>) -> Option
         labelled.push(m);
         panel.series.push(Series {
             label: first.then(|| model.label()),
-            points: drawn(&run.points.iter().collect::<Vec<_>>()),
+            points: drawn(&run.points.iter().collect::<Vec<_>>(), &run.points),
             color: rgb(model.colour()),
             dashed: true,
             width: 2,
@@ -299,8 +301,6 @@ fn locus_series(
     }
 }
 
-/// A path cut where its stability under `control` changes: (stable, points), consecutive pieces
-/// sharing their boundary point. One stable piece when `control` is `None`.
 /// An axis range (display units).
 type Range = (f64, f64);
 
@@ -311,22 +311,24 @@ const CHORD_TOLERANCE: f64 = 1.0 / 2400.0;
 /// The points of a path drawn on axes `(x, y)` (display units): each stored point, and between
 /// two neighbours on one chart as many points of the engine's cubic interpolant
 /// ([`SiPoint::between`]) as keep every chord within [`CHORD_TOLERANCE`] of the plotted range
-/// (the panel's `ranges` where set, else the points' own extent) of the curve. A chord's sagitta
-/// goes as the square of its length, so n pieces where one chord strays by d take
-/// n = ⌈√(d/tolerance)⌉ (at most 32).
+/// (the panel's `ranges` where set, else the extent of the whole path `whole` the points are part
+/// of) of the interpolant. How far one chord strays, d, is the interpolant's largest distance from
+/// it at a quarter, half and three quarters of the way (an inflection inside the step leaves the
+/// half-way point near the chord); a chord's sagitta goes as the square of its length, so the step
+/// is cut into n = ⌈√(d/tolerance)⌉ pieces (at most 32).
 fn dense_path(
     points: &[&SiPoint],
+    whole: &[SiPoint],
     (x, y): (Quantity, Quantity),
     ranges: (Option<Range>, Option<Range>),
 ) -> Vec<(f64, f64)> {
     let at = |s: &SiState| Some((display(x, s)?, display(y, s)?));
-    let shown: Vec<Option<(f64, f64)>> = points.iter().map(|p| at(&p.state)).collect();
     let extent = |range: Option<Range>, pick: fn(&(f64, f64)) -> f64| {
         let (lo, hi) = range.unwrap_or_else(|| {
-            shown
+            whole
                 .iter()
-                .flatten()
-                .map(pick)
+                .filter_map(|p| at(&p.state))
+                .map(|p| pick(&p))
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
                     (lo.min(v), hi.max(v))
                 })
@@ -339,6 +341,7 @@ fn dense_path(
         }
     };
     let (ex, ey) = (extent(ranges.0, |p| p.0), extent(ranges.1, |p| p.1));
+    let shown: Vec<Option<(f64, f64)>> = points.iter().map(|p| at(&p.state)).collect();
     let mut out = Vec::with_capacity(points.len());
     for (i, (p, here)) in points.iter().zip(&shown).enumerate() {
         let Some(here) = *here else { continue };
@@ -346,18 +349,33 @@ fn dense_path(
         let (Some(q), Some(Some(there))) = (points.get(i + 1), shown.get(i + 1)) else {
             continue;
         };
-        let Some(mid) = p.between(q, 0.5).and_then(|s| at(&s)) else {
+        // The chord in plotted-range units, and the interpolant's distance from its line.
+        let (cx, cy) = ((there.0 - here.0) / ex, (there.1 - here.1) / ey);
+        let chord = cx.hypot(cy);
+        let off = |t: f64| {
+            let m = p.between(q, t).and_then(|s| at(&s))?;
+            let (mx, my) = ((m.0 - here.0) / ex, (m.1 - here.1) / ey);
+            Some(if chord > 0.0 {
+                (mx * cy - my * cx).abs() / chord
+            } else {
+                mx.hypot(my)
+            })
+        };
+        let Some(stray) = [0.25, 0.5, 0.75]
+            .into_iter()
+            .map(off)
+            .try_fold(0.0_f64, |d, o| o.map(|o| d.max(o)))
+        else {
             continue;
         };
-        let stray = ((mid.0 - 0.5 * (here.0 + there.0)) / ex)
-            .abs()
-            .max(((mid.1 - 0.5 * (here.1 + there.1)) / ey).abs());
         let n = (stray / CHORD_TOLERANCE).sqrt().ceil().clamp(1.0, 32.0) as usize;
         out.extend((1..n).filter_map(|k| p.between(q, k as f64 / n as f64).and_then(|s| at(&s))));
     }
     out
 }
 
+/// A path cut where its stability under `control` changes: (stable, points), consecutive pieces
+/// sharing their boundary point. One stable piece when `control` is `None`.
 fn segments(points: &[SiPoint], control: Option<Control>) -> Vec<(bool, Vec<&SiPoint>)> {
     let Some(control) = control else {
         return vec![(true, points.iter().collect())];
@@ -1032,9 +1050,10 @@ mod dense_tests {
     }
 
     /// The path as drawn (its points and the interpolant's between them) against the same path
-    /// traced in steps of 0.002 (every point Newton-corrected onto the curve): within 1e-4 of the
-    /// plotted range everywhere (4.3e-5 at worst, seen; a quarter of a 600-pixel plot's pixel is
-    /// 4.2e-4), where the stored points' own chords stray by 1.7e-3 to 2.7e-3, over 30 times more.
+    /// traced in steps of 0.002 (every point Newton-corrected onto the curve), in units of the
+    /// plotted range: every drawn point within 1e-4 (4.3e-5 at worst, seen), every drawn line
+    /// within a quarter of a 600-pixel plot's pixel (4.2e-4; 3.4e-4 to 4.1e-4 seen), where the
+    /// stored points' own chords stray by 1.7e-3 to 2.7e-3.
     #[test]
     fn drawn_paths_follow_the_curve_between_their_points() {
         for rh in [0.05, 0.5, 0.95] {
@@ -1042,7 +1061,7 @@ mod dense_tests {
             let fine = meniscus_path(rh, 0.002, 0.002);
             let axes = (Quantity::Force, Quantity::ContactRadius);
             let points: Vec<&SiPoint> = coarse.points.iter().collect();
-            let drawn = dense_path(&points, axes, (None, None));
+            let drawn = dense_path(&points, &coarse.points, axes, (None, None));
             let shown = |p: &SiPoint| {
                 (
                     display(axes.0, &p.state).unwrap(),
@@ -1065,14 +1084,22 @@ mod dense_tests {
                 .map(|(w, _)| (0.5 * (w[0].0 + w[1].0), 0.5 * (w[0].1 + w[1].1)))
                 .collect();
             let dense = farthest(&drawn, &reference, e);
+            // The drawn lines themselves: the midpoints of the drawn polyline's segments (within
+            // one chart: the corner D is drawn as a corner).
+            let lines: Vec<(f64, f64)> = drawn
+                .windows(2)
+                .map(|w| (0.5 * (w[0].0 + w[1].0), 0.5 * (w[0].1 + w[1].1)))
+                .collect();
+            let drawn_lines = farthest(&lines, &reference, e);
             let chords = farthest(&midpoints, &reference, e);
             eprintln!(
-                "RH {rh}: drawn {} points from {}, farthest {dense:.2e}, chords {chords:.2e}",
+                "RH {rh}: drawn {} points from {}, farthest point {dense:.2e}, line {drawn_lines:.2e}, chords {chords:.2e}",
                 drawn.len(),
                 points.len()
             );
             assert!(drawn.len() > points.len(), "RH {rh}");
             assert!(dense < 1e-4, "RH {rh}: {dense:e}");
+            assert!(drawn_lines < CHORD_TOLERANCE, "RH {rh}: {drawn_lines:e}");
             assert!(chords > 30.0 * dense, "RH {rh}: {chords:e} vs {dense:e}");
         }
     }

@@ -338,21 +338,34 @@ pub fn parse(text: &str) -> Result<Scene, SceneError> {
 }
 
 /// The number literal a "number out of range" error of serde_json stopped at (1e400: JSON has
-/// no limit, a double has), read back from `text` at the error's line and column.
+/// no limit, a double has), read back from `text` at the error's line and column (serde_json's
+/// column counts bytes), cut to 24 characters with "…".
 fn out_of_range(text: &str, e: &serde_json::Error) -> Option<String> {
     if !e.to_string().starts_with("number out of range") {
         return None;
     }
     let line = text.lines().nth(e.line().checked_sub(1)?)?;
-    let end = line
-        .char_indices()
-        .nth(e.column())
-        .map_or(line.len(), |(i, _)| i);
+    let mut end = e.column().min(line.len());
+    while !line.is_char_boundary(end) {
+        end -= 1;
+    }
     let number = |c: char| c.is_ascii_digit() || "+-.eE".contains(c);
     // The line up to the error, less what follows the number, then the number's own run.
     let head = line[..end].trim_end_matches(|c: char| !number(c));
-    let literal = &head[head.rfind(|c: char| !number(c)).map_or(0, |i| i + 1)..];
-    (!literal.is_empty()).then(|| literal.chars().take(40).collect())
+    let start = head
+        .char_indices()
+        .rev()
+        .find(|&(_, c)| !number(c))
+        .map_or(0, |(i, c)| i + c.len_utf8());
+    let literal = &head[start..];
+    if literal.is_empty() {
+        return None;
+    }
+    let mut shown: String = literal.chars().take(24).collect();
+    if shown.len() < literal.len() {
+        shown.push('…');
+    }
+    Some(shown)
 }
 
 /// Parses and validates scene JSON whose relative file names (a fit's data) are in `dir` (the

@@ -156,6 +156,8 @@ def test_the_numbers_shown_are_the_commands(browser, server, tmp_path, query):
     assert sum(v is not None for v in shown.values()) >= 6, shown
     # Labels are shown as the command writes them, and no number reads NaN or undefined.
     spring = (next(r for r in results["runs"] if r["study"] == "path")["pulloff"].get("spring") or [None])[0]
+    if query == "":
+        assert spring and spring.get("at") == "C-D", spring  # the default view has its jump in C-D
     if spring and spring.get("at"):
         assert page.page.text_content("#jump-at") == spring["at"]
         assert page.page.get_attribute("#jump-at", "data-value") == spring["at"]
@@ -372,7 +374,9 @@ def test_a_dragged_slider_writes_the_url_ten_times_a_second_and_its_last_value(b
            }"""
     )
     assert writes["during"] <= 2 + writes["elapsed"] / 100, writes
-    assert writes["after"] == writes["during"] + 1, writes
+    # The last move was held back and written by the trailing write, or (when it came 100 ms or
+    # more after the write before it) written at once.
+    assert 0 <= writes["after"] - writes["during"] <= 1, writes
     assert f"radius={writes['box']}" in writes["url"], writes
     # Let go at once: the change event writes the held-back value without waiting.
     url = page.page.evaluate(
