@@ -264,6 +264,43 @@ fn a_noise_free_jkr_curve_gives_back_theta_e_and_its_offsets_from_starts_30_perc
     assert_eq!(r["curves"][0]["regime"], "Maugis-Dugdale");
 }
 
+/// Bounds that span decades (E from 1 kPa to 10 TPa, as a user unsure of the material gives
+/// them) are searched in log space: a soft sphere's E = 3e7 Pa, three hundred-thousandths of the
+/// way up the linear range, is found as well as with tight bounds, and is not taken for "at a
+/// bound" (which the linear map's 1e-5 of the range did: 1e8 Pa), so its standard error is given
+/// as the tight fit's is.
+#[test]
+fn bounds_spanning_decades_find_a_soft_sphere_and_give_its_standard_error() {
+    let mut truth = conditions(0.5, 30.0);
+    truth.sphere.youngs_modulus = 3e7;
+    let points = cycle(&truth, &jkr(), 1.0, 2e-8, 1000, (0.0, 0.0, 0.0));
+    let mut start = truth;
+    start.sphere.youngs_modulus = 1e8;
+    let mut fits = Vec::new();
+    for (name, lo, hi) in [("tight", 1e7, 1e8 * 1.5), ("decades", 1e3, 1e13)] {
+        let dir = scratch(&format!("decades-{name}"));
+        std::fs::write(dir.join("curve.csv"), csv(&points, true, None)).unwrap();
+        let parameters = json!({
+            "contact_angle_deg": {"min": 0, "max": 89},
+            "youngs_modulus": {"min": lo, "max": hi},
+            "z_offset": {}, "force_offset": {}
+        });
+        let r = run(&dir, &scene(&start, "jkr", 1.0, parameters));
+        close(&r, "youngs_modulus", 3e7, 1e-6);
+        close(&r, "contact_angle_deg", 30.0, 1e-6);
+        assert_eq!(r["converged"], true, "{name}");
+        let warnings = r["warnings"].to_string();
+        assert!(!warnings.contains("sits at a bound"), "{name}: {warnings}");
+        fits.push(r["parameters"]["youngs_modulus"].clone());
+    }
+    // Noise-free data: the standard errors come from the residuals' own scatter, tiny but given
+    // in both.
+    for f in &fits {
+        let se = f["standard_error"].as_f64();
+        assert!(se.is_some_and(|e| e > 0.0 && e < 1e-6 * 3e7), "{fits:?}");
+    }
+}
+
 #[test]
 fn a_noise_free_meniscus_curve_gives_back_theta_and_its_offsets() {
     let dir = scratch("meniscus");

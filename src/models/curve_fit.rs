@@ -650,7 +650,7 @@ impl Problem<'_> {
             .bounds
             .iter()
             .zip(q)
-            .map(|(b, &qi)| b.min + (b.max - b.min) * fit::logistic(qi))
+            .map(|(b, &qi)| b.at(qi))
             .collect()
     }
 
@@ -776,8 +776,7 @@ impl fit::Objective for Problem<'_> {
         let (r, jac) = self.at_beta(&beta, jacobian)?;
         let jac = jac.map(|mut j| {
             for (c, (b, &qc)) in self.layout.bounds.iter().zip(q).enumerate() {
-                let s = fit::logistic(qc);
-                let d = (b.max - b.min) * s * (1.0 - s);
+                let d = b.slope(qc);
                 for i in 0..j.nrows() {
                     j[(i, c)] *= d;
                 }

@@ -203,6 +203,65 @@ pub struct Bounds {
     pub max: f64,
 }
 
+/// Positive bounds wider than this ratio are mapped in log space (see [`Bounds::at`]).
+const DECADES: f64 = 1e3;
+
+/// The solver's unbounded variable q and the parameter β within its bounds. β = lo + (hi −
+/// lo) σ(q), σ the logistic function; where the bounds are positive and span more than three
+/// decades (a modulus from 1 kPa to 100 GPa), ln β = ln lo + (ln hi − ln lo) σ(q) instead, so that
+/// a step in q is a relative step in β at every scale and a bound is reached as a ratio, not as a
+/// fraction of the (then enormous) linear range.
+impl Bounds {
+    fn logarithmic(&self) -> bool {
+        self.min > 0.0 && self.max > DECADES * self.min
+    }
+
+    /// β at q.
+    pub(crate) fn at(&self, q: f64) -> f64 {
+        if self.logarithmic() {
+            let (lo, hi) = (self.min.ln(), self.max.ln());
+            (lo + (hi - lo) * logistic(q))
+                .exp()
+                .clamp(self.min, self.max)
+        } else {
+            self.min + (self.max - self.min) * logistic(q)
+        }
+    }
+
+    /// dβ/dq at q.
+    pub(crate) fn slope(&self, q: f64) -> f64 {
+        let s = logistic(q);
+        if self.logarithmic() {
+            self.at(q) * (self.max.ln() - self.min.ln()) * s * (1.0 - s)
+        } else {
+            (self.max - self.min) * s * (1.0 - s)
+        }
+    }
+
+    /// The q where β = `beta` (kept 1e-12 of the map inside the bounds).
+    pub(crate) fn q_of(&self, beta: f64) -> f64 {
+        let s = if self.logarithmic() {
+            (beta.ln() - self.min.ln()) / (self.max.ln() - self.min.ln())
+        } else {
+            (beta - self.min) / (self.max - self.min)
+        };
+        let s = s.clamp(1e-12, 1.0 - 1e-12);
+        (s / (1.0 - s)).ln()
+    }
+
+    /// Whether β sits at a bound: within 1e-5 of the map's range of it (the logistic map
+    /// reaches a bound only asymptotically), in ln β where the map is logarithmic.
+    pub(crate) fn at_bound(&self, beta: f64) -> bool {
+        if self.logarithmic() {
+            let room = (self.max.ln() - self.min.ln()) * 1e-5;
+            beta.ln() - self.min.ln() <= room || self.max.ln() - beta.ln() <= room
+        } else {
+            let room = (self.max - self.min) * 1e-5;
+            beta - self.min <= room || self.max - beta <= room
+        }
+    }
+}
+
 /// What to fit.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FitSpec {
@@ -509,7 +568,7 @@ impl Problem<'_> {
             .parameters
             .iter()
             .zip(q.iter())
-            .map(|(&(p, b), &qi)| (p, b.min + (b.max - b.min) * logistic(qi)))
+            .map(|(&(p, b), &qi)| (p, b.at(qi)))
             .collect()
     }
 
@@ -604,9 +663,7 @@ impl Problem<'_> {
             r[i] = (d.value - f[i]) * w;
             if let Some(jac) = jac.as_mut() {
                 for (j, (&(_, b), &qj)) in self.spec.parameters.iter().zip(q.iter()).enumerate() {
-                    let s = logistic(qj);
-                    let dbeta_dq = (b.max - b.min) * s * (1.0 - s);
-                    jac[(i, j)] = -g[i][j] * dbeta_dq * w;
+                    jac[(i, j)] = -g[i][j] * b.slope(qj) * w;
                 }
             }
         }
@@ -712,11 +769,7 @@ struct LeastSquares<'a> {
 
 impl LeastSquares<'_> {
     fn beta(&self, q: &[f64]) -> Vec<f64> {
-        self.bounds
-            .iter()
-            .zip(q)
-            .map(|(b, &qi)| b.min + (b.max - b.min) * logistic(qi))
-            .collect()
+        self.bounds.iter().zip(q).map(|(b, &qi)| b.at(qi)).collect()
     }
 
     fn stop(&mut self, converged: bool) -> TerminationStatus {
@@ -878,13 +931,7 @@ pub(crate) fn solve<O: Objective>(
     let p = bounds.len();
     let trial_failed = Cell::new(false);
     // q from the initial values (inside their bounds: checked by the caller).
-    let q0: Vec<f64> = bounds
-        .iter()
-        .map(|b| {
-            let s = ((b.initial - b.min) / (b.max - b.min)).clamp(1e-12, 1.0 - 1e-12);
-            (s / (1.0 - s)).ln()
-        })
-        .collect();
+    let q0: Vec<f64> = bounds.iter().map(|b| b.q_of(b.initial)).collect();
     let steihaug = Steihaug::new()
         .with_epsilon(f64::MIN_POSITIVE)
         .map_err(|e| FitError::Solver(e.to_string()))?
@@ -1267,10 +1314,7 @@ fn identifiable(
 ) -> Vec<usize> {
     let mut free = Vec::new();
     for (j, ((name, &b), &value)) in names.iter().zip(bounds).zip(beta).enumerate() {
-        // The logistic map reaches a bound only asymptotically: within 1e-5 of the range is
-        // at it.
-        let room = (b.max - b.min) * 1e-5;
-        if value - b.min <= room || b.max - value <= room {
+        if b.at_bound(value) {
             warnings.push(format!(
                 "{} = {} sits at a bound of [{}, {}]: the best fit lies outside, so no \
                  standard error is given",
