@@ -20,8 +20,20 @@ impl Drop for Served {
 }
 
 fn serve(dir: &Path, port: u16) -> Served {
+    serve_on(dir, port, "127.0.0.1").0
+}
+
+/// `pulloff serve` on `host`, and the line it printed.
+fn serve_on(dir: &Path, port: u16, host: &str) -> (Served, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_pulloff"))
-        .args(["serve", dir.to_str().unwrap(), "--port", &port.to_string()])
+        .args([
+            "serve",
+            dir.to_str().unwrap(),
+            "--port",
+            &port.to_string(),
+            "--host",
+            host,
+        ])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -42,7 +54,7 @@ fn serve(dir: &Path, port: u16) -> Served {
         .unwrap()
         .parse()
         .unwrap();
-    Served { child, port }
+    (Served { child, port }, line)
 }
 
 /// (status, headers lower-cased, body) of one raw request line, sent as written (no client
@@ -172,6 +184,24 @@ fn serves_the_folder_with_its_types_and_nothing_outside_it() {
         };
         assert_eq!((status, body.as_slice()), (200, want));
     }
+    drop(s);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// On every interface the URL printed is one a browser here opens (loopback), and says so.
+#[test]
+fn every_interface_prints_a_url_that_opens() {
+    let dir = site("any");
+    let (s, line) = serve_on(&dir.join("site"), 0, "0.0.0.0");
+    assert!(
+        line.contains(&format!("http://127.0.0.1:{}/ (every interface)", s.port)),
+        "{line}"
+    );
+    let (status, _, body) = get(s.port, "GET", "/");
+    assert_eq!(
+        (status, body.as_slice()),
+        (200, &b"<!doctype html>hello"[..])
+    );
     drop(s);
     std::fs::remove_dir_all(&dir).unwrap();
 }

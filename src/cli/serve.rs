@@ -235,7 +235,15 @@ pub(crate) fn serve(dir: &Path, host: &str, port: u16) -> ExitCode {
             return ExitCode::from(1);
         }
     };
+    // Every interface (0.0.0.0, ::) is not an address a browser opens: this machine's loopback
+    // is, and the others are reached by the machine's own addresses.
     let url = match listener.local_addr() {
+        Ok(a) if a.ip().is_unspecified() && a.is_ipv6() => {
+            format!("http://[::1]:{}/ (every interface)", a.port())
+        }
+        Ok(a) if a.ip().is_unspecified() => {
+            format!("http://127.0.0.1:{}/ (every interface)", a.port())
+        }
         Ok(a) if a.is_ipv6() => format!("http://[{}]:{}/", a.ip(), a.port()),
         Ok(a) => format!("http://{}:{}/", a.ip(), a.port()),
         Err(_) => format!("http://{host}:{port}/"),
