@@ -442,8 +442,10 @@ function render(out) {
       };
       curveCurves.push({ label: `${m.label} approach`, color: m.color, dash: true, ...seg('approach') });
       curveCurves.push({ label: `${m.label} retract (loop ${format(c.hysteresis_energy, 'J')})`, key: `${m.label} retract`, color: m.color, ...seg('retract') });
-      if (c.approach_jump) curveMarks.push({ x: c.approach_jump.piezo, y: c.approach_jump.force, text: 'snap-in' });
-      if (c.retract_jump) curveMarks.push({ x: c.retract_jump.piezo, y: c.retract_jump.force, text: 'snap-off' });
+      // The jumps labelled on the main model's curve only: the compared models' jumps lie close
+      // to it, and their labels would be written over each other.
+      if (r === cycles[0] && c.approach_jump) curveMarks.push({ x: c.approach_jump.piezo, y: c.approach_jump.force, text: 'snap-in' });
+      if (r === cycles[0] && c.retract_jump) curveMarks.push({ x: c.retract_jump.piezo, y: c.retract_jump.force, text: 'snap-off' });
     }
   }
   draw('plot-curve', 'Z', 'm', 'F', 'N', curveCurves, curveMarks);
