@@ -844,6 +844,22 @@ fn a_wrong_stiffness_or_an_overflowing_number_is_named() {
             "line 1",
         ],
     );
+    // A study's field of the wrong type is named with its value (serde reads a tagged study
+    // whole, so its own error names only the study).
+    refused(
+        "trigger-force-text",
+        &scene_text(
+            r#""relative_humidity": 0.3, "model": {"kind": "meniscus"}, "studies": [{"kind": "path"}, {"kind": "force_curve", "stiffness": 1, "trigger_force": "1e"}]"#,
+        ),
+        &[r#"studies[1]: trigger_force = "1e": invalid type: string "1e", expected f64"#],
+    );
+    refused(
+        "start-force-bool",
+        &scene_text(
+            r#""relative_humidity": 0.3, "model": {"kind": "meniscus"}, "studies": [{"kind": "pulloff", "start_force": true}]"#,
+        ),
+        &["studies[0]: start_force = true: invalid type: boolean `true`"],
+    );
     // serde_json's column counts bytes: text in other scripts before the literal, and a
     // number-like run after it on the same line, still name the literal (and never panic).
     refused(

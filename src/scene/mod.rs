@@ -368,6 +368,49 @@ fn out_of_range(text: &str, e: &serde_json::Error) -> Option<String> {
     Some(shown)
 }
 
+/// The index i of a path "studies[i]" (a study's own fields lose their path inside the tagged
+/// study: serde reads it whole first).
+fn study_path(path: &str) -> Option<usize> {
+    path.strip_prefix("studies[")?
+        .strip_suffix(']')?
+        .parse()
+        .ok()
+}
+
+/// The field of study `path` whose value a type error names ("invalid type: string \"1e\",
+/// expected f64"), as "field = value", when exactly one of its fields has that value.
+fn study_field(text: &str, path: &str, message: &str) -> Option<String> {
+    let found = message
+        .strip_prefix("invalid type: ")?
+        .split(", expected")
+        .next()?;
+    let scene: serde_json::Value = serde_json::from_str(text).ok()?;
+    let study = scene.get("studies")?.get(study_path(path)?)?.as_object()?;
+    // serde's words for a value of the wrong type (its `Unexpected`).
+    let described = |v: &serde_json::Value| match v {
+        serde_json::Value::String(s) => Some(format!("string {s:?}")),
+        serde_json::Value::Bool(b) => Some(format!("boolean `{b}`")),
+        serde_json::Value::Array(_) => Some("sequence".into()),
+        serde_json::Value::Object(_) => Some("map".into()),
+        serde_json::Value::Number(n) if n.is_f64() => Some(format!("floating point `{n}`")),
+        serde_json::Value::Number(n) => Some(format!("integer `{n}`")),
+        serde_json::Value::Null => Some("null".into()),
+    };
+    let mut fields = study
+        .iter()
+        .filter(|(k, v)| *k != "kind" && described(v).as_deref() == Some(found));
+    let (name, value) = fields.next()?;
+    if fields.next().is_some() {
+        return None;
+    }
+    let shown = value.to_string();
+    let shown = match shown.char_indices().nth(60) {
+        Some((i, _)) => format!("{}…", &shown[..i]),
+        None => shown,
+    };
+    Some(format!("{name} = {shown}"))
+}
+
 /// Parses and validates scene JSON whose relative file names (a fit's data) are in `dir` (the
 /// current folder if `None`).
 pub fn parse_in(text: &str, dir: Option<&Path>) -> Result<Scene, SceneError> {
@@ -394,6 +437,13 @@ pub fn parse_in(text: &str, dir: Option<&Path>) -> Result<Scene, SceneError> {
         let path = e.path().to_string();
         let inner = e.into_inner();
         let message = match out_of_range(text, &inner) {
+            None if study_path(&path).is_some() => {
+                let message = inner.to_string();
+                match study_field(text, &path, &message) {
+                    Some(field) => format!("{field}: {message}"),
+                    None => message,
+                }
+            }
             Some(literal) => format!(
                 "{literal} is beyond the range of a double (about ±1.8e308): allowed a finite \
                  number at line {} column {}",

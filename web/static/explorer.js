@@ -587,13 +587,18 @@ function buildInputs() {
       slider.addEventListener('change', () => saveView(false));
       row.append(slider);
     }
-    box.addEventListener('change', () => {
+    // Typed values are taken as they are typed (a value half typed shows its message until it
+    // is whole) and when committed; a commit of what is already shown computes nothing again.
+    const typed = () => {
+      if (box.value.trim() === state[f.id]) return;
       state[f.id] = box.value.trim();
       const slider = $(`${f.id}-slider`);
       const s = toSlider(f, value(state[f.id]));
       if (slider && s !== null) slider.value = s;
       update();
-    });
+    };
+    box.addEventListener('input', typed);
+    box.addEventListener('change', typed);
     row.append(box);
     $(`${f.group}-fields`).append(row);
   }
@@ -629,7 +634,14 @@ function buildModelOptions() {
     }
     el.id = key;
     el.value = state[key];
-    el.addEventListener('change', () => { state[key] = el.value.trim(); update(); });
+    const typed = () => {
+      if (el.value.trim() === state[key]) return;
+      state[key] = el.value.trim();
+      update();
+    };
+    // A select commits on change; a text box as it is typed too (see the fields above).
+    if (!o.choices) el.addEventListener('input', typed);
+    el.addEventListener('change', typed);
     row.append(el);
     box.append(row);
   }

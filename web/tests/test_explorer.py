@@ -390,6 +390,29 @@ def test_a_dragged_slider_writes_the_url_ten_times_a_second_and_its_last_value(b
     page.close()
 
 
+def test_typing_in_a_box_recomputes_without_a_commit(browser, server, tmp_path):
+    """A value typed (the input event, as Playwright's fill gives it) is taken at once, as the
+    command computes it; committing it (Enter, leaving the box) computes nothing again."""
+    page = Page(browser, server)
+    before = page.outputs()
+    page.page.fill("#radius", "1e-7")
+    assert "radius=1e-7" in page.page.url, page.page.url
+    shown = page.outputs()
+    assert shown["fixed-load-force"] != before["fixed-load-force"]
+    want = expected(run(page.scene(), tmp_path))
+    for id in OUTPUTS:
+        assert close(shown[id], want[id], 1e-13), (id, shown[id], want[id])
+    n = page.page.evaluate("window.explorer.timings.length")
+    page.page.dispatch_event("#radius", "change")
+    page.page.press("#radius", "Enter")
+    assert page.page.evaluate("window.explorer.timings.length") == n
+    # Half typed: the message shows, the last whole value's view stays.
+    page.page.fill("#trigger_force", "1e")
+    assert page.message() is not None and "trigger_force" in page.message()
+    assert page.outputs() == shown
+    page.close()
+
+
 def test_the_url_keeps_options_a_compared_model_takes(browser, server):
     page = Page(browser, server, "model=meniscus&geometry=sphere&molecular_film_thickness=1e-9")
     page.set("model", "jkr")
