@@ -860,6 +860,13 @@ fn a_wrong_stiffness_or_an_overflowing_number_is_named() {
         ),
         &["studies[0]: start_force = true: invalid type: boolean `true`"],
     );
+    refused(
+        "plot-range-text",
+        &scene_text(
+            r#""relative_humidity": 0.3, "model": {"kind": "meniscus"}, "studies": [{"kind": "path"}], "plots": [{"kind": "path", "file": "a.svg", "x_range": "x"}]"#,
+        ),
+        &[r#"plots[0]: x_range = "x": invalid type: string "x""#],
+    );
     // serde_json's column counts bytes: text in other scripts before the literal, and a
     // number-like run after it on the same line, still name the literal (and never panic).
     refused(

@@ -368,24 +368,29 @@ fn out_of_range(text: &str, e: &serde_json::Error) -> Option<String> {
     Some(shown)
 }
 
-/// The index i of a path "studies[i]" (a study's own fields lose their path inside the tagged
-/// study: serde reads it whole first).
-fn study_path(path: &str) -> Option<usize> {
-    path.strip_prefix("studies[")?
-        .strip_suffix(']')?
-        .parse()
-        .ok()
+/// The list and index of a path "studies[i]" or "plots[i]" (their items' own fields lose their
+/// path inside the tagged item: serde reads it whole first).
+fn study_path(path: &str) -> Option<(&'static str, usize)> {
+    ["studies", "plots"].into_iter().find_map(|list| {
+        let i = path
+            .strip_prefix(list)?
+            .strip_prefix('[')?
+            .strip_suffix(']')?;
+        Some((list, i.parse().ok()?))
+    })
 }
 
-/// The field of study `path` whose value a type error names ("invalid type: string \"1e\",
-/// expected f64"), as "field = value", when exactly one of its fields has that value.
+/// The field of the study or plot at `path` whose value a type error names ("invalid type:
+/// string \"1e\", expected f64"), as "field = value", when exactly one of its fields has that
+/// value.
 fn study_field(text: &str, path: &str, message: &str) -> Option<String> {
     let found = message
         .strip_prefix("invalid type: ")?
         .split(", expected")
         .next()?;
     let scene: serde_json::Value = serde_json::from_str(text).ok()?;
-    let study = scene.get("studies")?.get(study_path(path)?)?.as_object()?;
+    let (list, i) = study_path(path)?;
+    let study = scene.get(list)?.get(i)?.as_object()?;
     // serde's words for a value of the wrong type (its `Unexpected`).
     let described = |v: &serde_json::Value| match v {
         serde_json::Value::String(s) => Some(format!("string {s:?}")),
