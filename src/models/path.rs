@@ -321,47 +321,43 @@ fn trace_branch<Mo: PathModel<M, N>, const M: usize, const N: usize>(
         let y = t.component_div(&scale);
         y / y.norm()
     };
-    let mut length = 0.0;
+    let mut travelled = 0.0;
     let points = branch
         .points
         .iter()
         .enumerate()
         .map(|(i, p)| {
             let state = model.state(p.chart, &p.x);
-            if !kept {
-                return TracePoint {
-                    chart: crate::continuation::Chart::name(p.chart),
-                    arclength: p.arclength,
-                    state,
-                    rates: rates(&p.tangent),
-                    length: 0.0,
-                    state_rate: State::ZERO,
-                };
-            }
-            let tau = unit(&p.tangent);
-            if let Some(q) = i.checked_sub(1).map(|j| &branch.points[j]) {
-                // An arc between the two points: chord c, tangents turned by θ, length
-                // c (θ/2)/sin(θ/2).
-                let chord = (p.x - q.x).component_div(&scale).norm();
-                // asin(x)/x by its series to x⁶ (x = sin(θ/2): 0.075 at max_angle 0.15, where
-                // the terms left out are 3e-11; 5e-7 at 0.25, ample for drawing), the library's
-                // above 0.25.
-                let x = (0.5 * (tau - unit(&q.tangent)).norm()).min(1.0);
-                let y = x * x;
-                length += chord
-                    * if x <= 0.25 {
-                        1.0 + y * (1.0 / 6.0 + y * (3.0 / 40.0 + y * (15.0 / 336.0)))
-                    } else {
-                        x.asin() / x
-                    };
-            }
+            let (length, state_rate) = if kept {
+                let tau = unit(&p.tangent);
+                if let Some(q) = i.checked_sub(1).map(|j| &branch.points[j]) {
+                    // An arc between the two points: chord c, tangents turned by θ, length
+                    // c (θ/2)/sin(θ/2).
+                    let chord = (p.x - q.x).component_div(&scale).norm();
+                    // asin(x)/x by its series to x⁶ (x = sin(θ/2): 0.075 at max_angle 0.15,
+                    // where the terms left out are 3e-11; 5e-7 at 0.25, ample for drawing), the
+                    // library's above 0.25.
+                    let x = (0.5 * (tau - unit(&q.tangent)).norm()).min(1.0);
+                    let y = x * x;
+                    travelled += chord
+                        * if x <= 0.25 {
+                            1.0 + y * (1.0 / 6.0 + y * (3.0 / 40.0 + y * (15.0 / 336.0)))
+                        } else {
+                            x.asin() / x
+                        };
+                }
+                let t = tau.component_mul(&scale);
+                (travelled, state_rate(model, p.chart, &p.x, &state, &t))
+            } else {
+                (0.0, State::ZERO)
+            };
             TracePoint {
                 chart: crate::continuation::Chart::name(p.chart),
                 arclength: p.arclength,
                 state,
                 rates: rates(&p.tangent),
                 length,
-                state_rate: state_rate(model, p.chart, &p.x, &state, &tau.component_mul(&scale)),
+                state_rate,
             }
         })
         .collect();
