@@ -213,11 +213,7 @@ impl<'de> Deserialize<'de> for StiffnessFile {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         let v = serde_json::Value::deserialize(d)?;
         let bad = || {
-            let text = v.to_string();
-            let shown = match text.char_indices().nth(60) {
-                Some((i, _)) => format!("{}…", &text[..i]),
-                None => text,
-            };
+            let shown = super::cut(&v.to_string(), 60);
             serde::de::Error::custom(format!(
                 "stiffness = {shown}: allowed a stiffness in N/m (a number) or a non-empty list of them"
             ))

@@ -135,13 +135,7 @@ impl<'de> Deserialize<'de> for DataFile {
         let v = serde_json::Value::deserialize(d)?;
         let allowed = "a CSV file name (relative to the scene) or a list of rows such as \
                        {\"relative_humidity\": 0.3, \"force\": -9.1e-9, \"sigma\": 2e-10}";
-        let shown = || {
-            let text = v.to_string();
-            match text.char_indices().nth(60) {
-                Some((i, _)) => format!("{}…", &text[..i]),
-                None => text,
-            }
-        };
+        let shown = || super::cut(&v.to_string(), 60);
         match &v {
             serde_json::Value::String(name) => Ok(DataFile::File(name.clone())),
             serde_json::Value::Array(_) => {
@@ -568,11 +562,7 @@ pub(crate) fn read_csv(
 
 /// A JSON value as a message shows it: at most 40 characters.
 pub(crate) fn shown_value(v: &serde_json::Value) -> String {
-    let text = v.to_string();
-    match text.char_indices().nth(40) {
-        Some((i, _)) => format!("{}…", &text[..i]),
-        None => text,
-    }
+    super::cut(&v.to_string(), 40)
 }
 
 /// A CSV cell without the one pair of double quotes around it, if it has them.

@@ -358,14 +358,7 @@ fn out_of_range(text: &str, e: &serde_json::Error) -> Option<String> {
         .find(|&(_, c)| !number(c))
         .map_or(0, |(i, c)| i + c.len_utf8());
     let literal = &head[start..];
-    if literal.is_empty() {
-        return None;
-    }
-    let mut shown: String = literal.chars().take(24).collect();
-    if shown.len() < literal.len() {
-        shown.push('…');
-    }
-    Some(shown)
+    (!literal.is_empty()).then(|| cut(literal, 24))
 }
 
 /// The list and index of a path "studies[i]" or "plots[i]" (their items' own fields lose their
@@ -388,32 +381,35 @@ fn study_field(text: &str, path: &str, message: &str) -> Option<String> {
         .strip_prefix("invalid type: ")?
         .split(", expected")
         .next()?;
-    let scene: serde_json::Value = serde_json::from_str(text).ok()?;
     let (list, i) = study_path(path)?;
+    let scene: serde_json::Value = serde_json::from_str(text).ok()?;
     let study = scene.get(list)?.get(i)?.as_object()?;
     // serde's words for a value of the wrong type (its `Unexpected`).
     let described = |v: &serde_json::Value| match v {
-        serde_json::Value::String(s) => Some(format!("string {s:?}")),
-        serde_json::Value::Bool(b) => Some(format!("boolean `{b}`")),
-        serde_json::Value::Array(_) => Some("sequence".into()),
-        serde_json::Value::Object(_) => Some("map".into()),
-        serde_json::Value::Number(n) if n.is_f64() => Some(format!("floating point `{n}`")),
-        serde_json::Value::Number(n) => Some(format!("integer `{n}`")),
-        serde_json::Value::Null => Some("null".into()),
+        serde_json::Value::String(s) => format!("string {s:?}"),
+        serde_json::Value::Bool(b) => format!("boolean `{b}`"),
+        serde_json::Value::Array(_) => "sequence".into(),
+        serde_json::Value::Object(_) => "map".into(),
+        serde_json::Value::Number(n) if n.is_f64() => format!("floating point `{n}`"),
+        serde_json::Value::Number(n) => format!("integer `{n}`"),
+        serde_json::Value::Null => "null".into(),
     };
     let mut fields = study
         .iter()
-        .filter(|(k, v)| *k != "kind" && described(v).as_deref() == Some(found));
+        .filter(|(k, v)| *k != "kind" && described(v) == found);
     let (name, value) = fields.next()?;
     if fields.next().is_some() {
         return None;
     }
-    let shown = value.to_string();
-    let shown = match shown.char_indices().nth(60) {
-        Some((i, _)) => format!("{}…", &shown[..i]),
-        None => shown,
-    };
-    Some(format!("{name} = {shown}"))
+    Some(format!("{name} = {}", cut(&value.to_string(), 60)))
+}
+
+/// `text` cut to its first `chars` characters, with "…" where something was cut.
+pub(crate) fn cut(text: &str, chars: usize) -> String {
+    match text.char_indices().nth(chars) {
+        Some((i, _)) => format!("{}…", &text[..i]),
+        None => text.to_string(),
+    }
 }
 
 /// Parses and validates scene JSON whose relative file names (a fit's data) are in `dir` (the
@@ -442,20 +438,19 @@ pub fn parse_in(text: &str, dir: Option<&Path>) -> Result<Scene, SceneError> {
         let path = e.path().to_string();
         let inner = e.into_inner();
         let message = match out_of_range(text, &inner) {
-            None if study_path(&path).is_some() => {
-                let message = inner.to_string();
-                match study_field(text, &path, &message) {
-                    Some(field) => format!("{field}: {message}"),
-                    None => message,
-                }
-            }
             Some(literal) => format!(
                 "{literal} is beyond the range of a double (about ±1.8e308): allowed a finite \
                  number at line {} column {}",
                 inner.line(),
                 inner.column()
             ),
-            None => inner.to_string(),
+            None => {
+                let message = inner.to_string();
+                match study_field(text, &path, &message) {
+                    Some(field) => format!("{field}: {message}"),
+                    None => message,
+                }
+            }
         };
         SceneError::Parse {
             path: if path == "." {
