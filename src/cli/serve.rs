@@ -141,27 +141,30 @@ fn connection(mut stream: TcpStream, root: &Path) {
         return;
     };
     let mut reader = BufReader::new(reader.take(MAX_HEAD as u64));
+    // The request line, then the headers to the blank line (none of them matters to a static
+    // server). A head longer than MAX_HEAD is answered 431; one cut short (the client silent
+    // for READ_TIMEOUT, or gone) is dropped.
+    let mut whole =
+        |buf: &mut Vec<u8>| reader.read_until(b'\n', buf).is_ok() && buf.ends_with(b"\n");
     let mut line = Vec::new();
-    let too_large = |stream: &mut TcpStream| {
-        plain(stream, "431 Request Header Fields Too Large", &[], false);
-    };
-    if reader.read_until(b'\n', &mut line).is_err() || !line.ends_with(b"\n") {
-        if line.len() >= MAX_HEAD {
-            too_large(&mut stream);
+    let mut complete = whole(&mut line);
+    while complete {
+        let mut h = Vec::new();
+        complete = whole(&mut h);
+        if h == b"\r\n" || h == b"\n" {
+            break;
+        }
+    }
+    if !complete {
+        if reader.get_ref().limit() == 0 {
+            plain(
+                &mut stream,
+                "431 Request Header Fields Too Large",
+                &[],
+                false,
+            );
         }
         return;
-    }
-    // The headers: read to the blank line (none of them matters to a static server).
-    loop {
-        let mut h = Vec::new();
-        match reader.read_until(b'\n', &mut h) {
-            Ok(_) if h == b"\r\n" || h == b"\n" => break,
-            Ok(_) if h.ends_with(b"\n") => continue,
-            _ => {
-                too_large(&mut stream);
-                return;
-            }
-        }
     }
     let Ok(line) = std::str::from_utf8(&line) else {
         plain(&mut stream, "400 Bad Request", &[], false);
