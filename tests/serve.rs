@@ -250,20 +250,13 @@ fn a_client_that_does_not_read_holds_up_only_itself() {
         c.write_all(one.repeat(10).as_bytes()).unwrap();
         stalled.push(c); // never read
     }
-    // Everyone else is still answered (the timeout only turns a hang into a failure).
+    // Everyone else is still answered (get's read timeout only turns a hang into a failure).
     for _ in 0..8 {
-        let mut c = TcpStream::connect(("127.0.0.1", s.port)).unwrap();
-        c.set_read_timeout(Some(std::time::Duration::from_secs(30)))
-            .unwrap();
-        write!(c, "GET / HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").unwrap();
-        let mut raw = Vec::new();
-        c.read_to_end(&mut raw).unwrap();
-        assert!(
-            raw.starts_with(b"HTTP/1.1 200"),
-            "{}",
-            String::from_utf8_lossy(&raw)
+        let (status, _, body) = get(s.port, "GET", "/");
+        assert_eq!(
+            (status, body.as_slice()),
+            (200, &b"<!doctype html>hello"[..])
         );
-        assert!(raw.ends_with(b"<!doctype html>hello"));
     }
     drop(stalled);
     drop(s);
