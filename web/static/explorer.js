@@ -554,6 +554,21 @@ function fromSlider(f, s) {
   return Number(v.toPrecision(4));
 }
 
+// `el`'s value into state[key] when committed (the change event) and, `asTyped`, as it is typed
+// (a value half typed shows its message until it is whole), then `also()` and the view
+// recomputed; a commit of what is already shown computes nothing again.
+function takeTyped(el, key, asTyped, also = () => {}) {
+  const typed = () => {
+    const v = el.value.trim();
+    if (v === state[key]) return;
+    state[key] = v;
+    also();
+    update();
+  };
+  if (asTyped) el.addEventListener('input', typed);
+  el.addEventListener('change', typed);
+}
+
 function buildInputs() {
   for (const f of FIELDS) {
     const row = document.createElement('div');
@@ -587,18 +602,11 @@ function buildInputs() {
       slider.addEventListener('change', () => saveView(false));
       row.append(slider);
     }
-    // Typed values are taken as they are typed (a value half typed shows its message until it
-    // is whole) and when committed; a commit of what is already shown computes nothing again.
-    const typed = () => {
-      if (box.value.trim() === state[f.id]) return;
-      state[f.id] = box.value.trim();
+    takeTyped(box, f.id, true, () => {
       const slider = $(`${f.id}-slider`);
       const s = toSlider(f, value(state[f.id]));
       if (slider && s !== null) slider.value = s;
-      update();
-    };
-    box.addEventListener('input', typed);
-    box.addEventListener('change', typed);
+    });
     row.append(box);
     $(`${f.group}-fields`).append(row);
   }
@@ -634,14 +642,8 @@ function buildModelOptions() {
     }
     el.id = key;
     el.value = state[key];
-    const typed = () => {
-      if (el.value.trim() === state[key]) return;
-      state[key] = el.value.trim();
-      update();
-    };
-    // A select commits on change; a text box as it is typed too (see the fields above).
-    if (!o.choices) el.addEventListener('input', typed);
-    el.addEventListener('change', typed);
+    // A select commits on change; a text box as it is typed too.
+    takeTyped(el, key, !o.choices);
     row.append(el);
     box.append(row);
   }
