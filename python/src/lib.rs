@@ -26,8 +26,8 @@ use pyo3::types::{PyDict, PyList};
 use pulloff::continuation::{Record, Settings};
 use pulloff::models::path::recording;
 use pulloff::models::{
-    Conditions, Control, ModelError, ModelRef, PathRequest, Pulloffs, Run, SiState, SpringPulloff,
-    Sweep, Which,
+    Conditions, Control, Derived, ModelError, ModelRef, PathRequest, Pulloffs, Run, SiState,
+    SpringPulloff, Sweep, Warning, WarningKind, Which,
 };
 use pulloff::report::{OutputSet, SetWriter};
 use pulloff::scene::file::{LiquidFile, SphereFile};
@@ -160,6 +160,20 @@ struct Inputs {
 }
 
 impl Inputs {
+    /// The bits of every input but the humidity.
+    fn key(&self) -> [u64; 7] {
+        [
+            self.radius,
+            self.youngs_modulus,
+            self.poisson_ratio,
+            self.contact_angle_deg,
+            self.surface_tension,
+            self.molecular_volume,
+            self.temperature,
+        ]
+        .map(f64::to_bits)
+    }
+
     /// Checked as a scene of these values would be: the conditions and whether the liquid is
     /// water (surface tension and molecular volume both water's, as a scene that omits them).
     fn check(&self, model: &ModelRef) -> Result<(Conditions, bool), SceneError> {
@@ -399,6 +413,36 @@ impl Column {
 /// waits for its slowest piece and Ctrl-C is looked for between chunks.
 const ELEMENTS_PER_THREAD: usize = 256;
 
+/// How many consecutive elements a task of [`pulloff_many`] takes: each checks its first
+/// element's sphere, liquid and temperature whole and the rest's humidity alone where those
+/// stay the same.
+const ELEMENTS_PER_PIECE: usize = 64;
+
+/// An element's inputs checked: its conditions, whether the liquid is water, its derived
+/// quantities, and the bits of every input but the humidity (the next element of the same
+/// sphere, liquid and temperature checks its humidity alone).
+struct Checked {
+    key: [u64; 7],
+    conditions: Conditions,
+    water: bool,
+    derived: Derived,
+}
+
+/// An element's outputs.
+struct Element {
+    pulloffs: Pulloffs<SiState>,
+    lambda: f64,
+    spring: Option<Box<SpringPulloff>>,
+}
+
+/// The outputs of a piece of consecutive elements: each element's (an input failure, or its
+/// run's result), and the piece's warnings with the element each belongs to.
+struct Piece {
+    elements: Vec<Result<Result<Element, Failure>, Failure>>,
+    warned: Vec<Warning>,
+    owners: Vec<usize>,
+}
+
 /// Pull-offs of `model_json` at every element of the inputs broadcast to `shape` (each input
 /// of its own shape, broadcast here without a copy: a scalar stays one number). Returns a dict
 /// of flat arrays: `fixed_load`, `fixed_grips` (each force, contact_radius, approach,
@@ -449,7 +493,10 @@ fn pulloff_many<'py>(
     };
     let spring_at = |i: usize| springs.as_ref().map(|k| k.at(&shape, i));
     let message = |e: &SceneError, i: usize| format!("{}{}", input_message(e), at(&shape, i));
-    let settings = recording(&Settings::default(), Record::EventsOnly);
+    let request = PathRequest {
+        settings: recording(&Settings::default(), Record::EventsOnly),
+        ..PathRequest::default()
+    };
     let mut fixed_load = StateColumns::with_capacity(n);
     let mut fixed_grips = StateColumns::with_capacity(n);
     let mut lambda = Vec::with_capacity(n);
@@ -458,63 +505,120 @@ fn pulloff_many<'py>(
     let signals = Signals::new();
     let interrupted = || Failure::Numerical("interrupted".into());
     detach_interruptible(py, &signals, || -> Result<(), Failure> {
-        // An element's inputs checked as a scene's would be, then its stiffness.
-        let check = |i: usize| -> Result<(Conditions, bool), Failure> {
-            let checked = inputs(i)
-                .check(&model)
-                .map_err(|e| Failure::Input(message(&e, i)))?;
+        // An element's inputs checked as a scene's would be, then its stiffness: the whole
+        // check where its sphere, liquid or temperature differs from the element before it in
+        // its piece, else its humidity alone (the sphere's derived quantities reused); a
+        // humidity that fails is checked whole, for the scene's message.
+        let check = |i: usize, sphere: &mut Option<Checked>| -> Result<(), Failure> {
+            let x = inputs(i);
+            let whole = |x: &Inputs| x.check(&model).map_err(|e| Failure::Input(message(&e, i)));
+            let key = x.key();
+            match sphere.as_mut().filter(|s| s.key == key) {
+                Some(s) => {
+                    s.conditions.relative_humidity = x.relative_humidity;
+                    match s.derived.with_humidity(&s.conditions) {
+                        Ok(derived) => s.derived = derived,
+                        Err(e) => {
+                            *sphere = None;
+                            whole(&x)?;
+                            return Err(Failure::Input(format!("{e}{}", at(&shape, i))));
+                        }
+                    }
+                }
+                None => {
+                    *sphere = None;
+                    let (conditions, water) = whole(&x)?;
+                    let derived = conditions
+                        .derive()
+                        .map_err(|e| Failure::Input(format!("{e}{}", at(&shape, i))))?;
+                    *sphere = Some(Checked {
+                        key,
+                        conditions,
+                        water,
+                        derived,
+                    });
+                }
+            }
             if let Some(k) = spring_at(i) {
                 scene::check_stiffness("studies[0].stiffness", k)
                     .map_err(|e| Failure::Input(message(&e, i)))?;
             }
-            Ok(checked)
+            Ok(())
         };
-        let run_at = |i: usize, c: &Conditions| -> Result<Run, Failure> {
-            let request = PathRequest {
-                settings: settings.clone(),
-                start_force: 0.0,
-                springs: spring_at(i).map(|k| vec![k]).unwrap_or_default(),
-                cycle: false,
+        // An element's pull-offs, its warnings (its inputs' first) appended to `warned`.
+        let run_at =
+            |i: usize, c: &Checked, warned: &mut Vec<Warning>| -> Result<Element, Failure> {
+                let what = || {
+                    format!(
+                        "pulloff / {} at RH = {:?}{}",
+                        model.tag(),
+                        c.conditions.relative_humidity,
+                        at(&shape, i)
+                    )
+                };
+                warned.extend(limits::input_warnings(&c.conditions, &c.derived, c.water));
+                let element = match spring_at(i) {
+                    Some(k) => {
+                        let request = PathRequest {
+                            settings: request.settings.clone(),
+                            springs: vec![k],
+                            ..PathRequest::default()
+                        };
+                        let run: Run = model
+                            .pulloff(&c.conditions, &request)
+                            .map_err(|e| model_failure(&e, what()))?;
+                        warned.extend(run.warnings.into_iter().map(Warning::from));
+                        Element {
+                            pulloffs: run.pulloffs,
+                            lambda: run.derived.lambda,
+                            spring: run.springs.into_iter().next().map(Box::new),
+                        }
+                    }
+                    None => Element {
+                        pulloffs: model
+                            .pulloffs(&c.conditions, &c.derived, &request, warned)
+                            .map_err(|e| model_failure(&e, what()))?,
+                        lambda: c.derived.lambda,
+                        spring: None,
+                    },
+                };
+                let p = &element.pulloffs;
+                if !p.fixed_load.iter().chain(p.fixed_grips.iter()).all(finite) {
+                    return Err(Failure::Numerical(format!(
+                        "{}: a computed value is not finite",
+                        what()
+                    )));
+                }
+                Ok(element)
             };
-            let what = || {
-                format!(
-                    "pulloff / {} at RH = {:?}{}",
-                    model.tag(),
-                    c.relative_humidity,
-                    at(&shape, i)
-                )
-            };
-            let run: Run = model
-                .pulloff(c, &request)
-                .map_err(|e| model_failure(&e, what()))?;
-            let p: &Pulloffs<SiState> = &run.pulloffs;
-            if !p.fixed_load.iter().chain(p.fixed_grips.iter()).all(finite) {
-                return Err(Failure::Numerical(format!(
-                    "{}: a computed value is not finite",
-                    what()
-                )));
+        // A piece of consecutive elements, in order: each checked, then run; the warnings of
+        // the piece with the index of the element they belong to.
+        let piece = |range: std::ops::Range<usize>| -> Piece {
+            let mut sphere = None;
+            let mut elements = Vec::with_capacity(range.len());
+            let mut warned = Vec::new();
+            let mut owners = Vec::new();
+            for i in range {
+                let element = match check(i, &mut sphere) {
+                    Ok(()) => match &sphere {
+                        Some(c) => Ok(run_at(i, c, &mut warned)),
+                        None => Err(Failure::Numerical(format!("{i}: not checked"))),
+                    },
+                    Err(e) => Err(e),
+                };
+                owners.resize(warned.len(), i);
+                elements.push(element);
             }
-            Ok(run)
-        };
-        // An element's run added to the columns and its warnings to their kinds.
-        let mut take = |i: usize, run: Run, c: &Conditions, water: bool| {
-            let p = &run.pulloffs;
-            fixed_load.push(p.fixed_load.as_ref());
-            fixed_grips.push(p.fixed_grips.as_ref());
-            lambda.push(run.derived.lambda);
-            if let Some(k) = spring_at(i) {
-                spring.push(k, run.springs.first());
-            }
-            for w in limits::input_warnings(c, &run.derived, water) {
-                warnings.add(w, i);
-            }
-            for w in run.warnings {
-                warnings.add(w, i);
+            Piece {
+                elements,
+                warned,
+                owners,
             }
         };
         // The elements in chunks computed on rayon's pool (every core; RAYON_NUM_THREADS sets
-        // how many), each chunk then taken in order: the columns, the warnings and the error
-        // reported are those of one element at a time. Between chunks, Ctrl-C is looked for.
+        // how many), each chunk in pieces, then taken in order: the columns, the warnings and
+        // the error reported are those of one element at a time. Between chunks, Ctrl-C is
+        // looked for.
         let chunk = ELEMENTS_PER_THREAD * rayon::current_num_threads();
         let mut start = 0;
         while start < n {
@@ -522,29 +626,43 @@ fn pulloff_many<'py>(
                 return Err(interrupted());
             }
             let end = (start + chunk).min(n);
-            let done: Vec<_> = (start..end)
+            let pieces: Vec<Piece> = (start..end)
+                .step_by(ELEMENTS_PER_PIECE)
+                .collect::<Vec<_>>()
                 .into_par_iter()
-                .with_min_len(ELEMENTS_PER_THREAD / 16)
-                .map(|i| check(i).map(|c| (run_at(i, &c.0), c)))
+                .map(|a| piece(a..(a + ELEMENTS_PER_PIECE).min(end)))
                 .collect();
-            for (i, element) in (start..end).zip(done) {
-                // Checked once, just before its run. A bad value is still reported before any
-                // run's failure, as if every element had been checked first: a run that fails
-                // first has the elements after it checked.
-                let (run, (c, water)) = element?;
-                let run = match run {
-                    Ok(run) => run,
-                    Err(failure) => {
-                        for j in i + 1..n {
-                            if signals.stop() {
-                                return Err(interrupted());
+            let mut i = start;
+            for p in pieces {
+                let mut warned = p.warned.into_iter().zip(p.owners).peekable();
+                for element in p.elements {
+                    // A bad value is reported before any run's failure, as if every element
+                    // had been checked first: a run that fails first has the elements after
+                    // it checked.
+                    let e = match element? {
+                        Ok(e) => e,
+                        Err(failure) => {
+                            let mut sphere = None;
+                            for j in i + 1..n {
+                                if signals.stop() {
+                                    return Err(interrupted());
+                                }
+                                check(j, &mut sphere)?;
                             }
-                            check(j)?;
+                            return Err(failure);
                         }
-                        return Err(failure);
+                    };
+                    fixed_load.push(e.pulloffs.fixed_load.as_ref());
+                    fixed_grips.push(e.pulloffs.fixed_grips.as_ref());
+                    lambda.push(e.lambda);
+                    if let Some(k) = spring_at(i) {
+                        spring.push(k, e.spring.as_deref());
                     }
-                };
-                take(i, run, &c, water);
+                    while let Some((w, _)) = warned.next_if(|(_, owner)| *owner == i) {
+                        warnings.add(w, i);
+                    }
+                    i += 1;
+                }
             }
             start = end;
         }
@@ -569,13 +687,21 @@ fn pulloff_many<'py>(
     Ok(out)
 }
 
-/// The warnings of many elements grouped by kind: a kind is a warning's text with its numbers
-/// taken out (the a/R, z* or λ each element's own), so 100,000 humidities that all warn of a
+/// The warnings of many elements grouped by kind, so 100,000 humidities that all warn of a
 /// contact too large for Hertz make one warning, with the range of each number and the elements
-/// that carry it, not 100,000 strings. Adding a warning of a known kind allocates nothing.
+/// that carry it, not 100,000 strings. A warning the library gives as values
+/// ([`Warning::Values`]) groups by its kind, its values' ranges widened; a text's kind is its
+/// text with its numbers taken out (the a/R, z* or λ each element's own). Adding a warning of a
+/// known kind allocates nothing.
 #[derive(Default)]
 struct Warnings {
+    /// In the order of each kind's first warning: a text kind (`Kind`) or a values kind (an
+    /// index into `valued`).
+    order: Vec<Either>,
     kinds: Vec<Kind>,
+    valued: Vec<Valued>,
+    /// Where in `valued` the next warning's kind is looked for first: after the last one's.
+    last: usize,
     position: std::collections::HashMap<String, usize, Fx>,
     /// Scratch: the last text's kind and the byte ranges of its numbers.
     key: String,
@@ -617,6 +743,30 @@ struct Kind {
     pieces: Vec<String>,
     ranges: Vec<Range>,
     at: Vec<usize>,
+}
+
+/// Where a kind of [`Warnings`] is kept.
+#[derive(Clone, Copy)]
+enum Either {
+    Text(usize),
+    Values(usize),
+}
+
+/// One values kind of [`Warnings`]: its kind, the ranges of its values, and the elements that
+/// carry it.
+struct Valued {
+    kind: WarningKind,
+    values: [(f64, f64); 2],
+    at: Vec<usize>,
+}
+
+/// Whether two warnings are of one kind (texts: the same text).
+fn same_kind(a: &Warning, b: &Warning) -> bool {
+    match (a, b) {
+        (Warning::Values(a, _), Warning::Values(b, _)) => a == b,
+        (Warning::Text(a), Warning::Text(b)) => a == b,
+        _ => false,
+    }
 }
 
 /// The smallest and largest value of one number of a warning, each as it was written.
@@ -691,7 +841,41 @@ fn numbers_of(text: &str, key: &mut String, spans: &mut Vec<(usize, usize)>) {
 }
 
 impl Warnings {
-    fn add(&mut self, text: String, element: usize) {
+    fn add(&mut self, w: Warning, element: usize) {
+        let (kind, values) = match w {
+            Warning::Text(text) => return self.add_text(text, element),
+            Warning::Values(kind, values) => (kind, values),
+        };
+        // The kind of the last warning added first: an element's warnings come in one order.
+        let last = self.last.min(self.valued.len());
+        let (after, before) = self.valued.split_at_mut(last);
+        let found = before
+            .iter_mut()
+            .enumerate()
+            .map(|(k, v)| (last + k, v))
+            .chain(after.iter_mut().enumerate())
+            .find(|(_, v)| v.kind == kind);
+        if let Some((k, v)) = found {
+            self.last = k + 1;
+            if v.at.last() != Some(&element) {
+                v.at.push(element);
+            }
+            for (range, (lo, hi)) in v.values.iter_mut().zip(values) {
+                range.0 = range.0.min(lo);
+                range.1 = range.1.max(hi);
+            }
+            return;
+        }
+        self.order.push(Either::Values(self.valued.len()));
+        self.last = self.valued.len() + 1;
+        self.valued.push(Valued {
+            kind,
+            values,
+            at: vec![element],
+        });
+    }
+
+    fn add_text(&mut self, text: String, element: usize) {
         numbers_of(&text, &mut self.key, &mut self.spans);
         let written = |&(a, b): &(usize, usize)| &text[a..b];
         if let Some(&k) = self.position.get(self.key.as_str()) {
@@ -718,6 +902,7 @@ impl Warnings {
             piece = span.1;
         }
         pieces.push(text[piece..].to_string());
+        self.order.push(Either::Text(self.kinds.len()));
         self.position.insert(self.key.clone(), self.kinds.len());
         self.kinds.push(Kind {
             pieces,
@@ -730,19 +915,34 @@ impl Warnings {
     /// ("a/R = 0.12–0.31"), led by where it applies ("[3]: …", "[0], [1], [2] and 997 more
     /// (1000 elements): …"; nothing for 0-d inputs); and the flat indices of those elements.
     fn finish(self, shape: &[usize]) -> (Vec<String>, Vec<Vec<usize>>) {
-        let mut texts = Vec::with_capacity(self.kinds.len());
-        let mut ats = Vec::with_capacity(self.kinds.len());
-        for kind in self.kinds {
-            let mut text = kind.pieces[0].clone();
-            for (r, piece) in kind.ranges.iter().zip(&kind.pieces[1..]) {
-                if r.min.1 == r.max.1 {
-                    text.push_str(&r.min.1);
-                } else {
-                    text.push_str(&format!("{}\u{2013}{}", r.min.1, r.max.1));
+        let mut texts = Vec::with_capacity(self.order.len());
+        let mut ats = Vec::with_capacity(self.order.len());
+        let mut kinds: Vec<Option<Kind>> = self.kinds.into_iter().map(Some).collect();
+        let mut valued: Vec<Option<Valued>> = self.valued.into_iter().map(Some).collect();
+        for place in self.order {
+            let (mut text, at) = match place {
+                Either::Text(k) => {
+                    let Some(kind) = kinds[k].take() else {
+                        continue;
+                    };
+                    let mut text = kind.pieces[0].clone();
+                    for (r, piece) in kind.ranges.iter().zip(&kind.pieces[1..]) {
+                        if r.min.1 == r.max.1 {
+                            text.push_str(&r.min.1);
+                        } else {
+                            text.push_str(&format!("{}\u{2013}{}", r.min.1, r.max.1));
+                        }
+                        text.push_str(piece);
+                    }
+                    (text, kind.at)
                 }
-                text.push_str(piece);
-            }
-            let at = kind.at;
+                Either::Values(k) => {
+                    let Some(v) = valued[k].take() else {
+                        continue;
+                    };
+                    (Warning::Values(v.kind, v.values).to_string(), v.at)
+                }
+            };
             if !shape.is_empty() {
                 let first: Vec<String> = at.iter().take(3).map(|&i| index(shape, i)).collect();
                 let more = at.len().saturating_sub(3);
@@ -865,7 +1065,10 @@ fn path_one<'py>(
             )
             .into_py()
         })?;
-    let mut warnings = limits::input_warnings(&conditions, &run.derived, water);
+    let mut warnings: Vec<String> = limits::input_warnings(&conditions, &run.derived, water)
+        .iter()
+        .map(ToString::to_string)
+        .collect();
     warnings.extend(run.warnings.iter().cloned());
     let mut states = StateColumns::with_capacity(run.points.len());
     let mut slope = Vec::with_capacity(run.points.len());
@@ -1044,7 +1247,10 @@ fn force_curve_one<'py>(
             )
             .into_py()
         })?;
-    let mut warnings = limits::input_warnings(&conditions, &run.derived, water);
+    let mut warnings: Vec<String> = limits::input_warnings(&conditions, &run.derived, water)
+        .iter()
+        .map(ToString::to_string)
+        .collect();
     warnings.extend(run.warnings.iter().cloned());
     let curves = PyList::empty(py);
     for f in &run.force_curves {
@@ -1197,13 +1403,16 @@ fn locus_one<'py>(
     let mut warnings = Vec::new();
     // The input warnings of the requested values, as results.json gives them for a locus: how
     // many carry each kind, and the first's.
-    let mut first: Vec<(&'static str, String, usize)> = Vec::new();
+    let mut first: Vec<(Warning, String, usize)> = Vec::new();
     for (e, _) in points.iter().filter(|(_, r)| *r) {
         let c = sweep.conditions(&conditions, e.value);
-        for (kind, w) in limits::keyed_input_warnings(&c, &e.derived, water) {
-            match first.iter_mut().find(|f| f.0 == kind) {
+        for w in limits::input_warnings(&c, &e.derived, water) {
+            match first.iter_mut().find(|f| same_kind(&f.0, &w)) {
                 Some(slot) => slot.2 += 1,
-                None => first.push((kind, format!("{} = {:?}: {w}", sweep.name(), e.value), 1)),
+                None => {
+                    let text = format!("{} = {:?}: {w}", sweep.name(), e.value);
+                    first.push((w, text, 1))
+                }
             }
         }
     }

@@ -191,42 +191,23 @@ impl Conditions {
             ));
         }
         positive("temperature", self.temperature)?;
-        let rh = self.relative_humidity;
-        if !(rh > 0.0 && rh < 1.0) {
-            return Err(InputError::new(
-                "relative_humidity",
-                format!("{rh:?}"),
-                "0 < RH < 1",
-            ));
-        }
         let e_star = s.youngs_modulus / (1.0 - s.poisson_ratio * s.poisson_ratio);
         let k = 4.0 * e_star / 3.0;
         let cos = l.contact_angle_deg.to_radians().cos();
         let gamma = l.surface_tension;
-        // ln(1/RH) = −ln RH, kept accurate near RH = 1 by ln_1p (RH − 1 is exact from 0.5 up);
-        // below, ln RH itself (RH − 1 would round to −1 for tiny RH).
-        let log_inverse = if rh >= 0.5 {
-            -(rh - 1.0).ln_1p()
-        } else {
-            -rh.ln()
-        };
-        let kelvin = gamma * l.molecular_volume / (BOLTZMANN * self.temperature * log_inverse);
-        let p_star = gamma / kelvin;
-        let z_star = 2.0 * kelvin * cos;
         let w = 2.0 * gamma * cos;
         let r = s.radius;
-        let lambda = 2.0 * p_star * (r / (PI * w * k * k)).cbrt();
         let length = (PI * w * r * r / k).cbrt();
-        let derived = Derived {
+        let dry = Derived {
             radius: r,
             reduced_modulus: e_star,
             contact_modulus: k,
             effective_tension: gamma * cos,
-            kelvin_radius: kelvin,
-            laplace_pressure: p_star,
-            meniscus_height: z_star,
+            kelvin_radius: f64::NAN,
+            laplace_pressure: f64::NAN,
+            meniscus_height: f64::NAN,
             work_of_adhesion: w,
-            lambda,
+            lambda: f64::NAN,
             units: MaugisUnits {
                 length,
                 approach: length * length / r,
@@ -234,9 +215,57 @@ impl Conditions {
                 slenderness: length / r,
             },
         };
-        let all_finite = [lambda, length, kelvin, p_star, e_star]
-            .iter()
-            .all(|v| v.is_finite() && *v > 0.0);
+        dry.humid(self, cos)
+    }
+}
+
+impl Derived {
+    /// The derived quantities at `conditions`, computed from these of the same sphere, liquid
+    /// and temperature at another humidity: only r_k, p*, z* and λ change, so this costs a
+    /// logarithm where [`Conditions::derive`] costs its every input checked, a cosine and two
+    /// cube roots. Equal to `conditions.derive()` to the last bit (a test holds it), the same
+    /// errors for a humidity out of range or overflowing; `self` must be of `conditions`' sphere,
+    /// liquid and temperature (what changes is not checked).
+    pub fn with_humidity(&self, conditions: &Conditions) -> Result<Derived, InputError> {
+        let cos = conditions.liquid.contact_angle_deg.to_radians().cos();
+        self.humid(conditions, cos)
+    }
+
+    /// These quantities with r_k, p*, z* and λ of `c`'s humidity (`cos` = cos θ), checked.
+    fn humid(mut self, c: &Conditions, cos: f64) -> Result<Derived, InputError> {
+        let rh = c.relative_humidity;
+        if !(rh > 0.0 && rh < 1.0) {
+            return Err(InputError::new(
+                "relative_humidity",
+                format!("{rh:?}"),
+                "0 < RH < 1",
+            ));
+        }
+        let gamma = c.liquid.surface_tension;
+        // ln(1/RH) = −ln RH, kept accurate near RH = 1 by ln_1p (RH − 1 is exact from 0.5 up);
+        // below, ln RH itself (RH − 1 would round to −1 for tiny RH).
+        let log_inverse = if rh >= 0.5 {
+            -(rh - 1.0).ln_1p()
+        } else {
+            -rh.ln()
+        };
+        let kelvin = gamma * c.liquid.molecular_volume / (BOLTZMANN * c.temperature * log_inverse);
+        let p_star = gamma / kelvin;
+        let (w, k) = (self.work_of_adhesion, self.contact_modulus);
+        let lambda = 2.0 * p_star * (self.radius / (PI * w * k * k)).cbrt();
+        self.kelvin_radius = kelvin;
+        self.laplace_pressure = p_star;
+        self.meniscus_height = 2.0 * kelvin * cos;
+        self.lambda = lambda;
+        let all_finite = [
+            lambda,
+            self.units.length,
+            kelvin,
+            p_star,
+            self.reduced_modulus,
+        ]
+        .iter()
+        .all(|v| v.is_finite() && *v > 0.0);
         if !all_finite {
             return Err(InputError::new(
                 "relative_humidity",
@@ -244,11 +273,9 @@ impl Conditions {
                 "a value whose Kelvin radius and Maugis parameter are finite (the inputs overflow)",
             ));
         }
-        Ok(derived)
+        Ok(self)
     }
-}
 
-impl Derived {
     /// z* in Maugis units: z* R / ℓ² = 2 / (π λ).
     pub fn meniscus_height_maugis(&self) -> f64 {
         self.meniscus_height / self.units.approach

@@ -15,7 +15,7 @@ use super::path::{
 };
 use super::spring;
 use super::{Conditions, Model, ModelError, Profile, State};
-use super::{Derived, Locus, Sweep};
+use super::{Derived, Locus, Pulloffs, SiState, Sweep, Warning};
 use crate::continuation::Settings;
 
 /// DMT's two charts.
@@ -232,6 +232,23 @@ impl Model for DmtModel {
         let d = conditions.derive()?;
         let t = Self::problem(&d).direct_landmarks(request.start_force / d.units.force)?;
         Ok(Run::from_trace(&d, t, vec![INFINITE_RANGE.into()]))
+    }
+
+    /// The closed forms' pull-offs (springs: the run's).
+    fn pulloffs(
+        &self,
+        conditions: &Conditions,
+        derived: &Derived,
+        request: &PathRequest,
+        warnings: &mut Vec<Warning>,
+    ) -> Result<Pulloffs<SiState>, ModelError> {
+        if !request.springs.is_empty() {
+            return super::pulloffs_of_run(self, conditions, request, warnings);
+        }
+        let p0 = request.start_force / derived.units.force;
+        let t = Self::problem(derived).direct_landmarks(p0)?;
+        warnings.push(Warning::fixed(INFINITE_RANGE));
+        Ok(t.pulloffs_si(derived, warnings))
     }
     fn profile(&self, conditions: &Conditions, force: f64) -> Result<Profile, ModelError> {
         let d = conditions.derive()?;

@@ -18,7 +18,10 @@ use super::path::{
     direct_trace, path_run, stable_root, LandmarkSpec, PathModel, PathRequest, Roles, Run, Trace,
 };
 use super::spring;
-use super::{Conditions, Locus, Model, ModelError, Profile, State, Sweep, Which};
+use super::{
+    Conditions, Derived, Locus, Model, ModelError, Profile, Pulloffs, SiState, State, Sweep,
+    Warning, Which,
+};
 
 const SQRT6: f64 = 2.449_489_742_783_178;
 /// Coordinate 1: b = √A.
@@ -203,6 +206,21 @@ impl Model for JkrModel {
         }
         let t = Jkr.direct_landmarks(request.start_force / d.units.force)?;
         Ok(Run::from_trace(&d, t, Vec::new()))
+    }
+
+    /// The closed forms' pull-offs (springs: the run's).
+    fn pulloffs(
+        &self,
+        conditions: &Conditions,
+        derived: &Derived,
+        request: &PathRequest,
+        warnings: &mut Vec<Warning>,
+    ) -> Result<Pulloffs<SiState>, ModelError> {
+        if !request.springs.is_empty() {
+            return super::pulloffs_of_run(self, conditions, request, warnings);
+        }
+        let t = Jkr.direct_landmarks(request.start_force / derived.units.force)?;
+        Ok(t.pulloffs_si(derived, warnings))
     }
 
     /// JKR's pull-offs are constants in Maugis units: their derivative in ln λ is zero.

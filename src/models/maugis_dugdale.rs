@@ -28,7 +28,10 @@ use super::path::{
     direct_trace, path_run, stable_root, LandmarkSpec, PathModel, PathRequest, Roles, Run, Trace,
 };
 use super::spring;
-use super::{Conditions, Locus, Model, ModelError, Profile, State, Sweep, Which};
+use super::{
+    Conditions, Derived, Locus, Model, ModelError, Profile, Pulloffs, SiState, State, Sweep,
+    Warning, Which,
+};
 
 /// The Maugis–Dugdale path problem at one λ. Cheap to copy (a fold curve in λ makes one per
 /// evaluation).
@@ -951,6 +954,24 @@ impl Model for MaugisDugdaleModel {
         }
         let model = MaugisDugdale::new(d.lambda)?.detaching(!request.springs.is_empty());
         path_run(&model, &d, request, Record::EventsOnly, Vec::new())
+    }
+    /// The direct folds' pull-offs (springs, or a direct solve that found nothing: the run's).
+    fn pulloffs(
+        &self,
+        conditions: &Conditions,
+        derived: &Derived,
+        request: &PathRequest,
+        warnings: &mut Vec<Warning>,
+    ) -> Result<Pulloffs<SiState>, ModelError> {
+        if request.springs.is_empty() {
+            let p0 = request.start_force / derived.units.force;
+            let direct =
+                MaugisDugdale::unscaled(derived.lambda).and_then(|m| m.direct_landmarks(p0));
+            if let Some(t) = direct {
+                return Ok(t.pulloffs_si(derived, warnings));
+            }
+        }
+        super::pulloffs_of_run(self, conditions, request, warnings)
     }
     fn profile(&self, conditions: &Conditions, force: f64) -> Result<Profile, ModelError> {
         let d = conditions.derive()?;

@@ -26,6 +26,7 @@ pub mod meniscus;
 pub mod path;
 pub(crate) mod profile;
 pub(crate) mod spring;
+pub(crate) mod warning;
 
 pub use self::{
     conditions::{Conditions, Derived, InputError, Liquid, MaugisUnits, Sphere},
@@ -38,6 +39,7 @@ pub use self::{
     },
     profile::Profile,
     spring::{JumpAt, LandingOn, SpringPulloff, STIFFNESS},
+    warning::{Warning, WarningKind},
 };
 
 use std::fmt::Debug;
@@ -179,6 +181,24 @@ pub trait Model: Debug + Send + Sync {
         self.path(conditions, request)
     }
 
+    /// The pull-offs alone, for arrays of many runs (the Python package's `pulloff` over
+    /// 100,000 humidities): [`Model::pulloff`]'s numbers and warnings without its run record,
+    /// the warnings appended to `warnings` as values. `derived` is `conditions.derive()` (or
+    /// [`Derived::with_humidity`]'s equal); the caller checks the rest once for all runs:
+    /// [`Model::check`] at `conditions`, `request.settings.validate()`, a finite
+    /// `request.start_force`. A request with springs takes [`Model::pulloff`]'s route. The
+    /// default is that route, its texts as warnings.
+    fn pulloffs(
+        &self,
+        conditions: &Conditions,
+        derived: &Derived,
+        request: &PathRequest,
+        warnings: &mut Vec<Warning>,
+    ) -> Result<Pulloffs<SiState>, ModelError> {
+        let _ = derived;
+        pulloffs_of_run(self, conditions, request, warnings)
+    }
+
     /// The force-curve cycle under each spring of `springs` (N/m): approach from out of reach,
     /// snap-in, loading to `trigger_force` (N; by default twice the fixed-load pull-off's
     /// tension), retract, snap-off (docs/physics.md, "The whole force-curve cycle"), on the
@@ -297,6 +317,18 @@ pub(crate) fn default_trigger_force<Mo: Model + ?Sized>(
         _ => run.derived.point_contact_force(),
     };
     Ok(2.0 * tension)
+}
+
+/// [`Model::pulloffs`] by way of the model's run.
+pub(crate) fn pulloffs_of_run<M: Model + ?Sized>(
+    model: &M,
+    conditions: &Conditions,
+    request: &PathRequest,
+    warnings: &mut Vec<Warning>,
+) -> Result<Pulloffs<SiState>, ModelError> {
+    let run = model.pulloff(conditions, request)?;
+    warnings.extend(run.warnings.into_iter().map(Warning::from));
+    Ok(run.pulloffs)
 }
 
 /// The checks every route of a built-in model runs before it computes, the library's as the

@@ -9,6 +9,7 @@ use crate::continuation::{
 
 use super::cycle::{self, ForceCurve};
 use super::spring::{self, SpringPulloff, WatchHit};
+use super::warning::{Format, Piece, Warning};
 use super::{Derived, InputError, ModelError, SiState, State, Which};
 
 /// The coordinate every path model keeps its force P in.
@@ -259,6 +260,26 @@ impl Trace {
     /// The landmark labelled `label`.
     pub fn landmark(&self, label: &str) -> Option<&Landmark> {
         self.landmarks.iter().find(|l| l.label == label)
+    }
+
+    /// The pull-offs in SI, and the warnings [`Run::from_trace`] gives the trace (its own,
+    /// then each landmark's validity warnings) appended to `warnings` as values: a pull-off
+    /// without its run record, for arrays of many ([`super::Model::pulloffs`]).
+    pub(crate) fn pulloffs_si(
+        self,
+        derived: &Derived,
+        warnings: &mut Vec<Warning>,
+    ) -> Pulloffs<SiState> {
+        let u = &derived.units;
+        warnings.extend(self.warnings.into_iter().map(Warning::from));
+        for l in &self.landmarks {
+            let at = ("landmark ", l.label);
+            geometry_warnings(derived.radius, at, &l.state.si(u), warnings);
+        }
+        Pulloffs {
+            fixed_load: self.pulloffs.fixed_load.map(|s| s.si(u)),
+            fixed_grips: self.pulloffs.fixed_grips.map(|s| s.si(u)),
+        }
     }
 }
 
@@ -846,72 +867,71 @@ impl Run {
     }
 }
 
-/// The validity warnings of docs/physics.md ("Validity") for a state (SI) on a sphere of radius
-/// `radius`, said to be at `at.0` `at.1` ("landmark " "C", "the profile's " "equilibrium"):
-/// Hertz needs a << R (a/R above 0.1), the meniscus a₁ << R (above 0.5), and a contact beyond
-/// the sphere's radius is said as such. (Strings pushed, not `format!`ed: these are written
-/// for many runs.)
-pub(crate) fn geometry_warnings(
-    radius: f64,
-    at: (&str, &str),
-    state: &SiState,
-    warnings: &mut Vec<String>,
-) {
-    let sentence = |head: &str, v: f64, tail: &str| {
-        let mut s = String::with_capacity(head.len() + 12 + at.0.len() + at.1.len() + tail.len());
-        s.push_str(head);
-        push_fixed3(&mut s, v);
-        s.push_str(" at ");
-        s.push_str(at.0);
-        s.push_str(at.1);
-        s.push_str(tail);
-        s
-    };
-    let a = state.contact_radius / radius;
-    if a > 1.0 {
-        warnings.push(format!(
-            "the contact radius exceeds the sphere's: a/R = {a:.3e} at {}{}, the result has no \
-             physical meaning",
-            at.0, at.1
-        ));
-    } else if a > 0.1 {
-        warnings.push(sentence("Hertz needs a << R: a/R = ", a, " (above 0.1)"));
-    }
-    if let Some(a1) = state.meniscus_radius.map(|m| m / radius) {
-        if a1 > 0.5 {
-            warnings.push(sentence(
-                "the meniscus needs a1 << R: a1/R = ",
-                a1,
-                " (above 0.5)",
-            ));
-        }
+/// Where warnings go: a run's texts, or the values a batch of runs groups.
+pub(crate) trait Warn {
+    /// Takes `w`.
+    fn warn(&mut self, w: Warning);
+}
+
+impl Warn for Vec<String> {
+    fn warn(&mut self, w: Warning) {
+        let mut s = String::with_capacity(96);
+        w.write_into(&mut s);
+        self.push(s);
     }
 }
 
-/// `v` (0 <= v < 1e6) with three decimals pushed onto `s`, as `{:.3}` writes it but by integer
-/// arithmetic (a fifth of the cost: these warnings are written for many runs).
-fn push_fixed3(s: &mut String, v: f64) {
-    if !(0.0..1e6).contains(&v) {
-        s.push_str(&format!("{v:.3}"));
-        return;
+impl Warn for Vec<Warning> {
+    fn warn(&mut self, w: Warning) {
+        self.push(w);
     }
-    let thousandths = (v * 1000.0).round() as u64;
-    let mut digits = [0u8; 12];
-    let mut n = thousandths;
-    let mut i = digits.len();
-    loop {
-        i -= 1;
-        digits[i] = b'0' + (n % 10) as u8;
-        n /= 10;
-        if n == 0 && i <= digits.len() - 4 {
-            break;
-        }
+}
+
+/// "the contact radius exceeds the sphere's: a/R = … at …, the result has no physical meaning".
+static EXCEEDS: [Piece; 5] = [
+    Piece::Text("the contact radius exceeds the sphere's: a/R = "),
+    Piece::Value(0, Format::Sci3),
+    Piece::Text(" at "),
+    Piece::At,
+    Piece::Text(", the result has no physical meaning"),
+];
+/// "Hertz needs a << R: a/R = … at … (above 0.1)".
+static HERTZ: [Piece; 5] = [
+    Piece::Text("Hertz needs a << R: a/R = "),
+    Piece::Value(0, Format::Fixed3),
+    Piece::Text(" at "),
+    Piece::At,
+    Piece::Text(" (above 0.1)"),
+];
+/// "the meniscus needs a1 << R: a1/R = … at … (above 0.5)".
+static MENISCUS: [Piece; 5] = [
+    Piece::Text("the meniscus needs a1 << R: a1/R = "),
+    Piece::Value(0, Format::Fixed3),
+    Piece::Text(" at "),
+    Piece::At,
+    Piece::Text(" (above 0.5)"),
+];
+
+/// The validity warnings of docs/physics.md ("Validity") for a state (SI) on a sphere of radius
+/// `radius`, said to be at `at.0` `at.1` ("landmark " "C", "the profile's " "equilibrium"):
+/// Hertz needs a << R (a/R above 0.1), the meniscus a₁ << R (above 0.5), and a contact beyond
+/// the sphere's radius is said as such.
+pub(crate) fn geometry_warnings(
+    radius: f64,
+    at: (&'static str, &'static str),
+    state: &SiState,
+    warnings: &mut impl Warn,
+) {
+    let a = state.contact_radius / radius;
+    if a > 1.0 {
+        warnings.warn(Warning::of(&EXCEEDS, at, [a, 0.0]));
+    } else if a > 0.1 {
+        warnings.warn(Warning::of(&HERTZ, at, [a, 0.0]));
     }
-    for (k, &d) in digits[i..].iter().enumerate() {
-        if k == digits.len() - i - 3 {
-            s.push('.');
+    if let Some(a1) = state.meniscus_radius.map(|m| m / radius) {
+        if a1 > 0.5 {
+            warnings.warn(Warning::of(&MENISCUS, at, [a1, 0.0]));
         }
-        s.push(char::from(d));
     }
 }
 
@@ -1216,6 +1236,7 @@ fn golden_minimum(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::models::warning::push_fixed3;
 
     #[test]
     fn stable_root_finds_the_stable_side() {

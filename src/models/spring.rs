@@ -49,7 +49,7 @@ pub const STIFFNESS: (f64, f64) = (1e-12, 1e12);
 pub(crate) const STIFFNESS_ALLOWED: &str = "a stiffness in N/m, 1e-12 <= k <= 1e12";
 
 /// `k` if it is a stiffness within [`STIFFNESS`], else the error naming `field`.
-pub fn check_stiffness(field: &str, k: f64) -> Result<f64, InputError> {
+pub(crate) fn check_stiffness(field: &str, k: f64) -> Result<f64, InputError> {
     if k >= STIFFNESS.0 && k <= STIFFNESS.1 {
         Ok(k)
     } else {

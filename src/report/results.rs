@@ -521,7 +521,7 @@ mod tests {
 /// serializer plumbing per field). A test checks the two agree on a record with every field set;
 /// a field added to a record must be added to its `write_json` too (that test's struct literals
 /// stop compiling until it is).
-pub mod fast {
+pub(crate) mod fast {
     use super::*;
 
     /// Whether any of the 8 bytes of `x` is below 0x20, a quote or a backslash (the bytes JSON

@@ -10,7 +10,8 @@
 //!   a molecule, a Laplace pressure above the modulus, water outside its liquid range) are
 //!   computed and carry a warning on every run they affect ([`input_warnings`]).
 
-use crate::models::{Conditions, Derived};
+use crate::models::warning::{Format, Piece};
+use crate::models::{Conditions, Derived, Warning};
 
 /// Largest scene file (bytes): a million humidities written out take about 20 MB.
 pub(crate) const MAX_SCENE_BYTES: u64 = 32 << 20;
@@ -101,56 +102,54 @@ pub fn force(c: &Conditions, f: f64) -> Result<f64, String> {
     }
 }
 
+/// "the meniscus height z* = … m is below one molecular diameter …".
+static MOLECULE: [Piece; 5] = [
+    Piece::Text("the meniscus height z* = "),
+    Piece::Value(0, Format::Sci3),
+    Piece::Text(" m is below one molecular diameter (v_m^(1/3) = "),
+    Piece::Value(1, Format::Sci3),
+    Piece::Text(" m): the Kelvin equation and a continuum meniscus do not apply"),
+];
+/// "the Laplace pressure p* = … Pa exceeds the reduced modulus E* = … Pa: …".
+static PRESSURE: [Piece; 5] = [
+    Piece::Text("the Laplace pressure p* = "),
+    Piece::Value(0, Format::Sci3),
+    Piece::Text(" Pa exceeds the reduced modulus E* = "),
+    Piece::Value(1, Format::Sci3),
+    Piece::Text(" Pa: strains are not small, linear elasticity does not apply"),
+];
+/// "T = … K: water is not liquid at this temperature (240 to 373.15 K), …".
+static NOT_LIQUID: [Piece; 7] = [
+    Piece::Text("T = "),
+    Piece::Value(0, Format::Debug),
+    Piece::Text(" K: water is not liquid at this temperature ("),
+    Piece::Number(WATER_LIQUID.0),
+    Piece::Text(" to "),
+    Piece::Number(WATER_LIQUID.1),
+    Piece::Text(" K), and the default liquid is water"),
+];
+
 /// Warnings for every run at these conditions whose inputs are outside the model's validity:
 /// a meniscus smaller than a molecule, a Laplace pressure above the modulus, water outside its
-/// liquid range (`water` says whether the liquid is the default water). Empty (and cheap) for
-/// ordinary inputs.
-pub fn input_warnings(c: &Conditions, d: &Derived, water: bool) -> Vec<String> {
-    keyed_input_warnings(c, d, water)
-        .into_iter()
-        .map(|(_, w)| w)
-        .collect()
-}
-
-/// [`input_warnings`], each with a short name of its kind ("molecule", "pressure",
-/// "temperature").
-pub fn keyed_input_warnings(
-    c: &Conditions,
-    d: &Derived,
-    water: bool,
-) -> Vec<(&'static str, String)> {
+/// liquid range (`water` says whether the liquid is the default water), in that order, each of
+/// its own [`WarningKind`](crate::models::WarningKind). Empty (and cheap) for ordinary inputs.
+pub fn input_warnings(c: &Conditions, d: &Derived, water: bool) -> Vec<Warning> {
     let mut out = Vec::new();
     // z* below v_m^(1/3), compared as z*³ < v_m (no cube root for the runs that pass).
     let z = d.meniscus_height;
     if z * z * z < c.liquid.molecular_volume {
         let molecule = c.liquid.molecular_volume.cbrt();
-        out.push((
-            "molecule",
-            format!(
-                "the meniscus height z* = {z:.3e} m is below one molecular diameter (v_m^(1/3) = \
-                 {molecule:.3e} m): the Kelvin equation and a continuum meniscus do not apply"
-            ),
-        ));
+        out.push(Warning::of(&MOLECULE, ("", ""), [z, molecule]));
     }
     if d.laplace_pressure > d.reduced_modulus {
-        out.push((
-            "pressure",
-            format!(
-                "the Laplace pressure p* = {:.3e} Pa exceeds the reduced modulus E* = {:.3e} Pa: \
-                 strains are not small, linear elasticity does not apply",
-                d.laplace_pressure, d.reduced_modulus
-            ),
+        out.push(Warning::of(
+            &PRESSURE,
+            ("", ""),
+            [d.laplace_pressure, d.reduced_modulus],
         ));
     }
     if water && !(c.temperature >= WATER_LIQUID.0 && c.temperature <= WATER_LIQUID.1) {
-        out.push((
-            "temperature",
-            format!(
-                "T = {:?} K: water is not liquid at this temperature ({} to {} K), and the \
-                 default liquid is water",
-                c.temperature, WATER_LIQUID.0, WATER_LIQUID.1
-            ),
-        ));
+        out.push(Warning::of(&NOT_LIQUID, ("", ""), [c.temperature, 0.0]));
     }
     out
 }
@@ -172,16 +171,19 @@ mod tests {
     #[test]
     fn a_meniscus_below_a_molecule_and_a_pressure_above_the_modulus_are_warned() {
         let c = Conditions::paper_sphere(1e-15);
-        let w = input_warnings(&c, &c.derive().unwrap(), true);
+        let text = |c: &Conditions, water| -> Vec<String> {
+            let w = input_warnings(c, &c.derive().unwrap(), water);
+            w.iter().map(ToString::to_string).collect()
+        };
+        let w = text(&c, true);
         assert_eq!(w.len(), 2, "{w:?}");
         assert!(w[0].contains("molecular diameter") && w[1].contains("Laplace pressure"));
         let mut c = Conditions::paper_sphere(0.3);
         c.temperature = 1000.0;
-        let w = input_warnings(&c, &c.derive().unwrap(), true);
+        let w = text(&c, true);
         assert!(w.iter().any(|w| w.contains("not liquid")), "{w:?}");
-        assert!(input_warnings(&c, &c.derive().unwrap(), false)
-            .iter()
-            .all(|w| !w.contains("not liquid")));
+        assert!(w.contains(&"T = 1000.0 K: water is not liquid at this temperature (240 to 373.15 K), and the default liquid is water".to_string()), "{w:?}");
+        assert!(text(&c, false).iter().all(|w| !w.contains("not liquid")));
     }
 
     #[test]

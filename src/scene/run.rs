@@ -10,7 +10,8 @@ use crate::models::fit::{self, FitResult, FitSpec};
 use crate::models::path::geometry_warnings;
 use crate::models::path::recording;
 use crate::models::{
-    Derived, Locus, ModelError, PathRequest, Profile, Pulloffs, Run, SiState, Sweep,
+    Derived, Locus, ModelError, PathRequest, Profile, Pulloffs, Run, SiState, Sweep, Warning,
+    WarningKind,
 };
 
 use super::{limits, Plot, Scene, Study};
@@ -208,23 +209,29 @@ fn failure(scene: &Scene, study: &str, model: usize, rh: f64, e: &ModelError) ->
 fn with_input_warnings(scene: &Scene, rh: f64, derived: &Derived, warnings: &mut Vec<String>) {
     let own = limits::input_warnings(&scene.at(rh), derived, scene.water);
     if !own.is_empty() {
-        warnings.splice(0..0, own);
+        warnings.splice(0..0, own.iter().map(ToString::to_string));
     }
 }
 
 /// The warnings of a locus's requested values, once for the run: how many values carry each
 /// kind of input warning, and the first such value's.
 fn locus_input_warnings(scene: &Scene, sweep: Sweep, locus: &mut Locus) {
-    let mut first: Vec<(&'static str, String, usize)> = Vec::new();
+    let mut first: Vec<(WarningKind, String, usize)> = Vec::new();
     let mut requested = 0;
     // In the outputs' order (by value, as a rule): the first value with a warning is named.
     for (e, _) in locus.points().into_iter().filter(|(_, r)| *r) {
         requested += 1;
         let c = sweep.conditions(&scene.conditions, e.value);
-        for (kind, w) in limits::keyed_input_warnings(&c, &e.derived, scene.water) {
-            match first.iter_mut().find(|f| f.0 == kind) {
+        for w in limits::input_warnings(&c, &e.derived, scene.water) {
+            let Warning::Values(kind, _) = &w else {
+                continue;
+            };
+            match first.iter_mut().find(|f| f.0 == *kind) {
                 Some(slot) => slot.2 += 1,
-                None => first.push((kind, format!("{} = {:?}: {w}", sweep.name(), e.value), 1)),
+                None => {
+                    let text = format!("{} = {:?}: {w}", sweep.name(), e.value);
+                    first.push((kind.clone(), text, 1))
+                }
             }
         }
     }

@@ -24,9 +24,10 @@ use super::gap::Shape;
 use super::locus::{fold_run, point_by_point, FoldSpec, LambdaFamily};
 use super::path::{path_run, recording, trace, PathRequest, Run};
 use super::spring;
+use super::warning::{Format, Piece};
 use super::{
     fold_sensitivity, Conditions, Derived, InputError, Locus, Model, ModelError, ModelRef, Profile,
-    State, Sweep, Which,
+    Pulloffs, SiState, State, Sweep, Warning, Which,
 };
 
 pub(crate) use super::path::{APPROACH, FORCE};
@@ -133,15 +134,30 @@ impl MeniscusModel {
 
     /// The warning of a film thicker than the meniscus (validity mode: outside the model).
     fn validity(&self, derived: &Derived) -> Vec<String> {
+        self.validity_warning(derived)
+            .map(|w| w.to_string())
+            .into_iter()
+            .collect()
+    }
+
+    /// The film's validity warning, where the film is a validity threshold this humidity's
+    /// meniscus is below.
+    fn validity_warning(&self, derived: &Derived) -> Option<Warning> {
+        static BELOW_FILM: [Piece; 5] = [
+            Piece::Text("z* = "),
+            Piece::Value(0, Format::Sci4),
+            Piece::Text(" m is below the molecular film thickness h_m = "),
+            Piece::Value(1, Format::Sci4),
+            Piece::Text(
+                " m: no meniscus can form at this humidity, the model is outside its validity",
+            ),
+        ];
         match self.film {
             Some(f) if f.mode == FilmMode::Validity && derived.meniscus_height < f.thickness => {
-                vec![format!(
-                    "z* = {:.4e} m is below the molecular film thickness h_m = {:.4e} m: no \
-                     meniscus can form at this humidity, the model is outside its validity",
-                    derived.meniscus_height, f.thickness
-                )]
+                let values = [derived.meniscus_height, f.thickness];
+                Some(Warning::of(&BELOW_FILM, ("", ""), values))
             }
-            _ => Vec::new(),
+            _ => None,
         }
     }
 
@@ -240,6 +256,27 @@ impl Model for MeniscusModel {
     fn path(&self, conditions: &Conditions, request: &PathRequest) -> Result<Run, ModelError> {
         crate::models::checked(self, conditions, request)?;
         self.run(conditions, request, Record::Points)
+    }
+
+    /// The direct landmarks' pull-offs (the film-excluded model and springs: the run's).
+    fn pulloffs(
+        &self,
+        conditions: &Conditions,
+        derived: &Derived,
+        request: &PathRequest,
+        warnings: &mut Vec<Warning>,
+    ) -> Result<Pulloffs<SiState>, ModelError> {
+        if self.excluded_film().is_some() || !request.springs.is_empty() {
+            return crate::models::pulloffs_of_run(self, conditions, request, warnings);
+        }
+        let m = Meniscus::new(derived, self.geometry)?;
+        warnings.extend(self.validity_warning(derived));
+        let p0 = request.start_force / derived.units.force;
+        let t = match m.direct_landmarks(&request.settings, p0) {
+            Some(t) => t,
+            None => trace(&m, &recording(&request.settings, Record::EventsOnly), p0)?,
+        };
+        Ok(t.pulloffs_si(derived, warnings))
     }
 
     fn profile(&self, conditions: &Conditions, force: f64) -> Result<Profile, ModelError> {
