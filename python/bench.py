@@ -4,7 +4,9 @@ process and decade of lambda). Beside the meniscus row, a vectorised numpy Newto
 same fold condition (written here, not a dependency) over the same humidities, and how far its
 forces are from pulloff's.
 
-    python python/bench.py [--points N] [--repeats K] [--all]
+    python python/bench.py [--points N] [--repeats K]
+
+The meniscus model, JKR, DMT and Maugis-Dugdale, each by its direct pull-off route (no path).
 """
 
 import argparse
@@ -78,17 +80,15 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--points", type=int, default=100_000)
     ap.add_argument("--repeats", type=int, default=7)
-    ap.add_argument("--all", action="store_true",
-                    help="also Maugis-Dugdale (a traced path per element: ~50 us each)")
     args = ap.parse_args()
     rh = np.linspace(0.01, 0.99, args.points)
     pulloff.pulloff(5e-8, 1e9, 0.3, rh[:: max(1, args.points // 1000)])
     cases = [
         ("meniscus", {}),
         ("jkr", {"model": "jkr"}),
+        ("dmt", {"model": "dmt"}),
+        ("maugis_dugdale", {"model": "maugis_dugdale"}),
     ]
-    if args.all:
-        cases.append(("maugis_dugdale", {"model": "maugis_dugdale"}))
     for name, kw in cases:
         times = []
         for _ in range(args.repeats):
@@ -98,8 +98,10 @@ def main() -> None:
         assert r["fixed_load"]["force"].shape == rh.shape
         print(
             f"pulloff.pulloff over {args.points:,} humidities ({name}, Python, numpy in/out): "
-            f"median {statistics.median(times):.3f} s (min {min(times):.3f}, max {max(times):.3f}, "
-            f"{args.repeats} runs, {len(r['warnings']):,} warnings)"
+            f"median {statistics.median(times):.3f} s, "
+            f"{statistics.median(times) / args.points * 1e6:.2f} us an element (min "
+            f"{min(times):.3f}, max {max(times):.3f}, {args.repeats} runs, "
+            f"{len(r['warnings']):,} warnings)"
         )
         if name == "meniscus":
             times = []

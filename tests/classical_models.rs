@@ -250,7 +250,7 @@ fn maugis_dugdale_fixed_grips_exists_only_at_large_lambda() {
         assert!(t
             .warnings
             .iter()
-            .any(|w| w.contains("no fixed-grips pull-off")));
+            .any(|w| w.to_string().contains("no fixed-grips pull-off")));
         assert!(t.landmark("E").is_some(), "the branch reaches a = 0");
     }
 }

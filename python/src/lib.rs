@@ -846,16 +846,15 @@ impl Warnings {
             Warning::Text(text) => return self.add_text(text, element),
             Warning::Values(kind, values) => (kind, values),
         };
-        // The kind of the last warning added first: an element's warnings come in one order.
-        let last = self.last.min(self.valued.len());
-        let (after, before) = self.valued.split_at_mut(last);
-        let found = before
-            .iter_mut()
-            .enumerate()
-            .map(|(k, v)| (last + k, v))
-            .chain(after.iter_mut().enumerate())
-            .find(|(_, v)| v.kind == kind);
-        if let Some((k, v)) = found {
+        // Looked for from the kind after the last warning's: an element's warnings come in one
+        // order, so this is the first kind compared as a rule.
+        let n = self.valued.len();
+        let start = self.last.min(n);
+        if let Some(k) = (start..n)
+            .chain(0..start)
+            .find(|&k| self.valued[k].kind == kind)
+        {
+            let v = &mut self.valued[k];
             self.last = k + 1;
             if v.at.last() != Some(&element) {
                 v.at.push(element);

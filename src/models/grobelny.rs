@@ -57,9 +57,9 @@ impl Model for GrobelnyModel {
                 fixed_load: Some(state),
                 fixed_grips: None,
             },
-            warnings: vec![
-                "grobelny: a pull-off value, not a path; it has no fixed-grips value".into(),
-            ],
+            warnings: vec![crate::models::Warning::fixed(
+                "grobelny: a pull-off value, not a path; it has no fixed-grips value",
+            )],
             stats: Stats::default(),
             termination: Termination::Event("G"),
             method: Method::Direct,

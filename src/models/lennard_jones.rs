@@ -32,7 +32,7 @@ use super::path::{
 };
 use super::spring;
 use super::{Conditions, InputError, Model, ModelError, Profile, State};
-use super::{Derived, Locus, Sweep, Which};
+use super::{Derived, Locus, Sweep, Warning, Which};
 use crate::continuation::Settings;
 
 /// ζ = z₀/h.
@@ -171,14 +171,13 @@ impl PathModel<2, 3> for LennardJones {
         &LANDMARKS
     }
 
-    fn missing_pulloff(&self, which: Which) -> String {
-        if which == Which::FixedGrips {
+    fn missing_pulloff(&self, which: Which) -> Warning {
+        Warning::fixed(if which == Which::FixedGrips {
             "lennard_jones: no fixed-grips pull-off: the force returns to zero continuously as \
              the sphere is pulled away (the approach has no fold)"
-                .into()
         } else {
-            "lennard_jones: no fold of the force was found".into()
-        }
+            "lennard_jones: no fold of the force was found"
+        })
     }
 }
 

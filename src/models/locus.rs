@@ -358,10 +358,9 @@ fn fold_start<Mo: PathModel<M, N>, const M: usize, const N: usize>(
         None => {
             let quiet = recording(settings, Record::EventsOnly);
             let path = continuation(model, &start, &quiet)?;
-            let fold = path
-                .events_named(spec.landmark)
-                .next()
-                .ok_or_else(|| ModelError::Unsupported(model.missing_pulloff(Which::FixedLoad)))?;
+            let fold = path.events_named(spec.landmark).next().ok_or_else(|| {
+                ModelError::Unsupported(model.missing_pulloff(Which::FixedLoad).to_string())
+            })?;
             (fold.chart, fold.x, path.stats)
         }
     })

@@ -28,6 +28,7 @@ use super::path::{
     direct_trace, path_run, stable_root, LandmarkSpec, PathModel, PathRequest, Roles, Run, Trace,
 };
 use super::spring;
+use super::warning::{Format, Piece};
 use super::{
     Conditions, Derived, Locus, Model, ModelError, Profile, Pulloffs, SiState, State, Sweep,
     Warning, Which,
@@ -877,20 +878,24 @@ impl PathModel<3, 4> for MaugisDugdale {
         }
     }
 
-    fn missing_pulloff(&self, which: Which) -> String {
-        if which == Which::FixedGrips {
-            format!(
-                "maugis_dugdale: no fixed-grips pull-off at lambda = {:.4}: delta has no fold on \
-                 the contact branch, which reaches a = 0 still stable under fixed grips (the \
-                 fold exists only for lambda above 0.937947)",
-                self.lambda
-            )
-        } else {
-            format!(
-                "maugis_dugdale: no fold of the force was found at lambda = {:.4}",
-                self.lambda
-            )
-        }
+    fn missing_pulloff(&self, which: Which) -> Warning {
+        static NO_GRIPS_FOLD: [Piece; 3] = [
+            Piece::Text("maugis_dugdale: no fixed-grips pull-off at lambda = "),
+            Piece::Value(0, Format::Fixed4),
+            Piece::Text(
+                ": delta has no fold on the contact branch, which reaches a = 0 still stable \
+                 under fixed grips (the fold exists only for lambda above 0.937947)",
+            ),
+        ];
+        static NO_LOAD_FOLD: [Piece; 2] = [
+            Piece::Text("maugis_dugdale: no fold of the force was found at lambda = "),
+            Piece::Value(0, Format::Fixed4),
+        ];
+        let pieces = match which {
+            Which::FixedGrips => &NO_GRIPS_FOLD[..],
+            Which::FixedLoad => &NO_LOAD_FOLD[..],
+        };
+        Warning::of(pieces, ("", ""), [self.lambda, 0.0])
     }
 }
 
@@ -1009,7 +1014,9 @@ impl Model for MaugisDugdaleModel {
                     let quiet = crate::models::path::recording(settings, Record::EventsOnly);
                     let path = crate::continuation::continuation(&m, &m.start(0.0)?, &quiet)?;
                     let fold = path.events_named(name).next().map(|e| e.x);
-                    fold.ok_or_else(|| ModelError::Unsupported(m.missing_pulloff(which)))?
+                    fold.ok_or_else(|| {
+                        ModelError::Unsupported(m.missing_pulloff(which).to_string())
+                    })?
                 }
             };
             let (x, dx) = super::fold_sensitivity(

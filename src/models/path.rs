@@ -100,14 +100,11 @@ pub trait PathModel<const M: usize, const N: usize>: Problem<M, N> {
     }
 
     /// Why a pull-off is absent when its landmark was not met (said as a warning).
-    fn missing_pulloff(&self, which: Which) -> String {
-        format!(
-            "no {} pull-off was found on the traced path",
-            match which {
-                Which::FixedLoad => "fixed-load",
-                Which::FixedGrips => "fixed-grips",
-            }
-        )
+    fn missing_pulloff(&self, which: Which) -> Warning {
+        Warning::fixed(match which {
+            Which::FixedLoad => "no fixed-load pull-off was found on the traced path",
+            Which::FixedGrips => "no fixed-grips pull-off was found on the traced path",
+        })
     }
 }
 
@@ -227,7 +224,7 @@ pub struct Trace {
     /// The fixed-load and fixed-grips pull-offs.
     pub pulloffs: Pulloffs<State>,
     /// Warnings about the run.
-    pub warnings: Vec<String>,
+    pub warnings: Vec<Warning>,
     /// Work counters.
     pub stats: Stats,
     /// Why the path ended.
@@ -271,7 +268,7 @@ impl Trace {
         warnings: &mut Vec<Warning>,
     ) -> Pulloffs<SiState> {
         let u = &derived.units;
-        warnings.extend(self.warnings.into_iter().map(Warning::from));
+        warnings.extend(self.warnings);
         for l in &self.landmarks {
             let at = ("landmark ", l.label);
             geometry_warnings(derived.radius, at, &l.state.si(u), warnings);
@@ -390,23 +387,23 @@ fn trace_branch<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     let (landmarks, pulloffs) = landmarks_of(model, start_state, located);
     let mut warnings = Vec::new();
     match branch.termination {
-        Termination::MaxSteps => warnings.push(format!(
+        Termination::MaxSteps => warnings.push(Warning::from(format!(
             "the path ended after max_steps = {} steps, before its last landmark",
             settings.max_steps
-        )),
-        Termination::MaxArclength => warnings.push(format!(
+        ))),
+        Termination::MaxArclength => warnings.push(Warning::from(format!(
             "the path ended at max_arclength = {}, before its last landmark",
             settings.max_arclength
-        )),
+        ))),
         Termination::Event(_) | Termination::Stopped | Termination::Failed => {}
     }
     if let Some(error) = failure {
         if pulloffs.fixed_load.is_none() || pulloffs.fixed_grips.is_none() {
             return Err(error.into());
         }
-        warnings.push(format!(
+        warnings.push(Warning::from(format!(
             "the path was followed past both pull-offs but not to its end: {error}"
-        ));
+        )));
     }
     missing_warnings(model, &pulloffs, &mut warnings);
     Ok((
@@ -581,7 +578,7 @@ pub fn recording(settings: &Settings, record: Record) -> Settings {
 fn missing_warnings<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     model: &Mo,
     pulloffs: &Pulloffs<State>,
-    warnings: &mut Vec<String>,
+    warnings: &mut Vec<Warning>,
 ) {
     if pulloffs.fixed_load.is_none() {
         warnings.push(model.missing_pulloff(Which::FixedLoad));
@@ -823,7 +820,7 @@ impl Run {
     pub(crate) fn from_trace(derived: &Derived, trace: Trace, mut warnings: Vec<String>) -> Self {
         let u = &derived.units;
         let r = derived.radius;
-        warnings.extend(trace.warnings);
+        warnings.extend(trace.warnings.iter().map(ToString::to_string));
         let landmarks: Vec<SiLandmark> = trace
             .landmarks
             .iter()

@@ -14,6 +14,8 @@ pub(crate) enum Format {
     Sci4,
     /// `{:.3}`, by integer arithmetic for 0 ≤ v < 1e6 (these are written for many runs).
     Fixed3,
+    /// `{:.4}`.
+    Fixed4,
     /// `{:?}`: the shortest text that reads back to the same number.
     Debug,
 }
@@ -29,6 +31,7 @@ impl Format {
                 push_fixed3(s, v);
                 Ok(())
             }
+            Format::Fixed4 => write!(s, "{v:.4}"),
             Format::Debug => write!(s, "{v:?}"),
         };
     }
