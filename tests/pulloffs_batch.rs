@@ -75,11 +75,18 @@ fn the_array_route_gives_the_runs_numbers_and_warnings() {
             (1e-9, 1e11, 300.0),
             (1e-6, 1e4, 300.0),
             (50e-9, 1e9, 400.0),
+            // λ down to 1e-13.
+            (1e-10, 1e13, 300.0),
         ] {
             let base = conditions(r, e, 0.5, temperature).derive().unwrap();
             for rh in humidities() {
                 let c = conditions(r, e, rh, temperature);
                 let d = base.with_humidity(&c).unwrap();
+                // The caller's check, once for all humidities: a run refuses the same.
+                if model.check(&c).is_err() {
+                    assert!(model.pulloff(&c, &request).is_err(), "{json} {r}");
+                    continue;
+                }
                 let mut values: Vec<Warning> = limits::input_warnings(&c, &d, true);
                 let fast: Result<Pulloffs<SiState>, _> =
                     model.pulloffs(&c, &d, &request, &mut values);
@@ -110,5 +117,96 @@ fn the_array_route_gives_the_runs_numbers_and_warnings() {
         }
     }
     // Most runs compared, and many of them with warnings to compare.
-    assert!(compared > 2200 && warned > 2000, "{compared} {warned}");
+    assert!(compared > 2600 && warned > 2500, "{compared} {warned}");
+}
+
+/// The warnings the array route gives as values read word for word as the texts the library
+/// wrote before they were values: each checked here against its old `format!`, on runs that
+/// carry it.
+#[test]
+fn the_warnings_read_as_their_old_texts() {
+    let request = PathRequest::default();
+    let parse = |json: &str| {
+        let value: serde_json::Value = serde_json::from_str(json).unwrap();
+        scene::parse_model("model", &value).unwrap()
+    };
+    // A soft sphere: Hertz and the meniscus outside their validity at its landmarks.
+    let c = conditions(1e-6, 1e4, 0.6, 300.0);
+    let run = parse(MODELS[0]).pulloff(&c, &request).unwrap();
+    let r = run.derived.radius;
+    let mut want = Vec::new();
+    for l in &run.landmarks {
+        let a = l.state.contact_radius / r;
+        if a > 1.0 {
+            want.push(format!(
+                "the contact radius exceeds the sphere's: a/R = {a:.3e} at landmark {}, the \
+                 result has no physical meaning",
+                l.label
+            ));
+        } else if a > 0.1 {
+            want.push(format!(
+                "Hertz needs a << R: a/R = {a:.3} at landmark {} (above 0.1)",
+                l.label
+            ));
+        }
+        if let Some(a1) = l
+            .state
+            .meniscus_radius
+            .map(|m| m / r)
+            .filter(|&a1| a1 > 0.5)
+        {
+            want.push(format!(
+                "the meniscus needs a1 << R: a1/R = {a1:.3} at landmark {} (above 0.5)",
+                l.label
+            ));
+        }
+    }
+    assert!(want.len() >= 3, "{want:?}");
+    assert_eq!(run.warnings, want);
+    // Maugis–Dugdale below λ* has no fixed-grips pull-off.
+    let c = conditions(1e-9, 1e11, 0.3, 300.0);
+    let run = parse(MODELS[6]).pulloff(&c, &request).unwrap();
+    let lambda = run.derived.lambda;
+    assert!(lambda < 0.9, "{lambda}");
+    let grips = format!(
+        "maugis_dugdale: no fixed-grips pull-off at lambda = {lambda:.4}: delta has no fold on \
+         the contact branch, which reaches a = 0 still stable under fixed grips (the fold exists \
+         only for lambda above 0.937947)"
+    );
+    assert!(run.warnings.contains(&grips), "{:?}", run.warnings);
+    // A film thicker than this humidity's meniscus.
+    let c = conditions(50e-9, 1e9, 0.02, 300.0);
+    let run = parse(MODELS[2]).pulloff(&c, &request).unwrap();
+    let film = format!(
+        "z* = {:.4e} m is below the molecular film thickness h_m = {:.4e} m: no meniscus can \
+         form at this humidity, the model is outside its validity",
+        run.derived.meniscus_height, 3e-10
+    );
+    assert_eq!(run.warnings.first(), Some(&film));
+    // The inputs': a meniscus below a molecule and a pressure above the modulus, water hot.
+    let c = conditions(50e-9, 1e3, 1e-12, 400.0);
+    let d = c.derive().unwrap();
+    let texts: Vec<String> = limits::input_warnings(&c, &d, true)
+        .iter()
+        .map(ToString::to_string)
+        .collect();
+    let z = d.meniscus_height;
+    let m = c.liquid.molecular_volume.cbrt();
+    assert_eq!(
+        texts,
+        [
+            format!(
+                "the meniscus height z* = {z:.3e} m is below one molecular diameter (v_m^(1/3) \
+                 = {m:.3e} m): the Kelvin equation and a continuum meniscus do not apply"
+            ),
+            format!(
+                "the Laplace pressure p* = {:.3e} Pa exceeds the reduced modulus E* = {:.3e} \
+                 Pa: strains are not small, linear elasticity does not apply",
+                d.laplace_pressure, d.reduced_modulus
+            ),
+            "T = 400.0 K: water is not liquid at this temperature (240 to 373.15 K), and the \
+             default liquid is water"
+                .to_string(),
+        ]
+    );
 }

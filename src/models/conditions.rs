@@ -222,8 +222,8 @@ impl Conditions {
 impl Derived {
     /// The derived quantities at `conditions`, computed from these of the same sphere, liquid
     /// and temperature at another humidity: only r_k, p*, z* and λ change, so this costs a
-    /// logarithm where [`Conditions::derive`] costs its every input checked, a cosine and two
-    /// cube roots. Equal to `conditions.derive()` to the last bit (a test holds it), the same
+    /// logarithm, a cosine and a cube root where [`Conditions::derive`] costs its every input
+    /// checked and two cube roots more. Equal to `conditions.derive()` to the last bit (a test holds it), the same
     /// errors for a humidity out of range or overflowing; `self` must be of `conditions`' sphere,
     /// liquid and temperature (what changes is not checked).
     pub fn with_humidity(&self, conditions: &Conditions) -> Result<Derived, InputError> {

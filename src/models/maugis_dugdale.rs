@@ -25,7 +25,8 @@ use super::elliptic::{ellip_e, ellip_e_inc, ellip_f, ellip_k};
 use super::gap::{dugdale_g, dugdale_k, h as hertz_h, hertz_gap};
 use super::locus::{fold_run, FoldSpec, LambdaFamily};
 use super::path::{
-    direct_trace, path_run, stable_root, LandmarkSpec, PathModel, PathRequest, Roles, Run, Trace,
+    direct_trace, path_run, recording, stable_root, trace, LandmarkSpec, PathModel, PathRequest,
+    Roles, Run, Trace,
 };
 use super::spring;
 use super::warning::{Format, Piece};
@@ -960,7 +961,9 @@ impl Model for MaugisDugdaleModel {
         let model = MaugisDugdale::new(d.lambda)?.detaching(!request.springs.is_empty());
         path_run(&model, &d, request, Record::EventsOnly, Vec::new())
     }
-    /// The direct folds' pull-offs (springs, or a direct solve that found nothing: the run's).
+    /// The direct folds' pull-offs; where a direct solve finds nothing, the traced path's, its
+    /// warnings as values too (so an array's warnings of one kind stay one group); springs: the
+    /// run's.
     fn pulloffs(
         &self,
         conditions: &Conditions,
@@ -972,9 +975,15 @@ impl Model for MaugisDugdaleModel {
             let p0 = request.start_force / derived.units.force;
             let direct =
                 MaugisDugdale::unscaled(derived.lambda).and_then(|m| m.direct_landmarks(p0));
-            if let Some(t) = direct {
-                return Ok(t.pulloffs_si(derived, warnings));
-            }
+            let t = match direct {
+                Some(t) => t,
+                None => {
+                    let model = MaugisDugdale::new(derived.lambda)?.detaching(false);
+                    let settings = recording(&request.settings, Record::EventsOnly);
+                    trace(&model, &settings, p0)?
+                }
+            };
+            return Ok(t.pulloffs_si(derived, warnings));
         }
         super::pulloffs_of_run(self, conditions, request, warnings)
     }

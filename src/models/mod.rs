@@ -161,7 +161,8 @@ pub trait Model: Debug + Send + Sync {
 
     /// Checks the model's options against `conditions` before anything runs (a molecular film
     /// thinner than the sphere, say); `Err` names the option (relative to the model object),
-    /// its value and what is allowed. Nothing to check by default.
+    /// its value and what is allowed. Nothing to check by default. It must not depend on the
+    /// humidity: an array of humidities of one sphere is checked once ([`Model::pulloffs`]).
     fn check(&self, _conditions: &Conditions) -> Result<(), InputError> {
         Ok(())
     }

@@ -1249,11 +1249,33 @@ mod tests {
             "{e}"
         );
         for v in [
-            0.0, 0.1005, 0.284, 0.9999, 0.5, 123.4567, 0.012, 0.0004, 2.0,
+            0.0,
+            0.1005,
+            0.284,
+            0.9999,
+            0.5,
+            123.4567,
+            0.012,
+            0.0004,
+            2.0,
+            1.0005,
+            0.0625,
+            0.1235,
+            2.0625,
+            999_999.999_5,
         ] {
             let mut s = String::new();
             push_fixed3(&mut s, v);
             assert_eq!(s, format!("{v:.3}"), "{v}");
+        }
+        // Every tie of the thousandths from 0 to 100 and the values beside it.
+        for i in 0..200_000 {
+            let tie = f64::from(i) * 0.0005;
+            for v in [tie, tie.next_up(), tie.next_down().max(0.0), tie + 1e-7] {
+                let mut s = String::new();
+                push_fixed3(&mut s, v);
+                assert_eq!(s, format!("{v:.3}"), "{v}");
+            }
         }
         // Exactly on the fold: the start is the fold itself, not an error that quotes
         // "-1.5 is below -1.500000".

@@ -12,7 +12,7 @@ pub(crate) enum Format {
     Sci3,
     /// `{:.4e}`.
     Sci4,
-    /// `{:.3}`, by integer arithmetic for 0 ≤ v < 1e6 (these are written for many runs).
+    /// `{:.3}` ([`push_fixed3`]).
     Fixed3,
     /// `{:.4}`.
     Fixed4,
@@ -95,7 +95,8 @@ pub enum Warning {
 }
 
 impl Warning {
-    /// The warning of `pieces` at `at` with these values.
+    /// The warning of `pieces` at `at` with these values. `pieces` must be a `static` (one
+    /// address: kinds compare their templates by address, see `WarningKind`'s `PartialEq`).
     pub(crate) fn of(
         pieces: &'static [Piece],
         at: (&'static str, &'static str),
@@ -167,14 +168,17 @@ impl fmt::Display for Warning {
     }
 }
 
-/// `v` (0 <= v < 1e6) with three decimals pushed onto `s`, as `{:.3}` writes it but by integer
-/// arithmetic (a fifth of the cost: these warnings are written for many runs).
+/// `v` with three decimals pushed onto `s`, as `{:.3}` writes it: for 0 <= v < 1e6 by integer
+/// arithmetic (a fifth of the cost: these warnings are written for many runs), except within
+/// 1e-6 of a tie of the thousandths, where 1000 v (rounded) may fall on the other side of the
+/// tie than v itself and `{:.3}` decides.
 pub(crate) fn push_fixed3(s: &mut String, v: f64) {
-    if !(0.0..1e6).contains(&v) {
+    let x = v * 1000.0;
+    if !(0.0..1e6).contains(&v) || (x - x.floor() - 0.5).abs() < 1e-6 {
         s.push_str(&format!("{v:.3}"));
         return;
     }
-    let thousandths = (v * 1000.0).round() as u64;
+    let thousandths = x.round() as u64;
     let mut digits = [0u8; 12];
     let mut n = thousandths;
     let mut i = digits.len();
