@@ -700,15 +700,19 @@ function shownCsv() {
 // file is for `pulloff run`, which fits it the same way without holding up a page).
 const MAX_FIT_POINTS = 20000;
 
+// The rows of a measured curve's CSV (its header, then one object a row), each row's line in
+// the file (1-based, comments and blank lines counted) in `rows.lines`.
 function curveRows(text) {
   const unquote = (c) => c.trim().replace(/^"(.*)"$/, '$1').trim();
-  const lines = text.split(/\r?\n/).filter((l) => l.trim() && !l.startsWith('#'));
+  const all = text.split(/\r?\n/);
+  const kept = all.map((l, i) => i).filter((i) => all[i].trim() && !all[i].startsWith('#'));
+  const lines = kept.map((i) => all[i]);
   if (lines.length === 0) throw new Error('the file is empty');
   const header = lines[0].split(',').map(unquote);
   if (lines.length - 1 > MAX_FIT_POINTS) {
     throw new Error(`${lines.length - 1} rows: the page fits at most ${MAX_FIT_POINTS}; run the scene (Download scene, add the data) with pulloff run for more`);
   }
-  return lines.slice(1).map((l) => {
+  const rows = lines.slice(1).map((l) => {
     const cells = l.split(',');
     const row = Object.create(null);
     header.forEach((h, j) => {
@@ -717,6 +721,16 @@ function curveRows(text) {
     });
     return row;
   });
+  rows.lines = kept.slice(1).map((i) => i + 1);
+  return rows;
+}
+
+// A message about the dropped file `name`: one that names a data row (`studies[0].data[K]`,
+// counted from the first row after the header) is led by that row's line in the file.
+function aboutFile(name, message, lines) {
+  const m = /studies\[0\]\.data\[(\d+)\]/.exec(message);
+  const line = m && lines ? lines[Number(m[1])] : undefined;
+  return line === undefined ? `${name}: ${message}` : `${name}, line ${line}: ${message}`;
 }
 
 function fitCurve(text, name) {
@@ -754,7 +768,7 @@ function fitCurve(text, name) {
   const out = execute(s);
   const ms = performance.now() - t0;
   if (out.error) {
-    box.textContent = `${name}: ${out.error}`;
+    box.textContent = aboutFile(name, out.error, rows.lines);
     return;
   }
   const fit = out.results.runs.find((r) => r.study === 'fit');

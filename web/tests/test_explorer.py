@@ -425,3 +425,23 @@ def test_the_url_keeps_options_a_compared_model_takes(browser, server):
     again = Page(browser, server, url.split("?", 1)[1])
     assert json.loads(again.scene()) == scene
     again.close()
+
+
+def test_a_bad_row_of_a_dropped_curve_is_named_by_its_line_in_the_file(browser, server, tmp_path):
+    lines = (ROOT / "configs" / "data" / "afm_sin_curve.csv").read_text().splitlines()
+    header = next(i for i, l in enumerate(lines) if l.strip() and not l.startswith("#"))
+    # A comment and a blank line more before the data, and a force that is not a number on the
+    # file's line 40 (1-based).
+    lines[header + 1:header + 1] = ["# a note the instrument wrote", ""]
+    cells = lines[39].split(",")
+    force = next(j for j, h in enumerate(lines[header].split(",")) if h.strip().startswith("force"))
+    cells[force] = "nan"
+    lines[39] = ",".join(cells)
+    path = tmp_path / "bad_row.csv"
+    path.write_text("\n".join(lines) + "\n")
+    page = Page(browser, server, "")
+    page.page.set_input_files("#curve-file", str(path))
+    page.page.wait_for_function("document.getElementById('fit').textContent.length > 0", timeout=60000)
+    text = page.page.text_content("#fit")
+    assert text.startswith("bad_row.csv, line 40: invalid scene: studies[0].data[31].force_N = "), text
+    page.close()
