@@ -612,9 +612,38 @@ pub(crate) fn direct_trace<Mo: PathModel<M, N>, const M: usize, const N: usize>(
     }
 }
 
+/// [`direct_trace`]'s pull-offs in SI, and the warnings [`Trace::pulloffs_si`] would give of
+/// its trace appended to `warnings` as values, without the trace (no landmark list, nothing
+/// allocated): what an array of many pull-offs takes ([`super::Model::pulloffs`]).
+pub(crate) fn direct_pulloffs<Mo: PathModel<M, N>, const M: usize, const N: usize>(
+    model: &Mo,
+    start: State,
+    located: &[(&'static str, State)],
+    derived: &Derived,
+    warnings: &mut Vec<Warning>,
+) -> Pulloffs<SiState> {
+    let specs = model.landmarks();
+    let landmarks = || {
+        located
+            .iter()
+            .filter_map(|(event, state)| Some((specs.iter().find(|s| s.event == *event)?, *state)))
+    };
+    let labels = landmarks().map(|(spec, state)| (spec.label, state));
+    let pulloffs = pick(specs, std::iter::once(("A", start)).chain(labels));
+    missing_warnings(model, &pulloffs, warnings);
+    let (u, r) = (&derived.units, derived.radius);
+    geometry_warnings(r, ("landmark ", "A"), &start.si(u), warnings);
+    for (spec, state) in landmarks() {
+        geometry_warnings(r, ("landmark ", spec.label), &state.si(u), warnings);
+    }
+    Pulloffs {
+        fixed_load: pulloffs.fixed_load.map(|s| s.si(u)),
+        fixed_grips: pulloffs.fixed_grips.map(|s| s.si(u)),
+    }
+}
+
 /// The landmarks of a run, the start point A first, then the located events the model names in
-/// its landmark list; and its two pull-offs: for each, the first of the model's candidate
-/// landmarks (in the model's order) that was located.
+/// its landmark list; and its two pull-offs ([`pick`]).
 fn landmarks_of<'a, Mo: PathModel<M, N>, const M: usize, const N: usize>(
     model: &Mo,
     start: State,
@@ -641,18 +670,38 @@ fn landmarks_of<'a, Mo: PathModel<M, N>, const M: usize, const N: usize>(
             });
         }
     }
-    let pick = |which: Which| {
+    let pulloffs = pick(specs, landmarks.iter().map(|l| (l.label, l.state)));
+    (landmarks, pulloffs)
+}
+
+/// The two pull-offs of the `landmarks` (label and state, in path order): for each, the first
+/// of the model's candidate specs (in the model's order, `specs`) whose label a landmark has,
+/// that landmark's state (the first such landmark's).
+fn pick<'a>(
+    specs: &[LandmarkSpec],
+    landmarks: impl Iterator<Item = (&'a str, State)>,
+) -> Pulloffs<State> {
+    // The rank of a landmark for a pull-off: the index of the first candidate spec of its
+    // label; the lowest rank wins, the first landmark among equals.
+    let rank = |label: &str, which: Which| {
         specs
             .iter()
-            .filter(|s| s.roles.includes(which))
-            .find_map(|s| landmarks.iter().find(|l| l.label == s.label))
-            .map(|l| l.state)
+            .position(|s| s.roles.includes(which) && s.label == label)
     };
-    let pulloffs = Pulloffs {
-        fixed_load: pick(Which::FixedLoad),
-        fixed_grips: pick(Which::FixedGrips),
-    };
-    (landmarks, pulloffs)
+    let mut best: [Option<(usize, State)>; 2] = [None, None];
+    for (label, state) in landmarks {
+        for (slot, which) in best.iter_mut().zip([Which::FixedLoad, Which::FixedGrips]) {
+            if let Some(k) = rank(label, which) {
+                if slot.is_none_or(|(j, _)| k < j) {
+                    *slot = Some((k, state));
+                }
+            }
+        }
+    }
+    Pulloffs {
+        fixed_load: best[0].map(|(_, s)| s),
+        fixed_grips: best[1].map(|(_, s)| s),
+    }
 }
 
 /// A landmark in SI.

@@ -22,7 +22,7 @@ use crate::continuation::{FoldCondition, Record, Settings};
 
 use super::gap::Shape;
 use super::locus::{fold_run, point_by_point, FoldSpec, LambdaFamily};
-use super::path::{path_run, recording, trace, PathRequest, Run};
+use super::path::{direct_pulloffs, path_run, recording, trace, PathRequest, Run};
 use super::spring;
 use super::warning::{Format, Piece};
 use super::{
@@ -272,11 +272,15 @@ impl Model for MeniscusModel {
         let m = Meniscus::new(derived, self.geometry)?;
         warnings.extend(self.validity_warning(derived));
         let p0 = request.start_force / derived.units.force;
-        let t = match m.direct_landmarks(&request.settings, p0) {
-            Some(t) => t,
-            None => trace(&m, &recording(&request.settings, Record::EventsOnly), p0)?,
-        };
-        Ok(t.pulloffs_si(derived, warnings))
+        match m.direct_states(&request.settings, p0) {
+            Some((start, located, _)) => {
+                Ok(direct_pulloffs(&m, start, &located, derived, warnings))
+            }
+            None => {
+                let t = trace(&m, &recording(&request.settings, Record::EventsOnly), p0)?;
+                Ok(t.pulloffs_si(derived, warnings))
+            }
+        }
     }
 
     fn profile(&self, conditions: &Conditions, force: f64) -> Result<Profile, ModelError> {

@@ -571,6 +571,9 @@ pub(super) fn radius_of(a: f64, u: f64) -> f64 {
     }
 }
 
+/// The landmarks solved without the path: the start, the located C, D and H, the work counters.
+pub(crate) type Direct = (State, [(&'static str, State); 3], Stats);
+
 impl Meniscus {
     /// The fold C at this λ, (P, A, Δ, u): for the paraboloid the closed form in θ
     /// (the `angle` module), else Newton on the fold system [G; dP/dΔ] = 0 from the
@@ -605,6 +608,12 @@ impl Meniscus {
     /// on the contact chart at A = 0 and on the bridge's fold system. `None` where that fails:
     /// the caller then traces the path.
     pub fn direct_landmarks(&self, settings: &Settings, start_force: f64) -> Option<Trace> {
+        let (start, located, stats) = self.direct_states(settings, start_force)?;
+        Some(direct_trace(self, start, &located, stats))
+    }
+
+    /// [`Meniscus::direct_landmarks`]' states: the start, C, D and H, and the work counters.
+    pub(crate) fn direct_states(&self, settings: &Settings, start_force: f64) -> Option<Direct> {
         let mut stats = Stats::default();
         let c = self.fold_c(settings, &mut stats)?;
         let (d, h) = if self.p.shape.sphere_slenderness.is_none() {
@@ -646,10 +655,9 @@ impl Meniscus {
         } else {
             self.start(start_force).ok()?.point
         };
-        Some(direct_trace(
-            self,
+        Some((
             self.state(MeniscusChart::Contact, &start),
-            &[
+            [
                 ("C", self.state(MeniscusChart::Contact, &c)),
                 ("D", self.state(MeniscusChart::Contact, &d)),
                 ("H", self.state(MeniscusChart::Bridge, &h)),
