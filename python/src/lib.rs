@@ -418,6 +418,9 @@ const ELEMENTS_PER_THREAD: usize = 256;
 /// stay the same.
 const ELEMENTS_PER_PIECE: usize = 64;
 
+/// How many warnings an element of a piece has room for before the piece's list grows.
+const WARNINGS_PER_ELEMENT: usize = 4;
+
 /// An element's inputs checked: its conditions, whether the liquid is water, its derived
 /// quantities, and the bits of every input but the humidity (the next element of the same
 /// sphere, liquid and temperature checks its humidity alone).
@@ -596,8 +599,9 @@ fn pulloff_many<'py>(
         let piece = |range: std::ops::Range<usize>| -> Piece {
             let mut sphere = None;
             let mut elements = Vec::with_capacity(range.len());
-            let mut warned = Vec::new();
-            let mut owners = Vec::new();
+            // Room for a few warnings an element without growing (a piece is small).
+            let mut warned = Vec::with_capacity(WARNINGS_PER_ELEMENT * range.len());
+            let mut owners = Vec::with_capacity(WARNINGS_PER_ELEMENT * range.len());
             for i in range {
                 let element = match check(i, &mut sphere) {
                     Ok(()) => match &sphere {
