@@ -752,7 +752,9 @@ def test_two_threads_at_once():
 
 
 def test_ctrl_c_stops_a_long_call():
-    # A million humidities take seconds; SIGINT after 0.2 s stops the call within milliseconds.
+    # 200,000 humidities under a spring (each traces its path, ~30-50 us: seconds of work);
+    # SIGINT after 0.2 s stops the call within milliseconds. (Without the spring the direct
+    # pull-offs take 0.4 us an element: a million may end before the signal.)
     import signal
     import time
 
@@ -761,12 +763,18 @@ def test_ctrl_c_stops_a_long_call():
     old = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(0.2, lambda: os.kill(os.getpid(), signal.SIGINT))
     try:
-        rh = np.linspace(0.01, 0.99, 1_000_000)
+        rh = np.linspace(0.01, 0.99, 200_000)
+        # What the whole call would take, from a hundredth of it timed just before.
+        start = time.perf_counter()
+        pulloff.pulloff(R, E, NU, rh[::100], stiffness=1.0)
+        whole = 100 * (time.perf_counter() - start)
         start = time.perf_counter()
         timer.start()
         with pytest.raises(KeyboardInterrupt):
-            pulloff.pulloff(R, E, NU, rh)
-        assert time.perf_counter() - start < 1.0
+            pulloff.pulloff(R, E, NU, rh, stiffness=1.0)
+        # Stopped within a fraction of it (a call that saw the signal only at its end would
+        # take all of it).
+        assert time.perf_counter() - start < 0.3 * whole + 0.5, whole
     finally:
         timer.cancel()
         signal.signal(signal.SIGINT, old)
