@@ -418,7 +418,7 @@ const ELEMENTS_PER_THREAD: usize = 256;
 /// stay the same.
 const ELEMENTS_PER_PIECE: usize = 64;
 
-/// How many warnings an element of a piece has room for before the piece's list grows.
+/// How many warnings an element has room for before its list grows.
 const WARNINGS_PER_ELEMENT: usize = 4;
 
 /// An element's inputs checked: its conditions, whether the liquid is water, its derived
@@ -439,11 +439,10 @@ struct Element {
 }
 
 /// The outputs of a piece of consecutive elements: each element's (an input failure, or its
-/// run's result), and the piece's warnings with the element each belongs to.
+/// run's result), and the piece's warnings grouped by kind (on the piece's thread).
 struct Piece {
     elements: Vec<Result<Result<Element, Failure>, Failure>>,
-    warned: Vec<Warning>,
-    owners: Vec<usize>,
+    warnings: Warnings,
 }
 
 /// Pull-offs of `model_json` at every element of the inputs broadcast to `shape` (each input
@@ -599,9 +598,9 @@ fn pulloff_many<'py>(
         let piece = |range: std::ops::Range<usize>| -> Piece {
             let mut sphere = None;
             let mut elements = Vec::with_capacity(range.len());
-            // Room for a few warnings an element without growing (a piece is small).
-            let mut warned = Vec::with_capacity(WARNINGS_PER_ELEMENT * range.len());
-            let mut owners = Vec::with_capacity(WARNINGS_PER_ELEMENT * range.len());
+            // One element's warnings (room for a few), then grouped into the piece's.
+            let mut warned = Vec::with_capacity(WARNINGS_PER_ELEMENT);
+            let mut warnings = Warnings::default();
             for i in range {
                 let element = match check(i, &mut sphere) {
                     Ok(()) => match &sphere {
@@ -610,14 +609,12 @@ fn pulloff_many<'py>(
                     },
                     Err(e) => Err(e),
                 };
-                owners.resize(warned.len(), i);
+                for w in warned.drain(..) {
+                    warnings.add(w, i);
+                }
                 elements.push(element);
             }
-            Piece {
-                elements,
-                warned,
-                owners,
-            }
+            Piece { elements, warnings }
         };
         // The elements in chunks computed on rayon's pool (every core; RAYON_NUM_THREADS sets
         // how many), each chunk in pieces, then taken in order: the columns, the warnings and
@@ -638,7 +635,6 @@ fn pulloff_many<'py>(
                 .collect();
             let mut i = start;
             for p in pieces {
-                let mut warned = p.warned.into_iter().zip(p.owners).peekable();
                 for element in p.elements {
                     // A bad value is reported before any run's failure, as if every element
                     // had been checked first: a run that fails first has the elements after
@@ -662,11 +658,9 @@ fn pulloff_many<'py>(
                     if let Some(k) = spring_at(i) {
                         spring.push(k, e.spring.as_deref());
                     }
-                    while let Some((w, _)) = warned.next_if(|(_, owner)| *owner == i) {
-                        warnings.add(w, i);
-                    }
                     i += 1;
                 }
+                warnings.merge(p.warnings);
             }
             start = end;
         }
@@ -876,6 +870,56 @@ impl Warnings {
             values,
             at: vec![element],
         });
+    }
+
+    /// `other`'s kinds, of elements after all of these, taken in: each kind's elements
+    /// appended, its ranges widened; a kind new here added after these, in `other`'s order.
+    fn merge(&mut self, other: Warnings) {
+        let mut kinds: Vec<Option<Kind>> = other.kinds.into_iter().map(Some).collect();
+        let mut valued: Vec<Option<Valued>> = other.valued.into_iter().map(Some).collect();
+        let append = |at: &mut Vec<usize>, more: Vec<usize>| {
+            let skip = usize::from(at.last().is_some() && at.last() == more.first());
+            at.extend_from_slice(&more[skip..]);
+        };
+        for place in other.order {
+            match place {
+                Either::Values(k) => {
+                    let Some(v) = valued[k].take() else { continue };
+                    match self.valued.iter_mut().find(|g| g.kind == v.kind) {
+                        Some(g) => {
+                            append(&mut g.at, v.at);
+                            for (range, (lo, hi)) in g.values.iter_mut().zip(v.values) {
+                                range.0 = range.0.min(lo);
+                                range.1 = range.1.max(hi);
+                            }
+                        }
+                        None => {
+                            self.order.push(Either::Values(self.valued.len()));
+                            self.valued.push(v);
+                        }
+                    }
+                }
+                Either::Text(k) => {
+                    let Some(t) = kinds[k].take() else { continue };
+                    let key = t.pieces.join("\u{0}");
+                    match self.position.get(key.as_str()) {
+                        Some(&g) => {
+                            let g = &mut self.kinds[g];
+                            append(&mut g.at, t.at);
+                            for (r, o) in g.ranges.iter_mut().zip(&t.ranges) {
+                                r.take(&o.min.1);
+                                r.take(&o.max.1);
+                            }
+                        }
+                        None => {
+                            self.order.push(Either::Text(self.kinds.len()));
+                            self.position.insert(key, self.kinds.len());
+                            self.kinds.push(t);
+                        }
+                    }
+                }
+            }
+        }
     }
 
     fn add_text(&mut self, text: String, element: usize) {

@@ -905,3 +905,30 @@ def test_a_scene_that_contains_itself_or_nan_says_which():
     scene["relative_humidity"] = [0.2, float("nan")]
     with pytest.raises(ValueError, match="a NaN or infinite number"):
         pulloff.run(scene)
+
+
+@pytest.mark.parametrize("model", [
+    {"kind": "meniscus", "molecular_film": {"thickness": 3e-10, "mode": "exclude"}},
+    {"kind": "bradley"},
+])
+def test_warnings_of_text_and_of_values_group_alike_across_pieces(model):
+    # Models whose pull-offs come from their runs give their warnings as texts (grouped by their
+    # text with the numbers taken out); the rest as values. Either way, over many pieces of
+    # elements, each kind once, its ranges exactly the lowest and highest of its elements'.
+    rh = np.linspace(0.01, 0.99, 700)
+    r = pulloff.pulloff(R, E, NU, rh, model=model)
+    groups = [LEAD.sub("", w) for w in r["warnings"]]
+    assert len(set(groups)) == len(groups), groups
+    ones = [pulloff.pulloff(R, E, NU, float(x), model=model)["warnings"] for x in rh]
+    for g, (at,) in zip(groups, r["warnings_at"]):
+        mine = [w for i in at for w in ones[i] if covers(g, w)]
+        assert len(mine) == len(at), (g, len(mine), len(at))
+        # Each number's range: the lowest and highest its elements write.
+        parts = RANGE.split(g)
+        texts = parts[0::3]
+        pattern = NUMBER.join(re.escape(t) for t in texts)
+        for k, (lo, hi) in enumerate(zip(parts[1::3], parts[2::3])):
+            values = [float(re.fullmatch(pattern, w).group(k + 1)) for w in mine]
+            assert (float(lo), float(hi)) == (min(values), max(values)), (g, k)
+    # Some kind spans more than one piece (of 64 elements).
+    assert max(len(a) for (a,) in r["warnings_at"]) > 64
