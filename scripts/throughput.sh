@@ -7,6 +7,8 @@
 # pulloff:maugis_dugdale pulloff:dmt); MODEL is a scene's model kind, the meniscus by default.
 # The issue's targets: a pull-off run <= 20,000 instructions, a path run with its CSV <= 300,000;
 # a Maugis-Dugdale pull-off run <= 25,000, a DMT one <= 20,000.
+# On one thread (--threads 1; THREADS=N for N): callgrind runs threads one at a time, so on more
+# the count includes the pool's waiting for work, which depends on timing (about 1,000 a run).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release >/dev/null 2>&1
@@ -26,7 +28,7 @@ measure() { # study points model -> "total engine"
   s=$(scene "$1" "$2" "$3")
   out="$work/cg.$1.$2.$3"
   rm -rf "$work/out"
-  valgrind --tool=callgrind --callgrind-out-file="$out" "$bin" run "$s" --out "$work/out" >/dev/null 2>&1
+  valgrind --tool=callgrind --callgrind-out-file="$out" "$bin" run "$s" --out "$work/out" --threads "${THREADS:-1}" >/dev/null 2>&1
   total=$(callgrind_annotate "$out" 2>/dev/null | awk '/PROGRAM TOTALS/ {gsub(",", "", $1); print $1}')
   # The engine's part, inclusive: what examples/ops.rs times (and scripts/count_instructions.sh
   # counts) for one operation: building the model at these conditions (Meniscus::from_params)
